@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(ipamacs VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Sanitize: ASan + UBSan with debug info; the test suite must pass under it.
+set(CMAKE_CXX_FLAGS_SANITIZE
+    "-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined"
+    CACHE STRING "Flags for the Sanitize build type" FORCE)
+set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined" CACHE STRING "" FORCE)
+set(CMAKE_SHARED_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined" CACHE STRING "" FORCE)
+
+option(IPAMACS_WERROR "Treat warnings as errors" OFF)
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(IPAMACS_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+# ---- dependencies (all Debian 12 packages; scripts/install-deps.sh) ----------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6 REQUIRED)
+find_package(Ceres 2 REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(muparser REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)
+find_package(CLI11 2 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(COMEDI REQUIRED IMPORTED_TARGET comedilib)
+find_package(Threads REQUIRED)
+
+enable_testing()
+
+# One library per folder; the dependency arrows point as STYLE.md says:
+# model <- hw(sim) <- controller ; model <- identification ; tuning -> controller+hw
+add_subdirectory(model)
+add_subdirectory(hw)
+add_subdirectory(controller)
+add_subdirectory(identification)
+add_subdirectory(tuning)
+add_subdirectory(experiments)
+add_subdirectory(app)
+add_subdirectory(bench)
+add_subdirectory(tests)

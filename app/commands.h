@@ -1,0 +1,11 @@
+#pragma once
+// Subcommand registration for the ipamacs CLI. Each add_* registers its options
+// and a callback on `app`; errors are reported by main() as "ipamacs: message".
+
+#include <CLI/CLI.hpp>
+
+namespace ipamacs::app {
+
+void add_simulate(CLI::App& app);
+
+}  // namespace ipamacs::app

@@ -1,0 +1,25 @@
+// ipamacs — model-based control of micropositioning and force-feedback rigs.
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+
+#include "app/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "ipamacs: simulate, identify, tune and run the control program of an insect-pad\n"
+      "adhesion rig (three leadscrew DC stages, PMD motion card, 2-D force sensor).\n"
+      "Run 'ipamacs <command> --help' for the options of a command."};
+  app.set_version_flag("--version", std::string("ipamacs ") + IPAMACS_VERSION);
+  app.require_subcommand(1);
+  ipamacs::app::add_simulate(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::cerr << "ipamacs: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

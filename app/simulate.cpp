@@ -1,0 +1,226 @@
+// ipamacs simulate open-loop | move: one simulated stage, logged to a TSV file.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "app/commands.h"
+#include "controller/expression.h"
+#include "model/open_loop.h"
+#include "model/rig_file.h"
+#include "model/stage.h"
+
+namespace ipamacs::app {
+namespace {
+
+struct CommonOptions {
+  std::string axis = "z";
+  std::string rig = IPAMACS_DEFAULT_RIG;
+  std::string log;
+  double rate_hz = 1000.0;
+};
+
+void add_common(CLI::App& cmd, CommonOptions& o, const std::string& default_log) {
+  o.log = default_log;
+  cmd.add_option("--axis", o.axis, "Stage to drive: x, y or z")
+      ->check(CLI::IsMember({"x", "y", "z", "X", "Y", "Z"}))
+      ->capture_default_str();
+  cmd.add_option("--rig", o.rig, "Rig description file (TOML)")->capture_default_str();
+  cmd.add_option("--log", o.log, "TAB-separated log to write (one header line)")
+      ->capture_default_str();
+  cmd.add_option("--rate", o.rate_hz, "Log sample rate [Hz]")
+      ->check(CLI::Range(1e-3, 1e6))
+      ->capture_default_str();
+}
+
+std::ofstream open_log(const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot open log file for writing");
+  out.precision(9);
+  return out;
+}
+
+double wall_seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void print_solver(const model::OdeStats& s, double simulated_s, double wall_s) {
+  std::printf(
+      "  solver:  %ld CVODE steps, %ld restarts, %ld mode switches; %.3f s simulated in "
+      "%.3f s wall (%.0fx real time)\n",
+      s.steps, s.resets, s.roots, simulated_s, wall_s, simulated_s / wall_s);
+}
+
+void run_open_loop(const CommonOptions& o, const std::string& voltage_text, double duration_s,
+                   const std::string& input) {
+  const model::Axis axis = model::parse_axis(o.axis);
+  const model::StageParams params = model::load_stage_params(o.rig, axis);
+  std::unique_ptr<controller::Expression> voltage;
+  try {
+    voltage = std::make_unique<controller::Expression>(voltage_text);
+  } catch (const controller::ExpressionError& e) {
+    throw std::runtime_error("--voltage:1:" + std::to_string(e.column()) + ": " + e.what() +
+                             "\n  " + voltage_text + "\n  " +
+                             std::string(static_cast<size_t>(e.column() - 1), ' ') + "^");
+  }
+  model::OpenLoopOptions options;
+  options.duration_s = duration_s;
+  options.sample_rate_hz = o.rate_hz;
+  options.input = input == "continuous" ? model::VoltageInput::kContinuous
+                                        : model::VoltageInput::kServoRegister;
+  options.validate();
+
+  std::ofstream log = open_log(o.log);
+  log << "# time_s\tvoltage_v\tposition_mm\tomega_rad_s\n";
+  const auto start = std::chrono::steady_clock::now();
+  const model::OpenLoopSummary s = model::run_open_loop(
+      params, [&](double t) { return (*voltage)(t); }, options,
+      [&](const model::OpenLoopSample& x) {
+        log << x.time_s << '\t' << x.voltage_v << '\t' << x.position_mm << '\t' << x.omega_rad_s
+            << '\n';
+      });
+  const double wall = wall_seconds_since(start);
+  log.close();
+  if (!log) throw std::runtime_error(o.log + ": write failed");
+
+  std::printf("open-loop run, axis %c, U(t) = %s for %.3f s (%s)\n", model::axis_name(axis),
+              voltage_text.c_str(), duration_s,
+              options.input == model::VoltageInput::kContinuous
+                  ? "continuous analogue drive"
+                  : "motor command register written every servo cycle");
+  std::printf("  log:     %ld rows at %g Hz -> %s\n", s.samples, o.rate_hz, o.log.c_str());
+  std::printf("  encoder: final %.4f mm, range [%.4f, %.4f] mm\n", s.final_position_mm,
+              s.min_position_mm, s.max_position_mm);
+  std::printf("  motor:   peak speed %.1f rad/s (%.0f rpm)\n", s.peak_omega_rad_s,
+              s.peak_omega_rad_s * 60.0 / (2.0 * M_PI));
+  print_solver(s.solver, duration_s, wall);
+}
+
+void run_move(const CommonOptions& o, double to_mm, double velocity, double accel, double decel,
+              double settle_s) {
+  const model::Axis axis = model::parse_axis(o.axis);
+  const model::StageParams params = model::load_stage_params(o.rig, axis);
+  if (accel <= 0.0) accel = params.acceleration_mm_s2;
+  if (decel <= 0.0) decel = accel;
+  const double half_travel = 0.5 * params.travel_mm;
+  if (std::fabs(to_mm) > half_travel) {
+    throw std::runtime_error("--to " + std::to_string(to_mm) + " mm is outside the travel of " +
+                             std::to_string(-half_travel) + " .. " + std::to_string(half_travel) +
+                             " mm");
+  }
+  model::Stage stage(params);
+  stage.move_to(to_mm, velocity, accel, decel);  // validates v/a/d before anything is written
+
+  std::ofstream log = open_log(o.log);
+  log << "# time_s\tcommanded_mm\tactual_mm\tcommanded_velocity_mm_s\tmotor_command\n";
+  const double count_mm = 1.0 / params.counts_per_mm();
+  const auto start = std::chrono::steady_clock::now();
+  double max_following_mm = 0.0, overshoot_mm = 0.0, complete_s = -1.0, settled_s = -1.0;
+  long rows = 0;
+  double next_sample = 0.0;
+  auto sample = [&]() {
+    log << stage.time_s() << '\t' << stage.commanded_position_mm() << '\t'
+        << stage.actual_position_mm() << '\t' << stage.commanded_velocity_mm_s() << '\t'
+        << stage.motor_command() << '\n';
+    ++rows;
+  };
+  // Sample the latest servo-cycle state at each log instant, as a host polling the card does.
+  while (true) {
+    while (next_sample <= stage.time_s() + 1e-12) {
+      sample();
+      next_sample = static_cast<double>(rows) / o.rate_hz;
+    }
+    if (complete_s >= 0.0 && stage.time_s() >= complete_s + settle_s) break;
+    stage.step();
+    max_following_mm =
+        std::max(max_following_mm,
+                 std::fabs(static_cast<double>(stage.following_error_counts())) * count_mm);
+    const double beyond = (stage.actual_position_mm() - to_mm) * (to_mm >= 0 ? 1 : -1);
+    overshoot_mm = std::max(overshoot_mm, beyond);
+    if (complete_s < 0.0 && stage.motion_complete()) complete_s = stage.time_s();
+    const bool inside = std::fabs(stage.actual_position_mm() - to_mm) <= count_mm * 1.0001;
+    if (complete_s >= 0.0 && inside && settled_s < 0.0) settled_s = stage.time_s();
+    if (!inside) settled_s = -1.0;
+    if (stage.time_s() > 600.0) throw std::runtime_error("move did not complete in 600 s");
+  }
+  const double wall = wall_seconds_since(start);
+  log.close();
+  if (!log) throw std::runtime_error(o.log + ": write failed");
+
+  const double final_error_counts = (stage.actual_position_mm() - to_mm) / count_mm;
+  std::printf(
+      "closed-loop move, axis %c: 0 -> %.4f mm at %.3f mm/s (accel %.1f, decel %.1f "
+      "mm/s^2)\n",
+      model::axis_name(axis), to_mm, velocity, accel, decel);
+  std::printf("  log:       %ld rows at %g Hz -> %s\n", rows, o.rate_hz, o.log.c_str());
+  std::printf("  profile:   complete after %.4f s; following error max %.2f counts\n", complete_s,
+              max_following_mm / count_mm);
+  std::printf("  result:    final %.5f mm (error %+.0f counts), overshoot %.2f counts, %s\n",
+              stage.actual_position_mm(), final_error_counts, overshoot_mm / count_mm,
+              settled_s >= 0.0
+                  ? ("settled within ±1 count at " + std::to_string(settled_s) + " s").c_str()
+                  : "NOT settled within ±1 count");
+  print_solver(stage.drive().solver_stats(), stage.time_s(), wall);
+}
+
+}  // namespace
+
+void add_simulate(CLI::App& app) {
+  CLI::App* sim = app.add_subcommand("simulate", "Run one simulated stage and log it");
+  sim->require_subcommand(1);
+
+  auto* ol = sim->add_subcommand(
+      "open-loop",
+      "Drive one stage open loop with a voltage U(t) (servo filter bypassed) and log\n"
+      "time [s], voltage [V], encoder position [mm], motor angular velocity [rad/s].\n"
+      "Example: ipamacs simulate open-loop --axis z --voltage '6*sin(2*pi*t)' --duration 5");
+  auto common_ol = std::make_shared<CommonOptions>();
+  auto voltage = std::make_shared<std::string>();
+  auto duration = std::make_shared<double>(1.0);
+  auto input = std::make_shared<std::string>("register");
+  ol->add_option("--voltage", *voltage,
+                 "Armature voltage U(t) [V], a muparser expression in t [s] with the <math.h> "
+                 "functions, e.g. '6*sin(2*pi*t)'")
+      ->required();
+  ol->add_option("--duration", *duration, "Duration [s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  ol->add_option("--input", *input,
+                 "How U(t) reaches the motor: 'register' (the motor command register, written "
+                 "every servo cycle, 16-bit) or 'continuous' (ideal analogue drive)")
+      ->check(CLI::IsMember({"register", "continuous"}))
+      ->capture_default_str();
+  add_common(*ol, *common_ol, "open_loop.tsv");
+  ol->callback([=]() { run_open_loop(*common_ol, *voltage, *duration, *input); });
+
+  auto* mv = sim->add_subcommand(
+      "move",
+      "Closed-loop trapezoidal move from 0 to --to, through the trajectory generator and\n"
+      "servo filter replicas; logs commanded and actual position.\n"
+      "Example: ipamacs simulate move --axis x --to 1 --velocity 2");
+  auto common_mv = std::make_shared<CommonOptions>();
+  auto to = std::make_shared<double>(0.0);
+  auto velocity = std::make_shared<double>(0.0);
+  auto accel = std::make_shared<double>(0.0);
+  auto decel = std::make_shared<double>(0.0);
+  auto settle = std::make_shared<double>(0.2);
+  mv->add_option("--to", *to, "Target position [mm] relative to the start (zero)")->required();
+  mv->add_option("--velocity", *velocity, "Profile velocity [mm/s]")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  mv->add_option("--accel", *accel, "Acceleration [mm/s^2] (default: the rig file's)")
+      ->check(CLI::PositiveNumber);
+  mv->add_option("--decel", *decel, "Deceleration [mm/s^2] (default: --accel)")
+      ->check(CLI::PositiveNumber);
+  mv->add_option("--settle", *settle, "Time to keep logging after the profile ends [s]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  add_common(*mv, *common_mv, "move.tsv");
+  mv->callback([=]() { run_move(*common_mv, *to, *velocity, *accel, *decel, *settle); });
+}
+
+}  // namespace ipamacs::app

@@ -1,0 +1,123 @@
+// Simulated seconds per wall second for one stage (issue targets in brackets):
+//   (a) open loop on a 1 Hz sine                 [>= 5000x real time]
+//   (b) closed loop at the 409.6 µs servo cycle  [>= 1000x real time]
+// at the default integration tolerances that tests/model/leadscrew_drive_test.cpp
+// certifies. Run: build/bench/stage_bench (prints a verdict per target at the end).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "model/open_loop.h"
+#include "model/stage.h"
+
+namespace {
+
+using namespace ipamacs::model;
+
+void report(benchmark::State& state, double simulated_s_per_iteration) {
+  const double total = simulated_s_per_iteration * static_cast<double>(state.iterations());
+  state.counters["sim_s_per_wall_s"] = benchmark::Counter(total, benchmark::Counter::kIsRate);
+}
+
+void open_loop_sine(benchmark::State& state, VoltageInput input) {
+  const StageParams params = default_stage_params(/*vertical=*/false);
+  OpenLoopOptions options;
+  options.duration_s = 5.0;
+  options.sample_rate_hz = 1000.0;
+  options.input = input;
+  auto voltage = [](double t) { return 6.0 * std::sin(2.0 * M_PI * t); };
+  double sink_sum = 0.0;
+  for (auto _ : state) {
+    const OpenLoopSummary s = run_open_loop(
+        params, voltage, options, [&](const OpenLoopSample& x) { sink_sum += x.position_mm; });
+    benchmark::DoNotOptimize(s.final_position_mm);
+  }
+  benchmark::DoNotOptimize(sink_sum);
+  report(state, options.duration_s);
+}
+
+void BM_OpenLoopSine1Hz_Continuous(benchmark::State& state) {
+  open_loop_sine(state, VoltageInput::kContinuous);
+}
+void BM_OpenLoopSine1Hz_ServoRegister(benchmark::State& state) {
+  open_loop_sine(state, VoltageInput::kServoRegister);
+}
+
+// Back-and-forth 1 mm moves at 5 mm/s with short dwells: the command changes
+// every servo cycle while moving, the worst case for the integrator.
+void BM_ClosedLoopMoves(benchmark::State& state) {
+  const StageParams params = default_stage_params(/*vertical=*/false);
+  const double duration_s = 4.0;
+  for (auto _ : state) {
+    Stage stage(params);
+    double target = 1.0;
+    while (stage.time_s() < duration_s) {
+      stage.move_to(target, 5.0, 200.0, 200.0);
+      const double t_end = stage.time_s() + 0.5;
+      while (stage.time_s() < t_end) stage.step();
+      target = -target;
+    }
+    benchmark::DoNotOptimize(stage.actual_position_mm());
+  }
+  report(state, duration_s);
+}
+
+// Holding position (servo on, at rest): the common state between patterns.
+void BM_ClosedLoopHold(benchmark::State& state) {
+  const StageParams params = default_stage_params(/*vertical=*/true);
+  const double duration_s = 4.0;
+  for (auto _ : state) {
+    Stage stage(params);
+    stage.run_until(duration_s);
+    benchmark::DoNotOptimize(stage.actual_position_mm());
+  }
+  report(state, duration_s);
+}
+
+BENCHMARK(BM_OpenLoopSine1Hz_Continuous)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OpenLoopSine1Hz_ServoRegister)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClosedLoopMoves)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClosedLoopHold)->Unit(benchmark::kMillisecond);
+
+// Prints the usual table, then one verdict line per issue target.
+class VerdictReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs) {
+      auto it = r.counters.find("sim_s_per_wall_s");
+      if (it != r.counters.end()) rates_[r.benchmark_name()] = it->second.value;
+    }
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    std::printf("\nsimulated seconds per wall second (one core):\n");
+    verdict("BM_OpenLoopSine1Hz_Continuous", "(a) open loop, 1 Hz sine, continuous input", 5000);
+    verdict("BM_OpenLoopSine1Hz_ServoRegister", "(a') open loop, 1 Hz sine, register per cycle",
+            5000);
+    verdict("BM_ClosedLoopMoves", "(b) closed loop, 409.6 us cycle, moving", 1000);
+    verdict("BM_ClosedLoopHold", "(b') closed loop, 409.6 us cycle, holding", 1000);
+  }
+
+ private:
+  void verdict(const std::string& name, const char* what, double target) {
+    auto it = rates_.find(name);
+    if (it == rates_.end()) return;
+    std::printf("  %-50s %9.0fx  target >= %.0fx: %s\n", what, it->second, target,
+                it->second >= target ? "MET" : "MISSED");
+  }
+  std::map<std::string, double> rates_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  VerdictReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}

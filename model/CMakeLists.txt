@@ -1,0 +1,20 @@
+# ipamacs::model — physics of the rig: drive ODE (SUNDIALS), motion-controller
+# replica (PMD integer arithmetic), rig-file parameters (toml++).
+add_library(ipamacs_model
+  backlash.cpp
+  dead_zone.cpp
+  friction.cpp
+  leadscrew_drive.cpp
+  open_loop.cpp
+  ode_solver.cpp
+  rig_file.cpp
+  servo_filter.cpp
+  stage.cpp
+  trajectory_generator.cpp
+)
+add_library(ipamacs::model ALIAS ipamacs_model)
+target_include_directories(ipamacs_model PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ipamacs_model
+  PUBLIC tomlplusplus::tomlplusplus
+  PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
+          SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

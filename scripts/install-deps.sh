@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages ipamacs needs; skips what is present (idempotent).
+# Run as root (or with sudo). Lists why each package is needed in README.md.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config      # toolchain
+  libeigen3-dev                         # linear algebra, least squares
+  libsundials-dev                       # CVODE: the drive ODE
+  libceres-dev                          # nonlinear least squares (motor fits)
+  libnlopt-dev libnlopt-cxx-dev         # gain optimisation
+  libmuparser-dev                       # pattern / voltage expressions
+  libcomedi-dev                         # DAQ hardware
+  libgtest-dev libgmock-dev             # tests
+  libbenchmark-dev                      # benchmarks
+  libtomlplusplus-dev                   # rig description files (TOML)
+  libcli11-dev                          # command line
+  gnuplot-nox                           # plots (PNG)
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

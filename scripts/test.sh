@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Quick start, command 2: installs, builds, and runs the whole test suite, first in
+# the Release build, then under AddressSanitizer + UndefinedBehaviorSanitizer.
+#   scripts/test.sh [--no-sanitize]
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+TYPES=(Release Sanitize)
+if [ "${1:-}" = "--no-sanitize" ]; then TYPES=(Release); fi
+
+for type in "${TYPES[@]}"; do
+  echo "== $type: build"
+  bash "$ROOT/scripts/build.sh" "$type"
+  echo "== $type: test"
+  dir="$ROOT/build/$(echo "$type" | tr '[:upper:]' '[:lower:]')"
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ctest --test-dir "$dir" --output-on-failure -j"$(nproc)"
+done

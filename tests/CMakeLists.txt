@@ -1,0 +1,29 @@
+include(GoogleTest)
+
+# One test executable per library folder; each test file is tests/<folder>/<unit>_test.cpp.
+add_executable(model_tests
+  model/backlash_test.cpp
+  model/open_loop_test.cpp
+  model/dead_zone_test.cpp
+  model/encoder_test.cpp
+  model/friction_test.cpp
+  model/leadscrew_drive_test.cpp
+  model/rig_file_test.cpp
+  model/servo_filter_test.cpp
+  model/stage_test.cpp
+  model/trajectory_generator_test.cpp
+)
+target_link_libraries(model_tests PRIVATE ipamacs::model GTest::gtest GTest::gtest_main)
+target_compile_definitions(model_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(model_tests DISCOVERY_TIMEOUT 60)
+
+# The CLI end to end: the quick-start job must run and write its log.
+add_test(NAME cli_simulate_open_loop
+  COMMAND ipamacs simulate open-loop --axis z --voltage "6*sin(2*_pi*t)" --duration 2
+          --rig ${PROJECT_SOURCE_DIR}/data/rig/reference.toml --log ${CMAKE_CURRENT_BINARY_DIR}/ol.tsv)
+add_test(NAME cli_simulate_move
+  COMMAND ipamacs simulate move --axis x --to 1 --velocity 2
+          --rig ${PROJECT_SOURCE_DIR}/data/rig/reference.toml --log ${CMAKE_CURRENT_BINARY_DIR}/mv.tsv)
+add_test(NAME cli_bad_expression_fails
+  COMMAND ipamacs simulate open-loop --axis z --voltage "sin(2*pi*t" --duration 1)
+set_tests_properties(cli_bad_expression_fails PROPERTIES WILL_FAIL TRUE)
