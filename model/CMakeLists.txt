@@ -5,6 +5,7 @@ add_library(ipamacs_model
   dead_zone.cpp
   friction.cpp
   leadscrew_drive.cpp
+  linear_drive_solution.cpp
   open_loop.cpp
   ode_solver.cpp
   rig_file.cpp
@@ -16,5 +17,6 @@ add_library(ipamacs::model ALIAS ipamacs_model)
 target_include_directories(ipamacs_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ipamacs_model
   PUBLIC tomlplusplus::tomlplusplus
+  PRIVATE Eigen3::Eigen
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

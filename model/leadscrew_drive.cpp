@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "model/backlash.h"
+#include "model/linear_drive_solution.h"
 
 namespace ipamacs::model {
 namespace {
@@ -152,6 +153,11 @@ LeadscrewDrive::LeadscrewDrive(const DriveParams& params, const DriveIntegratorO
                             options.atol_angle_rad, options.atol_angle_rad};
   ode.root_count = kRootCount;
   ode.max_step_s = options.max_step_s;
+  if (options.exact_linear_segments && params_.velocity_backlash_rad_s == 0.0) {
+    if (auto exact = LinearDriveSolution::make(params_)) {
+      exact_ = std::make_unique<LinearDriveSolution>(*exact);
+    }
+  }
   system_ = std::make_unique<System>(*this);
   solver_ = std::make_unique<OdeSolver>(*system_, ode);
 }
@@ -266,10 +272,54 @@ void LeadscrewDrive::update_carriage() {
   carriage_mm_ = carriage_play_mm_;
 }
 
+// Closed-form advance over [t_, t_s] when the interval provably holds no mode
+// switch; false (state untouched) otherwise.
+bool LeadscrewDrive::advance_exactly(double t_s) {
+  if (!exact_ || u_function_) return false;
+  const DriveParams& p = params_;
+  resolve_mode();
+  const double h = t_s - t_;
+  const double u_eff = p.dead_zone.apply(u_held_);
+  const double load = load_torque_nm();
+  if (stuck_) {
+    const double i1 = exact_->stuck_current(y_[kCurrent], u_eff, h);
+    // i(t) is monotone, so |τ| ≤ Ms at both ends means it held all along.
+    if (breakaway_direction(p.friction, p.torque_constant_nm_per_a * i1 - load) != 0) return false;
+    y_[kCurrent] = i1;
+  } else {
+    const double opposing = p.friction.coulomb_nm * direction_ + load;
+    const LinearDriveSolution::State x0{y_[kCurrent], y_[kOmega], y_[kAngle]};
+    double min_speed = 0.0;
+    const LinearDriveSolution::State x1 =
+        exact_->slipping(x0, u_eff, opposing, h, direction_, &min_speed);
+    // No switch iff ω keeps the slip direction over the whole interval (then θ is
+    // also monotone, as the lost-motion play requires). At the start ω may be 0
+    // (just broke away) as long as it moves off in the slip direction.
+    if (x0.omega_rad_s == 0.0) {
+      const double a0 = exact_->angular_acceleration(x0.current_a, 0.0, opposing);
+      if (!(a0 * direction_ > 0.0) || !(x1.omega_rad_s * direction_ > 0.0)) return false;
+      // ω leaves 0 and ends on the right side; an interior return to 0 would need
+      // two extrema, which two exponentials cannot make.
+    } else if (!(min_speed > 0.0)) {
+      return false;
+    }
+    y_[kCurrent] = x1.current_a;
+    y_[kOmega] = x1.omega_rad_s;
+    y_[kAngle] = y_[kMeasuredAngle] = x1.angle_rad;
+  }
+  t_ = t_s;
+  update_carriage();
+  needs_restart_ = true;  // CVODE's history no longer matches the state
+  ++exact_segments_;
+  return true;
+}
+
 void LeadscrewDrive::advance_to(double t_s, bool sample_only) {
   if (!(t_s >= t_)) {
     throw std::invalid_argument("LeadscrewDrive::advance_to: time must not go backwards");
   }
+  if (t_s == t_) return;
+  if (advance_exactly(t_s)) return;
   if (needs_restart_) {
     resolve_mode();
     restart();

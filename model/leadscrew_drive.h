@@ -41,6 +41,8 @@
 
 namespace ipamacs::model {
 
+class LinearDriveSolution;
+
 struct DriveParams {
   // Electrical
   double resistance_ohm = 4.0;              ///< R
@@ -80,6 +82,11 @@ struct DriveIntegratorOptions {
   double atol_omega_rad_s = 1e-3;
   double atol_angle_rad = 1e-5;  ///< ≈ 0.006 encoder counts
   double max_step_s = 0.0;       ///< 0: unlimited
+  /// Advance held-voltage intervals without a mode switch by the closed-form solution
+  /// of the then linear ODE (LinearDriveSolution) instead of CVODE. Exact, and about
+  /// a hundred times cheaper; CVODE still integrates every interval that contains a
+  /// switch, a smooth voltage function or the velocity backlash.
+  bool exact_linear_segments = true;
 
   void validate() const;
 };
@@ -127,6 +134,8 @@ class LeadscrewDrive {
   bool stuck() const { return stuck_; }
   const DriveParams& params() const { return params_; }
   OdeStats solver_stats() const;
+  /// Intervals advanced by the closed-form linear solution instead of CVODE.
+  long exact_segments() const { return exact_segments_; }
 
  private:
   class System;
@@ -138,6 +147,7 @@ class LeadscrewDrive {
   void restart();
   void handle_root(const std::vector<int>& flags);
   void update_carriage();
+  bool advance_exactly(double t_s);
 
   DriveParams params_;
   double inertia_;
@@ -154,6 +164,8 @@ class LeadscrewDrive {
   double carriage_mm_ = 0.0;
   double carriage_play_mm_ = 0.0;  // play-operator output (carriage when not pressed)
   bool needs_restart_ = true;
+  long exact_segments_ = 0;
+  std::unique_ptr<LinearDriveSolution> exact_;  // null when disabled or not applicable
   std::unique_ptr<System> system_;
   std::unique_ptr<OdeSolver> solver_;
 };

@@ -151,13 +151,14 @@ Sections bind(StageParams& s, const std::string& source) {
                                        .integer32("bias", &s.servo.bias)
                                        .integer("integration_limit", &s.servo.integration_limit)
                                        .integer32("output_limit", &s.servo.output_limit));
-  out.tables.emplace_back("integrator",
-                          Binder("integrator", source)
-                              .number("relative_tolerance", &s.integrator.relative_tolerance)
-                              .number("atol_current_a", &s.integrator.atol_current_a)
-                              .number("atol_omega_rad_s", &s.integrator.atol_omega_rad_s)
-                              .number("atol_angle_rad", &s.integrator.atol_angle_rad)
-                              .number("max_step_s", &s.integrator.max_step_s));
+  out.tables.emplace_back(
+      "integrator", Binder("integrator", source)
+                        .number("relative_tolerance", &s.integrator.relative_tolerance)
+                        .number("atol_current_a", &s.integrator.atol_current_a)
+                        .number("atol_omega_rad_s", &s.integrator.atol_omega_rad_s)
+                        .number("atol_angle_rad", &s.integrator.atol_angle_rad)
+                        .number("max_step_s", &s.integrator.max_step_s)
+                        .boolean("exact_linear_segments", &s.integrator.exact_linear_segments));
   return out;
 }
 

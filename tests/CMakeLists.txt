@@ -8,6 +8,7 @@ add_executable(model_tests
   model/encoder_test.cpp
   model/friction_test.cpp
   model/leadscrew_drive_test.cpp
+  model/linear_drive_solution_test.cpp
   model/rig_file_test.cpp
   model/servo_filter_test.cpp
   model/stage_test.cpp

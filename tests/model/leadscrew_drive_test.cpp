@@ -31,6 +31,7 @@ DriveIntegratorOptions tight() {
   o.atol_current_a = 1e-12;
   o.atol_omega_rad_s = 1e-10;
   o.atol_angle_rad = 1e-12;
+  o.exact_linear_segments = false;  // a pure CVODE reference
   return o;
 }
 
@@ -269,11 +270,15 @@ TEST(LeadscrewDrive, BacklashOffMeansNoEffect) {
 // Default tolerances against a tight-tolerance reference, on the full nonlinear
 // model (dead zone, Coulomb friction, stiction, lost motion, vertical load) under a
 // voltage that is held per servo cycle and crosses the dead zone repeatedly.
-TEST(LeadscrewDrive, DefaultTolerancesAgreeWithTightReference) {
+class DefaultTolerances : public testing::TestWithParam<bool> {};
+
+TEST_P(DefaultTolerances, AgreeWithTightReference) {
   DriveParams p;  // reference values
   p.vertical = true;
   p.carried_mass_kg = 0.35;
-  LeadscrewDrive fast(p);
+  DriveIntegratorOptions defaults;
+  defaults.exact_linear_segments = GetParam();
+  LeadscrewDrive fast(p, defaults);
   LeadscrewDrive ref(p, tight());
   const double cycle = 409.6e-6;
   double max_angle = 0, max_omega = 0, max_current = 0, peak_omega = 0;
@@ -296,9 +301,19 @@ TEST(LeadscrewDrive, DefaultTolerancesAgreeWithTightReference) {
   EXPECT_LT(max_omega, 1e-3 * peak_omega);
   EXPECT_LT(max_current, 1e-3);
   RecordProperty("max_angle_error_counts", std::to_string(max_angle / count_rad));
-  std::printf("default vs tight: angle %.2e counts, omega %.2e rad/s (peak %.1f), current %.2e A\n",
-              max_angle / count_rad, max_omega, peak_omega, max_current);
+  if (GetParam()) {
+    EXPECT_GT(fast.exact_segments(), 4000);
+  }
+  std::printf(
+      "default (exact segments %s) vs tight: angle %.2e counts, omega %.2e rad/s (peak %.1f), "
+      "current %.2e A\n",
+      GetParam() ? "on" : "off", max_angle / count_rad, max_omega, peak_omega, max_current);
 }
+
+INSTANTIATE_TEST_SUITE_P(LeadscrewDrive, DefaultTolerances, testing::Bool(),
+                         [](const testing::TestParamInfo<bool>& i) {
+                           return i.param ? "ExactSegments" : "CvodeOnly";
+                         });
 
 TEST(LeadscrewDrive, RejectsInvalidParameters) {
   DriveParams p;

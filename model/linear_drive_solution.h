@@ -1,0 +1,69 @@
+#pragma once
+// Exact solution of the drive ODE over an interval where it is linear: held
+// armature voltage, fixed friction mode, no velocity backlash (SPEC §2).
+//
+// Slipping in direction s, with c = [dz(U)/L, −(Mc·s + ML)/J]:
+//   d/dt [i, ω] = A·[i, ω] + c,   A = [[−R/L, −Ke/L], [Km/J, −µ/J]],   dθ/dt = ω.
+// A has real, distinct, negative eigenvalues λ₁, λ₂ for every physical motor whose
+// electrical time constant is well below its mechanical one (discriminant
+// (R/L − µ/J)² − 4·Km·Ke/(L·J) > 0; make() returns nothing otherwise). With
+// x_ss = −A⁻¹·c and modal coordinates z = V⁻¹·(x₀ − x_ss):
+//   [i, ω](t) = x_ss + Σₖ Vₖ·zₖ·e^{λₖ t}
+//   θ(t)      = θ₀ + ω_ss·t + Σₖ V_ωk·zₖ·(e^{λₖ t} − 1)/λₖ
+// Stuck (ω ≡ 0): i(t) = U_eff/R + (i₀ − U_eff/R)·e^{−R·t/L}.
+//
+// LeadscrewDrive uses it for intervals in which it can prove no mode switch occurs
+// (ω keeps its sign and has no extremum; |Km·i − ML| stays below Ms when stuck) and
+// hands every other interval to CVODE with root finding. It is not an integrator:
+// it is the closed form of the linear pieces, exact up to rounding.
+//
+//   auto exact = LinearDriveSolution::make(params);
+//   LinearDriveSolution::State x = exact->slipping({i, w, th}, u_eff, load_nm, 409.6e-6);
+
+#include <optional>
+
+#include "model/leadscrew_drive.h"
+
+namespace ipamacs::model {
+
+class LinearDriveSolution {
+ public:
+  struct State {
+    double current_a;
+    double omega_rad_s;
+    double angle_rad;
+  };
+
+  /// Nothing if A's eigenvalues are not real, distinct and negative.
+  static std::optional<LinearDriveSolution> make(const DriveParams& params);
+
+  /// State after `h_s` seconds of slipping with effective voltage `u_eff_v` and total
+  /// opposing torque `opposing_nm` = Mc·s + ML (constant over the interval). If
+  /// `min_directed_speed` is given, it receives min over t ∈ [0, h_s] of s·ω(t)
+  /// (s = `direction`, ±1): ω(t) is ω_ss plus two exponentials, so it has at most one
+  /// interior extremum, at t* = ln(−c₂λ₂ / (c₁λ₁)) / (λ₁ − λ₂) with cₖ = V_ωk·zₖ;
+  /// checking both ends and t* is exact.
+  State slipping(const State& x0, double u_eff_v, double opposing_nm, double h_s, int direction = 1,
+                 double* min_directed_speed = nullptr) const;
+  /// Armature current after `h_s` seconds with the rotor stuck.
+  double stuck_current(double i0_a, double u_eff_v, double h_s) const;
+  /// dω/dt [rad/s²] while slipping.
+  double angular_acceleration(double i_a, double omega_rad_s, double opposing_nm) const {
+    return (km_ * i_a - mu_ * omega_rad_s - opposing_nm) / j_;
+  }
+  double eigenvalue(int k) const { return lambda_[k]; }
+
+ private:
+  LinearDriveSolution() = default;
+
+  double r_ = 0, l_ = 0, ke_ = 0, km_ = 0, j_ = 0, mu_ = 0;
+  double lambda_[2] = {0, 0};
+  // e^{λₖh} and (e^{λₖh} − 1)/λₖ for the last interval length: servo cycles repeat it.
+  mutable double cached_h_ = -1.0;
+  mutable double cached_exp_[2] = {0, 0};
+  mutable double cached_int_[2] = {0, 0};
+  double v_[2][2] = {{0, 0}, {0, 0}};      // eigenvectors as columns: v_[row][k]
+  double v_inv_[2][2] = {{0, 0}, {0, 0}};  // V⁻¹
+};
+
+}  // namespace ipamacs::model
