@@ -48,11 +48,12 @@ double wall_seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-void print_solver(const model::OdeStats& s, double simulated_s, double wall_s) {
+void print_solver(const model::OdeStats& s, long exact_segments, double simulated_s,
+                  double wall_s) {
   std::printf(
-      "  solver:  %ld CVODE steps, %ld restarts, %ld mode switches; %.3f s simulated in "
-      "%.3f s wall (%.0fx real time)\n",
-      s.steps, s.resets, s.roots, simulated_s, wall_s, simulated_s / wall_s);
+      "  solver:  %ld closed-form linear intervals, %ld CVODE steps (%ld restarts, %ld mode "
+      "switches); %.3f s simulated in %.3f s wall (%.0fx real time, log included)\n",
+      exact_segments, s.steps, s.resets, s.roots, simulated_s, wall_s, simulated_s / wall_s);
 }
 
 void run_open_loop(const CommonOptions& o, const std::string& voltage_text, double duration_s,
@@ -97,7 +98,7 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
               s.min_position_mm, s.max_position_mm);
   std::printf("  motor:   peak speed %.1f rad/s (%.0f rpm)\n", s.peak_omega_rad_s,
               s.peak_omega_rad_s * 60.0 / (2.0 * M_PI));
-  print_solver(s.solver, duration_s, wall);
+  print_solver(s.solver, s.exact_segments, duration_s, wall);
 }
 
 void run_move(const CommonOptions& o, double to_mm, double velocity, double accel, double decel,
@@ -164,7 +165,7 @@ void run_move(const CommonOptions& o, double to_mm, double velocity, double acce
               settled_s >= 0.0
                   ? ("settled within ±1 count at " + std::to_string(settled_s) + " s").c_str()
                   : "NOT settled within ±1 count");
-  print_solver(stage.drive().solver_stats(), stage.time_s(), wall);
+  print_solver(stage.drive().solver_stats(), stage.drive().exact_segments(), stage.time_s(), wall);
 }
 
 }  // namespace

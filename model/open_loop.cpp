@@ -77,6 +77,7 @@ OpenLoopSummary run_open_loop(const StageParams& params,
     }
   }
   summary.solver = drive.solver_stats();
+  summary.exact_segments = drive.exact_segments();
   return summary;
 }
 

@@ -44,6 +44,7 @@ struct OpenLoopSummary {
   double max_position_mm = 0.0;
   double peak_omega_rad_s = 0.0;
   OdeStats solver;
+  long exact_segments = 0;  ///< intervals advanced in closed form (LinearDriveSolution)
 };
 
 /// Runs from rest at position 0. `voltage` is called with absolute time [s]; the
