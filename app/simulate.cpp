@@ -64,9 +64,10 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
   try {
     voltage = std::make_unique<controller::Expression>(voltage_text);
   } catch (const controller::ExpressionError& e) {
-    throw std::runtime_error("--voltage:1:" + std::to_string(e.column()) + ": " + e.what() +
-                             "\n  " + voltage_text + "\n  " +
-                             std::string(static_cast<size_t>(e.column() - 1), ' ') + "^");
+    const int column = e.column();
+    throw std::runtime_error("--voltage:1:" + std::to_string(column) + ": " + e.what() + "\n  " +
+                             voltage_text + "\n  " +
+                             std::string(static_cast<size_t>(column - 1), ' ') + "^");
   }
   model::OpenLoopOptions options;
   options.duration_s = duration_s;

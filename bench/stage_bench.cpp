@@ -2,7 +2,7 @@
 //   (a) open loop on a 1 Hz sine                 [>= 5000x real time]
 //   (b) closed loop at the 409.6 µs servo cycle  [>= 1000x real time]
 // at the default integration tolerances that tests/model/leadscrew_drive_test.cpp
-// certifies. Run: build/bench/stage_bench (prints a verdict per target at the end).
+// certifies. Run: build/release/bench/stage_bench (prints a verdict per target at the end).
 #include <benchmark/benchmark.h>
 
 #include <cmath>

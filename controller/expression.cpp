@@ -2,6 +2,7 @@
 
 #include <muParser.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace ipamacs::controller {
@@ -71,7 +72,8 @@ Expression::Expression(const std::string& text) : impl_(std::make_unique<Impl>()
     p.SetExpr(text);
     p.Eval();
   } catch (const mu::Parser::exception_type& e) {
-    const int column = static_cast<int>(e.GetPos()) + 1;
+    // muparser may report a position past the end (a missing ')'): point just after it.
+    const int column = static_cast<int>(std::min<std::size_t>(e.GetPos(), text.size())) + 1;
     std::string message = e.GetMsg();
     if (e.GetCode() == mu::ecUNASSIGNABLE_TOKEN) {
       message = "unknown name '" + e.GetToken() +

@@ -153,6 +153,9 @@ LeadscrewDrive::LeadscrewDrive(const DriveParams& params, const DriveIntegratorO
                             options.atol_angle_rad, options.atol_angle_rad};
   ode.root_count = kRootCount;
   ode.max_step_s = options.max_step_s;
+  // Restarts happen at switching points and input steps, where the fast electrical
+  // transient starts: a first step of 1 % of L/R saves CVODE its step estimate.
+  ode.initial_step_s = 0.01 * params_.inductance_h / params_.resistance_ohm;
   if (options.exact_linear_segments && params_.velocity_backlash_rad_s == 0.0) {
     if (auto exact = LinearDriveSolution::make(params_)) {
       exact_ = std::make_unique<LinearDriveSolution>(*exact);

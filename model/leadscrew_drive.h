@@ -25,7 +25,10 @@
 // stops at the dead-zone edges. Friction is a stuck/slipping mode machine whose
 // switches (ω = 0, |Km·i − ML| = Ms) are located by CVODE's root finder, and the
 // velocity-backlash state is updated at every extremum of ω (dω/dt = 0 root). So
-// each right-hand side CVODE sees is smooth.
+// each right-hand side CVODE sees is smooth. A held-voltage interval in which the
+// ODE is linear and provably contains no switch is advanced by its closed-form
+// solution instead (LinearDriveSolution; DriveIntegratorOptions::exact_linear_segments),
+// which is exact and far cheaper than restarting CVODE at every servo cycle.
 //
 //   LeadscrewDrive drive(params);          // at rest at 0 mm
 //   drive.set_voltage(6.0);

@@ -14,23 +14,19 @@ std::optional<LinearDriveSolution> LinearDriveSolution::make(const DriveParams& 
   s.km_ = p.torque_constant_nm_per_a;
   s.j_ = p.total_inertia_kg_m2();
   s.mu_ = p.friction.viscous_nm_s_per_rad;
-  Eigen::Matrix2d a;
-  a << -s.r_ / s.l_, -s.ke_ / s.l_, s.km_ / s.j_, -s.mu_ / s.j_;
-  Eigen::EigenSolver<Eigen::Matrix2d> eig(a);
-  if (eig.info() != Eigen::Success) return std::nullopt;
-  const Eigen::Vector2cd lambda = eig.eigenvalues();
-  const Eigen::Matrix2cd vectors = eig.eigenvectors();
-  for (int k = 0; k < 2; ++k) {
-    if (std::fabs(lambda(k).imag()) > 0.0 || !(lambda(k).real() < 0.0)) return std::nullopt;
-  }
-  if (std::fabs(lambda(0).real() - lambda(1).real()) <
-      1e-9 * std::fabs(lambda(0).real() + lambda(1).real())) {
-    return std::nullopt;  // (near-)repeated eigenvalue: the modal form is ill-conditioned
-  }
-  const Eigen::Matrix2d v = vectors.real();
+  // A = [[a, b], [c, d]]; real distinct eigenvalues iff (a − d)² + 4·b·c > 0.
+  const double a = -s.r_ / s.l_, b = -s.ke_ / s.l_, c = s.km_ / s.j_, d = -s.mu_ / s.j_;
+  const double disc = (a - d) * (a - d) + 4.0 * b * c;
+  const double root = std::sqrt(std::max(disc, 0.0));
+  if (!(disc > 1e-12 * (a + d) * (a + d))) return std::nullopt;  // complex or repeated
+  s.lambda_[0] = 0.5 * (a + d + root);                           // slow (mechanical)
+  s.lambda_[1] = 0.5 * (a + d - root);                           // fast (electrical)
+  if (!(s.lambda_[0] < 0.0)) return std::nullopt;
+  // Eigenvector for λ: (b, λ − a) (b = −Ke/L ≠ 0).
+  Eigen::Matrix2d v;
+  v << b, b, s.lambda_[0] - a, s.lambda_[1] - a;
   const Eigen::Matrix2d v_inv = v.inverse();
   for (int k = 0; k < 2; ++k) {
-    s.lambda_[k] = lambda(k).real();
     for (int row = 0; row < 2; ++row) {
       s.v_[row][k] = v(row, k);
       s.v_inv_[k][row] = v_inv(k, row);
@@ -39,20 +35,36 @@ std::optional<LinearDriveSolution> LinearDriveSolution::make(const DriveParams& 
   return s;
 }
 
+const LinearDriveSolution::Exponentials& LinearDriveSolution::exponentials(double h) const {
+  // Interval lengths that differ only by the rounding of k·T are the same interval.
+  for (Exponentials& e : cache_) {
+    if (std::fabs(h - e.h) <= 1e-13 * h) {
+      ++e.hits;
+      return e;
+    }
+  }
+  // Evict the less used slot; on a tie the one filled last (a one-off length).
+  int slot = cache_[0].hits < cache_[1].hits ? 0 : 1;
+  if (cache_[0].hits == cache_[1].hits) slot = last_filled_;
+  last_filled_ = slot;
+  Exponentials& e = cache_[slot];
+  e.h = h;
+  e.hits = 1;
+  for (int k = 0; k < 2; ++k) {
+    const double lh = lambda_[k] * h;
+    e.exp[k] = std::exp(lh);
+    // (e^{λh} − 1)/λ; expm1 only where the subtraction would lose digits that matter
+    // (above 1e-5 the cancellation costs at most 1e-11 relative).
+    e.integral[k] = (std::fabs(lh) < 1e-5 ? std::expm1(lh) : e.exp[k] - 1.0) / lambda_[k];
+  }
+  return e;
+}
+
 LinearDriveSolution::State LinearDriveSolution::slipping(const State& x0, double u_eff_v,
                                                          double opposing_nm, double h,
                                                          int direction,
                                                          double* min_directed_speed) const {
-  // Interval lengths that differ only by the rounding of k·T are the same interval.
-  if (std::fabs(h - cached_h_) > 1e-13 * h) {
-    cached_h_ = h;
-    for (int k = 0; k < 2; ++k) {
-      const double lh = lambda_[k] * h;
-      cached_exp_[k] = std::exp(lh);
-      // (e^{λh} − 1)/λ; expm1 only where the subtraction would cancel.
-      cached_int_[k] = (std::fabs(lh) < 0.1 ? std::expm1(lh) : cached_exp_[k] - 1.0) / lambda_[k];
-    }
-  }
+  const Exponentials& ex = exponentials(h);
   // Steady state of the (i, ω) subsystem, A·x_ss = −c:
   //   U − Ke·ω − R·i = 0,   Km·i − µ·ω − T = 0.
   const double det = r_ * mu_ + ke_ * km_;
@@ -64,16 +76,16 @@ LinearDriveSolution::State LinearDriveSolution::slipping(const State& x0, double
   for (int k = 0; k < 2; ++k) {
     const double z = v_inv_[k][0] * d0 + v_inv_[k][1] * d1;
     c[k] = v_[1][k] * z;
-    x.current_a += v_[0][k] * z * cached_exp_[k];
-    x.omega_rad_s += c[k] * cached_exp_[k];
-    x.angle_rad += c[k] * cached_int_[k];
+    x.current_a += v_[0][k] * z * ex.exp[k];
+    x.omega_rad_s += c[k] * ex.exp[k];
+    x.angle_rad += c[k] * ex.integral[k];
   }
   if (min_directed_speed) {
     const double s = direction;
     double m = std::min(s * x0.omega_rad_s, s * x.omega_rad_s);
     // An interior extremum needs ω̇ to change sign between the ends.
     const double acc0 = c[0] * lambda_[0] + c[1] * lambda_[1];
-    const double acc1 = c[0] * lambda_[0] * cached_exp_[0] + c[1] * lambda_[1] * cached_exp_[1];
+    const double acc1 = c[0] * lambda_[0] * ex.exp[0] + c[1] * lambda_[1] * ex.exp[1];
     const double ratio = -(c[1] * lambda_[1]) / (c[0] * lambda_[0]);
     if (acc0 * acc1 < 0.0 && ratio > 0.0 && std::isfinite(ratio)) {
       const double t_star = std::log(ratio) / (lambda_[0] - lambda_[1]);

@@ -58,10 +58,18 @@ class LinearDriveSolution {
 
   double r_ = 0, l_ = 0, ke_ = 0, km_ = 0, j_ = 0, mu_ = 0;
   double lambda_[2] = {0, 0};
-  // e^{λₖh} and (e^{λₖh} − 1)/λₖ for the last interval length: servo cycles repeat it.
-  mutable double cached_h_ = -1.0;
-  mutable double cached_exp_[2] = {0, 0};
-  mutable double cached_int_[2] = {0, 0};
+  // e^{λₖh} and (e^{λₖh} − 1)/λₖ for two interval lengths. Servo cycles repeat one
+  // length; log samples split cycles into others. A miss replaces the less used slot,
+  // so the servo cycle keeps its slot.
+  struct Exponentials {
+    double h = -1.0;
+    long hits = 0;
+    double exp[2] = {0, 0};
+    double integral[2] = {0, 0};
+  };
+  const Exponentials& exponentials(double h) const;
+  mutable Exponentials cache_[2];
+  mutable int last_filled_ = 0;
   double v_[2][2] = {{0, 0}, {0, 0}};      // eigenvectors as columns: v_[row][k]
   double v_inv_[2][2] = {{0, 0}, {0, 0}};  // V⁻¹
 };

@@ -45,6 +45,7 @@ struct OdeSolver::Impl {
   double t = 0.0;
   long resets = 0;
   long roots = 0;
+  double initial_step = 0.0;
   OdeStats before_reset;  // CVodeReInit zeroes CVODE's counters; keep the totals
 
   void accumulate_counters(OdeStats& into) const {
@@ -135,6 +136,7 @@ OdeSolver::OdeSolver(OdeSystem& system, const OdeOptions& options)
     m.check(CVodeSetNoInactiveRootWarn(m.cvode), "SetNoInactiveRootWarn");
   }
   m.root_flags.assign(options.root_count, 0);
+  m.initial_step = options.initial_step_s;
 }
 
 OdeSolver::~OdeSolver() = default;
@@ -146,6 +148,7 @@ void OdeSolver::reset(double t, const double* y) {
   std::copy(y, y + m.n, N_VGetArrayPointer(m.y));
   m.accumulate_counters(m.before_reset);
   m.check(CVodeReInit(m.cvode, t, m.y), "ReInit");
+  if (m.initial_step > 0.0) m.check(CVodeSetInitStep(m.cvode, m.initial_step), "SetInitStep");
   m.t = t;
   ++m.resets;
 }

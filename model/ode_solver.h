@@ -35,8 +35,9 @@ struct OdeOptions {
   double relative_tolerance = 1e-6;
   std::vector<double> absolute_tolerance;  ///< one per state
   int root_count = 0;
-  double max_step_s = 0.0;  ///< 0: unlimited
-  long max_steps = 50000;   ///< per advance() call
+  double max_step_s = 0.0;      ///< 0: unlimited
+  double initial_step_s = 0.0;  ///< first step after each reset; 0: CVODE estimates it
+  long max_steps = 50000;       ///< per advance() call
 
   /// Throws std::invalid_argument with a message on inconsistent options.
   void validate() const;

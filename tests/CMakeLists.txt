@@ -25,6 +25,22 @@ add_test(NAME cli_simulate_open_loop
 add_test(NAME cli_simulate_move
   COMMAND ipamacs simulate move --axis x --to 1 --velocity 2
           --rig ${PROJECT_SOURCE_DIR}/data/rig/reference.toml --log ${CMAKE_CURRENT_BINARY_DIR}/mv.tsv)
+# Bad input: a precise message (source:line:column), non-zero exit, no log written.
 add_test(NAME cli_bad_expression_fails
-  COMMAND ipamacs simulate open-loop --axis z --voltage "sin(2*pi*t" --duration 1)
+  COMMAND ipamacs simulate open-loop --axis z --voltage "sin(2*pi*t" --duration 1
+          --log ${CMAKE_CURRENT_BINARY_DIR}/never_written.tsv)
 set_tests_properties(cli_bad_expression_fails PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli_bad_expression_message
+  COMMAND ipamacs simulate open-loop --axis z --voltage "6*sin(2*pi*q)" --duration 1
+          --log ${CMAKE_CURRENT_BINARY_DIR}/never_written.tsv)
+set_tests_properties(cli_bad_expression_message PROPERTIES
+  PASS_REGULAR_EXPRESSION "--voltage:1:12: unknown name 'q'")
+add_test(NAME cli_no_log_after_bad_input
+  COMMAND ${CMAKE_COMMAND} -E rm ${CMAKE_CURRENT_BINARY_DIR}/never_written.tsv)
+set_tests_properties(cli_no_log_after_bad_input PROPERTIES
+  WILL_FAIL TRUE DEPENDS "cli_bad_expression_fails;cli_bad_expression_message")
+add_test(NAME cli_bad_rig_key
+  COMMAND ipamacs simulate move --axis x --to 1 --velocity 1
+          --rig ${PROJECT_SOURCE_DIR}/tests/data/bad_key.toml --log ${CMAKE_CURRENT_BINARY_DIR}/bad.tsv)
+set_tests_properties(cli_bad_rig_key PROPERTIES
+  PASS_REGULAR_EXPRESSION "bad_key.toml:3:1: unknown key 'resistanse_ohm' in \\[motor\\]")

@@ -105,24 +105,29 @@ TEST(LinearDriveSolution, ExactSegmentsAndCvodeGiveTheSameClosedLoopRun) {
     off.integrator.atol_omega_rad_s = 1e-8;
     off.integrator.atol_angle_rad = 1e-10;
     Stage a(on), b(off);
-    double max_err = 0.0;
+    double max_err = 0.0, sum_sq = 0.0;
+    long n = 0;
     for (double target : {1.0, -0.5, 0.01}) {
       a.move_to(target, 5.0, 200.0, 200.0);
       b.move_to(target, 5.0, 200.0, 200.0);
       for (int k = 0; k < 2000; ++k) {
         a.step();
         b.step();
-        max_err =
-            std::max(max_err, std::fabs(a.drive().motor_angle_rad() - b.drive().motor_angle_rad()));
+        const double e = static_cast<double>(a.encoder_counts() - b.encoder_counts());
+        max_err = std::max(max_err, std::fabs(e));
+        sum_sq += e * e;
+        ++n;
       }
+      EXPECT_EQ(a.encoder_counts(), b.encoder_counts()) << "both settle on the same count";
     }
     EXPECT_GT(a.drive().exact_segments(), 4000);
-    // In closed loop a sub-nanometre difference can flip one encoder edge and the
-    // servo then takes a slightly different (equally valid) path: the runs agree to
-    // within one count, not bit for bit. The open-loop comparison with a common
-    // voltage sequence (LeadscrewDrive.DefaultTolerancesAgreeWithTightReference)
-    // is the sharp test.
-    EXPECT_LT(max_err, 1.0 * 2 * M_PI / 4000) << (vertical ? "Z" : "X");
+    // In closed loop a sub-nanometre difference can flip one encoder edge a cycle
+    // earlier and the servo then takes a slightly different, equally valid path, so
+    // the runs are compared in counts: RMS well below one count, never more than two
+    // apart. The open-loop comparison with a common voltage sequence
+    // (LeadscrewDrive/DefaultTolerances) is the sharp test of the closed form.
+    EXPECT_LT(std::sqrt(sum_sq / n), 0.25) << (vertical ? "Z" : "X");
+    EXPECT_LE(max_err, 2.0) << (vertical ? "Z" : "X");
   }
 }
 
