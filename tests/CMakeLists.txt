@@ -18,6 +18,12 @@ target_link_libraries(model_tests PRIVATE ipamacs::model GTest::gtest GTest::gte
 target_compile_definitions(model_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(model_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(controller_tests
+  controller/expression_test.cpp
+)
+target_link_libraries(controller_tests PRIVATE ipamacs::controller GTest::gtest GTest::gtest_main)
+gtest_discover_tests(controller_tests DISCOVERY_TIMEOUT 60)
+
 # The CLI end to end: the quick-start job must run and write its log.
 add_test(NAME cli_simulate_open_loop
   COMMAND ipamacs simulate open-loop --axis z --voltage "6*sin(2*_pi*t)" --duration 2

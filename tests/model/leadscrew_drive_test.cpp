@@ -10,30 +10,14 @@
 #include <vector>
 
 #include "model/backlash.h"
+#include "tests/model/drive_fixtures.h"
 
 namespace ipamacs::model {
 namespace {
 
-// Reference motor with every nonlinearity off: the ODE is linear.
-DriveParams linear_params() {
-  DriveParams p;
-  p.friction = {1e-6, 0.0, 0.0};
-  p.dead_zone = {0.0, 0.0};
-  p.velocity_backlash_rad_s = 0.0;
-  p.lost_motion_mm = 0.0;
-  p.vertical = false;
-  return p;
-}
-
-DriveIntegratorOptions tight() {
-  DriveIntegratorOptions o;
-  o.relative_tolerance = 1e-10;
-  o.atol_current_a = 1e-12;
-  o.atol_omega_rad_s = 1e-10;
-  o.atol_angle_rad = 1e-12;
-  o.exact_linear_segments = false;  // a pure CVODE reference
-  return o;
-}
+using testing_fixtures::linear_drive_params;
+DriveParams linear_params() { return linear_drive_params(); }
+DriveIntegratorOptions tight() { return testing_fixtures::tight_cvode(); }
 
 double steady_speed(const DriveParams& p, double u) {
   const double Km = p.torque_constant_nm_per_a, Ke = p.back_emf_v_s_per_rad;

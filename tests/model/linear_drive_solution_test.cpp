@@ -8,17 +8,12 @@
 #include <random>
 
 #include "model/stage.h"
+#include "tests/model/drive_fixtures.h"
 
 namespace ipamacs::model {
 namespace {
 
-DriveParams viscous_only() {
-  DriveParams p;
-  p.friction = {1e-6, 0.0, 0.0};
-  p.dead_zone = {0.0, 0.0};
-  p.lost_motion_mm = 0.0;
-  return p;
-}
+DriveParams viscous_only() { return testing_fixtures::linear_drive_params(); }
 
 TEST(LinearDriveSolution, EigenvaluesAreTheElectricalAndMechanicalPoles) {
   const DriveParams p = viscous_only();
@@ -42,12 +37,7 @@ TEST(LinearDriveSolution, MatchesTightCvodeFromRandomStates) {
   const DriveParams p = viscous_only();
   const auto exact = LinearDriveSolution::make(p);
   ASSERT_TRUE(exact.has_value());
-  DriveIntegratorOptions tight;
-  tight.relative_tolerance = 1e-11;
-  tight.atol_current_a = 1e-13;
-  tight.atol_omega_rad_s = 1e-11;
-  tight.atol_angle_rad = 1e-13;
-  tight.exact_linear_segments = false;
+  const DriveIntegratorOptions tight = testing_fixtures::tight_cvode(1e-11);
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> volts(-20, 20), h(1e-5, 5e-3);
   for (int trial = 0; trial < 20; ++trial) {
