@@ -48,8 +48,9 @@ void BM_OpenLoopSine1Hz_ServoRegister(benchmark::State& state) {
 
 // Back-and-forth 1 mm moves at 5 mm/s with short dwells: the command changes
 // every servo cycle while moving, the worst case for the integrator.
-void BM_ClosedLoopMoves(benchmark::State& state) {
-  const StageParams params = default_stage_params(/*vertical=*/false);
+void closed_loop_moves(benchmark::State& state, bool exact_segments) {
+  StageParams params = default_stage_params(/*vertical=*/false);
+  params.integrator.exact_linear_segments = exact_segments;
   const double duration_s = 4.0;
   for (auto _ : state) {
     Stage stage(params);
@@ -64,6 +65,10 @@ void BM_ClosedLoopMoves(benchmark::State& state) {
   }
   report(state, duration_s);
 }
+
+void BM_ClosedLoopMoves(benchmark::State& state) { closed_loop_moves(state, true); }
+// Baseline in the same run: every servo cycle integrated by CVODE (restart per cycle).
+void BM_ClosedLoopMoves_CvodeOnly(benchmark::State& state) { closed_loop_moves(state, false); }
 
 // Holding position (servo on, at rest): the common state between patterns.
 void BM_ClosedLoopHold(benchmark::State& state) {
@@ -80,6 +85,7 @@ void BM_ClosedLoopHold(benchmark::State& state) {
 BENCHMARK(BM_OpenLoopSine1Hz_Continuous)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OpenLoopSine1Hz_ServoRegister)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClosedLoopMoves)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClosedLoopMoves_CvodeOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClosedLoopHold)->Unit(benchmark::kMillisecond);
 
 // Prints the usual table, then one verdict line per issue target.
@@ -88,18 +94,21 @@ class VerdictReporter : public benchmark::ConsoleReporter {
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& r : runs) {
+      // Plain runs, or the median when --benchmark_repetitions is given.
+      if (!r.aggregate_name.empty() && r.aggregate_name != "median") continue;
       auto it = r.counters.find("sim_s_per_wall_s");
-      if (it != r.counters.end()) rates_[r.benchmark_name()] = it->second.value;
+      if (it != r.counters.end()) rates_[r.run_name.function_name] = it->second.value;
     }
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
     std::printf("\nsimulated seconds per wall second (one core):\n");
-    verdict("BM_OpenLoopSine1Hz_Continuous", "(a) open loop, 1 Hz sine, continuous input", 5000);
-    verdict("BM_OpenLoopSine1Hz_ServoRegister", "(a') open loop, 1 Hz sine, register per cycle",
+    verdict("BM_OpenLoopSine1Hz_ServoRegister", "(a) open loop, 1 Hz sine, register per cycle",
             5000);
+    verdict("BM_OpenLoopSine1Hz_Continuous", "(a') open loop, 1 Hz sine, continuous input", 5000);
     verdict("BM_ClosedLoopMoves", "(b) closed loop, 409.6 us cycle, moving", 1000);
     verdict("BM_ClosedLoopHold", "(b') closed loop, 409.6 us cycle, holding", 1000);
+    verdict("BM_ClosedLoopMoves_CvodeOnly", "baseline: (b) with CVODE for every cycle", 1000);
   }
 
  private:

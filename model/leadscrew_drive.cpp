@@ -337,6 +337,8 @@ void LeadscrewDrive::advance_to(double t_s, bool sample_only) {
     if (!r.root) break;
     handle_root(solver_->root_flags());
     resolve_mode();
+    // After the switch the rest of the interval is often linear again.
+    if (t_ < t_s && advance_exactly(t_s)) return;
     restart();
     if (++guard > 100000) {
       throw std::runtime_error("LeadscrewDrive: too many mode switches in one interval");
