@@ -9,6 +9,7 @@
 #include <string>
 
 #include "app/commands.h"
+#include "app/plot.h"
 #include "controller/expression.h"
 #include "model/open_loop.h"
 #include "model/rig_file.h"
@@ -21,6 +22,7 @@ struct CommonOptions {
   std::string axis = "z";
   std::string rig = IPAMACS_DEFAULT_RIG;
   std::string log;
+  std::string plot;
   double rate_hz = 1000.0;
 };
 
@@ -32,6 +34,7 @@ void add_common(CLI::App& cmd, CommonOptions& o, const std::string& default_log)
   cmd.add_option("--rig", o.rig, "Rig description file (TOML)")->capture_default_str();
   cmd.add_option("--log", o.log, "TAB-separated log to write (one header line)")
       ->capture_default_str();
+  cmd.add_option("--plot", o.plot, "Also draw the log as a PNG (needs gnuplot)");
   cmd.add_option("--rate", o.rate_hz, "Log sample rate [Hz]")
       ->check(CLI::Range(1e-3, 1e6))
       ->capture_default_str();
@@ -100,6 +103,17 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
   std::printf("  motor:   peak speed %.1f rad/s (%.0f rpm)\n", s.peak_omega_rad_s,
               s.peak_omega_rad_s * 60.0 / (2.0 * M_PI));
   print_solver(s.solver, s.exact_segments, duration_s, wall);
+  if (!o.plot.empty()) {
+    plot_log({o.plot,
+              "open-loop run, axis " + std::string(1, model::axis_name(axis)) +
+                  ": U(t) = " + voltage_text,
+              o.log,
+              "time [s]",
+              "encoder position [mm]",
+              "armature voltage [V]",
+              {{3, "encoder position [mm]", false}, {2, "armature voltage [V]", true}}});
+    std::printf("  plot:    %s\n", o.plot.c_str());
+  }
 }
 
 void run_move(const CommonOptions& o, double to_mm, double velocity, double accel, double decel,
@@ -167,6 +181,18 @@ void run_move(const CommonOptions& o, double to_mm, double velocity, double acce
                   ? ("settled within ±1 count at " + std::to_string(settled_s) + " s").c_str()
                   : "NOT settled within ±1 count");
   print_solver(stage.drive().solver_stats(), stage.drive().exact_segments(), stage.time_s(), wall);
+  if (!o.plot.empty()) {
+    plot_log({o.plot,
+              "closed-loop move, axis " + std::string(1, model::axis_name(axis)),
+              o.log,
+              "time [s]",
+              "position [mm]",
+              "motor command",
+              {{2, "commanded position [mm]", false},
+               {3, "encoder position [mm]", false},
+               {5, "motor command (32767 = 24 V)", true}}});
+    std::printf("  plot:      %s\n", o.plot.c_str());
+  }
 }
 
 }  // namespace

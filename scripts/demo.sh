@@ -10,6 +10,7 @@ bash "$ROOT/scripts/build.sh" Release > "$ROOT/build/demo-build.log" 2>&1 \
 BIN="$ROOT/build/release/app/ipamacs"
 mkdir -p "$ROOT/out"
 "$BIN" simulate open-loop --axis z --voltage '6*sin(2*pi*t)' --duration 5 \
-  --log "$ROOT/out/open_loop_z.tsv"
+  --log "$ROOT/out/open_loop_z.tsv" --plot "$ROOT/out/open_loop_z.png"
 echo
-"$BIN" simulate move --axis x --to 1 --velocity 2 --log "$ROOT/out/move_x.tsv"
+"$BIN" simulate move --axis x --to 1 --velocity 2 --log "$ROOT/out/move_x.tsv" \
+  --plot "$ROOT/out/move_x.png"

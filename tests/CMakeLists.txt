@@ -30,7 +30,10 @@ add_test(NAME cli_simulate_open_loop
           --rig ${PROJECT_SOURCE_DIR}/data/rig/reference.toml --log ${CMAKE_CURRENT_BINARY_DIR}/ol.tsv)
 add_test(NAME cli_simulate_move
   COMMAND ipamacs simulate move --axis x --to 1 --velocity 2
-          --rig ${PROJECT_SOURCE_DIR}/data/rig/reference.toml --log ${CMAKE_CURRENT_BINARY_DIR}/mv.tsv)
+          --rig ${PROJECT_SOURCE_DIR}/data/rig/reference.toml --log ${CMAKE_CURRENT_BINARY_DIR}/mv.tsv
+          --plot ${CMAKE_CURRENT_BINARY_DIR}/mv.png)
+set_tests_properties(cli_simulate_move PROPERTIES
+  PASS_REGULAR_EXPRESSION "settled within ±1 count.*plot: +[^\n]*mv.png")
 # Bad input: a precise message (source:line:column), non-zero exit, no log written.
 add_test(NAME cli_bad_expression_fails
   COMMAND ipamacs simulate open-loop --axis z --voltage "sin(2*pi*t" --duration 1

@@ -1,0 +1,49 @@
+#include "app/plot.h"
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+namespace ipamacs::app {
+namespace {
+
+// gnuplot single-quoted string: a quote is written twice.
+std::string quoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+}  // namespace
+
+void plot_log(const PlotSpec& spec) {
+  std::string script = "set terminal pngcairo size 1200,700 noenhanced font 'sans,11'\n";
+  script += "set output " + quoted(spec.png_path) + "\n";
+  script += "set title " + quoted(spec.title) + "\n";
+  script += "set xlabel " + quoted(spec.x_label) + "\nset ylabel " + quoted(spec.y_label) + "\n";
+  script += "set grid\nset key top left\nset datafile separator '\\t'\n";
+  if (!spec.y2_label.empty()) {
+    script += "set y2label " + quoted(spec.y2_label) + "\nset y2tics\nset ytics nomirror\n";
+  }
+  script += "plot ";
+  for (size_t k = 0; k < spec.series.size(); ++k) {
+    const PlotSeries& s = spec.series[k];
+    script += (k ? ", " : "") + quoted(spec.data_path) + " using 1:" + std::to_string(s.column) +
+              " with lines lw 1.5 title " + quoted(s.label) +
+              (s.right_axis ? " axes x1y2" : " axes x1y1");
+  }
+  script += "\n";
+
+  FILE* pipe = popen("gnuplot 2>&1", "w");
+  if (!pipe) throw std::runtime_error("cannot start gnuplot (install the gnuplot-nox package)");
+  std::fwrite(script.data(), 1, script.size(), pipe);
+  const int status = pclose(pipe);
+  if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    throw std::runtime_error(spec.png_path + ": gnuplot failed (status " + std::to_string(status) +
+                             "; is the gnuplot-nox package installed?)");
+  }
+}
+
+}  // namespace ipamacs::app
