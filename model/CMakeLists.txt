@@ -1,14 +1,17 @@
 # ipamacs::model — physics of the rig: drive ODE (SUNDIALS), motion-controller
 # replica (PMD integer arithmetic), rig-file parameters (toml++).
 add_library(ipamacs_model
+  adc.cpp
   backlash.cpp
   dead_zone.cpp
+  environment.cpp
   friction.cpp
   leadscrew_drive.cpp
   linear_drive_solution.cpp
   open_loop.cpp
   ode_solver.cpp
   rig_file.cpp
+  sensor_noise.cpp
   servo_filter.cpp
   stage.cpp
   trajectory_generator.cpp

@@ -2,14 +2,17 @@ include(GoogleTest)
 
 # One test executable per library folder; each test file is tests/<folder>/<unit>_test.cpp.
 add_executable(model_tests
+  model/adc_test.cpp
   model/backlash_test.cpp
   model/open_loop_test.cpp
   model/dead_zone_test.cpp
   model/encoder_test.cpp
+  model/environment_test.cpp
   model/friction_test.cpp
   model/leadscrew_drive_test.cpp
   model/linear_drive_solution_test.cpp
   model/rig_file_test.cpp
+  model/sensor_noise_test.cpp
   model/servo_filter_test.cpp
   model/stage_test.cpp
   model/trajectory_generator_test.cpp

@@ -1,0 +1,102 @@
+#pragma once
+// Contact environments under the force-sensor tip (SPEC §4, §4.1).
+//
+// Frames and signs. Positions are in the stage frame [mm]: the tip sits at
+// (x_stage + w_x, y_stage, z_stage + w_z) where w are the beam deflections of the
+// lateral (X) and normal (Z) channels. +Z is up; the environments lie below the tip,
+// so pressing down onto a surface pushes the tip up. Forces are those the
+// environment exerts ON the tip, along +axis [mN]: pressing gives F_z > 0, adhesion
+// (pulling on the tip downwards while Z retracts upwards) gives F_z < 0.
+//
+// Each servo cycle the sensor asks the environment for its contact law over the
+// next interval, linear in the tip position q of each channel:
+//
+//   F(q, q̇) = constant_mn + stiffness_mn_per_mm·(rest_mm − q) − damping·q̇     (in contact)
+//   F = constant_mn                                                          (stiffness = 0)
+//
+// and integrates the beam with that law held (exactly, so a stiff contact is
+// stable). The SPEC §4 dead-zone law F = k_F·(d − dist₊) is the limit of a rigid
+// contact (stiffness ≫ k_F): the beam then deflects by the imposed displacement.
+// Environments may keep state (weight picked up, contact time of a pad); update()
+// advances it with the actual tip motion after each interval.
+//
+//   auto env = make_environment(EnvironmentParams{});   // free
+//   ContactLaw law = env->contact_law(tip);
+
+#include <memory>
+#include <string>
+
+namespace ipamacs::model {
+
+/// Tip kinematics in the stage frame.
+struct TipState {
+  double time_s = 0.0;
+  double x_mm = 0.0, y_mm = 0.0, z_mm = 0.0;
+  double vx_mm_s = 0.0, vy_mm_s = 0.0, vz_mm_s = 0.0;
+  double normal_force_mn = 0.0;  ///< F_z the tip exerted last interval (for friction laws)
+};
+
+/// Linear law for one channel over one interval (see header comment).
+struct ChannelLaw {
+  double constant_mn = 0.0;
+  double stiffness_mn_per_mm = 0.0;  ///< 0: no contact on this channel
+  double rest_mm = 0.0;              ///< tip coordinate where the contact force is zero
+  double damping_mn_s_per_mm = 0.0;
+  double added_mass_kg = 0.0;        ///< mass the tip carries (a picked-up weight)
+};
+
+struct ContactLaw {
+  ChannelLaw x;  ///< lateral
+  ChannelLaw z;  ///< normal
+};
+
+enum class EnvironmentKind { kFree, kPlane, kWeight, kProbe, kPad };
+
+/// Parameters of every kind (only the chosen kind's are used); units in names.
+struct EnvironmentParams {
+  EnvironmentKind kind = EnvironmentKind::kFree;
+  // plane / wedge: z(x) = z0 + x·tan(α)
+  double surface_z0_mm = -1.0;
+  double wedge_angle_deg = 5.0;
+  double friction_coefficient = 0.1;          ///< lateral = µ·normal (Teflon + grease)
+  double contact_stiffness_mn_per_mm = 500.0; ///< "rigid": ≫ k_F (≈ 3–9 mN/mm)
+  double contact_damping_mn_s_per_mm = 0.5;
+  double friction_velocity_mm_s = 1e-3;       ///< regularisation of sign(v) in friction
+  // calibration weight on a wire
+  double weight_mass_mg = 100.0;
+  double weight_pickup_z_mm = 0.5;            ///< tip height at which the wire tightens
+  double gravity_m_s2 = 9.81;
+  // rigid probe at the plate/beam junction (spring-constant calibration)
+  double probe_z_mm = -1.0;
+  // insect pad (simple): adhesion and friction grow with contact time and load
+  double pad_z_mm = -1.0;
+  double pad_stiffness_mn_per_mm = 50.0;
+  double pad_adhesion_per_load = 0.5;         ///< adhesion capacity per mN of peak load
+  double pad_adhesion_time_constant_s = 10.0; ///< growth with contact time
+  double pad_friction_coefficient = 1.0;      ///< lateral = µ·(load + adhesion capacity)
+  double pad_reference_velocity_mm_s = 0.5;   ///< adhesion falls with pull-off velocity
+
+  /// Throws std::invalid_argument naming the bad field.
+  void validate() const;
+};
+
+class Environment {
+ public:
+  virtual ~Environment() = default;
+  /// The law the tip sees over the next interval, given its state now.
+  virtual ContactLaw contact_law(const TipState& tip) const = 0;
+  /// Advances internal state with the tip's state at the end of an interval of dt_s.
+  virtual void update(const TipState& /*tip*/, double /*dt_s*/) {}
+  virtual EnvironmentKind kind() const = 0;
+};
+
+/// Throws std::invalid_argument on invalid parameters.
+std::unique_ptr<Environment> make_environment(const EnvironmentParams& params);
+
+/// "free", "plane", "wedge", "weight", "probe", "pad" → kind. "plane" and "wedge" are
+/// both kPlane (the angle is a parameter; a caller that means a flat plane sets it to
+/// 0). Throws std::invalid_argument naming the accepted names.
+EnvironmentKind parse_environment_kind(const std::string& name);
+const char* environment_kind_name(EnvironmentKind kind);
+
+}  // namespace ipamacs::model
