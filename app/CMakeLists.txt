@@ -1,5 +1,5 @@
 # The thin CLI: one executable, subcommands; logic lives in the libraries.
-add_executable(ipamacs main.cpp plot.cpp simulate.cpp)
+add_executable(ipamacs main.cpp contact.cpp plot.cpp simulate.cpp)
 target_link_libraries(ipamacs PRIVATE ipamacs::model ipamacs::controller CLI11::CLI11)
 target_compile_definitions(ipamacs PRIVATE
   IPAMACS_DEFAULT_RIG="${PROJECT_SOURCE_DIR}/data/rig/reference.toml"

@@ -7,5 +7,7 @@
 namespace ipamacs::app {
 
 void add_simulate(CLI::App& app);
+/// `simulate contact`, registered on the `simulate` subcommand.
+void add_contact(CLI::App& simulate);
 
 }  // namespace ipamacs::app

@@ -200,6 +200,7 @@ void run_move(const CommonOptions& o, double to_mm, double velocity, double acce
 void add_simulate(CLI::App& app) {
   CLI::App* sim = app.add_subcommand("simulate", "Run one simulated stage and log it");
   sim->require_subcommand(1);
+  add_contact(*sim);
 
   auto* ol = sim->add_subcommand(
       "open-loop",

@@ -5,11 +5,15 @@ add_library(ipamacs_model
   backlash.cpp
   dead_zone.cpp
   environment.cpp
+  force_calibration.cpp
+  force_sensor.cpp
+  damped_oscillator.cpp
   friction.cpp
   leadscrew_drive.cpp
   linear_drive_solution.cpp
   open_loop.cpp
   ode_solver.cpp
+  rig.cpp
   rig_file.cpp
   sensor_noise.cpp
   servo_filter.cpp

@@ -2,7 +2,9 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cctype>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <string_view>
@@ -19,38 +21,54 @@ std::string where(const std::string& source, const toml::source_region& region) 
 // One table's keys and where their values go.
 class Binder {
  public:
-  Binder(std::string table, const std::string& source)
-      : table_(std::move(table)), source_(source) {}
+  using Store = std::function<void(const toml::node&, const std::string& at)>;
+
+  Binder(std::string table, const std::string& source) : table_(std::move(table)), source_(source) {}
   Binder& number(const char* key, double* target) {
-    entries_.push_back({key, target, nullptr, nullptr, nullptr});
-    return *this;
+    return bind(key, [target](const toml::node& node, const std::string& at) {
+      if (!(node.is_floating_point() || node.is_integer())) {
+        throw RigFileError(at + "expected a number");
+      }
+      *target = *node.value<double>();
+    });
   }
   Binder& integer(const char* key, std::int64_t* target) {
-    entries_.push_back({key, nullptr, target, nullptr, nullptr});
-    return *this;
+    return bind(key, [target](const toml::node& node, const std::string& at) {
+      if (!node.is_integer()) throw RigFileError(at + "expected an integer");
+      *target = *node.value<std::int64_t>();
+    });
   }
   Binder& integer32(const char* key, std::int32_t* target) {
-    entries_.push_back({key, nullptr, nullptr, target, nullptr});
-    return *this;
+    return bind(key, [target](const toml::node& node, const std::string& at) {
+      if (!node.is_integer()) throw RigFileError(at + "expected an integer");
+      const std::int64_t v = *node.value<std::int64_t>();
+      if (v < INT32_MIN || v > INT32_MAX) throw RigFileError(at + "out of 32-bit range");
+      *target = static_cast<std::int32_t>(v);
+    });
   }
   Binder& boolean(const char* key, bool* target) {
-    entries_.push_back({key, nullptr, nullptr, nullptr, target});
-    return *this;
+    return bind(key, [target](const toml::node& node, const std::string& at) {
+      if (!node.is_boolean()) throw RigFileError(at + "expected true or false");
+      *target = *node.value<bool>();
+    });
   }
-  bool has(std::string_view key) const {
-    for (const Entry& e : entries_) {
-      if (key == e.key) return true;
-    }
-    return false;
+  /// A string converted by `convert`, whose std::invalid_argument becomes a located error.
+  Binder& text(const char* key, std::function<void(const std::string&)> convert) {
+    return bind(key, [convert](const toml::node& node, const std::string& at) {
+      if (!node.is_string()) throw RigFileError(at + "expected a string");
+      try {
+        convert(*node.value<std::string>());
+      } catch (const std::invalid_argument& e) {
+        throw RigFileError(at + e.what());
+      }
+    });
   }
 
   // Applies every key of `table`; `skip` lists keys that belong to someone else.
   void apply(const toml::table& table, const std::vector<std::string>& skip = {}) const {
     for (const auto& [key, node] : table) {
       const std::string k(key.str());
-      bool skipped = false;
-      for (const std::string& s : skip) skipped = skipped || s == k;
-      if (skipped) continue;
+      if (std::find(skip.begin(), skip.end(), k) != skip.end()) continue;
       const Entry* entry = nullptr;
       for (const Entry& e : entries_) {
         if (k == e.key) entry = &e;
@@ -58,44 +76,21 @@ class Binder {
       if (!entry) {
         std::string known;
         for (const Entry& e : entries_) known += std::string(known.empty() ? "" : ", ") + e.key;
-        throw RigFileError(where(source_, key.source()) + "unknown key '" + k + "' in [" + table_ +
-                           "] (expected one of: " + known + ")");
+        throw RigFileError(where(source_, key.source()) + "unknown key '" + k + "' in [" +
+                           table_ + "] (expected one of: " + known + ")");
       }
-      store(*entry, k, node);
+      entry->store(node, where(source_, node.source()) + "[" + table_ + "] " + k + ": ");
     }
   }
 
  private:
   struct Entry {
     const char* key;
-    double* number;
-    std::int64_t* integer;
-    std::int32_t* integer32;
-    bool* boolean;
+    Store store;
   };
-
-  void store(const Entry& e, const std::string& key, const toml::node& node) const {
-    const std::string at = where(source_, node.source()) + "[" + table_ + "] " + key + ": ";
-    if (e.number) {
-      if (auto v = node.value<double>(); v && (node.is_floating_point() || node.is_integer())) {
-        *e.number = *v;
-        return;
-      }
-      throw RigFileError(at + "expected a number");
-    }
-    if (e.integer || e.integer32) {
-      if (!node.is_integer()) throw RigFileError(at + "expected an integer");
-      const std::int64_t v = *node.value<std::int64_t>();
-      if (e.integer) {
-        *e.integer = v;
-      } else {
-        if (v < INT32_MIN || v > INT32_MAX) throw RigFileError(at + "out of 32-bit range");
-        *e.integer32 = static_cast<std::int32_t>(v);
-      }
-      return;
-    }
-    if (!node.is_boolean()) throw RigFileError(at + "expected true or false");
-    *e.boolean = *node.value<bool>();
+  Binder& bind(const char* key, Store store) {
+    entries_.push_back({key, std::move(store)});
+    return *this;
   }
 
   std::string table_;
@@ -171,31 +166,15 @@ const toml::table* sub_table(const toml::table& parent, const std::string& key,
   return node->as_table();
 }
 
-}  // namespace
-
-Axis parse_axis(const std::string& name) {
-  if (name.size() == 1) {
-    switch (std::tolower(static_cast<unsigned char>(name[0]))) {
-      case 'x':
-        return Axis::kX;
-      case 'y':
-        return Axis::kY;
-      case 'z':
-        return Axis::kZ;
-    }
-  }
-  throw std::invalid_argument("unknown axis '" + name + "' (expected x, y or z)");
-}
-
-char axis_name(Axis axis) { return "xyz"[static_cast<int>(axis)]; }
-
-StageParams parse_stage_params(const std::string& text, const std::string& source, Axis axis) {
-  toml::table root;
+toml::table parse_toml(const std::string& text, const std::string& source) {
   try {
-    root = toml::parse(text, source);
+    return toml::parse(text, source);
   } catch (const toml::parse_error& e) {
     throw RigFileError(where(source, e.source()) + std::string(e.description()));
   }
+}
+
+StageParams stage_from_table(const toml::table& root, const std::string& source, Axis axis) {
   StageParams params = default_stage_params(axis == Axis::kZ);
   Sections sections = bind(params, source);
   for (const auto& [name, binder] : sections.tables) {
@@ -225,12 +204,124 @@ StageParams parse_stage_params(const std::string& text, const std::string& sourc
   return params;
 }
 
-StageParams load_stage_params(const std::string& path, Axis axis) {
+void bind_channel(const toml::table& sensor, const std::string& name, SensorChannelParams& c,
+                  const std::string& source) {
+  const toml::table* t = sub_table(sensor, name, source, "[sensor." + name + "]");
+  if (!t) return;
+  Binder(std::string("sensor.") + name, source)
+      .number("a2", &c.calibration.a2)
+      .number("a1", &c.calibration.a1)
+      .number("a0", &c.calibration.a0)
+      .number("l_ofs_mm", &c.calibration.l_ofs_mm)
+      .number("slope_v_per_mn_mm", &c.calibration.slope_v_per_mn_mm)
+      .number("offset_v_per_mn", &c.calibration.offset_v_per_mn)
+      .number("crosstalk", &c.calibration.crosstalk)
+      .number("amplifier_offset_v", &c.amplifier_offset_v)
+      .number("resonance_hz", &c.beam.resonance_hz)
+      .number("damping_ratio", &c.beam.damping_ratio)
+      .apply(*t, {"noise", "drift"});
+  if (const toml::table* n = sub_table(*t, "noise", source, "[sensor." + name + ".noise]")) {
+    Binder("sensor." + name + ".noise", source)
+        .number("sigma_mn", &c.noise.sigma_mn)
+        .number("mean10_reduction", &c.noise.mean10_reduction)
+        .number("spike_rate_hz", &c.noise.spike_rate_hz)
+        .number("spike_amplitude_mn", &c.noise.spike_amplitude_mn)
+        .number("spike_decay_s", &c.noise.spike_decay_s)
+        .apply(*n);
+  }
+  if (const toml::table* d = sub_table(*t, "drift", source, "[sensor." + name + ".drift]")) {
+    Binder("sensor." + name + ".drift", source)
+        .boolean("enabled", &c.drift.enabled)
+        .number("amplitude_mn", &c.drift.amplitude_mn)
+        .number("time_constant_s", &c.drift.time_constant_s)
+        .apply(*d);
+  }
+}
+
+}  // namespace
+
+StageParams parse_stage_params(const std::string& text, const std::string& source, Axis axis) {
+  return stage_from_table(parse_toml(text, source), source, axis);
+}
+
+RigParams parse_rig_params(const std::string& text, const std::string& source) {
+  const toml::table root = parse_toml(text, source);
+  RigParams rig = default_rig_params();
+  for (Axis a : {Axis::kX, Axis::kY, Axis::kZ}) {
+    rig.stages[static_cast<int>(a)] = stage_from_table(root, source, a);
+  }
+  std::int64_t seed = static_cast<std::int64_t>(rig.seed);
+  std::string ignored;
+  if (const toml::table* t = sub_table(root, "rig", source, "[rig]")) {
+    Binder("rig", source)
+        .text("name", [&](const std::string&) {})
+        .text("description", [&](const std::string&) {})
+        .integer("seed", &seed)
+        .apply(*t);
+  }
+  if (seed < 0) throw RigFileError(source + ": [rig] seed must be >= 0");
+  rig.seed = static_cast<std::uint64_t>(seed);
+  if (const toml::table* t = sub_table(root, "sensor", source, "[sensor]")) {
+    std::int64_t bits = rig.sensor.adc.bits;
+    Binder("sensor", source)
+        .number("sample_rate_hz", &rig.sensor.sample_rate_hz)
+        .boolean("noise", &rig.sensor.noise_enabled)
+        .integer("adc_bits", &bits)
+        .number("adc_range_v", &rig.sensor.adc.range_v)
+        .apply(*t, {"x", "z"});
+    rig.sensor.adc.bits = static_cast<int>(bits);
+    bind_channel(*t, "x", rig.sensor.x, source);
+    bind_channel(*t, "z", rig.sensor.z, source);
+  }
+  if (const toml::table* t = sub_table(root, "camera", source, "[camera]")) {
+    Binder("camera", source).number("motion_lag_s", &rig.camera.motion_lag_s).apply(*t);
+  }
+  if (const toml::table* t = sub_table(root, "environment", source, "[environment]")) {
+    EnvironmentParams& e = rig.environment;
+    Binder("environment", source)
+        .text("kind", [&](const std::string& name) { e.kind = parse_environment_kind(name); })
+        .number("surface_z0_mm", &e.surface_z0_mm)
+        .number("wedge_angle_deg", &e.wedge_angle_deg)
+        .number("friction_coefficient", &e.friction_coefficient)
+        .number("contact_stiffness_mn_per_mm", &e.contact_stiffness_mn_per_mm)
+        .number("contact_damping_mn_s_per_mm", &e.contact_damping_mn_s_per_mm)
+        .number("friction_velocity_mm_s", &e.friction_velocity_mm_s)
+        .number("weight_mass_mg", &e.weight_mass_mg)
+        .number("weight_pickup_z_mm", &e.weight_pickup_z_mm)
+        .number("gravity_m_s2", &e.gravity_m_s2)
+        .number("probe_z_mm", &e.probe_z_mm)
+        .number("pad_z_mm", &e.pad_z_mm)
+        .number("pad_stiffness_mn_per_mm", &e.pad_stiffness_mn_per_mm)
+        .number("pad_adhesion_per_load", &e.pad_adhesion_per_load)
+        .number("pad_adhesion_time_constant_s", &e.pad_adhesion_time_constant_s)
+        .number("pad_friction_coefficient", &e.pad_friction_coefficient)
+        .number("pad_reference_velocity_mm_s", &e.pad_reference_velocity_mm_s)
+        .apply(*t);
+  }
+  try {
+    rig.validate();
+  } catch (const std::invalid_argument& e) {
+    throw RigFileError(source + ": " + e.what());
+  }
+  return rig;
+}
+
+namespace {
+std::string read_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw RigFileError(path + ": cannot open rig file");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_stage_params(text.str(), path, axis);
+  return text.str();
+}
+}  // namespace
+
+StageParams load_stage_params(const std::string& path, Axis axis) {
+  return parse_stage_params(read_file(path), path, axis);
+}
+
+RigParams load_rig_params(const std::string& path) {
+  return parse_rig_params(read_file(path), path);
 }
 
 }  // namespace ipamacs::model

@@ -14,15 +14,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "model/axis.h"
+#include "model/rig.h"
 #include "model/stage.h"
 
 namespace ipamacs::model {
-
-enum class Axis { kX = 0, kY = 1, kZ = 2 };
-
-/// 'x', 'y', 'z' (either case) → Axis; throws std::invalid_argument otherwise.
-Axis parse_axis(const std::string& name);
-char axis_name(Axis axis);
 
 /// An error in a rig file, with its location in what().
 class RigFileError : public std::runtime_error {
@@ -36,5 +32,14 @@ StageParams load_stage_params(const std::string& path, Axis axis);
 /// Same from TOML text; `source_name` is used in messages.
 StageParams parse_stage_params(const std::string& toml_text, const std::string& source_name,
                                Axis axis);
+
+/// The whole rig: the three axes as above, plus [rig] (name, description, seed),
+/// [sensor] (sample_rate_hz, noise, adc_bits, adc_range_v), [sensor.x] / [sensor.z]
+/// (calibration a2 a1 a0 l_ofs_mm slope_v_per_mn_mm offset_v_per_mn crosstalk,
+/// amplifier_offset_v, beam resonance_hz damping_ratio, sub-tables noise and drift),
+/// [camera] (motion_lag_s) and [environment] (kind and its parameters). Same error
+/// rules as load_stage_params.
+RigParams load_rig_params(const std::string& path);
+RigParams parse_rig_params(const std::string& toml_text, const std::string& source_name);
 
 }  // namespace ipamacs::model

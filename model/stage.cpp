@@ -82,7 +82,7 @@ std::int64_t Stage::read_encoder() const {
   return static_cast<std::int64_t>(std::floor(drive_.encoder_angle_rad() * counts_per_rad_));
 }
 
-void Stage::check_motion(double velocity_mm_s, double accel_mm_s2, double decel_mm_s2) const {
+void Stage::validate_motion(double velocity_mm_s, double accel_mm_s2, double decel_mm_s2) const {
   if (!(std::fabs(velocity_mm_s) <= params_.max_velocity_mm_s)) {
     throw std::invalid_argument("velocity " + std::to_string(velocity_mm_s) +
                                 " mm/s exceeds the stage maximum of " +
@@ -95,7 +95,7 @@ void Stage::check_motion(double velocity_mm_s, double accel_mm_s2, double decel_
 
 void Stage::move_to(double target_mm, double velocity_mm_s, double accel_mm_s2,
                     double decel_mm_s2) {
-  check_motion(velocity_mm_s, accel_mm_s2, decel_mm_s2);
+  validate_motion(velocity_mm_s, accel_mm_s2, decel_mm_s2);
   if (!(velocity_mm_s > 0.0)) throw std::invalid_argument("move velocity must be > 0");
   if (open_loop_) close_loop();
   tg_.move_to(mm_to_counts(target_mm, units_), velocity_to_fixed(velocity_mm_s, units_),
@@ -103,7 +103,7 @@ void Stage::move_to(double target_mm, double velocity_mm_s, double accel_mm_s2,
 }
 
 void Stage::set_velocity(double velocity_mm_s, double accel_mm_s2, double decel_mm_s2) {
-  check_motion(velocity_mm_s, accel_mm_s2, decel_mm_s2);
+  validate_motion(velocity_mm_s, accel_mm_s2, decel_mm_s2);
   if (open_loop_) close_loop();
   tg_.set_velocity(velocity_to_fixed(velocity_mm_s, units_), accel_to_fixed(accel_mm_s2, units_),
                    accel_to_fixed(decel_mm_s2, units_));

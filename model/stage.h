@@ -63,6 +63,8 @@ class Stage {
   /// Back to closed loop: the trajectory generator restarts at rest at the actual
   /// position, the servo filter is reset.
   void close_loop();
+  /// Throws std::invalid_argument unless |v| ≤ the stage maximum and a, d > 0.
+  void validate_motion(double velocity_mm_s, double accel_mm_s2, double decel_mm_s2) const;
   /// External axial force on the carriage along +axis [N] (contact force).
   void set_external_force_n(double force_n) { drive_.set_external_force_n(force_n); }
 
@@ -95,7 +97,6 @@ class Stage {
 
  private:
   std::int64_t read_encoder() const;
-  void check_motion(double velocity_mm_s, double accel_mm_s2, double decel_mm_s2) const;
 
   StageParams params_;
   PmdUnits units_;

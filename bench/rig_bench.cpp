@@ -1,0 +1,79 @@
+// Whole simulated rig: three stages closed loop at the 409.6 µs servo cycle, the
+// force sensor sampled at 1 kHz, wedge contact. Target >= 300x real time on one core
+// (a 30-minute protocol in <= 6 s). Run: build/release/bench/rig_bench
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <vector>
+
+#include "model/rig.h"
+
+namespace {
+
+using namespace ipamacs::model;
+
+RigParams wedge_rig() {
+  RigParams p = default_rig_params();
+  p.environment.kind = EnvironmentKind::kPlane;
+  p.environment.wedge_angle_deg = 5.0;
+  p.environment.surface_z0_mm = -0.1;
+  return p;
+}
+
+// Z presses 0.5 mm into the wedge, then X slides ±1 mm/s every 2 s while Y holds;
+// the DAQ buffer is read every 20 ms as a 50 Hz control program would.
+void BM_WholeRigWedge(benchmark::State& state) {
+  const RigParams params = wedge_rig();
+  const double duration_s = 10.0;
+  std::vector<ForceSample> buf(4096);
+  double sum = 0.0;
+  for (auto _ : state) {
+    Rig rig(params);
+    rig.move_to(Axis::kZ, -0.6, 0.5, 100.0, 100.0);
+    double v = 1.0;
+    for (double t = 0.02; t <= duration_s; t += 0.02) {
+      if (t >= 2.0 && static_cast<int>(t * 50.0 + 0.5) % 100 == 0) {
+        rig.set_velocity(Axis::kX, v, 100.0, 100.0);
+        v = -v;
+      }
+      rig.advance_to(t);
+      const std::size_t n = rig.read_samples(buf.data(), buf.size());
+      for (std::size_t k = 0; k < n; ++k) sum += buf[k].volts_z;
+    }
+  }
+  benchmark::DoNotOptimize(sum);
+  state.counters["sim_s_per_wall_s"] = benchmark::Counter(
+      duration_s * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_WholeRigWedge)->Unit(benchmark::kMillisecond);
+
+class VerdictReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs) {
+      if (!r.aggregate_name.empty() && r.aggregate_name != "median") continue;
+      auto it = r.counters.find("sim_s_per_wall_s");
+      if (it != r.counters.end()) rate_ = it->second.value;
+    }
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    std::printf("\nwhole rig (3 stages + sensor at 1 kHz + wedge): %.0fx real time, target >= "
+                "300x: %s (a 30-minute protocol in %.1f s)\n",
+                rate_, rate_ >= 300 ? "MET" : "MISSED", 1800.0 / rate_);
+  }
+
+ private:
+  double rate_ = 0.0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  VerdictReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}
