@@ -74,15 +74,17 @@ void run_contact(const ContactOptions& o) {
   log.close();
   if (!log) throw std::runtime_error(o.log + ": write failed");
 
-  std::printf("contact run: %s environment, Z at %+.4f mm/s", 
-              model::environment_kind_name(params.environment.kind), o.z_speed_mm_s);
+  std::string env = model::environment_kind_name(params.environment.kind);
+  if (params.environment.kind == model::EnvironmentKind::kPlane) {
+    env += " (" + std::to_string(params.environment.wedge_angle_deg).substr(0, 4) + "° slope)";
+  }
+  std::printf("contact run: %s environment, Z at %+.4f mm/s", env.c_str(), o.z_speed_mm_s);
   if (o.x_speed_mm_s != 0.0) std::printf(", X at %+.4f mm/s", o.x_speed_mm_s);
   std::printf(" for %.3f s (seed %llu, noise %s)\n", o.duration_s,
               static_cast<unsigned long long>(params.seed),
               params.sensor.noise_enabled ? "on" : "off");
-  std::printf("  log:      %ld DAQ samples at %g Hz -> %s%s\n", rows,
-              params.sensor.sample_rate_hz, o.log.c_str(),
-              saturated ? " (some ADC samples saturated)" : "");
+  std::printf("  log:      %ld DAQ samples at %g Hz -> %s%s\n", rows, params.sensor.sample_rate_hz,
+              o.log.c_str(), saturated ? " (some ADC samples saturated)" : "");
   if (first_contact >= 0.0) {
     std::printf("  contact:  |F_z| > 0.05 mN from %.4f s; peak normal force %.4f mN\n",
                 first_contact, peak);
@@ -96,8 +98,7 @@ void run_contact(const ContactOptions& o) {
               rig.time_s(), wall, rig.time_s() / wall);
   if (!o.plot.empty()) {
     plot_log({o.plot,
-              std::string("contact run: ") +
-                  model::environment_kind_name(params.environment.kind),
+              std::string("contact run: ") + model::environment_kind_name(params.environment.kind),
               o.log,
               "time [s]",
               "force [mN]",

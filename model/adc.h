@@ -8,9 +8,9 @@
 // Mid-tread: 0 V reads code 0 and the code edges lie at (k ± ½)·LSB, an edge belonging to the
 // upper code. The codes span [−range, +range − LSB], so the unclamped conversion covers
 // [−range − ½LSB, +range − ½LSB). Outside that span the code is clamped and `saturated` is
-// set; it is set exactly when the reading is off by more than ½ LSB. Hence +range itself (and
-// anything from range − ½LSB up) saturates at the top code, while −range reads the bottom code
-// exactly. NaN reads code 0 with `saturated` set.
+// set: an unsaturated reading is within ½ LSB of the input, a saturated one at least ½ LSB
+// off. Hence +range itself (and anything from range − ½LSB up) saturates at the top code,
+// while −range reads the bottom code exactly. NaN reads code 0 with `saturated` set.
 //
 //   AdcParams adc;                        // 16 bit, ±10 V
 //   AdcSample s = quantise(1.0, adc);     // code 3277, volts 1.000061..., not saturated
@@ -20,7 +20,7 @@
 namespace ipamacs::model {
 
 struct AdcParams {
-  int bits = 16;         ///< resolution, in [1, 32]
+  int bits = 16;          ///< resolution, in [1, 32]
   double range_v = 10.0;  ///< bipolar full scale: input span ±range_v [V], > 0
 
   /// Throws std::invalid_argument naming the first field out of range.

@@ -84,9 +84,9 @@ struct EnvironmentParams {
   double surface_z0_mm = -1.0;
   double wedge_angle_deg = 5.0;
   double friction_coefficient = 0.1;           ///< lateral = µ·normal (Teflon + grease)
-  double contact_stiffness_mn_per_mm = 500.0;  ///< "rigid": ≫ k_F (≈ 3–9 mN/mm)
-  double contact_damping_mn_s_per_mm = 0.5;
-  double friction_velocity_mm_s = 1e-3;  ///< regularisation of sign(v) in friction
+  double contact_stiffness_mn_per_mm = 500.0;  ///< "rigid": ≫ k_F (≈ 3–9 mN/mm); also probe, wire
+  double contact_damping_mn_s_per_mm = 0.5;  ///< also probe, wire and pad
+  double friction_velocity_mm_s = 1e-3;      ///< regularisation of sign(v) in friction
   // calibration weight on a wire
   double weight_mass_mg = 100.0;
   double weight_pickup_z_mm = 0.5;  ///< tip height at which the wire tightens
@@ -112,6 +112,7 @@ class Environment {
   /// The law the tip sees over the next interval, given its state now.
   virtual ContactLaw contact_law(const TipState& tip) const = 0;
   /// Advances internal state with the tip's state at the end of an interval of dt_s.
+  /// Neither contact_law() nor update() throws or allocates.
   virtual void update(const TipState& /*tip*/, double /*dt_s*/) {}
   virtual EnvironmentKind kind() const = 0;
 };

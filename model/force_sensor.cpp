@@ -70,9 +70,8 @@ ForceSensor::ForceSensor(const ForceSensorParams& params, std::uint64_t seed)
 }
 
 void ForceSensor::advance_channel(double& w, double& v, DampedOscillatorStep& step, double mass,
-                                  double damping_ratio, const ChannelCalibration& cal,
-                                  double arm, double base, double base_v, const ChannelLaw& law,
-                                  double h) {
+                                  double damping_ratio, const ChannelCalibration& cal, double arm,
+                                  double base, double base_v, const ChannelLaw& law, double h) {
   const double k_beam = cal.stiffness_mn_per_mm(arm);
   const double c_beam = 2.0 * damping_ratio * std::sqrt(k_beam * mass);
   const double m = mass + law.added_mass_kg;
@@ -84,12 +83,12 @@ void ForceSensor::advance_channel(double& w, double& v, DampedOscillatorStep& st
 }
 
 void ForceSensor::advance(double h, const CarriageMotion& carriage, const ContactLaw& law) {
-  advance_channel(wx_, vx_, step_x_, mass_x_, params_.x.beam.damping_ratio,
-                  params_.x.calibration, params_.x.calibration.lever_arm_mm(carriage.y_mm),
-                  carriage.x_mm, carriage.vx_mm_s, law.x, h);
-  advance_channel(wz_, vz_, step_z_, mass_z_, params_.z.beam.damping_ratio,
-                  params_.z.calibration, params_.z.calibration.lever_arm_mm(carriage.y_mm),
-                  carriage.z_mm, carriage.vz_mm_s, law.z, h);
+  advance_channel(wx_, vx_, step_x_, mass_x_, params_.x.beam.damping_ratio, params_.x.calibration,
+                  params_.x.calibration.lever_arm_mm(carriage.y_mm), carriage.x_mm,
+                  carriage.vx_mm_s, law.x, h);
+  advance_channel(wz_, vz_, step_z_, mass_z_, params_.z.beam.damping_ratio, params_.z.calibration,
+                  params_.z.calibration.lever_arm_mm(carriage.y_mm), carriage.z_mm,
+                  carriage.vz_mm_s, law.z, h);
 }
 
 double ForceSensor::true_force_x_mn(double y) const {

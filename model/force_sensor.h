@@ -98,8 +98,8 @@ class ForceSensor {
 
  private:
   void advance_channel(double& w, double& v, DampedOscillatorStep& step, double mass,
-                       double damping_ratio, const ChannelCalibration& cal, double arm,
-                       double base, double base_v, const ChannelLaw& law, double h);
+                       double damping_ratio, const ChannelCalibration& cal, double arm, double base,
+                       double base_v, const ChannelLaw& law, double h);
 
   ForceSensorParams params_;
   double mass_x_, mass_z_;

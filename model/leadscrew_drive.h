@@ -134,6 +134,8 @@ class LeadscrewDrive {
   double nut_position_mm() const { return y_[kAngle] * mm_per_rad_; }
   /// Armature voltage applied now [V] (before the dead zone).
   double voltage_v() const;
+  /// External axial force on the carriage set by set_external_force_n() [N].
+  double external_force_n() const { return external_force_n_; }
   bool stuck() const { return stuck_; }
   const DriveParams& params() const { return params_; }
   OdeStats solver_stats() const;

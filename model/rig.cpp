@@ -71,10 +71,18 @@ void Rig::issue(const Command& c) {
 void Rig::apply(const Command& c) {
   Stage& s = *stages_[c.axis];
   switch (c.kind) {
-    case 0: s.move_to(c.a, c.b, c.c, c.d); break;
-    case 1: s.set_velocity(c.a, c.b, c.c); break;
-    case 2: s.stop(c.a); break;
-    default: s.abrupt_stop(); break;
+    case 0:
+      s.move_to(c.a, c.b, c.c, c.d);
+      break;
+    case 1:
+      s.set_velocity(c.a, c.b, c.c);
+      break;
+    case 2:
+      s.stop(c.a);
+      break;
+    default:
+      s.abrupt_stop();
+      break;
   }
 }
 
@@ -92,7 +100,8 @@ void Rig::set_velocity(Axis axis, double v, double a, double d) {
 
 void Rig::stop(Axis axis, double d) {
   if (!(d > 0.0)) throw std::invalid_argument("deceleration must be > 0");
-  issue({0.0, static_cast<int>(axis), 2, d, 0, 0, 0}); }
+  issue({0.0, static_cast<int>(axis), 2, d, 0, 0, 0});
+}
 
 void Rig::abrupt_stop(Axis axis) { issue({0.0, static_cast<int>(axis), 3, 0, 0, 0, 0}); }
 

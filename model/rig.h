@@ -28,9 +28,9 @@
 #include <memory>
 #include <vector>
 
+#include "model/axis.h"
 #include "model/environment.h"
 #include "model/force_sensor.h"
-#include "model/axis.h"
 #include "model/stage.h"
 
 namespace ipamacs::model {

@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <cctype>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string_view>
 #include <vector>
@@ -23,7 +23,8 @@ class Binder {
  public:
   using Store = std::function<void(const toml::node&, const std::string& at)>;
 
-  Binder(std::string table, const std::string& source) : table_(std::move(table)), source_(source) {}
+  Binder(std::string table, const std::string& source)
+      : table_(std::move(table)), source_(source) {}
   Binder& number(const char* key, double* target) {
     return bind(key, [target](const toml::node& node, const std::string& at) {
       if (!(node.is_floating_point() || node.is_integer())) {
@@ -76,8 +77,8 @@ class Binder {
       if (!entry) {
         std::string known;
         for (const Entry& e : entries_) known += std::string(known.empty() ? "" : ", ") + e.key;
-        throw RigFileError(where(source_, key.source()) + "unknown key '" + k + "' in [" +
-                           table_ + "] (expected one of: " + known + ")");
+        throw RigFileError(where(source_, key.source()) + "unknown key '" + k + "' in [" + table_ +
+                           "] (expected one of: " + known + ")");
       }
       entry->store(node, where(source_, node.source()) + "[" + table_ + "] " + k + ": ");
     }
@@ -227,6 +228,7 @@ void bind_channel(const toml::table& sensor, const std::string& name, SensorChan
         .number("spike_rate_hz", &c.noise.spike_rate_hz)
         .number("spike_amplitude_mn", &c.noise.spike_amplitude_mn)
         .number("spike_decay_s", &c.noise.spike_decay_s)
+        .number("ar_coefficient", &c.noise.ar_coefficient)
         .apply(*n);
   }
   if (const toml::table* d = sub_table(*t, "drift", source, "[sensor." + name + ".drift]")) {
@@ -234,6 +236,8 @@ void bind_channel(const toml::table& sensor, const std::string& name, SensorChan
         .boolean("enabled", &c.drift.enabled)
         .number("amplitude_mn", &c.drift.amplitude_mn)
         .number("time_constant_s", &c.drift.time_constant_s)
+        .number("amplitude_scatter_frac", &c.drift.amplitude_scatter_frac)
+        .number("random_walk_mn_per_sqrt_s", &c.drift.random_walk_mn_per_sqrt_s)
         .apply(*d);
   }
 }

@@ -38,8 +38,8 @@ void NoiseParams::validate() const {
           "NoiseParams.mean10_reduction", "in (1, sqrt(10)]", mean10_reduction);
   require(std::isfinite(sample_rate_hz) && sample_rate_hz > 0.0, "NoiseParams.sample_rate_hz",
           "finite and > 0", sample_rate_hz);
-  require(ar_coefficient >= 0.0 && ar_coefficient < 1.0, "NoiseParams.ar_coefficient",
-          "in [0, 1)", ar_coefficient);
+  require(ar_coefficient >= 0.0 && ar_coefficient < 1.0, "NoiseParams.ar_coefficient", "in [0, 1)",
+          ar_coefficient);
   require(spike_rate_hz >= 0.0 && spike_rate_hz <= sample_rate_hz, "NoiseParams.spike_rate_hz",
           "in [0, sample_rate_hz]", spike_rate_hz);
   require(std::isfinite(spike_amplitude_mn) && spike_amplitude_mn >= 0.0,
@@ -208,8 +208,7 @@ double ChannelNoise::next(double t_s) noexcept {
     // restarting the process at the horizon keeps its statistics from there on.
     const double horizon_s = t_s - kSpikeHorizonDecays * tau;
     if (next_spike_s_ < horizon_s) {
-      next_spike_s_ =
-          horizon_s - std::log(spike_stream_.uniform_open_low()) / noise_.spike_rate_hz;
+      next_spike_s_ = horizon_s - std::log(spike_stream_.uniform_open_low()) / noise_.spike_rate_hz;
     }
     while (next_spike_s_ <= t_s) {
       const double magnitude = noise_.spike_amplitude_mn * (0.5 + spike_stream_.uniform());
@@ -226,8 +225,8 @@ double ChannelNoise::next(double t_s) noexcept {
     const double e1 = std::exp(-t_s / tau);
     if (drift_.random_walk_mn_per_sqrt_s > 0.0 && t_s > t0) {
       const double e0 = std::exp(-t0 / tau);
-      const double var = drift_.random_walk_mn_per_sqrt_s * drift_.random_walk_mn_per_sqrt_s *
-                         0.5 * tau * (e0 * e0 - e1 * e1);
+      const double var = drift_.random_walk_mn_per_sqrt_s * drift_.random_walk_mn_per_sqrt_s * 0.5 *
+                         tau * (e0 * e0 - e1 * e1);
       walk_mn_ += std::sqrt(var > 0.0 ? var : 0.0) * drift_stream_.normal();
     }
     drift_mn_ = drift_amplitude_mn_ * (1.0 - e1) + walk_mn_;

@@ -66,9 +66,9 @@ struct NoiseParams {
   double sigma_mn = 0.0;  ///< raw (per-sample) σ [mN], ≥ 0
   /// σ(raw) / σ(mean of 10 consecutive samples), in (1, √10]; √10 is white noise.
   double mean10_reduction = kWhiteMean10Reduction;
-  double sample_rate_hz = 1000.0;  ///< rate the σ figures refer to; call next() at this rate
-  double ar_coefficient = 0.9;     ///< preferred AR pole φ per sample, in [0, 1)
-  double spike_rate_hz = 0.0;      ///< mean spike rate [1/s], in [0, sample_rate_hz]; 0 = off
+  double sample_rate_hz = 1000.0;   ///< rate the σ figures refer to; call next() at this rate
+  double ar_coefficient = 0.9;      ///< preferred AR pole φ per sample, in [0, 1)
+  double spike_rate_hz = 0.0;       ///< mean spike rate [1/s], in [0, sample_rate_hz]; 0 = off
   double spike_amplitude_mn = 0.0;  ///< typical |peak| of a spike [mN], ≥ 0
   double spike_decay_s = 0.01;      ///< spike decay time constant τ_s [s], > 0
 
@@ -78,7 +78,7 @@ struct NoiseParams {
 
 /// The AR(1) + white split that realises a NoiseParams (see the header comment).
 struct NoiseSplit {
-  double phi = 0.0;                  ///< AR pole φ actually used
+  double phi = 0.0;                  ///< AR pole φ actually used (moot when f = 0)
   double ar_fraction = 0.0;          ///< f = σ_a²/σ², in [0, 1]
   double sigma_ar_mn = 0.0;          ///< σ_a, stationary σ of the AR part [mN]
   double sigma_innovation_mn = 0.0;  ///< σ_e = σ_a·√(1 − φ²) [mN]
@@ -103,9 +103,9 @@ NoiseParams reference_noise_z();
 /// Warm-up drift after switch-on (t = 0). Off by default.
 struct DriftParams {
   bool enabled = false;
-  double amplitude_mn = 0.0;             ///< settled offset A of the trend [mN], signed
-  double time_constant_s = 125.0;        ///< τ [s], > 0 (125 s: within 2 % by 500 s)
-  double amplitude_scatter_frac = 0.0;   ///< 1σ relative scatter of A per seed, ≥ 0
+  double amplitude_mn = 0.0;               ///< settled offset A of the trend [mN], signed
+  double time_constant_s = 125.0;          ///< τ [s], > 0 (125 s: within 2 % by 500 s)
+  double amplitude_scatter_frac = 0.0;     ///< 1σ relative scatter of A per seed, ≥ 0
   double random_walk_mn_per_sqrt_s = 0.0;  ///< σ_rw at switch-on [mN/√s], ≥ 0
 
   /// Throws std::invalid_argument naming the first field that is non-finite or out of range.

@@ -8,10 +8,12 @@ add_executable(model_tests
   model/dead_zone_test.cpp
   model/encoder_test.cpp
   model/environment_test.cpp
+  model/force_sensor_test.cpp
   model/friction_test.cpp
   model/leadscrew_drive_test.cpp
   model/linear_drive_solution_test.cpp
   model/rig_file_test.cpp
+  model/rig_test.cpp
   model/sensor_noise_test.cpp
   model/servo_filter_test.cpp
   model/stage_test.cpp
@@ -37,6 +39,13 @@ add_test(NAME cli_simulate_move
           --plot ${CMAKE_CURRENT_BINARY_DIR}/mv.png)
 set_tests_properties(cli_simulate_move PROPERTIES
   PASS_REGULAR_EXPRESSION "settled within ±1 count.*plot: +[^\n]*mv.png")
+add_test(NAME cli_simulate_contact_wedge
+  COMMAND ipamacs simulate contact --env wedge --z-speed -0.2 --duration 8
+          --rig ${PROJECT_SOURCE_DIR}/data/rig/reference.toml --log ${CMAKE_CURRENT_BINARY_DIR}/ct.tsv)
+# 0.6 mm past the surface at -1 mm: F ≈ k_F·0.6 ≈ 1.97 mN
+set_tests_properties(cli_simulate_contact_wedge PROPERTIES
+  PASS_REGULAR_EXPRESSION "peak normal force 1\\.9[0-9]+ mN")
+
 # Bad input: a precise message (source:line:column), non-zero exit, no log written.
 add_test(NAME cli_bad_expression_fails
   COMMAND ipamacs simulate open-loop --axis z --voltage "sin(2*pi*t" --duration 1

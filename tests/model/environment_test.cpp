@@ -312,10 +312,12 @@ TEST(EnvironmentPad, StretchesAdhesivelyThenDetachesAndResets) {
   expect_no_contact(env->contact_law(tip_at(0.0, -0.999)).z);
   env->update(tip_at(0.0, -0.999), kDtS);
 
-  // Pressing again starts from zero contact time and peak load.
-  EXPECT_EQ(capacity_mn(*env, kPressZMm), 0.0);
-  hold_pressed(*env, 1);  // t = 0.5 s: A = 2.5·(1 − e^−0.05)
-  EXPECT_NEAR(capacity_mn(*env, kPressZMm), 0.12192643874821551, kTol);
+  // Pressing again, half as deep, starts from zero contact time and peak load: after 0.5 s
+  // A = 0.5·2.5 mN·(1 − e^−0.05), not the 5 mN peak of before.
+  const double z_shallow = -1.05;
+  EXPECT_EQ(capacity_mn(*env, z_shallow), 0.0);
+  env->update(tip_at(0.0, z_shallow), kDtS);
+  EXPECT_NEAR(capacity_mn(*env, z_shallow), 0.06096321937410748, kTol);
 }
 
 TEST(EnvironmentKinds, NamesRoundTrip) {

@@ -1,0 +1,185 @@
+// The whole simulated rig: sensor noise through the DAQ, the weight and wedge
+// environments, back-action on the drives, camera timing, determinism.
+#include "model/rig.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "model/rig_file.h"
+
+namespace ipamacs::model {
+namespace {
+
+const std::string kReference = std::string(IPAMACS_SOURCE_DIR) + "/data/rig/reference.toml";
+
+// Advances the rig by duration_s and returns the DAQ samples of that stretch.
+std::vector<ForceSample> run_and_collect(Rig& rig, double duration_s) {
+  std::vector<ForceSample> all, buf(8192);
+  rig.read_samples(buf.data(), buf.size());  // drop what came before
+  const double t0 = rig.time_s();
+  for (double t = t0 + 0.05; t <= t0 + duration_s + 1e-9; t += 0.05) {
+    rig.advance_to(t);
+    const std::size_t n = rig.read_samples(buf.data(), buf.size());
+    all.insert(all.end(), buf.begin(), buf.begin() + static_cast<long>(n));
+  }
+  return all;
+}
+
+double stddev(const std::vector<double>& v) {
+  const double mean = std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+  double s = 0;
+  for (double x : v) s += (x - mean) * (x - mean);
+  return std::sqrt(s / (v.size() - 1));
+}
+
+TEST(Rig, ReferenceFileDescribesTheWholeRig) {
+  const RigParams p = load_rig_params(kReference);
+  EXPECT_DOUBLE_EQ(p.sensor.z.calibration.a2, 0.0013044);
+  EXPECT_DOUBLE_EQ(p.sensor.z.calibration.l_ofs_mm, 27.0);
+  EXPECT_DOUBLE_EQ(p.sensor.x.calibration.slope_v_per_mn_mm, 0.0027836);
+  EXPECT_DOUBLE_EQ(p.sensor.sample_rate_hz, 1000.0);
+  EXPECT_EQ(p.sensor.adc.bits, 16);
+  EXPECT_FALSE(p.sensor.x.drift.enabled);  // drift off by default
+  EXPECT_FALSE(p.sensor.z.drift.enabled);
+  EXPECT_DOUBLE_EQ(p.camera.motion_lag_s, 0.032);
+  EXPECT_TRUE(p.stages[2].drive.vertical);
+}
+
+// Raw σ and the σ of 10-sample means of the sampled voltages, in mN at the reference
+// lever arm, against the configured model: within 10 % over 10⁵ samples.
+TEST(Rig, SampledNoiseMatchesTheConfiguredModel) {
+  RigParams p = default_rig_params();
+  Rig rig(p);
+  const std::vector<ForceSample> s = run_and_collect(rig, 100.0);
+  ASSERT_GE(s.size(), 100000u);
+  struct Channel {
+    const SensorChannelParams& params;
+    bool z;
+  };
+  for (const Channel& c : {Channel{p.sensor.x, false}, Channel{p.sensor.z, true}}) {
+    const double per_mn = c.params.calibration.volts_per_mn(c.params.calibration.lever_arm_mm(0));
+    std::vector<double> raw, means;
+    for (const ForceSample& x : s) raw.push_back((c.z ? x.volts_z : x.volts_x) / per_mn);
+    for (size_t k = 0; k + 10 <= raw.size(); k += 10) {
+      means.push_back(std::accumulate(raw.begin() + k, raw.begin() + k + 10, 0.0) / 10);
+    }
+    const double sigma = stddev(raw), sigma10 = stddev(means);
+    SCOPED_TRACE(c.z ? "Z" : "X");
+    EXPECT_NEAR(sigma, c.params.noise.sigma_mn, 0.1 * c.params.noise.sigma_mn);
+    EXPECT_NEAR(sigma / sigma10, c.params.noise.mean10_reduction,
+                0.1 * c.params.noise.mean10_reduction);
+  }
+}
+
+TEST(Rig, SameSeedSameRunOtherSeedOtherNoise) {
+  RigParams p = default_rig_params();
+  p.environment.kind = EnvironmentKind::kPlane;
+  p.environment.surface_z0_mm = -0.1;
+  auto run = [](const RigParams& params) {
+    Rig rig(params);
+    rig.move_to(Axis::kZ, -0.3, 0.5, 100, 100);
+    rig.set_velocity(Axis::kX, 0.2, 100, 100);
+    std::vector<ForceSample> s = run_and_collect(rig, 2.0);
+    return std::make_pair(s, rig.stage(Axis::kZ).drive().motor_angle_rad());
+  };
+  const auto a = run(p), b = run(p);
+  ASSERT_EQ(a.first.size(), b.first.size());
+  for (size_t k = 0; k < a.first.size(); ++k) {
+    ASSERT_EQ(a.first[k].volts_z, b.first[k].volts_z) << k;
+    ASSERT_EQ(a.first[k].volts_x, b.first[k].volts_x) << k;
+  }
+  EXPECT_EQ(a.second, b.second);  // bit-identical drive state
+  p.seed = 2;
+  const auto c = run(p);
+  int differ = 0;
+  for (size_t k = 0; k < a.first.size(); ++k) differ += a.first[k].volts_z != c.first[k].volts_z;
+  EXPECT_GT(differ, static_cast<int>(a.first.size()) / 2);
+}
+
+TEST(Rig, PickedUpWeightReadsItsForceAtTheLeverArm) {
+  for (double y : {0.0, -4.0}) {
+    RigParams p = default_rig_params();
+    p.environment.kind = EnvironmentKind::kWeight;
+    p.environment.weight_mass_mg = 100.0;
+    p.environment.weight_pickup_z_mm = 0.2;
+    Rig rig(p);
+    rig.move_to(Axis::kY, y, 2.0, 100, 100);
+    rig.advance_to(3.0);
+    rig.move_to(Axis::kZ, 1.0, 0.5, 100, 100);  // rises into the weight, lifts it
+    run_and_collect(rig, 8.0);                  // pick-up and ringing die out
+    const std::vector<ForceSample> s = run_and_collect(rig, 8.0);  // 8 s window
+    double mean = 0;
+    for (const ForceSample& x : s) mean += x.volts_z;
+    mean /= s.size();
+    const ChannelCalibration& c = p.sensor.z.calibration;
+    const double weight_mn = 100e-6 * 9.81 * 1e3;
+    const double expected = -weight_mn * c.volts_per_mn(c.lever_arm_mm(y));
+    EXPECT_NEAR(mean, expected, 0.01 * std::fabs(expected)) << "Y " << y;
+  }
+}
+
+TEST(Rig, SlidingOnTheWedgeChangesTheNormalDeflectionAtVTanAlpha) {
+  RigParams p = default_rig_params();
+  p.sensor.noise_enabled = false;
+  p.environment.kind = EnvironmentKind::kPlane;
+  p.environment.wedge_angle_deg = 5.0;
+  p.environment.surface_z0_mm = -0.1;
+  Rig rig(p);
+  rig.move_to(Axis::kZ, -0.5, 0.5, 100, 100);
+  rig.advance_to(2.0);
+  const double v = 0.5;
+  rig.set_velocity(Axis::kX, v, 100, 100);
+  rig.advance_to(2.5);
+  const double w0 = rig.sensor().deflection_z_mm(), t0 = rig.time_s();
+  const double z0 = rig.stage(Axis::kZ).carriage_position_mm();
+  rig.advance_to(3.5);
+  const double rate = (rig.sensor().deflection_z_mm() - w0) / (rig.time_s() - t0);
+  const double carriage = rig.stage(Axis::kZ).carriage_position_mm() - z0;
+  EXPECT_LT(std::fabs(carriage), 2.0 / 8000);  // Z held (within 2 counts)
+  const double expected = v * std::tan(5.0 * M_PI / 180.0);
+  EXPECT_NEAR(rate, expected, 0.03 * expected);
+  // The contact forces act back on the drives that push.
+  // (set from the beam force at the start of the last servo cycle, so within 0.1 %)
+  EXPECT_NEAR(rig.stage(Axis::kZ).drive().external_force_n(), 1e-3 * rig.true_force_z_mn(),
+              1e-3 * 1e-3 * rig.true_force_z_mn());
+  EXPECT_NEAR(rig.stage(Axis::kX).drive().external_force_n(), 1e-3 * rig.true_force_x_mn(),
+              1e-3 * 1e-3 * std::fabs(rig.true_force_z_mn()));
+  EXPECT_GT(rig.true_force_z_mn(), 1.0);
+}
+
+TEST(Rig, TriggerEdgesAndTheMotionLag) {
+  RigParams p = default_rig_params();
+  p.sensor.noise_enabled = false;
+  Rig rig(p);
+  rig.advance_to(0.5);
+  const double t0 = rig.time_s();
+  rig.start_trigger(50.0, 1.0);
+  rig.set_velocity(Axis::kX, 1.0, 1000, 1000);  // issued with the trigger start
+  double first_motion = -1;
+  while (rig.time_s() < t0 + 1.5) {
+    rig.advance_to(rig.time_s() + 1e-4);
+    if (first_motion < 0 && rig.stage(Axis::kX).commanded_velocity_mm_s() != 0.0) {
+      first_motion = rig.time_s();
+    }
+  }
+  std::vector<double> edges(200);
+  edges.resize(rig.read_trigger_edges(edges.data(), edges.size()));
+  ASSERT_EQ(edges.size(), 50u);
+  for (size_t k = 0; k < edges.size(); ++k) EXPECT_NEAR(edges[k], t0 + k / 50.0, 1e-9);
+  EXPECT_NEAR(first_motion - t0, 0.032, 2 * rig.servo_cycle_s());
+  // Without the lag the stage acts at once.
+  p.camera.motion_lag_s = 0.0;
+  Rig prompt(p);
+  prompt.advance_to(0.5);
+  prompt.start_trigger(50.0, 1.0);
+  prompt.set_velocity(Axis::kX, 1.0, 1000, 1000);
+  prompt.advance_to(prompt.time_s() + 1e-4);
+  EXPECT_NE(prompt.stage(Axis::kX).commanded_velocity_mm_s(), 0.0);
+}
+
+}  // namespace
+}  // namespace ipamacs::model
