@@ -52,9 +52,12 @@ void run_contact(const ContactOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   double peak = 0.0, first_contact = -1.0;
   long rows = 0, saturated = 0;
-  const double chunk = 0.01;
-  for (double t = chunk; t <= o.duration_s + 1e-9; t += chunk) {
-    rig.advance_to(t);
+  // One DAQ period at a time, so that position and true force are those of each
+  // sample's servo cycle (at most one cycle, 0.41 ms, after the sample instant).
+  const double period = 1.0 / params.sensor.sample_rate_hz;
+  const long periods = std::lround(o.duration_s / period);
+  for (long p = 1; p <= periods; ++p) {
+    rig.advance_to(static_cast<double>(p) * period);
     const std::size_t n = rig.read_samples(buf.data(), buf.size());
     const double fz = rig.true_force_z_mn(), fx = rig.true_force_x_mn();
     const double z = rig.stage(model::Axis::kZ).actual_position_mm();
