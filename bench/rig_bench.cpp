@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "bench/verdict_reporter.h"
 #include "model/rig.h"
 
 namespace {
@@ -47,33 +48,10 @@ void BM_WholeRigWedge(benchmark::State& state) {
 }
 BENCHMARK(BM_WholeRigWedge)->Unit(benchmark::kMillisecond);
 
-class VerdictReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
-    for (const Run& r : runs) {
-      if (!r.aggregate_name.empty() && r.aggregate_name != "median") continue;
-      auto it = r.counters.find("sim_s_per_wall_s");
-      if (it != r.counters.end()) rate_ = it->second.value;
-    }
-  }
-  void Finalize() override {
-    ConsoleReporter::Finalize();
-    std::printf("\nwhole rig (3 stages + sensor at 1 kHz + wedge): %.0fx real time, target >= "
-                "300x: %s (a 30-minute protocol in %.1f s)\n",
-                rate_, rate_ >= 300 ? "MET" : "MISSED", 1800.0 / rate_);
-  }
-
- private:
-  double rate_ = 0.0;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  VerdictReporter reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::Shutdown();
-  return 0;
+  std::printf("(a 30-minute protocol at 300x real time takes 6 s)\n");
+  return ipamacs::bench::run_with_verdicts(
+      argc, argv, {{"BM_WholeRigWedge", "whole rig: 3 stages + sensor at 1 kHz + wedge", 300}});
 }

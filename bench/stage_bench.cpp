@@ -7,9 +7,9 @@
 
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <string>
 
+#include "bench/verdict_reporter.h"
 #include "model/open_loop.h"
 #include "model/stage.h"
 
@@ -88,45 +88,14 @@ BENCHMARK(BM_ClosedLoopMoves)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClosedLoopMoves_CvodeOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClosedLoopHold)->Unit(benchmark::kMillisecond);
 
-// Prints the usual table, then one verdict line per issue target.
-class VerdictReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
-    for (const Run& r : runs) {
-      // Plain runs, or the median when --benchmark_repetitions is given.
-      if (!r.aggregate_name.empty() && r.aggregate_name != "median") continue;
-      auto it = r.counters.find("sim_s_per_wall_s");
-      if (it != r.counters.end()) rates_[r.run_name.function_name] = it->second.value;
-    }
-  }
-  void Finalize() override {
-    ConsoleReporter::Finalize();
-    std::printf("\nsimulated seconds per wall second (one core):\n");
-    verdict("BM_OpenLoopSine1Hz_ServoRegister", "(a) open loop, 1 Hz sine, register per cycle",
-            5000);
-    verdict("BM_OpenLoopSine1Hz_Continuous", "(a') open loop, 1 Hz sine, continuous input", 5000);
-    verdict("BM_ClosedLoopMoves", "(b) closed loop, 409.6 us cycle, moving", 1000);
-    verdict("BM_ClosedLoopHold", "(b') closed loop, 409.6 us cycle, holding", 1000);
-    verdict("BM_ClosedLoopMoves_CvodeOnly", "baseline: (b) with CVODE for every cycle", 1000);
-  }
-
- private:
-  void verdict(const std::string& name, const char* what, double target) {
-    auto it = rates_.find(name);
-    if (it == rates_.end()) return;
-    std::printf("  %-50s %9.0fx  target >= %.0fx: %s\n", what, it->second, target,
-                it->second >= target ? "MET" : "MISSED");
-  }
-  std::map<std::string, double> rates_;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  VerdictReporter reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::Shutdown();
-  return 0;
+  return ipamacs::bench::run_with_verdicts(
+      argc, argv,
+      {{"BM_OpenLoopSine1Hz_ServoRegister", "(a) open loop, 1 Hz sine, register per cycle", 5000},
+       {"BM_OpenLoopSine1Hz_Continuous", "(a') open loop, 1 Hz sine, continuous input", 5000},
+       {"BM_ClosedLoopMoves", "(b) closed loop, 409.6 us cycle, moving", 1000},
+       {"BM_ClosedLoopHold", "(b') closed loop, 409.6 us cycle, holding", 1000},
+       {"BM_ClosedLoopMoves_CvodeOnly", "baseline: (b) with CVODE for every cycle", 1000}});
 }

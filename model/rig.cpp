@@ -43,15 +43,14 @@ RigParams default_rig_params() {
   return p;
 }
 
-Rig::Rig(const RigParams& params) : params_(params) {
+Rig::Rig(const RigParams& params)
+    : params_(params), samples_(params.sample_buffer), edges_(params.edge_buffer) {
   params_.validate();
   cycle_s_ = params_.stages[0].units.cycle_s;
   for (int a = 0; a < 3; ++a) stages_[a] = std::make_unique<Stage>(params_.stages[a]);
   sensor_ = std::make_unique<ForceSensor>(params_.sensor, params_.seed);
   environment_ = make_environment(params_.environment);
   pending_.reserve(64);
-  samples_.resize(params_.sample_buffer);
-  edges_.resize(params_.edge_buffer);
 }
 
 Rig::~Rig() = default;
@@ -184,12 +183,7 @@ void Rig::cycle() {
     if (!sample_here) break;
     const double y_at = x0[1] + (b - t0) / cycle_s_ * (x1[1] - x0[1]);
     const ForceSample s = sensor_->sample(b, y_at);
-    if (sample_count_ == samples_.size()) {  // full: drop the oldest
-      sample_head_ = (sample_head_ + 1) % samples_.size();
-      --sample_count_;
-      ++dropped_samples_;
-    }
-    samples_[(sample_head_ + sample_count_++) % samples_.size()] = s;
+    samples_.push(s);
     ++next_sample_;
     a = b;
   }
@@ -202,12 +196,7 @@ void Rig::cycle() {
       break;
     }
     if (edge > t1 + 1e-12) break;
-    if (edge_count_ == edges_.size()) {
-      edge_head_ = (edge_head_ + 1) % edges_.size();
-      --edge_count_;
-      ++dropped_edges_;
-    }
-    edges_[(edge_head_ + edge_count_++) % edges_.size()] = edge;
+    edges_.push(edge);
     ++next_edge_;
   }
 }
@@ -216,20 +205,8 @@ void Rig::advance_to(double t_s) {
   while (time_s() < t_s - 1e-12) cycle();
 }
 
-std::size_t Rig::read_samples(ForceSample* out, std::size_t max) {
-  const std::size_t n = std::min(max, sample_count_);
-  for (std::size_t k = 0; k < n; ++k) out[k] = samples_[(sample_head_ + k) % samples_.size()];
-  sample_head_ = (sample_head_ + n) % samples_.size();
-  sample_count_ -= n;
-  return n;
-}
+std::size_t Rig::read_samples(ForceSample* out, std::size_t max) { return samples_.read(out, max); }
 
-std::size_t Rig::read_trigger_edges(double* out, std::size_t max) {
-  const std::size_t n = std::min(max, edge_count_);
-  for (std::size_t k = 0; k < n; ++k) out[k] = edges_[(edge_head_ + k) % edges_.size()];
-  edge_head_ = (edge_head_ + n) % edges_.size();
-  edge_count_ -= n;
-  return n;
-}
+std::size_t Rig::read_trigger_edges(double* out, std::size_t max) { return edges_.read(out, max); }
 
 }  // namespace ipamacs::model

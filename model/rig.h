@@ -3,6 +3,11 @@
 // the foundation's Stage), the 2-D force transducer on the Z carriage, one contact
 // environment, the DAQ sampling clock and the camera trigger.
 //
+// Frame: the stage positions themselves (X at the bottom carries Y, which carries Z;
+// a positive command moves the tip along +axis; +Z is up, so with +X and +Y the axes
+// form a left-handed triad as on the published rig). The tip sits at the carriage
+// positions plus the beam deflections; environments are placed in this frame.
+//
 // Time advances in servo cycles. Per cycle [t₀, t₁]: due motion commands are
 // applied; the beam forces of t₀ load the X and Z drives (the contact force acts
 // back on the stage that pushes); the three stages step; the environment's contact
@@ -31,6 +36,7 @@
 #include "model/axis.h"
 #include "model/environment.h"
 #include "model/force_sensor.h"
+#include "model/ring_buffer.h"
 #include "model/stage.h"
 
 namespace ipamacs::model {
@@ -81,8 +87,8 @@ class Rig {
   /// Moves up to `max` buffered trigger-edge times [s] into `out`; returns count.
   std::size_t read_trigger_edges(double* out, std::size_t max);
   /// Samples and edges lost because the buffers were full.
-  std::size_t dropped_samples() const { return dropped_samples_; }
-  std::size_t dropped_edges() const { return dropped_edges_; }
+  std::size_t dropped_samples() const { return samples_.dropped(); }
+  std::size_t dropped_edges() const { return edges_.dropped(); }
 
   // Ground truth.
   double true_force_x_mn() const;
@@ -117,11 +123,8 @@ class Rig {
   std::int64_t next_edge_ = 0;
   // DAQ clock: sample n at n / rate
   std::int64_t next_sample_ = 1;
-  // Ring buffers
-  std::vector<ForceSample> samples_;
-  std::size_t sample_head_ = 0, sample_count_ = 0, dropped_samples_ = 0;
-  std::vector<double> edges_;
-  std::size_t edge_head_ = 0, edge_count_ = 0, dropped_edges_ = 0;
+  RingBuffer<ForceSample> samples_;
+  RingBuffer<double> edges_;
 };
 
 }  // namespace ipamacs::model
