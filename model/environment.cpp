@@ -123,12 +123,21 @@ class WeightEnvironment final : public Environment {
         weight_mn_(p.weight_mass_mg * kKgPerMg * p.gravity_m_s2 * kMnPerN),
         mass_kg_(p.weight_mass_mg * kKgPerMg),
         lift_z_mm_(p.weight_pickup_z_mm + weight_mn_ / p.contact_stiffness_mn_per_mm),
-        set_down_z_mm_(std::max(p.weight_pickup_z_mm, lift_z_mm_ - kWeightHysteresisMm)) {}
+        set_down_z_mm_(std::max(p.weight_pickup_z_mm, lift_z_mm_ - kWeightHysteresisMm)),
+        swing_rad_s_(std::sqrt(p.gravity_m_s2 / (p.weight_wire_length_mm * 1e-3))) {}
 
   ContactLaw contact_law(const TipState& tip) const override {
     ContactLaw law;
     if (tip.z_mm >= lift_z_mm_) {
       law.z.constant_mn = -weight_mn_;
+      // Swinging after lift-off: the wire, tilted by θ(t) = θ₀·e^{−t/τ}·cos(ω_p·t),
+      // pulls the tip sideways with m·g·sin θ (the vertical change, O(θ²), is neglected).
+      if (picked_up_ && p_.weight_swing_rad > 0.0) {
+        const double t = std::max(tip.time_s - lift_time_s_, 0.0);
+        const double theta = p_.weight_swing_rad * std::exp(-t / p_.weight_swing_decay_s) *
+                             std::cos(swing_rad_s_ * t);
+        law.x.constant_mn = -weight_mn_ * std::sin(theta);
+      }
     } else if (tip.z_mm >= p_.weight_pickup_z_mm) {
       law.z = spring_law(p_.contact_stiffness_mn_per_mm, p_.weight_pickup_z_mm,
                          p_.contact_damping_mn_s_per_mm);
@@ -136,8 +145,14 @@ class WeightEnvironment final : public Environment {
     if (carries(tip)) law.z.added_mass_kg = mass_kg_;
     return law;
   }
-  void update(const TipState& tip, double /*dt_s*/) override { picked_up_ = carries(tip); }
+  void update(const TipState& tip, double /*dt_s*/) override {
+    const bool carries_now = carries(tip);
+    if (carries_now && !picked_up_) lift_time_s_ = tip.time_s;
+    picked_up_ = carries_now;
+  }
   EnvironmentKind kind() const override { return EnvironmentKind::kWeight; }
+  /// Angular frequency of the swing, √(g/L) [rad/s].
+  double swing_rad_s() const { return swing_rad_s_; }
 
  private:
   bool carries(const TipState& tip) const {
@@ -149,7 +164,9 @@ class WeightEnvironment final : public Environment {
   double mass_kg_;          // m
   double lift_z_mm_;        // h_p + m·g/k_c: the wire tension reaches m·g
   double set_down_z_mm_;    // lift height less the hysteresis (not below h_p)
+  double swing_rad_s_;      // pendulum ω_p = √(g/L)
   bool picked_up_ = false;  // the weight hangs on the wire (shows as added_mass_kg)
+  double lift_time_s_ = 0.0;
 };
 
 class PadEnvironment final : public Environment {
@@ -219,6 +236,9 @@ void EnvironmentParams::validate() const {
       require_positive("gravity_m_s2", gravity_m_s2);
       require_positive("contact_stiffness_mn_per_mm", contact_stiffness_mn_per_mm);
       require_non_negative("contact_damping_mn_s_per_mm", contact_damping_mn_s_per_mm);
+      require_positive("weight_wire_length_mm", weight_wire_length_mm);
+      require_non_negative("weight_swing_rad", weight_swing_rad);
+      require_positive("weight_swing_decay_s", weight_swing_decay_s);
       return;
     case EnvironmentKind::kProbe:
       require_finite("probe_z_mm", probe_z_mm);

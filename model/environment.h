@@ -91,6 +91,9 @@ struct EnvironmentParams {
   double weight_mass_mg = 100.0;
   double weight_pickup_z_mm = 0.5;  ///< tip height at which the wire tightens
   double gravity_m_s2 = 9.81;
+  double weight_wire_length_mm = 60.0;  ///< pendulum length: swing at √(g/L)/2π ≈ 2 Hz
+  double weight_swing_rad = 0.05;       ///< swing amplitude right after lift-off (0: none)
+  double weight_swing_decay_s = 1.0;    ///< e-folding time of the swing (dies out in ~3 s)
   // rigid probe at the plate/beam junction (spring-constant calibration)
   double probe_z_mm = -1.0;
   // insect pad (simple): adhesion and friction grow with contact time and load

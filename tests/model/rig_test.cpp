@@ -122,6 +122,48 @@ TEST(Rig, PickedUpWeightReadsItsForceAtTheLeverArm) {
   }
 }
 
+TEST(Rig, LiftedWeightSwingsAtThePendulumFrequencyAndSettles) {
+  RigParams p = default_rig_params();
+  p.sensor.noise_enabled = false;
+  p.environment.kind = EnvironmentKind::kWeight;
+  p.environment.weight_pickup_z_mm = 0.2;
+  Rig rig(p);
+  rig.move_to(Axis::kZ, 1.0, 0.5, 100, 100);
+  double lift = -1;
+  std::vector<double> t, fx;
+  while (rig.time_s() < 8.0) {
+    rig.advance_to(rig.time_s() + 1e-3);
+    if (lift < 0 && rig.true_force_z_mn() < -0.97) lift = rig.time_s();
+    if (lift >= 0) {
+      t.push_back(rig.time_s() - lift);
+      fx.push_back(rig.true_force_x_mn());
+    }
+  }
+  ASSERT_GT(lift, 0);
+  // The lateral force follows m·g·sin θ(t) once the beam's own 30 Hz ringing from the
+  // sudden start (τ = 1/(ζ·ω_n) ≈ 35 ms) has gone: skip the first 0.2 s.
+  std::vector<double> crossings;
+  for (size_t k = 1; k < t.size() && t[k] < 2.5; ++k) {
+    if (t[k] > 0.2 && (fx[k - 1] < 0) != (fx[k] < 0)) crossings.push_back(t[k]);
+  }
+  ASSERT_GE(crossings.size(), 4u);
+  const double f = 0.5 * (crossings.size() - 1) / (crossings.back() - crossings.front());
+  const double f_pendulum = std::sqrt(9.81 / 0.060) / (2 * M_PI);
+  EXPECT_NEAR(f, f_pendulum, 0.03 * f_pendulum);
+  // Envelope m·g·θ₀·e^{−t/τ}: peaks one second apart shrink by e^{−1}.
+  auto peak = [&](double from, double to) {
+    double m = 0;
+    for (size_t k = 0; k < t.size(); ++k) {
+      if (t[k] >= from && t[k] < to) m = std::max(m, std::fabs(fx[k]));
+    }
+    return m;
+  };
+  const double p1 = peak(0.2, 0.7), p2 = peak(1.2, 1.7), p4 = peak(3.2, 3.7);
+  EXPECT_LE(p1, 0.981 * 0.05);                      // never above m·g·θ₀
+  EXPECT_NEAR(p2 / p1, std::exp(-1.0), 0.1 * std::exp(-1.0));
+  EXPECT_LT(p4, 0.06 * 0.981 * 0.05);  // settled after the protocol's 3 s wait
+}
+
 TEST(Rig, SlidingOnTheWedgeChangesTheNormalDeflectionAtVTanAlpha) {
   RigParams p = default_rig_params();
   p.sensor.noise_enabled = false;
