@@ -1,7 +1,12 @@
 # ipamacs::controller — the control program: pattern and calibration files,
 # expressions (muparser), operation modes, force PID. Knows only hw/ interfaces.
 add_library(ipamacs_controller
+  calibration_file.cpp
   expression.cpp
+  force_pid.cpp
+  pattern_file.cpp
+  smoothing.cpp
+  velocity_correction.cpp
 )
 add_library(ipamacs::controller ALIAS ipamacs_controller)
 target_include_directories(ipamacs_controller PUBLIC ${PROJECT_SOURCE_DIR})

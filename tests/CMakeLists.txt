@@ -24,7 +24,12 @@ target_compile_definitions(model_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOU
 gtest_discover_tests(model_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(controller_tests
+  controller/calibration_file_test.cpp
   controller/expression_test.cpp
+  controller/force_pid_test.cpp
+  controller/pattern_file_test.cpp
+  controller/smoothing_test.cpp
+  controller/velocity_correction_test.cpp
 )
 target_link_libraries(controller_tests PRIVATE ipamacs::controller GTest::gtest GTest::gtest_main)
 gtest_discover_tests(controller_tests DISCOVERY_TIMEOUT 60)
