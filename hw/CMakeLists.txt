@@ -1,6 +1,9 @@
-# ipamacs::hw — placeholder until its issue lands; an INTERFACE target so the
-# dependency graph is already fixed.
-add_library(ipamacs_hw INTERFACE)
+# ipamacs::hw — the hardware boundary (interfaces) and the real-time clock. Knows
+# nothing of the model. ipamacs::hw_sim binds the interfaces to the simulated rig.
+add_library(ipamacs_hw realtime_clock.cpp)
 add_library(ipamacs::hw ALIAS ipamacs_hw)
-target_include_directories(ipamacs_hw INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(ipamacs_hw INTERFACE ipamacs::model PkgConfig::COMEDI)
+target_include_directories(ipamacs_hw PUBLIC ${PROJECT_SOURCE_DIR})
+
+add_library(ipamacs_hw_sim sim/sim_rig.cpp sim/rig_factory.cpp)
+add_library(ipamacs::hw_sim ALIAS ipamacs_hw_sim)
+target_link_libraries(ipamacs_hw_sim PUBLIC ipamacs::hw ipamacs::model PRIVATE tomlplusplus::tomlplusplus)

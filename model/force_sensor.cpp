@@ -91,24 +91,25 @@ void ForceSensor::advance(double h, const CarriageMotion& carriage, const Contac
                   carriage.vz_mm_s, law.z, h);
 }
 
+// The sensor reports the force it exerts on the object, −k_F·w (see header).
 double ForceSensor::true_force_x_mn(double y) const {
   const ChannelCalibration& c = params_.x.calibration;
-  return c.stiffness_mn_per_mm(c.lever_arm_mm(y)) * wx_;
+  return -c.stiffness_mn_per_mm(c.lever_arm_mm(y)) * wx_;
 }
 
 double ForceSensor::true_force_z_mn(double y) const {
   const ChannelCalibration& c = params_.z.calibration;
-  return c.stiffness_mn_per_mm(c.lever_arm_mm(y)) * wz_;
+  return -c.stiffness_mn_per_mm(c.lever_arm_mm(y)) * wz_;
 }
 
 double ForceSensor::bridge_x_v(double y) const {
   const ChannelCalibration& c = params_.x.calibration;
-  return c.volts_per_mm(c.lever_arm_mm(y)) * wx_;
+  return -c.volts_per_mm(c.lever_arm_mm(y)) * wx_;
 }
 
 double ForceSensor::bridge_z_v(double y) const {
   const ChannelCalibration& c = params_.z.calibration;
-  return c.volts_per_mm(c.lever_arm_mm(y)) * wz_;
+  return -c.volts_per_mm(c.lever_arm_mm(y)) * wz_;
 }
 
 ForceSample ForceSensor::sample(double t, double y) {

@@ -11,10 +11,16 @@
 // m = k_F(y₀)/(2π·f_n)² puts the free resonance at f_n for the lever arm at Y = 0,
 // c = 2·ζ·√(k_F·m). The interval's law and carriage motion are held (midpoint), and
 // the beam is advanced by the exact oscillator step, so a stiff "rigid" contact is
-// stable. The beam's bending force k_F(y)·w is the true force the sensor measures;
-// it acts back on the carriage (+k_F·w along +axis).
+// stable.
 //
-// Signal chain per sample: U = k_U(y)·w + crosstalk·U_other + amplifier offset
+// Sign convention of the readings (as the published rig and its pattern files use
+// it): the sensor reports the force it exerts ON the object along +axis, F = −k_F(y)·w,
+// and its bridge voltage is U = −k_U(y)·w. Pressing down onto a surface therefore reads
+// negative (the SPEC example's F(−1) presses with 1 mN); carrying a hanging weight
+// reads +m·g, so U/F = slope·y + offset > 0 as in the calibration. The beam pushes back
+// on its carriage with +k_F·w = −F along +axis.
+//
+// Signal chain per sample: U = −k_U(y)·w + crosstalk·U_other + amplifier offset
 // + (noise + drift)·U/F(y₀), noise and drift generated in mN at the reference lever
 // arm (they are electronic: the same volts at any lever arm), then quantised by the
 // ADC. Units: mm, mm/s, mN, V, kg (1 mN/kg = 1 mm/s²).

@@ -131,7 +131,7 @@ TipState Rig::tip() const {
   t.vx_mm_s = carriage_velocity_[0] + sensor_->deflection_velocity_x_mm_s();
   t.vy_mm_s = carriage_velocity_[1];
   t.vz_mm_s = carriage_velocity_[2] + sensor_->deflection_velocity_z_mm_s();
-  t.normal_force_mn = true_force_z_mn();
+  t.normal_force_mn = -true_force_z_mn();  // environment laws: pressing > 0
   return t;
 }
 
@@ -153,9 +153,10 @@ void Rig::cycle() {
     }
     pending_.resize(kept);
   }
-  // The beam pushes back on the carriage it hangs from [N].
-  stages_[0]->set_external_force_n(1e-3 * true_force_x_mn());
-  stages_[2]->set_external_force_n(1e-3 * true_force_z_mn());
+  // The beam pushes back on the carriage it hangs from [N]: the reaction to the force
+  // the sensor exerts on the object.
+  stages_[0]->set_external_force_n(-1e-3 * true_force_x_mn());
+  stages_[2]->set_external_force_n(-1e-3 * true_force_z_mn());
   const ContactLaw law = environment_->contact_law(tip());
   const double x0[3] = {stages_[0]->carriage_position_mm(), stages_[1]->carriage_position_mm(),
                         stages_[2]->carriage_position_mm()};

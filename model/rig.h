@@ -20,6 +20,10 @@
 // CameraParams::motion_lag_s after a trigger start act only when that lag has passed,
 // so the first frames precede the motion by the lag (0 removes it).
 //
+// Forces (read-outs and ground truth) follow the sensor's convention: the force the
+// sensor exerts on the object along +axis, so pressing onto a surface below is
+// negative and a carried weight positive (model/force_sensor.h).
+//
 // Deterministic: the same parameters and seed give bit-identical results.
 //
 //   Rig rig(load_rig_params("data/rig/reference.toml"));

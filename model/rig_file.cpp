@@ -260,6 +260,7 @@ RigParams parse_rig_params(const std::string& text, const std::string& source) {
     Binder("rig", source)
         .text("name", [&](const std::string&) {})
         .text("description", [&](const std::string&) {})
+        .text("backend", [&](const std::string&) {})  // read by hw::make_rig_backend
         .integer("seed", &seed)
         .apply(*t);
   }

@@ -47,9 +47,9 @@ set_tests_properties(cli_simulate_move PROPERTIES
 add_test(NAME cli_simulate_contact_wedge
   COMMAND ipamacs simulate contact --env wedge --z-speed -0.2 --duration 8
           --rig ${PROJECT_SOURCE_DIR}/data/rig/reference.toml --log ${CMAKE_CURRENT_BINARY_DIR}/ct.tsv)
-# 0.6 mm past the surface at -1 mm: F ≈ k_F·0.6 ≈ 1.97 mN
+# 0.6 mm past the surface at -1 mm: the sensor presses with k_F·0.6 ≈ 1.97 mN (negative)
 set_tests_properties(cli_simulate_contact_wedge PROPERTIES
-  PASS_REGULAR_EXPRESSION "peak normal force 1\\.9[0-9]+ mN")
+  PASS_REGULAR_EXPRESSION "peak normal force -1\\.9[0-9]+ mN")
 
 # Bad input: a precise message (source:line:column), non-zero exit, no log written.
 add_test(NAME cli_bad_expression_fails

@@ -40,12 +40,13 @@ TEST(ForceSensor, ImposedDeflectionGivesCalibratedForceAndVoltage) {
     settle(s, m, probe_at(d), 2.0);
     const ChannelCalibration& c = s.params().z.calibration;
     const double arm = c.lever_arm_mm(y);
-    // Quasi-static deflection: d·K/(K + k_F), K = 1e7 mN/mm.
+    // Quasi-static deflection: d·K/(K + k_F), K = 1e7 mN/mm. The sensor pushes down
+    // on the probe: force −k_F·d, voltage −k_U·d (sign convention of force_sensor.h).
     EXPECT_NEAR(s.deflection_z_mm(), d, 1e-6 * d) << "Y " << y;
-    EXPECT_NEAR(s.true_force_z_mn(y), c.stiffness_mn_per_mm(arm) * d, 1e-5) << "Y " << y;
-    EXPECT_NEAR(s.bridge_z_v(y), c.volts_per_mm(arm) * d, 1e-6) << "Y " << y;
+    EXPECT_NEAR(s.true_force_z_mn(y), -c.stiffness_mn_per_mm(arm) * d, 1e-5) << "Y " << y;
+    EXPECT_NEAR(s.bridge_z_v(y), -c.volts_per_mm(arm) * d, 1e-6) << "Y " << y;
     const ForceSample sample = s.sample(2.0, y);
-    EXPECT_NEAR(sample.volts_z, c.volts_per_mm(arm) * d, s.params().adc.lsb_v());
+    EXPECT_NEAR(sample.volts_z, -c.volts_per_mm(arm) * d, s.params().adc.lsb_v());
   }
 }
 
@@ -79,7 +80,7 @@ TEST(ForceSensor, StiffContactReachesTheDeadZoneLaw) {
     settle(s, m, law, 2.0);
     const ChannelCalibration& c = s.params().z.calibration;
     const double k_f = c.stiffness_mn_per_mm(c.lever_arm_mm(0.0));
-    EXPECT_NEAR(s.true_force_z_mn(0.0), dead_zone_contact_force_mn(-z, -surface, -1e9, k_f), 1e-5)
+    EXPECT_NEAR(-s.true_force_z_mn(0.0), dead_zone_contact_force_mn(-z, -surface, -1e9, k_f), 1e-5)
         << "z " << z;
   }
 }

@@ -117,7 +117,7 @@ TEST(Rig, PickedUpWeightReadsItsForceAtTheLeverArm) {
     mean /= s.size();
     const ChannelCalibration& c = p.sensor.z.calibration;
     const double weight_mn = 100e-6 * 9.81 * 1e3;
-    const double expected = -weight_mn * c.volts_per_mn(c.lever_arm_mm(y));
+    const double expected = weight_mn * c.volts_per_mn(c.lever_arm_mm(y));  // carried: +m·g
     EXPECT_NEAR(mean, expected, 0.01 * std::fabs(expected)) << "Y " << y;
   }
 }
@@ -133,7 +133,7 @@ TEST(Rig, LiftedWeightSwingsAtThePendulumFrequencyAndSettles) {
   std::vector<double> t, fx;
   while (rig.time_s() < 8.0) {
     rig.advance_to(rig.time_s() + 1e-3);
-    if (lift < 0 && rig.true_force_z_mn() < -0.97) lift = rig.time_s();
+    if (lift < 0 && rig.true_force_z_mn() > 0.97) lift = rig.time_s();
     if (lift >= 0) {
       t.push_back(rig.time_s() - lift);
       fx.push_back(rig.true_force_x_mn());
@@ -186,11 +186,11 @@ TEST(Rig, SlidingOnTheWedgeChangesTheNormalDeflectionAtVTanAlpha) {
   EXPECT_NEAR(rate, expected, 0.03 * expected);
   // The contact forces act back on the drives that push.
   // (set from the beam force at the start of the last servo cycle, so within 0.1 %)
-  EXPECT_NEAR(rig.stage(Axis::kZ).drive().external_force_n(), 1e-3 * rig.true_force_z_mn(),
-              1e-3 * 1e-3 * rig.true_force_z_mn());
-  EXPECT_NEAR(rig.stage(Axis::kX).drive().external_force_n(), 1e-3 * rig.true_force_x_mn(),
+  EXPECT_NEAR(rig.stage(Axis::kZ).drive().external_force_n(), -1e-3 * rig.true_force_z_mn(),
               1e-3 * 1e-3 * std::fabs(rig.true_force_z_mn()));
-  EXPECT_GT(rig.true_force_z_mn(), 1.0);
+  EXPECT_NEAR(rig.stage(Axis::kX).drive().external_force_n(), -1e-3 * rig.true_force_x_mn(),
+              1e-3 * 1e-3 * std::fabs(rig.true_force_z_mn()));
+  EXPECT_LT(rig.true_force_z_mn(), -1.0);  // pressing reads negative
 }
 
 TEST(Rig, TriggerEdgesAndTheMotionLag) {

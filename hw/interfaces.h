@@ -1,0 +1,97 @@
+#pragma once
+// The hardware boundary: the only things the control program (controller/) sees.
+// Like ros2_control's read/write, a rig is a set of motion axes, two force channels,
+// a camera trigger and a clock. The simulated rig (hw/sim) and real hardware
+// implement these; the rig description file chooses which (hw/sim/rig_factory.h).
+//
+// Units: mm, mm/s, mm/s², s, V. Axis order everywhere: 0 = X, 1 = Y, 2 = Z.
+//
+//   RigHandles rig = backend->handles();
+//   rig.axes[2]->set_velocity(-0.1, 100, 100);
+//   rig.clock->wait_until(0.02);
+
+#include <array>
+#include <cstddef>
+
+namespace ipamacs::hw {
+
+struct TravelLimits {
+  double min_mm = -12.5;
+  double max_mm = 12.5;
+};
+
+/// One positioning axis behind a motion controller.
+class MotionAxis {
+ public:
+  virtual ~MotionAxis() = default;
+  /// Trapezoidal point-to-point move (absolute target in the axis' zero frame).
+  virtual void move_to(double target_mm, double v_mm_s, double a_mm_s2, double d_mm_s2) = 0;
+  /// Velocity contouring: ramp at a (or d when slowing) to the signed velocity.
+  virtual void set_velocity(double v_mm_s, double a_mm_s2, double d_mm_s2) = 0;
+  virtual void stop(double d_mm_s2) = 0;
+  /// Actual (encoder) position [mm].
+  virtual double position_mm() const = 0;
+  /// Current velocity of the motion profile [mm/s] (what the controller reports as
+  /// "current velocity"; the base of velocity correction).
+  virtual double velocity_mm_s() const = 0;
+  virtual TravelLimits travel_limits() const = 0;
+  virtual double max_velocity_mm_s() const = 0;
+  /// The profile acceleration the axis uses by default [mm/s²].
+  virtual double acceleration_mm_s2() const = 0;
+};
+
+/// One DAQ sample of both force channels (0 = lateral X, 1 = normal Z).
+struct VoltageSample {
+  double time_s = 0.0;
+  std::array<double, 2> volts{0.0, 0.0};
+  std::array<bool, 2> saturated{false, false};
+};
+
+class ForceChannels {
+ public:
+  virtual ~ForceChannels() = default;
+  /// Moves the samples taken since the last call (oldest first, at most `max`)
+  /// into `out`; returns their number.
+  virtual std::size_t read(VoltageSample* out, std::size_t max) = 0;
+  virtual double sample_rate_hz() const = 0;
+  /// Whether axis (0 X, 1 Y, 2 Z) has a force channel along it.
+  virtual bool has_channel(int axis) const = 0;
+};
+
+class CameraTrigger {
+ public:
+  virtual ~CameraTrigger() = default;
+  /// Pulses at rate_hz for duration_s from now (rate 0: none).
+  virtual void start(double rate_hz, double duration_s) = 0;
+  virtual void stop() = 0;
+  /// Moves the edge times issued since the last call into `out`; returns their number.
+  virtual std::size_t read_edges(double* out, std::size_t max) = 0;
+};
+
+class Clock {
+ public:
+  virtual ~Clock() = default;
+  virtual double now_s() = 0;
+  /// Returns at (or as soon as possible after) absolute time t_s on this clock.
+  virtual void wait_until(double t_s) = 0;
+  /// Periods whose deadline had already passed when wait_until() was called.
+  virtual long overruns() const { return 0; }
+};
+
+/// What a backend hands to the control program. Non-owning.
+struct RigHandles {
+  std::array<MotionAxis*, 3> axes{nullptr, nullptr, nullptr};
+  ForceChannels* force = nullptr;
+  CameraTrigger* camera = nullptr;
+  Clock* clock = nullptr;
+};
+
+/// A rig implementation: owns its devices and exposes them as handles.
+class RigBackend {
+ public:
+  virtual ~RigBackend() = default;
+  virtual RigHandles handles() = 0;
+  virtual const char* name() const = 0;
+};
+
+}  // namespace ipamacs::hw
