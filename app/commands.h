@@ -9,5 +9,7 @@ namespace ipamacs::app {
 void add_simulate(CLI::App& app);
 /// `simulate contact`, registered on the `simulate` subcommand.
 void add_contact(CLI::App& simulate);
+/// `run` and `check`: the control program.
+void add_run(CLI::App& app);
 
 }  // namespace ipamacs::app

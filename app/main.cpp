@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("ipamacs ") + IPAMACS_VERSION);
   app.require_subcommand(1);
   ipamacs::app::add_simulate(app);
+  ipamacs::app::add_run(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

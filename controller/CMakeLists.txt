@@ -2,12 +2,15 @@
 # expressions (muparser), operation modes, force PID. Knows only hw/ interfaces.
 add_library(ipamacs_controller
   calibration_file.cpp
+  control_program.cpp
   expression.cpp
   force_pid.cpp
+  gains_file.cpp
+  log_writer.cpp
   pattern_file.cpp
   smoothing.cpp
   velocity_correction.cpp
 )
 add_library(ipamacs::controller ALIAS ipamacs_controller)
 target_include_directories(ipamacs_controller PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ipamacs_controller PUBLIC ipamacs::hw PRIVATE muparser::muparser)
+target_link_libraries(ipamacs_controller PUBLIC ipamacs::hw PRIVATE muparser::muparser tomlplusplus::tomlplusplus)

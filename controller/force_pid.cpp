@@ -1,0 +1,71 @@
+#include "controller/force_pid.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace ipamacs::controller {
+namespace {
+
+void require_positive(double value, const char* field) {
+  if (!(std::isfinite(value) && value > 0)) {
+    throw std::invalid_argument(std::string(field) + " must be a finite number > 0, got " +
+                                std::to_string(value));
+  }
+}
+
+}  // namespace
+
+void ForcePidGains::validate() const {
+  require_positive(g, "force PID gain g");
+  if (!(ti > 0)) {  // +inf allowed: no integral action; NaN fails the comparison
+    throw std::invalid_argument("force PID integral time ti must be > 0 (reference periods), got " +
+                                std::to_string(ti));
+  }
+  if (!(std::isfinite(td) && td >= 0)) {
+    throw std::invalid_argument("force PID derivative time td must be a finite number >= 0 s, got " +
+                                std::to_string(td));
+  }
+}
+
+ForcePid::ForcePid(const ForcePidGains& gains, PidForm form, double period_s,
+                   double reference_period_s, DerivativeStart start)
+    : gains_(gains), form_(form), period_s_(period_s), start_(start) {
+  gains_.validate();
+  require_positive(period_s, "force PID period_s");
+  require_positive(reference_period_s, "force PID reference_period_s");
+  if (form_ == PidForm::kPublished) {
+    sum_step_ = 1;
+    out_period_ = period_s;
+  } else {
+    sum_step_ = period_s / reference_period_s;
+    out_period_ = reference_period_s;
+  }
+}
+
+double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm) {
+  const double err = f_ref_mn - f_sense_mn;
+  if (!std::isfinite(err) || !(std::isfinite(k_mn_per_mm) && k_mn_per_mm > 0)) return 0;
+  if (first_ && start_ == DerivativeStart::kBumpless) error_prev_ = err;
+  first_ = false;
+  error_sum_ += err * sum_step_;
+  const double i_term = error_sum_ / gains_.ti;
+  const double d_term = gains_.td * (err - error_prev_) / period_s_;
+  error_prev_ = err;
+  const double disp_mm = gains_.g * (err + i_term + d_term) / k_mn_per_mm;
+  return disp_mm / out_period_;
+}
+
+void ForcePid::reset() {
+  error_sum_ = 0;
+  error_prev_ = 0;
+  first_ = true;
+}
+
+double lever_arm_stiffness_mn_per_mm(double a2, double a1, double a0, double slope,
+                                     double offset, double l_ofs_mm, double y_stage_mm) {
+  const double d = std::abs(l_ofs_mm) + y_stage_mm;
+  return (a2 * d * d + a1 * d + a0) / (slope * d + offset);
+}
+
+}  // namespace ipamacs::controller

@@ -1,0 +1,104 @@
+#pragma once
+// Force PID of the force-feedback operation mode (SPEC §6.4): turns the force error of one axis
+// into a stage velocity, one update() per operation period T.
+//
+// Published law (PidForm::kPublished), literally:
+//   err      = F_ref − F_sense                     [mN]
+//   err_sum += err                                 [mN·periods]
+//   i        = err_sum / Ti                        (Ti in periods)
+//   d        = Td·(err − err_prev) / T             (Td in s)
+//   disp     = G·(err + i + d) / k                 [mm]  (k: sensor stiffness, mN/mm)
+//   v        = disp / T                            [mm/s]
+// Its continuous-time gains, Kp = G/(k·T), Ki = G/(k·Ti·T²), Kd = G·Td/(k·T), all grow as T
+// shrinks: the same G and Ti are a 20× stiffer, 400× faster-integrating loop at 1 kHz than at
+// the 50 Hz they were tuned for.
+//
+// Rate-independent law (PidForm::kRateIndependent, the default): the gains are referred to
+// T₀ = reference_period_s (20 ms, the period of the published tuning) and the integral runs in
+// seconds:
+//   v = G/(k·T₀) · (err + 1/(Ti·T₀)·Σ err·T + Td·(err − err_prev)/T)
+// i.e. Kp = G/(k·T₀), Ki = G/(k·Ti·T₀²), Kd = G·Td/(k·T₀) at every T: one continuous controller,
+// sampled at T. At T = T₀ it performs the published arithmetic operation for operation (the
+// integral is kept in reference periods, Σ err·T/T₀), so both forms agree bit for bit. Conversion:
+// published gains keep their meaning at any rate (Ti = 107 periods of T₀ is an integral time
+// of 2.14 s, Td stays in seconds); to reproduce the published loop at T ≠ T₀ with this form,
+// use G' = G·T₀/T and Ti' = Ti·T/T₀ (Td unchanged) — or select kPublished.
+//
+// State: Σ err·T/T₀ [mN·reference periods] (the published err_sum counts periods: T/T₀ = 1) and
+// err_prev [mN]. On the first period after construction or reset() err_prev = 0, as published, so
+// the derivative kicks by Td·err/T; DerivativeStart::kBumpless takes err_prev = err there instead
+// (no derivative kick). The integral is not clamped (as published); the caller limits v.
+//
+// Bad input: the constructor throws std::invalid_argument naming the field. update() never throws
+// or allocates: a non-finite error or a k that is not finite and > 0 returns 0 and leaves the
+// state untouched (the loop's safety check stops the run on such readings).
+//
+// Example:
+//   ForcePid pid(ForcePidGains{}, PidForm::kRateIndependent, /*period_s*/ 0.001);
+//   double v = pid.update(-1.0, f_sense, lever_arm_stiffness_mn_per_mm(...));   // mm/s
+
+namespace ipamacs::controller {
+
+/// Gains of the published law (reference Z axis, SPEC §6.4/§11), referred to T₀ = 20 ms.
+struct ForcePidGains {
+  double g = 0.3555;    ///< loop gain G (dimensionless fraction of err/k per period), > 0
+  double ti = 107;      ///< integral time Ti in reference periods, > 0 (+inf: no integral)
+  double td = 0.01983;  ///< derivative time Td [s], ≥ 0
+
+  /// Throws std::invalid_argument naming the first field out of range.
+  void validate() const;
+};
+
+enum class PidForm {
+  kRateIndependent,  ///< one continuous controller at any T (default)
+  kPublished,        ///< the literal law of SPEC §6.4, tied to its period
+};
+
+/// What err_prev is on the first period after construction or reset().
+enum class DerivativeStart {
+  kZeroPrevious,  ///< err_prev = 0, as published (derivative kick Td·err/T)
+  kBumpless,      ///< err_prev = err (no kick)
+};
+
+class ForcePid {
+ public:
+  /// Throws std::invalid_argument if gains.validate() does, or if period_s or
+  /// reference_period_s is not finite and > 0.
+  ForcePid(const ForcePidGains& gains, PidForm form, double period_s,
+           double reference_period_s = 0.02,
+           DerivativeStart start = DerivativeStart::kZeroPrevious);
+
+  /// One period: F_ref and F_sense [mN], k [mN/mm] at the current lever arm → velocity [mm/s],
+  /// before velocity limits and correction. Never throws.
+  double update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm);
+
+  /// Clears the integral and the previous error (next update is a "first period" again).
+  void reset();
+
+  /// Σ err·T/T₀ [mN·reference periods]; the published err_sum when T = T₀ or form is kPublished.
+  double error_sum() const { return error_sum_; }
+  const ForcePidGains& gains() const { return gains_; }
+  PidForm form() const { return form_; }
+  double period_s() const { return period_s_; }
+
+ private:
+  ForcePidGains gains_;
+  PidForm form_;
+  double period_s_;
+  double sum_step_;    // what one period adds to error_sum_ per mN: T/T₀ (1 if published)
+  double out_period_;  // disp → v divisor: T₀ (T if published)
+  DerivativeStart start_;
+  double error_sum_ = 0;
+  double error_prev_ = 0;
+  bool first_ = true;
+};
+
+/// Sensor stiffness at the current lever arm [mN/mm] (SPEC §6.4, calibration of SPEC §7.2):
+///   d = |l_ofs| + y_stage,   k = (a₂·d² + a₁·d + a₀) / (slope·d + offset)
+/// with a₂ [V/mm³], a₁ [V/mm²], a₀ [V/mm], slope [V/(mN·mm)], offset [V/mN], l_ofs and y_stage
+/// [mm]. Reference Z channel: k(27 mm) ≈ 3.30 mN/mm. Pure; the caller checks slope·d + offset ≠ 0
+/// over the travel range before the loop (otherwise the IEEE result, ±inf or NaN, is returned).
+double lever_arm_stiffness_mn_per_mm(double a2, double a1, double a0, double slope,
+                                     double offset, double l_ofs_mm, double y_stage_mm);
+
+}  // namespace ipamacs::controller

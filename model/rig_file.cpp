@@ -248,8 +248,44 @@ StageParams parse_stage_params(const std::string& text, const std::string& sourc
   return stage_from_table(parse_toml(text, source), source, axis);
 }
 
+namespace {
+
+std::string read_file(const std::string& path);
+
+// Child tables override the base's key by key (recursively); other values replace.
+void merge_into(toml::table& base, const toml::table& child) {
+  for (const auto& [key, node] : child) {
+    toml::node* existing = base.get(key);
+    if (existing && existing->is_table() && node.is_table()) {
+      merge_into(*existing->as_table(), *node.as_table());
+    } else {
+      base.insert_or_assign(key, node);
+    }
+  }
+}
+
+// `[rig] base = "other.toml"` (relative to this file): that file first, this one on top.
+toml::table resolve_base(toml::table root, const std::string& source, int depth) {
+  const toml::node* base = root.at_path("rig.base").node();
+  if (!base) return root;
+  if (!base->is_string()) {
+    throw RigFileError(where(source, base->source()) + "[rig] base: expected a file name");
+  }
+  if (depth > 8) throw RigFileError(where(source, base->source()) + "[rig] base: nested too deep");
+  std::string path = *base->value<std::string>();
+  const std::size_t slash = source.find_last_of('/');
+  if (!path.empty() && path[0] != '/' && slash != std::string::npos) {
+    path = source.substr(0, slash + 1) + path;
+  }
+  toml::table merged = resolve_base(parse_toml(read_file(path), path), path, depth + 1);
+  merge_into(merged, root);
+  return merged;
+}
+
+}  // namespace
+
 RigParams parse_rig_params(const std::string& text, const std::string& source) {
-  const toml::table root = parse_toml(text, source);
+  const toml::table root = resolve_base(parse_toml(text, source), source, 0);
   RigParams rig = default_rig_params();
   for (Axis a : {Axis::kX, Axis::kY, Axis::kZ}) {
     rig.stages[static_cast<int>(a)] = stage_from_table(root, source, a);
@@ -261,6 +297,7 @@ RigParams parse_rig_params(const std::string& text, const std::string& source) {
         .text("name", [&](const std::string&) {})
         .text("description", [&](const std::string&) {})
         .text("backend", [&](const std::string&) {})  // read by hw::make_rig_backend
+        .text("base", [&](const std::string&) {})     // resolved above
         .integer("seed", &seed)
         .apply(*t);
   }

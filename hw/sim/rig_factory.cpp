@@ -1,9 +1,10 @@
 #include "hw/sim/rig_factory.h"
 
+#include <toml++/toml.h>
+
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
-#include <toml++/toml.h>
 
 #include "hw/sim/sim_rig.h"
 #include "model/rig_file.h"

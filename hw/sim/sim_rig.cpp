@@ -63,7 +63,9 @@ class SimRig::Force final : public ForceChannels {
 class SimRig::Camera final : public CameraTrigger {
  public:
   explicit Camera(model::Rig& rig) : rig_(rig) {}
-  void start(double rate_hz, double duration_s) override { rig_.start_trigger(rate_hz, duration_s); }
+  void start(double rate_hz, double duration_s) override {
+    rig_.start_trigger(rate_hz, duration_s);
+  }
   void stop() override { rig_.stop_trigger(); }
   std::size_t read_edges(double* out, std::size_t max) override {
     return rig_.read_trigger_edges(out, max);

@@ -1,0 +1,226 @@
+#include "controller/force_pid.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace ipamacs::controller {
+namespace {
+
+// Hand-friendly gains: G = 0.5, Ti = 4 periods, Td = 0.01 s; stiffness k = 2 mN/mm.
+constexpr ForcePidGains kHandGains{0.5, 4.0, 0.01};
+constexpr double kK = 2.0;
+// Error sequence err = F_ref − F_sense = 1, 3, 2, 0 mN (F_ref = 0, F_sense = −err).
+const std::vector<double> kErrors = {1.0, 3.0, 2.0, 0.0};
+// The hand values are sums of a few terms of order 1–100, rounded once or twice: 1e-12 mm/s.
+constexpr double kHandTol = 1e-12;
+
+TEST(ForcePid, PublishedFormMatchesHandCalculation) {
+  // T = 20 ms, so Td/T = 0.5 and v = disp/0.02 = 50·disp.
+  //   n  err  err_sum  i = sum/4  d = 0.5·Δerr  err+i+d  disp = 0.5·(…)/2   v
+  //   1   1      1       0.25        0.5          1.75      0.4375        21.875
+  //   2   3      4       1.0         1.0          5.0       1.25          62.5
+  //   3   2      6       1.5        −0.5          3.0       0.75          37.5
+  //   4   0      6       1.5        −1.0          0.5       0.125          6.25
+  ForcePid pid(kHandGains, PidForm::kPublished, 0.02);
+  const double expected[] = {21.875, 62.5, 37.5, 6.25};
+  for (std::size_t n = 0; n < kErrors.size(); ++n) {
+    EXPECT_NEAR(pid.update(0.0, -kErrors[n], kK), expected[n], kHandTol) << "period " << n + 1;
+  }
+  EXPECT_DOUBLE_EQ(pid.error_sum(), 6.0);
+}
+
+TEST(ForcePid, PublishedFormIsTiedToItsPeriod) {
+  // Same law at T = 5 ms: err_sum still counts periods, Td/T = 2, v = 200·disp.
+  //   1   1   1   0.25   2·1 = 2     3.25    0.8125   162.5
+  //   2   3   4   1.0    2·2 = 4     8.0     2.0      400
+  ForcePid pid(kHandGains, PidForm::kPublished, 0.005);
+  EXPECT_NEAR(pid.update(0.0, -1.0, kK), 162.5, kHandTol);
+  EXPECT_NEAR(pid.update(0.0, -3.0, kK), 400.0, kHandTol);
+}
+
+TEST(ForcePid, RateIndependentFormMatchesHandCalculation) {
+  // T = 5 ms, T₀ = 20 ms: the sum gains err·T/T₀ = err/4 per period, Td/T = 2, and
+  // v = G/(k·T₀)·(err + sum/Ti + d) = 0.5/(2·0.02)·(…) = 12.5·(…).
+  //   n  err  sum    i = sum/4  d = 2·Δerr  err+i+d   v
+  //   1   1   0.25   0.0625      2          3.0625     38.28125
+  //   2   3   1.0    0.25        4          7.25       90.625
+  //   3   2   1.5    0.375      −2          0.375       4.6875
+  //   4   0   1.5    0.375      −4         −3.625     −45.3125
+  ForcePid pid(kHandGains, PidForm::kRateIndependent, 0.005);
+  const double expected[] = {38.28125, 90.625, 4.6875, -45.3125};
+  for (std::size_t n = 0; n < kErrors.size(); ++n) {
+    EXPECT_NEAR(pid.update(0.0, -kErrors[n], kK), expected[n], kHandTol) << "period " << n + 1;
+  }
+  EXPECT_DOUBLE_EQ(pid.error_sum(), 1.5);
+}
+
+TEST(ForcePid, ReferenceGainsFirstPeriodAtFiftyHertz) {
+  // G = 0.3555, Ti = 107, Td = 0.01983, T = 20 ms, k = 3.3, err = 1 mN on the first period:
+  // err + 1/107 + 0.01983/0.02 = 1 + 0.0093458 + 0.9915 = 2.0008458;
+  // v = 0.3555·2.0008458/3.3/0.02 = 10.77728 mm/s.
+  ForcePid pid(ForcePidGains{}, PidForm::kRateIndependent, 0.02);
+  EXPECT_NEAR(pid.update(1.0, 0.0, 3.3), 10.77728, 1e-5);  // 7 digits of the hand value
+}
+
+TEST(ForcePid, FormsAreIdenticalAtTheReferencePeriod) {
+  // At T = T₀ both forms perform the same floating-point operations: bit-identical outputs.
+  ForcePid published(ForcePidGains{}, PidForm::kPublished, 0.02);
+  ForcePid independent(ForcePidGains{}, PidForm::kRateIndependent, 0.02, 0.02);
+  std::mt19937_64 rng(20080607);
+  std::normal_distribution<double> noise(0.0, 2.0);
+  for (int n = 0; n < 500; ++n) {
+    const double f_sense = noise(rng);
+    const double k = 3.0 + 0.001 * n;
+    ASSERT_EQ(published.update(-1.0, f_sense, k), independent.update(-1.0, f_sense, k)) << n;
+  }
+  EXPECT_EQ(published.error_sum(), independent.error_sum());
+}
+
+// Ramp error e(t) = c·t, sampled at t_n = n·T, n = 1 … (err_prev = e(0) = 0 on the first period,
+// so the backward difference is exact from the start). The continuous controller gives
+//   v(t) = Kp·c·t + Ki·c·t²/2 + Kd·c,  Kp = G/(k·T₀), Ki = G/(k·Ti·T₀²), Kd = G·Td/(k·T₀);
+// the rectangle-rule integral Σ c·t_j·T = c·(t_n² + t_n·T)/2 adds exactly Ki·c·t_n·T/2.
+TEST(ForcePid, RateIndependentFormIsOneContinuousController) {
+  const ForcePidGains gains;  // reference gains
+  const double k = 3.3;
+  const double c = 0.5;  // mN/s
+  const double t0 = 0.02;
+  const double kp = gains.g / (k * t0);
+  const double ki = gains.g / (k * gains.ti * t0 * t0);
+  const double kd = gains.g * gains.td / (k * t0);
+  auto continuous = [&](double t) { return kp * c * t + ki * c * t * t / 2 + kd * c; };
+
+  ForcePid fast(gains, PidForm::kRateIndependent, 0.001);  // 1 kHz
+  ForcePid slow(gains, PidForm::kRateIndependent, 0.02);   // 50 Hz
+  ForcePid fast_published(gains, PidForm::kPublished, 0.001);
+  ForcePid slow_published(gains, PidForm::kPublished, 0.02);
+  double v_fast = 0, v_slow = 0, v_fast_pub = 0, v_slow_pub = 0;
+  for (int n = 1; n <= 2000; ++n) {  // 2 s at 1 kHz
+    const double t = n * 0.001;
+    v_fast = fast.update(c * t, 0.0, k);
+    v_fast_pub = fast_published.update(c * t, 0.0, k);
+    if (n % 20 == 0) {
+      v_slow = slow.update(c * t, 0.0, k);
+      v_slow_pub = slow_published.update(c * t, 0.0, k);
+      // Each rate: the continuous value plus its rectangle-rule term, to rounding (1e-9 mm/s).
+      EXPECT_NEAR(v_fast, continuous(t) + ki * c * t * 0.001 / 2, 1e-9) << t;
+      EXPECT_NEAR(v_slow, continuous(t) + ki * c * t * 0.02 / 2, 1e-9) << t;
+      // So the two rates differ only by the discretisation Ki·c·t·(T_slow − T_fast)/2, which is
+      // below 0.4 % of the output here (largest near t = 0.3 s).
+      EXPECT_NEAR(v_fast, v_slow, ki * c * t * (0.02 - 0.001) / 2 + 1e-9) << t;
+      EXPECT_LT(std::abs(v_fast - v_slow), 4e-3 * std::abs(v_slow)) << t;
+    }
+  }
+  // The published law is not rate independent: its proportional and derivative gains are 20×,
+  // its integral gain 400×, larger at 1 kHz.
+  EXPECT_GT(v_fast_pub, 19 * v_slow_pub);
+  EXPECT_EQ(v_slow_pub, v_slow);  // and at 50 Hz it is the default form
+}
+
+TEST(ForcePid, BumplessStartHasNoDerivativeKick) {
+  // First period, err = 1: kZeroPrevious has d = Td·1/T = 0.5 (T = 20 ms), kBumpless d = 0:
+  //   v = 0.5·(1 + 0.25 + 0.5)/2/0.02 = 21.875   vs   0.5·(1 + 0.25)/2/0.02 = 15.625.
+  ForcePid kick(kHandGains, PidForm::kRateIndependent, 0.02);
+  ForcePid bumpless(kHandGains, PidForm::kRateIndependent, 0.02, 0.02, DerivativeStart::kBumpless);
+  EXPECT_NEAR(kick.update(1.0, 0.0, kK), 21.875, kHandTol);
+  EXPECT_NEAR(bumpless.update(1.0, 0.0, kK), 15.625, kHandTol);
+  // Afterwards both differentiate the same way: err 3 → d = 0.5·2 = 1, sum 4, i = 1:
+  //   v = 0.5·(3 + 1 + 1)/2/0.02 = 62.5.
+  EXPECT_NEAR(bumpless.update(3.0, 0.0, kK), 62.5, kHandTol);
+  // reset() makes the next period a first period again.
+  bumpless.reset();
+  EXPECT_NEAR(bumpless.update(1.0, 0.0, kK), 15.625, kHandTol);
+  kick.reset();
+  EXPECT_EQ(kick.error_sum(), 0.0);
+  EXPECT_NEAR(kick.update(1.0, 0.0, kK), 21.875, kHandTol);
+}
+
+TEST(ForcePid, BadReadingsReturnZeroAndKeepTheState) {
+  ForcePid pid(kHandGains, PidForm::kPublished, 0.02);
+  EXPECT_NEAR(pid.update(0.0, -1.0, kK), 21.875, kHandTol);
+  EXPECT_EQ(pid.update(0.0, NAN, kK), 0.0);
+  EXPECT_EQ(pid.update(0.0, -3.0, 0.0), 0.0);
+  EXPECT_EQ(pid.update(0.0, -3.0, -2.0), 0.0);
+  EXPECT_EQ(pid.update(INFINITY, -3.0, kK), 0.0);
+  EXPECT_DOUBLE_EQ(pid.error_sum(), 1.0);
+  EXPECT_NEAR(pid.update(0.0, -3.0, kK), 62.5, kHandTol);  // continues as if nothing happened
+}
+
+TEST(ForcePid, OutputScalesWithTheInverseStiffness) {
+  ForcePid soft(kHandGains, PidForm::kRateIndependent, 0.001);
+  ForcePid stiff(kHandGains, PidForm::kRateIndependent, 0.001);
+  EXPECT_NEAR(soft.update(1.0, 0.0, 2.0), 3.0 * stiff.update(1.0, 0.0, 6.0), 1e-12);
+}
+
+TEST(ForcePid, InvalidGainsAndPeriodsThrowNamingTheField) {
+  auto message_of = [](auto&& make) -> std::string {
+    try {
+      make();
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(message_of([] { ForcePidGains{0.0, 107, 0.01}.validate(); }).find("gain g"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { ForcePidGains{0.3, 0.0, 0.01}.validate(); }).find("ti"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { ForcePidGains{0.3, NAN, 0.01}.validate(); }).find("ti"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { ForcePidGains{0.3, 107, -1}.validate(); }).find("td"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { ForcePid(ForcePidGains{}, PidForm::kPublished, 0.0); })
+                .find("period_s"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { ForcePid(ForcePidGains{}, PidForm::kPublished, 0.02, -1); })
+                .find("reference_period_s"),
+            std::string::npos);
+  EXPECT_NE(message_of([] { ForcePid(ForcePidGains{-1, 107, 0}, PidForm::kPublished, 0.02); })
+                .find("gain g"),
+            std::string::npos);
+  EXPECT_NO_THROW(ForcePidGains{}.validate());
+  EXPECT_NO_THROW((ForcePidGains{0.3, INFINITY, 0}.validate()));  // integral off
+}
+
+// Reference Z channel (SPEC §11): a₂ = 0.0013044, a₁ = −0.099907, a₀ = 2.5497, slope = 0.0052878,
+// offset = 0.10033, l_ofs = 27 mm.
+constexpr double kZa2 = 0.0013044, kZa1 = -0.099907, kZa0 = 2.5497;
+constexpr double kZslope = 0.0052878, kZoffset = 0.10033, kZlofs = 27;
+
+TEST(ForcePid, LeverArmStiffnessOfTheReferenceZChannel) {
+  // Y = 0, d = 27: (0.9509076 − 2.697489 + 2.5497)/(0.1427706 + 0.10033)
+  //              = 0.8031186/0.2431006 = 3.3036471 mN/mm (SPEC: ≈ 3.3).
+  const double k0 = lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, kZlofs, 0);
+  EXPECT_NEAR(k0, 0.8031186 / 0.2431006, 1e-12);
+  EXPECT_NEAR(k0, 3.3, 0.01);
+  // Y = +5, d = 32: (1.3357056 − 3.197024 + 2.5497)/(0.1692096 + 0.10033) = 0.6883816/0.2695396
+  //              = 2.5539164: a longer lever arm is a softer sensor.
+  const double k5 =
+      lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, kZlofs, 5.0);
+  EXPECT_NEAR(k5, 0.6883816 / 0.2695396, 1e-12);
+  // Y = −5, d = 22: (0.6313296 − 2.197954 + 2.5497)/(0.1163316 + 0.10033) = 0.9830756/0.2166616
+  //              = 4.5373781.
+  const double km5 =
+      lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, kZlofs, -5.0);
+  EXPECT_NEAR(km5, 0.9830756 / 0.2166616, 1e-12);
+  EXPECT_GT(km5, k0);
+  EXPECT_GT(k0, k5);
+  // The sign of l_ofs does not matter (|l_ofs|).
+  EXPECT_EQ(lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, -kZlofs, 5.0), k5);
+  // Reference X channel, d = 9: 0.596909088/0.0665574 = 8.9683354 (SPEC: ≈ 9.0).
+  EXPECT_NEAR(lever_arm_stiffness_mn_per_mm(4.3248e-5, -0.016406, 0.74106, 0.0027836, 0.041505, 9,
+                                            0),
+              0.596909088 / 0.0665574, 1e-12);
+  // The PID's velocity follows: the same error asks 3.3036/2.5539 = 1.29× faster at Y = +5.
+  ForcePid at0(ForcePidGains{}, PidForm::kRateIndependent, 0.02);
+  ForcePid at5(ForcePidGains{}, PidForm::kRateIndependent, 0.02);
+  EXPECT_NEAR(at5.update(-1.0, 0.0, k5) / at0.update(-1.0, 0.0, k0), k0 / k5, 1e-12);
+}
+
+}  // namespace
+}  // namespace ipamacs::controller

@@ -1,0 +1,209 @@
+// ipamacs run PATTERNS / ipamacs check PATTERNS: the control program on the rig the
+// rig file describes (default: the simulated reference rig).
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "app/commands.h"
+#include "app/plot.h"
+#include "controller/calibration_file.h"
+#include "controller/control_program.h"
+#include "controller/gains_file.h"
+#include "controller/log_writer.h"
+#include "controller/pattern_file.h"
+#include "hw/sim/rig_factory.h"
+
+namespace ipamacs::app {
+namespace {
+
+struct RunOptions {
+  std::string patterns;
+  std::string rig = IPAMACS_DEFAULT_RIG;
+  std::string calib = IPAMACS_DEFAULT_CALIB;
+  std::string gains;
+  double freq_hz = 50.0;
+  std::string filter = "mean";
+  std::size_t samples = 10;
+  double cutoff_hz = 10.0;
+  bool no_correction = false;
+  std::int64_t seed = -1;
+  std::string log = "run.tsv";
+  bool log_header = false;
+  std::string plot;
+  double force_limit_mn = 40.0;
+  bool trigger_with_motion = false;
+  bool published_pid = false;
+};
+
+controller::ControlOptions control_options(const RunOptions& o) {
+  controller::ControlOptions c;
+  c.frequency_hz = o.freq_hz;
+  c.smoothing = controller::parse_smoothing_kind(o.filter);
+  c.samples = o.samples;
+  c.cutoff_hz = o.cutoff_hz;
+  c.velocity_correction = !o.no_correction;
+  c.force_limit_mn = o.force_limit_mn;
+  c.trigger_with_motion = o.trigger_with_motion;
+  if (!o.gains.empty()) {
+    const controller::GainsFile g = controller::load_gains_file(o.gains);
+    c.gains = g.gains;
+    c.pid_form = g.form;
+  }
+  if (o.published_pid) c.pid_form = controller::PidForm::kPublished;
+  c.validate();
+  return c;
+}
+
+std::optional<controller::CalibrationFile> load_calibration(const std::string& path) {
+  if (path.empty() || path == "none") return std::nullopt;
+  return controller::load_calibration_file(path);
+}
+
+void add_shared(CLI::App& cmd, RunOptions& o) {
+  cmd.add_option("PATTERNS", o.patterns, "Movement-pattern file (SPEC §7.1)")->required();
+  cmd.add_option("--rig", o.rig, "Rig description file: which rig ([rig] backend) and its model")
+      ->capture_default_str();
+  cmd.add_option("--calib", o.calib, "Calibration-coefficient file (SPEC §7.2), 'none' for none")
+      ->capture_default_str();
+  cmd.add_option("--freq", o.freq_hz, "Operation frequency [Hz] (published program: 50)")
+      ->check(CLI::Range(0.1, 10000.0))
+      ->capture_default_str();
+}
+
+int run_check(const RunOptions& o) {
+  const controller::PatternFile patterns = controller::load_pattern_file(o.patterns);
+  const auto calibration = load_calibration(o.calib);
+  controller::ControlOptions options;
+  options.frequency_hz = o.freq_hz;
+  auto backend = hw::make_rig_backend(o.rig);
+  const auto issues = controller::check_program(patterns, calibration, options, backend->handles());
+  double total_ms = 0;
+  for (const auto& p : patterns.patterns) total_ms += p.duration_ms;
+  for (const auto& i : issues) std::printf("%s\n", i.text().c_str());
+  if (!issues.empty()) {
+    std::printf("%s: %zu problem%s; nothing would run\n", o.patterns.c_str(), issues.size(),
+                issues.size() == 1 ? "" : "s");
+    return 1;
+  }
+  std::printf("%s: OK, %zu pattern%s, %.3f s at %g Hz on the %s\n", o.patterns.c_str(),
+              patterns.patterns.size(), patterns.patterns.size() == 1 ? "" : "s", total_ms * 1e-3,
+              o.freq_hz, backend->name());
+  return 0;
+}
+
+void run_patterns(const RunOptions& o) {
+  // Everything is read and validated before anything moves or is written.
+  const controller::PatternFile patterns = controller::load_pattern_file(o.patterns);
+  const auto calibration = load_calibration(o.calib);
+  const controller::ControlOptions options = control_options(o);
+  auto backend = hw::make_rig_backend(
+      o.rig, o.seed >= 0 ? std::optional<std::uint64_t>(o.seed) : std::nullopt);
+  controller::ControlProgram program(patterns, calibration, options, backend->handles());
+  controller::LogWriter log(o.log, o.log_header);
+
+  double total_s = 0;
+  for (const auto& p : patterns.patterns) total_s += p.duration_ms * 1e-3;
+  const auto start = std::chrono::steady_clock::now();
+  auto last = start;
+  const bool tty = isatty(fileno(stderr));
+  const controller::RunSummary s = program.run(log, [&](int k, int n, double t) {
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last).count() < 0.5) return;
+    last = now;
+    std::fprintf(stderr, "%s  pattern %d of %d, %.2f of %.2f s%s", tty ? "\r" : "", k + 1, n, t,
+                 total_s, tty ? "   " : "\n");
+  });
+  if (tty) std::fprintf(stderr, "\r%60s\r", "");
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  std::printf("run: %s on the %s at %g Hz (%s, %zu samples, velocity correction %s)\n",
+              o.patterns.c_str(), backend->name(), o.freq_hz, o.filter.c_str(), o.samples,
+              o.no_correction ? "off" : "on");
+  std::printf("  patterns:  %d of %zu run, %ld periods, %.3f s\n", s.patterns_run,
+              patterns.patterns.size(), s.periods, s.duration_s);
+  std::printf("  log:       %ld rows -> %s%s\n", log.rows(), o.log.c_str(),
+              log.ok() ? "" : " (WRITE FAILED)");
+  std::printf("  forces:    lateral %.3f … %.3f mN, normal %.3f … %.3f mN\n", s.force_min_mn[0],
+              s.force_max_mn[0], s.force_min_mn[1], s.force_max_mn[1]);
+  std::printf(
+      "  events:    %ld limit clips, %ld periods without exact velocity correction, "
+      "%ld camera frames, %ld overruns\n",
+      s.limit_events, s.uncorrectable, s.trigger_edges, s.overruns);
+  std::printf("  speed:     %.3f s in %.3f s wall (%.0fx real time)\n", s.duration_s, wall,
+              s.duration_s / wall);
+  if (!o.plot.empty()) {
+    plot_log({o.plot,
+              "ipamacs run " + o.patterns,
+              o.log,
+              "time [s]",
+              "position [mm]",
+              "force [mN]",
+              {{3, "X [mm]", false},
+               {4, "Y [mm]", false},
+               {5, "Z [mm]", false},
+               {6, "lateral force [mN]", true},
+               {7, "normal force [mN]", true}}});
+    std::printf("  plot:      %s\n", o.plot.c_str());
+  }
+  if (s.aborted) throw std::runtime_error("run stopped: " + s.stop_reason);
+}
+
+}  // namespace
+
+void add_run(CLI::App& app) {
+  auto o = std::make_shared<RunOptions>();
+  auto* run = app.add_subcommand(
+      "run",
+      "Run a movement-pattern file with the control program on the rig of --rig\n"
+      "(default: the simulated reference rig) and stream the 9-column log.\n"
+      "Example: ipamacs run data/patterns/wedge_force_feedback.txt --log wedge.tsv --plot "
+      "wedge.png");
+  add_shared(*run, *o);
+  run->add_option("--gains", o->gains, "Force-controller gains file (TOML; default: published)");
+  run->add_option("--filter", o->filter, "Force smoothing per period: mean, median or lowpass")
+      ->check(CLI::IsMember({"mean", "median", "lowpass"}))
+      ->capture_default_str();
+  run->add_option("--samples", o->samples, "Use the last N samples of each period (0: all)")
+      ->capture_default_str();
+  run->add_option("--cutoff", o->cutoff_hz, "Low-pass cut-off [Hz]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  run->add_flag("--no-velocity-correction", o->no_correction,
+                "Send the intended velocities uncorrected (SPEC §6.5)");
+  run->add_option("--seed", o->seed, "Noise seed of the simulated rig (default: rig file)")
+      ->check(CLI::NonNegativeNumber);
+  run->add_option("--log", o->log, "Log file (9 TAB-separated columns, SPEC §7.3)")
+      ->capture_default_str();
+  run->add_flag("--log-header", o->log_header, "Start the log with a '#' header line");
+  run->add_option("--plot", o->plot, "Draw positions and forces as a PNG (gnuplot)");
+  run->add_option("--force-limit", o->force_limit_mn, "|F| above this stops all axes [mN]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  run->add_flag("--trigger-with-motion", o->trigger_with_motion,
+                "Start the camera trigger after the first motion command of each pattern, "
+                "so the published ~32 ms trigger-to-motion lag disappears");
+  run->add_flag("--published-pid", o->published_pid,
+                "Use the literal period-bound force law of SPEC §6.4 instead of the "
+                "rate-independent form");
+  run->callback([o]() { run_patterns(*o); });
+
+  auto c = std::make_shared<RunOptions>();
+  auto* check = app.add_subcommand(
+      "check",
+      "Validate a movement-pattern file without running it: syntax, expressions over\n"
+      "0…dt, travel range, velocity limit, camera buffer, F() only where a force channel\n"
+      "exists, calibration where forces are needed. Exit status 1 on any problem.");
+  add_shared(*check, *c);
+  check->callback([c]() {
+    if (run_check(*c) != 0) throw CLI::RuntimeError(1);
+  });
+}
+
+}  // namespace ipamacs::app

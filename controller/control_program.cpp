@@ -1,0 +1,411 @@
+#include "controller/control_program.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "controller/velocity_correction.h"
+
+namespace ipamacs::controller {
+namespace {
+
+constexpr const char* kAxisName = "xyz";
+// Axis → force channel (0 lateral X, 1 normal Z); Y has none.
+constexpr int kChannelOfAxis[3] = {0, -1, 1};
+
+const std::optional<ChannelCoefficients>& coefficients(const std::optional<CalibrationFile>& c,
+                                                       int channel) {
+  static const std::optional<ChannelCoefficients> kNone;
+  if (!c) return kNone;
+  return channel == 0 ? c->x : c->z;
+}
+
+double lever_arm(const ChannelCoefficients& c, double y_mm) { return std::fabs(c.l_ofs_mm) + y_mm; }
+double volts_per_mn(const ChannelCoefficients& c, double y_mm) {
+  return c.slope * lever_arm(c, y_mm) + c.offset;
+}
+double stiffness(const ChannelCoefficients& c, double y_mm) {
+  return lever_arm_stiffness_mn_per_mm(c.a, c.b, c.c, c.slope, c.offset, c.l_ofs_mm, y_mm);
+}
+
+std::string at(const PatternFile& f, int line, int column) {
+  return f.source + ":" + std::to_string(line) + ":" + std::to_string(column);
+}
+
+}  // namespace
+
+void ControlOptions::validate() const {
+  if (!(frequency_hz > 0.0) || frequency_hz > 10000.0) {
+    throw std::invalid_argument("operation frequency must be in (0, 10000] Hz");
+  }
+  if (!(cutoff_hz > 0.0)) throw std::invalid_argument("low-pass cut-off must be > 0 Hz");
+  if (!(force_velocity_limit_mm_s > 0.0)) {
+    throw std::invalid_argument("force-feedback velocity limit must be > 0");
+  }
+  if (!(force_limit_mn > 0.0)) throw std::invalid_argument("force limit must be > 0 mN");
+  if (!(tare_s >= 0.0)) throw std::invalid_argument("tare time must be >= 0");
+  for (const ForcePidGains& g : gains) g.validate();
+}
+
+std::size_t camera_buffer_samples(double rate_hz) {
+  if (rate_hz <= 100.0) return 1000;
+  if (rate_hz <= 10e3) return 10000;
+  if (rate_hz <= 1e6) return 100000;
+  return 1000000;
+}
+
+std::vector<CheckIssue> check_program(const PatternFile& f,
+                                      const std::optional<CalibrationFile>& calibration,
+                                      const ControlOptions& options, const hw::RigHandles& rig) {
+  std::vector<CheckIssue> issues;
+  try {
+    options.validate();
+  } catch (const std::invalid_argument& e) {
+    issues.push_back({"options", e.what()});
+  }
+  if (f.patterns.empty()) issues.push_back({f.source + ":1:1", "no pattern in file"});
+  const double period = 1.0 / options.frequency_hz;
+  // Forces are logged whenever the rig has force channels: calibration needed.
+  for (int ch = 0; ch < 2; ++ch) {
+    const int axis = ch == 0 ? 0 : 2;
+    if (rig.force && rig.force->has_channel(axis) && !coefficients(calibration, ch)) {
+      issues.push_back({calibration ? calibration->source : std::string("--calib"),
+                        std::string("no ") + (ch == 0 ? "x-koef" : "z-koef") +
+                            " entry: the rig's " + (ch == 0 ? "lateral" : "normal") +
+                            " force channel needs a calibration"});
+    }
+  }
+  std::array<double, 3> intended{};
+  for (int a = 0; a < 3; ++a) intended[a] = rig.axes[a] ? rig.axes[a]->position_mm() : 0.0;
+  for (const Pattern& p : f.patterns) {
+    const double t_exc = p.duration_ms * 1e-3;
+    // Camera buffer (SPEC §6.6).
+    if (p.video_rate_hz > 0) {
+      const double frames = p.video_rate_hz * t_exc;
+      const std::size_t buffer = camera_buffer_samples(p.video_rate_hz);
+      if (frames > static_cast<double>(buffer)) {
+        std::ostringstream m;
+        m << "videoRate=" << p.video_rate_hz << " for " << p.duration_ms << " ms needs " << frames
+          << " frames but the trigger buffer at this rate holds " << buffer;
+        issues.push_back({at(f, p.line, p.column), m.str()});
+      }
+    }
+    for (int a = 0; a < 3; ++a) {
+      const AxisMode& m = p.axes[a];
+      const std::string where = at(f, m.line, m.column);
+      const hw::MotionAxis* axis = rig.axes[a];
+      if (!axis) continue;
+      const hw::TravelLimits lim = axis->travel_limits();
+      const double vmax = axis->max_velocity_mm_s();
+      const std::string name = std::string("f") + kAxisName[a] + "(t)";
+      if (m.kind == ModeKind::kForce) {
+        if (!rig.force || !rig.force->has_channel(a)) {
+          issues.push_back({where, "F() on " + name + ": this rig has no force channel along " +
+                                       std::string(1, kAxisName[a])});
+        }
+        continue;  // positions under force feedback are not known in advance
+      }
+      if (m.kind == ModeKind::kAbsolute) {
+        if (m.absolute_mm < lim.min_mm || m.absolute_mm > lim.max_mm) {
+          std::ostringstream s;
+          s << name << " abs(" << m.absolute_mm << ") is outside the travel " << lim.min_mm << " … "
+            << lim.max_mm << " mm";
+          issues.push_back({where, s.str()});
+        }
+        if (t_exc > 0 && std::fabs(m.absolute_mm - intended[a]) / t_exc > vmax) {
+          std::ostringstream s;
+          s << name << " abs(" << m.absolute_mm << ") in " << p.duration_ms << " ms needs "
+            << std::fabs(m.absolute_mm - intended[a]) / t_exc << " mm/s, above the axis limit "
+            << vmax << " mm/s";
+          issues.push_back({where, s.str()});
+        }
+        intended[a] = m.absolute_mm;
+        continue;
+      }
+      // Position formula: relative to where the pattern starts.
+      try {
+        Expression e(m.expression);
+        const double f0 = e(0.0);
+        const long steps = std::max(1L, std::lround(t_exc / period));
+        double worst_v = 0.0, lo = intended[a], hi = intended[a], prev = f0;
+        bool finite = std::isfinite(f0);
+        for (long k = 1; k <= steps; ++k) {
+          const double v = e(k * period);
+          finite = finite && std::isfinite(v);
+          worst_v = std::max(worst_v, std::fabs(v - prev) / period);
+          lo = std::min(lo, intended[a] + v - f0);
+          hi = std::max(hi, intended[a] + v - f0);
+          prev = v;
+        }
+        if (!finite) {
+          issues.push_back({where, name + " is not finite somewhere in 0 … dt"});
+          continue;
+        }
+        if (lo < lim.min_mm || hi > lim.max_mm) {
+          std::ostringstream s;
+          s << name << " would move the axis to " << (lo < lim.min_mm ? lo : hi)
+            << " mm, outside the travel " << lim.min_mm << " … " << lim.max_mm << " mm";
+          issues.push_back({where, s.str()});
+        }
+        if (worst_v > vmax) {
+          std::ostringstream s;
+          s << name << " needs " << worst_v << " mm/s, above the axis limit " << vmax << " mm/s";
+          issues.push_back({where, s.str()});
+        }
+        intended[a] += prev - f0;
+      } catch (const ExpressionError& e) {
+        issues.push_back({at(f, m.line, m.column + e.column() - 1), e.what()});
+      }
+    }
+  }
+  return issues;
+}
+
+struct ControlProgram::Impl {
+  PatternFile patterns;
+  std::optional<CalibrationFile> calibration;
+  ControlOptions options;
+  hw::RigHandles rig;
+  double period = 0.02;
+  // Compiled expressions per pattern and axis (null for abs()).
+  std::vector<std::array<std::unique_ptr<Expression>, 3>> expressions;
+  std::vector<hw::VoltageSample> samples;
+  std::array<std::vector<double>, 2> channel;
+  std::vector<double> edges;
+  std::vector<ForceSmoother> smoothers;
+  std::vector<ForcePid> pids;
+  std::array<double, 2> tare{0, 0};
+
+  double axis_force_limit_clip(int a, double v, double position, RunSummary& s) const {
+    const hw::MotionAxis& axis = *rig.axes[a];
+    const double vmax = axis.max_velocity_mm_s();
+    if (std::fabs(v) > vmax) {
+      v = std::copysign(vmax, v);
+      ++s.limit_events;
+    }
+    // Never cross a soft travel limit: at most reach it within this period.
+    const hw::TravelLimits lim = axis.travel_limits();
+    if (position + v * period > lim.max_mm) {
+      v = std::max(0.0, (lim.max_mm - position) / period);
+      ++s.limit_events;
+    } else if (position + v * period < lim.min_mm) {
+      v = std::min(0.0, (lim.min_mm - position) / period);
+      ++s.limit_events;
+    }
+    return v;
+  }
+
+  void stop_all() {
+    for (hw::MotionAxis* a : rig.axes) {
+      if (a) a->stop(a->acceleration_mm_s2());
+    }
+  }
+};
+
+ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFile> calibration,
+                               ControlOptions options, hw::RigHandles rig)
+    : impl_(std::make_unique<Impl>()) {
+  for (int a = 0; a < 3; ++a) {
+    if (!rig.axes[a]) throw std::invalid_argument(std::string("rig has no axis ") + kAxisName[a]);
+  }
+  if (!rig.clock || !rig.camera) throw std::invalid_argument("rig lacks a clock or a trigger");
+  const std::vector<CheckIssue> issues = check_program(patterns, calibration, options, rig);
+  if (!issues.empty()) {
+    std::string text;
+    for (const CheckIssue& i : issues) text += (text.empty() ? "" : "\n") + i.text();
+    throw std::invalid_argument(text);
+  }
+  Impl& m = *impl_;
+  m.patterns = std::move(patterns);
+  m.calibration = std::move(calibration);
+  m.options = options;
+  m.rig = rig;
+  m.period = 1.0 / options.frequency_hz;
+  for (const Pattern& p : m.patterns.patterns) {
+    std::array<std::unique_ptr<Expression>, 3> e;
+    for (int a = 0; a < 3; ++a) {
+      if (p.axes[a].kind != ModeKind::kAbsolute) {
+        e[a] = std::make_unique<Expression>(p.axes[a].expression);
+      }
+    }
+    m.expressions.push_back(std::move(e));
+  }
+  // Room for a whole period of samples at the DAQ rate, with margin.
+  const double rate = rig.force ? rig.force->sample_rate_hz() : 1000.0;
+  const std::size_t per_period = static_cast<std::size_t>(rate * m.period * 4) + 64;
+  m.samples.resize(per_period);
+  for (auto& c : m.channel) c.reserve(per_period);
+  m.edges.resize(static_cast<std::size_t>(1e6 * m.period) + 64);
+  for (int c = 0; c < 2; ++c) {
+    m.smoothers.emplace_back(options.smoothing, m.period, options.cutoff_hz,
+                             std::max<std::size_t>(per_period, 16), options.samples);
+  }
+  for (int a = 0; a < 3; ++a) m.pids.emplace_back(options.gains[a], options.pid_form, m.period);
+}
+
+ControlProgram::~ControlProgram() = default;
+
+RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
+  Impl& m = *impl_;
+  RunSummary s;
+  hw::Clock& clock = *m.rig.clock;
+  const double T = m.period;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+  // Tare: the force zero is the mean voltage over the first tare_s with nothing moving.
+  {
+    const double t0 = clock.now_s();
+    clock.wait_until(t0 + m.options.tare_s);
+    double sum[2] = {0, 0};
+    std::size_t count = 0, n = 0;
+    if (m.rig.force) {
+      while ((n = m.rig.force->read(m.samples.data(), m.samples.size())) > 0) {
+        for (std::size_t k = 0; k < n; ++k) {
+          sum[0] += m.samples[k].volts[0];
+          sum[1] += m.samples[k].volts[1];
+        }
+        count += n;
+      }
+    }
+    if (count > 0) m.tare = {sum[0] / count, sum[1] / count};
+  }
+  if (m.rig.camera) {  // drop edges from before the run
+    while (m.rig.camera->read_edges(m.edges.data(), m.edges.size()) > 0) {
+    }
+  }
+
+  const double t_start = clock.now_s();
+  long n = 0;
+  bool first_row = true;
+  const int pattern_count = static_cast<int>(m.patterns.patterns.size());
+  for (int pi = 0; pi < pattern_count && !s.aborted; ++pi) {
+    const Pattern& p = m.patterns.patterns[static_cast<std::size_t>(pi)];
+    const long periods = std::lround(p.duration_ms * 1e-3 / T);
+    const double t_exc = periods * T;
+    for (ForcePid& pid : m.pids) pid.reset();
+    if (!m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
+    for (long k = 0; k < periods; ++k) {
+      const double t_local = k * T;
+      // 1. Encoder positions.
+      std::array<double, 3> pos{};
+      for (int a = 0; a < 3; ++a) pos[a] = m.rig.axes[a]->position_mm();
+      // 2. Force voltages of this period → smoothed → forces.
+      std::array<double, 2> volts{kNaN, kNaN}, force{kNaN, kNaN};
+      bool saturated = false;
+      if (m.rig.force) {
+        m.channel[0].clear();
+        m.channel[1].clear();
+        std::size_t got;
+        while ((got = m.rig.force->read(m.samples.data(), m.samples.size())) > 0) {
+          for (std::size_t j = 0; j < got; ++j) {
+            for (int c = 0; c < 2; ++c) {
+              if (m.channel[c].size() < m.channel[c].capacity()) {
+                m.channel[c].push_back(m.samples[j].volts[c]);
+              }
+              saturated = saturated || m.samples[j].saturated[c];
+            }
+          }
+        }
+        for (int c = 0; c < 2; ++c) {
+          volts[c] = m.smoothers[c].update(m.channel[c].data(), m.channel[c].size());
+          const auto& coef = coefficients(m.calibration, c);
+          if (coef) force[c] = (volts[c] - m.tare[c]) / volts_per_mn(*coef, pos[1]);
+        }
+      }
+      // 3. Safety on the readings.
+      const char* stop = nullptr;
+      if (saturated) stop = "force sensor saturated (ADC at full scale)";
+      for (int c = 0; c < 2 && !stop; ++c) {
+        if (m.rig.force && coefficients(m.calibration, c) && !std::isfinite(force[c])) {
+          stop = "force reading is not a number";
+        } else if (std::isfinite(force[c]) && std::fabs(force[c]) > m.options.force_limit_mn) {
+          stop =
+              c == 0 ? "lateral force above the force limit" : "normal force above the force limit";
+        }
+      }
+      if (stop) {
+        m.stop_all();
+        s.aborted = true;
+        s.stop_reason = stop;
+      } else {
+        // 4. Commands.
+        for (int a = 0; a < 3; ++a) {
+          hw::MotionAxis& axis = *m.rig.axes[a];
+          const AxisMode& mode = p.axes[a];
+          const double acc = axis.acceleration_mm_s2();
+          const double v_act = axis.velocity_mm_s();
+          if (mode.kind == ModeKind::kAbsolute) {
+            if (k != 0) continue;
+            const double target = mode.absolute_mm;
+            if (std::fabs(target - pos[a]) < 1e-9 || t_exc <= 0) continue;
+            const double v_ref = (target - pos[a]) / t_exc;
+            double v = v_ref;
+            if (m.options.velocity_correction) {
+              const CorrectionResult r = correct_type1(v_ref, v_act, acc, t_exc);
+              v = r.v_new_mm_s;
+              if (!r.exact) ++s.uncorrectable;
+            }
+            double speed = std::fabs(v);
+            if (speed > axis.max_velocity_mm_s()) {
+              speed = axis.max_velocity_mm_s();
+              ++s.limit_events;
+            }
+            if (speed > 0) axis.move_to(target, speed, acc, acc);
+            continue;
+          }
+          const Expression& e = *m.expressions[static_cast<std::size_t>(pi)][a];
+          double v_ref;
+          if (mode.kind == ModeKind::kFormula) {
+            v_ref = (e(t_local + T) - e(t_local)) / T;
+          } else {
+            const int c = kChannelOfAxis[a];
+            const ChannelCoefficients& coef = *coefficients(m.calibration, c);
+            v_ref = m.pids[a].update(e(t_local), force[c], stiffness(coef, pos[1]));
+            const double lim = m.options.force_velocity_limit_mm_s;
+            v_ref = std::clamp(v_ref, -lim, lim);
+          }
+          double v = v_ref;
+          if (m.options.velocity_correction) {
+            const CorrectionResult r = correct_type2(v_ref, v_act, acc, T);
+            v = r.v_new_mm_s;
+            if (!r.exact) ++s.uncorrectable;
+          }
+          v = m.axis_force_limit_clip(a, v, pos[a], s);
+          axis.set_velocity(v, acc, acc);
+        }
+        if (k == 0 && m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
+      }
+      // 5. Trigger edges of this period, the log row.
+      const std::size_t edges = m.rig.camera->read_edges(m.edges.data(), m.edges.size());
+      s.trigger_edges += static_cast<long>(edges);
+      LogRow row;
+      row.time_s = n * T;
+      row.camera = edges > 0 ? 1 : 0;
+      row.position_mm = pos;
+      row.force_mn = force;
+      row.volts = volts;
+      log.write(row);
+      for (int c = 0; c < 2; ++c) {
+        if (!std::isfinite(force[c])) continue;
+        if (first_row || force[c] < s.force_min_mn[c]) s.force_min_mn[c] = force[c];
+        if (first_row || force[c] > s.force_max_mn[c]) s.force_max_mn[c] = force[c];
+      }
+      first_row = false;
+      ++n;
+      ++s.periods;
+      if (s.aborted) break;
+      if (progress) progress(pi, pattern_count, n * T);
+      clock.wait_until(t_start + n * T);
+    }
+    if (!s.aborted) ++s.patterns_run;
+  }
+  if (!s.aborted) m.stop_all();
+  m.rig.camera->stop();
+  s.duration_s = n * T;
+  s.overruns = clock.overruns();
+  return s;
+}
+
+}  // namespace ipamacs::controller

@@ -1,0 +1,119 @@
+#pragma once
+// The control program (SPEC §6): runs movement patterns one after another on any
+// rig behind the hardware boundary (hw/interfaces.h), at operation frequency f.
+//
+// Each period n (t = n·T): read the encoder positions, read the force voltages
+// sampled since the last period, smooth them (mean / median / low-pass of the last N
+// samples), convert to forces with the calibration at the current lever arm
+// (F = (U − U_tare)/(slope·y + offset)), compute each axis' command from its mode —
+//   abs(P)   once per pattern: trapezoidal move to P at v = (P − p)/t_exc, type-I
+//            corrected (SPEC §6.5);
+//   f(t)     every period: v = (f(t+T) − f(t))/T, type-II corrected;
+//   F(g(t))  every period: v from the force PID (SPEC §6.4), limited, type-II corrected —
+// clip every velocity to the axis limit and so that the soft travel limits are never
+// crossed (counted as limit events), issue the commands, and stream one 9-column log
+// row (SPEC §7.3). A force above the force limit, or a NaN or saturated reading, stops
+// all axes and ends the run; the log is complete up to that period.
+//
+// All validation happens in check_program() / the constructor; run() allocates
+// nothing per period and does not throw from the loop.
+//
+//   ControlProgram program(patterns, calibration, options, backend->handles());
+//   RunSummary summary = program.run(log_writer);
+
+#include <array>
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "controller/calibration_file.h"
+#include "controller/expression.h"
+#include "controller/force_pid.h"
+#include "controller/pattern_file.h"
+#include "controller/smoothing.h"
+#include "hw/interfaces.h"
+
+namespace ipamacs::controller {
+
+struct ControlOptions {
+  double frequency_hz = 50.0;  ///< operation frequency (published: 50 Hz)
+  SmoothingKind smoothing = SmoothingKind::kMean;
+  std::size_t samples = 10;  ///< use the last N samples of each period (0: all)
+  double cutoff_hz = 10.0;   ///< low-pass cut-off
+  bool velocity_correction = true;
+  PidForm pid_form = PidForm::kRateIndependent;
+  std::array<ForcePidGains, 3> gains{};     ///< per axis (X, Y, Z)
+  double force_velocity_limit_mm_s = 10.0;  ///< |v| of force feedback
+  double force_limit_mn = 40.0;             ///< |F| above this stops the run
+  bool trigger_with_motion = false;         ///< start the camera after the first motion
+  double tare_s = 0.2;                      ///< force zero taken over this time at start
+  /// Throws std::invalid_argument naming the option.
+  void validate() const;
+};
+
+/// One problem found by check_program(), located in its file.
+struct CheckIssue {
+  std::string where;  ///< "file:line:column"
+  std::string message;
+  std::string text() const { return where + ": " + message; }
+};
+
+/// Everything run() would refuse, without moving anything: modes against the
+/// rig's force channels, calibration where forces are needed, travel range
+/// (intended positions simulated pattern by pattern), velocity limit, camera buffer
+/// (SPEC §6.6), options.
+std::vector<CheckIssue> check_program(const PatternFile& patterns,
+                                      const std::optional<CalibrationFile>& calibration,
+                                      const ControlOptions& options, const hw::RigHandles& rig);
+
+/// Camera buffer of SPEC §6.6 for a rate [Hz] (samples).
+std::size_t camera_buffer_samples(double rate_hz);
+
+struct LogRow {
+  double time_s = 0.0;
+  int camera = 0;
+  std::array<double, 3> position_mm{};
+  std::array<double, 2> force_mn{};  ///< lateral X, normal Z
+  std::array<double, 2> volts{};
+};
+
+class LogSink {
+ public:
+  virtual ~LogSink() = default;
+  virtual void write(const LogRow& row) noexcept = 0;
+};
+
+struct RunSummary {
+  double duration_s = 0.0;
+  long periods = 0;
+  long limit_events = 0;   ///< commands clipped at a travel or velocity limit
+  long uncorrectable = 0;  ///< periods whose velocity correction had no exact root
+  long trigger_edges = 0;
+  long overruns = 0;  ///< real-time clocks only
+  std::array<double, 2> force_min_mn{0, 0}, force_max_mn{0, 0};
+  bool aborted = false;
+  std::string stop_reason;  ///< empty when all patterns ran
+  int patterns_run = 0;
+};
+
+/// Called once per period with (pattern index, pattern count, run time [s]).
+using ProgressFn = std::function<void(int, int, double)>;
+
+class ControlProgram {
+ public:
+  /// Throws std::invalid_argument listing every problem check_program() finds.
+  ControlProgram(PatternFile patterns, std::optional<CalibrationFile> calibration,
+                 ControlOptions options, hw::RigHandles rig);
+  ~ControlProgram();
+
+  RunSummary run(LogSink& log, const ProgressFn& progress = {});
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ipamacs::controller

@@ -1,0 +1,82 @@
+#include "controller/gains_file.h"
+
+#include <toml++/toml.h>
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace ipamacs::controller {
+namespace {
+
+std::string where(const std::string& source, const toml::source_region& r) {
+  return source + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column) + ": ";
+}
+
+double number(const toml::node& node, const std::string& at) {
+  if (!(node.is_floating_point() || node.is_integer()))
+    throw std::runtime_error(at + "expected a number");
+  return *node.value<double>();
+}
+
+}  // namespace
+
+GainsFile parse_gains_file(const std::string& text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw std::runtime_error(where(source, e.source()) + std::string(e.description()));
+  }
+  GainsFile g;
+  for (const auto& [key, node] : root) {
+    const std::string k(key.str());
+    const std::string at = where(source, node.source());
+    if (k == "form") {
+      const auto v = node.value<std::string>();
+      if (v && *v == "rate-independent") {
+        g.form = PidForm::kRateIndependent;
+      } else if (v && *v == "published") {
+        g.form = PidForm::kPublished;
+      } else {
+        throw std::runtime_error(at + "form: expected \"rate-independent\" or \"published\"");
+      }
+      continue;
+    }
+    const int axis = k == "x" ? 0 : k == "y" ? 1 : k == "z" ? 2 : -1;
+    if (axis < 0 || !node.is_table()) {
+      throw std::runtime_error(where(source, key.source()) + "unknown key '" + k +
+                               "' (expected form, [x], [y] or [z])");
+    }
+    for (const auto& [gk, gv] : *node.as_table()) {
+      const std::string name(gk.str());
+      const std::string gat = where(source, gv.source()) + "[" + k + "] " + name + ": ";
+      if (name == "g") {
+        g.gains[axis].g = number(gv, gat);
+      } else if (name == "ti") {
+        g.gains[axis].ti = number(gv, gat);
+      } else if (name == "td") {
+        g.gains[axis].td = number(gv, gat);
+      } else {
+        throw std::runtime_error(where(source, gk.source()) + "unknown key '" + name + "' in [" +
+                                 k + "] (expected g, ti, td)");
+      }
+    }
+    try {
+      g.gains[axis].validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(at + "[" + k + "]: " + e.what());
+    }
+  }
+  return g;
+}
+
+GainsFile load_gains_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open gains file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_gains_file(text.str(), path);
+}
+
+}  // namespace ipamacs::controller
