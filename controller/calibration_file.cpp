@@ -148,8 +148,8 @@ std::string shortest(double v) {
 void append_channel(std::string& out, const char* name, const ChannelCoefficients& c) {
   for (const Key& key : kKeys) {
     if (!std::isfinite(c.*key.field)) {
-      throw std::invalid_argument(std::string("format_calibration_file: ") + name + " " +
-                                  key.name + " is not finite");
+      throw std::invalid_argument(std::string("format_calibration_file: ") + name + " " + key.name +
+                                  " is not finite");
     }
   }
   out += name;

@@ -48,10 +48,10 @@ namespace ipamacs::controller {
 
 /// The coefficients of one force channel, as in the file.
 struct ChannelCoefficients {
-  double a = 0;  ///< a₂ of k_U [V/mm³]
-  double b = 0;  ///< a₁ of k_U [V/mm²]
-  double c = 0;  ///< a₀ of k_U [V/mm]
-  double j = 1;  ///< reserved (compatibility only)
+  double a = 0;          ///< a₂ of k_U [V/mm³]
+  double b = 0;          ///< a₁ of k_U [V/mm²]
+  double c = 0;          ///< a₀ of k_U [V/mm]
+  double j = 1;          ///< reserved (compatibility only)
   double v_correct = 1;  ///< reserved
   double v_max = 10;     ///< reserved
   double l_ofs_mm = 0;   ///< support offset of the beam [mm]

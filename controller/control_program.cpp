@@ -197,6 +197,22 @@ struct ControlProgram::Impl {
     return v;
   }
 
+  // Reads the edges issued so far: those before period n's start belong to the
+  // pending row (n − 1), the others are carried to row n.
+  long carry_edges = 0;
+  bool pending_flag = false;
+  void attribute_edges(double t_start, double T, long n, RunSummary& s) {
+    const std::size_t count = rig.camera->read_edges(edges.data(), edges.size());
+    s.trigger_edges += static_cast<long>(count);
+    for (std::size_t k = 0; k < count; ++k) {
+      if (edges[k] < t_start + n * T - 1e-9) {
+        pending_flag = true;
+      } else {
+        ++carry_edges;
+      }
+    }
+  }
+
   void stop_all() {
     for (hw::MotionAxis* a : rig.axes) {
       if (a) a->stop(a->acceleration_mm_s2());
@@ -279,6 +295,8 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
   const double t_start = clock.now_s();
   long n = 0;
   bool first_row = true;
+  LogRow pending;
+  bool has_pending = false;
   const int pattern_count = static_cast<int>(m.patterns.patterns.size());
   for (int pi = 0; pi < pattern_count && !s.aborted; ++pi) {
     const Pattern& p = m.patterns.patterns[static_cast<std::size_t>(pi)];
@@ -377,16 +395,22 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
         }
         if (k == 0 && m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
       }
-      // 5. Trigger edges of this period, the log row.
-      const std::size_t edges = m.rig.camera->read_edges(m.edges.data(), m.edges.size());
-      s.trigger_edges += static_cast<long>(edges);
-      LogRow row;
-      row.time_s = n * T;
-      row.camera = edges > 0 ? 1 : 0;
-      row.position_mm = pos;
-      row.force_mn = force;
-      row.volts = volts;
-      log.write(row);
+      // 5. The log row. Its camera flag covers the trigger edges whose time falls in
+      // this period, [n·T, (n+1)·T), so the row is written one period later, when
+      // they are all known (or at the stop).
+      m.attribute_edges(t_start, T, n, s);
+      if (has_pending) {
+        pending.camera = pending.camera || m.pending_flag;
+        log.write(pending);
+      }
+      m.pending_flag = false;
+      pending.time_s = n * T;
+      pending.camera = m.carry_edges > 0 ? 1 : 0;
+      m.carry_edges = 0;
+      pending.position_mm = pos;
+      pending.force_mn = force;
+      pending.volts = volts;
+      has_pending = true;
       for (int c = 0; c < 2; ++c) {
         if (!std::isfinite(force[c])) continue;
         if (first_row || force[c] < s.force_min_mn[c]) s.force_min_mn[c] = force[c];
@@ -402,6 +426,11 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
     if (!s.aborted) ++s.patterns_run;
   }
   if (!s.aborted) m.stop_all();
+  if (has_pending) {  // the last period's edges, then its row
+    m.attribute_edges(t_start, T, n, s);
+    pending.camera = pending.camera || m.pending_flag || m.carry_edges > 0;
+    log.write(pending);
+  }
   m.rig.camera->stop();
   s.duration_s = n * T;
   s.overruns = clock.overruns();

@@ -23,8 +23,8 @@ void ForcePidGains::validate() const {
                                 std::to_string(ti));
   }
   if (!(std::isfinite(td) && td >= 0)) {
-    throw std::invalid_argument("force PID derivative time td must be a finite number >= 0 s, got " +
-                                std::to_string(td));
+    throw std::invalid_argument(
+        "force PID derivative time td must be a finite number >= 0 s, got " + std::to_string(td));
   }
 }
 
@@ -62,8 +62,8 @@ void ForcePid::reset() {
   first_ = true;
 }
 
-double lever_arm_stiffness_mn_per_mm(double a2, double a1, double a0, double slope,
-                                     double offset, double l_ofs_mm, double y_stage_mm) {
+double lever_arm_stiffness_mn_per_mm(double a2, double a1, double a0, double slope, double offset,
+                                     double l_ofs_mm, double y_stage_mm) {
   const double d = std::abs(l_ofs_mm) + y_stage_mm;
   return (a2 * d * d + a1 * d + a0) / (slope * d + offset);
 }

@@ -98,7 +98,7 @@ class ForcePid {
 /// with a₂ [V/mm³], a₁ [V/mm²], a₀ [V/mm], slope [V/(mN·mm)], offset [V/mN], l_ofs and y_stage
 /// [mm]. Reference Z channel: k(27 mm) ≈ 3.30 mN/mm. Pure; the caller checks slope·d + offset ≠ 0
 /// over the travel range before the loop (otherwise the IEEE result, ±inf or NaN, is returned).
-double lever_arm_stiffness_mn_per_mm(double a2, double a1, double a0, double slope,
-                                     double offset, double l_ofs_mm, double y_stage_mm);
+double lever_arm_stiffness_mn_per_mm(double a2, double a1, double a0, double slope, double offset,
+                                     double l_ofs_mm, double y_stage_mm);
 
 }  // namespace ipamacs::controller

@@ -22,8 +22,8 @@ std::string format_number(double v) {
 
 // muparser's messages carry positions within the expression text; ours are file positions.
 std::string clean_expression_message(std::string m) {
-  for (const char* marker : {" found at position ", " at expression position ", " at position ",
-                             " (position: "}) {
+  for (const char* marker :
+       {" found at position ", " at expression position ", " at position ", " (position: "}) {
     const std::size_t at = m.find(marker);
     if (at != std::string::npos && at + std::string(marker).size() < m.size() &&
         is_digit(m[at + std::string(marker).size()])) {
@@ -202,8 +202,8 @@ class PatternParser {
       fail("a mode for " + axis + "(t) (abs(<number>), F(<expression>) or an expression in t)");
     }
     if (!open.empty()) {
-      throw src_.error(open.back(), "unbalanced parentheses: '(' is not closed before " +
-                                        src_.found(stop));
+      throw src_.error(open.back(),
+                       "unbalanced parentheses: '(' is not closed before " + src_.found(stop));
     }
 
     AxisMode mode;
@@ -271,8 +271,8 @@ class PatternParser {
     if (number_end == i || number_end != end) return std::nullopt;
     const std::optional<double> value = src_.float_value(i, end);
     if (!value) {
-      throw src_.error(begin, "abs() position must be a finite number, found " +
-                                  src_.quote(begin, end));
+      throw src_.error(begin,
+                       "abs() position must be a finite number, found " + src_.quote(begin, end));
     }
     return negative ? -*value : *value;
   }
@@ -287,7 +287,10 @@ class PatternParser {
       const char c = src_.at(i);
       const auto byte = static_cast<unsigned char>(c);
       if (is_blank(c)) {
-        if (!text.empty() && text.back() != ' ') {
+        // muparser takes "sin (t)" for a variable "sin": keep a function name by its '('.
+        const bool before_call =
+            !text.empty() && is_word_char(text.back()) && src_.at(src_.skip_blank(i)) == '(';
+        if (!text.empty() && text.back() != ' ' && !before_call) {
           text += ' ';
           origin.push_back(i);
         }
@@ -295,8 +298,8 @@ class PatternParser {
       }
       if (c == '=') {
         const bool comparison =
-            src_.at(i + 1) == '=' || (i > begin && std::string("=<>!").find(src_.at(i - 1)) !=
-                                                       std::string::npos);
+            src_.at(i + 1) == '=' ||
+            (i > begin && std::string("=<>!").find(src_.at(i - 1)) != std::string::npos);
         if (!comparison) {
           throw src_.error(i, "unexpected '=' in " + label + " (comparisons are ==, !=, <=, >=)");
         }
@@ -330,8 +333,8 @@ class PatternParser {
         throw src_.error(begin, label + " cannot be evaluated at t = " + format_number(t) + " s");
       }
       if (!std::isfinite(value)) {
-        throw src_.error(begin, label + " is not finite at t = " + format_number(t) +
-                                    " s (value " + format_number(value) + ")");
+        throw src_.error(begin, label + " is not finite at t = " + format_number(t) + " s (value " +
+                                    format_number(value) + ")");
       }
     }
     return text;

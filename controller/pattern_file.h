@@ -79,7 +79,8 @@ struct AxisMode {
   ModeKind kind = ModeKind::kFormula;
   double absolute_mm = 0;  ///< kAbsolute: target position [mm]; 0 otherwise
   /// kFormula: the formula in t [s] → mm; kForce: the expression inside F(), t [s] → mN;
-  /// empty for kAbsolute. Blank runs (line breaks, comment lines) are collapsed to one space.
+  /// empty for kAbsolute. Blank runs (line breaks, comment lines) are collapsed to one space,
+  /// and dropped between a function name and its '(' (muparser needs "sin(", not "sin (").
   std::string expression;
   int line = 0;    ///< of the mode text's first character ('a' of abs, 'F', or the formula)
   int column = 0;  ///< 1-based, in characters
@@ -87,10 +88,10 @@ struct AxisMode {
 
 /// One entry of a pattern file.
 struct Pattern {
-  int duration_ms = 0;          ///< dt: how long the pattern runs [ms]
+  int duration_ms = 0;           ///< dt: how long the pattern runs [ms]
   std::array<AxisMode, 3> axes;  ///< x, y, z
-  int video_rate_hz = 0;        ///< camera trigger rate [Hz]; 0 = no trigger
-  int line = 0;                 ///< of "dt"
+  int video_rate_hz = 0;         ///< camera trigger rate [Hz]; 0 = no trigger
+  int line = 0;                  ///< of "dt"
   int column = 0;
 };
 

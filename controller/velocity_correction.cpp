@@ -8,8 +8,8 @@ namespace ipamacs::controller {
 namespace {
 
 bool valid_arguments(double v_ref, double v_act, double a, double frame) {
-  return std::isfinite(v_ref) && std::isfinite(v_act) && std::isfinite(a) &&
-         std::isfinite(frame) && a > 0 && frame > 0;
+  return std::isfinite(v_ref) && std::isfinite(v_act) && std::isfinite(a) && std::isfinite(frame) &&
+         a > 0 && frame > 0;
 }
 
 CorrectionResult invalid_result(double v_ref) {

@@ -108,11 +108,11 @@ void Rig::start_trigger(double rate_hz, double duration_s) {
   if (!(rate_hz >= 0.0) || !(duration_s >= 0.0)) {
     throw std::invalid_argument("trigger rate and duration must be >= 0");
   }
-  lag_until_s_ = time_s() + params_.camera.motion_lag_s;
-  if (rate_hz == 0.0) {
+  if (rate_hz == 0.0) {  // no trigger started: no lag either
     trigger_end_s_ = -1.0;
     return;
   }
+  lag_until_s_ = time_s() + params_.camera.motion_lag_s;
   trigger_start_s_ = time_s();
   trigger_end_s_ = time_s() + duration_s;
   trigger_period_s_ = 1.0 / rate_hz;

@@ -25,13 +25,15 @@ gtest_discover_tests(model_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(controller_tests
   controller/calibration_file_test.cpp
+  controller/control_program_test.cpp
   controller/expression_test.cpp
   controller/force_pid_test.cpp
   controller/pattern_file_test.cpp
   controller/smoothing_test.cpp
   controller/velocity_correction_test.cpp
 )
-target_link_libraries(controller_tests PRIVATE ipamacs::controller GTest::gtest GTest::gtest_main)
+target_link_libraries(controller_tests PRIVATE ipamacs::controller ipamacs::hw_sim GTest::gtest GTest::gtest_main)
+target_compile_definitions(controller_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(controller_tests DISCOVERY_TIMEOUT 60)
 
 # The CLI end to end: the quick-start job must run and write its log.

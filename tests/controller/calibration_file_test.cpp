@@ -1,0 +1,330 @@
+#include "controller/calibration_file.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+namespace ipamacs::controller {
+namespace {
+
+std::string source_dir() {
+#ifdef IPAMACS_SOURCE_DIR
+  return IPAMACS_SOURCE_DIR;
+#else
+  // tests/controller/<this file> → the repository root (CMake passes absolute paths).
+  return std::filesystem::absolute(__FILE__).parent_path().parent_path().parent_path().string();
+#endif
+}
+
+// SPEC §11, reference calibration of the thesis rig.
+ChannelCoefficients spec_x() {
+  ChannelCoefficients c;
+  c.a = 4.3248e-5;
+  c.b = -0.016406;
+  c.c = 0.74106;
+  c.l_ofs_mm = 9;
+  c.crosstalk = 0;
+  c.slope = 0.0027836;
+  c.offset = 0.041505;
+  return c;
+}
+
+ChannelCoefficients spec_z() {
+  ChannelCoefficients c;
+  c.a = 0.0013044;
+  c.b = -0.099907;
+  c.c = 2.5497;
+  c.l_ofs_mm = 27;
+  c.crosstalk = 0;
+  c.slope = 0.0052878;
+  c.offset = 0.10033;
+  return c;
+}
+
+// Exact equality: the file's decimal text and the literal above round to the same double.
+void expect_same_values(const ChannelCoefficients& got, const ChannelCoefficients& want) {
+  EXPECT_EQ(got.a, want.a);
+  EXPECT_EQ(got.b, want.b);
+  EXPECT_EQ(got.c, want.c);
+  EXPECT_EQ(got.j, want.j);
+  EXPECT_EQ(got.v_correct, want.v_correct);
+  EXPECT_EQ(got.v_max, want.v_max);
+  EXPECT_EQ(got.l_ofs_mm, want.l_ofs_mm);
+  EXPECT_EQ(got.crosstalk, want.crosstalk);
+  EXPECT_EQ(got.slope, want.slope);
+  EXPECT_EQ(got.offset, want.offset);
+}
+
+TEST(CalibrationFile, ReferenceFileHoldsTheSpecValues) {
+  const std::string path = source_dir() + "/data/calibration/reference.calib";
+  const CalibrationFile cal = load_calibration_file(path);
+  ASSERT_TRUE(cal.x.has_value());
+  ASSERT_TRUE(cal.z.has_value());
+  expect_same_values(*cal.x, spec_x());
+  expect_same_values(*cal.z, spec_z());
+  // The reserved terms as the published program writes them.
+  EXPECT_EQ(cal.x->j, 1.0);
+  EXPECT_EQ(cal.x->v_correct, 1.0);
+  EXPECT_EQ(cal.x->v_max, 10.0);
+  // SPEC §11: k_F(9 mm) ≈ 9.0 mN/mm and k_F(27 mm) ≈ 3.3 mN/mm (two significant digits).
+  const auto k_f = [](const ChannelCoefficients& c) {
+    const double d = std::fabs(c.l_ofs_mm);
+    return (c.a * d * d + c.b * d + c.c) / (c.slope * d + c.offset);
+  };
+  EXPECT_NEAR(k_f(*cal.x), 9.0, 0.05);
+  EXPECT_NEAR(k_f(*cal.z), 3.3, 0.05);
+}
+
+TEST(CalibrationFile, ParsesOneLineEntriesInAnyChannelOrder) {
+  const CalibrationFile cal = parse_calibration_file(
+      "z-koef: a=0.0013044, b=-0.099907, c=2.5497, j=1, v_correct=1.0, v_max=10, l_ofs=27, "
+      "crosstalk=0, slope=0.0052878, offset=0.10033;\n"
+      "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+      "crosstalk=0, slope=0.0027836, offset=0.041505;\n",
+      "cal.txt");
+  EXPECT_EQ(cal.source, "cal.txt");
+  ASSERT_TRUE(cal.x && cal.z);
+  expect_same_values(*cal.x, spec_x());
+  expect_same_values(*cal.z, spec_z());
+  EXPECT_EQ(cal.z->line, 1);
+  EXPECT_EQ(cal.x->line, 2);
+  EXPECT_EQ(cal.x->column, 1);
+}
+
+TEST(CalibrationFile, AcceptsBlanksAroundEveryTokenWrappingAndComments) {
+  const char text[] =
+      "## wrapped, spaced and commented\n"
+      "   z-koef :\n"
+      "# inside the entry\n"
+      "  a = 1.5 , b = -2 , c = +3e-1 ,\r\n"
+      "\tj = 1 , v_correct = 1.0 , v_max = 10 ,\n"
+      "  l_ofs = -27.5 , crosstalk = 0.01 , slope = .5 , offset = 5. ;";
+  const CalibrationFile cal = parse_calibration_file(text, "spaced");
+  EXPECT_FALSE(cal.x.has_value());
+  ASSERT_TRUE(cal.z.has_value());
+  EXPECT_EQ(cal.z->a, 1.5);
+  EXPECT_EQ(cal.z->b, -2.0);
+  EXPECT_EQ(cal.z->c, 0.3);
+  EXPECT_EQ(cal.z->l_ofs_mm, -27.5);
+  EXPECT_EQ(cal.z->crosstalk, 0.01);
+  EXPECT_EQ(cal.z->slope, 0.5);
+  EXPECT_EQ(cal.z->offset, 5.0);
+  EXPECT_EQ(cal.z->line, 2);
+  EXPECT_EQ(cal.z->column, 4);
+}
+
+TEST(CalibrationFile, KeepsAnyNumberInTheReservedTerms) {
+  const CalibrationFile cal = parse_calibration_file(
+      "x-koef: a=0, b=0, c=1, j=2, v_correct=0.5, v_max=-1e2, l_ofs=9, crosstalk=0, slope=1, "
+      "offset=1;",
+      "reserved");
+  ASSERT_TRUE(cal.x.has_value());
+  EXPECT_EQ(cal.x->j, 2.0);
+  EXPECT_EQ(cal.x->v_correct, 0.5);
+  EXPECT_EQ(cal.x->v_max, -100.0);
+}
+
+TEST(CalibrationFile, FormatsTheReferenceValuesReadably) {
+  CalibrationFile cal;
+  cal.x = spec_x();
+  cal.z = spec_z();
+  EXPECT_EQ(format_calibration_file(cal, "fitted 2024-05-01\nrig: reference"),
+            "# fitted 2024-05-01\n"
+            "# rig: reference\n"
+            "x-koef: a=4.3248e-05, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, "
+            "l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;\n"
+            "z-koef: a=0.0013044, b=-0.099907, c=2.5497, j=1, v_correct=1.0, v_max=10, "
+            "l_ofs=27, crosstalk=0, slope=0.0052878, offset=0.10033;\n");
+}
+
+TEST(CalibrationFile, RoundTripsExactly) {
+  CalibrationFile cal;
+  cal.x = spec_x();
+  cal.z = spec_z();
+  const CalibrationFile back =
+      parse_calibration_file(format_calibration_file(cal, "comment\n\nwith a blank line"), "rt");
+  ASSERT_TRUE(back.x && back.z);
+  expect_same_values(*back.x, *cal.x);
+  expect_same_values(*back.z, *cal.z);
+
+  // Random doubles over many magnitudes, signs and awkward digits must come back bit-exact.
+  std::mt19937_64 rng(20080607);
+  std::uniform_real_distribution<double> mantissa(-1.0, 1.0);
+  std::uniform_int_distribution<int> exponent(-300, 300);
+  const auto draw = [&] { return std::ldexp(mantissa(rng), exponent(rng) / 10) * (1 + 1e-15); };
+  for (int trial = 0; trial < 200; ++trial) {
+    CalibrationFile r;
+    ChannelCoefficients c;
+    for (double* v : {&c.a, &c.b, &c.c, &c.j, &c.v_correct, &c.v_max, &c.l_ofs_mm, &c.crosstalk,
+                      &c.slope, &c.offset}) {
+      *v = draw();
+    }
+    if (trial % 3 == 0) c.crosstalk = std::ldexp(1.0, -1070);  // subnormal
+    if (trial % 2 == 0) {
+      r.z = c;
+    } else {
+      r.x = c;
+    }
+    const std::string text = format_calibration_file(r);
+    const CalibrationFile parsed = parse_calibration_file(text, "random");
+    ASSERT_EQ(parsed.x.has_value(), r.x.has_value()) << text;
+    ASSERT_EQ(parsed.z.has_value(), r.z.has_value()) << text;
+    expect_same_values(parsed.x ? *parsed.x : *parsed.z, c);
+  }
+}
+
+TEST(CalibrationFile, FormatRejectsWhatCannotBeReadBack) {
+  EXPECT_THROW(format_calibration_file(CalibrationFile{}), std::invalid_argument);
+  CalibrationFile cal;
+  cal.z = spec_z();
+  cal.z->slope = std::nan("");
+  EXPECT_THROW(format_calibration_file(cal), std::invalid_argument);
+  cal.z->slope = INFINITY;
+  EXPECT_THROW(format_calibration_file(cal), std::invalid_argument);
+}
+
+TEST(CalibrationFile, ReportsUnreadableFiles) {
+  const std::string path = testing::TempDir() + "no_such_calibration_file.calib";
+  try {
+    load_calibration_file(path);
+    FAIL() << "expected a ParseError";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.line(), 0);
+    EXPECT_EQ(std::string(e.what()), path + ": cannot open file for reading");
+  }
+}
+
+struct Malformed {
+  const char* name;
+  std::string text;
+  int line;
+  int column;
+  std::string message;
+};
+
+// Positions worked out from the text by hand (1-based, in characters); a token missing at
+// the end of the file is reported just after the last non-blank character.
+const Malformed kMalformed[] = {
+    {"EmptyFile", "", 1, 1, "no calibration entry in file (expected 'x-koef: …;' or 'z-koef: …;')"},
+    {"OnlyComments", "# nothing\n   # here\n", 1, 1,
+     "no calibration entry in file (expected 'x-koef: …;' or 'z-koef: …;')"},
+    {"UnknownChannel",
+     "y-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     1, 1, "expected 'x-koef:' or 'z-koef:' at the start of an entry, found 'y-koef'"},
+    {"UppercaseChannel",
+     "X-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     1, 1, "expected 'x-koef:' or 'z-koef:' at the start of an entry, found 'X-koef'"},
+    {"ChannelWithSuffix",
+     "x-koefs: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     1, 1, "expected 'x-koef:' or 'z-koef:' at the start of an entry, found 'x-koefs'"},
+    {"MissingColon",
+     "x-koef a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     1, 8, "expected ':' after 'x-koef', found 'a'"},
+    {"KeyOutOfOrder",
+     "x-koef: b=-0.016406, a=4.3248e-5, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     1, 9, "expected 'a=', found 'b='"},
+    {"MissingKey",
+     "x-koef: a=4.3248e-5, b=-0.016406, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, "
+     "slope=0.0027836, offset=0.041505;",
+     1, 35, "expected 'c=', found 'j='"},
+    {"MissingEquals",
+     "x-koef: a=4.3248e-5, b -0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     1, 24, "expected '=' after 'b', found '-0.016406'"},
+    {"NotANumber",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=x, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, "
+     "slope=0.0027836, offset=0.041505;",
+     1, 37, "c must be a number, found 'x'"},
+    {"NumberWithUnit",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9mm, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     1, 82, "l_ofs must be a number, found '9mm'"},
+    {"TwoDecimalPoints",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.741.06, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     1, 37, "c must be a number, found '0.741.06'"},
+    {"EmptyValue",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=, offset=0.041505;",
+     1, 104, "slope must be a number, found ','"},
+    {"ReservedNotANumber",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=ten, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     1, 72, "v_max must be a number (reserved term, kept unused), found 'ten'"},
+    {"OutOfRange",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=1e999;",
+     1, 122, "offset is out of range, found '1e999'"},
+    {"MissingComma",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0 slope=0.0027836, offset=0.041505;",
+     1, 97, "expected ',' after crosstalk value, found 'slope'"},
+    {"SemicolonTooEarly",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1; v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     1, 49, "expected ',' after j value, found ';'"},
+    {"TrailingCommaBeforeSemicolon",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505,;",
+     1, 130, "expected ';' after offset value, found ','"},
+    {"MissingSemicolon",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505",
+     1, 130, "unterminated entry: expected ';' before end of file"},
+    {"EndOfFileInside", "z-koef: a=1, b=", 1, 16,
+     "unterminated entry: expected b value before end of file"},
+    {"EndOfFileAfterChannel", "z-koef", 1, 7,
+     "unterminated entry: expected ':' after 'z-koef' before end of file"},
+    {"DuplicateChannel",
+     "# cal\nx-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505;\nx-koef: a=4.3248e-5, b=-0.016406, c=0.74106, "
+     "j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;",
+     3, 1, "duplicate x-koef entry (the first is on line 2)"},
+    {"TrailingComment",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
+     "crosstalk=0, slope=0.0027836, offset=0.041505; # the X channel",
+     1, 132,
+     "expected 'x-koef:' or 'z-koef:' at the start of an entry, found '#' ('#' starts a comment "
+     "only as the first non-blank character of a line)"},
+    {"WrappedErrorOnLine3",
+     "z-koef: a=1, b=2, c=3,\n  j=1, v_correct=1.0, v_max=10,\n  l_ofs=27, crosstalk=0, "
+     "slope=0.005 offset=0.1;\n",
+     3, 38, "expected ',' after slope value, found 'offset'"},
+    {"PatternEntryInCalibrationFile", "dt=5000: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;", 1, 1,
+     "expected 'x-koef:' or 'z-koef:' at the start of an entry, found 'dt'"},
+};
+
+class CalibrationFileMalformed : public testing::TestWithParam<Malformed> {};
+
+TEST_P(CalibrationFileMalformed, ReportsPositionAndMessage) {
+  const Malformed& m = GetParam();
+  try {
+    parse_calibration_file(m.text, "bad.calib");
+    FAIL() << "parsed malformed input";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.message(), m.message);
+    EXPECT_EQ(e.line(), m.line);
+    EXPECT_EQ(e.column(), m.column);
+    EXPECT_EQ(std::string(e.what()), "bad.calib:" + std::to_string(m.line) + ":" +
+                                         std::to_string(m.column) + ": " + m.message);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(CalibrationFile, CalibrationFileMalformed, testing::ValuesIn(kMalformed),
+                         [](const testing::TestParamInfo<Malformed>& info) {
+                           return std::string(info.param.name);
+                         });
+
+}  // namespace
+}  // namespace ipamacs::controller

@@ -166,22 +166,32 @@ TEST(ForcePid, InvalidGainsAndPeriodsThrowNamingTheField) {
     }
     return "";
   };
-  EXPECT_NE(message_of([] { ForcePidGains{0.0, 107, 0.01}.validate(); }).find("gain g"),
+  EXPECT_NE(message_of([] {
+              ForcePidGains{0.0, 107, 0.01}.validate();
+            }).find("gain g"),
             std::string::npos);
-  EXPECT_NE(message_of([] { ForcePidGains{0.3, 0.0, 0.01}.validate(); }).find("ti"),
+  EXPECT_NE(message_of([] {
+              ForcePidGains{0.3, 0.0, 0.01}.validate();
+            }).find("ti"),
             std::string::npos);
-  EXPECT_NE(message_of([] { ForcePidGains{0.3, NAN, 0.01}.validate(); }).find("ti"),
+  EXPECT_NE(message_of([] {
+              ForcePidGains{0.3, NAN, 0.01}.validate();
+            }).find("ti"),
             std::string::npos);
-  EXPECT_NE(message_of([] { ForcePidGains{0.3, 107, -1}.validate(); }).find("td"),
+  EXPECT_NE(message_of([] {
+              ForcePidGains{0.3, 107, -1}.validate();
+            }).find("td"),
             std::string::npos);
-  EXPECT_NE(message_of([] { ForcePid(ForcePidGains{}, PidForm::kPublished, 0.0); })
-                .find("period_s"),
+  EXPECT_NE(
+      message_of([] { ForcePid(ForcePidGains{}, PidForm::kPublished, 0.0); }).find("period_s"),
+      std::string::npos);
+  EXPECT_NE(message_of([] {
+              ForcePid(ForcePidGains{}, PidForm::kPublished, 0.02, -1);
+            }).find("reference_period_s"),
             std::string::npos);
-  EXPECT_NE(message_of([] { ForcePid(ForcePidGains{}, PidForm::kPublished, 0.02, -1); })
-                .find("reference_period_s"),
-            std::string::npos);
-  EXPECT_NE(message_of([] { ForcePid(ForcePidGains{-1, 107, 0}, PidForm::kPublished, 0.02); })
-                .find("gain g"),
+  EXPECT_NE(message_of([] {
+              ForcePid(ForcePidGains{-1, 107, 0}, PidForm::kPublished, 0.02);
+            }).find("gain g"),
             std::string::npos);
   EXPECT_NO_THROW(ForcePidGains{}.validate());
   EXPECT_NO_THROW((ForcePidGains{0.3, INFINITY, 0}.validate()));  // integral off
@@ -200,8 +210,7 @@ TEST(ForcePid, LeverArmStiffnessOfTheReferenceZChannel) {
   EXPECT_NEAR(k0, 3.3, 0.01);
   // Y = +5, d = 32: (1.3357056 − 3.197024 + 2.5497)/(0.1692096 + 0.10033) = 0.6883816/0.2695396
   //              = 2.5539164: a longer lever arm is a softer sensor.
-  const double k5 =
-      lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, kZlofs, 5.0);
+  const double k5 = lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, kZlofs, 5.0);
   EXPECT_NEAR(k5, 0.6883816 / 0.2695396, 1e-12);
   // Y = −5, d = 22: (0.6313296 − 2.197954 + 2.5497)/(0.1163316 + 0.10033) = 0.9830756/0.2166616
   //              = 4.5373781.
@@ -213,9 +222,9 @@ TEST(ForcePid, LeverArmStiffnessOfTheReferenceZChannel) {
   // The sign of l_ofs does not matter (|l_ofs|).
   EXPECT_EQ(lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, -kZlofs, 5.0), k5);
   // Reference X channel, d = 9: 0.596909088/0.0665574 = 8.9683354 (SPEC: ≈ 9.0).
-  EXPECT_NEAR(lever_arm_stiffness_mn_per_mm(4.3248e-5, -0.016406, 0.74106, 0.0027836, 0.041505, 9,
-                                            0),
-              0.596909088 / 0.0665574, 1e-12);
+  EXPECT_NEAR(
+      lever_arm_stiffness_mn_per_mm(4.3248e-5, -0.016406, 0.74106, 0.0027836, 0.041505, 9, 0),
+      0.596909088 / 0.0665574, 1e-12);
   // The PID's velocity follows: the same error asks 3.3036/2.5539 = 1.29× faster at Y = +5.
   ForcePid at0(ForcePidGains{}, PidForm::kRateIndependent, 0.02);
   ForcePid at5(ForcePidGains{}, PidForm::kRateIndependent, 0.02);

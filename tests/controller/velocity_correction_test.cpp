@@ -133,9 +133,8 @@ TEST(VelocityCorrectionType2, EveryCaseTravelsTheIntendedDistance) {
     // is our v_new. Up: −v²/(2a) + (T + v_act/a)·v − v_act²/(2a) − v_ref·T = 0; down: signs of
     // the squares flipped.
     const double s = c.speeding_up ? 1.0 : -1.0;
-    const double published = c.speeding_up
-                                 ? published_type2_up(r.v_new_mm_s, c.v_act, kA, kT)
-                                 : published_type2_down(r.v_new_mm_s, c.v_act, kA, kT);
+    const double published = c.speeding_up ? published_type2_up(r.v_new_mm_s, c.v_act, kA, kT)
+                                           : published_type2_down(r.v_new_mm_s, c.v_act, kA, kT);
     EXPECT_NEAR(published, c.v_ref * kT, 1e-14);
     const double root = published_root(-s / (2 * kA), kT + s * c.v_act / kA,
                                        -s * c.v_act * c.v_act / (2 * kA) - c.v_ref * kT, c.v_ref);
@@ -174,8 +173,8 @@ TEST(VelocityCorrectionType2, NoRealRootGivesTheReachableExtreme) {
     const CorrectionResult r = correct_type2(c.v_ref, c.v_act, kA, kT);
     EXPECT_FALSE(r.exact);
     EXPECT_DOUBLE_EQ(r.v_new_mm_s, c.v_expected);
-    const double brute_error = simulate_type2(r.v_new_mm_s, c.v_act, kA, kT, kSteps2) -
-                               c.v_ref * kT;
+    const double brute_error =
+        simulate_type2(r.v_new_mm_s, c.v_act, kA, kT, kSteps2) - c.v_ref * kT;
     EXPECT_NEAR(r.distance_error_mm, brute_error, type2_tolerance(kA, kT, kSteps2));
     // Hand value: error = v_act·T ± aT²/2 − v_ref·T.
     EXPECT_NEAR(r.distance_error_mm,
@@ -190,8 +189,7 @@ TEST(VelocityCorrectionType2, NoRealRootGivesTheReachableExtreme) {
     // ... in particular not the published fallback, v_ref uncorrected. While |v_ref − v_act| <
     // aT its ramp ends inside the frame and it travels strictly less far; beyond, it ramps all
     // frame as well (same distance) but ends the frame short of v_ref, off any plan.
-    const double published_error =
-        simulate_type2(c.v_ref, c.v_act, kA, kT, kSteps2) - c.v_ref * kT;
+    const double published_error = simulate_type2(c.v_ref, c.v_act, kA, kT, kSteps2) - c.v_ref * kT;
     if (std::abs(c.v_ref - c.v_act) < kA * kT) {
       EXPECT_GT(std::abs(published_error), std::abs(r.distance_error_mm) + 1e-4);
     } else {

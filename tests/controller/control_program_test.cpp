@@ -1,0 +1,262 @@
+// The control program end to end: on the simulated rig (hw/sim, fixed seed) and on a
+// minimal scripted test double, through the same hardware boundary.
+#include "controller/control_program.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "controller/calibration_file.h"
+#include "controller/log_writer.h"
+#include "controller/pattern_file.h"
+#include "hw/sim/rig_factory.h"
+#include "hw/sim/sim_rig.h"
+
+namespace ipamacs::controller {
+namespace {
+
+const std::string kData = std::string(IPAMACS_SOURCE_DIR) + "/data";
+
+struct MemoryLog final : LogSink {
+  std::vector<LogRow> rows;
+  void write(const LogRow& r) noexcept override { rows.push_back(r); }
+};
+
+CalibrationFile reference_calibration() {
+  return load_calibration_file(kData + "/calibration/reference.calib");
+}
+
+double r_squared(const std::vector<double>& y, const std::vector<double>& y_hat) {
+  double mean = 0, e2 = 0, y2 = 0;
+  for (double v : y) mean += v;
+  mean /= y.size();
+  for (size_t k = 0; k < y.size(); ++k) {
+    e2 += (y[k] - y_hat[k]) * (y[k] - y_hat[k]);
+    y2 += y[k] * y[k];
+  }
+  const double n = static_cast<double>(y.size());
+  return 1.0 - (e2 / n) / (y2 / n - mean * mean);  // SPEC §8.1
+}
+
+TEST(ControlProgram, SawtoothAt50HzTracksTheIdeal) {
+  auto rig = hw::make_rig_backend(kData + "/rig/reference.toml", 1);
+  ControlProgram program(load_pattern_file(kData + "/patterns/sawtooth.txt"),
+                         reference_calibration(), ControlOptions{}, rig->handles());
+  MemoryLog log;
+  const RunSummary s = program.run(log);
+  ASSERT_FALSE(s.aborted) << s.stop_reason;
+  ASSERT_EQ(log.rows.size(), 450u);  // one row per period
+  std::vector<double> x, ideal;
+  for (const LogRow& r : log.rows) {
+    const double t = r.time_s;
+    const int leg = static_cast<int>(t);
+    const double u = t - leg;
+    x.push_back(r.position_mm[0]);
+    ideal.push_back(leg % 2 == 0 ? 0.5 * u : 0.5 - 0.5 * u);
+  }
+  const double r2 = r_squared(x, ideal);
+  EXPECT_GE(r2, 0.99);
+  RecordProperty("r_squared", std::to_string(r2));
+  for (size_t k = 1; k < log.rows.size(); ++k) {
+    EXPECT_NEAR(log.rows[k].time_s - log.rows[k - 1].time_s, 0.02, 1e-12);
+  }
+}
+
+TEST(ControlProgram, AbsoluteMovesReachTheirTargetsWithinOneMicrometre) {
+  auto rig = hw::make_rig_backend(kData + "/rig/reference.toml", 1);
+  ControlProgram program(load_pattern_file(kData + "/patterns/sawtooth_absolute.txt"),
+                         reference_calibration(), ControlOptions{}, rig->handles());
+  MemoryLog log;
+  program.run(log);
+  // The first row of each pattern shows where the previous one ended.
+  for (int leg = 1; leg < 9; ++leg) {
+    const LogRow& r = log.rows[static_cast<size_t>(leg * 50)];
+    const double target = leg % 2 == 1 ? 0.5 : 0.0;
+    EXPECT_NEAR(r.position_mm[0], target, 0.001) << "end of leg " << leg;
+  }
+}
+
+TEST(ControlProgram, ForceFeedbackOnTheWedgeHoldsMinusOneMilliNewton) {
+  auto rig = hw::make_rig_backend(kData + "/rig/wedge.toml", 1);
+  ControlProgram program(load_pattern_file(kData + "/patterns/wedge_force_feedback.txt"),
+                         reference_calibration(), ControlOptions{}, rig->handles());
+  MemoryLog log;
+  const RunSummary s = program.run(log);
+  ASSERT_FALSE(s.aborted) << s.stop_reason;
+  double worst = 0;
+  for (const LogRow& r : log.rows) {
+    if (r.time_s >= 6.0 && r.time_s < 7.0) worst = std::max(worst, std::fabs(r.force_mn[1] + 1.0));
+  }
+  // After the approach transient (contact at ≈ 1.1 s, the integral of the approach
+  // pulls the force back from −1.5 mN with the published Ti), standing 6–7 s:
+  EXPECT_LT(worst, 0.1) << "while standing on the wedge (6–7 s)";
+  // Camera frames while sliding (2 × 2 s at 50 Hz), flagged in column 2.
+  EXPECT_EQ(s.trigger_edges, 200);
+  int flagged = 0;
+  for (const LogRow& r : log.rows) flagged += r.camera;
+  EXPECT_EQ(flagged, 200);
+}
+
+TEST(ControlProgram, ForceLimitStopsTheRunAndLeavesACompleteLog) {
+  auto rig = hw::make_rig_backend(kData + "/rig/wedge.toml", 1);
+  const PatternFile p =
+      parse_pattern_file("dt=5000: fx(t)=0, fy(t)=0, fz(t)=-2*t, videoRate=0;", "press.txt");
+  ControlOptions o;
+  o.force_limit_mn = 2.0;
+  ControlProgram program(p, reference_calibration(), o, rig->handles());
+  const std::string path = ::testing::TempDir() + "/limit.tsv";
+  RunSummary s;
+  {
+    LogWriter log(path, true);
+    s = program.run(log);
+  }
+  EXPECT_TRUE(s.aborted);
+  EXPECT_EQ(s.stop_reason, "normal force above the force limit");
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line + "\n", LogWriter::header_line());
+  long rows = 0;
+  double last_force = 0;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::vector<double> v;
+    double x;
+    while (fields >> x) v.push_back(x);
+    ASSERT_EQ(v.size(), 9u) << line;
+    EXPECT_NEAR(v[0], rows * 0.02, 1e-6);
+    last_force = v[6];
+    ++rows;
+  }
+  EXPECT_EQ(rows, s.periods);
+  EXPECT_LT(last_force, -2.0);  // the row that tripped the limit is there
+}
+
+TEST(ControlProgram, CheckFindsProblemsBeforeAnythingMoves) {
+  auto rig = hw::make_rig_backend(kData + "/rig/reference.toml", 1);
+  const PatternFile p = parse_pattern_file(
+      "dt=1000: fx(t)=abs(20), fy(t)=F(1), fz(t)=0, videoRate=0;\n"
+      "dt=1000: fx(t)=30*t, fy(t)=0, fz(t)=0, videoRate=0;\n"
+      "dt=20000: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=100;\n",
+      "bad.txt");
+  const auto issues = check_program(p, reference_calibration(), ControlOptions{}, rig->handles());
+  std::string all;
+  for (const auto& i : issues) all += i.text() + "\n";
+  EXPECT_NE(all.find("bad.txt:1:"), std::string::npos) << all;
+  EXPECT_NE(all.find("outside the travel"), std::string::npos) << all;
+  EXPECT_NE(all.find("no force channel along y"), std::string::npos) << all;
+  EXPECT_NE(all.find("above the axis limit"), std::string::npos) << all;
+  EXPECT_NE(all.find("trigger buffer"), std::string::npos) << all;
+  EXPECT_THROW(ControlProgram(p, reference_calibration(), ControlOptions{}, rig->handles()),
+               std::invalid_argument);
+  const double x_before = rig->handles().axes[0]->position_mm();
+  EXPECT_EQ(x_before, 0.0);
+}
+
+// A minimal scripted rig: ideal axes that integrate the commanded velocity each
+// period, a constant force voltage, a counting clock. The same controller code runs.
+class ScriptedRig {
+ public:
+  struct Axis final : hw::MotionAxis {
+    double x = 0, v = 0, target = 0;
+    bool moving_to = false;
+    void move_to(double t, double vel, double, double) override {
+      target = t;
+      v = t > x ? vel : -vel;
+      moving_to = true;
+    }
+    void set_velocity(double vel, double, double) override {
+      v = vel;
+      moving_to = false;
+    }
+    void stop(double) override { v = 0; }
+    double position_mm() const override { return x; }
+    double velocity_mm_s() const override { return v; }
+    hw::TravelLimits travel_limits() const override { return {}; }
+    double max_velocity_mm_s() const override { return 15; }
+    double acceleration_mm_s2() const override { return 1e9; }  // ideal: instant velocity
+    void advance(double dt) {
+      x += v * dt;
+      if (moving_to && (v > 0 ? x >= target : x <= target)) {
+        x = target;
+        v = 0;
+      }
+    }
+  };
+  struct Force final : hw::ForceChannels {
+    double t = 0;
+    std::size_t read(hw::VoltageSample* out, std::size_t max) override {
+      if (max == 0 || pending == 0) return 0;
+      const std::size_t n = std::min(max, pending);
+      for (std::size_t k = 0; k < n; ++k) out[k] = {t, {0.0, -0.2431006}, {false, false}};
+      pending -= n;
+      return n;
+    }
+    double sample_rate_hz() const override { return 1000; }
+    bool has_channel(int axis) const override { return axis != 1; }
+    std::size_t pending = 0;
+  };
+  struct Camera final : hw::CameraTrigger {
+    void start(double, double) override {}
+    void stop() override {}
+    std::size_t read_edges(double*, std::size_t) override { return 0; }
+  };
+  struct Clock final : hw::Clock {
+    ScriptedRig* rig = nullptr;
+    double t = 0;
+    double now_s() override { return t; }
+    void wait_until(double t_s) override {
+      if (t_s > t) {
+        for (Axis& a : rig->axes) a.advance(t_s - t);
+        rig->force.pending += static_cast<std::size_t>(std::lround((t_s - t) * 1000));
+        t = t_s;
+      }
+    }
+  };
+  ScriptedRig() { clock.rig = this; }
+  hw::RigHandles handles() {
+    hw::RigHandles h;
+    for (int a = 0; a < 3; ++a) h.axes[a] = &axes[a];
+    h.force = &force;
+    h.camera = &camera;
+    h.clock = &clock;
+    return h;
+  }
+  std::array<Axis, 3> axes;
+  Force force;
+  Camera camera;
+  Clock clock;
+};
+
+TEST(ControlProgram, SameCodeRunsOnAScriptedTestDouble) {
+  ScriptedRig rig;
+  const PatternFile p =
+      parse_pattern_file("dt=1000: fx(t)=2*t, fy(t)=abs(0.3), fz(t)=0, videoRate=0;", "double.txt");
+  ControlOptions o;
+  o.tare_s = 0.0;  // the double's voltage is a constant force, not an offset
+  ControlProgram program(p, reference_calibration(), o, rig.handles());
+  MemoryLog log;
+  const RunSummary s = program.run(log);
+  ASSERT_EQ(log.rows.size(), 50u);
+  // Ideal axis with instant velocity: x follows 2·t exactly, one period behind.
+  for (size_t k = 0; k < log.rows.size(); ++k) {
+    EXPECT_NEAR(log.rows[k].position_mm[0], 2.0 * 0.02 * k, 1e-8) << k;  // rounding only
+  }
+  EXPECT_NEAR(rig.axes[1].x, 0.3, 1e-9);
+  // −0.2431 V reads −1 mN at the Z lever arm of 27 mm (U/F = 0.2431 V/mN); as Y moves
+  // the lever arm, and with it U/F = slope·(27 + y) + offset, follows.
+  for (size_t k : {size_t{1}, size_t{10}, size_t{49}}) {  // row 0: no samples yet
+    const double y = log.rows[k].position_mm[1];
+    EXPECT_NEAR(log.rows[k].force_mn[1], -0.2431006 / (0.0052878 * (27.0 + y) + 0.10033), 1e-9)
+        << k;
+  }
+  EXPECT_NEAR(log.rows[1].force_mn[1], -1.0, 1e-3);
+  EXPECT_FALSE(s.aborted);
+}
+
+}  // namespace
+}  // namespace ipamacs::controller
