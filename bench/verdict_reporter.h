@@ -15,7 +15,9 @@ namespace ipamacs::bench {
 struct Target {
   std::string benchmark;  ///< function name, e.g. "BM_ClosedLoopMoves"
   std::string label;
-  double min_rate;  ///< simulated s per wall s
+  double limit;  ///< target value of the counter
+  std::string counter = "sim_s_per_wall_s";
+  bool at_most = false;  ///< the counter must stay at or below the limit (a cost)
 };
 
 class VerdictReporter : public benchmark::ConsoleReporter {
@@ -26,23 +28,26 @@ class VerdictReporter : public benchmark::ConsoleReporter {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& r : runs) {
       if (!r.aggregate_name.empty() && r.aggregate_name != "median") continue;
-      auto it = r.counters.find("sim_s_per_wall_s");
-      if (it != r.counters.end()) rates_[r.run_name.function_name] = it->second.value;
+      for (const auto& [name, counter] : r.counters) {
+        rates_[r.run_name.function_name + "/" + name] = counter.value;
+      }
     }
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    std::printf("\nsimulated seconds per wall second (one core):\n");
+    std::printf("\nagainst the issue targets (one core):\n");
     for (const Target& t : targets_) {
-      auto it = rates_.find(t.benchmark);
+      auto it = rates_.find(t.benchmark + "/" + t.counter);
       if (it == rates_.end()) continue;
-      std::printf("  %-52s %9.0fx  target >= %.0fx: %s\n", t.label.c_str(), it->second, t.min_rate,
-                  it->second >= t.min_rate ? "MET" : "MISSED");
+      const bool met = t.at_most ? it->second <= t.limit : it->second >= t.limit;
+      if (t.counter == "sim_s_per_wall_s") {
+        std::printf("  %-52s %9.0fx  target >= %.0fx: %s\n", t.label.c_str(), it->second,
+                    t.limit, met ? "MET" : "MISSED");
+      } else {
+        std::printf("  %-52s %9.3f %s  target %s %.3g: %s\n", t.label.c_str(), it->second,
+                    t.counter.c_str(), t.at_most ? "<=" : ">=", t.limit, met ? "MET" : "MISSED");
+      }
     }
-  }
-  double rate(const std::string& benchmark) const {
-    auto it = rates_.find(benchmark);
-    return it == rates_.end() ? 0.0 : it->second;
   }
 
  private:

@@ -26,16 +26,14 @@
 //        = v_new·t_exc − Δ·t₁/2 − v_new·t₃/2
 //        = v_new·t_exc − Δ·|Δ|/(2a) − v_new·|v_new|/(2a),
 //   valid while the ramps fit, |Δ| + |v_new| ≤ a·t_exc, i.e. v_new in the feasible interval
-//     [v_lo, v_hi] = [(v_act − a·t_exc)/2, (v_act + a·t_exc)/2]   (non-empty iff |v_act| ≤
-//     a·t_exc).
+//     [v_lo, v_hi] = [(v_act − a·t_exc)/2, (v_act + a·t_exc)/2], non-empty iff |v_act| ≤ a·t_exc.
 //   Expanding the two absolute values gives the six sign cases (three per sign of v_act):
-//     v_act ≥ 0, v_new ≥ v_act          (speed up)          Δ≥0, v≥0:  v·t − Δ²/(2a) − v²/(2a) [P1]
-//     v_act ≥ 0, 0 ≤ v_new < v_act      (slow down)         Δ<0, v≥0:  v·t + Δ²/(2a) − v²/(2a) [P3]
-//     v_act ≥ 0, v_new < 0              (reverse via zero)  Δ<0, v<0:  v·t + Δ²/(2a) + v²/(2a) [P2]
-//     v_act < 0, v_new < v_act          (speed up)          Δ<0, v<0:  v·t + Δ²/(2a) + v²/(2a) [P2]
-//     v_act < 0, v_act ≤ v_new < 0      (slow down)         Δ≥0, v<0:  v·t − Δ²/(2a) + v²/(2a)
-//     [P3'] v_act < 0, v_new ≥ 0              (reverse via zero)  Δ≥0, v≥0:  v·t − Δ²/(2a) −
-//     v²/(2a)   [P1]
+//     v_act ≥ 0:  v_new ≥ v_act      (speed up)       Δ≥0, v≥0:  v·t − Δ²/(2a) − v²/(2a)  [P1]
+//                 0 ≤ v_new < v_act  (slow down)      Δ<0, v≥0:  v·t + Δ²/(2a) − v²/(2a)  [P3]
+//                 v_new < 0          (reverse at 0)   Δ<0, v<0:  v·t + Δ²/(2a) + v²/(2a)  [P2]
+//     v_act < 0:  v_new < v_act      (speed up)       Δ<0, v<0:  v·t + Δ²/(2a) + v²/(2a)  [P2]
+//                 v_act ≤ v_new < 0  (slow down)      Δ≥0, v<0:  v·t − Δ²/(2a) + v²/(2a)  [P3']
+//                 v_new ≥ 0          (reverse at 0)   Δ≥0, v≥0:  v·t − Δ²/(2a) − v²/(2a)  [P1]
 //   P1, P2, P3 are SPEC §6.5's three published equations. P3' is P3 mirrored (v → −v: the published
 //   equations cover negative v_act when applied to mirrored velocities); applied literally to
 //   signed velocities, P3 would have both quadratic terms of the wrong sign there. P3 and P3'

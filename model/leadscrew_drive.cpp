@@ -287,7 +287,28 @@ bool LeadscrewDrive::advance_exactly(double t_s) {
   if (stuck_) {
     const double i1 = exact_->stuck_current(y_[kCurrent], u_eff, h);
     // i(t) is monotone, so |τ| ≤ Ms at both ends means it held all along.
-    if (breakaway_direction(p.friction, p.torque_constant_nm_per_a * i1 - load) != 0) return false;
+    const int dir = breakaway_direction(p.friction, p.torque_constant_nm_per_a * i1 - load);
+    if (dir != 0) {
+      // Breakaway inside the interval: i(t) = i_ss + (i₀ − i_ss)·e^{−R·t/L} reaches
+      // i* = (ML ± Ms)/Km at t* = −(L/R)·ln((i* − i_ss)/(i₀ − i_ss)), in closed form.
+      const double i_star = (load + dir * p.friction.static_nm) / p.torque_constant_nm_per_a;
+      const double i_ss = u_eff / p.resistance_ohm;
+      const double ratio = (i_star - i_ss) / (y_[kCurrent] - i_ss);
+      if (!(ratio > 0.0 && ratio <= 1.0)) return false;  // not bracketed: let CVODE find it
+      const double t_star = -p.inductance_h / p.resistance_ohm * std::log(ratio);
+      if (!(t_star >= 0.0 && t_star < h)) return false;
+      y_[kCurrent] = i_star;
+      y_[kOmega] = 0.0;
+      t_ += t_star;
+      stuck_ = false;
+      direction_ = dir;
+      needs_restart_ = true;
+      ++exact_segments_;
+      ++mode_switches_;
+      // The rest of the interval slips; in closed form too if it stays linear.
+      if (t_s > t_ && advance_exactly(t_s)) return true;
+      return t_s <= t_;  // else CVODE continues from the breakaway (state is consistent)
+    }
     y_[kCurrent] = i1;
   } else {
     const double opposing = p.friction.coulomb_nm * direction_ + load;
@@ -335,6 +356,7 @@ void LeadscrewDrive::advance_to(double t_s, bool sample_only) {
     t_ = r.t;
     update_carriage();
     if (!r.root) break;
+    ++mode_switches_;
     handle_root(solver_->root_flags());
     resolve_mode();
     // After the switch the rest of the interval is often linear again.

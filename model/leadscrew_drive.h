@@ -141,6 +141,8 @@ class LeadscrewDrive {
   OdeStats solver_stats() const;
   /// Intervals advanced by the closed-form linear solution instead of CVODE.
   long exact_segments() const { return exact_segments_; }
+  /// Friction mode switches so far (breakaway, stop, reversal), however located.
+  long mode_switches() const { return mode_switches_; }
 
  private:
   class System;
@@ -170,6 +172,7 @@ class LeadscrewDrive {
   double carriage_play_mm_ = 0.0;  // play-operator output (carriage when not pressed)
   bool needs_restart_ = true;
   long exact_segments_ = 0;
+  long mode_switches_ = 0;
   std::unique_ptr<LinearDriveSolution> exact_;  // null when disabled or not applicable
   std::unique_ptr<System> system_;
   std::unique_ptr<OdeSolver> solver_;

@@ -114,7 +114,7 @@ TEST(LeadscrewDrive, StictionHoldsBelowBreakawayWithoutChattering) {
     drive.advance_to(1.0);
     EXPECT_TRUE(drive.stuck());
     EXPECT_EQ(drive.motor_angle_rad(), 0.0);
-    EXPECT_EQ(drive.solver_stats().roots, 0) << "no mode switch may happen below breakaway";
+    EXPECT_EQ(drive.mode_switches(), 0) << "no mode switch may happen below breakaway";
   }
   {
     LeadscrewDrive drive(p);
@@ -127,7 +127,7 @@ TEST(LeadscrewDrive, StictionHoldsBelowBreakawayWithoutChattering) {
     const double expected = (Km * 1.2 * stall_v / R - p.friction.coulomb_nm) /
                             (p.friction.viscous_nm_s_per_rad + Km * p.back_emf_v_s_per_rad / R);
     EXPECT_NEAR(drive.omega_rad_s(), expected, 1e-3 * expected);
-    EXPECT_EQ(drive.solver_stats().roots, 1) << "exactly one breakaway";
+    EXPECT_EQ(drive.mode_switches(), 1) << "exactly one breakaway";
   }
   {
     // A slow sine through the stiction band: each half period has one stop and one
@@ -135,7 +135,7 @@ TEST(LeadscrewDrive, StictionHoldsBelowBreakawayWithoutChattering) {
     LeadscrewDrive drive(p);
     drive.set_voltage_function([](double t) { return 3.0 * std::sin(2 * M_PI * t); });
     drive.advance_to(3.0);
-    const long roots = drive.solver_stats().roots;
+    const long roots = drive.mode_switches();
     EXPECT_LE(roots, 3 * 2 * 2 + 2);
     EXPECT_GE(roots, 3 * 2);
   }

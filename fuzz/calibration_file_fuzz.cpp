@@ -1,0 +1,47 @@
+// libFuzzer target: the calibration-file parser (controller/calibration_file.h, SPEC §7.2).
+// Any input must end in a CalibrationFile or a ParseError; another exception, a crash, a
+// hang or a sanitizer report is a bug. A successful parse must also survive the round trip
+// through format_calibration_file bit for bit. Build and run: fuzz/README.md.
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <string>
+
+#include "controller/calibration_file.h"
+
+namespace {
+
+using ipamacs::controller::ChannelCoefficients;
+
+void require(bool condition) {
+  if (!condition) __builtin_trap();
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+bool same(const ChannelCoefficients& a, const ChannelCoefficients& b) {
+  return same_bits(a.a, b.a) && same_bits(a.b, b.b) && same_bits(a.c, b.c) &&
+         same_bits(a.j, b.j) && same_bits(a.v_correct, b.v_correct) &&
+         same_bits(a.v_max, b.v_max) && same_bits(a.l_ofs_mm, b.l_ofs_mm) &&
+         same_bits(a.crosstalk, b.crosstalk) && same_bits(a.slope, b.slope) &&
+         same_bits(a.offset, b.offset);
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace ipamacs::controller;
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  try {
+    const CalibrationFile file = parse_calibration_file(text, "fuzz");
+    require(file.x || file.z);
+    const CalibrationFile back = parse_calibration_file(format_calibration_file(file), "again");
+    require(file.x.has_value() == back.x.has_value() && file.z.has_value() == back.z.has_value());
+    if (file.x) require(same(*file.x, *back.x));
+    if (file.z) require(same(*file.z, *back.z));
+  } catch (const ParseError& e) {
+    require(e.line() >= 1 && e.column() >= 1 && !e.message().empty());
+  }
+  return 0;
+}
