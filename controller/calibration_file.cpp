@@ -79,14 +79,14 @@ class CalibrationParser {
       expect('=', "'=' after '" + name + "'");
       coefficients.*key.field = parse_float(name, key.reserved);
       if (k + 1 < std::size(kKeys)) {
-        expect(',', "',' after " + name + " value");
+        expect(',', "',' after the value of " + name);
       }
     }
     pos_ = src_.skip_blank(pos_);
     if (src_.at_end(pos_)) {
       throw src_.error(pos_, "unterminated entry: expected ';' before end of file");
     }
-    expect(';', "';' after offset value");
+    expect(';', "';' after the value of offset");
     *slot = coefficients;
   }
 
@@ -117,7 +117,7 @@ class CalibrationParser {
 
   double parse_float(const std::string& name, bool reserved) {
     pos_ = src_.skip_blank(pos_);
-    if (src_.at_end(pos_)) fail_with(name + " value", "");
+    if (src_.at_end(pos_)) fail_with("the value of " + name, "");
     const std::size_t end = src_.value_end(pos_);
     std::size_t digits = pos_;
     if (src_.at(digits) == '+' || src_.at(digits) == '-') ++digits;

@@ -12,6 +12,10 @@ namespace {
 
 constexpr const char* kAxisNames[3] = {"fx", "fy", "fz"};
 constexpr int kEvaluationPoints = 11;  // t = 0, dt/10, …, dt
+// Besides letters, digits and '_', the characters of muparser's numbers and built-in
+// operators. Anything else is reported here: muparser would call the rest of the
+// expression an "unknown name".
+constexpr char kOperatorChars[] = ".+-*/^<>=!&|?:(),";
 
 std::string format_number(double v) {
   if (std::isnan(v)) return "nan";  // not "-nan"
@@ -285,7 +289,6 @@ class PatternParser {
     std::vector<std::size_t> origin;  // file index of each character of `text`
     for (std::size_t i = begin; i < end; ++i) {
       const char c = src_.at(i);
-      const auto byte = static_cast<unsigned char>(c);
       if (is_blank(c)) {
         // muparser takes "sin (t)" for a variable "sin": keep a function name by its '('.
         const bool before_call =
@@ -304,7 +307,7 @@ class PatternParser {
           throw src_.error(i, "unexpected '=' in " + label + " (comparisons are ==, !=, <=, >=)");
         }
       }
-      if (byte < 0x20 || byte >= 0x7f || c == '#') {
+      if (!is_word_char(c) && std::string(kOperatorChars).find(c) == std::string::npos) {
         throw src_.error(i, "unexpected character " + src_.found(i) + " in " + label);
       }
       text += c;

@@ -50,11 +50,11 @@
 //   empty force reference in F(): expected an expression in t (mN), found ')'
 //   F(...) must be the whole mode (force feedback), found '*' after it
 //   unexpected '=' in fx(t) expression (comparisons are ==, !=, <=, >=)
-//   unexpected character '…' in fx(t) expression
-//   invalid fx(t) expression: unknown name 'x' (only the variable t, …)   (at the name)
-//   invalid fz(t) force reference: <muparser's message>
-//   fx(t) expression is not finite at t = 0 s (value -inf)
-//   no pattern in file (expected at least one 'dt=<ms>: fx(t)=…, fy(t)=…, fz(t)=…, …;')
+//   unexpected character '…' in fx(t) expression           (not a letter, digit, _ or
+//   .+-*/^<>=!&|?:(),) invalid fx(t) expression: unknown name 'x' (only the variable t, …)   (at
+//   the name) invalid fz(t) force reference: <muparser's message> fx(t) expression is not finite at
+//   t = 0 s (value -inf) no pattern in file (expected at least one 'dt=<ms>: fx(t)=…, fy(t)=…,
+//   fz(t)=…, …;')
 //
 //   PatternFile f = load_pattern_file("data/patterns/wedge.txt");   // throws ParseError
 //   for (const Pattern& p : f.patterns) run(p);

@@ -53,9 +53,20 @@ void require_non_negative(const char* field, double v) {
   if (!(v >= 0.0) || !std::isfinite(v)) reject(field, "finite and >= 0", v);
 }
 
-// Coulomb friction on the lateral channel, regularised over v_f.
-double friction_mn(double coefficient, double load_mn, double vx_mm_s, double v_f_mm_s) {
-  return -coefficient * load_mn * std::tanh(vx_mm_s / v_f_mm_s);
+// Coulomb friction on the lateral channel, regularised over v_f:
+//   F = −µ·N·sign(v)        for |v| ≥ v_f (sliding: a constant for the interval)
+//   F = −(µ·N / v_f)·v      for |v| < v_f (sticking: a damping term)
+// The sticking part goes into the law's damping, which the sensor integrates
+// implicitly with the beam; as an explicit constant, a steep friction law held over a
+// servo cycle would kick the light beam back and forth (chatter) instead of sticking.
+void add_friction(ChannelLaw& law, double coefficient, double load_mn, double vx_mm_s,
+                  double v_f_mm_s) {
+  const double limit = coefficient * load_mn;
+  if (std::fabs(vx_mm_s) >= v_f_mm_s) {
+    law.constant_mn += vx_mm_s > 0 ? -limit : limit;
+  } else {
+    law.damping_mn_s_per_mm += limit / v_f_mm_s;
+  }
 }
 
 ChannelLaw spring_law(double stiffness, double rest_mm, double damping) {
@@ -83,8 +94,8 @@ class PlaneEnvironment final : public Environment {
     if (!(tip.z_mm <= z_s)) return law;
     law.z = spring_law(p_.contact_stiffness_mn_per_mm, z_s, p_.contact_damping_mn_s_per_mm);
     const double f_n = std::max(tip.normal_force_mn, 0.0);
-    law.x.constant_mn = -f_n * tan_alpha_ + friction_mn(p_.friction_coefficient, f_n, tip.vx_mm_s,
-                                                        p_.friction_velocity_mm_s);
+    law.x.constant_mn = -f_n * tan_alpha_;
+    add_friction(law.x, p_.friction_coefficient, f_n, tip.vx_mm_s, p_.friction_velocity_mm_s);
     return law;
   }
   EnvironmentKind kind() const override { return EnvironmentKind::kPlane; }
@@ -178,8 +189,7 @@ class PadEnvironment final : public Environment {
     if (!holds(tip)) return law;
     law.z = spring_law(p_.pad_stiffness_mn_per_mm, p_.pad_z_mm, p_.contact_damping_mn_s_per_mm);
     const double load = std::max(tip.normal_force_mn, 0.0) + capacity_mn(tip);
-    law.x.constant_mn =
-        friction_mn(p_.pad_friction_coefficient, load, tip.vx_mm_s, p_.friction_velocity_mm_s);
+    add_friction(law.x, p_.pad_friction_coefficient, load, tip.vx_mm_s, p_.friction_velocity_mm_s);
     return law;
   }
 

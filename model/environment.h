@@ -21,7 +21,10 @@
 // advances it with the actual tip motion after each interval.
 //
 // The kinds (k_c = contact_stiffness, c = contact_damping, v_f = friction_velocity,
-// F_n = max(TipState::normal_force_mn, 0), fric(µ, L) = −µ·L·tanh(vx / v_f)):
+// F_n = max(TipState::normal_force_mn, 0), fric(µ, L) = Coulomb friction on the X
+// channel: the constant −µ·L·sign(vx) while sliding (|vx| ≥ v_f), and while sticking
+// (|vx| < v_f) a damping µ·L/v_f instead, which the sensor integrates implicitly so the
+// tip sticks rather than chattering):
 //  - kFree: no contact on either channel.
 //  - kPlane: surface z_s(x) = z₀ + x·tan α. In contact while z ≤ z_s(x): Z law k_c, rest
 //    z_s(x), damping c; X constant −F_n·tan α + fric(µ, F_n) (the normal reaction's lateral

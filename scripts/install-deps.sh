@@ -16,6 +16,7 @@ PACKAGES=(
   libtomlplusplus-dev                   # rig description files (TOML)
   libcli11-dev                          # command line
   gnuplot-nox                           # plots (PNG)
+  clang libclang-rt-14-dev              # libFuzzer builds of the parsers (fuzz/README.md)
 )
 
 missing=()

@@ -53,6 +53,26 @@ add_test(NAME cli_simulate_contact_wedge
 set_tests_properties(cli_simulate_contact_wedge PROPERTIES
   PASS_REGULAR_EXPRESSION "peak normal force -1\\.9[0-9]+ mN")
 
+# The control program end to end through the CLI.
+add_test(NAME cli_run_sawtooth
+  COMMAND ipamacs run ${PROJECT_SOURCE_DIR}/data/patterns/sawtooth.txt
+          --log ${CMAKE_CURRENT_BINARY_DIR}/saw.tsv --log-header)
+set_tests_properties(cli_run_sawtooth PROPERTIES
+  PASS_REGULAR_EXPRESSION "9 of 9 run, 450 periods, 9.000 s")
+add_test(NAME cli_run_wedge_1khz
+  COMMAND ipamacs run ${PROJECT_SOURCE_DIR}/data/patterns/wedge_force_feedback.txt
+          --rig ${PROJECT_SOURCE_DIR}/data/rig/wedge.toml --freq 1000
+          --log ${CMAKE_CURRENT_BINARY_DIR}/wedge1k.tsv)
+set_tests_properties(cli_run_wedge_1khz PROPERTIES
+  PASS_REGULAR_EXPRESSION "4 of 4 run, 12000 periods")
+add_test(NAME cli_check_patterns
+  COMMAND ipamacs check ${PROJECT_SOURCE_DIR}/data/patterns/biological.txt
+          --rig ${PROJECT_SOURCE_DIR}/data/rig/pad.toml)
+set_tests_properties(cli_check_patterns PROPERTIES PASS_REGULAR_EXPRESSION ": OK, 7 patterns")
+add_test(NAME cli_check_rejects
+  COMMAND ipamacs check ${PROJECT_SOURCE_DIR}/tests/data/bad_patterns.txt)
+set_tests_properties(cli_check_rejects PROPERTIES WILL_FAIL TRUE)
+
 # Bad input: a precise message (source:line:column), non-zero exit, no log written.
 add_test(NAME cli_bad_expression_fails
   COMMAND ipamacs simulate open-loop --axis z --voltage "sin(2*pi*t" --duration 1

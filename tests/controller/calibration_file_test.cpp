@@ -13,6 +13,8 @@
 namespace ipamacs::controller {
 namespace {
 
+using namespace std::string_literals;
+
 std::string source_dir() {
 #ifdef IPAMACS_SOURCE_DIR
   return IPAMACS_SOURCE_DIR;
@@ -211,97 +213,77 @@ struct Malformed {
 // Positions worked out from the text by hand (1-based, in characters); a token missing at
 // the end of the file is reported just after the last non-blank character.
 const Malformed kMalformed[] = {
-    {"EmptyFile", "", 1, 1, "no calibration entry in file (expected 'x-koef: …;' or 'z-koef: …;')"},
-    {"OnlyComments", "# nothing\n   # here\n", 1, 1,
+    {"EmptyFile", ""s, 1, 1,
+     "no calibration entry in file (expected 'x-koef: …;' or 'z-koef: …;')"},
+    {"OnlyComments", "# nothing\n   # here\n"s, 1, 1,
      "no calibration entry in file (expected 'x-koef: …;' or 'z-koef: …;')"},
     {"UnknownChannel",
-     "y-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     "y-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 1, "expected 'x-koef:' or 'z-koef:' at the start of an entry, found 'y-koef'"},
     {"UppercaseChannel",
-     "X-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     "X-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 1, "expected 'x-koef:' or 'z-koef:' at the start of an entry, found 'X-koef'"},
     {"ChannelWithSuffix",
-     "x-koefs: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     "x-koefs: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 1, "expected 'x-koef:' or 'z-koef:' at the start of an entry, found 'x-koefs'"},
     {"MissingColon",
-     "x-koef a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     "x-koef a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 8, "expected ':' after 'x-koef', found 'a'"},
     {"KeyOutOfOrder",
-     "x-koef: b=-0.016406, a=4.3248e-5, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     "x-koef: b=-0.016406, a=4.3248e-5, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 9, "expected 'a=', found 'b='"},
     {"MissingKey",
-     "x-koef: a=4.3248e-5, b=-0.016406, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, "
-     "slope=0.0027836, offset=0.041505;",
+     "x-koef: a=4.3248e-5, b=-0.016406, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 35, "expected 'c=', found 'j='"},
     {"MissingEquals",
-     "x-koef: a=4.3248e-5, b -0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     "x-koef: a=4.3248e-5, b -0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 24, "expected '=' after 'b', found '-0.016406'"},
     {"NotANumber",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=x, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, "
-     "slope=0.0027836, offset=0.041505;",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=x, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 37, "c must be a number, found 'x'"},
     {"NumberWithUnit",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9mm, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9mm, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 82, "l_ofs must be a number, found '9mm'"},
     {"TwoDecimalPoints",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=0.741.06, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.741.06, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 37, "c must be a number, found '0.741.06'"},
     {"EmptyValue",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=, offset=0.041505;",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=, offset=0.041505;"s,
      1, 104, "slope must be a number, found ','"},
     {"ReservedNotANumber",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=ten, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=ten, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      1, 72, "v_max must be a number (reserved term, kept unused), found 'ten'"},
     {"OutOfRange",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=1e999;",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=1e999;"s,
      1, 122, "offset is out of range, found '1e999'"},
     {"MissingComma",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0 slope=0.0027836, offset=0.041505;",
-     1, 97, "expected ',' after crosstalk value, found 'slope'"},
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0 slope=0.0027836, offset=0.041505;"s,
+     1, 97, "expected ',' after the value of crosstalk, found 'slope'"},
     {"SemicolonTooEarly",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1; v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;",
-     1, 49, "expected ',' after j value, found ';'"},
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1; v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
+     1, 49, "expected ',' after the value of j, found ';'"},
     {"TrailingCommaBeforeSemicolon",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505,;",
-     1, 130, "expected ';' after offset value, found ','"},
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505,;"s,
+     1, 130, "expected ';' after the value of offset, found ','"},
     {"MissingSemicolon",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505"s,
      1, 130, "unterminated entry: expected ';' before end of file"},
-    {"EndOfFileInside", "z-koef: a=1, b=", 1, 16,
-     "unterminated entry: expected b value before end of file"},
-    {"EndOfFileAfterChannel", "z-koef", 1, 7,
+    {"EndOfFileInside", "z-koef: a=1, b="s, 1, 16,
+     "unterminated entry: expected the value of b before end of file"},
+    {"EndOfFileAfterChannel", "z-koef"s, 1, 7,
      "unterminated entry: expected ':' after 'z-koef' before end of file"},
     {"DuplicateChannel",
-     "# cal\nx-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505;\nx-koef: a=4.3248e-5, b=-0.016406, c=0.74106, "
-     "j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;",
+     "# cal\nx-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;\nx-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505;"s,
      3, 1, "duplicate x-koef entry (the first is on line 2)"},
     {"TrailingComment",
-     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, "
-     "crosstalk=0, slope=0.0027836, offset=0.041505; # the X channel",
+     "x-koef: a=4.3248e-5, b=-0.016406, c=0.74106, j=1, v_correct=1.0, v_max=10, l_ofs=9, crosstalk=0, slope=0.0027836, offset=0.041505; # the X channel"s,
      1, 132,
      "expected 'x-koef:' or 'z-koef:' at the start of an entry, found '#' ('#' starts a comment "
      "only as the first non-blank character of a line)"},
     {"WrappedErrorOnLine3",
-     "z-koef: a=1, b=2, c=3,\n  j=1, v_correct=1.0, v_max=10,\n  l_ofs=27, crosstalk=0, "
-     "slope=0.005 offset=0.1;\n",
-     3, 38, "expected ',' after slope value, found 'offset'"},
-    {"PatternEntryInCalibrationFile", "dt=5000: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;", 1, 1,
+     "z-koef: a=1, b=2, c=3,\n  j=1, v_correct=1.0, v_max=10,\n  l_ofs=27, crosstalk=0, slope=0.005 offset=0.1;\n"s,
+     3, 38, "expected ',' after the value of slope, found 'offset'"},
+    {"PatternEntryInCalibrationFile", "dt=5000: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;"s, 1, 1,
      "expected 'x-koef:' or 'z-koef:' at the start of an entry, found 'dt'"},
 };
 

@@ -12,6 +12,8 @@
 namespace ipamacs::controller {
 namespace {
 
+using namespace std::string_literals;
+
 const char kSpecExample[] =
     "# Comment\n"
     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;\n";
@@ -224,6 +226,45 @@ TEST(PatternFile, ErrorMessageHasSourceLineAndColumn) {
   }
 }
 
+// Inputs of the kind the fuzzer (fuzz/pattern_file_fuzz.cpp) generates: each must end in a
+// result or a ParseError, never in a crash or another exception.
+TEST(PatternFile, SurvivesHostileInputs) {
+  const std::string tail = ", fy(t)=0, fz(t)=0, videoRate=0;";
+  // muparser refuses expressions longer than its limit (5000 characters in 2.3).
+  std::string sum = "t";
+  for (int i = 0; i < 10000; ++i) sum += "+t";
+  try {
+    parse_pattern_file("dt=10: fx(t)=" + sum + tail, "long");
+    FAIL() << "expected a ParseError";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.message(), "invalid fx(t) expression: expression too long");
+    EXPECT_EQ(e.column(), 14);
+  }
+  // Deep nesting within the limit is fine.
+  const std::string deep = std::string(2000, '(') + "t" + std::string(2000, ')');
+  EXPECT_EQ(parse_pattern_file("dt=10: fx(t)=" + deep + tail, "deep").patterns.size(), 1u);
+  // Bytes that are not UTF-8 are shown escaped; long tokens are shortened.
+  try {
+    parse_pattern_file("\xff\xfe", "binary");
+    FAIL() << "expected a ParseError";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.message(), "expected 'dt=' at the start of an entry, found '\\xff'");
+  }
+  try {
+    parse_pattern_file("dt=" + std::string(100, '9') + "x:", "long token");
+    FAIL() << "expected a ParseError";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.message(), "dt must be a non-negative integer (milliseconds), found '" +
+                               std::string(40, '9') + "...'");
+  }
+  // Many entries on one line: positions stay exact.
+  std::string many;
+  for (int i = 0; i < 2000; ++i) many += "dt=1: fx(t)=t, fy(t)=0, fz(t)=0, videoRate=0; ";
+  const PatternFile f = parse_pattern_file(many, "many");
+  ASSERT_EQ(f.patterns.size(), 2000u);
+  EXPECT_EQ(f.patterns.back().column, 1999 * 46 + 1);
+}
+
 struct Malformed {
   const char* name;
   std::string text;
@@ -236,129 +277,139 @@ struct Malformed {
 // of the offending character (1-based, in characters); a token missing at the end of the
 // file is reported just after the last non-blank character.
 const Malformed kMalformed[] = {
-    {"EmptyFile", "", 1, 1,
+    {"EmptyFile", ""s, 1, 1,
      "no pattern in file (expected at least one entry 'dt=<ms>: fx(t)=<mode>, fy(t)=<mode>, "
      "fz(t)=<mode>, videoRate=<Hz>;')"},
-    {"OnlyComments", "# a comment\n  ## another\n\n", 1, 1,
+    {"OnlyComments", "# a comment\n  ## another\n\n"s, 1, 1,
      "no pattern in file (expected at least one entry 'dt=<ms>: fx(t)=<mode>, fy(t)=<mode>, "
      "fz(t)=<mode>, videoRate=<Hz>;')"},
-    {"MissingSemicolonAtEnd", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10", 1,
+    {"MissingSemicolonAtEnd", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10"s, 1,
      64, "unterminated entry: expected ';' before end of file"},
     {"MissingSemicolonThenComment",
-     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10\n# trailing comment\n", 1, 64,
-     "unterminated entry: expected ';' before end of file"},
-    {"NegativeDt", "dt=-5: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 4,
+     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10\n# trailing comment\n"s, 1,
+     64, "unterminated entry: expected ';' before end of file"},
+    {"NegativeDt", "dt=-5: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 4,
      "dt must be a non-negative integer (milliseconds), found '-5'"},
-    {"FractionalDt", "dt=2.5: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 4,
+    {"FractionalDt", "dt=2.5: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 4,
      "dt must be a non-negative integer (milliseconds), found '2.5'"},
-    {"DtWithUnit", "dt=5000ms: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 4,
+    {"DtWithUnit", "dt=5000ms: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 4,
      "dt must be a non-negative integer (milliseconds), found '5000ms'"},
-    {"MissingDtValue", "dt=: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 4,
+    {"MissingDtValue", "dt=: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 4,
      "dt must be a non-negative integer (milliseconds), found ':'"},
-    {"DtTooLarge", "dt=99999999999: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 4,
+    {"DtTooLarge", "dt=99999999999: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 4,
      "dt is too large (at most 2147483647 ms), found '99999999999'"},
-    {"DtWithoutEquals", "dt 5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 4,
+    {"DtWithoutEquals", "dt 5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 4,
      "expected '=' after 'dt', found '5000'"},
-    {"UppercaseDt", "DT=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 1,
+    {"UppercaseDt", "DT=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 1,
      "expected 'dt=' at the start of an entry, found 'DT='"},
-    {"EntryWithoutDt", "fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 1,
+    {"EntryWithoutDt", "fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 1,
      "expected 'dt=' at the start of an entry, found 'fx(t)='"},
-    {"MissingColon", "dt=5000 fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 9,
+    {"MissingColon", "dt=5000 fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 9,
      "expected ':' after dt value, found 'fx'"},
-    {"AxesOutOfOrder", "dt=5000: fy(t)=0, fx(t)=0.5*sin(5*t), fz(t)=F(-1), videoRate=10;", 1, 10,
+    {"AxesOutOfOrder", "dt=5000: fy(t)=0, fx(t)=0.5*sin(5*t), fz(t)=F(-1), videoRate=10;"s, 1, 10,
      "expected 'fx(t)=', found 'fy(t)='"},
-    {"AxisRepeated", "dt=5000: fx(t)=0.5*sin(5*t), fx(t)=0, fz(t)=F(-1), videoRate=10;", 1, 30,
+    {"AxisRepeated", "dt=5000: fx(t)=0.5*sin(5*t), fx(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 30,
      "expected 'fy(t)=', found 'fx(t)='"},
-    {"MissingCommaAfterFy", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0 fz(t)=F(-1), videoRate=10;", 1,
+    {"MissingCommaAfterFy", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0 fz(t)=F(-1), videoRate=10;"s, 1,
      38, "expected ',' after fy(t) mode, found 'fz'"},
-    {"MissingCommaAfterFz", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1) videoRate=10;", 1,
+    {"MissingCommaAfterFz", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1) videoRate=10;"s, 1,
      51, "expected ',' after fz(t) mode, found 'videoRate'"},
-    {"VideoRateMissing", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1);", 1, 50,
+    {"VideoRateMissing", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1);"s, 1, 50,
      "expected ',' after fz(t) mode, found ';'"},
-    {"SquareBracketHeader", "dt=5000: fx[t]=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1,
+    {"SquareBracketHeader", "dt=5000: fx[t]=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1,
      12, "expected '(' after 'fx', found '['"},
-    {"WrongVariableInHeader", "dt=5000: fx(s)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1,
-     13, "expected 't' in 'fx(t)=', found 's'"},
-    {"UnclosedHeader", "dt=5000: fx(t)=0.5*sin(5*t), fy(t=0, fz(t)=F(-1), videoRate=10;", 1, 34,
+    {"WrongVariableInHeader", "dt=5000: fx(s)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s,
+     1, 13, "expected 't' in 'fx(t)=', found 's'"},
+    {"UnclosedHeader", "dt=5000: fx(t)=0.5*sin(5*t), fy(t=0, fz(t)=F(-1), videoRate=10;"s, 1, 34,
      "expected ')' in 'fy(t)=', found '='"},
-    {"HeaderWithoutEquals", "dt=5000: fx(t)=0.5*sin(5*t), fy(t) 0, fz(t)=F(-1), videoRate=10;", 1,
+    {"HeaderWithoutEquals", "dt=5000: fx(t)=0.5*sin(5*t), fy(t) 0, fz(t)=F(-1), videoRate=10;"s, 1,
      36, "expected '=' after 'fy(t)', found '0'"},
-    {"EmptyMode", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=, fz(t)=F(-1), videoRate=10;", 1, 36,
+    {"EmptyMode", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=, fz(t)=F(-1), videoRate=10;"s, 1, 36,
      "expected a mode for fy(t) (abs(<number>), F(<expression>) or an expression in t), found ','"},
-    {"UnknownVariable", "dt=5000: fx(t)=0.5*sin(5*x), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 26,
+    {"UnknownVariable", "dt=5000: fx(t)=0.5*sin(5*x), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 26,
      "invalid fx(t) expression: unknown name 'x' (only the variable t, the constants pi and e, and "
      "the <math.h> functions are defined)"},
-    {"UnknownFunction", "dt=5000: fx(t)=0.5*sinn(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 20,
+    {"UnknownFunction", "dt=5000: fx(t)=0.5*sinn(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 20,
      "invalid fx(t) expression: unknown name 'sinn' (only the variable t, the constants pi and e, "
      "and the <math.h> functions are defined)"},
-    {"UnclosedParenthesis", "dt=5000: fx(t)=0.5*sin(5*t, fy(t)=0, fz(t)=F(-1), videoRate=10;", 1,
+    {"UnclosedParenthesis", "dt=5000: fx(t)=0.5*sin(5*t, fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1,
      23, "unbalanced parentheses: '(' is not closed before 'fy'"},
-    {"ExtraClosingParenthesis", "dt=5000: fx(t)=0.5*sin(5*t)), fy(t)=0, fz(t)=F(-1), videoRate=10;",
-     1, 28, "unbalanced parentheses: ')' without a matching '('"},
-    {"UnclosedAtEndOfFile", "dt=5000: fx(t)=sin(t", 1, 19,
+    {"ExtraClosingParenthesis",
+     "dt=5000: fx(t)=0.5*sin(5*t)), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 28,
+     "unbalanced parentheses: ')' without a matching '('"},
+    {"UnclosedAtEndOfFile", "dt=5000: fx(t)=sin(t"s, 1, 19,
      "unbalanced parentheses: '(' is not closed before end of file"},
-    {"AbsWithoutNumber", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=abs( ), fz(t)=F(-1), videoRate=10;", 1,
-     41, "abs() needs a number (absolute position in mm) or an expression in t, found ')'"},
-    {"AbsOverflow", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=abs(1e999), fz(t)=F(-1), videoRate=10;", 1,
+    {"AbsWithoutNumber", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=abs( ), fz(t)=F(-1), videoRate=10;"s,
+     1, 41, "abs() needs a number (absolute position in mm) or an expression in t, found ')'"},
+    {"AbsOverflow", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=abs(1e999), fz(t)=F(-1), videoRate=10;"s, 1,
      40, "abs() position must be a finite number, found '1e999'"},
-    {"EmptyForce", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(), videoRate=10;", 1, 47,
+    {"EmptyForce", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(), videoRate=10;"s, 1, 47,
      "empty force reference in F(): expected an expression in t (mN), found ')'"},
-    {"ForceNotWholeMode", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1)*2, videoRate=10;", 1,
+    {"ForceNotWholeMode", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1)*2, videoRate=10;"s, 1,
      50, "F(...) must be the whole mode (force feedback), found '*' after it"},
-    {"UnknownNameInForce", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-y), videoRate=10;", 1,
+    {"UnknownNameInForce", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-y), videoRate=10;"s, 1,
      48,
      "invalid fz(t) force reference: unknown name 'y' (only the variable t, the constants pi and "
      "e, and the <math.h> functions are defined)"},
-    {"AssignmentInExpression", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=t=5, fz(t)=F(-1), videoRate=10;",
-     1, 37, "unexpected '=' in fy(t) expression (comparisons are ==, !=, <=, >=)"},
-    {"UnicodeMinus", "dt=5000: fx(t)=0.5−sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;", 1, 19,
+    {"AssignmentInExpression",
+     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=t=5, fz(t)=F(-1), videoRate=10;"s, 1, 37,
+     "unexpected '=' in fy(t) expression (comparisons are ==, !=, <=, >=)"},
+    {"UnicodeMinus", "dt=5000: fx(t)=0.5−sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1, 19,
      "unexpected character '−' in fx(t) expression"},
+    {"BraceInExpression", "dt=5000: fx(t)=0.5*sin{5*t}, fy(t)=0, fz(t)=F(-1), videoRate=10;"s, 1,
+     23, "unexpected character '{' in fx(t) expression"},
+    {"StringLiteralInExpression",
+     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=\"t\", fz(t)=F(-1), videoRate=10;"s, 1, 36,
+     "unexpected character '\"' in fy(t) expression"},
+    {"NulByteInExpression",
+     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0\x00"
+     ", fz(t)=F(-1), videoRate=10;"s,
+     1, 37, "unexpected character '\\x00' in fy(t) expression"},
     {"HashInsideExpression",
-     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0 # zero, fz(t)=F(-1), videoRate=10;", 1, 38,
+     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0 # zero, fz(t)=F(-1), videoRate=10;"s, 1, 38,
      "unexpected character '#' in fy(t) expression"},
-    {"NotFiniteAtStart", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=log(t), fz(t)=F(-1), videoRate=10;", 1,
-     36, "fy(t) expression is not finite at t = 0 s (value -inf)"},
-    {"NotFiniteLater", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=sqrt(1-t), fz(t)=F(-1), videoRate=10;",
+    {"NotFiniteAtStart", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=log(t), fz(t)=F(-1), videoRate=10;"s,
+     1, 36, "fy(t) expression is not finite at t = 0 s (value -inf)"},
+    {"NotFiniteLater", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=sqrt(1-t), fz(t)=F(-1), videoRate=10;"s,
      1, 36, "fy(t) expression is not finite at t = 1.5 s (value nan)"},
-    {"DanglingOperator", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0.5*, fz(t)=F(-1), videoRate=10;", 1,
+    {"DanglingOperator", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0.5*, fz(t)=F(-1), videoRate=10;"s, 1,
      40, "invalid fy(t) expression: unexpected end of expression"},
-    {"TwoValues", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=1 2, fz(t)=F(-1), videoRate=10;", 1, 38,
+    {"TwoValues", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=1 2, fz(t)=F(-1), videoRate=10;"s, 1, 38,
      "invalid fy(t) expression: unexpected value \"2\""},
-    {"FractionalVideoRate", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=2.5;", 1,
+    {"FractionalVideoRate", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=2.5;"s, 1,
      62, "videoRate must be a non-negative integer, found '2.5'"},
-    {"NegativeVideoRate", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=-1;", 1, 62,
-     "videoRate must be a non-negative integer, found '-1'"},
+    {"NegativeVideoRate", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=-1;"s, 1,
+     62, "videoRate must be a non-negative integer, found '-1'"},
     {"VideoRateTooLarge",
-     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=3000000000;", 1, 62,
+     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=3000000000;"s, 1, 62,
      "videoRate is too large (at most 2147483647 Hz), found '3000000000'"},
-    {"VideoRateLowercase", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videorate=10;", 1,
+    {"VideoRateLowercase", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videorate=10;"s, 1,
      52, "expected 'videoRate=', found 'videorate='"},
-    {"ColonInsteadOfSemicolon", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10:",
+    {"ColonInsteadOfSemicolon", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10:"s,
      1, 64, "expected ';' after videoRate value, found ':'"},
-    {"TrailingGarbage", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10; extra", 1,
-     66, "expected 'dt=' at the start of an entry, found 'extra'"},
+    {"TrailingGarbage", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10; extra"s,
+     1, 66, "expected 'dt=' at the start of an entry, found 'extra'"},
     {"TrailingComment",
-     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10; # comment", 1, 66,
+     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10; # comment"s, 1, 66,
      "expected 'dt=' at the start of an entry, found '#' ('#' starts a comment only as the first "
      "non-blank character of a line)"},
     {"ControlCharacter",
      "\x01"
-     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;",
+     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;"s,
      1, 1, "expected 'dt=' at the start of an entry, found '\\x01'"},
-    {"EndOfFileAfterHeader", "dt=5000: fx(t)=0, fy(t)=", 1, 25,
+    {"EndOfFileAfterHeader", "dt=5000: fx(t)=0, fy(t)="s, 1, 25,
      "unterminated entry: expected a mode for fy(t) (abs(<number>), F(<expression>) or an "
      "expression in t) before end of file"},
-    {"EndOfFileAfterDt", "dt=5000", 1, 8,
+    {"EndOfFileAfterDt", "dt=5000"s, 1, 8,
      "unterminated entry: expected ':' after dt value before end of file"},
     {"WrappedEntryErrorOnLine4",
-     "# header\ndt=1000:\n  fx(t)=0,\n  fy(t)=2*q,\n  fz(t)=0,\n  videoRate=0;\n", 4, 11,
+     "# header\ndt=1000:\n  fx(t)=0,\n  fy(t)=2*q,\n  fz(t)=0,\n  videoRate=0;\n"s, 4, 11,
      "invalid fy(t) expression: unknown name 'q' (only the variable t, the constants pi and e, and "
      "the <math.h> functions are defined)"},
     {"SecondEntryBad",
-     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;\ndt=5000: "
-     "fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=1e1;",
+     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;\ndt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=1e1;"s,
      2, 62, "videoRate must be a non-negative integer, found '1e1'"},
-    {"TooFewArguments", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=pow(t), fz(t)=F(-1), videoRate=10;", 1,
+    {"TooFewArguments", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=pow(t), fz(t)=F(-1), videoRate=10;"s, 1,
      41, "invalid fy(t) expression: too few parameters for function \"pow\""},
 };
 

@@ -108,10 +108,17 @@ TEST(EnvironmentPlane, FrictionOpposesSlidingWithMagnitudeMuTimesLoad) {
   const double mu_fn = 0.1 * f_n;
   EXPECT_NEAR(env->contact_law(tip_at(0.0, z, kFastMmS, 0.0, f_n)).x.constant_mn, -mu_fn, kTol);
   EXPECT_NEAR(env->contact_law(tip_at(0.0, z, -kFastMmS, 0.0, f_n)).x.constant_mn, mu_fn, kTol);
-  EXPECT_EQ(env->contact_law(tip_at(0.0, z, 0.0, 0.0, f_n)).x.constant_mn, 0.0);
-  // At vx = v_f the regularisation gives tanh(1) = 0.7615941559557649 of it.
-  EXPECT_NEAR(env->contact_law(tip_at(0.0, z, 1e-3, 0.0, f_n)).x.constant_mn,
-              -mu_fn * 0.7615941559557649, kTol);
+  // Sticking (|vx| < v_f = 1e-3 mm/s): no constant, a damping µ·N/v_f that the beam
+  // integrates implicitly, i.e. F = −(µ·N/v_f)·v up to the Coulomb limit.
+  const ContactLaw stick = env->contact_law(tip_at(0.0, z, 0.0, 0.0, f_n));
+  EXPECT_EQ(stick.x.constant_mn, 0.0);
+  EXPECT_NEAR(stick.x.damping_mn_s_per_mm, mu_fn / 1e-3, 1e-9);
+  const ContactLaw slow = env->contact_law(tip_at(0.0, z, 0.5e-3, 0.0, f_n));
+  EXPECT_NEAR(slow.x.damping_mn_s_per_mm * 0.5e-3, 0.5 * mu_fn, 1e-12);
+  // From |vx| = v_f on: the Coulomb force µ·N, no damping.
+  const ContactLaw slide = env->contact_law(tip_at(0.0, z, 1e-3, 0.0, f_n));
+  EXPECT_NEAR(slide.x.constant_mn, -mu_fn, kTol);
+  EXPECT_EQ(slide.x.damping_mn_s_per_mm, 0.0);
   // A tip pulling on the surface (F_n < 0) has no friction.
   EXPECT_EQ(env->contact_law(tip_at(0.0, z, kFastMmS, 0.0, -2.0)).x.constant_mn, 0.0);
   // The lateral channel is a force, not a spring.
