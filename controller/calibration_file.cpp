@@ -91,14 +91,7 @@ class CalibrationParser {
   }
 
   [[noreturn]] void fail_with(const std::string& what, const std::string& found) const {
-    if (src_.at_end(pos_)) {
-      throw src_.error(pos_, "unterminated entry: expected " + what + " before end of file");
-    }
-    std::string message = "expected " + what + ", found " + found;
-    if (src_.at(pos_) == '#') {
-      message += " ('#' starts a comment only as the first non-blank character of a line)";
-    }
-    throw src_.error(pos_, message);
+    throw src_.expected(pos_, what, found);
   }
 
   void expect(char c, const std::string& what) {

@@ -188,6 +188,20 @@ class SourceText {
     return out + "'";
   }
 
+  /// "expected <what>, found <found>" at i (with a hint when a '#' stands mid-line), or
+  /// "unterminated entry: expected <what> before end of file" at the end.
+  ParseError expected(std::size_t i, const std::string& what, const std::string& found) const {
+    if (at_end(i)) return error(i, "unterminated entry: expected " + what + " before end of file");
+    std::string message = "expected " + what + ", found " + found;
+    if (at(i) == '#') {
+      message += " ('#' starts a comment only as the first non-blank character of a line)";
+    }
+    return error(i, message);
+  }
+  ParseError expected(std::size_t i, const std::string& what) const {
+    return expected(i, what, found(i));
+  }
+
   /// A ParseError at i; at the end of the file, just after the last non-blank character.
   ParseError error(std::size_t i, const std::string& message) const {
     std::size_t at = std::min(i, text_.size());

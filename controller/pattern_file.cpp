@@ -92,17 +92,10 @@ class PatternParser {
   }
 
   // Throws "expected <what>, found …" at pos_, or the unterminated-entry form at the end.
-  [[noreturn]] void fail(const std::string& what) const { fail_with(what, src_.found(pos_)); }
+  [[noreturn]] void fail(const std::string& what) const { throw src_.expected(pos_, what); }
 
   [[noreturn]] void fail_with(const std::string& what, const std::string& found) const {
-    if (src_.at_end(pos_)) {
-      throw src_.error(pos_, "unterminated entry: expected " + what + " before end of file");
-    }
-    std::string message = "expected " + what + ", found " + found;
-    if (src_.at(pos_) == '#') {
-      message += " ('#' starts a comment only as the first non-blank character of a line)";
-    }
-    throw src_.error(pos_, message);
+    throw src_.expected(pos_, what, found);
   }
 
   void expect(char c, const std::string& what) {
@@ -287,8 +280,14 @@ class PatternParser {
                                  int duration_ms) const {
     std::string text;
     std::vector<std::size_t> origin;  // file index of each character of `text`
+    int depth = 0;
     for (std::size_t i = begin; i < end; ++i) {
       const char c = src_.at(i);
+      depth += c == '(' ? 1 : c == ')' ? -1 : 0;
+      // muparser would evaluate "1, 2" to its last value; only F(...) can hold one.
+      if (c == ',' && depth == 0) {
+        throw src_.error(i, "unexpected ',' in " + label + " (one expression only)");
+      }
       if (is_blank(c)) {
         // muparser takes "sin (t)" for a variable "sin": keep a function name by its '('.
         const bool before_call =

@@ -50,6 +50,7 @@
 //   empty force reference in F(): expected an expression in t (mN), found ')'
 //   F(...) must be the whole mode (force feedback), found '*' after it
 //   unexpected '=' in fx(t) expression (comparisons are ==, !=, <=, >=)
+//   unexpected ',' in fz(t) force reference (one expression only)    (F(1, 2))
 //   unexpected character '…' in fx(t) expression           (not a letter, digit, _ or
 //   .+-*/^<>=!&|?:(),) invalid fx(t) expression: unknown name 'x' (only the variable t, …)   (at
 //   the name) invalid fz(t) force reference: <muparser's message> fx(t) expression is not finite at

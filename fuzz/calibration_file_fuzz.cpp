@@ -21,11 +21,10 @@ void require(bool condition) {
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 bool same(const ChannelCoefficients& a, const ChannelCoefficients& b) {
-  return same_bits(a.a, b.a) && same_bits(a.b, b.b) && same_bits(a.c, b.c) &&
-         same_bits(a.j, b.j) && same_bits(a.v_correct, b.v_correct) &&
-         same_bits(a.v_max, b.v_max) && same_bits(a.l_ofs_mm, b.l_ofs_mm) &&
-         same_bits(a.crosstalk, b.crosstalk) && same_bits(a.slope, b.slope) &&
-         same_bits(a.offset, b.offset);
+  return same_bits(a.a, b.a) && same_bits(a.b, b.b) && same_bits(a.c, b.c) && same_bits(a.j, b.j) &&
+         same_bits(a.v_correct, b.v_correct) && same_bits(a.v_max, b.v_max) &&
+         same_bits(a.l_ofs_mm, b.l_ofs_mm) && same_bits(a.crosstalk, b.crosstalk) &&
+         same_bits(a.slope, b.slope) && same_bits(a.offset, b.offset);
 }
 
 }  // namespace

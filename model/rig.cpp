@@ -61,6 +61,14 @@ void Rig::issue(const Command& c) {
   if (time_s() < lag_until_s_) {
     Command delayed = c;
     delayed.apply_at_s = lag_until_s_;
+    // All delayed commands act at the same instant, where the last one per axis wins
+    // (the card's registers hold the latest value): keep only that one.
+    for (Command& p : pending_) {
+      if (p.axis == c.axis) {
+        p = delayed;
+        return;
+      }
+    }
     pending_.push_back(delayed);
   } else {
     apply(c);

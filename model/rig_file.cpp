@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -353,6 +354,14 @@ RigParams parse_rig_params(const std::string& text, const std::string& source) {
 
 namespace {
 std::string read_file(const std::string& path) {
+  // Only regular files of sane size (a base = "/dev/zero" must not hang the parser).
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw RigFileError(path + ": cannot open rig file (not a regular file)");
+  }
+  if (std::filesystem::file_size(path, ec) > (1u << 20)) {
+    throw RigFileError(path + ": rig file larger than 1 MiB");
+  }
   std::ifstream in(path);
   if (!in) throw RigFileError(path + ": cannot open rig file");
   std::ostringstream text;

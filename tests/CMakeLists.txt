@@ -36,6 +36,13 @@ target_link_libraries(controller_tests PRIVATE ipamacs::controller ipamacs::hw_s
 target_compile_definitions(controller_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(controller_tests DISCOVERY_TIMEOUT 60)
 
+# Its own executable: it replaces the global operator new to count allocations.
+add_executable(controller_alloc_tests controller/no_allocation_test.cpp)
+target_link_libraries(controller_alloc_tests PRIVATE ipamacs::controller ipamacs::hw_sim
+                      GTest::gtest GTest::gtest_main)
+target_compile_definitions(controller_alloc_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(controller_alloc_tests DISCOVERY_TIMEOUT 60)
+
 # The CLI end to end: the quick-start job must run and write its log.
 add_test(NAME cli_simulate_open_loop
   COMMAND ipamacs simulate open-loop --axis z --voltage "6*sin(2*_pi*t)" --duration 2

@@ -345,6 +345,8 @@ const Malformed kMalformed[] = {
      40, "abs() position must be a finite number, found '1e999'"},
     {"EmptyForce", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(), videoRate=10;"s, 1, 47,
      "empty force reference in F(): expected an expression in t (mN), found ')'"},
+    {"ForceWithTwoValues", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1, 2), videoRate=10;"s,
+     1, 49, "unexpected ',' in fz(t) force reference (one expression only)"},
     {"ForceNotWholeMode", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1)*2, videoRate=10;"s, 1,
      50, "F(...) must be the whole mode (force feedback), found '*' after it"},
     {"UnknownNameInForce", "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-y), videoRate=10;"s, 1,

@@ -1,0 +1,60 @@
+// The per-period step allocates nothing: count global allocations between the
+// progress callback of the first period and that of the last one.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <string>
+
+#include "controller/calibration_file.h"
+#include "controller/control_program.h"
+#include "controller/pattern_file.h"
+#include "hw/sim/rig_factory.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace ipamacs::controller {
+namespace {
+
+struct NullLog final : LogSink {
+  void write(const LogRow&) noexcept override {}
+};
+
+TEST(ControlProgramStep, AllocatesNothingPerPeriod) {
+  const std::string data = std::string(IPAMACS_SOURCE_DIR) + "/data";
+  for (double freq : {50.0, 1000.0}) {
+    auto rig = hw::make_rig_backend(data + "/rig/wedge.toml", 1);
+    ControlOptions o;
+    o.frequency_hz = freq;
+    ControlProgram program(load_pattern_file(data + "/patterns/wedge_force_feedback.txt"),
+                           load_calibration_file(data + "/calibration/reference.calib"), o,
+                           rig->handles());
+    NullLog log;
+    long first = -1, last = -1, calls = 0;
+    program.run(log, [&](int, int, double) {
+      const long now = g_allocations.load();
+      if (first < 0) first = now;
+      last = now;
+      ++calls;
+    });
+    ASSERT_GT(calls, 100);
+    EXPECT_EQ(last - first, 0) << "allocations during " << calls << " periods at " << freq << " Hz";
+  }
+}
+
+}  // namespace
+}  // namespace ipamacs::controller
