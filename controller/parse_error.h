@@ -12,7 +12,7 @@
 // reported just after the last non-blank character, where the missing token belongs.
 //
 //   SourceText src(text, "patterns.txt");
-//   throw src.error(i, "expected ':' after dt value, found " + src.found(i));
+//   throw src.expected(i, "':' after dt value");  // "expected ':' after dt value, found 'fx'"
 
 #include <algorithm>
 #include <charconv>

@@ -42,7 +42,7 @@
 //   videoRate must be a non-negative integer, found '2.5'
 //   videoRate is too large (at most 2147483647 Hz), found …
 //   expected ';' after videoRate value, found …
-//   unterminated entry: expected ';' before end of file    (any token missing at the end)
+//   unterminated entry: expected ';' before end of file    (likewise any token missing at the end)
 //   unbalanced parentheses: '(' is not closed before …      (at the '(')
 //   unbalanced parentheses: ')' without a matching '('      (at the ')')
 //   abs() needs a number (absolute position in mm) or an expression in t, found ')'
@@ -51,11 +51,11 @@
 //   F(...) must be the whole mode (force feedback), found '*' after it
 //   unexpected '=' in fx(t) expression (comparisons are ==, !=, <=, >=)
 //   unexpected ',' in fz(t) force reference (one expression only)    (F(1, 2))
-//   unexpected character '…' in fx(t) expression           (not a letter, digit, _ or
-//   .+-*/^<>=!&|?:(),) invalid fx(t) expression: unknown name 'x' (only the variable t, …)   (at
-//   the name) invalid fz(t) force reference: <muparser's message> fx(t) expression is not finite at
-//   t = 0 s (value -inf) no pattern in file (expected at least one 'dt=<ms>: fx(t)=…, fy(t)=…,
-//   fz(t)=…, …;')
+//   unexpected character '{' in fx(t) expression   (only letters, digits, _ and .+-*/^<>=!&|?:(),)
+//   invalid fx(t) expression: unknown name 'x' (only the variable t, …)   (at the name)
+//   invalid fz(t) force reference: <muparser's message, e.g. unexpected end of expression>
+//   fx(t) expression is not finite at t = 0 s (value -inf)
+//   no pattern in file (expected at least one entry 'dt=<ms>: fx(t)=<mode>, …;')
 //
 //   PatternFile f = load_pattern_file("data/patterns/wedge.txt");   // throws ParseError
 //   for (const Pattern& p : f.patterns) run(p);
