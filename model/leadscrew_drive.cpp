@@ -277,7 +277,7 @@ void LeadscrewDrive::update_carriage() {
 
 // Closed-form advance over [t_, t_s] when the interval provably holds no mode
 // switch; false (state untouched) otherwise.
-bool LeadscrewDrive::advance_exactly(double t_s) {
+bool LeadscrewDrive::advance_exactly(double t_s, int depth) {
   if (!exact_ || u_function_) return false;
   const DriveParams& p = params_;
   resolve_mode();
@@ -306,7 +306,7 @@ bool LeadscrewDrive::advance_exactly(double t_s) {
       ++exact_segments_;
       ++mode_switches_;
       // The rest of the interval slips; in closed form too if it stays linear.
-      if (t_s > t_ && advance_exactly(t_s)) return true;
+      if (t_s > t_ && advance_exactly(t_s, depth + 1)) return true;
       return t_s <= t_;  // else CVODE continues from the breakaway (state is consistent)
     }
     y_[kCurrent] = i1;
@@ -319,13 +319,44 @@ bool LeadscrewDrive::advance_exactly(double t_s) {
     // No switch iff ω keeps the slip direction over the whole interval (then θ is
     // also monotone, as the lost-motion play requires). At the start ω may be 0
     // (just broke away) as long as it moves off in the slip direction.
+    bool crosses = false;
     if (x0.omega_rad_s == 0.0) {
       const double a0 = exact_->angular_acceleration(x0.current_a, 0.0, opposing);
-      if (!(a0 * direction_ > 0.0) || !(x1.omega_rad_s * direction_ > 0.0)) return false;
-      // ω leaves 0 and ends on the right side; an interior return to 0 would need
-      // two extrema, which two exponentials cannot make.
-    } else if (!(min_speed > 0.0)) {
-      return false;
+      if (!(a0 * direction_ > 0.0)) return false;
+      // ω leaves 0 the right way; it returns to 0 inside only if it ends on the other
+      // side (two exponentials make at most one extremum).
+      crosses = !(x1.omega_rad_s * direction_ > 0.0);
+    } else {
+      crosses = !(min_speed > 0.0);
+    }
+    if (crosses) {
+      // The motor stops (or reverses) inside: advance in closed form to that instant
+      // and switch the friction mode there, as the root finder would.
+      if (depth > 64) return false;
+      const double t_stop = exact_->stop_time(x0, u_eff, opposing, h, direction_);
+      if (!(t_stop >= 0.0 && t_stop <= h)) return false;
+      const LinearDriveSolution::State xs = exact_->slipping(x0, u_eff, opposing, t_stop);
+      y_[kCurrent] = xs.current_a;
+      y_[kOmega] = 0.0;
+      y_[kAngle] = y_[kMeasuredAngle] = xs.angle_rad;
+      t_ += t_stop;
+      update_carriage();
+      ++exact_segments_;
+      ++mode_switches_;
+      if (p.friction.static_nm == 0.0) {
+        direction_ = -direction_;
+      } else {
+        const double tau = p.torque_constant_nm_per_a * y_[kCurrent] - load;
+        const int dir = breakaway_direction(p.friction, tau);
+        if (dir == 0) {
+          stuck_ = true;
+        } else {
+          direction_ = dir;
+        }
+      }
+      needs_restart_ = true;
+      if (t_s > t_ && advance_exactly(t_s, depth + 1)) return true;
+      return t_s <= t_;
     }
     y_[kCurrent] = x1.current_a;
     y_[kOmega] = x1.omega_rad_s;

@@ -25,10 +25,13 @@
 // stops at the dead-zone edges. Friction is a stuck/slipping mode machine whose
 // switches (ω = 0, |Km·i − ML| = Ms) are located by CVODE's root finder, and the
 // velocity-backlash state is updated at every extremum of ω (dω/dt = 0 root). So
-// each right-hand side CVODE sees is smooth. A held-voltage interval in which the
-// ODE is linear and provably contains no switch is advanced by its closed-form
-// solution instead (LinearDriveSolution; DriveIntegratorOptions::exact_linear_segments),
-// which is exact and far cheaper than restarting CVODE at every servo cycle.
+// each right-hand side CVODE sees is smooth. A held-voltage interval is linear
+// between friction switches, so by default it is advanced by its closed-form solution
+// instead, switches included (LinearDriveSolution;
+// DriveIntegratorOptions::exact_linear_segments = false gives the pure CVODE path):
+// exact, and far cheaper than restarting CVODE at every servo cycle. CVODE integrates
+// what has no closed form here: a smooth voltage function, the velocity backlash,
+// complex poles. Tests hold both paths against a tight-tolerance CVODE reference.
 //
 //   LeadscrewDrive drive(params);          // at rest at 0 mm
 //   drive.set_voltage(6.0);
@@ -154,7 +157,7 @@ class LeadscrewDrive {
   void restart();
   void handle_root(const std::vector<int>& flags);
   void update_carriage();
-  bool advance_exactly(double t_s);
+  bool advance_exactly(double t_s, int depth = 0);
 
   DriveParams params_;
   double inertia_;

@@ -99,6 +99,55 @@ LinearDriveSolution::State LinearDriveSolution::slipping(const State& x0, double
   return x;
 }
 
+double LinearDriveSolution::stop_time(const State& x0, double u_eff_v, double opposing_nm, double h,
+                                      int direction) const {
+  const double det = r_ * mu_ + ke_ * km_;
+  const double w_ss = (km_ * u_eff_v - r_ * opposing_nm) / det;
+  const double i_ss = (u_eff_v - ke_ * w_ss) / r_;
+  const double d0 = x0.current_a - i_ss, d1 = x0.omega_rad_s - w_ss;
+  double c[2];
+  for (int k = 0; k < 2; ++k) c[k] = v_[1][k] * (v_inv_[k][0] * d0 + v_inv_[k][1] * d1);
+  const double s = direction;
+  auto f = [&](double t) {
+    return s * (w_ss + c[0] * std::exp(lambda_[0] * t) + c[1] * std::exp(lambda_[1] * t));
+  };
+  auto df = [&](double t) {
+    return s * (c[0] * lambda_[0] * std::exp(lambda_[0] * t) +
+                c[1] * lambda_[1] * std::exp(lambda_[1] * t));
+  };
+  // The one possible extremum of ω.
+  double t_ext = -1.0;
+  const double ratio = -(c[1] * lambda_[1]) / (c[0] * lambda_[0]);
+  if (ratio > 0.0 && std::isfinite(ratio)) {
+    const double t = std::log(ratio) / (lambda_[0] - lambda_[1]);
+    if (t > 0.0 && t < h) t_ext = t;
+  }
+  // Bracket [lo, hi] with f(lo) > 0 ≥ f(hi), f monotone on it.
+  double lo = 0.0, hi = h;
+  if (f(0.0) > 0.0) {
+    if (t_ext > 0.0 && f(t_ext) <= 0.0) hi = t_ext;
+  } else {
+    if (t_ext < 0.0) return 0.0;  // starts at 0 with no rise: stops at once
+    lo = t_ext;                   // rises to the maximum first
+  }
+  if (!(f(lo) > 0.0)) return lo;
+  if (f(hi) > 0.0) return h + 1.0;  // keeps its sign
+  double t = 0.5 * (lo + hi);
+  for (int it = 0; it < 100 && hi - lo > 1e-15 * (1.0 + h); ++it) {
+    const double ft = f(t);
+    if (ft > 0.0) {
+      lo = t;
+    } else {
+      hi = t;
+    }
+    const double slope = df(t);
+    double next = slope != 0.0 ? t - ft / slope : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // Newton left the bracket
+    t = next;
+  }
+  return hi;  // the side where ω has reached (or just passed) zero
+}
+
 double LinearDriveSolution::stuck_current(double i0, double u_eff_v, double h) const {
   const double i_ss = u_eff_v / r_;
   return i_ss + (i0 - i_ss) * std::exp(-r_ * h / l_);

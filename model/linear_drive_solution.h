@@ -12,10 +12,12 @@
 //   θ(t)      = θ₀ + ω_ss·t + Σₖ V_ωk·zₖ·(e^{λₖ t} − 1)/λₖ
 // Stuck (ω ≡ 0): i(t) = U_eff/R + (i₀ − U_eff/R)·e^{−R·t/L}.
 //
-// LeadscrewDrive uses it for intervals in which it can prove no mode switch occurs
-// (ω keeps its sign and has no extremum; |Km·i − ML| stays below Ms when stuck) and
-// hands every other interval to CVODE with root finding. It is not an integrator:
-// it is the closed form of the linear pieces, exact up to rounding.
+// LeadscrewDrive uses it for held-voltage intervals: where it can prove no mode switch
+// occurs (ω keeps its sign; |Km·i − ML| stays below Ms when stuck), and to place the
+// switches of the friction mode machine exactly (breakaway in closed form; a stop or
+// reversal by bracketed Newton on ω(t), stop_time()). It is not an integrator: it is
+// the closed form of the linear pieces, exact up to rounding. Intervals it cannot
+// solve (a smooth voltage function, the velocity backlash, complex poles) go to CVODE.
 //
 //   auto exact = LinearDriveSolution::make(params);
 //   LinearDriveSolution::State x = exact->slipping({i, w, th}, u_eff, load_nm, 409.6e-6);
@@ -45,6 +47,13 @@ class LinearDriveSolution {
   /// checking both ends and t* is exact.
   State slipping(const State& x0, double u_eff_v, double opposing_nm, double h_s, int direction = 1,
                  double* min_directed_speed = nullptr) const;
+  /// Where a slipping interval reaches ω = 0: the first t ∈ (0, h_s] with s·ω(t) = 0,
+  /// for s = `direction` and an interval that starts slipping that way (s·ω(0) > 0, or
+  /// ω(0) = 0 with s·ω̇(0) > 0). Returns a value > h_s when ω keeps its sign. ω(t) is
+  /// monotone between the ends and its one possible extremum, so the zero is
+  /// bracketed and found by safeguarded Newton on the closed form (to ~1e-15 s).
+  double stop_time(const State& x0, double u_eff_v, double opposing_nm, double h_s,
+                   int direction) const;
   /// Armature current after `h_s` seconds with the rotor stuck.
   double stuck_current(double i0_a, double u_eff_v, double h_s) const;
   /// dω/dt [rad/s²] while slipping.

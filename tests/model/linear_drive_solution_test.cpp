@@ -77,6 +77,42 @@ TEST(LinearDriveSolution, MinimumDirectedSpeedFindsTheInteriorExtremum) {
   }
 }
 
+TEST(LinearDriveSolution, StopTimeIsWhereOmegaReachesZero) {
+  const DriveParams p = viscous_only();
+  const auto exact = LinearDriveSolution::make(p);
+  ASSERT_TRUE(exact.has_value());
+  int found = 0;
+  for (double u : {-24.0, -6.0, -1.0, 0.0}) {
+    for (double w0 : {5.0, 50.0, 200.0}) {
+      const LinearDriveSolution::State x0{0.5, w0, 0.0};
+      const double h = 0.05;
+      const double t = exact->stop_time(x0, u, 0.0, h, 1);
+      // Dense sampling: the first sample where ω ≤ 0.
+      double t_dense = h + 1.0;
+      for (int k = 1; k <= 500000; ++k) {
+        if (exact->slipping(x0, u, 0.0, h * k / 500000).omega_rad_s <= 0.0) {
+          t_dense = h * k / 500000;
+          break;
+        }
+      }
+      if (t_dense > h) {
+        EXPECT_GT(t, h) << "u " << u << " w0 " << w0;
+        continue;
+      }
+      ++found;
+      EXPECT_NEAR(t, t_dense, h / 500000 + 1e-12) << "u " << u << " w0 " << w0;
+      EXPECT_NEAR(exact->slipping(x0, u, 0.0, t).omega_rad_s, 0.0, 1e-9 * w0);
+    }
+  }
+  EXPECT_GE(found, 6);
+  // From rest, breaking away forwards and pushed back inside the interval.
+  const LinearDriveSolution::State rest{0.2, 0.0, 0.0};
+  const double t = exact->stop_time(rest, -24.0, 0.0, 0.05, 1);
+  EXPECT_GT(t, 0.0);
+  EXPECT_LT(t, 0.05);
+  EXPECT_NEAR(exact->slipping(rest, -24.0, 0.0, t).omega_rad_s, 0.0, 1e-9);
+}
+
 TEST(LinearDriveSolution, StuckCurrentIsTheRlStep) {
   const DriveParams p = viscous_only();
   const auto exact = LinearDriveSolution::make(p);

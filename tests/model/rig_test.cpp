@@ -159,7 +159,7 @@ TEST(Rig, LiftedWeightSwingsAtThePendulumFrequencyAndSettles) {
     return m;
   };
   const double p1 = peak(0.2, 0.7), p2 = peak(1.2, 1.7), p4 = peak(3.2, 3.7);
-  EXPECT_LE(p1, 0.981 * 0.05);                      // never above m·g·θ₀
+  EXPECT_LE(p1, 0.981 * 0.05);  // never above m·g·θ₀
   EXPECT_NEAR(p2 / p1, std::exp(-1.0), 0.1 * std::exp(-1.0));
   EXPECT_LT(p4, 0.06 * 0.981 * 0.05);  // settled after the protocol's 3 s wait
 }
