@@ -2,6 +2,7 @@
 // rig file describes (default: the simulated reference rig).
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +10,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "app/commands.h"
 #include "app/plot.h"
@@ -39,6 +41,7 @@ struct RunOptions {
   double force_limit_mn = 40.0;
   bool trigger_with_motion = false;
   bool published_pid = false;
+  std::vector<double> zero;
 };
 
 controller::ControlOptions control_options(const RunOptions& o) {
@@ -56,6 +59,7 @@ controller::ControlOptions control_options(const RunOptions& o) {
     c.pid_form = g.form;
   }
   if (o.published_pid) c.pid_form = controller::PidForm::kPublished;
+  if (!o.zero.empty()) c.zero_mm = std::array<double, 3>{o.zero[0], o.zero[1], o.zero[2]};
   c.validate();
   return c;
 }
@@ -74,6 +78,11 @@ void add_shared(CLI::App& cmd, RunOptions& o) {
   cmd.add_option("--freq", o.freq_hz, "Operation frequency [Hz] (published program: 50)")
       ->check(CLI::Range(0.1, 10000.0))
       ->capture_default_str();
+  cmd.add_option("--zero", o.zero,
+                 "Zero position X,Y,Z [mm from the middle of travel]: the axes move there "
+                 "first; abs() targets and logged positions are relative to it")
+      ->delimiter(',')
+      ->expected(3);
 }
 
 int run_check(const RunOptions& o) {
@@ -81,6 +90,7 @@ int run_check(const RunOptions& o) {
   const auto calibration = load_calibration(o.calib);
   controller::ControlOptions options;
   options.frequency_hz = o.freq_hz;
+  if (!o.zero.empty()) options.zero_mm = std::array<double, 3>{o.zero[0], o.zero[1], o.zero[2]};
   auto backend = hw::make_rig_backend(o.rig);
   const auto issues = controller::check_program(patterns, calibration, options, backend->handles());
   double total_ms = 0;

@@ -77,8 +77,19 @@ std::vector<CheckIssue> check_program(const PatternFile& f,
                             " force channel needs a calibration"});
     }
   }
-  std::array<double, 3> intended{};
-  for (int a = 0; a < 3; ++a) intended[a] = rig.axes[a] ? rig.axes[a]->position_mm() : 0.0;
+  // Positions in the axes' frame; abs() targets are relative to the zero position.
+  std::array<double, 3> zero{0, 0, 0}, intended{};
+  if (options.zero_mm) zero = *options.zero_mm;
+  for (int a = 0; a < 3; ++a) {
+    intended[a] = options.zero_mm ? zero[a] : (rig.axes[a] ? rig.axes[a]->position_mm() : 0.0);
+    if (options.zero_mm && rig.axes[a]) {
+      const hw::TravelLimits lim = rig.axes[a]->travel_limits();
+      if (zero[a] < lim.min_mm || zero[a] > lim.max_mm) {
+        issues.push_back(
+            {"--zero", std::string("zero position of ") + kAxisName[a] + " is outside the travel"});
+      }
+    }
+  }
   for (const Pattern& p : f.patterns) {
     const double t_exc = p.duration_ms * 1e-3;
     // Camera buffer (SPEC §6.6).
@@ -108,20 +119,22 @@ std::vector<CheckIssue> check_program(const PatternFile& f,
         continue;  // positions under force feedback are not known in advance
       }
       if (m.kind == ModeKind::kAbsolute) {
-        if (m.absolute_mm < lim.min_mm || m.absolute_mm > lim.max_mm) {
+        const double target = zero[a] + m.absolute_mm;
+        if (target < lim.min_mm || target > lim.max_mm) {
           std::ostringstream s;
-          s << name << " abs(" << m.absolute_mm << ") is outside the travel " << lim.min_mm << " … "
-            << lim.max_mm << " mm";
+          s << name << " abs(" << m.absolute_mm << ") is outside the travel "
+            << lim.min_mm - zero[a] << " … " << lim.max_mm - zero[a]
+            << " mm around the zero position";
           issues.push_back({where, s.str()});
         }
-        if (t_exc > 0 && std::fabs(m.absolute_mm - intended[a]) / t_exc > vmax) {
+        if (t_exc > 0 && std::fabs(target - intended[a]) / t_exc > vmax) {
           std::ostringstream s;
           s << name << " abs(" << m.absolute_mm << ") in " << p.duration_ms << " ms needs "
-            << std::fabs(m.absolute_mm - intended[a]) / t_exc << " mm/s, above the axis limit "
-            << vmax << " mm/s";
+            << std::fabs(target - intended[a]) / t_exc << " mm/s, above the axis limit " << vmax
+            << " mm/s";
           issues.push_back({where, s.str()});
         }
-        intended[a] = m.absolute_mm;
+        intended[a] = target;
         continue;
       }
       // Position formula: relative to where the pattern starts.
@@ -270,6 +283,34 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
   const double T = m.period;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+  // Initialisation: move to the zero position if one is given.
+  std::array<double, 3> zero{0, 0, 0};
+  if (m.options.zero_mm) {
+    zero = *m.options.zero_mm;
+    for (int a = 0; a < 3; ++a) {
+      hw::MotionAxis& axis = *m.rig.axes[a];
+      if (std::fabs(axis.position_mm() - zero[a]) > 1e-9) {
+        axis.move_to(zero[a], std::min(2.0, axis.max_velocity_mm_s()), axis.acceleration_mm_s2(),
+                     axis.acceleration_mm_s2());
+      }
+    }
+    const double t0 = clock.now_s();
+    for (double t = t0 + T;; t += T) {
+      clock.wait_until(t);
+      bool there = true;
+      for (int a = 0; a < 3; ++a) {
+        there = there && std::fabs(m.rig.axes[a]->position_mm() - zero[a]) <= 0.5e-3 &&
+                m.rig.axes[a]->velocity_mm_s() == 0.0;
+      }
+      if (there) break;
+      if (t - t0 > 60.0) {
+        s.aborted = true;
+        s.stop_reason = "the axes did not reach the zero position within 60 s";
+        m.stop_all();
+        return s;
+      }
+    }
+  }
   // Tare: the force zero is the mean voltage over the first tare_s with nothing moving.
   {
     const double t0 = clock.now_s();
@@ -356,7 +397,7 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
           const double v_act = axis.velocity_mm_s();
           if (mode.kind == ModeKind::kAbsolute) {
             if (k != 0) continue;
-            const double target = mode.absolute_mm;
+            const double target = zero[a] + mode.absolute_mm;
             if (std::fabs(target - pos[a]) < 1e-9 || t_exc <= 0) continue;
             const double v_ref = (target - pos[a]) / t_exc;
             double v = v_ref;
@@ -407,7 +448,7 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
       pending.time_s = n * T;
       pending.camera = m.carry_edges > 0 ? 1 : 0;
       m.carry_edges = 0;
-      pending.position_mm = pos;
+      for (int a = 0; a < 3; ++a) pending.position_mm[a] = pos[a] - zero[a];
       pending.force_mn = force;
       pending.volts = volts;
       has_pending = true;

@@ -50,6 +50,10 @@ struct ControlOptions {
   double force_limit_mn = 40.0;             ///< |F| above this stops the run
   bool trigger_with_motion = false;         ///< start the camera after the first motion
   double tare_s = 0.2;                      ///< force zero taken over this time at start
+  /// Zero position [mm, in the axes' own frame, where 0 is the middle of travel]: at
+  /// start the axes move there and it becomes the origin of abs() targets and of the
+  /// logged positions (travel limits follow). Unset: the middle of travel.
+  std::optional<std::array<double, 3>> zero_mm;
   /// Throws std::invalid_argument naming the option.
   void validate() const;
 };

@@ -137,6 +137,29 @@ TEST(ControlProgram, ForceLimitStopsTheRunAndLeavesACompleteLog) {
   EXPECT_LT(last_force, -2.0);  // the row that tripped the limit is there
 }
 
+TEST(ControlProgram, AGivenZeroPositionIsTheOriginOfTargetsAndLog) {
+  auto rig = hw::make_rig_backend(kData + "/rig/reference.toml", 1);
+  const PatternFile p = parse_pattern_file(
+      "dt=1000: fx(t)=abs(0.5), fy(t)=0, fz(t)=abs(-1), videoRate=0;\n"
+      "dt=200: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;",
+      "zero.txt");
+  ControlOptions o;
+  o.zero_mm = std::array<double, 3>{2.0, 0.0, 1.0};
+  ControlProgram program(p, reference_calibration(), o, rig->handles());
+  MemoryLog log;
+  const RunSummary s = program.run(log);
+  ASSERT_FALSE(s.aborted) << s.stop_reason;
+  EXPECT_NEAR(log.rows.front().position_mm[0], 0.0, 0.001);  // starts at the new origin
+  EXPECT_NEAR(log.rows.back().position_mm[0], 0.5, 0.001);
+  EXPECT_NEAR(log.rows.back().position_mm[2], -1.0, 0.001);
+  EXPECT_NEAR(rig->handles().axes[0]->position_mm(), 2.5, 0.001);  // in the axis frame
+  EXPECT_NEAR(rig->handles().axes[2]->position_mm(), 0.0, 0.001);
+  // Travel limits follow the zero: abs(12) is outside when zero is at +2.
+  const PatternFile far =
+      parse_pattern_file("dt=1000: fx(t)=abs(12), fy(t)=0, fz(t)=0, videoRate=0;", "far.txt");
+  EXPECT_FALSE(check_program(far, reference_calibration(), o, rig->handles()).empty());
+}
+
 TEST(ControlProgram, CheckFindsProblemsBeforeAnythingMoves) {
   auto rig = hw::make_rig_backend(kData + "/rig/reference.toml", 1);
   const PatternFile p = parse_pattern_file(
