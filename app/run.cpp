@@ -146,6 +146,10 @@ void run_patterns(const RunOptions& o) {
       "  events:    %ld limit clips, %ld periods without exact velocity correction, "
       "%ld camera frames, %ld overruns\n",
       s.limit_events, s.uncorrectable, s.trigger_edges, s.overruns);
+  if (s.first_limit_axis >= 0) {
+    std::printf("  limits:    first clip at %.3f s: %c axis at its %s\n", s.first_limit_s,
+                "XYZ"[s.first_limit_axis], s.first_limit_what.c_str());
+  }
   std::printf("  speed:     %.3f s in %.3f s wall (%.0fx real time)\n", s.duration_s, wall,
               s.duration_s / wall);
   if (!o.plot.empty()) {

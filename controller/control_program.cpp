@@ -191,21 +191,50 @@ struct ControlProgram::Impl {
   std::vector<ForcePid> pids;
   std::array<double, 2> tare{0, 0};
 
+  double now_s = 0.0;  // run time of the current period, for event reports
+  void note_limit(int a, const char* what, RunSummary& s) const {
+    if (s.limit_events++ == 0) {
+      s.first_limit_s = now_s;
+      s.first_limit_axis = a;
+      s.first_limit_what = what;  // once per run, outside the steady state
+    }
+  }
+
   double axis_force_limit_clip(int a, double v, double position, RunSummary& s) const {
     const hw::MotionAxis& axis = *rig.axes[a];
     const double vmax = axis.max_velocity_mm_s();
     if (std::fabs(v) > vmax) {
       v = std::copysign(vmax, v);
-      ++s.limit_events;
+      note_limit(a, "velocity limit", s);
     }
-    // Never cross a soft travel limit: at most reach it within this period.
+    // Never cross a soft travel limit. From the current profile velocity u toward the
+    // limit, ramping to v during this period (type-II distance) and then braking at the
+    // profile deceleration a must stop inside the room left:
+    //   v·T + (u − v)²/(2a) + v²/(2a) ≤ room   (v ≤ u)
+    // the largest such v is the positive root of (1/a)·v² + (T − u/a)·v + u²/(2a) − room.
+    // A small margin covers the servo's following error.
     const hw::TravelLimits lim = axis.travel_limits();
-    if (position + v * period > lim.max_mm) {
-      v = std::max(0.0, (lim.max_mm - position) / period);
-      ++s.limit_events;
-    } else if (position + v * period < lim.min_mm) {
-      v = std::min(0.0, (lim.min_mm - position) / period);
-      ++s.limit_events;
+    const double acc = axis.acceleration_mm_s2();
+    const double v_act = axis.velocity_mm_s();
+    constexpr double kMarginMm = 0.005;
+    auto allowed = [&](double room, double u) {
+      u = std::max(u, 0.0);
+      const double qa = 1.0 / acc, qb = period - u / acc, qc = u * u / (2.0 * acc) - room;
+      if (qc >= 0.0) return 0.0;  // already braking as hard as the profile allows
+      return (-qb + std::sqrt(qb * qb - 4.0 * qa * qc)) / (2.0 * qa);
+    };
+    if (v > 0.0) {
+      const double v_ok = allowed(lim.max_mm - kMarginMm - position, v_act);
+      if (v > v_ok) {
+        v = v_ok;
+        note_limit(a, "travel limit", s);
+      }
+    } else if (v < 0.0) {
+      const double v_ok = allowed(position - lim.min_mm - kMarginMm, -v_act);
+      if (-v > v_ok) {
+        v = -v_ok;
+        note_limit(a, "travel limit", s);
+      }
     }
     return v;
   }
@@ -347,6 +376,7 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
     if (!m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
     for (long k = 0; k < periods; ++k) {
       const double t_local = k * T;
+      m.now_s = n * T;
       // 1. Encoder positions.
       std::array<double, 3> pos{};
       for (int a = 0; a < 3; ++a) pos[a] = m.rig.axes[a]->position_mm();
@@ -409,7 +439,7 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
             double speed = std::fabs(v);
             if (speed > axis.max_velocity_mm_s()) {
               speed = axis.max_velocity_mm_s();
-              ++s.limit_events;
+              m.note_limit(a, "velocity limit", s);
             }
             if (speed > 0) axis.move_to(target, speed, acc, acc);
             continue;

@@ -93,8 +93,11 @@ class LogSink {
 struct RunSummary {
   double duration_s = 0.0;
   long periods = 0;
-  long limit_events = 0;   ///< commands clipped at a travel or velocity limit
-  long uncorrectable = 0;  ///< periods whose velocity correction had no exact root
+  long limit_events = 0;         ///< commands clipped at a travel or velocity limit
+  double first_limit_s = -1.0;   ///< run time of the first clip (−1: none)
+  int first_limit_axis = -1;     ///< its axis (0 X, 1 Y, 2 Z)
+  std::string first_limit_what;  ///< "velocity limit" or "travel limit"
+  long uncorrectable = 0;        ///< periods whose velocity correction had no exact root
   long trigger_edges = 0;
   long overruns = 0;  ///< real-time clocks only
   std::array<double, 2> force_min_mn{0, 0}, force_max_mn{0, 0};

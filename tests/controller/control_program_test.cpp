@@ -160,6 +160,28 @@ TEST(ControlProgram, AGivenZeroPositionIsTheOriginOfTargetsAndLog) {
   EXPECT_FALSE(check_program(far, reference_calibration(), o, rig->handles()).empty());
 }
 
+TEST(ControlProgram, SoftTravelLimitIsNeverCrossed) {
+  // Force feedback in free space drives Z down at the force-velocity limit until the
+  // travel ends; the command is clipped so the stage brakes and stops inside.
+  for (double freq : {50.0, 1000.0}) {
+    auto rig = hw::make_rig_backend(kData + "/rig/reference.toml", 1);
+    const PatternFile p =
+        parse_pattern_file("dt=3000: fx(t)=0, fy(t)=0, fz(t)=F(-1), videoRate=0;", "free_fall.txt");
+    ControlOptions o;
+    o.frequency_hz = freq;
+    ControlProgram program(p, reference_calibration(), o, rig->handles());
+    MemoryLog log;
+    const RunSummary s = program.run(log);
+    double lowest = 0;
+    for (const LogRow& r : log.rows) lowest = std::min(lowest, r.position_mm[2]);
+    EXPECT_GE(lowest, -12.5) << freq << " Hz";
+    EXPECT_LT(lowest, -12.45) << freq << " Hz";  // it did get there
+    EXPECT_GT(s.limit_events, 0);
+    EXPECT_EQ(s.first_limit_axis, 2);
+    EXPECT_EQ(s.first_limit_what, "travel limit");
+  }
+}
+
 TEST(ControlProgram, CheckFindsProblemsBeforeAnythingMoves) {
   auto rig = hw::make_rig_backend(kData + "/rig/reference.toml", 1);
   const PatternFile p = parse_pattern_file(
