@@ -16,6 +16,10 @@ namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 
+// These replace the global allocation functions as a pair (malloc/free underneath);
+// GCC cannot see that and warns about free() on operator-new memory.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t n) {
   ++g_allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;
