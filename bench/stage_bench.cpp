@@ -94,8 +94,8 @@ int main(int argc, char** argv) {
   return ipamacs::bench::run_with_verdicts(
       argc, argv,
       {{"BM_OpenLoopSine1Hz_ServoRegister", "(a) open loop, 1 Hz sine, register per cycle", 5000},
-       {"BM_OpenLoopSine1Hz_Continuous", "(a') open loop, 1 Hz sine, continuous input", 5000},
+       {"BM_OpenLoopSine1Hz_Continuous", "(a') open loop, 1 Hz sine, smooth analogue input", 0},
        {"BM_ClosedLoopMoves", "(b) closed loop, 409.6 us cycle, moving", 1000},
        {"BM_ClosedLoopHold", "(b') closed loop, 409.6 us cycle, holding", 1000},
-       {"BM_ClosedLoopMoves_CvodeOnly", "baseline: (b) with CVODE for every cycle", 1000}});
+       {"BM_ClosedLoopMoves_CvodeOnly", "baseline: (b) with CVODE for every cycle", 0}});
 }

@@ -15,7 +15,7 @@ namespace ipamacs::bench {
 struct Target {
   std::string benchmark;  ///< function name, e.g. "BM_ClosedLoopMoves"
   std::string label;
-  double limit;  ///< target value of the counter
+  double limit;  ///< target value of the counter; <= 0: no target (a baseline)
   std::string counter = "sim_s_per_wall_s";
   bool at_most = false;  ///< the counter must stay at or below the limit (a cost)
 };
@@ -40,9 +40,11 @@ class VerdictReporter : public benchmark::ConsoleReporter {
       auto it = rates_.find(t.benchmark + "/" + t.counter);
       if (it == rates_.end()) continue;
       const bool met = t.at_most ? it->second <= t.limit : it->second >= t.limit;
-      if (t.counter == "sim_s_per_wall_s") {
-        std::printf("  %-52s %9.0fx  target >= %.0fx: %s\n", t.label.c_str(), it->second,
-                    t.limit, met ? "MET" : "MISSED");
+      if (t.limit <= 0.0) {  // a baseline or a figure without a target
+        std::printf("  %-52s %9.0fx  (no target; for comparison)\n", t.label.c_str(), it->second);
+      } else if (t.counter == "sim_s_per_wall_s") {
+        std::printf("  %-52s %9.0fx  target >= %.0fx: %s\n", t.label.c_str(), it->second, t.limit,
+                    met ? "MET" : "MISSED");
       } else {
         std::printf("  %-52s %9.3f %s  target %s %.3g: %s\n", t.label.c_str(), it->second,
                     t.counter.c_str(), t.at_most ? "<=" : ">=", t.limit, met ? "MET" : "MISSED");
