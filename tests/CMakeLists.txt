@@ -36,6 +36,10 @@ target_link_libraries(controller_tests PRIVATE ipamacs::controller ipamacs::hw_s
 target_compile_definitions(controller_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(controller_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(hw_tests hw/realtime_clock_test.cpp)
+target_link_libraries(hw_tests PRIVATE ipamacs::hw GTest::gtest GTest::gtest_main)
+gtest_discover_tests(hw_tests DISCOVERY_TIMEOUT 60)
+
 # Its own executable: it replaces the global operator new to count allocations.
 add_executable(controller_alloc_tests controller/no_allocation_test.cpp)
 target_link_libraries(controller_alloc_tests PRIVATE ipamacs::controller ipamacs::hw_sim
