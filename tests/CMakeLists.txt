@@ -41,7 +41,8 @@ target_link_libraries(hw_tests PRIVATE ipamacs::hw GTest::gtest GTest::gtest_mai
 gtest_discover_tests(hw_tests DISCOVERY_TIMEOUT 60)
 
 # Its own executable: it replaces the global operator new to count allocations.
-add_executable(controller_alloc_tests controller/no_allocation_test.cpp)
+add_executable(controller_alloc_tests controller/no_allocation_test.cpp
+               controller/counting_allocator.cpp)
 target_link_libraries(controller_alloc_tests PRIVATE ipamacs::controller ipamacs::hw_sim
                       GTest::gtest GTest::gtest_main)
 target_compile_definitions(controller_alloc_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

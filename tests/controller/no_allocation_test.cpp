@@ -2,9 +2,6 @@
 // progress callback of the first period and that of the last one.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <string>
 
 #include "controller/calibration_file.h"
@@ -12,24 +9,7 @@
 #include "controller/pattern_file.h"
 #include "hw/sim/rig_factory.h"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// These replace the global allocation functions as a pair (malloc/free underneath);
-// GCC cannot see that and warns about free() on operator-new memory.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+long allocation_count();  // tests/controller/counting_allocator.cpp
 
 namespace ipamacs::controller {
 namespace {
@@ -50,7 +30,7 @@ TEST(ControlProgramStep, AllocatesNothingPerPeriod) {
     NullLog log;
     long first = -1, last = -1, calls = 0;
     program.run(log, [&](int, int, double) {
-      const long now = g_allocations.load();
+      const long now = allocation_count();
       if (first < 0) first = now;
       last = now;
       ++calls;
