@@ -11,5 +11,7 @@ void add_simulate(CLI::App& app);
 void add_contact(CLI::App& simulate);
 /// `run` and `check`: the control program.
 void add_run(CLI::App& app);
+/// `fit arx` (identification).
+void add_fit(CLI::App& app);
 
 }  // namespace ipamacs::app

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   ipamacs::app::add_simulate(app);
   ipamacs::app::add_run(app);
+  ipamacs::app::add_fit(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

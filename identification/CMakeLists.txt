@@ -1,6 +1,6 @@
-# ipamacs::identification — placeholder until its issue lands; an INTERFACE target so the
-# dependency graph is already fixed.
-add_library(ipamacs_identification INTERFACE)
+# ipamacs::identification — models from logged data: log tables, ARX (Eigen); motor
+# fits (Ceres) and sensor calibration come next.
+add_library(ipamacs_identification arx.cpp log_table.cpp)
 add_library(ipamacs::identification ALIAS ipamacs_identification)
-target_include_directories(ipamacs_identification INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(ipamacs_identification INTERFACE ipamacs::model Eigen3::Eigen Ceres::ceres)
+target_include_directories(ipamacs_identification PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ipamacs_identification PUBLIC ipamacs::model PRIVATE Eigen3::Eigen)

@@ -36,6 +36,10 @@ target_link_libraries(controller_tests PRIVATE ipamacs::controller ipamacs::hw_s
 target_compile_definitions(controller_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(controller_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(identification_tests identification/arx_test.cpp identification/log_table_test.cpp)
+target_link_libraries(identification_tests PRIVATE ipamacs::identification GTest::gtest GTest::gtest_main)
+gtest_discover_tests(identification_tests DISCOVERY_TIMEOUT 60)
+
 add_executable(hw_tests hw/realtime_clock_test.cpp)
 target_link_libraries(hw_tests PRIVATE ipamacs::hw GTest::gtest GTest::gtest_main)
 gtest_discover_tests(hw_tests DISCOVERY_TIMEOUT 60)
@@ -84,6 +88,18 @@ set_tests_properties(cli_check_patterns PROPERTIES PASS_REGULAR_EXPRESSION ": OK
 add_test(NAME cli_check_rejects
   COMMAND ipamacs check ${PROJECT_SOURCE_DIR}/tests/data/bad_patterns.txt)
 set_tests_properties(cli_check_rejects PROPERTIES WILL_FAIL TRUE)
+
+# ARX of the trajectory generator from a simulated move logged at 1 kHz: a pure
+# integrator (a1 = −1) whose gain is the sample period (b1 = 0.001 mm per mm/s).
+add_test(NAME cli_fit_arx_move_log
+  COMMAND ipamacs fit arx ${CMAKE_CURRENT_BINARY_DIR}/mv.tsv --input commanded_velocity_mm_s
+          --output commanded_mm --na 1 --nb 1 --nk 1)
+set_tests_properties(cli_fit_arx_move_log PROPERTIES DEPENDS cli_simulate_move
+  PASS_REGULAR_EXPRESSION "a1  = -0\\.9999[0-9]+.*b1  = \\+0\\.0010")
+add_test(NAME cli_fit_arx_missing_column
+  COMMAND ipamacs fit arx ${CMAKE_CURRENT_BINARY_DIR}/mv.tsv --input nope --output commanded_mm)
+set_tests_properties(cli_fit_arx_missing_column PROPERTIES DEPENDS cli_simulate_move
+  PASS_REGULAR_EXPRESSION "no column 'nope'")
 
 # Bad input: a precise message (source:line:column), non-zero exit, no log written.
 add_test(NAME cli_bad_expression_fails

@@ -1,0 +1,173 @@
+// ipamacs fit arx: ARX models from logged input/output columns (SPEC §8.1).
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "app/plot.h"
+#include "identification/arx.h"
+#include "identification/log_table.h"
+
+namespace ipamacs::app {
+namespace {
+
+using identification::ArxModel;
+using identification::ArxOrders;
+using identification::Experiment;
+
+struct FitArxOptions {
+  std::vector<std::string> logs;
+  std::string input, output;
+  int na = 1, nb = 1, nk = 1;
+  std::vector<std::string> validate;
+  std::vector<int> select;
+  std::string out;
+  std::string plot;
+};
+
+Experiment load_experiment(const std::string& path, const std::string& in, const std::string& out) {
+  const identification::LogTable t = identification::load_log_table(path);
+  Experiment e;
+  e.u = t.column(t.find(in));
+  e.y = t.column(t.find(out));
+  if (e.y.size() < 10) throw identification::LogError(path + ": too few samples for a fit");
+  return e;
+}
+
+double mean_r2(const ArxModel& m, const std::vector<Experiment>& data, bool free_run) {
+  double sum = 0;
+  for (const Experiment& e : data) {
+    sum += identification::r_squared(
+        e.y, free_run ? identification::simulate(m, e) : identification::predict(m, e),
+        m.first_row());
+  }
+  return sum / data.size();
+}
+
+void run_fit_arx(const FitArxOptions& o) {
+  std::vector<Experiment> est, val;
+  for (const std::string& p : o.logs) est.push_back(load_experiment(p, o.input, o.output));
+  for (const std::string& p : o.validate) val.push_back(load_experiment(p, o.input, o.output));
+  ArxOrders orders{o.na, o.nb, o.nk};
+  if (!o.select.empty()) {
+    if (o.select.size() != 3) throw std::invalid_argument("--select needs NA,NB,NK");
+    const auto ranked =
+        identification::select_orders(est, val, {o.select[0], o.select[1], o.select[2]});
+    if (ranked.empty()) throw std::runtime_error("no order could be fitted");
+    std::printf("order selection (free-run loss on %s data):\n",
+                val.empty() ? "the estimation" : "the validation");
+    std::printf("  %-18s %14s %10s %10s %10s\n", "orders", "loss", "R2 (sim)", "AIC", "MDL");
+    const identification::OrderCandidate* best_mdl = &ranked[0];
+    for (std::size_t k = 0; k < ranked.size(); ++k) {
+      const auto& c = ranked[k];
+      if (c.mdl < best_mdl->mdl) best_mdl = &c;
+      if (k < 10) {
+        std::printf("  %-18s %14.6g %10.5f %10.4f %10.4f\n", c.orders.text().c_str(),
+                    c.validation_loss, c.validation_r2, c.aic, c.mdl);
+      }
+    }
+    std::printf("  best by loss: %s; best by MDL: %s (used)\n\n", ranked[0].orders.text().c_str(),
+                best_mdl->orders.text().c_str());
+    orders = best_mdl->orders;
+  }
+  const ArxModel m = identification::fit_arx(est, orders);
+  std::printf("ARX %s from %zu log%s (%ld regression rows), input '%s', output '%s'\n",
+              orders.text().c_str(), est.size(), est.size() == 1 ? "" : "s", m.rows,
+              o.input.c_str(), o.output.c_str());
+  if (m.rank_deficient()) {
+    std::printf(
+        "  WARNING: regressors have rank %d < %d parameters: the input is not "
+        "persistently exciting for these orders; coefficients are not unique\n",
+        m.rank, m.parameters);
+  }
+  for (int i = 0; i < orders.na; ++i) {
+    std::printf("  a%-2d = %+.8g  ± %.3g\n", i + 1, m.a[i], m.a_se[i]);
+  }
+  for (int j = 0; j < orders.nb; ++j) {
+    std::printf("  b%-2d = %+.8g  ± %.3g\n", j + 1, m.b[j], m.b_se[j]);
+  }
+  std::printf("  noise variance %.6g; AIC %.4f, MDL %.4f\n", m.noise_variance, m.aic(), m.mdl());
+  std::printf("  R² estimation data: one-step prediction %.6f, free-run simulation %.6f\n",
+              mean_r2(m, est, false), mean_r2(m, est, true));
+  if (!val.empty()) {
+    std::printf("  R² validation data: one-step prediction %.6f, free-run simulation %.6f\n",
+                mean_r2(m, val, false), mean_r2(m, val, true));
+  }
+  const auto residuals = identification::analyse_residuals(m, val.empty() ? est : val);
+  std::printf("  residuals: %s\n", residuals.verdict().c_str());
+  if (!o.out.empty()) {
+    std::ofstream f(o.out);
+    if (!f) throw std::runtime_error(o.out + ": cannot open for writing");
+    f.precision(17);
+    f << "# ARX model from ipamacs fit arx: A(q) y = q^-nk B(q) u + e\n[arx]\n";
+    f << "na = " << orders.na << "\nnb = " << orders.nb << "\nnk = " << orders.nk << "\n";
+    auto list = [&](const char* key, const std::vector<double>& v) {
+      f << key << " = [";
+      for (std::size_t k = 0; k < v.size(); ++k) f << (k ? ", " : "") << v[k];
+      f << "]\n";
+    };
+    list("a", m.a);
+    list("a_se", m.a_se);
+    list("b", m.b);
+    list("b_se", m.b_se);
+    f << "noise_variance = " << m.noise_variance << "\n";
+    f << "r2_prediction = " << mean_r2(m, est, false) << "\n";
+    f << "r2_simulation = " << mean_r2(m, est, true) << "\n";
+    if (!f) throw std::runtime_error(o.out + ": write failed");
+    std::printf("  model:     %s\n", o.out.c_str());
+  }
+  if (!o.plot.empty()) {
+    const Experiment& e = val.empty() ? est[0] : val[0];
+    const std::vector<double> sim = identification::simulate(m, e),
+                              pred = identification::predict(m, e);
+    const std::string data = o.plot + ".tsv";
+    std::ofstream f(data);
+    f << "# sample\tmeasured\tsimulated\tpredicted\n";
+    for (std::size_t t = 0; t < e.y.size(); ++t) {
+      f << t << '\t' << e.y[t] << '\t' << sim[t] << '\t' << pred[t] << '\n';
+    }
+    f.close();
+    plot_log({o.plot,
+              "ARX " + orders.text() + ": measured vs model",
+              data,
+              "sample",
+              o.output,
+              "",
+              {{2, "measured", false},
+               {3, "free-run simulation", false},
+               {4, "one-step prediction", false}}});
+    std::printf("  plot:      %s (data %s)\n", o.plot.c_str(), data.c_str());
+  }
+}
+
+}  // namespace
+
+void add_fit(CLI::App& app) {
+  auto* fit = app.add_subcommand("fit", "Identify models from logged data");
+  fit->require_subcommand(1);
+  auto o = std::make_shared<FitArxOptions>();
+  auto* arx = fit->add_subcommand(
+      "arx",
+      "Least-squares ARX model A(q)y = q^-nk B(q)u + e from logged columns (SPEC §8.1),\n"
+      "with standard errors, R² of the one-step prediction and of the free-run\n"
+      "simulation, and a residual analysis.\n"
+      "Example: ipamacs fit arx tg.tsv --input velocity --output position --na 1 --nb 1 --nk 1");
+  arx->add_option("LOG", o->logs, "Log file(s); several are fitted jointly")->required();
+  arx->add_option("--input", o->input, "Input column (header name or 1-based number)")->required();
+  arx->add_option("--output", o->output, "Output column (name or number)")->required();
+  arx->add_option("--na", o->na, "Order of A")->capture_default_str();
+  arx->add_option("--nb", o->nb, "Order of B")->capture_default_str();
+  arx->add_option("--nk", o->nk, "Input delay in samples")->capture_default_str();
+  arx->add_option("--validate", o->validate, "Validation log(s) for R² and order selection");
+  arx->add_option("--select", o->select, "Search orders up to NA,NB,NK; rank by loss and AIC/MDL")
+      ->delimiter(',');
+  arx->add_option("--out", o->out, "Write the model (TOML)");
+  arx->add_option("--plot", o->plot, "Draw measured vs model (PNG, gnuplot)");
+  arx->callback([o]() { run_fit_arx(*o); });
+}
+
+}  // namespace ipamacs::app

@@ -1,0 +1,97 @@
+#pragma once
+// ARX identification (SPEC §8.1):
+//
+//   A(q)·y(t) = q^(−nk)·B(q)·u(t) + e(t)
+//   A = 1 + a₁q⁻¹ + … + a_na q^(−na),   B = b₁ + b₂q⁻¹ + … + b_nb q^(−nb+1)
+//
+// Least squares over one or several experiments (each contributes its own regression
+// rows; no row spans two experiments), solved by a complete orthogonal decomposition
+// (Eigen), never by the normal equations; a rank below the number of parameters is
+// reported (e.g. an input that is not persistently exciting). Standard errors from
+// σ̂²·(ΦᵀΦ)⁻¹ with σ̂² = RSS/(N − d).
+//
+// Two model outputs, always named: the one-step-ahead prediction (past measured y)
+// and the free-run simulation (past simulated y, only u from the data).
+//
+//   ArxModel m = fit_arx({{u, y}}, {2, 2, 1});
+//   double r2 = r_squared(y, simulate(m, {u, y}), m.first_row());
+
+#include <string>
+#include <vector>
+
+namespace ipamacs::identification {
+
+struct ArxOrders {
+  int na = 1, nb = 1, nk = 1;
+  /// Throws std::invalid_argument unless na ≥ 0, nb ≥ 1, nk ≥ 0 (and na + nb ≤ 100).
+  void validate() const;
+  std::string text() const;
+};
+
+struct Experiment {
+  std::vector<double> u, y;
+};
+
+struct ArxModel {
+  ArxOrders orders;
+  std::vector<double> a, b;        ///< a₁…a_na, b₁…b_nb
+  std::vector<double> a_se, b_se;  ///< standard errors
+  double noise_variance = 0.0;     ///< σ̂² of the equation error
+  double loss = 0.0;               ///< mean squared one-step residual on the estimation data
+  long rows = 0;                   ///< regression rows used
+  int rank = 0;                    ///< numerical rank of the regressor matrix
+  int parameters = 0;              ///< na + nb
+  bool rank_deficient() const { return rank < parameters; }
+  /// First sample index with a full regressor: max(na, nk + nb − 1).
+  int first_row() const;
+  double aic() const;  ///< log(loss) + 2d/N
+  double mdl() const;  ///< log(loss) + d·log(N)/N
+};
+
+/// Throws std::invalid_argument (orders, experiments of unequal u/y length or too
+/// short for the orders).
+ArxModel fit_arx(const std::vector<Experiment>& experiments, const ArxOrders& orders);
+
+/// ŷ(t) from measured past y and u (one-step-ahead prediction); the first
+/// first_row() samples are copied from y.
+std::vector<double> predict(const ArxModel& model, const Experiment& e);
+/// ŷ(t) from past simulated ŷ and measured u (free run); initial samples from y.
+std::vector<double> simulate(const ArxModel& model, const Experiment& e);
+
+/// R² = 1 − ((1/n)·eᵀe) / ((1/n)·yᵀy − ȳ²) over samples [from, end) (SPEC §8.1).
+double r_squared(const std::vector<double>& y, const std::vector<double>& y_hat,
+                 std::size_t from = 0);
+
+/// Residual analysis: autocorrelation ρ_k of ε (lags 1…L) and cross-correlation r_k of
+/// ε with u (lags 0…L). Each is shown against the 95 % band ±1.96/√N of a white,
+/// independent residual; the verdict uses the portmanteau statistics
+/// Q = N·Σρ_k² ~ χ²(L) and S = N·Σr_k² ~ χ²(L+1) at the 1 % level (a max over 20 lags
+/// against a 95 % band would fail a white residual two times in three).
+struct ResidualAnalysis {
+  int max_lag = 20;
+  double band = 0.0;
+  double max_autocorrelation = 0.0;
+  double max_cross_correlation = 0.0;
+  double q_auto = 0.0, q_cross = 0.0;              ///< portmanteau statistics
+  double q_auto_limit = 0.0, q_cross_limit = 0.0;  ///< χ² 99 % quantiles
+  bool white() const { return q_auto <= q_auto_limit; }
+  bool independent() const { return q_cross <= q_cross_limit; }
+  std::string verdict() const;
+};
+ResidualAnalysis analyse_residuals(const ArxModel& model, const std::vector<Experiment>& data,
+                                   int max_lag = 20);
+
+/// Every order up to the maxima (nk fixed to the maximum's nk … searched 0…nk), ranked
+/// by the loss of the free-run simulation on the validation data (the estimation data
+/// when none is given), with AIC and MDL on the estimation data.
+struct OrderCandidate {
+  ArxOrders orders;
+  double validation_loss = 0.0;
+  double validation_r2 = 0.0;
+  double aic = 0.0, mdl = 0.0;
+};
+std::vector<OrderCandidate> select_orders(const std::vector<Experiment>& estimation,
+                                          const std::vector<Experiment>& validation,
+                                          const ArxOrders& maxima);
+
+}  // namespace ipamacs::identification
