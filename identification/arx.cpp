@@ -59,25 +59,56 @@ ArxModel fit_arx(const std::vector<Experiment>& experiments, const ArxOrders& or
   }
   Eigen::MatrixXd phi(rows, m.parameters);
   Eigen::VectorXd target(rows);
+  // Filled column by column (Φ is column-major): sequential writes.
   long r = 0;
   for (const Experiment& e : experiments) {
-    for (std::size_t t = start; t < e.y.size(); ++t, ++r) {
-      regressors(orders, e.y, e.u, t, [&](int c) -> double& { return phi(r, c); });
-      target(r) = e.y[t];
+    if (static_cast<long>(e.y.size()) <= start) continue;
+    const long n = static_cast<long>(e.y.size()) - start;
+    const Eigen::Map<const Eigen::VectorXd> y(e.y.data(), static_cast<long>(e.y.size()));
+    const Eigen::Map<const Eigen::VectorXd> u(e.u.data(), static_cast<long>(e.u.size()));
+    for (int i = 0; i < orders.na; ++i) phi.col(i).segment(r, n) = -y.segment(start - 1 - i, n);
+    for (int j = 0; j < orders.nb; ++j) {
+      phi.col(orders.na + j).segment(r, n) = u.segment(start - orders.nk - j, n);
+    }
+    target.segment(r, n) = y.segment(start, n);
+    r += n;
+  }
+  // Householder QR with column pivoting (an orthogonal factorisation; rank-revealing),
+  // in place: Φ is large (N × d) and copying it dominated the cost.
+  const int d = m.parameters;
+  m.rows = rows;
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(d, d);
+  Eigen::VectorXd theta;
+  double rss = 0.0;
+  {
+    Eigen::ColPivHouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(phi);
+    m.rank = static_cast<int>(qr.rank());
+    if (m.rank == d) {
+      const Eigen::VectorXd qtb = qr.householderQ().transpose() * target;
+      const auto r_upper = qr.matrixR().topLeftCorner(d, d).triangularView<Eigen::Upper>();
+      theta = qr.colsPermutation() * Eigen::VectorXd(r_upper.solve(qtb.head(d)));
+      rss = qtb.tail(rows - d).squaredNorm();
+      m.noise_variance = rss / std::max<long>(1, rows - d);
+      // σ̂²·(ΦᵀΦ)⁻¹ = σ̂²·P·R⁻¹R⁻ᵀ·Pᵀ from the d×d triangular factor.
+      const Eigen::MatrixXd r_inv = r_upper.solve(Eigen::MatrixXd::Identity(d, d));
+      const Eigen::MatrixXd p = qr.colsPermutation();
+      cov = m.noise_variance * p * (r_inv * r_inv.transpose()) * p.transpose();
     }
   }
-  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(phi);
-  const Eigen::VectorXd theta = cod.solve(target);
-  m.rank = static_cast<int>(cod.rank());
-  const Eigen::VectorXd residual = target - phi * theta;
-  const double rss = residual.squaredNorm();
-  m.rows = rows;
+  if (m.rank < d) {  // deficient: rebuild Φ (the QR overwrote it), minimum-norm solution
+    long r2 = 0;
+    for (const Experiment& e : experiments) {
+      for (std::size_t t = start; t < e.y.size(); ++t, ++r2) {
+        regressors(orders, e.y, e.u, t, [&](int c) -> double& { return phi(r2, c); });
+      }
+    }
+    theta = phi.completeOrthogonalDecomposition().solve(target);
+    rss = (target - phi * theta).squaredNorm();
+    m.noise_variance = rss / std::max<long>(1, rows - d);
+    const Eigen::MatrixXd gram = phi.transpose() * phi;
+    cov = m.noise_variance * gram.completeOrthogonalDecomposition().pseudoInverse();
+  }
   m.loss = rss / rows;
-  m.noise_variance = rss / std::max<long>(1, rows - m.parameters);
-  // Covariance σ̂²·(ΦᵀΦ)⁻¹ through the triangular factor (pseudo-inverse if deficient).
-  const Eigen::MatrixXd gram = phi.transpose() * phi;
-  const Eigen::MatrixXd cov =
-      m.noise_variance * gram.completeOrthogonalDecomposition().pseudoInverse();
   for (int i = 0; i < orders.na; ++i) {
     m.a.push_back(theta(i));
     m.a_se.push_back(std::sqrt(std::max(0.0, cov(i, i))));

@@ -5,10 +5,11 @@
 //   A = 1 + a₁q⁻¹ + … + a_na q^(−na),   B = b₁ + b₂q⁻¹ + … + b_nb q^(−nb+1)
 //
 // Least squares over one or several experiments (each contributes its own regression
-// rows; no row spans two experiments), solved by a complete orthogonal decomposition
-// (Eigen), never by the normal equations; a rank below the number of parameters is
+// rows; no row spans two experiments), solved by Householder QR with column pivoting
+// (Eigen; a complete orthogonal decomposition's minimum-norm solution when the rank is
+// deficient), never by the normal equations; a rank below the number of parameters is
 // reported (e.g. an input that is not persistently exciting). Standard errors from
-// σ̂²·(ΦᵀΦ)⁻¹ with σ̂² = RSS/(N − d).
+// σ̂²·(ΦᵀΦ)⁻¹ = σ̂²·P·R⁻¹R⁻ᵀ·Pᵀ with σ̂² = RSS/(N − d).
 //
 // Two model outputs, always named: the one-step-ahead prediction (past measured y)
 // and the free-run simulation (past simulated y, only u from the data).
