@@ -11,6 +11,8 @@
 #include "app/plot.h"
 #include "identification/arx.h"
 #include "identification/log_table.h"
+#include "identification/servo_check.h"
+#include "model/rig_file.h"
 
 namespace ipamacs::app {
 namespace {
@@ -144,6 +146,30 @@ void run_fit_arx(const FitArxOptions& o) {
   }
 }
 
+void run_fit_servo(const std::string& trace_path, const std::string& rig, const std::string& axis) {
+  const identification::ServoTrace t =
+      identification::servo_trace_from_log(identification::load_log_table(trace_path));
+  const model::StageParams params = model::load_stage_params(rig, model::parse_axis(axis));
+  const identification::ServoReplay r = identification::replay_servo(t, params.servo);
+  std::printf("servo replica on %s (%ld servo cycles), gains of axis %s in %s\n",
+              trace_path.c_str(), r.samples, axis.c_str(), rig.c_str());
+  std::printf(
+      "  R² of the replica's motor command vs the logged one: %.6f (SPEC §3.2 expects "
+      "> 0.97); identical in %ld of %ld cycles\n",
+      r.r2, r.identical, r.samples);
+  const identification::ServoGainEstimate g =
+      identification::estimate_servo_gains(t, params.servo.output_limit);
+  std::printf(
+      "  gains estimated from the trace (least squares, Kout = 65536, %ld unsaturated "
+      "cycles, R² %.6f):\n",
+      g.samples_used, g.r2);
+  std::printf(
+      "    kp %.2f (rig %d), ki %.2f (%d), kd %.2f (%d), kvff %.1f (%d), kaff %.0f (%d), "
+      "bias %.1f (%d)\n",
+      g.kp, params.servo.kp, g.ki, params.servo.ki, g.kd, params.servo.kd, g.kvff,
+      params.servo.kvff, g.kaff, params.servo.kaff, g.bias, params.servo.bias);
+}
+
 }  // namespace
 
 void add_fit(CLI::App& app) {
@@ -168,6 +194,22 @@ void add_fit(CLI::App& app) {
   arx->add_option("--out", o->out, "Write the model (TOML)");
   arx->add_option("--plot", o->plot, "Draw measured vs model (PNG, gnuplot)");
   arx->callback([o]() { run_fit_arx(*o); });
+
+  auto trace = std::make_shared<std::string>();
+  auto rig = std::make_shared<std::string>(IPAMACS_DEFAULT_RIG);
+  auto axis = std::make_shared<std::string>("x");
+  auto* servo = fit->add_subcommand(
+      "servo",
+      "Check the servo-filter replica against a motion-card trace (position error,\n"
+      "commanded velocity and acceleration, motor command per servo cycle; written by\n"
+      "'ipamacs simulate move --trace'), and estimate the gains from the trace.");
+  servo->add_option("TRACE", *trace, "Trace file")->required();
+  servo->add_option("--rig", *rig, "Rig file whose servo gains the replica uses")
+      ->capture_default_str();
+  servo->add_option("--axis", *axis, "Axis of the rig file")
+      ->check(CLI::IsMember({"x", "y", "z"}))
+      ->capture_default_str();
+  servo->callback([=]() { run_fit_servo(*trace, *rig, *axis); });
 }
 
 }  // namespace ipamacs::app

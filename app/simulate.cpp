@@ -24,6 +24,7 @@ struct CommonOptions {
   std::string log;
   std::string plot;
   double rate_hz = 1000.0;
+  std::string trace;  // move: per-servo-cycle PMD trace
 };
 
 void add_common(CLI::App& cmd, CommonOptions& o, const std::string& default_log) {
@@ -54,8 +55,8 @@ double wall_seconds_since(std::chrono::steady_clock::time_point start) {
 void print_solver(const model::OdeStats& s, long exact_segments, double simulated_s,
                   double wall_s) {
   std::printf(
-      "  solver:  %ld closed-form linear intervals, %ld CVODE steps (%ld restarts, %ld mode "
-      "switches); %.3f s simulated in %.3f s wall (%.0fx real time, log included)\n",
+      "  solver:  %ld closed-form linear intervals, %ld CVODE steps (%ld restarts, %ld root "
+      "returns); %.3f s simulated in %.3f s wall (%.0fx real time, log included)\n",
       exact_segments, s.steps, s.resets, s.roots, simulated_s, wall_s, simulated_s / wall_s);
 }
 
@@ -134,6 +135,13 @@ void run_move(const CommonOptions& o, double to_mm, double velocity, double acce
   std::ofstream log = open_log(o.log);
   log << "# time_s\tcommanded_mm\tactual_mm\tcommanded_velocity_mm_s\tmotor_command\n";
   const double count_mm = 1.0 / params.counts_per_mm();
+  // The motion card's trace, one row per servo cycle: what `fit servo` replays.
+  std::ofstream trace;
+  if (!o.trace.empty()) {
+    trace.open(o.trace);
+    if (!trace) throw std::runtime_error(o.trace + ": cannot open trace file for writing");
+    trace << "# cycle\terror_counts\tvelocity_raw\taccel_raw\tmotor_command\n";
+  }
   const auto start = std::chrono::steady_clock::now();
   double max_following_mm = 0.0, overshoot_mm = 0.0, complete_s = -1.0, settled_s = -1.0;
   long rows = 0;
@@ -152,6 +160,11 @@ void run_move(const CommonOptions& o, double to_mm, double velocity, double acce
     }
     if (complete_s >= 0.0 && stage.time_s() >= complete_s + settle_s) break;
     stage.step();
+    if (trace.is_open()) {
+      trace << stage.cycles() << '\t' << stage.following_error_counts() << '\t'
+            << stage.trajectory().velocity() << '\t' << stage.trajectory().acceleration() << '\t'
+            << stage.motor_command() << '\n';
+    }
     max_following_mm =
         std::max(max_following_mm,
                  std::fabs(static_cast<double>(stage.following_error_counts())) * count_mm);
@@ -249,6 +262,10 @@ void add_simulate(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   add_common(*mv, *common_mv, "move.tsv");
+  mv->add_option("--trace", common_mv->trace,
+                 "Also write the motion card's trace, one row per servo cycle: cycle, position "
+                 "error [counts], commanded velocity and acceleration (16.16 raw), motor command "
+                 "(input of 'ipamacs fit servo')");
   mv->callback([=]() { run_move(*common_mv, *to, *velocity, *accel, *decel, *settle); });
 }
 

@@ -1,6 +1,6 @@
 # ipamacs::identification — models from logged data: log tables, ARX (Eigen); motor
 # fits (Ceres) and sensor calibration come next.
-add_library(ipamacs_identification arx.cpp log_table.cpp)
+add_library(ipamacs_identification arx.cpp log_table.cpp servo_check.cpp)
 add_library(ipamacs::identification ALIAS ipamacs_identification)
 target_include_directories(ipamacs_identification PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ipamacs_identification PUBLIC ipamacs::model PRIVATE Eigen3::Eigen)

@@ -36,7 +36,8 @@ target_link_libraries(controller_tests PRIVATE ipamacs::controller ipamacs::hw_s
 target_compile_definitions(controller_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(controller_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(identification_tests identification/arx_test.cpp identification/log_table_test.cpp)
+add_executable(identification_tests identification/arx_test.cpp identification/log_table_test.cpp
+               identification/servo_check_test.cpp)
 target_link_libraries(identification_tests PRIVATE ipamacs::identification GTest::gtest GTest::gtest_main)
 gtest_discover_tests(identification_tests DISCOVERY_TIMEOUT 60)
 
@@ -96,6 +97,11 @@ add_test(NAME cli_fit_arx_move_log
           --output commanded_mm --na 1 --nb 1 --nk 1)
 set_tests_properties(cli_fit_arx_move_log PROPERTIES DEPENDS cli_simulate_move
   PASS_REGULAR_EXPRESSION "a1  = -0\\.9999[0-9]+.*b1  = \\+0\\.0010")
+add_test(NAME cli_fit_servo_trace
+  COMMAND ${CMAKE_COMMAND} -E env sh -c
+          "$<TARGET_FILE:ipamacs> simulate move --axis x --to 1 --velocity 5 --log ${CMAKE_CURRENT_BINARY_DIR}/sv.tsv --trace ${CMAKE_CURRENT_BINARY_DIR}/trace.tsv > /dev/null && $<TARGET_FILE:ipamacs> fit servo ${CMAKE_CURRENT_BINARY_DIR}/trace.tsv")
+set_tests_properties(cli_fit_servo_trace PROPERTIES
+  PASS_REGULAR_EXPRESSION "logged one: 1\\.000000")
 add_test(NAME cli_fit_arx_missing_column
   COMMAND ipamacs fit arx ${CMAKE_CURRENT_BINARY_DIR}/mv.tsv --input nope --output commanded_mm)
 set_tests_properties(cli_fit_arx_missing_column PROPERTIES DEPENDS cli_simulate_move
