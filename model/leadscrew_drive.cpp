@@ -228,8 +228,25 @@ void LeadscrewDrive::restart() {
   needs_restart_ = false;
 }
 
-void LeadscrewDrive::handle_root(const std::vector<int>& flags) {
+// ω has reached zero while slipping: stop (stuck) or go on the other way.
+void LeadscrewDrive::switch_at_zero_speed() {
   const DriveParams& p = params_;
+  if (p.friction.static_nm == 0.0) {
+    // No stiction: ω passes through zero; only the sign of Mc (= 0 here) would change.
+    direction_ = -direction_;
+    return;
+  }
+  y_[kOmega] = 0.0;
+  const double tau = p.torque_constant_nm_per_a * y_[kCurrent] - load_torque_nm();
+  const int dir = breakaway_direction(p.friction, tau);
+  if (dir == 0) {
+    stuck_ = true;
+  } else {
+    direction_ = dir;
+  }
+}
+
+void LeadscrewDrive::handle_root(const std::vector<int>& flags) {
   if (stuck_) {
     // A breakaway root fired: trust it rather than re-testing |τ| > Ms at a point
     // the root finder located only to within its tolerance.
@@ -242,19 +259,7 @@ void LeadscrewDrive::handle_root(const std::vector<int>& flags) {
     }
     return;
   }
-  if (flags[0] != 0 && p.friction.static_nm == 0.0) {
-    // No stiction: ω passes through zero; only the sign of Mc (= 0 here) would change.
-    direction_ = -direction_;
-  } else if (flags[0] != 0) {
-    y_[kOmega] = 0.0;
-    const double tau = p.torque_constant_nm_per_a * y_[kCurrent] - load_torque_nm();
-    const int dir = breakaway_direction(p.friction, tau);
-    if (dir == 0) {
-      stuck_ = true;
-    } else {
-      direction_ = dir;
-    }
-  }
+  if (flags[0] != 0) switch_at_zero_speed();
   // flags[1] (extremum of ω) and flags[2..3] (dead-zone edges) need only the restart,
   // which also closes the velocity-play segment.
 }
@@ -343,17 +348,7 @@ bool LeadscrewDrive::advance_exactly(double t_s, int depth) {
       update_carriage();
       ++exact_segments_;
       ++mode_switches_;
-      if (p.friction.static_nm == 0.0) {
-        direction_ = -direction_;
-      } else {
-        const double tau = p.torque_constant_nm_per_a * y_[kCurrent] - load;
-        const int dir = breakaway_direction(p.friction, tau);
-        if (dir == 0) {
-          stuck_ = true;
-        } else {
-          direction_ = dir;
-        }
-      }
+      switch_at_zero_speed();
       needs_restart_ = true;
       if (t_s > t_ && advance_exactly(t_s, depth + 1)) return true;
       return t_s <= t_;

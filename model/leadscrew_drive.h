@@ -156,6 +156,7 @@ class LeadscrewDrive {
   void resolve_mode();
   void restart();
   void handle_root(const std::vector<int>& flags);
+  void switch_at_zero_speed();
   void update_carriage();
   bool advance_exactly(double t_s, int depth = 0);
 

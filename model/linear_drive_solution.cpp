@@ -60,23 +60,42 @@ const LinearDriveSolution::Exponentials& LinearDriveSolution::exponentials(doubl
   return e;
 }
 
+LinearDriveSolution::Modes LinearDriveSolution::modes(const State& x0, double u_eff_v,
+                                                      double opposing_nm) const {
+  // Steady state of the (i, ω) subsystem, A·x_ss = −c:
+  //   U − Ke·ω − R·i = 0,   Km·i − µ·ω − T = 0.
+  Modes m;
+  m.w_ss = (km_ * u_eff_v - r_ * opposing_nm) / (r_ * mu_ + ke_ * km_);
+  m.i_ss = (u_eff_v - ke_ * m.w_ss) / r_;
+  const double d0 = x0.current_a - m.i_ss, d1 = x0.omega_rad_s - m.w_ss;
+  for (int k = 0; k < 2; ++k) {
+    m.z[k] = v_inv_[k][0] * d0 + v_inv_[k][1] * d1;
+    m.c[k] = v_[1][k] * m.z[k];
+  }
+  return m;
+}
+
+double LinearDriveSolution::omega_at(const Modes& m, double t) const {
+  return m.w_ss + m.c[0] * std::exp(lambda_[0] * t) + m.c[1] * std::exp(lambda_[1] * t);
+}
+
+double LinearDriveSolution::extremum_time(const Modes& m, double h) const {
+  const double ratio = -(m.c[1] * lambda_[1]) / (m.c[0] * lambda_[0]);
+  if (!(ratio > 0.0) || !std::isfinite(ratio)) return -1.0;
+  const double t = std::log(ratio) / (lambda_[0] - lambda_[1]);
+  return t > 0.0 && t < h ? t : -1.0;
+}
+
 LinearDriveSolution::State LinearDriveSolution::slipping(const State& x0, double u_eff_v,
                                                          double opposing_nm, double h,
                                                          int direction,
                                                          double* min_directed_speed) const {
   const Exponentials& ex = exponentials(h);
-  // Steady state of the (i, ω) subsystem, A·x_ss = −c:
-  //   U − Ke·ω − R·i = 0,   Km·i − µ·ω − T = 0.
-  const double det = r_ * mu_ + ke_ * km_;
-  const double w_ss = (km_ * u_eff_v - r_ * opposing_nm) / det;
-  const double i_ss = (u_eff_v - ke_ * w_ss) / r_;
-  const double d0 = x0.current_a - i_ss, d1 = x0.omega_rad_s - w_ss;
-  State x{i_ss, w_ss, x0.angle_rad + w_ss * h};
-  double c[2];
+  const Modes md = modes(x0, u_eff_v, opposing_nm);
+  const double* c = md.c;
+  State x{md.i_ss, md.w_ss, x0.angle_rad + md.w_ss * h};
   for (int k = 0; k < 2; ++k) {
-    const double z = v_inv_[k][0] * d0 + v_inv_[k][1] * d1;
-    c[k] = v_[1][k] * z;
-    x.current_a += v_[0][k] * z * ex.exp[k];
+    x.current_a += v_[0][k] * md.z[k] * ex.exp[k];
     x.omega_rad_s += c[k] * ex.exp[k];
     x.angle_rad += c[k] * ex.integral[k];
   }
@@ -86,13 +105,9 @@ LinearDriveSolution::State LinearDriveSolution::slipping(const State& x0, double
     // An interior extremum needs ω̇ to change sign between the ends.
     const double acc0 = c[0] * lambda_[0] + c[1] * lambda_[1];
     const double acc1 = c[0] * lambda_[0] * ex.exp[0] + c[1] * lambda_[1] * ex.exp[1];
-    const double ratio = -(c[1] * lambda_[1]) / (c[0] * lambda_[0]);
-    if (acc0 * acc1 < 0.0 && ratio > 0.0 && std::isfinite(ratio)) {
-      const double t_star = std::log(ratio) / (lambda_[0] - lambda_[1]);
-      if (t_star > 0.0 && t_star < h) {
-        m = std::min(m, s * (w_ss + c[0] * std::exp(lambda_[0] * t_star) +
-                             c[1] * std::exp(lambda_[1] * t_star)));
-      }
+    if (acc0 * acc1 < 0.0) {
+      const double t_star = extremum_time(md, h);
+      if (t_star > 0.0) m = std::min(m, s * omega_at(md, t_star));
     }
     *min_directed_speed = m;
   }
@@ -101,27 +116,14 @@ LinearDriveSolution::State LinearDriveSolution::slipping(const State& x0, double
 
 double LinearDriveSolution::stop_time(const State& x0, double u_eff_v, double opposing_nm, double h,
                                       int direction) const {
-  const double det = r_ * mu_ + ke_ * km_;
-  const double w_ss = (km_ * u_eff_v - r_ * opposing_nm) / det;
-  const double i_ss = (u_eff_v - ke_ * w_ss) / r_;
-  const double d0 = x0.current_a - i_ss, d1 = x0.omega_rad_s - w_ss;
-  double c[2];
-  for (int k = 0; k < 2; ++k) c[k] = v_[1][k] * (v_inv_[k][0] * d0 + v_inv_[k][1] * d1);
+  const Modes md = modes(x0, u_eff_v, opposing_nm);
   const double s = direction;
-  auto f = [&](double t) {
-    return s * (w_ss + c[0] * std::exp(lambda_[0] * t) + c[1] * std::exp(lambda_[1] * t));
-  };
+  auto f = [&](double t) { return s * omega_at(md, t); };
   auto df = [&](double t) {
-    return s * (c[0] * lambda_[0] * std::exp(lambda_[0] * t) +
-                c[1] * lambda_[1] * std::exp(lambda_[1] * t));
+    return s * (md.c[0] * lambda_[0] * std::exp(lambda_[0] * t) +
+                md.c[1] * lambda_[1] * std::exp(lambda_[1] * t));
   };
-  // The one possible extremum of ω.
-  double t_ext = -1.0;
-  const double ratio = -(c[1] * lambda_[1]) / (c[0] * lambda_[0]);
-  if (ratio > 0.0 && std::isfinite(ratio)) {
-    const double t = std::log(ratio) / (lambda_[0] - lambda_[1]);
-    if (t > 0.0 && t < h) t_ext = t;
-  }
+  const double t_ext = extremum_time(md, h);  // the one possible extremum of ω
   // Bracket [lo, hi] with f(lo) > 0 ≥ f(hi), f monotone on it.
   double lo = 0.0, hi = h;
   if (f(0.0) > 0.0) {

@@ -65,6 +65,17 @@ class LinearDriveSolution {
  private:
   LinearDriveSolution() = default;
 
+  // Steady state and modal amplitudes of one interval: ω(t) = w_ss + Σ cₖ·e^{λₖt}.
+  struct Modes {
+    double w_ss = 0, i_ss = 0;
+    double z[2] = {0, 0};  // modal coordinates V⁻¹·(x₀ − x_ss)
+    double c[2] = {0, 0};  // their ω components
+  };
+  Modes modes(const State& x0, double u_eff_v, double opposing_nm) const;
+  double omega_at(const Modes& m, double t) const;
+  /// The interior extremum of ω in (0, h), or −1 if there is none.
+  double extremum_time(const Modes& m, double h) const;
+
   double r_ = 0, l_ = 0, ke_ = 0, km_ = 0, j_ = 0, mu_ = 0;
   double lambda_[2] = {0, 0};
   // e^{λₖh} and (e^{λₖh} − 1)/λₖ for two interval lengths. Servo cycles repeat one

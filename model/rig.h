@@ -35,6 +35,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "model/axis.h"
@@ -56,6 +57,7 @@ struct RigParams {
   EnvironmentParams environment;
   CameraParams camera;
   std::uint64_t seed = 1;
+  std::string backend = "sim";          ///< [rig] backend: which implementation drives the rig
   std::size_t sample_buffer = 1 << 16;  ///< DAQ samples kept until read
   std::size_t edge_buffer = 1 << 16;    ///< trigger edges kept until read
   /// Throws std::invalid_argument naming the bad part.

@@ -297,8 +297,8 @@ RigParams parse_rig_params(const std::string& text, const std::string& source) {
     Binder("rig", source)
         .text("name", [&](const std::string&) {})
         .text("description", [&](const std::string&) {})
-        .text("backend", [&](const std::string&) {})  // read by hw::make_rig_backend
-        .text("base", [&](const std::string&) {})     // resolved above
+        .text("backend", [&](const std::string& b) { rig.backend = b; })
+        .text("base", [&](const std::string&) {})  // resolved above
         .integer("seed", &seed)
         .apply(*t);
   }

@@ -1,9 +1,5 @@
 #include "hw/sim/rig_factory.h"
 
-#include <toml++/toml.h>
-
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "hw/sim/sim_rig.h"
@@ -14,16 +10,9 @@ namespace ipamacs::hw {
 std::unique_ptr<RigBackend> make_rig_backend(const std::string& rig_file,
                                              std::optional<std::uint64_t> seed) {
   model::RigParams params = model::load_rig_params(rig_file);  // validates the whole file
-  std::string backend = "sim";
-  try {
-    const toml::table root = toml::parse_file(rig_file);
-    if (auto b = root["rig"]["backend"].value<std::string>()) backend = *b;
-  } catch (const toml::parse_error&) {
-    // load_rig_params already accepted the file
-  }
   if (seed) params.seed = *seed;
-  if (backend == "sim") return std::make_unique<SimRig>(params);
-  throw std::runtime_error(rig_file + ": [rig] backend = \"" + backend +
+  if (params.backend == "sim") return std::make_unique<SimRig>(params);
+  throw std::runtime_error(rig_file + ": [rig] backend = \"" + params.backend +
                            "\" is not available in this build (known: \"sim\")");
 }
 

@@ -182,6 +182,22 @@ TEST(ControlProgram, SoftTravelLimitIsNeverCrossed) {
   }
 }
 
+TEST(RigBackend, TheRigFileChoosesTheBackend) {
+  const std::string path = ::testing::TempDir() + "/gcs_rig.toml";
+  {
+    std::ofstream f(path);
+    f << "[rig]\nbase = \"" << kData << "/rig/reference.toml\"\nbackend = \"gcs\"\n";
+  }
+  try {
+    hw::make_rig_backend(path);
+    FAIL() << "an unknown backend must be refused";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("backend = \"gcs\" is not available"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_STREQ(hw::make_rig_backend(kData + "/rig/wedge.toml")->name(), "simulated rig");
+}
+
 TEST(ControlProgram, CheckFindsProblemsBeforeAnythingMoves) {
   auto rig = hw::make_rig_backend(kData + "/rig/reference.toml", 1);
   const PatternFile p = parse_pattern_file(
