@@ -6,7 +6,6 @@
 
 namespace ipamacs::model {
 namespace {
-constexpr double kTwoPi = 6.283185307179586;
 
 PmdUnits units_of(const StageParams& p) {
   PmdUnits u = p.units;
@@ -73,14 +72,12 @@ Stage::Stage(const StageParams& params, double position_mm)
                  units_of(params).counts_per_mm),
       tg_(mm_to_counts(position_mm, units_)),
       filter_(params.servo),
-      counts_per_rad_(params.counts_per_rev / kTwoPi) {
+      encoder_(static_cast<std::int32_t>(params.counts_per_rev), params.drive.pitch_rev_per_mm) {
   params_.validate();
   encoder_counts_ = previous_counts_ = read_encoder();
 }
 
-std::int64_t Stage::read_encoder() const {
-  return static_cast<std::int64_t>(std::floor(drive_.encoder_angle_rad() * counts_per_rad_));
-}
+std::int64_t Stage::read_encoder() const { return encoder_.counts(drive_.encoder_angle_rad()); }
 
 void Stage::validate_motion(double velocity_mm_s, double accel_mm_s2, double decel_mm_s2) const {
   if (!(std::fabs(velocity_mm_s) <= params_.max_velocity_mm_s)) {

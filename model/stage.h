@@ -16,6 +16,7 @@
 
 #include <cstdint>
 
+#include "model/encoder.h"
 #include "model/leadscrew_drive.h"
 #include "model/pmd_units.h"
 #include "model/servo_filter.h"
@@ -103,7 +104,7 @@ class Stage {
   LeadscrewDrive drive_;
   TrajectoryGenerator tg_;
   ServoFilter filter_;
-  double counts_per_rad_;
+  Encoder encoder_;
   std::int64_t cycles_ = 0;
   std::int64_t encoder_counts_ = 0;
   std::int64_t previous_counts_ = 0;
