@@ -200,7 +200,7 @@ struct ControlProgram::Impl {
     }
   }
 
-  double axis_force_limit_clip(int a, double v, double position, RunSummary& s) const {
+  double clip_to_limits(int a, double v, double position, RunSummary& s) const {
     const hw::MotionAxis& axis = *rig.axes[a];
     const double vmax = axis.max_velocity_mm_s();
     if (std::fabs(v) > vmax) {
@@ -461,7 +461,7 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
             v = r.v_new_mm_s;
             if (!r.exact) ++s.uncorrectable;
           }
-          v = m.axis_force_limit_clip(a, v, pos[a], s);
+          v = m.clip_to_limits(a, v, pos[a], s);
           axis.set_velocity(v, acc, acc);
         }
         if (k == 0 && m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
