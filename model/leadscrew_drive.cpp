@@ -156,7 +156,7 @@ LeadscrewDrive::LeadscrewDrive(const DriveParams& params, const DriveIntegratorO
   // Restarts happen at switching points and input steps, where the fast electrical
   // transient starts: a first step of 1 % of L/R saves CVODE its step estimate.
   ode.initial_step_s = 0.01 * params_.inductance_h / params_.resistance_ohm;
-  if (options.exact_linear_segments && params_.velocity_backlash_rad_s == 0.0) {
+  if (options.exact_linear_segments) {
     if (auto exact = LinearDriveSolution::make(params_)) {
       exact_ = std::make_unique<LinearDriveSolution>(*exact);
     }
@@ -280,6 +280,29 @@ void LeadscrewDrive::update_carriage() {
   carriage_mm_ = carriage_play_mm_;
 }
 
+// The encoder-side angle θm over a closed-form interval from the current state: θm = θ
+// without the published velocity backlash, else the integral of its output (the play
+// state velocity_play_y0_ is brought to the interval's end, as restart() does for
+// CVODE). Called before the state is advanced.
+void LeadscrewDrive::advance_stuck_play(double h) {
+  const double half_width = 0.5 * params_.velocity_backlash_rad_s;
+  if (half_width == 0.0) return;  // θ does not move, nor does θm
+  velocity_play_y0_ = PlayOperator::engaged_output(velocity_play_y0_, 0.0, half_width);
+  y_[kMeasuredAngle] += velocity_play_y0_ * h;
+}
+
+void LeadscrewDrive::advance_slipping_play(double angle_end_rad, double u_eff, double opposing,
+                                           double h) {
+  const double half_width = 0.5 * params_.velocity_backlash_rad_s;
+  if (half_width == 0.0) {
+    y_[kMeasuredAngle] = angle_end_rad;
+    return;
+  }
+  const LinearDriveSolution::State x0{y_[kCurrent], y_[kOmega], y_[kAngle]};
+  y_[kMeasuredAngle] +=
+      exact_->played_angle(x0, u_eff, opposing, h, half_width, &velocity_play_y0_);
+}
+
 // Closed-form advance over [t_, t_s] when the interval provably holds no mode
 // switch; false (state untouched) otherwise.
 bool LeadscrewDrive::advance_exactly(double t_s, int depth) {
@@ -302,6 +325,7 @@ bool LeadscrewDrive::advance_exactly(double t_s, int depth) {
       if (!(ratio > 0.0 && ratio <= 1.0)) return false;  // not bracketed: let CVODE find it
       const double t_star = -p.inductance_h / p.resistance_ohm * std::log(ratio);
       if (!(t_star >= 0.0 && t_star < h)) return false;
+      advance_stuck_play(t_star);
       y_[kCurrent] = i_star;
       y_[kOmega] = 0.0;
       t_ += t_star;
@@ -314,6 +338,7 @@ bool LeadscrewDrive::advance_exactly(double t_s, int depth) {
       if (t_s > t_ && advance_exactly(t_s, depth + 1)) return true;
       return t_s <= t_;  // else CVODE continues from the breakaway (state is consistent)
     }
+    advance_stuck_play(h);
     y_[kCurrent] = i1;
   } else {
     const double opposing = p.friction.coulomb_nm * direction_ + load;
@@ -341,9 +366,10 @@ bool LeadscrewDrive::advance_exactly(double t_s, int depth) {
       const double t_stop = exact_->stop_time(x0, u_eff, opposing, h, direction_);
       if (!(t_stop >= 0.0 && t_stop <= h)) return false;
       const LinearDriveSolution::State xs = exact_->slipping(x0, u_eff, opposing, t_stop);
+      advance_slipping_play(xs.angle_rad, u_eff, opposing, t_stop);
       y_[kCurrent] = xs.current_a;
       y_[kOmega] = 0.0;
-      y_[kAngle] = y_[kMeasuredAngle] = xs.angle_rad;
+      y_[kAngle] = xs.angle_rad;
       t_ += t_stop;
       update_carriage();
       ++exact_segments_;
@@ -353,9 +379,10 @@ bool LeadscrewDrive::advance_exactly(double t_s, int depth) {
       if (t_s > t_ && advance_exactly(t_s, depth + 1)) return true;
       return t_s <= t_;
     }
+    advance_slipping_play(x1.angle_rad, u_eff, opposing, h);
     y_[kCurrent] = x1.current_a;
     y_[kOmega] = x1.omega_rad_s;
-    y_[kAngle] = y_[kMeasuredAngle] = x1.angle_rad;
+    y_[kAngle] = x1.angle_rad;
   }
   t_ = t_s;
   update_carriage();

@@ -30,8 +30,9 @@
 // instead, switches included (LinearDriveSolution;
 // DriveIntegratorOptions::exact_linear_segments = false gives the pure CVODE path):
 // exact, and far cheaper than restarting CVODE at every servo cycle. CVODE integrates
-// what has no closed form here: a smooth voltage function, the velocity backlash,
-// complex poles. Tests hold both paths against a tight-tolerance CVODE reference.
+// what has no closed form here: a smooth voltage function and complex poles (the
+// velocity backlash has one: LinearDriveSolution::played_angle). Tests hold both
+// paths against a tight-tolerance CVODE reference.
 //
 //   LeadscrewDrive drive(params);          // at rest at 0 mm
 //   drive.set_voltage(6.0);
@@ -91,7 +92,7 @@ struct DriveIntegratorOptions {
   /// Advance held-voltage intervals without a mode switch by the closed-form solution
   /// of the then linear ODE (LinearDriveSolution) instead of CVODE. Exact, and about
   /// a hundred times cheaper; CVODE still integrates every interval that contains a
-  /// switch, a smooth voltage function or the velocity backlash.
+  /// switch or a smooth voltage function.
   bool exact_linear_segments = true;
 
   void validate() const;
@@ -159,6 +160,8 @@ class LeadscrewDrive {
   void switch_at_zero_speed();
   void update_carriage();
   bool advance_exactly(double t_s, int depth = 0);
+  void advance_stuck_play(double h);
+  void advance_slipping_play(double angle_end_rad, double u_eff, double opposing, double h);
 
   DriveParams params_;
   double inertia_;

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "model/backlash.h"
+
 namespace ipamacs::model {
 
 std::optional<LinearDriveSolution> LinearDriveSolution::make(const DriveParams& p) {
@@ -77,6 +79,59 @@ LinearDriveSolution::Modes LinearDriveSolution::modes(const State& x0, double u_
 
 double LinearDriveSolution::omega_at(const Modes& m, double t) const {
   return m.w_ss + m.c[0] * std::exp(lambda_[0] * t) + m.c[1] * std::exp(lambda_[1] * t);
+}
+
+double LinearDriveSolution::angle_at(const Modes& m, double t) const {
+  double a = m.w_ss * t;
+  for (int k = 0; k < 2; ++k) a += m.c[k] * std::expm1(lambda_[k] * t) / lambda_[k];
+  return a;
+}
+
+double LinearDriveSolution::level_time(const Modes& m, double lo, double hi, double level,
+                                       double s) const {
+  auto f = [&](double t) { return s * (omega_at(m, t) - level); };
+  double t = 0.5 * (lo + hi);
+  for (int it = 0; it < 100 && hi - lo > 1e-15 * (1.0 + hi); ++it) {
+    const double ft = f(t);
+    if (ft < 0.0) {
+      lo = t;
+    } else {
+      hi = t;
+    }
+    const double slope = s * (m.c[0] * lambda_[0] * std::exp(lambda_[0] * t) +
+                              m.c[1] * lambda_[1] * std::exp(lambda_[1] * t));
+    double next = slope != 0.0 ? t - ft / slope : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    t = next;
+  }
+  return hi;
+}
+
+double LinearDriveSolution::played_angle(const State& x0, double u_eff_v, double opposing_nm,
+                                         double h, double half_width, double* play_output) const {
+  const Modes md = modes(x0, u_eff_v, opposing_nm);
+  const double t_ext = extremum_time(md, h);
+  const double cuts[3] = {0.0, t_ext > 0.0 ? t_ext : h, h};
+  double y = *play_output;
+  double angle = 0.0;
+  for (int piece = 0; piece < 2; ++piece) {
+    const double ta = cuts[piece], tb = cuts[piece + 1];
+    if (!(tb > ta)) continue;
+    const double wa = omega_at(md, ta), wb = omega_at(md, tb);
+    const double s = wb > wa ? 1.0 : (wb < wa ? -1.0 : 0.0);
+    const double edge = y + s * half_width;  // where ω engages the play
+    if (s == 0.0 || s * (wb - edge) <= 0.0) {
+      // ω stays inside the band (or engages only at tb): the output holds.
+      const double out = s == 0.0 ? PlayOperator::engaged_output(y, wa, half_width) : y;
+      angle += out * (tb - ta);
+    } else {
+      const double tc = s * (wa - edge) >= 0.0 ? ta : level_time(md, ta, tb, edge, s);
+      angle += y * (tc - ta) + (angle_at(md, tb) - angle_at(md, tc)) - s * half_width * (tb - tc);
+    }
+    y = PlayOperator::engaged_output(y, wb, half_width);
+  }
+  *play_output = y;
+  return angle;
 }
 
 double LinearDriveSolution::extremum_time(const Modes& m, double h) const {

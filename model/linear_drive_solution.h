@@ -1,6 +1,8 @@
 #pragma once
 // Exact solution of the drive ODE over an interval where it is linear: held
-// armature voltage, fixed friction mode, no velocity backlash (SPEC §2).
+// armature voltage, fixed friction mode (SPEC §2). The published velocity-backlash
+// element does not feed back into the dynamics, so the angle it passes to the
+// encoder, ∫ play_D(ω) dt, is a closed form too (played_angle()).
 //
 // Slipping in direction s, with c = [dz(U)/L, −(Mc·s + ML)/J]:
 //   d/dt [i, ω] = A·[i, ω] + c,   A = [[−R/L, −Ke/L], [Km/J, −µ/J]],   dθ/dt = ω.
@@ -17,7 +19,7 @@
 // switches of the friction mode machine exactly (breakaway in closed form; a stop or
 // reversal by bracketed Newton on ω(t), stop_time()). It is not an integrator: it is
 // the closed form of the linear pieces, exact up to rounding. Intervals it cannot
-// solve (a smooth voltage function, the velocity backlash, complex poles) go to CVODE.
+// solve (a smooth voltage function, complex poles) go to CVODE.
 //
 //   auto exact = LinearDriveSolution::make(params);
 //   LinearDriveSolution::State x = exact->slipping({i, w, th}, u_eff, load_nm, 409.6e-6);
@@ -54,6 +56,14 @@ class LinearDriveSolution {
   /// bracketed and found by safeguarded Newton on the closed form (to ~1e-15 s).
   double stop_time(const State& x0, double u_eff_v, double opposing_nm, double h_s,
                    int direction) const;
+  /// Encoder-side angle increment ∫₀ʰ ω_b dt over a slipping interval, ω_b = play(ω)
+  /// the published velocity backlash of half width `half_width_rad_s` (= D/2), whose
+  /// output at the start is `*play_output`; on return `*play_output` is its output at
+  /// h. ω(t) is monotone on at most two pieces (split at its one possible extremum);
+  /// on each the play holds (∫ = y₀·Δt) until ω has moved to y₀ ± D/2 (located by
+  /// safeguarded Newton on the closed form), then follows ω ∓ D/2 (∫ = Δθ ∓ D/2·Δt).
+  double played_angle(const State& x0, double u_eff_v, double opposing_nm, double h_s,
+                      double half_width_rad_s, double* play_output) const;
   /// Armature current after `h_s` seconds with the rotor stuck.
   double stuck_current(double i0_a, double u_eff_v, double h_s) const;
   /// dω/dt [rad/s²] while slipping.
@@ -73,6 +83,11 @@ class LinearDriveSolution {
   };
   Modes modes(const State& x0, double u_eff_v, double opposing_nm) const;
   double omega_at(const Modes& m, double t) const;
+  /// θ(t) − θ(0).
+  double angle_at(const Modes& m, double t) const;
+  /// The t in [lo, hi] where s·(ω(t) − level) changes sign, for s·(ω − level) < 0 at lo
+  /// and ≥ 0 at hi and ω monotone on [lo, hi].
+  double level_time(const Modes& m, double lo, double hi, double level, double s) const;
   /// The interior extremum of ω in (0, h), or −1 if there is none.
   double extremum_time(const Modes& m, double h) const;
 

@@ -299,6 +299,36 @@ INSTANTIATE_TEST_SUITE_P(LeadscrewDrive, DefaultTolerances, testing::Bool(),
                            return i.param ? "ExactSegments" : "CvodeOnly";
                          });
 
+// The velocity backlash in closed form (LinearDriveSolution::played_angle) against
+// the tight CVODE run, which integrates θm = ∫ play(ω) with a root at every extremum.
+TEST(LeadscrewDrive, VelocityBacklashInClosedFormAgreesWithTightReference) {
+  DriveParams p;
+  p.velocity_backlash_rad_s = 3.0;
+  LeadscrewDrive fast(p);
+  LeadscrewDrive ref(p, tight());
+  const double cycle = 409.6e-6;
+  double max_encoder = 0, max_play = 0, travel = 0;
+  for (int k = 0; k < 2 * 2441; ++k) {
+    const double t = k * cycle;
+    const double u = 3.0 * std::sin(2 * M_PI * 1.0 * t) + 1.5 * std::sin(2 * M_PI * 7.0 * t);
+    fast.set_voltage(u);
+    ref.set_voltage(u);
+    fast.advance_to(t + cycle);
+    ref.advance_to(t + cycle);
+    max_encoder =
+        std::max(max_encoder, std::fabs(fast.encoder_angle_rad() - ref.encoder_angle_rad()));
+    max_play = std::max(max_play, std::fabs(fast.encoder_omega_rad_s() - ref.encoder_omega_rad_s()));
+    travel = std::max(travel, std::fabs(ref.encoder_angle_rad() - ref.motor_angle_rad()));
+  }
+  const double count_rad = 2 * M_PI / 4000;
+  EXPECT_GT(travel, 30 * count_rad);  // the element matters: θm and θ part by > 30 counts
+  EXPECT_LT(max_encoder, 0.1 * count_rad);
+  EXPECT_LT(max_play, 0.05);  // rad/s, of a 3 rad/s band
+  EXPECT_GT(fast.exact_segments(), 4000);
+  std::printf("velocity backlash, closed form vs tight CVODE: encoder %.2e counts, play %.2e rad/s\n",
+              max_encoder / count_rad, max_play);
+}
+
 TEST(LeadscrewDrive, RejectsInvalidParameters) {
   DriveParams p;
   p.resistance_ohm = -1;
