@@ -60,8 +60,16 @@ void print_solver(const model::OdeStats& s, long exact_segments, double simulate
       exact_segments, s.steps, s.resets, s.roots, simulated_s, wall_s, simulated_s / wall_s);
 }
 
+// What a real rig adds to an open-loop log (model::OpenLoopOptions).
+struct RigEffects {
+  double voltage_noise_v = 0.0;
+  int glitches = 0;
+  double glitch_counts = 50.0;
+  unsigned long long seed = 1;
+};
+
 void run_open_loop(const CommonOptions& o, const std::string& voltage_text, double duration_s,
-                   const std::string& input) {
+                   const std::string& input, const RigEffects& effects) {
   const model::Axis axis = model::parse_axis(o.axis);
   const model::StageParams params = model::load_stage_params(o.rig, axis);
   std::unique_ptr<controller::Expression> voltage;
@@ -78,6 +86,10 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
   options.sample_rate_hz = o.rate_hz;
   options.input = input == "continuous" ? model::VoltageInput::kContinuous
                                         : model::VoltageInput::kServoRegister;
+  options.voltage_noise_v = effects.voltage_noise_v;
+  options.encoder_glitches = effects.glitches;
+  options.glitch_counts = effects.glitch_counts;
+  options.seed = effects.seed;
   options.validate();
 
   std::ofstream log = open_log(o.log);
@@ -99,6 +111,11 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
                   ? "continuous analogue drive"
                   : "motor command register written every servo cycle");
   std::printf("  log:     %ld rows at %g Hz -> %s\n", s.samples, o.rate_hz, o.log.c_str());
+  if (effects.voltage_noise_v > 0.0 || effects.glitches > 0) {
+    std::printf("  effects: amplifier noise %.3g V rms (not in the logged voltage), %d encoder "
+                "glitches of ±%g counts, seed %llu\n",
+                effects.voltage_noise_v, effects.glitches, effects.glitch_counts, effects.seed);
+  }
   std::printf("  encoder: final %.4f mm, range [%.4f, %.4f] mm\n", s.final_position_mm,
               s.min_position_mm, s.max_position_mm);
   std::printf("  motor:   peak speed %.1f rad/s (%.0f rpm)\n", s.peak_omega_rad_s,
@@ -236,8 +253,21 @@ void add_simulate(CLI::App& app) {
                  "every servo cycle, 16-bit) or 'continuous' (ideal analogue drive)")
       ->check(CLI::IsMember({"register", "continuous"}))
       ->capture_default_str();
+  auto effects = std::make_shared<RigEffects>();
+  ol->add_option("--voltage-noise", effects->voltage_noise_v,
+                 "Amplifier noise: σ [V] of white noise added to the armature voltage each "
+                 "servo cycle (register input only); the log keeps the commanded voltage")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  ol->add_option("--glitches", effects->glitches,
+                 "Encoder read-out glitches: this many single samples off by ±--glitch-counts")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  ol->add_option("--glitch-counts", effects->glitch_counts, "Size of a glitch [counts]")
+      ->capture_default_str();
+  ol->add_option("--seed", effects->seed, "Seed of the noise and glitches")->capture_default_str();
   add_common(*ol, *common_ol, "open_loop.tsv");
-  ol->callback([=]() { run_open_loop(*common_ol, *voltage, *duration, *input); });
+  ol->callback([=]() { run_open_loop(*common_ol, *voltage, *duration, *input, *effects); });
 
   auto* mv = sim->add_subcommand(
       "move",

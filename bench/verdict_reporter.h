@@ -35,13 +35,16 @@ class VerdictReporter : public benchmark::ConsoleReporter {
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    std::printf("\nagainst the issue targets (one core):\n");
+    std::printf("\nagainst the issue targets (one core unless the label says otherwise):\n");
     for (const Target& t : targets_) {
       auto it = rates_.find(t.benchmark + "/" + t.counter);
       if (it == rates_.end()) continue;
       const bool met = t.at_most ? it->second <= t.limit : it->second >= t.limit;
-      if (t.limit <= 0.0) {  // a baseline or a figure without a target
+      if (t.limit <= 0.0 && t.counter == "sim_s_per_wall_s") {  // a baseline
         std::printf("  %-52s %9.0fx  (no target; for comparison)\n", t.label.c_str(), it->second);
+      } else if (t.limit <= 0.0) {  // a figure without a target
+        std::printf("  %-52s %9.3f %s  (no target; for comparison)\n", t.label.c_str(),
+                    it->second, t.counter.c_str());
       } else if (t.counter == "sim_s_per_wall_s") {
         std::printf("  %-52s %9.0fx  target >= %.0fx: %s\n", t.label.c_str(), it->second, t.limit,
                     met ? "MET" : "MISSED");

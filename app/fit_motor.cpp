@@ -1,0 +1,196 @@
+// ipamacs fit motor: motor parameters from open-loop sine responses (SPEC §8.2).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "app/plot.h"
+#include "identification/motor_fit.h"
+#include "model/rig_file.h"
+
+namespace ipamacs::app {
+namespace {
+
+namespace fs = std::filesystem;
+using identification::MotorFitOptions;
+using identification::MotorFitResult;
+using identification::SineLog;
+
+struct FitMotorOptions {
+  std::vector<std::string> logs;
+  std::string rig = IPAMACS_DEFAULT_RIG;
+  std::string axis = "x";
+  std::string free = "viscous,coulomb,deadzone,backlash";
+  std::string match = "velocity";
+  double window_ms = 10.0;
+  double loss_scale = 10.0;
+  int max_iterations = 100;
+  int threads = 0;
+  bool progress = false;
+  std::string time_column = "time_s", voltage_column = "voltage_v", position_column = "position_mm";
+  std::string out;
+  std::string plot;
+};
+
+// `base` as the out file's directory sees it: relative when the two are close (at
+// most one level up), so a rig directory can be moved as a whole; else absolute.
+std::string base_as_seen_from(const std::string& rig, const std::string& out) {
+  const fs::path rig_abs = fs::absolute(rig).lexically_normal();
+  const fs::path out_dir = fs::absolute(out).parent_path();
+  const std::string rel = rig_abs.lexically_relative(out_dir).string();
+  if (rel.empty() || rel.rfind("../..", 0) == 0) return rig_abs.string();
+  return rel;
+}
+
+void write_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) throw std::runtime_error(path + ": cannot open for writing");
+    f << text;
+    f.close();
+    if (!f) throw std::runtime_error(path + ": write failed");
+  }
+  fs::rename(tmp, path);
+}
+
+void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const MotorFitResult& r) {
+  std::vector<PlotSpec> panels;
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    const std::vector<double> sim = identification::simulate_log(r.fitted, logs[i]);
+    const std::vector<double> start = identification::simulate_log(r.start, logs[i]);
+    const std::string data = o.plot + "." + std::to_string(i + 1) + ".tsv";
+    std::ofstream f(data);
+    if (!f) throw std::runtime_error(data + ": cannot open for writing");
+    f.precision(9);
+    f << "# time_s\tmeasured_mm\tfitted_mm\tstart_mm\tvoltage_v\n";
+    // Three periods from the middle of the log (the whole log if it is shorter).
+    const SineLog& l = logs[i];
+    const double span = l.time_s.back() - l.time_s.front();
+    const double f_hz = r.logs[i].frequency_hz;
+    const double shown = f_hz > 0.0 ? std::min(span, 3.0 / f_hz) : span;
+    const double t_from = l.time_s.front() + 0.5 * (span - shown);
+    for (std::size_t n = 0; n < sim.size(); ++n) {
+      if (l.time_s[n] < t_from || l.time_s[n] > t_from + shown) continue;
+      f << logs[i].time_s[n] << '\t' << logs[i].position_mm[n] << '\t' << sim[n] << '\t'
+        << start[n] << '\t' << logs[i].voltage_v[n] << '\n';
+    }
+    f.close();
+    char title[160];
+    std::snprintf(title, sizeof title, "%s (%.3g Hz): R² position %.5f, velocity %.5f",
+                  logs[i].name.c_str(), r.logs[i].frequency_hz, r.logs[i].r2_position,
+                  r.logs[i].r2_velocity);
+    PlotSpec p;
+    p.title = title;
+    p.data_path = data;
+    p.x_label = "time [s]";
+    p.y_label = "encoder position [mm]";
+    p.y2_label = "voltage [V]";
+    p.series = {{2, "measured", false},
+                {3, "model, fitted", false},
+                {4, "model, start values", false},
+                {5, "voltage", true}};
+    panels.push_back(p);
+  }
+  plot_panels(o.plot, "ipamacs fit motor: measured vs simulated open-loop response", panels);
+  std::printf("  plot:      %s (data %s.N.tsv)\n", o.plot.c_str(), o.plot.c_str());
+}
+
+void run_fit_motor(const FitMotorOptions& o) {
+  const model::Axis axis = model::parse_axis(o.axis);
+  const model::StageParams start = model::load_stage_params(o.rig, axis);
+  MotorFitOptions fo;
+  fo.free = identification::parse_free_parameters(o.free);
+  fo.match = o.match == "position" ? identification::ResidualKind::kPosition
+                                   : identification::ResidualKind::kVelocity;
+  fo.window_s = 1e-3 * o.window_ms;
+  fo.loss_scale_counts = o.loss_scale;
+  fo.max_iterations = o.max_iterations;
+  fo.threads = o.threads;
+  fo.progress = o.progress;
+  fo.validate();
+  std::vector<SineLog> logs;
+  for (const std::string& p : o.logs) {
+    logs.push_back(
+        identification::load_sine_log(p, o.time_column, o.voltage_column, o.position_column));
+  }
+  std::printf("fitting %zu log%s, axis %c, start values from %s\n", logs.size(),
+              logs.size() == 1 ? "" : "s", model::axis_name(axis), o.rig.c_str());
+  std::fflush(stdout);
+  const MotorFitResult r = identification::fit_motor(logs, start, fo);
+  std::fputs(r.report().c_str(), stdout);
+  bool poor = false;
+  for (const auto& q : r.logs) poor = poor || q.r2_position < 0.9;
+  if (poor) {
+    std::printf(
+        "  NOTE: R² below 0.9 on a log: check the columns, the axis, and that the log starts "
+        "at rest; free more parameters (--free) if the model cannot follow the data.\n");
+  }
+  if (!o.out.empty()) {
+    write_atomically(o.out, r.rig_file(base_as_seen_from(o.rig, o.out), axis, o.logs));
+    std::printf("  rig file:  %s (inherits %s; use it as --rig)\n", o.out.c_str(), o.rig.c_str());
+  }
+  if (!o.plot.empty()) plot_fit(o, logs, r);
+}
+
+}  // namespace
+
+void add_fit_motor(CLI::App& fit) {
+  auto o = std::make_shared<FitMotorOptions>();
+  auto* cmd = fit.add_subcommand(
+      "motor",
+      "Fit the drive model's nonlinear parameters (viscous and Coulomb friction, dead zone,\n"
+      "velocity backlash; optionally R, L, Ke, inertia) to open-loop voltage sine\n"
+      "responses (SPEC §8.2) by nonlinear least squares (Ceres). Each log needs time,\n"
+      "commanded voltage and encoder position columns, and starts at rest, e.g. from\n"
+      "  ipamacs simulate open-loop --axis x --voltage '6*sin(2*_pi*1*t)' --duration 10\n"
+      "or a host program on the rig (data/motor/generate.sh makes a test set with known\n"
+      "parameters). The rig file gives the start values and fixed parameters; the result\n"
+      "is a rig file that inherits it with the fitted values.\n"
+      "Example: ipamacs fit motor sine_*.tsv --axis x --out fitted.toml --plot fit.png");
+  cmd->add_option("LOG", o->logs, "Open-loop log(s); several are fitted jointly")->required();
+  cmd->add_option("--rig", o->rig, "Rig file: start values, bounds and fixed parameters")
+      ->capture_default_str();
+  cmd->add_option("--axis", o->axis, "Axis whose motor the logs drove")
+      ->check(CLI::IsMember({"x", "y", "z"}))
+      ->capture_default_str();
+  cmd->add_option("--free", o->free,
+                  "Parameters to fit, comma-separated: viscous, coulomb, static, deadzone (= "
+                  "upper,lower), upper, lower, backlash, resistance, inductance, ke, inertia. "
+                  "Without 'static', static friction keeps its ratio to Coulomb friction")
+      ->capture_default_str();
+  cmd->add_option("--match", o->match,
+                  "Residual: 'velocity' (encoder travel per window; robust to drift) or "
+                  "'position'")
+      ->check(CLI::IsMember({"velocity", "position"}))
+      ->capture_default_str();
+  cmd->add_option("--window", o->window_ms, "Velocity window [ms]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--loss-scale", o->loss_scale,
+                  "Robust loss scale [counts] (Huber, then Cauchy): larger residuals (glitches) "
+                  "stop pulling the fit")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-iterations", o->max_iterations, "Ceres iteration limit")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Threads for the model runs (0: one per core)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_flag("--progress", o->progress, "Print Ceres' progress per iteration");
+  cmd->add_option("--time", o->time_column, "Time column (name or number)")->capture_default_str();
+  cmd->add_option("--voltage", o->voltage_column, "Voltage column")->capture_default_str();
+  cmd->add_option("--position", o->position_column, "Encoder position column [mm]")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Write a rig file with the fitted values");
+  cmd->add_option("--plot", o->plot, "Draw measured vs model per log (PNG, gnuplot)");
+  cmd->callback([o]() { run_fit_motor(*o); });
+}
+
+}  // namespace ipamacs::app
