@@ -11,7 +11,15 @@ void add_simulate(CLI::App& app);
 void add_contact(CLI::App& simulate);
 /// `run` and `check`: the control program.
 void add_run(CLI::App& app);
-/// `fit arx` (identification).
+/// `fit arx`, `fit motor`, `fit servo` (identification).
 void add_fit(CLI::App& app);
+/// `fit motor`, registered on the `fit` subcommand.
+void add_fit_motor(CLI::App& fit);
+/// `calibrate`: the force-sensor calibration (SPEC §8.3).
+void add_calibrate(CLI::App& app);
+/// `experiment` and its subcommands (`experiment tg-study`, SPEC §8.1).
+void add_experiment(CLI::App& app);
+/// `tune`: force-PID gains from simulated step responses (SPEC §9).
+void add_tune(CLI::App& app);
 
 }  // namespace ipamacs::app

@@ -210,6 +210,7 @@ void add_fit(CLI::App& app) {
       ->check(CLI::IsMember({"x", "y", "z"}))
       ->capture_default_str();
   servo->callback([=]() { run_fit_servo(*trace, *rig, *axis); });
+  add_fit_motor(*fit);
 }
 
 }  // namespace ipamacs::app

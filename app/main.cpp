@@ -15,6 +15,9 @@ int main(int argc, char** argv) {
   ipamacs::app::add_simulate(app);
   ipamacs::app::add_run(app);
   ipamacs::app::add_fit(app);
+  ipamacs::app::add_calibrate(app);
+  ipamacs::app::add_experiment(app);
+  ipamacs::app::add_tune(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -16,14 +16,13 @@ std::string quoted(const std::string& s) {
   return out + "'";
 }
 
-}  // namespace
-
-void plot_log(const PlotSpec& spec) {
-  std::string script = "set terminal pngcairo size 1200,700 noenhanced font 'sans,11'\n";
-  script += "set output " + quoted(spec.png_path) + "\n";
-  script += "set title " + quoted(spec.title) + "\n";
+// Axes, labels and the plot command of one panel.
+std::string panel_script(const PlotSpec& spec) {
+  std::string script = "set title " + quoted(spec.title) + "\n";
   script += "set xlabel " + quoted(spec.x_label) + "\nset ylabel " + quoted(spec.y_label) + "\n";
   script += "set grid\nset key top left\nset datafile separator '\\t'\n";
+  if (spec.log_x) script += "set logscale x\n";
+  if (!spec.y_range.empty()) script += "set yrange " + spec.y_range + "\n";
   if (!spec.y2_label.empty()) {
     script += "set y2label " + quoted(spec.y2_label) + "\nset y2tics\nset ytics nomirror\n";
   }
@@ -31,19 +30,47 @@ void plot_log(const PlotSpec& spec) {
   for (size_t k = 0; k < spec.series.size(); ++k) {
     const PlotSeries& s = spec.series[k];
     script += (k ? ", " : "") + quoted(spec.data_path) + " using 1:" + std::to_string(s.column) +
-              " with lines lw 1.5 title " + quoted(s.label) +
-              (s.right_axis ? " axes x1y2" : " axes x1y1");
+              (spec.points ? " with linespoints pt 7" : " with lines") + " lw 1.5 title " +
+              quoted(s.label) + (s.right_axis ? " axes x1y2" : " axes x1y1");
   }
   script += "\n";
+  return script;
+}
 
+void run_gnuplot(const std::string& script, const std::string& png_path) {
   FILE* pipe = popen("gnuplot 2>&1", "w");
   if (!pipe) throw std::runtime_error("cannot start gnuplot (install the gnuplot-nox package)");
   std::fwrite(script.data(), 1, script.size(), pipe);
   const int status = pclose(pipe);
   if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    throw std::runtime_error(spec.png_path + ": gnuplot failed (status " + std::to_string(status) +
+    throw std::runtime_error(png_path + ": gnuplot failed (status " + std::to_string(status) +
                              "; is the gnuplot-nox package installed?)");
   }
+}
+
+}  // namespace
+
+void plot_log(const PlotSpec& spec) {
+  std::string script = "set terminal pngcairo size 1200,700 noenhanced font 'sans,11'\n";
+  script += "set output " + quoted(spec.png_path) + "\n";
+  run_gnuplot(script + panel_script(spec), spec.png_path);
+}
+
+void plot_panels(const std::string& png_path, const std::string& title,
+                 const std::vector<PlotSpec>& panels) {
+  if (panels.empty()) throw std::invalid_argument(png_path + ": nothing to plot");
+  const int height = 120 + 330 * static_cast<int>(panels.size());
+  std::string script = "set terminal pngcairo size 1200," + std::to_string(height) +
+                       " noenhanced font 'sans,10'\n";
+  script += "set output " + quoted(png_path) + "\n";
+  script += "set multiplot layout " + std::to_string(panels.size()) + ",1 title " +
+            quoted(title) + "\n";
+  for (const PlotSpec& p : panels) {
+    script += "unset logscale\nunset y2label\nunset y2tics\nset ytics mirror\n";
+    script += panel_script(p);
+  }
+  script += "unset multiplot\n";
+  run_gnuplot(script, png_path);
 }
 
 }  // namespace ipamacs::app

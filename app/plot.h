@@ -23,9 +23,15 @@ struct PlotSpec {
   std::string y_label;
   std::string y2_label;  ///< empty: no right axis
   std::vector<PlotSeries> series;
+  bool log_x = false;   ///< logarithmic x axis
+  bool points = false;  ///< mark the data points (lines and points)
+  std::string y_range{};  ///< gnuplot range of the left axis, e.g. "[0:1]"; empty: automatic
 };
 
 /// Renders the plot (1200×700 PNG). Throws std::runtime_error with gnuplot's status.
 void plot_log(const PlotSpec& spec);
+/// Several panels stacked in one PNG (each panel's png_path is ignored).
+void plot_panels(const std::string& png_path, const std::string& title,
+                 const std::vector<PlotSpec>& panels);
 
 }  // namespace ipamacs::app

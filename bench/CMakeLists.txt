@@ -9,3 +9,7 @@ target_compile_definitions(control_bench PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_S
 add_executable(identification_bench identification_bench.cpp)
 target_link_libraries(identification_bench PRIVATE ipamacs::identification benchmark::benchmark)
 target_include_directories(identification_bench PRIVATE ${PROJECT_SOURCE_DIR})
+add_executable(motor_fit_bench motor_fit_bench.cpp)
+target_link_libraries(motor_fit_bench PRIVATE ipamacs::identification benchmark::benchmark)
+target_include_directories(motor_fit_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(motor_fit_bench PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,6 +1,8 @@
-# ipamacs::experiments — placeholder until its issue lands; an INTERFACE target so the
-# dependency graph is already fixed.
-add_library(ipamacs_experiments INTERFACE)
+# ipamacs::experiments — the published experiments (SPEC §8.1, §10) as programs on the
+# simulated rig: the control program (controller) drives hw/sim, identification fits.
+add_library(ipamacs_experiments tg_study.cpp)
 add_library(ipamacs::experiments ALIAS ipamacs_experiments)
-target_include_directories(ipamacs_experiments INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(ipamacs_experiments INTERFACE ipamacs::tuning ipamacs::identification)
+target_include_directories(ipamacs_experiments PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ipamacs_experiments
+  PUBLIC ipamacs::identification ipamacs::model ipamacs::controller ipamacs::hw_sim ipamacs::tuning)
+target_link_libraries(ipamacs_experiments PRIVATE Eigen3::Eigen)

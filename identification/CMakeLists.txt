@@ -1,6 +1,6 @@
-# ipamacs::identification — models from logged data: log tables, ARX (Eigen); motor
-# fits (Ceres) and sensor calibration come next.
-add_library(ipamacs_identification arx.cpp log_table.cpp servo_check.cpp)
+# ipamacs::identification — models from logged data: log tables, ARX (Eigen), motor
+# parameters from sine responses (Ceres), servo-filter check, sensor calibration.
+add_library(ipamacs_identification arx.cpp log_table.cpp motor_fit.cpp sensor_calibration.cpp servo_check.cpp)
 add_library(ipamacs::identification ALIAS ipamacs_identification)
 target_include_directories(ipamacs_identification PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ipamacs_identification PUBLIC ipamacs::model PRIVATE Eigen3::Eigen)
+target_link_libraries(ipamacs_identification PUBLIC ipamacs::model PRIVATE Eigen3::Eigen Ceres::ceres)

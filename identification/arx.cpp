@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -31,18 +32,60 @@ double ArxModel::mdl() const {
 
 namespace {
 
-// Regressor row for sample t: [−y(t−1) … −y(t−na), u(t−nk) … u(t−nk−nb+1)].
-template <typename Row>
-void regressors(const ArxOrders& o, const std::vector<double>& y, const std::vector<double>& u,
-                std::size_t t, Row&& row) {
-  for (int i = 0; i < o.na; ++i) row(i) = -y[t - 1 - i];
-  for (int j = 0; j < o.nb; ++j) row(o.na + j) = u[t - o.nk - j];
-}
+// Streaming QR of the augmented regressor matrix [Φ | y] (TSQR with a flat tree).
+// Rows are written into a block below the current (d+1)×(d+1) triangular factor R̃ and
+// [R̃; block] is Householder-factored in place; its top rows are the next R̃. Since every
+// step is an orthogonal transformation of the rows, the final R̃ is the R factor of the
+// whole N×(d+1) matrix (up to row signs), and Φ itself is never held in memory:
+//
+//   [Φ | y] = Q·R̃,   R̃ = [R  r]      R: d×d, r = (Qᵀy)[0..d), ρ² = RSS of the LS fit
+//                       [0  ρ]      (plus ‖Rθ − r‖² when R is rank-deficient).
+class StreamingQr {
+ public:
+  StreamingQr(int width, long block_rows)
+      : width_(width),
+        block_rows_(block_rows),
+        stack_(Eigen::MatrixXd::Zero(width + block_rows, width)) {}
+
+  /// Rows [width, width + block_rows) of the stack take the next regression rows.
+  long room() const { return block_rows_ - filled_; }
+  long next_row() const { return width_ + filled_; }
+  Eigen::MatrixXd& stack() { return stack_; }
+  void added(long rows) {
+    filled_ += rows;
+    if (filled_ == block_rows_) reduce();
+  }
+
+  /// The triangular factor of every row added so far.
+  Eigen::MatrixXd factor() {
+    if (filled_ > 0) reduce();
+    return stack_.topRows(width_).triangularView<Eigen::Upper>();
+  }
+
+ private:
+  void reduce() {
+    Eigen::Ref<Eigen::MatrixXd> rows = stack_.topRows(width_ + filled_);
+    const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(rows);  // in place
+    // Below the diagonal of the top rows Eigen left the Householder vectors: clear them so
+    // the top rows are R̃ again for the next block.
+    stack_.topRows(width_).triangularView<Eigen::StrictlyLower>().setZero();
+    filled_ = 0;
+  }
+
+  int width_;
+  long block_rows_;
+  Eigen::MatrixXd stack_;
+  long filled_ = 0;
+};
 
 }  // namespace
 
-ArxModel fit_arx(const std::vector<Experiment>& experiments, const ArxOrders& orders) {
+namespace detail {
+
+ArxModel fit_arx_blocked(const std::vector<Experiment>& experiments, const ArxOrders& orders,
+                         long block_rows) {
   orders.validate();
+  if (block_rows < 1) throw std::invalid_argument("ARX block_rows must be >= 1");
   ArxModel m;
   m.orders = orders;
   m.parameters = orders.na + orders.nb;
@@ -57,57 +100,50 @@ ArxModel fit_arx(const std::vector<Experiment>& experiments, const ArxOrders& or
     throw std::invalid_argument("too few samples for " + orders.text() + ": " +
                                 std::to_string(rows) + " regression rows");
   }
-  Eigen::MatrixXd phi(rows, m.parameters);
-  Eigen::VectorXd target(rows);
-  // Filled column by column (Φ is column-major): sequential writes.
-  long r = 0;
-  for (const Experiment& e : experiments) {
-    if (static_cast<long>(e.y.size()) <= start) continue;
-    const long n = static_cast<long>(e.y.size()) - start;
-    const Eigen::Map<const Eigen::VectorXd> y(e.y.data(), static_cast<long>(e.y.size()));
-    const Eigen::Map<const Eigen::VectorXd> u(e.u.data(), static_cast<long>(e.u.size()));
-    for (int i = 0; i < orders.na; ++i) phi.col(i).segment(r, n) = -y.segment(start - 1 - i, n);
-    for (int j = 0; j < orders.nb; ++j) {
-      phi.col(orders.na + j).segment(r, n) = u.segment(start - orders.nk - j, n);
-    }
-    target.segment(r, n) = y.segment(start, n);
-    r += n;
-  }
-  // Householder QR with column pivoting (an orthogonal factorisation; rank-revealing),
-  // in place: Φ is large (N × d) and copying it dominated the cost.
   const int d = m.parameters;
   m.rows = rows;
-  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(d, d);
-  Eigen::VectorXd theta;
-  double rss = 0.0;
-  {
-    Eigen::ColPivHouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(phi);
-    m.rank = static_cast<int>(qr.rank());
-    if (m.rank == d) {
-      const Eigen::VectorXd qtb = qr.householderQ().transpose() * target;
-      const auto r_upper = qr.matrixR().topLeftCorner(d, d).triangularView<Eigen::Upper>();
-      theta = qr.colsPermutation() * Eigen::VectorXd(r_upper.solve(qtb.head(d)));
-      rss = qtb.tail(rows - d).squaredNorm();
-      m.noise_variance = rss / std::max<long>(1, rows - d);
-      // σ̂²·(ΦᵀΦ)⁻¹ = σ̂²·P·R⁻¹R⁻ᵀ·Pᵀ from the d×d triangular factor.
-      const Eigen::MatrixXd r_inv = r_upper.solve(Eigen::MatrixXd::Identity(d, d));
-      const Eigen::MatrixXd p = qr.colsPermutation();
-      cov = m.noise_variance * p * (r_inv * r_inv.transpose()) * p.transpose();
-    }
-  }
-  if (m.rank < d) {  // deficient: rebuild Φ (the QR overwrote it), minimum-norm solution
-    long r2 = 0;
-    for (const Experiment& e : experiments) {
-      for (std::size_t t = start; t < e.y.size(); ++t, ++r2) {
-        regressors(orders, e.y, e.u, t, [&](int c) -> double& { return phi(r2, c); });
+  // Regressor rows of sample t: [−y(t−1) … −y(t−na), u(t−nk) … u(t−nk−nb+1) | y(t)],
+  // written column by column into the stack (column-major: sequential copies). A block may
+  // hold rows of two experiments, but every row uses the samples of one experiment only.
+  StreamingQr qr(d + 1, std::min(block_rows, rows));
+  for (const Experiment& e : experiments) {
+    const long size = static_cast<long>(e.y.size());
+    const Eigen::Map<const Eigen::VectorXd> y(e.y.data(), size);
+    const Eigen::Map<const Eigen::VectorXd> u(e.u.data(), size);
+    for (long t = start; t < size;) {
+      const long n = std::min(size - t, qr.room());
+      const long r = qr.next_row();
+      Eigen::MatrixXd& s = qr.stack();
+      for (int i = 0; i < orders.na; ++i) s.col(i).segment(r, n) = -y.segment(t - 1 - i, n);
+      for (int j = 0; j < orders.nb; ++j) {
+        s.col(orders.na + j).segment(r, n) = u.segment(t - orders.nk - j, n);
       }
+      s.col(d).segment(r, n) = y.segment(t, n);
+      t += n;
+      qr.added(n);
     }
-    theta = phi.completeOrthogonalDecomposition().solve(target);
-    rss = (target - phi * theta).squaredNorm();
-    m.noise_variance = rss / std::max<long>(1, rows - d);
-    const Eigen::MatrixXd gram = phi.transpose() * phi;
-    cov = m.noise_variance * gram.completeOrthogonalDecomposition().pseudoInverse();
   }
+  const Eigen::MatrixXd factor = qr.factor();
+  const Eigen::MatrixXd r_phi = factor.topLeftCorner(d, d);
+  const Eigen::VectorXd qty = factor.col(d).head(d);
+  // Rank-revealing step on the small factor: R has the singular values of Φ, and the
+  // complete orthogonal decomposition (column-pivoted QR, then a right orthogonal
+  // transform when deficient) gives the minimum-norm solution and R⁺. Rank tolerance:
+  // pivots below max(N, d)·ε of the largest count as zero (the MATLAB rank() / NumPy
+  // matrix_rank convention). Eigen's default, d·ε, misses dependencies that rounding of
+  // the data already blurs to ~1e-15 (a sampled sine obeys u(t) = 2cos(ω)·u(t−1) − u(t−2)
+  // only to within a few ε·|u|, so nb > 2 on it looked full rank).
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(d, d);
+  cod.setThreshold(static_cast<double>(std::max<long>(rows, d)) *
+                   std::numeric_limits<double>::epsilon());
+  cod.compute(r_phi);
+  m.rank = static_cast<int>(cod.rank());
+  const Eigen::VectorXd theta = cod.solve(qty);
+  const double rss = factor(d, d) * factor(d, d) + (r_phi * theta - qty).squaredNorm();
+  m.noise_variance = rss / std::max<long>(1, rows - d);
+  // σ̂²·(ΦᵀΦ)⁻¹ = σ̂²·R⁻¹R⁻ᵀ (R⁺R⁺ᵀ, the pseudo-inverse, when deficient).
+  const Eigen::MatrixXd r_pinv = cod.pseudoInverse();
+  const Eigen::MatrixXd cov = m.noise_variance * (r_pinv * r_pinv.transpose());
   m.loss = rss / rows;
   for (int i = 0; i < orders.na; ++i) {
     m.a.push_back(theta(i));
@@ -118,6 +154,12 @@ ArxModel fit_arx(const std::vector<Experiment>& experiments, const ArxOrders& or
     m.b_se.push_back(std::sqrt(std::max(0.0, cov(orders.na + j, orders.na + j))));
   }
   return m;
+}
+
+}  // namespace detail
+
+ArxModel fit_arx(const std::vector<Experiment>& experiments, const ArxOrders& orders) {
+  return detail::fit_arx_blocked(experiments, orders, kArxBlockRows);
 }
 
 namespace {

@@ -5,11 +5,19 @@
 //   A = 1 + a₁q⁻¹ + … + a_na q^(−na),   B = b₁ + b₂q⁻¹ + … + b_nb q^(−nb+1)
 //
 // Least squares over one or several experiments (each contributes its own regression
-// rows; no row spans two experiments), solved by Householder QR with column pivoting
-// (Eigen; a complete orthogonal decomposition's minimum-norm solution when the rank is
-// deficient), never by the normal equations; a rank below the number of parameters is
-// reported (e.g. an input that is not persistently exciting). Standard errors from
-// σ̂²·(ΦᵀΦ)⁻¹ = σ̂²·P·R⁻¹R⁻ᵀ·Pᵀ with σ̂² = RSS/(N − d).
+// rows; no row spans two experiments), by orthogonal factorisations only, never the
+// normal equations. The N×d regressor matrix Φ is never stored: its rows, with the
+// output appended ([Φ | y]), are streamed in blocks of kArxBlockRows through Householder
+// QR (Eigen), each block reduced together with the (d+1)×(d+1) triangular factor so far
+// (TSQR); the result is [Φ | y] = Q·[R r; 0 ρ], so Qᵀy = (r, ρ) and RSS = ρ². The
+// rank-revealing step — a complete orthogonal decomposition (column-pivoted QR) of the
+// small d×d factor R, which has Φ's singular values — gives the rank, the solution (the
+// minimum-norm one when deficient; then RSS = ρ² + ‖Rθ − r‖²) and the standard errors
+// σ̂²·(ΦᵀΦ)⁻¹ = σ̂²·R⁻¹R⁻ᵀ (R⁺R⁺ᵀ when deficient), σ̂² = RSS/(N − d). A rank below the
+// number of parameters is reported (e.g. an input that is not persistently exciting:
+// a constant with nb ≥ 2, one sine with nb > 2); pivots below max(N, d)·ε of the
+// largest count as zero.
+// Memory: (kArxBlockRows + d + 1)·(d + 1) doubles, whatever N.
 //
 // Two model outputs, always named: the one-step-ahead prediction (past measured y)
 // and the free-run simulation (past simulated y, only u from the data).
@@ -49,9 +57,18 @@ struct ArxModel {
   double mdl() const;  ///< log(loss) + d·log(N)/N
 };
 
+/// Regression rows per block of the streaming QR.
+constexpr long kArxBlockRows = 2048;
+
 /// Throws std::invalid_argument (orders, experiments of unequal u/y length or too
 /// short for the orders).
 ArxModel fit_arx(const std::vector<Experiment>& experiments, const ArxOrders& orders);
+
+namespace detail {
+/// fit_arx with another block size (≥ 1; tests use tiny blocks to exercise the update).
+ArxModel fit_arx_blocked(const std::vector<Experiment>& experiments, const ArxOrders& orders,
+                         long block_rows);
+}  // namespace detail
 
 /// ŷ(t) from measured past y and u (one-step-ahead prediction); the first
 /// first_row() samples are copied from y.

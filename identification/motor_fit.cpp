@@ -718,7 +718,7 @@ std::string MotorFitResult::report() const {
   std::string out;
   char line[256];
   std::snprintf(line, sizeof line,
-                "motor fit: %zu free parameters, %zu logs, %d iterations (%d residual, %d "
+                "motor fit: %zu free parameters, %zu log(s), %d iterations (%d residual, %d "
                 "Jacobian evaluations), %ld model runs, %.2f s; %s\n",
                 values.size(), logs.size(), iterations, residual_evaluations, jacobian_evaluations,
                 simulations, wall_s,

@@ -37,9 +37,19 @@ target_compile_definitions(controller_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJEC
 gtest_discover_tests(controller_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(identification_tests identification/arx_test.cpp identification/log_table_test.cpp
+               identification/motor_fit_test.cpp identification/sensor_calibration_test.cpp
                identification/servo_check_test.cpp)
-target_link_libraries(identification_tests PRIVATE ipamacs::identification GTest::gtest GTest::gtest_main)
+target_link_libraries(identification_tests PRIVATE ipamacs::identification Eigen3::Eigen GTest::gtest GTest::gtest_main)
+# The sensor-calibration tests log the control program on the simulated rig (the
+# published way to produce calibration logs), so they link those two as well.
+target_link_libraries(identification_tests PRIVATE ipamacs::controller ipamacs::hw_sim)
+target_compile_definitions(identification_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(identification_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(experiments_tests experiments/tg_study_test.cpp)
+target_link_libraries(experiments_tests PRIVATE ipamacs::experiments GTest::gtest GTest::gtest_main)
+target_compile_definitions(experiments_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(experiments_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(hw_tests hw/realtime_clock_test.cpp)
 target_link_libraries(hw_tests PRIVATE ipamacs::hw GTest::gtest GTest::gtest_main)
@@ -106,6 +116,64 @@ add_test(NAME cli_fit_arx_missing_column
   COMMAND ipamacs fit arx ${CMAKE_CURRENT_BINARY_DIR}/mv.tsv --input nope --output commanded_mm)
 set_tests_properties(cli_fit_arx_missing_column PROPERTIES DEPENDS cli_simulate_move
   PASS_REGULAR_EXPRESSION "no column 'nope'")
+
+# Motor fit (SPEC §8.2): the committed 1 s sample (truth: Mc = 0.8e-3 N·m, U± = ±0.3 V,
+# D = 2 rad/s, see data/motor/truth.toml) from the reference rig's start (D = 0); the
+# fitted rig file drives a move. Then the full data set from its generator.
+add_test(NAME cli_fit_motor_sample
+  COMMAND ${CMAKE_COMMAND} -E env sh -c
+          "$<TARGET_FILE:ipamacs> fit motor ${PROJECT_SOURCE_DIR}/data/motor/sample_5hz_1s.tsv --axis x --free coulomb,deadzone,backlash --out ${CMAKE_CURRENT_BINARY_DIR}/motor_fitted.toml && $<TARGET_FILE:ipamacs> simulate move --axis x --to 0.5 --velocity 2 --rig ${CMAKE_CURRENT_BINARY_DIR}/motor_fitted.toml --log ${CMAKE_CURRENT_BINARY_DIR}/motor_mv.tsv")
+set_tests_properties(cli_fit_motor_sample PROPERTIES PASS_REGULAR_EXPRESSION
+  "converged.*coulomb +0\\.0008 +0\\.000(79|80)[0-9]*.*backlash +0 +(1\\.9[5-9]|2\\.0[0-4])[0-9]*.*rig file:.*result: +final 0\\.500")
+add_test(NAME cli_fit_motor_data_set
+  COMMAND ${CMAKE_COMMAND} -E env sh -c
+          "bash ${PROJECT_SOURCE_DIR}/data/motor/generate.sh $<TARGET_FILE:ipamacs> ${CMAKE_CURRENT_BINARY_DIR}/motor > /dev/null && $<TARGET_FILE:ipamacs> fit motor ${CMAKE_CURRENT_BINARY_DIR}/motor/sine_0.1hz.tsv ${CMAKE_CURRENT_BINARY_DIR}/motor/sine_1hz.tsv ${CMAKE_CURRENT_BINARY_DIR}/motor/sine_5hz.tsv ${CMAKE_CURRENT_BINARY_DIR}/motor/sine_20hz.tsv --axis x --plot ${CMAKE_CURRENT_BINARY_DIR}/motor/fit.png")
+set_tests_properties(cli_fit_motor_data_set PROPERTIES PASS_REGULAR_EXPRESSION
+  "4 log\\(s\\).*converged.*viscous +1e-06 +1\\.0[0-2][0-9]*e-06.*coulomb +0\\.0008 +0\\.000(79[0-9]|80[0-2]).*plot: ")
+add_test(NAME cli_fit_motor_missing_column
+  COMMAND ipamacs fit motor ${PROJECT_SOURCE_DIR}/data/motor/sample_5hz_1s.tsv --position encoder)
+set_tests_properties(cli_fit_motor_missing_column PROPERTIES
+  PASS_REGULAR_EXPRESSION "no column 'encoder'")
+
+# The TG study (SPEC §8.1) end to end: at 0.1 Hz the integrator is the sampled integral of
+# the commanded velocity (a1 = −1, b1 = T = 0.02 s); at 5 Hz the TG's ramp pulls the fitted
+# pole past 1 (a1 < −1.01, see tests/experiments/tg_study_test.cpp). The 0.1 Hz log it
+# writes re-fits to the same model with `fit arx`.
+add_test(NAME cli_experiment_tg_study
+  COMMAND ipamacs experiment tg-study --freqs 0.1,5 --duration 10
+          --out-dir ${CMAKE_CURRENT_BINARY_DIR}/tg --plot ${CMAKE_CURRENT_BINARY_DIR}/tg/r2.png)
+set_tests_properties(cli_experiment_tg_study PROPERTIES PASS_REGULAR_EXPRESSION
+  "0\\.1 Hz: 499 rows; a1 = -(1|0\\.99999[0-9]*|1\\.00000[0-9]*) [^\n]* b1 = \\+0\\.0(19999|20000)[^\n]*\n  5 Hz: 499 rows; a1 = -1\\.0[1-9][^\n]*free-run simulation -.*plot: +[^\n]*r2.png")
+add_test(NAME cli_fit_arx_tg_log
+  COMMAND ipamacs fit arx ${CMAKE_CURRENT_BINARY_DIR}/tg/tg_sine_0.1Hz.tsv
+          --input commanded_velocity_mm_s --output tg_position_mm --na 1 --nb 1 --nk 1)
+set_tests_properties(cli_fit_arx_tg_log PROPERTIES DEPENDS cli_experiment_tg_study
+  PASS_REGULAR_EXPRESSION "a1  = -(1|0\\.99999[0-9]*|1\\.00000[0-9]*) .*b1  = \\+0\\.0(19999|20000)")
+
+# The force-sensor calibration chain (SPEC §10.3, §8.3) on the simulated rig: five weight
+# runs and the spring run, ipamacs calibrate, then force feedback on the wedge with the
+# new file (scripts/calibration_chain.sh; about 1.5 s in Release, 8 s under Sanitize).
+add_test(NAME cli_calibration_chain
+  COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/calibration_chain.sh ${CMAKE_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/calibration_chain)
+set_tests_properties(cli_calibration_chain PROPERTIES
+  PASS_REGULAR_EXPRESSION "calibration chain: PASSED")
+# Bad calibration input: a clear message, and no calibration file written.
+add_test(NAME cli_calibrate_no_pick_up
+  COMMAND ipamacs calibrate --weight 43mg=${CMAKE_CURRENT_BINARY_DIR}/saw.tsv
+          --spring ${CMAKE_CURRENT_BINARY_DIR}/saw.tsv
+          --out ${CMAKE_CURRENT_BINARY_DIR}/never_written.calib)
+set_tests_properties(cli_calibrate_no_pick_up PROPERTIES DEPENDS cli_run_sawtooth
+  PASS_REGULAR_EXPRESSION "saw.tsv: every hold is at Z = 0.0000 mm: no pick-up")
+add_test(NAME cli_calibrate_bad_mass
+  COMMAND ipamacs calibrate --weight 43=w.tsv --spring s.tsv
+          --out ${CMAKE_CURRENT_BINARY_DIR}/never_written.calib)
+set_tests_properties(cli_calibrate_bad_mass PROPERTIES
+  PASS_REGULAR_EXPRESSION "--weight '43=w.tsv': expected MASS=LOG with MASS in mg or g")
+add_test(NAME cli_no_calibration_after_bad_input
+  COMMAND ${CMAKE_COMMAND} -E rm ${CMAKE_CURRENT_BINARY_DIR}/never_written.calib)
+set_tests_properties(cli_no_calibration_after_bad_input PROPERTIES
+  WILL_FAIL TRUE DEPENDS "cli_calibrate_no_pick_up;cli_calibrate_bad_mass")
 
 # Bad input: a precise message (source:line:column), non-zero exit, no log written.
 add_test(NAME cli_bad_expression_fails

@@ -1,0 +1,220 @@
+// ipamacs tune: G, Ti, Td of the force PID from simulated step responses (SPEC §9).
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "app/commands.h"
+#include "app/plot.h"
+#include "controller/calibration_file.h"
+#include "controller/smoothing.h"
+#include "tuning/tuner.h"
+
+namespace ipamacs::app {
+namespace {
+
+struct TuneCliOptions {
+  std::string rig = IPAMACS_DEFAULT_RIG;
+  std::string calib = IPAMACS_DEFAULT_CALIB;
+  std::string axis = "z";
+  double step_mn = 1.0;
+  double preload_mn = 0.2;
+  double step_s = 10.0;
+  double approach_s = 3.0;
+  std::string env = "wedge";
+  double freq_hz = 50.0;
+  std::string filter = "mean";
+  std::size_t samples = 10;
+  double cutoff_hz = 10.0;
+  bool published_pid = false;
+  std::string objective = "mse";
+  double max_overshoot = 0.0;
+  int seeds = 4;
+  std::string algorithm = "direct-l";
+  std::string local = "bobyqa";
+  int global_evals = 100;
+  int local_evals = 50;
+  int threads = 0;
+  bool no_noise = false;
+  std::string out;
+  std::string plot;
+};
+
+void write_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) throw std::runtime_error(path + ": cannot open for writing");
+    f << text;
+    f.close();
+    if (!f) throw std::runtime_error(path + ": write failed");
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+void plot_steps(const std::string& png, const tuning::ForceStepProblem& p,
+                const tuning::TuneResult& r) {
+  const tuning::ForceStepResponse a = tuning::run_force_step(p, r.best.gains, 1);
+  const tuning::ForceStepResponse b = tuning::run_force_step(p, r.published.gains, 1);
+  const std::string data = png + ".tsv";
+  std::ofstream f(data);
+  if (!f) throw std::runtime_error(data + ": cannot open for writing");
+  f << "# time_s\ttuned_mn\tpublished_mn\treference_mn\n";
+  const std::size_t n = std::min(a.t_s.size(), b.t_s.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const double ref = a.t_s[k] < a.step_time_s ? p.preload_mn : p.reference_mn;
+    f << a.t_s[k] << '\t' << a.force_mn[k] << '\t' << b.force_mn[k] << '\t' << ref << '\n';
+  }
+  f.close();
+  char title[200];
+  std::snprintf(title, sizeof title,
+                "force step %.3g -> %.3g mN at %g Hz (seed 1): tuned G %.4g Ti %.4g Td %.4g vs "
+                "published",
+                p.preload_mn, p.reference_mn, p.control.frequency_hz, r.best.gains.g,
+                r.best.gains.ti, r.best.gains.td);
+  plot_log({png,
+            title,
+            data,
+            "time [s]",
+            "pressing force [mN]",
+            "",
+            {{2, "tuned gains", false}, {3, "published gains", false}, {4, "reference", false}}});
+  std::printf("  plot:      %s (data %s)\n", png.c_str(), data.c_str());
+}
+
+void run_tune(const TuneCliOptions& o) {
+  if (o.axis != "z") {
+    throw std::runtime_error("--axis " + o.axis +
+                             ": only the Z axis has a contact environment for a force step");
+  }
+  tuning::ForceStepProblem p =
+      tuning::make_force_step_problem(o.rig, controller::load_calibration_file(o.calib));
+  p.environment = o.env == "plane" ? tuning::StepEnvironment::kPlane
+                                   : tuning::StepEnvironment::kWedge;
+  p.reference_mn = o.step_mn;
+  p.preload_mn = o.preload_mn;
+  p.step_s = o.step_s;
+  p.approach_s = o.approach_s;
+  p.noise = !o.no_noise;
+  p.control.frequency_hz = o.freq_hz;
+  p.control.smoothing = controller::parse_smoothing_kind(o.filter);
+  p.control.samples = o.samples;
+  p.control.cutoff_hz = o.cutoff_hz;
+  if (o.published_pid) p.control.pid_form = controller::PidForm::kPublished;
+  p.validate();
+
+  tuning::TuneOptions t;
+  t.objective = tuning::parse_objective(o.objective);
+  t.max_overshoot_pct = o.max_overshoot;
+  t.seeds = o.seeds;
+  t.algorithm = o.algorithm;
+  t.local = o.local;
+  t.global_evaluations = o.global_evals;
+  t.local_evaluations = o.local_evals;
+  t.threads = o.threads;
+  const bool tty = isatty(fileno(stderr));
+  t.progress = [tty](const tuning::TuneProgress& s) {
+    if (s.evaluations % 10 != 0) return;
+    std::fprintf(stderr, "%s  %s: %ld evaluations, best cost %.6g (G %.4g, Ti %.4g, Td %.4g)%s",
+                 tty ? "\r" : "", s.stage, s.evaluations, s.best_cost, s.best.g, s.best.ti,
+                 s.best.td, tty ? "   " : "\n");
+  };
+  t.validate();
+  std::printf("tuning the Z force PID: step %.4g -> %.4g mN on the %s, %g Hz, %s of %zu, "
+              "noise %s, %d seeds\n",
+              p.preload_mn, p.reference_mn, o.env.c_str(), o.freq_hz, o.filter.c_str(), o.samples,
+              p.noise ? "on" : "off", t.seeds);
+  std::fflush(stdout);
+  const tuning::TuneResult r = tuning::tune(p, t);
+  if (tty) std::fprintf(stderr, "\r%100s\r", "");
+  std::fputs(r.report().c_str(), stdout);
+  if (!o.out.empty()) {
+    write_atomically(o.out, tuning::gains_file_text(r, p));
+    std::printf("  gains:     %s (ipamacs run --gains %s)\n", o.out.c_str(), o.out.c_str());
+  }
+  if (!o.plot.empty()) plot_steps(o.plot, p, r);
+}
+
+}  // namespace
+
+void add_tune(CLI::App& app) {
+  auto o = std::make_shared<TuneCliOptions>();
+  auto* cmd = app.add_subcommand(
+      "tune",
+      "Find the force controller's G, Ti, Td (SPEC §6.4) from simulated step responses\n"
+      "(SPEC §9): every evaluation runs the real control program on the simulated rig —\n"
+      "the sensor pressing on the environment with a preload, then a step of the\n"
+      "reference force — for each noise seed, and NLopt minimises the average objective\n"
+      "(a global stage, then a local polish). The result is a gains file for\n"
+      "'ipamacs run --gains'.\n"
+      "Example: ipamacs tune --step 1 --seeds 4 --out gains.toml --plot tune.png");
+  cmd->add_option("--rig", o->rig, "Rig description file (stages, sensor, noise)")
+      ->capture_default_str();
+  cmd->add_option("--calib", o->calib, "Calibration-coefficient file (SPEC §7.2)")
+      ->capture_default_str();
+  cmd->add_option("--axis", o->axis, "Axis of the force loop (z: normal force)")
+      ->capture_default_str();
+  cmd->add_option("--step", o->step_mn, "Reference force after the step [mN, pressing]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--preload", o->preload_mn, "Force before the step [mN]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--duration", o->step_s, "Simulated time after the step [s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--approach", o->approach_s, "Approach and preload time before the step [s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--env", o->env, "Surface under the sensor: wedge (5°, SPEC §10.4) or plane")
+      ->check(CLI::IsMember({"wedge", "plane"}))
+      ->capture_default_str();
+  cmd->add_option("--freq", o->freq_hz, "Operation frequency [Hz]")
+      ->check(CLI::Range(1.0, 10000.0))
+      ->capture_default_str();
+  cmd->add_option("--filter", o->filter, "Force smoothing: mean, median or lowpass")
+      ->check(CLI::IsMember({"mean", "median", "lowpass"}))
+      ->capture_default_str();
+  cmd->add_option("--samples", o->samples, "Smoothing over the last N samples")
+      ->capture_default_str();
+  cmd->add_option("--cutoff", o->cutoff_hz, "Low-pass cut-off [Hz]")->capture_default_str();
+  cmd->add_flag("--published-pid", o->published_pid, "Tune the literal period-bound law");
+  cmd->add_option("--objective", o->objective,
+                  "mse (published: mean square error to the ideal step), itae, or spec "
+                  "(settling + rise time with overshoot/steady-error penalties)")
+      ->check(CLI::IsMember({"mse", "itae", "spec"}))
+      ->capture_default_str();
+  cmd->add_option("--max-overshoot", o->max_overshoot,
+                  "Penalise overshoot above this [%] (0: none; spec default 10)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--seeds", o->seeds, "Noise seeds averaged per evaluation")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  cmd->add_option("--algorithm", o->algorithm, "Global stage: direct-l, crs2, mlsl or isres")
+      ->check(CLI::IsMember({"direct-l", "crs2", "mlsl", "isres"}))
+      ->capture_default_str();
+  cmd->add_option("--local", o->local, "Local polish: bobyqa, sbplx or none")
+      ->check(CLI::IsMember({"bobyqa", "sbplx", "none"}))
+      ->capture_default_str();
+  cmd->add_option("--global-evals", o->global_evals, "Evaluation budget of the global stage")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--local-evals", o->local_evals, "Evaluation budget of the local stage")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Threads for the seeds' runs (0: one per core)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_flag("--no-noise", o->no_noise, "Switch the sensor noise off");
+  cmd->add_option("--out", o->out, "Write the gains file (TOML)");
+  cmd->add_option("--plot", o->plot, "Draw tuned vs published step responses (PNG)");
+  cmd->callback([o]() { run_tune(*o); });
+}
+
+}  // namespace ipamacs::app

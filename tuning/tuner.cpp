@@ -1,0 +1,342 @@
+#include "tuning/tuner.h"
+
+#include <nlopt.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+namespace ipamacs::tuning {
+
+namespace {
+
+using controller::ForcePidGains;
+
+int thread_count(int requested, int work) {
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return std::max(1, std::min(requested > 0 ? requested : cores, work));
+}
+
+// Metrics with NaN (never reached) replaced by the window, so averages stay finite.
+StepMetrics finite(StepMetrics m, double window_s) {
+  if (!std::isfinite(m.rise_time_s)) m.rise_time_s = window_s;
+  if (!std::isfinite(m.time_to_reach_s)) m.time_to_reach_s = window_s;
+  return m;
+}
+
+double seed_cost(const ForceStepProblem& p, const ForceStepResponse& r, const TuneOptions& o,
+                 StepMetrics* metrics, bool* unstable) {
+  const double h = p.reference_mn - p.preload_mn;
+  const double preload_cost_mse = h * h;
+  const double preload_cost_itae = std::fabs(h) * 0.5 * p.step_s * p.step_s;
+  *unstable = !r.completed();
+  StepMetrics m;
+  bool usable = true;
+  try {
+    m = step_metrics(r.t_s, r.force_mn, r.step_time_s, p.preload_mn, p.reference_mn);
+  } catch (const std::invalid_argument&) {
+    usable = false;  // tripped before or right after the step
+  }
+  if (*unstable || !usable) {
+    StepMetrics bad;
+    bad.rise_time_s = bad.settling_time_s = bad.time_to_reach_s = p.step_s;
+    bad.overshoot_pct = usable ? m.overshoot_pct : 0.0;
+    bad.mse = 10.0 * preload_cost_mse;
+    bad.itae = 10.0 * preload_cost_itae;
+    bad.steady_state_error = h;
+    *metrics = bad;
+    switch (o.objective) {
+      case Objective::kMse: return bad.mse;
+      case Objective::kItae: return bad.itae;
+      case Objective::kSpec: return 10.0 * 2.0 * p.step_s;
+    }
+  }
+  m = finite(m, p.step_s);
+  *metrics = m;
+  const double max_os = o.max_overshoot_pct > 0.0
+                            ? o.max_overshoot_pct
+                            : (o.objective == Objective::kSpec ? 10.0 : 0.0);
+  const double excess = max_os > 0.0 ? std::max(0.0, m.overshoot_pct - max_os) : 0.0;
+  switch (o.objective) {
+    case Objective::kMse: return m.mse * (1.0 + 0.1 * excess);
+    case Objective::kItae: return m.itae * (1.0 + 0.1 * excess);
+    case Objective::kSpec: {
+      const double ss = std::fabs(m.steady_state_error) / std::fabs(h);
+      return m.settling_time_s + m.rise_time_s + 0.1 * excess +
+             10.0 * std::max(0.0, ss - 0.02);
+    }
+  }
+  return 0.0;
+}
+
+void add(StepMetrics& sum, const StepMetrics& m, double w) {
+  sum.rise_time_s += w * m.rise_time_s;
+  sum.settling_time_s += w * m.settling_time_s;
+  sum.overshoot_pct += w * m.overshoot_pct;
+  sum.steady_state_error += w * m.steady_state_error;
+  sum.time_to_reach_s += w * m.time_to_reach_s;
+  sum.mse += w * m.mse;
+  sum.itae += w * m.itae;
+  sum.samples += m.samples;
+}
+
+nlopt::algorithm global_algorithm(const std::string& name) {
+  if (name == "direct-l") return nlopt::GN_DIRECT_L;
+  if (name == "crs2") return nlopt::GN_CRS2_LM;
+  if (name == "mlsl") return nlopt::G_MLSL_LDS;
+  if (name == "isres") return nlopt::GN_ISRES;
+  throw std::invalid_argument("unknown global algorithm '" + name +
+                              "' (direct-l, crs2, mlsl, isres)");
+}
+
+nlopt::algorithm local_algorithm(const std::string& name) {
+  if (name == "bobyqa") return nlopt::LN_BOBYQA;
+  if (name == "sbplx") return nlopt::LN_SBPLX;
+  throw std::invalid_argument("unknown local algorithm '" + name + "' (bobyqa, sbplx, none)");
+}
+
+ForcePidGains gains_at(const std::vector<double>& x) {
+  ForcePidGains g;
+  g.g = std::pow(10.0, x[0]);
+  g.ti = std::pow(10.0, x[1]);
+  g.td = std::max(0.0, x[2]);
+  return g;
+}
+
+// The NLopt objective: every call is one candidate, every candidate runs all seeds.
+struct Search {
+  const ForceStepProblem* problem;
+  const TuneOptions* options;
+  std::atomic<long> evaluations{0};
+  std::mutex mutex;
+  Evaluation best;
+  bool have_best = false;
+  const char* stage = "global";
+
+  double operator()(const std::vector<double>& x) {
+    const Evaluation e = evaluate_gains(*problem, gains_at(x), *options);
+    const long n = ++evaluations;
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!have_best || e.cost < best.cost) {
+      best = e;
+      have_best = true;
+    }
+    if (options->progress) options->progress({n, best.cost, best.gains, stage});
+    return e.cost;
+  }
+  static double call(const std::vector<double>& x, std::vector<double>& /*grad*/, void* self) {
+    return (*static_cast<Search*>(self))(x);
+  }
+};
+
+void run_nlopt(nlopt::opt& opt, std::vector<double>& x) {
+  double f = 0.0;
+  try {
+    opt.optimize(x, f);
+  } catch (const nlopt::roundoff_limited&) {
+    // Converged as far as the (noisy) objective allows; the best point is kept.
+  } catch (const nlopt::forced_stop&) {
+  }
+}
+
+}  // namespace
+
+Objective parse_objective(const std::string& name) {
+  if (name == "mse") return Objective::kMse;
+  if (name == "itae") return Objective::kItae;
+  if (name == "spec") return Objective::kSpec;
+  throw std::invalid_argument("unknown objective '" + name + "' (mse, itae, spec)");
+}
+
+const char* objective_name(Objective o) {
+  switch (o) {
+    case Objective::kMse: return "mse";
+    case Objective::kItae: return "itae";
+    case Objective::kSpec: return "spec";
+  }
+  return "?";
+}
+
+void GainBounds::validate() const {
+  if (!(g_min > 0.0 && g_max > g_min)) throw std::invalid_argument("tune: G bounds: 0 < min < max");
+  if (!(ti_min > 0.0 && ti_max > ti_min)) {
+    throw std::invalid_argument("tune: Ti bounds: 0 < min < max");
+  }
+  if (!(td_min >= 0.0 && td_max >= td_min)) {
+    throw std::invalid_argument("tune: Td bounds: 0 <= min <= max");
+  }
+}
+
+void TuneOptions::validate() const {
+  if (seeds < 1 || seeds > 64) throw std::invalid_argument("tune: seeds must be 1…64");
+  if (global_evaluations < 0 || local_evaluations < 0 ||
+      global_evaluations + local_evaluations < 1) {
+    throw std::invalid_argument("tune: the evaluation budget must be at least 1");
+  }
+  if (!(max_overshoot_pct >= 0.0)) throw std::invalid_argument("tune: max overshoot must be >= 0");
+  if (!(xtol_rel > 0.0) || !(ftol_rel > 0.0)) {
+    throw std::invalid_argument("tune: tolerances must be > 0");
+  }
+  global_algorithm(algorithm);
+  if (local != "none") local_algorithm(local);
+  bounds.validate();
+}
+
+Evaluation evaluate_gains(const ForceStepProblem& problem, const ForcePidGains& gains,
+                          const TuneOptions& options) {
+  gains.validate();
+  const int n = options.seeds;
+  std::vector<double> costs(static_cast<std::size_t>(n));
+  std::vector<StepMetrics> metrics(static_cast<std::size_t>(n));
+  std::vector<char> unstable(static_cast<std::size_t>(n));
+  auto run_seed = [&](int k) {
+    const ForceStepResponse r = run_force_step(problem, gains, static_cast<std::uint64_t>(k + 1));
+    bool u = false;
+    costs[static_cast<std::size_t>(k)] = seed_cost(problem, r, options, &metrics[k], &u);
+    unstable[static_cast<std::size_t>(k)] = u;
+  };
+  const int threads = thread_count(options.threads, n);
+  if (threads == 1) {
+    for (int k = 0; k < n; ++k) run_seed(k);
+  } else {
+    std::atomic<int> next{0};
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) {
+      pool.emplace_back([&]() {
+        for (int k; (k = next++) < n;) run_seed(k);
+      });
+    }
+    for (std::thread& t : pool) t.join();
+  }
+  Evaluation e;
+  e.gains = gains;
+  for (int k = 0; k < n; ++k) {
+    e.cost += costs[static_cast<std::size_t>(k)] / n;
+    add(e.metrics, metrics[static_cast<std::size_t>(k)], 1.0 / n);
+    e.unstable_runs += unstable[static_cast<std::size_t>(k)];
+  }
+  return e;
+}
+
+TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
+  problem.validate();
+  options.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const GainBounds& b = options.bounds;
+  const std::vector<double> lo = {std::log10(b.g_min), std::log10(b.ti_min), b.td_min};
+  const std::vector<double> hi = {std::log10(b.g_max), std::log10(b.ti_max), b.td_max};
+  Search search;
+  search.problem = &problem;
+  search.options = &options;
+
+  // Start (and the local stage's fallback): the published gains, clamped into the bounds.
+  const ForcePidGains published;
+  std::vector<double> x = {std::log10(published.g), std::log10(published.ti), published.td};
+  for (int k = 0; k < 3; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
+
+  if (options.global_evaluations > 0) {
+    nlopt::opt global(global_algorithm(options.algorithm), 3);
+    global.set_lower_bounds(lo);
+    global.set_upper_bounds(hi);
+    global.set_min_objective(&Search::call, &search);
+    global.set_maxeval(options.global_evaluations);
+    global.set_xtol_rel(options.xtol_rel);
+    if (options.algorithm == "mlsl") {
+      nlopt::opt inner(nlopt::LN_BOBYQA, 3);
+      inner.set_xtol_rel(1e-2);
+      inner.set_maxeval(20);
+      global.set_local_optimizer(inner);
+    }
+    if (options.algorithm == "crs2" || options.algorithm == "isres") {
+      global.set_population(static_cast<unsigned>(std::max(10, options.global_evaluations / 5)));
+    }
+    run_nlopt(global, x);
+  }
+  const long global_count = search.evaluations.load();
+  if (search.have_best) {
+    const ForcePidGains& g = search.best.gains;
+    x = {std::log10(g.g), std::log10(g.ti), g.td};
+  }
+  if (options.local != "none" && options.local_evaluations > 0) {
+    search.stage = "local";
+    nlopt::opt local(local_algorithm(options.local), 3);
+    local.set_lower_bounds(lo);
+    local.set_upper_bounds(hi);
+    local.set_min_objective(&Search::call, &search);
+    local.set_maxeval(options.local_evaluations);
+    local.set_xtol_rel(options.xtol_rel);
+    local.set_ftol_rel(options.ftol_rel);
+    // A first step of a tenth of the box: enough to leave the noise floor of the cost.
+    std::vector<double> step(3);
+    for (int k = 0; k < 3; ++k) step[k] = 0.1 * (hi[k] - lo[k]);
+    local.set_initial_step(step);
+    for (int k = 0; k < 3; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
+    run_nlopt(local, x);
+  }
+
+  TuneResult r;
+  r.best = search.best;
+  r.evaluations = search.evaluations.load();
+  r.global_evaluations = global_count;
+  r.published = evaluate_gains(problem, published, options);
+  r.algorithm = options.algorithm + (options.local == "none" ? "" : " + " + options.local);
+  r.objective = options.objective;
+  r.seeds = options.seeds;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+std::string TuneResult::report() const {
+  std::string out;
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "tune: objective %s over %d seed%s, %s: %ld evaluations (%ld global), %.2f s "
+                "(%.1f ms per evaluation of %d runs)\n",
+                objective_name(objective), seeds, seeds == 1 ? "" : "s", algorithm.c_str(),
+                evaluations, global_evaluations, wall_s,
+                evaluations > 0 ? 1e3 * wall_s / static_cast<double>(evaluations + 1) : 0.0,
+                seeds);
+  out += line;
+  auto row = [&](const char* name, const Evaluation& e) {
+    std::snprintf(line, sizeof line, "  %-9s G %-9.5g Ti %-9.5g Td %-9.5g cost %-11.5g", name,
+                  e.gains.g, e.gains.ti, e.gains.td, e.cost);
+    out += line;
+    std::snprintf(line, sizeof line,
+                  " rise %.3f s, settle %.3f s, overshoot %.1f %%, steady %+.4f mN, MSE %.4g%s\n",
+                  e.metrics.rise_time_s, e.metrics.settling_time_s, e.metrics.overshoot_pct,
+                  e.metrics.steady_state_error, e.metrics.mse,
+                  e.unstable_runs ? "  (UNSTABLE runs)" : "");
+    out += line;
+  };
+  row("tuned", best);
+  row("published", published);
+  if (published.cost > 0.0) {
+    std::snprintf(line, sizeof line, "  tuned cost is %.1f %% of the published gains' cost\n",
+                  100.0 * best.cost / published.cost);
+    out += line;
+  }
+  return out;
+}
+
+std::string gains_file_text(const TuneResult& r, const ForceStepProblem& p) {
+  char text[1024];
+  std::snprintf(
+      text, sizeof text,
+      "# Force-controller gains from `ipamacs tune` (objective %s, %d seeds, %s):\n"
+      "# step %.4g -> %.4g mN at %g Hz; cost %.6g (published gains: %.6g).\n"
+      "# Read by `ipamacs run --gains FILE` (controller/gains_file.h).\n"
+      "form = \"%s\"\n\n[z]\ng = %.10g\nti = %.10g\ntd = %.10g\n",
+      objective_name(r.objective), r.seeds, r.algorithm.c_str(), p.preload_mn, p.reference_mn,
+      p.control.frequency_hz, r.best.cost, r.published.cost,
+      p.control.pid_form == controller::PidForm::kPublished ? "published" : "rate-independent",
+      r.best.gains.g, r.best.gains.ti, r.best.gains.td);
+  return text;
+}
+
+}  // namespace ipamacs::tuning

@@ -1,0 +1,101 @@
+#pragma once
+// Gains G, Ti, Td of the force PID (SPEC §6.4) from simulated step responses (SPEC §9),
+// with NLopt. Each evaluation runs the force step of force_step.h — the real control
+// program on the simulated rig — for every noise seed 1…N (common random numbers: all
+// candidates see the same noise, so the landscape the optimiser sees is smooth) and
+// averages the objective over the seeds; the seeds' runs go in parallel on the cores.
+//
+// Search space: x = (log₁₀ G, log₁₀ Ti, Td) inside bounds (G, Ti > 0 span decades);
+// a global stage (DIRECT-L by default; CRS2, MLSL or ISRES selectable) with an
+// evaluation budget, then a local derivative-free polish (BOBYQA or Sbplx) from the
+// best point, with its own budget and tolerances.
+//
+// Objectives (per seed, on the response after the step, see step_metrics.h):
+//   mse   the published one: mean square error against the ideal step [mN²]
+//   itae  Σ t·|e|·Δt [mN·s²]
+//   spec  settling time (2 %) + rise time (10–90 %) [s], plus 0.1 s per % of overshoot
+//         above max_overshoot_pct (default 10 % for spec) and 10 s per unit of
+//         |steady error|/step above 2 %
+// With max_overshoot_pct > 0, mse and itae are multiplied by 1 + 0.1·(excess in %).
+// A run that trips the force limit (an unstable loop) costs as if the force had
+// stayed at the preload over the whole step, ×10.
+//
+//   TuneOptions o;  o.seeds = 4;
+//   TuneResult r = tune(problem, o);
+//   std::puts(r.report().c_str());
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "controller/force_pid.h"
+#include "tuning/force_step.h"
+#include "tuning/step_metrics.h"
+
+namespace ipamacs::tuning {
+
+enum class Objective { kMse, kItae, kSpec };
+Objective parse_objective(const std::string& name);  ///< mse, itae, spec
+const char* objective_name(Objective o);
+
+struct GainBounds {
+  double g_min = 0.02, g_max = 3.0;
+  double ti_min = 2.0, ti_max = 5000.0;  ///< reference periods
+  double td_min = 0.0, td_max = 0.1;     ///< s
+  void validate() const;
+};
+
+struct TuneProgress {
+  long evaluations = 0;
+  double best_cost = 0.0;
+  controller::ForcePidGains best;
+  const char* stage = "";  ///< "global" or "local"
+};
+
+struct TuneOptions {
+  Objective objective = Objective::kMse;
+  double max_overshoot_pct = 0.0;  ///< 0: none (spec: 10 %)
+  int seeds = 4;
+  std::string algorithm = "direct-l";  ///< direct-l, crs2, mlsl, isres
+  std::string local = "bobyqa";        ///< bobyqa, sbplx, none
+  int global_evaluations = 100;
+  int local_evaluations = 50;
+  double xtol_rel = 1e-3;
+  double ftol_rel = 1e-5;
+  GainBounds bounds;
+  int threads = 0;  ///< 0: one per core
+  std::function<void(const TuneProgress&)> progress;
+  /// Throws std::invalid_argument naming the option.
+  void validate() const;
+};
+
+struct Evaluation {
+  controller::ForcePidGains gains;
+  double cost = 0.0;
+  StepMetrics metrics;  ///< averaged over the seeds (NaN-free: unreached values count as the window)
+  int unstable_runs = 0;
+};
+
+/// The objective of `gains` averaged over seeds 1…seeds (runs in parallel).
+Evaluation evaluate_gains(const ForceStepProblem& problem, const controller::ForcePidGains& gains,
+                          const TuneOptions& options);
+
+struct TuneResult {
+  Evaluation best;
+  Evaluation published;  ///< G = 0.3555, Ti = 107, Td = 0.01983, same objective and seeds
+  long evaluations = 0;  ///< candidates (each run for every seed)
+  long global_evaluations = 0;
+  double wall_s = 0.0;
+  std::string algorithm;
+  Objective objective = Objective::kMse;
+  int seeds = 0;
+  std::string report() const;
+};
+
+TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options);
+
+/// The gains file `ipamacs run --gains` reads (controller/gains_file.h): the Z axis
+/// with `gains`, the PID form of the problem, and the tuning context as comments.
+std::string gains_file_text(const TuneResult& result, const ForceStepProblem& problem);
+
+}  // namespace ipamacs::tuning
