@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -51,12 +52,22 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
     for (const auto& [gk, gv] : *node.as_table()) {
       const std::string name(gk.str());
       const std::string gat = where(source, gv.source()) + "[" + k + "] " + name + ": ";
+      // Each value is checked where it stands (file:line:column of the value).
       if (name == "g") {
         g.gains[axis].g = number(gv, gat);
+        if (!(g.gains[axis].g > 0.0) || !std::isfinite(g.gains[axis].g)) {
+          throw std::runtime_error(gat + "expected a finite number > 0");
+        }
       } else if (name == "ti") {
         g.gains[axis].ti = number(gv, gat);
+        if (!(g.gains[axis].ti > 0.0)) {
+          throw std::runtime_error(gat + "expected a number > 0 (inf: no integral action)");
+        }
       } else if (name == "td") {
         g.gains[axis].td = number(gv, gat);
+        if (!(g.gains[axis].td >= 0.0) || !std::isfinite(g.gains[axis].td)) {
+          throw std::runtime_error(gat + "expected a finite number >= 0 [s]");
+        }
       } else {
         throw std::runtime_error(where(source, gk.source()) + "unknown key '" + name + "' in [" +
                                  k + "] (expected g, ti, td)");

@@ -28,6 +28,7 @@ add_executable(controller_tests
   controller/control_program_test.cpp
   controller/expression_test.cpp
   controller/force_pid_test.cpp
+  controller/gains_file_test.cpp
   controller/pattern_file_test.cpp
   controller/smoothing_test.cpp
   controller/velocity_correction_test.cpp
@@ -50,6 +51,11 @@ add_executable(experiments_tests experiments/tg_study_test.cpp)
 target_link_libraries(experiments_tests PRIVATE ipamacs::experiments GTest::gtest GTest::gtest_main)
 target_compile_definitions(experiments_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(experiments_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(tuning_tests tuning/step_metrics_test.cpp tuning/tuner_test.cpp)
+target_link_libraries(tuning_tests PRIVATE ipamacs::tuning GTest::gtest GTest::gtest_main)
+target_compile_definitions(tuning_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(tuning_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(hw_tests hw/realtime_clock_test.cpp)
 target_link_libraries(hw_tests PRIVATE ipamacs::hw GTest::gtest GTest::gtest_main)
@@ -116,6 +122,22 @@ add_test(NAME cli_fit_arx_missing_column
   COMMAND ipamacs fit arx ${CMAKE_CURRENT_BINARY_DIR}/mv.tsv --input nope --output commanded_mm)
 set_tests_properties(cli_fit_arx_missing_column PROPERTIES DEPENDS cli_simulate_move
   PASS_REGULAR_EXPRESSION "no column 'nope'")
+
+# Tuning (SPEC §9) end to end: tune with a small budget, then the gains file drives the
+# published wedge run through `ipamacs run --gains`; a bad gains file stops `run` before
+# anything moves, with the value's location.
+add_test(NAME cli_tune_then_run
+  COMMAND ${CMAKE_COMMAND} -E env sh -c
+          "$<TARGET_FILE:ipamacs> tune --seeds 2 --duration 4 --global-evals 30 --local-evals 10 --out ${CMAKE_CURRENT_BINARY_DIR}/tuned.toml --plot ${CMAKE_CURRENT_BINARY_DIR}/tune.png && $<TARGET_FILE:ipamacs> run ${PROJECT_SOURCE_DIR}/data/patterns/wedge_force_feedback.txt --rig ${PROJECT_SOURCE_DIR}/data/rig/wedge.toml --gains ${CMAKE_CURRENT_BINARY_DIR}/tuned.toml --log ${CMAKE_CURRENT_BINARY_DIR}/tuned_wedge.tsv")
+set_tests_properties(cli_tune_then_run PROPERTIES PASS_REGULAR_EXPRESSION
+  "tuned cost is [0-9.]+ % of the published.*gains: .*tuned.toml.*plot: .*4 of 4 run")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_gains.toml "form = \"rate-independent\"\n[z]\ng = 0.3\nti = -5\n")
+add_test(NAME cli_run_bad_gains
+  COMMAND ipamacs run ${PROJECT_SOURCE_DIR}/data/patterns/wedge_force_feedback.txt
+          --rig ${PROJECT_SOURCE_DIR}/data/rig/wedge.toml --gains ${CMAKE_CURRENT_BINARY_DIR}/bad_gains.toml
+          --log ${CMAKE_CURRENT_BINARY_DIR}/bad_gains_run.tsv)
+set_tests_properties(cli_run_bad_gains PROPERTIES
+  PASS_REGULAR_EXPRESSION "bad_gains.toml:4:6: \\[z\\] ti: expected a number > 0")
 
 # Motor fit (SPEC §8.2): the committed 1 s sample (truth: Mc = 0.8e-3 N·m, U± = ±0.3 V,
 # D = 2 rad/s, see data/motor/truth.toml) from the reference rig's start (D = 0); the

@@ -274,7 +274,7 @@ TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
     local.set_ftol_rel(options.ftol_rel);
     // A first step of a tenth of the box: enough to leave the noise floor of the cost.
     std::vector<double> step(3);
-    for (int k = 0; k < 3; ++k) step[k] = 0.1 * (hi[k] - lo[k]);
+    for (int k = 0; k < 3; ++k) step[k] = hi[k] > lo[k] ? 0.1 * (hi[k] - lo[k]) : 1.0;  // fixed: unused
     local.set_initial_step(step);
     for (int k = 0; k < 3; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
     run_nlopt(local, x);
