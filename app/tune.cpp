@@ -41,6 +41,8 @@ struct TuneCliOptions {
   int local_evals = 50;
   int threads = 0;
   bool no_noise = false;
+  bool anti_windup = false;
+  bool schedule = false;
   std::string out;
   std::string plot;
 };
@@ -117,6 +119,8 @@ void run_tune(const TuneCliOptions& o) {
   t.global_evaluations = o.global_evals;
   t.local_evaluations = o.local_evals;
   t.threads = o.threads;
+  t.anti_windup = o.anti_windup;
+  t.schedule = o.schedule;
   const bool tty = isatty(fileno(stderr));
   t.progress = [tty](const tuning::TuneProgress& s) {
     if (s.evaluations % 10 != 0) return;
@@ -212,6 +216,11 @@ void add_tune(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_flag("--no-noise", o->no_noise, "Switch the sensor noise off");
+  cmd->add_flag("--anti-windup", o->anti_windup,
+                "Conditional integration at the velocity limit for every candidate");
+  cmd->add_flag("--schedule", o->schedule,
+                "Also tune a gain schedule: G x factor far from the reference, G near it "
+                "(5 parameters)");
   cmd->add_option("--out", o->out, "Write the gains file (TOML)");
   cmd->add_option("--plot", o->plot, "Draw tuned vs published step responses (PNG)");
   cmd->callback([o]() { run_tune(*o); });

@@ -451,8 +451,8 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
           } else {
             const int c = kChannelOfAxis[a];
             const ChannelCoefficients& coef = *coefficients(m.calibration, c);
-            v_ref = m.pids[a].update(e(t_local), force[c], stiffness(coef, pos[1]));
             const double lim = m.options.force_velocity_limit_mm_s;
+            v_ref = m.pids[a].update(e(t_local), force[c], stiffness(coef, pos[1]), lim);
             v_ref = std::clamp(v_ref, -lim, lim);
           }
           double v = v_ref;

@@ -26,6 +26,11 @@ void ForcePidGains::validate() const {
     throw std::invalid_argument(
         "force PID derivative time td must be a finite number >= 0 s, got " + std::to_string(td));
   }
+  if (!(std::isfinite(schedule_factor) && schedule_factor >= 1)) {
+    throw std::invalid_argument("force PID schedule_factor must be a finite number >= 1, got " +
+                                std::to_string(schedule_factor));
+  }
+  require_positive(schedule_band_mn, "force PID schedule_band_mn");
 }
 
 ForcePid::ForcePid(const ForcePidGains& gains, PidForm form, double period_s,
@@ -43,17 +48,26 @@ ForcePid::ForcePid(const ForcePidGains& gains, PidForm form, double period_s,
   }
 }
 
-double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm) {
+double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm,
+                        double v_limit_mm_s) {
   const double err = f_ref_mn - f_sense_mn;
   if (!std::isfinite(err) || !(std::isfinite(k_mn_per_mm) && k_mn_per_mm > 0)) return 0;
   if (first_ && start_ == DerivativeStart::kBumpless) error_prev_ = err;
   first_ = false;
+  double g = gains_.g;
+  if (gains_.schedule_factor > 1) {
+    g *= 1 + (gains_.schedule_factor - 1) * std::min(1.0, std::abs(err) / gains_.schedule_band_mn);
+  }
+  const double sum_before = error_sum_;
   error_sum_ += err * sum_step_;
-  const double i_term = error_sum_ / gains_.ti;
   const double d_term = gains_.td * (err - error_prev_) / period_s_;
   error_prev_ = err;
-  const double disp_mm = gains_.g * (err + i_term + d_term) / k_mn_per_mm;
-  return disp_mm / out_period_;
+  double v = g * (err + error_sum_ / gains_.ti + d_term) / k_mn_per_mm / out_period_;
+  if (gains_.anti_windup && std::abs(v) > v_limit_mm_s && v * err > 0) {
+    error_sum_ = sum_before;  // saturated the way the error pushes: do not integrate
+    v = g * (err + error_sum_ / gains_.ti + d_term) / k_mn_per_mm / out_period_;
+  }
+  return v;
 }
 
 void ForcePid::reset() {

@@ -29,6 +29,15 @@
 // the derivative kicks by Td·err/T; DerivativeStart::kBumpless takes err_prev = err there instead
 // (no derivative kick). The integral is not clamped (as published); the caller limits v.
 //
+// Beyond the published controller (both off by default, ForcePidGains):
+//  - anti-windup by conditional integration: when the velocity the law asks for exceeds
+//    the caller's limit (update()'s v_limit) in the direction the error pushes, the
+//    period's error is not added to the integral (the clamp would waste it, and the
+//    stored integral would overshoot once the limit lets go);
+//  - a gain schedule, the published improvement proposal (high gain far from the
+//    reference, lower near it): G_eff = G·(1 + (s − 1)·min(1, |err|/e_s)), with s =
+//    schedule_factor ≥ 1 (1: off) and e_s = schedule_band_mn; G_eff scales all three terms.
+//
 // Bad input: the constructor throws std::invalid_argument naming the field. update() never throws
 // or allocates: a non-finite error or a k that is not finite and > 0 returns 0 and leaves the
 // state untouched (the loop's safety check stops the run on such readings).
@@ -37,6 +46,8 @@
 //   ForcePid pid(ForcePidGains{}, PidForm::kRateIndependent, /*period_s*/ 0.001);
 //   double v = pid.update(-1.0, f_sense, lever_arm_stiffness_mn_per_mm(...));   // mm/s
 
+#include <cmath>
+
 namespace ipamacs::controller {
 
 /// Gains of the published law (reference Z axis, SPEC §6.4/§11), referred to T₀ = 20 ms.
@@ -44,6 +55,9 @@ struct ForcePidGains {
   double g = 0.3555;    ///< loop gain G (dimensionless fraction of err/k per period), > 0
   double ti = 107;      ///< integral time Ti in reference periods, > 0 (+inf: no integral)
   double td = 0.01983;  ///< derivative time Td [s], ≥ 0
+  bool anti_windup = false;       ///< conditional integration at the velocity limit
+  double schedule_factor = 1.0;   ///< gain far from the reference, × G (≥ 1; 1: off)
+  double schedule_band_mn = 1.0;  ///< |err| at which the full factor applies [mN], > 0
 
   /// Throws std::invalid_argument naming the first field out of range.
   void validate() const;
@@ -69,8 +83,10 @@ class ForcePid {
            DerivativeStart start = DerivativeStart::kZeroPrevious);
 
   /// One period: F_ref and F_sense [mN], k [mN/mm] at the current lever arm → velocity [mm/s],
-  /// before velocity limits and correction. Never throws.
-  double update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm);
+  /// before velocity limits and correction (v_limit [mm/s] is the limit the caller will
+  /// clamp to; only anti-windup uses it). Never throws.
+  double update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm,
+                double v_limit_mm_s = HUGE_VAL);
 
   /// Clears the integral and the previous error (next update is a "first period" again).
   void reset();

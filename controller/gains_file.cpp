@@ -68,9 +68,25 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
         if (!(g.gains[axis].td >= 0.0) || !std::isfinite(g.gains[axis].td)) {
           throw std::runtime_error(gat + "expected a finite number >= 0 [s]");
         }
+      } else if (name == "anti_windup") {
+        if (!gv.is_boolean()) throw std::runtime_error(gat + "expected true or false");
+        g.gains[axis].anti_windup = *gv.value<bool>();
+      } else if (name == "schedule_factor") {
+        g.gains[axis].schedule_factor = number(gv, gat);
+        if (!(g.gains[axis].schedule_factor >= 1.0) ||
+            !std::isfinite(g.gains[axis].schedule_factor)) {
+          throw std::runtime_error(gat + "expected a finite number >= 1 (1: no schedule)");
+        }
+      } else if (name == "schedule_band_mn") {
+        g.gains[axis].schedule_band_mn = number(gv, gat);
+        if (!(g.gains[axis].schedule_band_mn > 0.0) ||
+            !std::isfinite(g.gains[axis].schedule_band_mn)) {
+          throw std::runtime_error(gat + "expected a finite number > 0 [mN]");
+        }
       } else {
         throw std::runtime_error(where(source, gk.source()) + "unknown key '" + name + "' in [" +
-                                 k + "] (expected g, ti, td)");
+                                 k + "] (expected g, ti, td, anti_windup, schedule_factor, "
+                                 "schedule_band_mn)");
       }
     }
     try {

@@ -7,6 +7,9 @@
 //   g = 0.3555
 //   ti = 107
 //   td = 0.01983
+//   anti_windup = false       # optional: conditional integration at the velocity limit
+//   schedule_factor = 1.0     # optional: gain × this far from the reference (1: off)
+//   schedule_band_mn = 1.0    # optional: |error| at which the full factor applies
 //
 // Axes not given keep the published gains (G = 0.3555, Ti = 107, Td = 0.01983).
 // Errors are `file:line:column: message`.

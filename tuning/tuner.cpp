@@ -101,12 +101,26 @@ nlopt::algorithm local_algorithm(const std::string& name) {
   throw std::invalid_argument("unknown local algorithm '" + name + "' (bobyqa, sbplx, none)");
 }
 
-ForcePidGains gains_at(const std::vector<double>& x) {
+ForcePidGains gains_at(const std::vector<double>& x, const TuneOptions& o) {
   ForcePidGains g;
   g.g = std::pow(10.0, x[0]);
   g.ti = std::pow(10.0, x[1]);
   g.td = std::max(0.0, x[2]);
+  g.anti_windup = o.anti_windup;
+  if (x.size() == 5) {
+    g.schedule_factor = std::max(1.0, std::pow(10.0, x[3]));
+    g.schedule_band_mn = std::pow(10.0, x[4]);
+  }
   return g;
+}
+
+std::vector<double> point_of(const ForcePidGains& g, bool schedule) {
+  std::vector<double> x = {std::log10(g.g), std::log10(g.ti), g.td};
+  if (schedule) {
+    x.push_back(std::log10(g.schedule_factor));
+    x.push_back(std::log10(g.schedule_band_mn));
+  }
+  return x;
 }
 
 // The NLopt objective: every call is one candidate, every candidate runs all seeds.
@@ -120,7 +134,7 @@ struct Search {
   const char* stage = "global";
 
   double operator()(const std::vector<double>& x) {
-    const Evaluation e = evaluate_gains(*problem, gains_at(x), *options);
+    const Evaluation e = evaluate_gains(*problem, gains_at(x, *options), *options);
     const long n = ++evaluations;
     std::lock_guard<std::mutex> lock(mutex);
     if (!have_best || e.cost < best.cost) {
@@ -170,6 +184,12 @@ void GainBounds::validate() const {
   }
   if (!(td_min >= 0.0 && td_max >= td_min)) {
     throw std::invalid_argument("tune: Td bounds: 0 <= min <= max");
+  }
+  if (!(factor_min >= 1.0 && factor_max >= factor_min)) {
+    throw std::invalid_argument("tune: schedule factor bounds: 1 <= min <= max");
+  }
+  if (!(band_min_mn > 0.0 && band_max_mn >= band_min_mn)) {
+    throw std::invalid_argument("tune: schedule band bounds: 0 < min <= max");
   }
 }
 
@@ -229,26 +249,31 @@ TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
   options.validate();
   const auto t0 = std::chrono::steady_clock::now();
   const GainBounds& b = options.bounds;
-  const std::vector<double> lo = {std::log10(b.g_min), std::log10(b.ti_min), b.td_min};
-  const std::vector<double> hi = {std::log10(b.g_max), std::log10(b.ti_max), b.td_max};
+  std::vector<double> lo = {std::log10(b.g_min), std::log10(b.ti_min), b.td_min};
+  std::vector<double> hi = {std::log10(b.g_max), std::log10(b.ti_max), b.td_max};
+  if (options.schedule) {
+    lo.insert(lo.end(), {std::log10(b.factor_min), std::log10(b.band_min_mn)});
+    hi.insert(hi.end(), {std::log10(b.factor_max), std::log10(b.band_max_mn)});
+  }
+  const auto dims = static_cast<unsigned>(lo.size());
   Search search;
   search.problem = &problem;
   search.options = &options;
 
   // Start (and the local stage's fallback): the published gains, clamped into the bounds.
-  const ForcePidGains published;
-  std::vector<double> x = {std::log10(published.g), std::log10(published.ti), published.td};
-  for (int k = 0; k < 3; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
+  ForcePidGains published;
+  std::vector<double> x = point_of(published, options.schedule);
+  for (unsigned k = 0; k < dims; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
 
   if (options.global_evaluations > 0) {
-    nlopt::opt global(global_algorithm(options.algorithm), 3);
+    nlopt::opt global(global_algorithm(options.algorithm), dims);
     global.set_lower_bounds(lo);
     global.set_upper_bounds(hi);
     global.set_min_objective(&Search::call, &search);
     global.set_maxeval(options.global_evaluations);
     global.set_xtol_rel(options.xtol_rel);
     if (options.algorithm == "mlsl") {
-      nlopt::opt inner(nlopt::LN_BOBYQA, 3);
+      nlopt::opt inner(nlopt::LN_BOBYQA, dims);
       inner.set_xtol_rel(1e-2);
       inner.set_maxeval(20);
       global.set_local_optimizer(inner);
@@ -260,12 +285,11 @@ TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
   }
   const long global_count = search.evaluations.load();
   if (search.have_best) {
-    const ForcePidGains& g = search.best.gains;
-    x = {std::log10(g.g), std::log10(g.ti), g.td};
+    x = point_of(search.best.gains, options.schedule);
   }
   if (options.local != "none" && options.local_evaluations > 0) {
     search.stage = "local";
-    nlopt::opt local(local_algorithm(options.local), 3);
+    nlopt::opt local(local_algorithm(options.local), dims);
     local.set_lower_bounds(lo);
     local.set_upper_bounds(hi);
     local.set_min_objective(&Search::call, &search);
@@ -273,10 +297,12 @@ TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
     local.set_xtol_rel(options.xtol_rel);
     local.set_ftol_rel(options.ftol_rel);
     // A first step of a tenth of the box: enough to leave the noise floor of the cost.
-    std::vector<double> step(3);
-    for (int k = 0; k < 3; ++k) step[k] = hi[k] > lo[k] ? 0.1 * (hi[k] - lo[k]) : 1.0;  // fixed: unused
+    std::vector<double> step(dims);
+    for (unsigned k = 0; k < dims; ++k) {
+      step[k] = hi[k] > lo[k] ? 0.1 * (hi[k] - lo[k]) : 1.0;  // fixed variables: unused
+    }
     local.set_initial_step(step);
-    for (int k = 0; k < 3; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
+    for (unsigned k = 0; k < dims; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
     run_nlopt(local, x);
   }
 
@@ -284,7 +310,7 @@ TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
   r.best = search.best;
   r.evaluations = search.evaluations.load();
   r.global_evaluations = global_count;
-  r.published = evaluate_gains(problem, published, options);
+  r.published = evaluate_gains(problem, ForcePidGains{}, options);
   r.algorithm = options.algorithm + (options.local == "none" ? "" : " + " + options.local);
   r.objective = options.objective;
   r.seeds = options.seeds;
@@ -307,6 +333,11 @@ std::string TuneResult::report() const {
     std::snprintf(line, sizeof line, "  %-9s G %-9.5g Ti %-9.5g Td %-9.5g cost %-11.5g", name,
                   e.gains.g, e.gains.ti, e.gains.td, e.cost);
     out += line;
+    if (e.gains.schedule_factor > 1.0 || e.gains.anti_windup) {
+      std::snprintf(line, sizeof line, " [schedule ×%.3g within %.3g mN%s]", e.gains.schedule_factor,
+                    e.gains.schedule_band_mn, e.gains.anti_windup ? ", anti-windup" : "");
+      out += line;
+    }
     std::snprintf(line, sizeof line,
                   " rise %.3f s, settle %.3f s, overshoot %.1f %%, steady %+.4f mN, MSE %.4g%s\n",
                   e.metrics.rise_time_s, e.metrics.settling_time_s, e.metrics.overshoot_pct,
@@ -331,11 +362,13 @@ std::string gains_file_text(const TuneResult& r, const ForceStepProblem& p) {
       "# Force-controller gains from `ipamacs tune` (objective %s, %d seeds, %s):\n"
       "# step %.4g -> %.4g mN at %g Hz; cost %.6g (published gains: %.6g).\n"
       "# Read by `ipamacs run --gains FILE` (controller/gains_file.h).\n"
-      "form = \"%s\"\n\n[z]\ng = %.10g\nti = %.10g\ntd = %.10g\n",
+      "form = \"%s\"\n\n[z]\ng = %.10g\nti = %.10g\ntd = %.10g\nanti_windup = %s\n"
+      "schedule_factor = %.10g\nschedule_band_mn = %.10g\n",
       objective_name(r.objective), r.seeds, r.algorithm.c_str(), p.preload_mn, p.reference_mn,
       p.control.frequency_hz, r.best.cost, r.published.cost,
       p.control.pid_form == controller::PidForm::kPublished ? "published" : "rate-independent",
-      r.best.gains.g, r.best.gains.ti, r.best.gains.td);
+      r.best.gains.g, r.best.gains.ti, r.best.gains.td, r.best.gains.anti_windup ? "true" : "false",
+      r.best.gains.schedule_factor, r.best.gains.schedule_band_mn);
   return text;
 }
 

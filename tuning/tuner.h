@@ -5,7 +5,9 @@
 // candidates see the same noise, so the landscape the optimiser sees is smooth) and
 // averages the objective over the seeds; the seeds' runs go in parallel on the cores.
 //
-// Search space: x = (log₁₀ G, log₁₀ Ti, Td) inside bounds (G, Ti > 0 span decades);
+// Search space: x = (log₁₀ G, log₁₀ Ti, Td) inside bounds (G, Ti > 0 span decades),
+// with `schedule` also (log₁₀ s, log₁₀ e_s) of the gain schedule (force_pid.h);
+// `anti_windup` switches conditional integration on for every candidate;
 // a global stage (DIRECT-L by default; CRS2, MLSL or ISRES selectable) with an
 // evaluation budget, then a local derivative-free polish (BOBYQA or Sbplx) from the
 // best point, with its own budget and tolerances.
@@ -42,6 +44,8 @@ struct GainBounds {
   double g_min = 0.02, g_max = 3.0;
   double ti_min = 2.0, ti_max = 5000.0;  ///< reference periods
   double td_min = 0.0, td_max = 0.1;     ///< s
+  double factor_min = 1.0, factor_max = 10.0;  ///< gain schedule factor s
+  double band_min_mn = 0.05, band_max_mn = 20.0;
   void validate() const;
 };
 
@@ -63,6 +67,8 @@ struct TuneOptions {
   double xtol_rel = 1e-3;
   double ftol_rel = 1e-5;
   GainBounds bounds;
+  bool anti_windup = false;  ///< conditional integration for every candidate
+  bool schedule = false;     ///< also search the gain schedule (5 dimensions)
   int threads = 0;  ///< 0: one per core
   std::function<void(const TuneProgress&)> progress;
   /// Throws std::invalid_argument naming the option.

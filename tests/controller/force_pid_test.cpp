@@ -233,3 +233,58 @@ TEST(ForcePid, LeverArmStiffnessOfTheReferenceZChannel) {
 
 }  // namespace
 }  // namespace ipamacs::controller
+
+namespace ipamacs::controller {
+namespace {
+
+// Conditional integration: while the asked velocity exceeds the limit in the error's
+// direction, the integral does not grow; off, it grows by err·T/T₀ every period.
+TEST(ForcePidExtensions, AntiWindupHoldsTheIntegralAtTheLimit) {
+  ForcePidGains g;
+  g.anti_windup = true;
+  ForcePid on(g, PidForm::kRateIndependent, 0.02);
+  g.anti_windup = false;
+  ForcePid off(g, PidForm::kRateIndependent, 0.02);
+  // err = 5 mN at k = 3.3 mN/mm: v = G/(k·T₀)·(err + …) ≈ 27 mm/s > 10 mm/s limit.
+  for (int n = 0; n < 10; ++n) {
+    on.update(-5.0, 0.0, 3.3, 10.0);
+    off.update(-5.0, 0.0, 3.3, 10.0);
+  }
+  EXPECT_EQ(on.error_sum(), 0.0);
+  EXPECT_DOUBLE_EQ(off.error_sum(), -50.0);
+  // Inside the limit it integrates as usual (the derivative kick of the error's jump
+  // from −5 to −0.1 mN still drives this period past the limit, the wrong way for
+  // windup: v·err < 0).
+  on.update(-0.1, 0.0, 3.3, 10.0);
+  EXPECT_DOUBLE_EQ(on.error_sum(), -0.1);
+  const double v = on.update(-0.1, 0.0, 3.3, 10.0);
+  EXPECT_DOUBLE_EQ(on.error_sum(), -0.2);
+  EXPECT_LT(std::abs(v), 10.0);
+}
+
+// Gain schedule: G_eff = G·(1 + (s − 1)·min(1, |err|/e_s)) on all three terms.
+TEST(ForcePidExtensions, ScheduleScalesTheGainWithTheError) {
+  ForcePidGains plain;
+  plain.td = 0.0;
+  plain.ti = HUGE_VAL;  // P only: v = G·err/(k·T₀)
+  ForcePidGains scheduled = plain;
+  scheduled.schedule_factor = 3.0;
+  scheduled.schedule_band_mn = 2.0;
+  const double k = 3.3, t0 = 0.02;
+  for (double err : {0.0, 0.5, 1.0, 2.0, 4.0}) {
+    ForcePid p(plain, PidForm::kRateIndependent, 0.02);
+    ForcePid s(scheduled, PidForm::kRateIndependent, 0.02);
+    const double factor = 1 + 2.0 * std::min(1.0, err / 2.0);
+    EXPECT_NEAR(p.update(err, 0.0, k), plain.g * err / (k * t0), 1e-12);
+    EXPECT_NEAR(s.update(err, 0.0, k), factor * plain.g * err / (k * t0), 1e-12) << err;
+  }
+  ForcePidGains bad = plain;
+  bad.schedule_factor = 0.5;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = plain;
+  bad.schedule_band_mn = 0.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ipamacs::controller

@@ -29,6 +29,20 @@ TEST(GainsFile, ReadsFormAndAxes) {
   EXPECT_EQ(d.form, PidForm::kRateIndependent);
 }
 
+TEST(GainsFile, ReadsTheOptionalExtensions) {
+  const GainsFile g = parse_gains_file(
+      "[z]\nanti_windup = true\nschedule_factor = 2.5\nschedule_band_mn = 0.4\n", "g.toml");
+  EXPECT_TRUE(g.gains[2].anti_windup);
+  EXPECT_EQ(g.gains[2].schedule_factor, 2.5);
+  EXPECT_EQ(g.gains[2].schedule_band_mn, 0.4);
+  EXPECT_FALSE(g.gains[0].anti_windup);
+  EXPECT_EQ(g.gains[0].schedule_factor, 1.0);
+  EXPECT_NE(error_of("[z]\nanti_windup = 1\n").find("g.toml:2:15: [z] anti_windup: expected true"),
+            std::string::npos)
+      << error_of("[z]\nanti_windup = 1\n");
+  EXPECT_NE(error_of("[z]\nschedule_factor = 0.5\n").find("g.toml:2:"), std::string::npos);
+}
+
 TEST(GainsFile, BadFilesGetLocatedErrors) {
   EXPECT_NE(error_of("form = \"fast\"\n").find("g.toml:1:"), std::string::npos);
   EXPECT_NE(error_of("[z]\ng = -1\n").find("g.toml:2:"), std::string::npos) << error_of("[z]\ng = -1\n");

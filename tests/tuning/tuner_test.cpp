@@ -106,6 +106,27 @@ TEST(Tuner, BeatsThePublishedGainsOnItsObjectiveWithTheSameSeeds) {
   EXPECT_EQ(evaluate_gains(p, r.best.gains, o).cost, r.best.cost);
 }
 
+// The optional extensions are searched too: a 5-dimensional search stays inside its
+// bounds and is at least as good as the published gains on its seeds.
+TEST(Tuner, SearchesTheGainScheduleWithAntiWindup) {
+  ForceStepProblem p = problem();
+  p.step_s = 3.0;
+  p.reference_mn = 5.0;
+  TuneOptions o;
+  o.seeds = 1;
+  o.schedule = true;
+  o.anti_windup = true;
+  o.global_evaluations = 40;
+  o.local_evaluations = 20;
+  const TuneResult r = tune(p, o);
+  EXPECT_TRUE(r.best.gains.anti_windup);
+  EXPECT_GE(r.best.gains.schedule_factor, o.bounds.factor_min);
+  EXPECT_LE(r.best.gains.schedule_factor, o.bounds.factor_max * (1 + 1e-12));
+  EXPECT_GE(r.best.gains.schedule_band_mn, o.bounds.band_min_mn * (1 - 1e-12));
+  EXPECT_LE(r.best.gains.schedule_band_mn, o.bounds.band_max_mn * (1 + 1e-12));
+  EXPECT_LT(r.best.cost, r.published.cost);
+}
+
 TEST(Tuner, UnstableGainsCostMoreThanAnyStableOnes) {
   ForceStepProblem p = problem();
   p.step_s = 3.0;
@@ -126,12 +147,18 @@ TEST(Tuner, GainsFileRoundTrips) {
   r.best.gains.g = 0.4123456789;
   r.best.gains.ti = 212.5;
   r.best.gains.td = 0.0042;
+  r.best.gains.anti_windup = true;
+  r.best.gains.schedule_factor = 3.25;
+  r.best.gains.schedule_band_mn = 0.75;
   ForceStepProblem p = problem();
   const controller::GainsFile g = controller::parse_gains_file(gains_file_text(r, p), "tuned.toml");
   EXPECT_EQ(g.form, controller::PidForm::kRateIndependent);
   EXPECT_DOUBLE_EQ(g.gains[2].g, 0.4123456789);
   EXPECT_DOUBLE_EQ(g.gains[2].ti, 212.5);
   EXPECT_DOUBLE_EQ(g.gains[2].td, 0.0042);
+  EXPECT_TRUE(g.gains[2].anti_windup);
+  EXPECT_DOUBLE_EQ(g.gains[2].schedule_factor, 3.25);
+  EXPECT_DOUBLE_EQ(g.gains[2].schedule_band_mn, 0.75);
   EXPECT_DOUBLE_EQ(g.gains[0].g, controller::ForcePidGains{}.g);  // X keeps the published
 }
 
