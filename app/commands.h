@@ -21,5 +21,7 @@ void add_calibrate(CLI::App& app);
 void add_experiment(CLI::App& app);
 /// `tune`: force-PID gains from simulated step responses (SPEC §9).
 void add_tune(CLI::App& app);
+/// `rt-check`: the control loop's wake-up latency on this machine.
+void add_rt_check(CLI::App& app);
 
 }  // namespace ipamacs::app

@@ -19,6 +19,8 @@
 #include "controller/gains_file.h"
 #include "controller/log_writer.h"
 #include "controller/pattern_file.h"
+#include "controller/threaded_log_writer.h"
+#include "hw/realtime_setup.h"
 #include "hw/sim/rig_factory.h"
 
 namespace ipamacs::app {
@@ -115,14 +117,29 @@ void run_patterns(const RunOptions& o) {
   auto backend = hw::make_rig_backend(
       o.rig, o.seed >= 0 ? std::optional<std::uint64_t>(o.seed) : std::nullopt);
   controller::ControlProgram program(patterns, calibration, options, backend->handles());
-  controller::LogWriter log(o.log, o.log_header);
+  // Simulated time: rows are written as they come (the loop waits for nothing). Wall
+  // time: a writer thread takes them from a preallocated ring, so the period never
+  // waits for the disk, and the loop asks for real-time scheduling.
+  std::unique_ptr<controller::LogWriter> direct;
+  std::unique_ptr<controller::ThreadedLogWriter> threaded;
+  std::unique_ptr<hw::RealtimeSetup> rt;
+  controller::LogSink* log = nullptr;
+  if (backend->real_time()) {
+    threaded = std::make_unique<controller::ThreadedLogWriter>(o.log, o.log_header);
+    log = threaded.get();
+    rt = std::make_unique<hw::RealtimeSetup>(80);
+    for (const std::string& w : rt->warnings()) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  } else {
+    direct = std::make_unique<controller::LogWriter>(o.log, o.log_header);
+    log = direct.get();
+  }
 
   double total_s = 0;
   for (const auto& p : patterns.patterns) total_s += p.duration_ms * 1e-3;
   const auto start = std::chrono::steady_clock::now();
   auto last = start;
   const bool tty = isatty(fileno(stderr));
-  const controller::RunSummary s = program.run(log, [&](int k, int n, double t) {
+  const controller::RunSummary s = program.run(*log, [&](int k, int n, double t) {
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last).count() < 0.5) return;
     last = now;
@@ -138,8 +155,11 @@ void run_patterns(const RunOptions& o) {
               o.no_correction ? "off" : "on");
   std::printf("  patterns:  %d of %zu run, %ld periods, %.3f s\n", s.patterns_run,
               patterns.patterns.size(), s.periods, s.duration_s);
-  std::printf("  log:       %ld rows -> %s%s\n", log.rows(), o.log.c_str(),
-              log.ok() ? "" : " (WRITE FAILED)");
+  if (threaded) threaded->finish();
+  const long rows = threaded ? threaded->rows() : direct->rows();
+  const bool log_ok = threaded ? threaded->ok() : direct->ok();
+  std::printf("  log:       %ld rows -> %s%s\n", rows, o.log.c_str(),
+              log_ok ? "" : " (WRITE FAILED or rows dropped)");
   std::printf("  forces:    lateral %.3f … %.3f mN, normal %.3f … %.3f mN\n", s.force_min_mn[0],
               s.force_max_mn[0], s.force_min_mn[1], s.force_max_mn[1]);
   std::printf(
@@ -150,8 +170,12 @@ void run_patterns(const RunOptions& o) {
     std::printf("  limits:    first clip at %.3f s: %c axis at its %s\n", s.first_limit_s,
                 "XYZ"[s.first_limit_axis], s.first_limit_what.c_str());
   }
-  std::printf("  speed:     %.3f s in %.3f s wall (%.0fx real time)\n", s.duration_s, wall,
-              s.duration_s / wall);
+  if (backend->real_time()) {
+    std::printf("  timing:    %s; %s\n", s.latency.text().c_str(), rt->text().c_str());
+  } else {
+    std::printf("  speed:     %.3f s in %.3f s wall (%.0fx real time)\n", s.duration_s, wall,
+                s.duration_s / wall);
+  }
   if (!o.plot.empty()) {
     plot_log({o.plot,
               "ipamacs run " + o.patterns,

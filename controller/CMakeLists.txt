@@ -9,8 +9,9 @@ add_library(ipamacs_controller
   log_writer.cpp
   pattern_file.cpp
   smoothing.cpp
+  threaded_log_writer.cpp
   velocity_correction.cpp
 )
 add_library(ipamacs::controller ALIAS ipamacs_controller)
 target_include_directories(ipamacs_controller PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ipamacs_controller PUBLIC ipamacs::hw PRIVATE muparser::muparser tomlplusplus::tomlplusplus)
+target_link_libraries(ipamacs_controller PUBLIC ipamacs::hw PRIVATE muparser::muparser tomlplusplus::tomlplusplus Threads::Threads)

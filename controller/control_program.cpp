@@ -46,6 +46,9 @@ void ControlOptions::validate() const {
   }
   if (!(force_limit_mn > 0.0)) throw std::invalid_argument("force limit must be > 0 mN");
   if (!(tare_s >= 0.0)) throw std::invalid_argument("tare time must be >= 0");
+  if (max_missed_deadlines < 0) {
+    throw std::invalid_argument("max missed deadlines must be >= 0 (0: never stop)");
+  }
   for (const ForcePidGains& g : gains) g.validate();
 }
 
@@ -406,6 +409,10 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
       // 3. Safety on the readings.
       const char* stop = nullptr;
       if (saturated) stop = "force sensor saturated (ADC at full scale)";
+      if (m.options.max_missed_deadlines > 0 &&
+          clock.missed_streak() >= m.options.max_missed_deadlines) {
+        stop = "too many consecutive missed deadlines (the machine cannot keep the period)";
+      }
       for (int c = 0; c < 2 && !stop; ++c) {
         if (m.rig.force && coefficients(m.calibration, c) && !std::isfinite(force[c])) {
           stop = "force reading is not a number";
@@ -505,6 +512,7 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
   m.rig.camera->stop();
   s.duration_s = n * T;
   s.overruns = clock.overruns();
+  s.latency = clock.latency();
   return s;
 }
 

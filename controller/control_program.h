@@ -50,6 +50,9 @@ struct ControlOptions {
   double force_limit_mn = 40.0;             ///< |F| above this stops the run
   bool trigger_with_motion = false;         ///< start the camera after the first motion
   double tare_s = 0.2;                      ///< force zero taken over this time at start
+  /// Stop all axes and end the run after this many deadlines missed in a row
+  /// (real-time clocks; 0: never).
+  long max_missed_deadlines = 0;
   /// Zero position [mm, in the axes' own frame, where 0 is the middle of travel]: at
   /// start the axes move there and it becomes the origin of abs() targets and of the
   /// logged positions (travel limits follow). Unset: the middle of travel.
@@ -100,6 +103,7 @@ struct RunSummary {
   long uncorrectable = 0;        ///< periods whose velocity correction had no exact root
   long trigger_edges = 0;
   long overruns = 0;  ///< real-time clocks only
+  hw::LatencyStats latency;  ///< wake-up lateness per period (real-time clocks only)
   std::array<double, 2> force_min_mn{0, 0}, force_max_mn{0, 0};
   bool aborted = false;
   std::string stop_reason;  ///< empty when all patterns ran

@@ -13,6 +13,8 @@
 #include <array>
 #include <cstddef>
 
+#include "hw/latency_histogram.h"
+
 namespace ipamacs::hw {
 
 struct TravelLimits {
@@ -76,6 +78,10 @@ class Clock {
   virtual void wait_until(double t_s) = 0;
   /// Periods whose deadline had already passed when wait_until() was called.
   virtual long overruns() const { return 0; }
+  /// Wake-up lateness statistics (real-time clocks; empty for simulated time).
+  virtual LatencyStats latency() const { return {}; }
+  /// Deadlines missed in a row up to now (real-time clocks).
+  virtual long missed_streak() const { return 0; }
 };
 
 /// What a backend hands to the control program. Non-owning.
@@ -92,6 +98,9 @@ class RigBackend {
   virtual ~RigBackend() = default;
   virtual RigHandles handles() = 0;
   virtual const char* name() const = 0;
+  /// True when the clock is wall time (hardware): the run then writes its log from a
+  /// separate thread and may ask for real-time scheduling.
+  virtual bool real_time() const { return false; }
 };
 
 }  // namespace ipamacs::hw

@@ -19,8 +19,10 @@ double RealTimeClock::now_s() { return monotonic_s() - origin_s_; }
 
 void RealTimeClock::wait_until(double t_s) {
   const double deadline = origin_s_ + t_s;
-  if (monotonic_s() >= deadline) {
+  const double now = monotonic_s();
+  if (now >= deadline) {
     ++overruns_;
+    histogram_.record_missed(now - deadline);
     return;
   }
   timespec ts{};
@@ -28,6 +30,7 @@ void RealTimeClock::wait_until(double t_s) {
   ts.tv_nsec = static_cast<long>((deadline - std::floor(deadline)) * 1e9);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
   }
+  histogram_.record(monotonic_s() - deadline);
 }
 
 }  // namespace ipamacs::hw

@@ -29,6 +29,7 @@ add_executable(controller_tests
   controller/expression_test.cpp
   controller/force_pid_test.cpp
   controller/gains_file_test.cpp
+  controller/threaded_log_writer_test.cpp
   controller/pattern_file_test.cpp
   controller/smoothing_test.cpp
   controller/velocity_correction_test.cpp
@@ -57,7 +58,7 @@ target_link_libraries(tuning_tests PRIVATE ipamacs::tuning GTest::gtest GTest::g
 target_compile_definitions(tuning_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(tuning_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(hw_tests hw/realtime_clock_test.cpp)
+add_executable(hw_tests hw/latency_histogram_test.cpp hw/realtime_clock_test.cpp)
 target_link_libraries(hw_tests PRIVATE ipamacs::hw GTest::gtest GTest::gtest_main)
 gtest_discover_tests(hw_tests DISCOVERY_TIMEOUT 60)
 
@@ -138,6 +139,18 @@ add_test(NAME cli_run_bad_gains
           --log ${CMAKE_CURRENT_BINARY_DIR}/bad_gains_run.tsv)
 set_tests_properties(cli_run_bad_gains PROPERTIES
   PASS_REGULAR_EXPRESSION "bad_gains.toml:4:6: \\[z\\] ti: expected a number > 0")
+
+# The real-time path: rt-check reports finite statistics; a run on the loopback rig
+# (wall-clock periods, threaded log) writes every row and reports its timing.
+add_test(NAME cli_rt_check
+  COMMAND ipamacs rt-check --freq 500 --duration 0.5)
+set_tests_properties(cli_rt_check PROPERTIES PASS_REGULAR_EXPRESSION
+  "periods: +250 of 2\\.000 ms.*wake-up: +median [0-9.]+ µs, p99 [0-9.]+ µs, p99\\.9 [0-9.]+ µs, max [0-9.]+ µs")
+add_test(NAME cli_run_loopback
+  COMMAND ipamacs run ${PROJECT_SOURCE_DIR}/data/patterns/sawtooth.txt --rig ${PROJECT_SOURCE_DIR}/data/rig/loopback.toml
+          --freq 50 --log ${CMAKE_CURRENT_BINARY_DIR}/loopback.tsv)
+set_tests_properties(cli_run_loopback PROPERTIES PASS_REGULAR_EXPRESSION
+  "9 of 9 run, 450 periods.*450 rows.*timing: +4[0-9][0-9] wake-ups: median")
 
 # Motor fit (SPEC §8.2): the committed 1 s sample (truth: Mc = 0.8e-3 N·m, U± = ±0.3 V,
 # D = 2 rad/s, see data/motor/truth.toml) from the reference rig's start (D = 0); the

@@ -1,6 +1,8 @@
 #pragma once
 // Builds the rig backend the rig description file asks for: `[rig] backend = "sim"`
-// (the default) is the simulated rig; hardware backends are added by the hardware
+// (the default) is the simulated rig; "loopback" is a rig without devices on the
+// real-time clock (hw/loopback_rig.h: the hardware run's loop, log thread and
+// scheduling with nothing behind them); hardware backends are added by the hardware
 // issues and selected the same way. The control program only sees RigHandles.
 //
 //   std::unique_ptr<hw::RigBackend> rig = hw::make_rig_backend("data/rig/reference.toml", 1);
