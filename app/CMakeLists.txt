@@ -1,5 +1,5 @@
 # The thin CLI: one executable, subcommands; logic lives in the libraries.
-add_executable(ipamacs main.cpp calibrate.cpp contact.cpp experiment.cpp fit.cpp fit_motor.cpp plot.cpp rt_check.cpp run.cpp simulate.cpp tune.cpp)
+add_executable(ipamacs main.cpp calibrate.cpp contact.cpp experiment.cpp fit.cpp fit_motor.cpp output_file.cpp plot.cpp rt_check.cpp run.cpp simulate.cpp tune.cpp)
 target_link_libraries(ipamacs PRIVATE ipamacs::model ipamacs::controller ipamacs::hw_sim ipamacs::identification ipamacs::experiments ipamacs::tuning CLI11::CLI11)
 target_compile_definitions(ipamacs PRIVATE
   IPAMACS_DEFAULT_RIG="${PROJECT_SOURCE_DIR}/data/rig/reference.toml"

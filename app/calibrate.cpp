@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/calibration_file.h"
 #include "identification/log_table.h"
@@ -131,24 +132,6 @@ void write_plot(const CalibrateOptions& o, const SensorCalibrationResult& r) {
              {3, "k_U measured per lever arm (points joined)", false},
              {4, "U/F fitted line", true},
              {5, "U/F measured, mean over the weights (points joined)", true}}});
-}
-
-void write_text_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!f) throw std::runtime_error(path + ": cannot open for writing");
-    f << text;
-    f.close();
-    if (!f) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error(path + ": write failed");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot replace the file");
-  }
 }
 
 void run_calibrate(const CalibrateOptions& o) {

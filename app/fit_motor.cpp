@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/output_file.h"
 #include "app/plot.h"
 #include "identification/motor_fit.h"
 #include "model/rig_file.h"
@@ -45,18 +46,6 @@ std::string base_as_seen_from(const std::string& rig, const std::string& out) {
   const std::string rel = rig_abs.lexically_relative(out_dir).string();
   if (rel.empty() || rel.rfind("../..", 0) == 0) return rig_abs.string();
   return rel;
-}
-
-void write_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!f) throw std::runtime_error(path + ": cannot open for writing");
-    f << text;
-    f.close();
-    if (!f) throw std::runtime_error(path + ": write failed");
-  }
-  fs::rename(tmp, path);
 }
 
 void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const MotorFitResult& r) {
@@ -132,7 +121,7 @@ void run_fit_motor(const FitMotorOptions& o) {
         "at rest; free more parameters (--free) if the model cannot follow the data.\n");
   }
   if (!o.out.empty()) {
-    write_atomically(o.out, r.rig_file(base_as_seen_from(o.rig, o.out), axis, o.logs));
+    write_text_atomically(o.out, r.rig_file(base_as_seen_from(o.rig, o.out), axis, o.logs));
     std::printf("  rig file:  %s (inherits %s; use it as --rig)\n", o.out.c_str(), o.rig.c_str());
   }
   if (!o.plot.empty()) plot_fit(o, logs, r);

@@ -3,13 +3,13 @@
 
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include "app/commands.h"
+#include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/calibration_file.h"
 #include "controller/smoothing.h"
@@ -46,18 +46,6 @@ struct TuneCliOptions {
   std::string out;
   std::string plot;
 };
-
-void write_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!f) throw std::runtime_error(path + ": cannot open for writing");
-    f << text;
-    f.close();
-    if (!f) throw std::runtime_error(path + ": write failed");
-  }
-  std::filesystem::rename(tmp, path);
-}
 
 void plot_steps(const std::string& png, const tuning::ForceStepProblem& p,
                 const tuning::TuneResult& r) {
@@ -138,7 +126,7 @@ void run_tune(const TuneCliOptions& o) {
   if (tty) std::fprintf(stderr, "\r%100s\r", "");
   std::fputs(r.report().c_str(), stdout);
   if (!o.out.empty()) {
-    write_atomically(o.out, tuning::gains_file_text(r, p));
+    write_text_atomically(o.out, tuning::gains_file_text(r, p));
     std::printf("  gains:     %s (ipamacs run --gains %s)\n", o.out.c_str(), o.out.c_str());
   }
   if (!o.plot.empty()) plot_steps(o.plot, p, r);
