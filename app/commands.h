@@ -23,5 +23,7 @@ void add_experiment(CLI::App& app);
 void add_tune(CLI::App& app);
 /// `rt-check`: the control loop's wake-up latency on this machine.
 void add_rt_check(CLI::App& app);
+/// `emulate gcs`: a PI GCS stage controller in software, the model behind it.
+void add_emulate(CLI::App& app);
 
 }  // namespace ipamacs::app

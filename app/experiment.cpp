@@ -1,7 +1,10 @@
 // ipamacs experiment …: the published experiments on the simulated rig (SPEC §8.1, §10).
 //   experiment tg-study   the trajectory-generator ARX study of SPEC §8.1
+//   experiment wedge-grid the force-feedback robustness grid of SPEC §10.4
+//   experiment filter-study force smoothing and loop stability (SPEC §6.3)
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,7 +15,9 @@
 
 #include "app/commands.h"
 #include "app/plot.h"
+#include "experiments/filter_study.h"
 #include "experiments/tg_study.h"
+#include "experiments/wedge_grid.h"
 
 namespace ipamacs::app {
 namespace {
@@ -134,6 +139,183 @@ void run_tg_study(TgStudyCliOptions o) {
   }
 }
 
+struct WedgeGridCliOptions {
+  experiments::WedgeGridOptions grid;
+  std::vector<std::string> gains;
+  bool no_published = false;
+  std::string filter = "mean";
+  bool no_correction = false;
+  std::int64_t seed = -1;
+  std::string out_dir = "wedge_grid";
+  std::string plot;
+};
+
+// The `ipamacs run` command that reproduces one logged run of the grid.
+std::string wedge_rerun_command(const WedgeGridCliOptions& o, const experiments::WedgeGainsSet& g,
+                                const std::filesystem::path& dir, const std::string& name) {
+  const controller::ControlOptions& c = o.grid.control;
+  char freq[160];
+  std::snprintf(freq, sizeof freq, " --freq %g --filter %s --samples %zu --cutoff %g",
+                c.frequency_hz, o.filter.c_str(), c.samples, c.cutoff_hz);
+  return "ipamacs run " + (dir / (name + ".txt")).string() + " --rig " + o.grid.rig_file +
+         " --calib " + o.grid.calibration_file + (g.file.empty() ? "" : " --gains " + g.file) +
+         freq + (o.no_correction ? " --no-velocity-correction" : "") +
+         (o.seed >= 0 ? " --seed " + std::to_string(o.seed) : "") + " --log-header --log " +
+         (dir / g.label / (name + "_rerun.tsv")).string();
+}
+
+void run_wedge_grid_cli(WedgeGridCliOptions o) {
+  experiments::WedgeGridOptions& grid = o.grid;
+  grid.control.smoothing = controller::parse_smoothing_kind(o.filter);
+  grid.control.velocity_correction = !o.no_correction;
+  if (o.seed >= 0) grid.seed = static_cast<std::uint64_t>(o.seed);
+  grid.gains_sets.clear();
+  if (!o.no_published) grid.gains_sets.push_back(experiments::published_gains_set());
+  for (const std::string& spec : o.gains)
+    grid.gains_sets.push_back(experiments::load_gains_set(spec));
+  grid.validate();
+  const std::filesystem::path dir(o.out_dir);
+  std::printf(
+      "Wedge grid (SPEC §10.4): %zu forces × %zu velocities on %s, control program at %g Hz "
+      "(%s, %zu samples), %zu gains set(s):\n",
+      grid.forces_mn.size(), grid.velocities_mm_s.size(), grid.rig_file.c_str(),
+      grid.control.frequency_hz, o.filter.c_str(), grid.control.samples, grid.gains_sets.size());
+  for (const auto& g : grid.gains_sets) {
+    std::printf("  %-12s %s%s%s\n", g.label.c_str(), g.text().c_str(),
+                g.file.empty() ? "" : "  <- ", g.file.c_str());
+  }
+  std::fflush(stdout);
+  const experiments::WedgeGridSummary s =
+      experiments::run_wedge_grid(grid, [&](const experiments::WedgeRun& r, int done, int total) {
+        const experiments::WedgeMetrics& m = r.metrics;
+        std::fprintf(stderr,
+                     "  [%2d/%d] %-10s %5g mN %5g mm/s: reach %.2f s, overshoot %.1f %%, "
+                     "offset up %+.2f %%, down %+.2f %%%s\n",
+                     done, total, grid.gains_sets[r.gains_index].label.c_str(), r.force_mn,
+                     r.velocity_mm_s, m.time_to_reach_s, m.overshoot_pct, m.offset_up_pct,
+                     m.offset_down_pct, r.summary.aborted ? " (ABORTED)" : "");
+      });
+  s.write_files(dir.string());
+  std::printf("\n%s\n", s.table_markdown().c_str());
+  std::printf("%s\n\n", s.report().c_str());
+  std::printf("  patterns:  %s/wedge_<F>mN_<v>mm_s.txt (%zu files)\n", o.out_dir.c_str(),
+              grid.forces_mn.size() * grid.velocities_mm_s.size());
+  std::printf("  logs:      %s/<gains>/wedge_<F>mN_<v>mm_s.tsv; re-run one with\n",
+              o.out_dir.c_str());
+  const std::string example =
+      experiments::wedge_run_name(grid.forces_mn[grid.forces_mn.size() / 2],
+                                  grid.velocities_mm_s[grid.velocities_mm_s.size() / 2]);
+  for (const auto& g : grid.gains_sets) {
+    std::printf("             %s\n", wedge_rerun_command(o, g, dir, example).c_str());
+  }
+  std::printf("  table:     %s, %s\n", (dir / "wedge_grid.md").c_str(),
+              (dir / "wedge_grid.csv").c_str());
+  std::printf("  wall time: %.2f s for %zu runs on %d thread(s)\n", s.wall_s, s.runs.size(),
+              s.threads);
+  if (!o.plot.empty()) {
+    // One panel per reference force (rows) and gains set (columns): the pressing force of
+    // every sliding velocity against time, the reference dashed by its own line.
+    std::vector<PlotSpec> panels;
+    for (std::size_t f = 0; f < grid.forces_mn.size(); ++f) {
+      for (std::size_t g = 0; g < grid.gains_sets.size(); ++g) {
+        char title[160];
+        std::snprintf(title, sizeof title, "F_ref = %g mN, %s (%s)", grid.forces_mn[f],
+                      grid.gains_sets[g].label.c_str(), grid.gains_sets[g].text().c_str());
+        PlotSpec p{"", title, s.trace_path(dir.string(), g, f), "time [s]", "pressing force [mN]",
+                   "", {}};
+        for (std::size_t v = 0; v < grid.velocities_mm_s.size(); ++v) {
+          char label[48];
+          std::snprintf(label, sizeof label, "%g mm/s", grid.velocities_mm_s[v]);
+          p.series.push_back({static_cast<int>(v) + 2, label, false});
+        }
+        p.series.push_back({static_cast<int>(grid.velocities_mm_s.size()) + 2, "reference", false});
+        p.key = "top right";
+        panels.push_back(p);
+      }
+    }
+    plot_panels(o.plot,
+                "Force feedback on the 5° wedge: approach, hold, slide up at +v from 7 s, down "
+                "from 9 s (" +
+                    o.filter + " smoothing, " +
+                    std::to_string(static_cast<int>(grid.control.frequency_hz)) + " Hz)",
+                panels, static_cast<int>(grid.gains_sets.size()));
+    std::printf("  plot:      %s (data %s/<gains>/trace_<F>mN.tsv)\n", o.plot.c_str(),
+                o.out_dir.c_str());
+  }
+  long aborted = 0;
+  for (const auto& r : s.runs) aborted += r.summary.aborted ? 1 : 0;
+  if (aborted > 0) {
+    throw std::runtime_error(std::to_string(aborted) + " of " + std::to_string(s.runs.size()) +
+                             " runs were aborted (see the table)");
+  }
+}
+
+struct FilterStudyCliOptions {
+  experiments::FilterStudyOptions study;
+  std::vector<std::string> gains;
+  bool no_published = false;
+  std::vector<std::string> filters = {"mean", "lowpass"};
+  std::size_t samples = 10;
+  double cutoff_hz = 10.0;
+  bool no_correction = false;
+  std::string out_dir = "filter_study";
+  std::string plot;
+};
+
+void run_filter_study_cli(FilterStudyCliOptions o) {
+  experiments::FilterStudyOptions& study = o.study;
+  study.velocity_correction = !o.no_correction;
+  study.gains_sets.clear();
+  if (!o.no_published) study.gains_sets.push_back(experiments::published_gains_set());
+  for (const std::string& spec : o.gains)
+    study.gains_sets.push_back(experiments::load_gains_set(spec));
+  study.cases.clear();
+  for (const std::string& f : o.filters) {
+    study.cases.push_back(experiments::parse_smoothing_case(f, o.samples, o.cutoff_hz));
+  }
+  study.validate();
+  std::printf(
+      "Filter study (SPEC §6.3): force step %g -> %g mN at %g s on the simulated 5° wedge, %g Hz, "
+      "%zu gains set(s) × %zu smoothing case(s), 1 noise-free run + %d noise seeds each\n",
+      study.preload_mn, study.reference_mn, study.approach_s, study.frequency_hz,
+      study.gains_sets.size(), study.cases.size(), study.seeds);
+  std::fflush(stdout);
+  const experiments::FilterStudySummary s = experiments::run_filter_study(study);
+  s.write_files(o.out_dir);
+  std::printf("\n%s\n%s\n\n", s.table_markdown().c_str(), s.report().c_str());
+  const std::filesystem::path dir(o.out_dir);
+  std::printf("  table:     %s, %s\n", (dir / "filter_study.md").c_str(),
+              (dir / "filter_study.csv").c_str());
+  std::printf("  traces:    %s\n", s.traces_path(o.out_dir).c_str());
+  if (!o.plot.empty()) {
+    char range[64];
+    std::snprintf(range, sizeof range, "[%g:%g]", s.step_time_s - 0.5, s.step_time_s + 4.0);
+    PlotSpec clean{
+        "",
+        "noise-free: simulation (control program on the simulated rig) and the linearised loop",
+        s.traces_path(o.out_dir),
+        "time [s]",
+        "pressing force [mN]",
+        "",
+        {}};
+    PlotSpec noisy{"",         "with sensor noise (seed 1)", s.traces_path(o.out_dir),
+                   "time [s]", "pressing force [mN]",        "",
+                   {}};
+    clean.x_range = noisy.x_range = range;
+    clean.key = noisy.key = "bottom right";
+    for (std::size_t k = 0; k < s.results.size(); ++k) {
+      clean.series.push_back({s.trace_column(k, 0), s.case_label(k), false});
+      clean.series.push_back({s.trace_column(k, 2), s.case_label(k) + ", linear model", false});
+      noisy.series.push_back({s.trace_column(k, 1), s.case_label(k), false});
+    }
+    const int ref = s.trace_column(s.results.size(), 0);
+    clean.series.push_back({ref, "reference", false});
+    noisy.series.push_back({ref, "reference", false});
+    plot_panels(o.plot, "Force step with the force smoothing of SPEC §6.3", {clean, noisy});
+    std::printf("  plot:      %s\n", o.plot.c_str());
+  }
+}
+
 }  // namespace
 
 void add_experiment(CLI::App& app) {
@@ -177,6 +359,113 @@ void add_experiment(CLI::App& app) {
       ->capture_default_str();
   tg->add_option("--plot", o->plot, "Plot R² vs frequency (PNG, log x axis; needs gnuplot)");
   tg->callback([o]() { run_tg_study(*o); });
+
+  auto w = std::make_shared<WedgeGridCliOptions>();
+  w->grid.rig_file =
+      (std::filesystem::path(IPAMACS_DEFAULT_RIG).parent_path() / "wedge.toml").string();
+  w->grid.calibration_file = IPAMACS_DEFAULT_CALIB;
+  auto* wg = exp->add_subcommand(
+      "wedge-grid",
+      "Force-feedback robustness grid (SPEC §10.4): reference forces × sliding velocities on\n"
+      "the simulated 5° wedge, each run a pattern file (written to --out) run by the control\n"
+      "program as `ipamacs run` does; per run the time to reach the reference, the overshoot\n"
+      "and the offsets while sliding up and down (table, CSV, figure), per gains set.\n"
+      "Example: ipamacs experiment wedge-grid --gains tuned.toml --out out/grid --plot "
+      "out/grid/grid.png");
+  wg->add_option("--gains", w->gains,
+                 "Gains file(s) to compare, FILE or LABEL=FILE (TOML, as `run --gains` reads)");
+  wg->add_flag("--no-published", w->no_published, "Leave out the published gains");
+  wg->add_option("--rig", w->grid.rig_file, "Rig description file (the wedge)")
+      ->capture_default_str();
+  wg->add_option("--calib", w->grid.calibration_file,
+                 "Calibration-coefficient file of the force channels (SPEC §7.2)")
+      ->capture_default_str();
+  wg->add_option("--freq", w->grid.control.frequency_hz, "Operation frequency [Hz] (published: 50)")
+      ->check(CLI::Range(0.1, 10000.0))
+      ->capture_default_str();
+  wg->add_option("--filter", w->filter, "Force smoothing per period: mean, median or lowpass")
+      ->check(CLI::IsMember({"mean", "median", "lowpass"}))
+      ->capture_default_str();
+  wg->add_option("--samples", w->grid.control.samples,
+                 "Use the last N samples of each period (0: all)")
+      ->capture_default_str();
+  wg->add_option("--cutoff", w->grid.control.cutoff_hz, "Low-pass cut-off [Hz]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  wg->add_flag("--no-velocity-correction", w->no_correction,
+               "Send the intended velocities uncorrected (SPEC §6.5)");
+  wg->add_option("--forces", w->grid.forces_mn, "Reference forces [mN, pressing]")
+      ->delimiter(',')
+      ->capture_default_str();
+  wg->add_option("--velocities", w->grid.velocities_mm_s, "Sliding velocities [mm/s]")
+      ->delimiter(',')
+      ->capture_default_str();
+  wg->add_option("--hold", w->grid.hold_s, "Approach and hold before sliding [s]")
+      ->capture_default_str();
+  wg->add_option("--slide", w->grid.slide_s, "Duration of each sliding direction [s]")
+      ->capture_default_str();
+  wg->add_option("--transient", w->grid.transient_s,
+                 "Skipped at the start of each sliding phase before averaging the offset [s]")
+      ->capture_default_str();
+  wg->add_option("--seed", w->seed, "Noise seed of every run (default: the rig file's)")
+      ->check(CLI::NonNegativeNumber);
+  wg->add_option("--threads", w->grid.threads, "Runs in parallel (0: one per core)")
+      ->capture_default_str();
+  wg->add_option("--out,--out-dir", w->out_dir, "Directory for the patterns, logs and tables")
+      ->capture_default_str();
+  wg->add_option("--plot", w->plot, "Force traces per reference force and gains set (PNG)");
+  wg->callback([w]() { run_wedge_grid_cli(*w); });
+
+  auto fs = std::make_shared<FilterStudyCliOptions>();
+  fs->study.rig_file = IPAMACS_DEFAULT_RIG;
+  fs->study.calibration_file = IPAMACS_DEFAULT_CALIB;
+  auto* fc = exp->add_subcommand(
+      "filter-study",
+      "Force smoothing and loop stability (SPEC §6.3): the tuner's force step on the simulated\n"
+      "5° wedge with the same gains and each smoothing (default: the published 10-sample mean\n"
+      "and the 10 Hz low-pass), noise-free and noisy; step metrics, oscillation measures and\n"
+      "the linearised sampled loop's margins and closed-loop damping per case.\n"
+      "Example: ipamacs experiment filter-study --filters mean,lowpass,lowpass:2 --plot fs.png");
+  fc->add_option("--gains", fs->gains, "Gains file(s), FILE or LABEL=FILE (besides the published)");
+  fc->add_flag("--no-published", fs->no_published, "Leave out the published gains");
+  fc->add_option("--filters", fs->filters,
+                 "Smoothing cases: mean, median, lowpass (at --cutoff) or lowpass:<Hz>")
+      ->delimiter(',')
+      ->capture_default_str();
+  fc->add_option("--samples", fs->samples, "Use the last N samples of each period (0: all)")
+      ->capture_default_str();
+  fc->add_option("--cutoff", fs->cutoff_hz, "Cut-off of a plain 'lowpass' [Hz]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  fc->add_option("--rig", fs->study.rig_file, "Rig description file (stages, sensor, noise)")
+      ->capture_default_str();
+  fc->add_option("--calib", fs->study.calibration_file, "Calibration-coefficient file (SPEC §7.2)")
+      ->capture_default_str();
+  fc->add_option("--freq", fs->study.frequency_hz, "Operation frequency [Hz]")
+      ->check(CLI::Range(0.1, 10000.0))
+      ->capture_default_str();
+  fc->add_option("--preload", fs->study.preload_mn, "Force before the step [mN, pressing]")
+      ->capture_default_str();
+  fc->add_option("--step", fs->study.reference_mn, "Force after the step [mN, pressing]")
+      ->capture_default_str();
+  fc->add_option("--approach", fs->study.approach_s, "Approach and preload time [s]")
+      ->capture_default_str();
+  fc->add_option("--duration", fs->study.step_s, "Simulated time after the step [s]")
+      ->capture_default_str();
+  fc->add_option("--seeds", fs->study.seeds, "Noisy runs per case (seeds 1…N)")
+      ->capture_default_str();
+  fc->add_option("--threads", fs->study.threads, "Runs in parallel (0: one per core)")
+      ->capture_default_str();
+  fc->add_option("--command-delay", fs->study.command_delay_periods,
+                 "Investigation: Z commands reach the stage N periods late (0: the rig as "
+                 "modelled)")
+      ->capture_default_str();
+  fc->add_flag("--no-velocity-correction", fs->no_correction,
+               "Send the intended velocities uncorrected (SPEC §6.5)");
+  fc->add_option("--out,--out-dir", fs->out_dir, "Directory for the tables and traces")
+      ->capture_default_str();
+  fc->add_option("--plot", fs->plot, "Step responses per case, noise-free and noisy (PNG)");
+  fc->callback([fs]() { run_filter_study_cli(*fs); });
 }
 
 }  // namespace ipamacs::app

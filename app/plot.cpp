@@ -2,6 +2,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 #include <string>
@@ -20,9 +21,11 @@ std::string quoted(const std::string& s) {
 std::string panel_script(const PlotSpec& spec) {
   std::string script = "set title " + quoted(spec.title) + "\n";
   script += "set xlabel " + quoted(spec.x_label) + "\nset ylabel " + quoted(spec.y_label) + "\n";
-  script += "set grid\nset key top left\nset datafile separator '\\t'\n";
+  script += "set grid\nset key " + (spec.key.empty() ? std::string("top left") : spec.key) +
+            "\nset datafile separator '\\t'\n";
   if (spec.log_x) script += "set logscale x\n";
   if (!spec.y_range.empty()) script += "set yrange " + spec.y_range + "\n";
+  script += "set xrange " + (spec.x_range.empty() ? std::string("[*:*]") : spec.x_range) + "\n";
   if (!spec.y2_label.empty()) {
     script += "set y2label " + quoted(spec.y2_label) + "\nset y2tics\nset ytics nomirror\n";
   }
@@ -57,14 +60,16 @@ void plot_log(const PlotSpec& spec) {
 }
 
 void plot_panels(const std::string& png_path, const std::string& title,
-                 const std::vector<PlotSpec>& panels) {
+                 const std::vector<PlotSpec>& panels, int columns) {
   if (panels.empty()) throw std::invalid_argument(png_path + ": nothing to plot");
-  const int height = 120 + 330 * static_cast<int>(panels.size());
-  std::string script = "set terminal pngcairo size 1200," + std::to_string(height) +
-                       " noenhanced font 'sans,10'\n";
+  columns = std::max(1, columns);
+  const int rows = (static_cast<int>(panels.size()) + columns - 1) / columns;
+  const int height = 120 + 330 * rows, width = columns == 1 ? 1200 : 750 * columns;
+  std::string script = "set terminal pngcairo size " + std::to_string(width) + "," +
+                       std::to_string(height) + " noenhanced font 'sans,10'\n";
   script += "set output " + quoted(png_path) + "\n";
-  script += "set multiplot layout " + std::to_string(panels.size()) + ",1 title " +
-            quoted(title) + "\n";
+  script += "set multiplot layout " + std::to_string(rows) + "," + std::to_string(columns) +
+            " title " + quoted(title) + "\n";
   for (const PlotSpec& p : panels) {
     script += "unset logscale\nunset y2label\nunset y2tics\nset ytics mirror\n";
     script += panel_script(p);

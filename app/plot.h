@@ -26,12 +26,15 @@ struct PlotSpec {
   bool log_x = false;   ///< logarithmic x axis
   bool points = false;  ///< mark the data points (lines and points)
   std::string y_range{};  ///< gnuplot range of the left axis, e.g. "[0:1]"; empty: automatic
+  std::string x_range{};  ///< gnuplot range of the x axis, e.g. "[2.5:6]"; empty: automatic
+  std::string key{};      ///< gnuplot key placement, e.g. "top right"; empty: top left
 };
 
 /// Renders the plot (1200×700 PNG). Throws std::runtime_error with gnuplot's status.
 void plot_log(const PlotSpec& spec);
-/// Several panels stacked in one PNG (each panel's png_path is ignored).
+/// Several panels in one PNG (each panel's png_path is ignored): stacked, or row by row
+/// in a grid of `columns` columns.
 void plot_panels(const std::string& png_path, const std::string& title,
-                 const std::vector<PlotSpec>& panels);
+                 const std::vector<PlotSpec>& panels, int columns = 1);
 
 }  // namespace ipamacs::app

@@ -17,3 +17,7 @@ add_executable(tuning_bench tuning_bench.cpp)
 target_link_libraries(tuning_bench PRIVATE ipamacs::tuning benchmark::benchmark)
 target_include_directories(tuning_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(tuning_bench PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# GCS query round trip to the emulator (issue 7): median / p99 over TCP and a pty.
+add_executable(gcs_bench gcs_bench.cpp)
+target_link_libraries(gcs_bench PRIVATE ipamacs::hw_gcs_emulator benchmark::benchmark)
+target_include_directories(gcs_bench PRIVATE ${PROJECT_SOURCE_DIR})

@@ -8,3 +8,6 @@ target_include_directories(ipamacs_hw PUBLIC ${PROJECT_SOURCE_DIR})
 add_library(ipamacs_hw_sim sim/sim_rig.cpp sim/rig_factory.cpp)
 add_library(ipamacs::hw_sim ALIAS ipamacs_hw_sim)
 target_link_libraries(ipamacs_hw_sim PUBLIC ipamacs::hw ipamacs::model)
+
+# PI GCS stage controllers (client, axis) and their emulator.
+add_subdirectory(gcs)

@@ -48,7 +48,8 @@ target_link_libraries(identification_tests PRIVATE ipamacs::controller ipamacs::
 target_compile_definitions(identification_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(identification_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(experiments_tests experiments/tg_study_test.cpp)
+add_executable(experiments_tests experiments/tg_study_test.cpp experiments/wedge_grid_test.cpp
+               experiments/filter_study_test.cpp)
 target_link_libraries(experiments_tests PRIVATE ipamacs::experiments GTest::gtest GTest::gtest_main)
 target_compile_definitions(experiments_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(experiments_tests DISCOVERY_TIMEOUT 60)
@@ -61,6 +62,22 @@ gtest_discover_tests(tuning_tests DISCOVERY_TIMEOUT 60)
 add_executable(hw_tests hw/latency_histogram_test.cpp hw/realtime_clock_test.cpp)
 target_link_libraries(hw_tests PRIVATE ipamacs::hw GTest::gtest GTest::gtest_main)
 gtest_discover_tests(hw_tests DISCOVERY_TIMEOUT 60)
+
+# The PI GCS client and axis against the emulator (loopback TCP and a pty; real time).
+add_executable(hw_gcs_tests hw/gcs_client_test.cpp hw/gcs_emulator_test.cpp hw/gcs_axis_test.cpp
+               hw/profile_replica_test.cpp)
+target_link_libraries(hw_gcs_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs_emulator
+                      GTest::gtest GTest::gtest_main)
+gtest_discover_tests(hw_gcs_tests DISCOVERY_TIMEOUT 60)
+# Its own executable: it replaces the global operator new to count one thread's allocations.
+add_executable(hw_gcs_alloc_tests hw/gcs_no_allocation_test.cpp hw/thread_counting_allocator.cpp)
+target_link_libraries(hw_gcs_alloc_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs_emulator
+                      GTest::gtest GTest::gtest_main)
+gtest_discover_tests(hw_gcs_alloc_tests DISCOVERY_TIMEOUT 60)
+# `ipamacs emulate gcs` starts, reports where it listens and stops by itself.
+add_test(NAME cli_emulate_gcs COMMAND ipamacs emulate gcs --listen 127.0.0.1:0 --duration 0.2)
+set_tests_properties(cli_emulate_gcs PROPERTIES PASS_REGULAR_EXPRESSION
+  "listening on tcp 127\\.0\\.0\\.1:[1-9][0-9]*\n.*stopped \\(duration elapsed\\)")
 
 # Its own executable: it replaces the global operator new to count allocations.
 add_executable(controller_alloc_tests controller/no_allocation_test.cpp
@@ -184,6 +201,36 @@ add_test(NAME cli_fit_arx_tg_log
           --input commanded_velocity_mm_s --output tg_position_mm --na 1 --nb 1 --nk 1)
 set_tests_properties(cli_fit_arx_tg_log PROPERTIES DEPENDS cli_experiment_tg_study
   PASS_REGULAR_EXPRESSION "a1  = -(1|0\\.99999[0-9]*|1\\.00000[0-9]*) .*b1  = \\+0\\.0(19999|20000)")
+
+# The force-feedback grid (SPEC §10.4) end to end: 25 runs of the published gains, all
+# finite, nothing clipped or aborted (about 0.2 s in Release, a few s under Sanitize); the
+# pattern it wrote re-runs through `ipamacs run` to the very same log.
+add_test(NAME cli_experiment_wedge_grid
+  COMMAND ipamacs experiment wedge-grid --out ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid
+          --plot ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/grid.png)
+set_tests_properties(cli_experiment_wedge_grid PROPERTIES PASS_REGULAR_EXPRESSION
+  "\\| 0\\.2 \\| 5 \\| [0-9.]+ \\| [0-9.]+ \\| \\+[0-9.]+ \\| -[0-9.]+ \\|.*25 runs in .*0 clip\\(s\\) at axis velocity or travel limits, 0 aborted run\\(s\\).*plot: +[^\n]*grid.png")
+add_test(NAME cli_wedge_grid_rerun_is_identical
+  COMMAND ${CMAKE_COMMAND} -E env sh -c
+          "$<TARGET_FILE:ipamacs> run ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/wedge_1mN_0.25mm_s.txt --rig ${PROJECT_SOURCE_DIR}/data/rig/wedge.toml --log-header --log ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun.tsv > /dev/null && ${CMAKE_COMMAND} -E compare_files ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun.tsv ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/wedge_1mN_0.25mm_s.tsv")
+set_tests_properties(cli_wedge_grid_rerun_is_identical PROPERTIES DEPENDS cli_experiment_wedge_grid)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid_bad_gains.toml "[z]\ng = -1\n")
+add_test(NAME cli_wedge_grid_bad_gains
+  COMMAND ipamacs experiment wedge-grid --gains ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid_bad_gains.toml
+          --out ${CMAKE_CURRENT_BINARY_DIR}/never_grid)
+set_tests_properties(cli_wedge_grid_bad_gains PROPERTIES
+  PASS_REGULAR_EXPRESSION "wedge_grid_bad_gains.toml:2:5: \\[z\\] g: expected a finite number > 0")
+add_test(NAME cli_wedge_grid_unknown_filter
+  COMMAND ipamacs experiment wedge-grid --filter butterworth --out ${CMAKE_CURRENT_BINARY_DIR}/never_grid)
+set_tests_properties(cli_wedge_grid_unknown_filter PROPERTIES
+  PASS_REGULAR_EXPRESSION "--filter: butterworth not in")
+# Smoothing and stability (SPEC §6.3): the published gains with the 10-sample mean and the
+# 10 Hz low-pass, step metrics and the linearised loop's margins per case.
+add_test(NAME cli_experiment_filter_study
+  COMMAND ipamacs experiment filter-study --seeds 2 --out ${CMAKE_CURRENT_BINARY_DIR}/filter_study
+          --plot ${CMAKE_CURRENT_BINARY_DIR}/filter_study/fs.png)
+set_tests_properties(cli_experiment_filter_study PROPERTIES PASS_REGULAR_EXPRESSION
+  "published, mean 10: noise-free overshoot [0-9.]+ %.*phase margin [0-9.]+ deg.*published, lowpass 10 Hz \\(on the mean 10\\): noise-free overshoot.*plot: +[^\n]*fs.png")
 
 # The force-sensor calibration chain (SPEC §10.3, §8.3) on the simulated rig: five weight
 # runs and the spring run, ipamacs calibrate, then force feedback on the wedge with the

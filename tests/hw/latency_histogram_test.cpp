@@ -20,9 +20,9 @@ TEST(LatencyHistogram, PercentilesOfKnownSamples) {
   h.record(5e-3);
   const LatencyStats s = h.stats();
   EXPECT_EQ(s.samples, 1001);
-  EXPECT_NEAR(s.median_s, 501.5e-6, 1e-6);   // rank 501
-  EXPECT_NEAR(s.p99_s, 991.5e-6, 1e-6);      // rank 991
-  EXPECT_NEAR(s.p999_s, 1000.5e-6, 1e-6);    // rank 1000
+  EXPECT_NEAR(s.median_s, 501.5e-6, 1e-6);  // rank 501
+  EXPECT_NEAR(s.p99_s, 991.5e-6, 1e-6);     // rank 991
+  EXPECT_NEAR(s.p999_s, 1000.5e-6, 1e-6);   // rank 1000
   EXPECT_DOUBLE_EQ(s.max_s, 5e-3);
   EXPECT_EQ(s.missed, 0);
   EXPECT_NEAR(s.mean_s, (500.5e-3 + 0.3e-3 + 5e-3) / 1001, 1e-12);
@@ -62,8 +62,7 @@ TEST(RealtimeSetup, FallsBackWithAWarningAndRestoresThePolicy) {
       ASSERT_FALSE(rt.warnings().empty());
       EXPECT_NE(rt.warnings()[0].find("normal scheduling"), std::string::npos);
     }
-    EXPECT_NE(rt.text().find(rt.fifo() ? "SCHED_FIFO 10" : "normal scheduling"),
-              std::string::npos);
+    EXPECT_NE(rt.text().find(rt.fifo() ? "SCHED_FIFO 10" : "normal scheduling"), std::string::npos);
   }
   int after = 0;
   pthread_getschedparam(pthread_self(), &after, &p);

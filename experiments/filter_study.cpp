@@ -1,0 +1,681 @@
+#include "experiments/filter_study.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <complex>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "controller/calibration_file.h"
+#include "controller/force_pid.h"
+#include "controller/pattern_file.h"
+#include "hw/sim/sim_rig.h"
+#include "model/rig_file.h"
+#include "tuning/force_step.h"
+
+namespace ipamacs::experiments {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+using Poly = std::vector<double>;  // coefficients in ascending powers of q = z⁻¹
+
+Poly multiply(const Poly& a, const Poly& b) {
+  Poly c(a.size() + b.size() - 1, 0.0);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (std::size_t j = 0; j < b.size(); ++j) c[i + j] += a[i] * b[j];
+  }
+  return c;
+}
+
+std::complex<double> evaluate(const Poly& p, std::complex<double> q) {
+  std::complex<double> v = 0.0;
+  for (std::size_t i = p.size(); i-- > 0;) v = v * q + p[i];
+  return v;
+}
+
+// The loop of the header comment as polynomials in q: L = K·N/Dn.
+struct LoopPolys {
+  double K = 0.0;  // G/T₀
+  Poly N, Dn;
+  // For the step response.
+  double ci = 0.0, cd = 0.0, alpha = 1.0, D = 0.0;
+  bool lowpass = false;
+};
+
+double window_delay_s(const SmoothingCase& c, double T, double spacing) {
+  const auto per_period = static_cast<std::size_t>(std::lround(T / spacing));
+  std::size_t n = c.samples == 0 ? per_period : std::min(c.samples, per_period);
+  n = std::max<std::size_t>(n, 1);
+  return 0.5 * static_cast<double>(n - 1) * spacing;
+}
+
+LoopPolys loop_polys(const controller::ForcePidGains& g, const SmoothingCase& c, double T,
+                     double T0, double spacing, int delay_periods) {
+  LoopPolys L;
+  L.K = g.g / T0;
+  L.ci = std::isfinite(g.ti) ? T / (g.ti * T0) : 0.0;
+  L.cd = g.td / T;
+  L.D = window_delay_s(c, T, spacing);
+  L.lowpass = c.kind == controller::SmoothingKind::kLowPass;
+  L.alpha = L.lowpass ? T / (1.0 / (2.0 * kPi * c.cutoff_hz) + T) : 1.0;
+  // PID = (G/T₀)·((1 − q)·(1 + c_d·(1 − q)) + c_i)/(1 − q); without integral (Ti = ∞) the
+  // (1 − q) cancels, and must, or the closed loop would show its unobservable pole at z = 1.
+  const Poly nc =
+      L.ci > 0.0 ? Poly{1.0 + L.cd + L.ci, -(1.0 + 2.0 * L.cd), L.cd} : Poly{1.0 + L.cd, -L.cd};
+  const Poly dc = L.ci > 0.0 ? Poly{1.0, -1.0} : Poly{1.0};
+  Poly np(static_cast<std::size_t>(std::max(0, delay_periods)), 0.0);
+  np.insert(np.end(), {0.0, T - L.D, L.D});  // q^(1+d)·(T − D + D·q)
+  const Poly dp = {1.0, -1.0};
+  const Poly nh = {L.alpha}, dh = L.lowpass ? Poly{1.0, -(1.0 - L.alpha)} : Poly{1.0};
+  L.N = multiply(multiply(nc, np), nh);
+  L.Dn = multiply(multiply(dc, dp), dh);
+  return L;
+}
+
+std::string number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::string fixed(const char* fmt, double v) {
+  if (std::isinf(v)) return "inf";
+  if (!std::isfinite(v)) return "n/a";
+  char buf[48];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+// Crossings between r + h and r − h after the step (hysteresis h), starting below.
+int band_crossings(const std::vector<double>& t, const std::vector<double>& y, double t0, double r,
+                   double h, double direction) {
+  int crossings = 0, side = -1;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (t[k] < t0) continue;
+    const double e = direction * (y[k] - r);
+    if (e >= h && side < 0) {
+      ++crossings;
+      side = 1;
+    } else if (e <= -h && side > 0) {
+      ++crossings;
+      side = -1;
+    }
+  }
+  return crossings;
+}
+
+// Forwards each Z velocity command `delay` calls (periods) late; the first `delay` commands
+// of a run reach the stage as nothing (it keeps its state). Everything else passes through.
+class DelayedAxis final : public hw::MotionAxis {
+ public:
+  DelayedAxis(hw::MotionAxis& inner, int delay) : inner_(inner), delay_(delay) {}
+  void move_to(double target_mm, double v, double a, double d) override {
+    inner_.move_to(target_mm, v, a, d);
+  }
+  void set_velocity(double v, double a, double d) override {
+    queue_[head_ % kMax] = {v, a, d};
+    ++head_;
+    if (head_ > static_cast<std::size_t>(delay_)) {
+      const Command& c = queue_[(head_ - 1 - static_cast<std::size_t>(delay_)) % kMax];
+      inner_.set_velocity(c.v, c.a, c.d);
+    }
+  }
+  void stop(double d) override { inner_.stop(d); }
+  double position_mm() const override { return inner_.position_mm(); }
+  double velocity_mm_s() const override { return inner_.velocity_mm_s(); }
+  hw::TravelLimits travel_limits() const override { return inner_.travel_limits(); }
+  double max_velocity_mm_s() const override { return inner_.max_velocity_mm_s(); }
+  double acceleration_mm_s2() const override { return inner_.acceleration_mm_s2(); }
+
+ private:
+  static constexpr std::size_t kMax = 16;
+  struct Command {
+    double v = 0.0, a = 0.0, d = 0.0;
+  };
+  hw::MotionAxis& inner_;
+  int delay_;
+  std::array<Command, kMax> queue_{};
+  std::size_t head_ = 0;
+};
+
+class ResponseSink final : public controller::LogSink {
+ public:
+  ResponseSink(tuning::ForceStepResponse& r, std::size_t rows) : r_(r) {
+    r_.t_s.reserve(rows);
+    r_.force_mn.reserve(rows);
+    r_.z_mm.reserve(rows);
+  }
+  void write(const controller::LogRow& row) noexcept override {
+    if (r_.t_s.size() == r_.t_s.capacity()) return;
+    r_.t_s.push_back(row.time_s);
+    r_.force_mn.push_back(-row.force_mn[1]);
+    r_.z_mm.push_back(row.position_mm[2]);
+  }
+
+ private:
+  tuning::ForceStepResponse& r_;
+};
+
+// tuning::run_force_step, and with a command delay the same run (rig, environment, pattern
+// and options as that function sets them up) with a DelayedAxis on Z.
+tuning::ForceStepResponse run_step(const tuning::ForceStepProblem& problem,
+                                   const controller::ForcePidGains& gains, std::uint64_t seed,
+                                   int delay) {
+  if (delay == 0) return tuning::run_force_step(problem, gains, seed);
+  problem.validate();
+  model::RigParams rig = problem.rig;
+  rig.seed = seed;
+  rig.sensor.noise_enabled = problem.noise;
+  rig.environment.kind = model::EnvironmentKind::kPlane;
+  rig.environment.wedge_angle_deg =
+      problem.environment == tuning::StepEnvironment::kWedge ? 5.0 : 0.0;
+  rig.environment.surface_z0_mm = -problem.gap_mm;
+  controller::ControlOptions control = problem.control;
+  control.gains[2] = gains;
+  controller::PatternFile patterns =
+      controller::parse_pattern_file(problem.pattern_text(), "force step");
+  hw::SimRig sim(rig);
+  hw::RigHandles handles = sim.handles();
+  DelayedAxis z(*handles.axes[2], delay);
+  handles.axes[2] = &z;
+  controller::ControlProgram program(std::move(patterns), problem.calibration, control, handles);
+  tuning::ForceStepResponse r;
+  r.step_time_s = problem.approach_s;
+  ResponseSink sink(r, static_cast<std::size_t>(
+                           (problem.approach_s + problem.step_s) * control.frequency_hz + 4.0));
+  r.summary = program.run(sink);
+  return r;
+}
+
+}  // namespace
+
+std::string SmoothingCase::text() const {
+  const std::string n = samples == 0 ? std::string("all") : std::to_string(samples);
+  switch (kind) {
+    case controller::SmoothingKind::kMean:
+      return "mean " + n;
+    case controller::SmoothingKind::kMedian:
+      return "median " + n;
+    case controller::SmoothingKind::kLowPass:
+      return "lowpass " + number(cutoff_hz) + " Hz (on the mean " + n + ")";
+  }
+  return "?";
+}
+
+SmoothingCase parse_smoothing_case(const std::string& text, std::size_t samples,
+                                   double default_cutoff_hz) {
+  SmoothingCase c;
+  c.samples = samples;
+  c.cutoff_hz = default_cutoff_hz;
+  const std::size_t colon = text.find(':');
+  const std::string kind = text.substr(0, colon);
+  try {
+    c.kind = controller::parse_smoothing_kind(kind);
+  } catch (const std::invalid_argument&) {
+    throw std::invalid_argument("filter '" + text +
+                                "': expected mean, median, lowpass or lowpass:<cut-off Hz>");
+  }
+  if (colon != std::string::npos) {
+    const std::string value = text.substr(colon + 1);
+    char* end = nullptr;
+    c.cutoff_hz = std::strtod(value.c_str(), &end);
+    if (c.kind != controller::SmoothingKind::kLowPass || value.empty() || *end != '\0' ||
+        !(c.cutoff_hz > 0.0) || !std::isfinite(c.cutoff_hz)) {
+      throw std::invalid_argument("filter '" + text +
+                                  "': only lowpass takes a cut-off, as lowpass:<Hz> with Hz > 0");
+    }
+  }
+  if (c.kind == controller::SmoothingKind::kLowPass && !(c.cutoff_hz > 0.0)) {
+    throw std::invalid_argument("filter '" + text + "': cut-off must be > 0 Hz");
+  }
+  return c;
+}
+
+void FilterStudyOptions::validate() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("filter-study: " + what); };
+  if (gains_sets.empty()) fail("no gains set");
+  for (const WedgeGainsSet& g : gains_sets) {
+    for (const controller::ForcePidGains& a : g.gains.gains) a.validate();
+  }
+  if (cases.empty()) fail("no smoothing case");
+  for (const SmoothingCase& c : cases) {
+    if (c.kind == controller::SmoothingKind::kLowPass && !(c.cutoff_hz > 0.0)) {
+      fail("low-pass cut-off must be > 0 Hz");
+    }
+  }
+  if (!(frequency_hz > 0.0) || frequency_hz > 10000.0) fail("--freq must be in (0, 10000] Hz");
+  if (!(preload_mn > 0.0) || !(reference_mn > 0.0) || preload_mn == reference_mn) {
+    fail("preload and reference must be > 0 mN and differ");
+  }
+  if (!(approach_s > 0.0) || !(step_s > 0.0)) fail("approach and step times must be > 0 s");
+  if (seeds < 0 || seeds > 1000) fail("--seeds must be in [0, 1000]");
+  if (threads < 0) fail("--threads must be >= 0");
+  if (command_delay_periods < 0 || command_delay_periods > 8) {
+    fail("--command-delay must be 0 … 8 periods");
+  }
+}
+
+LinearLoop analyse_linear_loop(const controller::ForcePidGains& g, const SmoothingCase& c, double T,
+                               double T0, double spacing, int delay_periods) {
+  const LoopPolys P = loop_polys(g, c, T, T0, spacing, delay_periods);
+  LinearLoop r;
+  auto L = [&](double w) {
+    const std::complex<double> q = std::polar(1.0, -w * T);
+    return P.K * evaluate(P.N, q) / evaluate(P.Dn, q);
+  };
+  // Scan from far below the PI zero to Nyquist, unwrapping the phase (−180° at DC: the PI's
+  // integral and the stage's integrator).
+  const double w_lo = 1e-4, w_hi = kPi / T;
+  const int steps = 40000;
+  double prev_w = w_lo, prev_mag = std::abs(L(w_lo)), prev_phase = std::arg(L(w_lo));
+  if (prev_phase > 0.0) prev_phase -= 2.0 * kPi;
+  double wc = kNaN, phase_c = kNaN;
+  double w180 = kNaN, mag180 = kNaN;
+  for (int i = 1; i <= steps; ++i) {
+    const double w = w_lo * std::pow(w_hi / w_lo, static_cast<double>(i) / steps);
+    const std::complex<double> l = L(w);
+    const double mag = std::abs(l);
+    double phase = std::arg(l);
+    while (phase - prev_phase > kPi) phase -= 2.0 * kPi;
+    while (phase - prev_phase < -kPi) phase += 2.0 * kPi;
+    if (prev_mag >= 1.0 && mag < 1.0) {  // gain crossover (the last one wins)
+      const double f = (prev_mag - 1.0) / (prev_mag - mag);
+      wc = prev_w + f * (w - prev_w);
+      phase_c = prev_phase + f * (phase - prev_phase);
+      w180 = kNaN;  // look for the phase crossover above this crossover
+    }
+    // At Nyquist L is real: a phase of exactly −180° there (within rounding) is a crossover.
+    if (std::isfinite(wc) && std::isnan(w180) && prev_phase > -kPi && phase <= -kPi + 1e-9) {
+      const double f = (prev_phase + kPi) / (prev_phase - phase);
+      w180 = prev_w + f * (w - prev_w);
+      mag180 = prev_mag + f * (mag - prev_mag);
+    }
+    prev_w = w;
+    prev_mag = mag;
+    prev_phase = phase;
+  }
+  r.crossover_hz = wc / (2.0 * kPi);
+  r.phase_margin_deg = (phase_c + kPi) * 180.0 / kPi;
+  r.phase_crossover_hz = std::isfinite(w180) ? w180 / (2.0 * kPi) : kNaN;
+  r.gain_margin = std::isfinite(w180) ? 1.0 / mag180 : kInf;
+  r.critical_g = g.g * r.gain_margin;
+  // Closed-loop poles: Dn + K·N = 0 in q, i.e. z^m·(…) — a monic polynomial in z.
+  Poly ch(std::max(P.N.size(), P.Dn.size()), 0.0);
+  for (std::size_t i = 0; i < P.Dn.size(); ++i) ch[i] += P.Dn[i];
+  for (std::size_t i = 0; i < P.N.size(); ++i) ch[i] += P.K * P.N[i];
+  while (ch.size() > 1 && ch.back() == 0.0) ch.pop_back();
+  const int m = static_cast<int>(ch.size()) - 1;
+  r.pair_damping = 1.0;
+  if (m >= 1) {
+    Eigen::MatrixXd companion = Eigen::MatrixXd::Zero(m, m);
+    for (int i = 0; i < m; ++i) companion(0, i) = -ch[static_cast<std::size_t>(i) + 1] / ch[0];
+    for (int i = 1; i < m; ++i) companion(i, i - 1) = 1.0;
+    const Eigen::VectorXcd poles = companion.eigenvalues();
+    for (int i = 0; i < m; ++i) {
+      const std::complex<double> z = poles[i];
+      r.largest_pole = std::max(r.largest_pole, std::abs(z));
+      if (std::fabs(z.imag()) < 1e-9 || std::abs(z) == 0.0) continue;
+      const std::complex<double> s = std::log(z) / T;
+      const double zeta = -s.real() / std::abs(s);
+      if (zeta < r.pair_damping) {
+        r.pair_damping = zeta;
+        r.pair_frequency_hz = std::fabs(s.imag()) / (2.0 * kPi);
+      }
+    }
+  }
+  return r;
+}
+
+std::vector<double> linear_step_response(const controller::ForcePidGains& g, const SmoothingCase& c,
+                                         double T, double T0, double spacing, double preload,
+                                         double reference, long periods, double max_rate_mn_s,
+                                         int delay_periods) {
+  const LoopPolys P = loop_polys(g, c, T, T0, spacing, delay_periods);
+  std::vector<double> u_out;
+  u_out.reserve(static_cast<std::size_t>(std::max(0L, periods)));
+  // Commands computed in period n act in period n + d: a queue of the last d + 1.
+  const std::size_t d = static_cast<std::size_t>(std::max(0, delay_periods));
+  std::vector<double> queue(d + 1, 0.0);
+  double y = preload, w_prev = 0.0, u_prev = preload, sum = 0.0, e_prev = 0.0;
+  for (long n = 0; n < periods; ++n) {
+    const double y_mean = y - P.D * w_prev;  // w_prev: what moved the stage last period
+    const double u = P.lowpass ? P.alpha * y_mean + (1.0 - P.alpha) * u_prev : y_mean;
+    const double e = reference - u;
+    sum += e;
+    const double w =
+        std::clamp(P.K * (e + P.ci * sum + P.cd * (e - e_prev)), -max_rate_mn_s, max_rate_mn_s);
+    u_out.push_back(u);
+    std::rotate(queue.begin(), queue.begin() + 1, queue.end());
+    queue.back() = w;
+    const double acting = queue.front();  // computed d periods ago
+    y += T * acting;
+    w_prev = acting;
+    u_prev = u;
+    e_prev = e;
+  }
+  return u_out;
+}
+
+std::string FilterStudySummary::case_label(std::size_t k) const {
+  const FilterCaseResult& r = results.at(k);
+  return options.gains_sets[r.gains_index].label + ", " + r.smoothing.text();
+}
+
+FilterStudySummary run_filter_study(const FilterStudyOptions& o) {
+  o.validate();
+  const auto start = std::chrono::steady_clock::now();
+  const controller::CalibrationFile calibration =
+      controller::load_calibration_file(o.calibration_file);
+  tuning::ForceStepProblem base = tuning::make_force_step_problem(o.rig_file, calibration);
+  base.environment = tuning::StepEnvironment::kWedge;
+  base.preload_mn = o.preload_mn;
+  base.reference_mn = o.reference_mn;
+  base.approach_s = o.approach_s;
+  base.step_s = o.step_s;
+  base.control.frequency_hz = o.frequency_hz;
+  base.control.velocity_correction = o.velocity_correction;
+  base.validate();
+  const double T = 1.0 / o.frequency_hz, T0 = 0.02;
+  const double spacing = 1.0 / base.rig.sensor.sample_rate_hz;
+
+  FilterStudySummary s;
+  s.options = o;
+  s.step_time_s = o.approach_s;
+  for (std::size_t g = 0; g < o.gains_sets.size(); ++g) {
+    for (const SmoothingCase& c : o.cases) {
+      FilterCaseResult r;
+      r.gains_index = g;
+      r.smoothing = c;
+      s.results.push_back(r);
+    }
+  }
+  // Jobs: every case once without noise (seed 0 below) and for seeds 1…N.
+  const int runs_per_case = 1 + o.seeds;
+  const std::size_t jobs = s.results.size() * static_cast<std::size_t>(runs_per_case);
+  std::vector<tuning::ForceStepResponse> responses(jobs);
+  std::vector<std::exception_ptr> errors(jobs);
+  std::atomic<std::size_t> next{0};
+  auto work = [&]() {
+    for (;;) {
+      const std::size_t j = next++;
+      if (j >= jobs) break;
+      try {
+        const FilterCaseResult& r = s.results[j / static_cast<std::size_t>(runs_per_case)];
+        const int seed = static_cast<int>(j % static_cast<std::size_t>(runs_per_case));
+        tuning::ForceStepProblem p = base;
+        p.noise = seed > 0;
+        p.control.smoothing = r.smoothing.kind;
+        p.control.samples = r.smoothing.samples;
+        p.control.cutoff_hz = r.smoothing.cutoff_hz;
+        const controller::GainsFile& gains = o.gains_sets[r.gains_index].gains;
+        p.control.pid_form = gains.form;
+        responses[j] = run_step(p, gains.gains[2], seed > 0 ? seed : 1, o.command_delay_periods);
+      } catch (...) {
+        errors[j] = std::current_exception();
+      }
+    }
+  };
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = std::clamp(o.threads > 0 ? o.threads : cores, 1, static_cast<int>(jobs));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+
+  const double t0 = o.approach_s, late = t0 + 0.5 * o.step_s;
+  const double h = o.reference_mn - o.preload_mn, dir = h > 0 ? 1.0 : -1.0;
+  const controller::ChannelCoefficients& z = *calibration.z;
+  // The force-feedback velocity limit bounds the force rate the linear model may ask for.
+  const double max_rate_mn_s =
+      controller::lever_arm_stiffness_mn_per_mm(z.a, z.b, z.c, z.slope, z.offset, z.l_ofs_mm, 0.0) *
+      base.control.force_velocity_limit_mm_s;
+  for (std::size_t ci = 0; ci < s.results.size(); ++ci) {
+    FilterCaseResult& r = s.results[ci];
+    const controller::GainsFile& gains = o.gains_sets[r.gains_index].gains;
+    const bool published_form = gains.form == controller::PidForm::kPublished;
+    r.linear = analyse_linear_loop(gains.gains[2], r.smoothing, T, published_form ? T : T0, spacing,
+                                   o.command_delay_periods);
+    tuning::StepMetrics sum;
+    int used = 0;
+    double rms_sum = 0.0;
+    for (int seed = 0; seed < runs_per_case; ++seed) {
+      const tuning::ForceStepResponse& resp =
+          responses[ci * static_cast<std::size_t>(runs_per_case) + static_cast<std::size_t>(seed)];
+      if (!resp.completed()) ++r.aborted_runs;
+      tuning::StepMetrics m;
+      try {
+        m = tuning::step_metrics(resp.t_s, resp.force_mn, t0, o.preload_mn, o.reference_mn);
+      } catch (const std::invalid_argument&) {
+        m.rise_time_s = m.settling_time_s = m.time_to_reach_s = m.mse = kNaN;
+        m.overshoot_pct = m.steady_state_error = m.itae = kNaN;
+      }
+      double sq = 0.0, lo = 1e300, hi = -1e300;
+      long n = 0;
+      for (std::size_t i = 0; i < resp.t_s.size(); ++i) {
+        if (resp.t_s[i] < late) continue;
+        const double e = resp.force_mn[i] - o.reference_mn;
+        sq += e * e;
+        lo = std::min(lo, e);
+        hi = std::max(hi, e);
+        ++n;
+      }
+      if (seed == 0) {
+        r.clean = m;
+        r.t_s = resp.t_s;
+        r.clean_mn = resp.force_mn;
+        r.clean_crossings =
+            band_crossings(resp.t_s, resp.force_mn, t0, o.reference_mn, 0.02 * std::fabs(h), dir);
+        r.clean_late_p2p_mn = n > 0 ? hi - lo : kNaN;
+      } else {
+        if (seed == 1) r.noisy_mn = resp.force_mn;
+        sum.rise_time_s += m.rise_time_s;
+        sum.settling_time_s += m.settling_time_s;
+        sum.overshoot_pct += m.overshoot_pct;
+        sum.steady_state_error += m.steady_state_error;
+        sum.time_to_reach_s += m.time_to_reach_s;
+        sum.mse += m.mse;
+        sum.itae += m.itae;
+        sum.samples = m.samples;
+        rms_sum += n > 0 ? std::sqrt(sq / static_cast<double>(n)) : kNaN;
+        ++used;
+      }
+    }
+    if (used > 0) {
+      const double w = 1.0 / used;
+      for (double* f : {&sum.rise_time_s, &sum.settling_time_s, &sum.overshoot_pct,
+                        &sum.steady_state_error, &sum.time_to_reach_s, &sum.mse, &sum.itae}) {
+        *f *= w;
+      }
+      r.noisy = sum;
+      r.noisy_late_rms_mn = rms_sum * w;
+    } else {
+      r.noisy.rise_time_s = r.noisy.settling_time_s = r.noisy.overshoot_pct = kNaN;
+      r.noisy.steady_state_error = r.noisy.time_to_reach_s = r.noisy.mse = r.noisy.itae = kNaN;
+      r.noisy_late_rms_mn = kNaN;
+    }
+    // The linear model from the step on, against the noise-free simulation.
+    std::size_t first = 0;
+    while (first < r.t_s.size() && r.t_s[first] < t0 - 1e-9) ++first;
+    const std::vector<double> lin =
+        linear_step_response(gains.gains[2], r.smoothing, T, published_form ? T : T0, spacing,
+                             o.preload_mn, o.reference_mn, static_cast<long>(r.t_s.size() - first),
+                             max_rate_mn_s, o.command_delay_periods);
+    r.linear_mn.assign(r.t_s.size(), kNaN);
+    double sq = 0.0;
+    for (std::size_t i = 0; i < lin.size(); ++i) {
+      r.linear_mn[first + i] = lin[i];
+      sq += (lin[i] - r.clean_mn[first + i]) * (lin[i] - r.clean_mn[first + i]);
+    }
+    r.linear_vs_sim_rms_mn = lin.empty() ? kNaN : std::sqrt(sq / static_cast<double>(lin.size()));
+  }
+  s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return s;
+}
+
+std::string FilterStudySummary::table_markdown() const {
+  std::ostringstream t;
+  t << "| gains | smoothing | overshoot [%] | rise [s] | settling [s] | band crossings | late p2p "
+       "[mN] | noisy overshoot [%] | noisy settling [s] | noisy late RMS [mN] | PM [deg] | "
+       "crossover [Hz] | GM | critical G | max \\|z\\| | least-damped pair: zeta | at [Hz] | "
+       "linear vs sim RMS [mN] |\n";
+  t << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+       "\n";
+  for (const FilterCaseResult& r : results) {
+    t << "| " << options.gains_sets[r.gains_index].label << " | " << r.smoothing.text() << " | "
+      << fixed("%.1f", r.clean.overshoot_pct) << " | " << fixed("%.3f", r.clean.rise_time_s)
+      << " | " << fixed("%.3f", r.clean.settling_time_s) << " | " << r.clean_crossings << " | "
+      << fixed("%.4f", r.clean_late_p2p_mn) << " | " << fixed("%.1f", r.noisy.overshoot_pct)
+      << " | " << fixed("%.3f", r.noisy.settling_time_s) << " | "
+      << fixed("%.4f", r.noisy_late_rms_mn) << " | " << fixed("%.1f", r.linear.phase_margin_deg)
+      << " | " << fixed("%.2f", r.linear.crossover_hz) << " | "
+      << fixed("%.2f", r.linear.gain_margin) << " | " << fixed("%.3f", r.linear.critical_g) << " | "
+      << fixed("%.4f", r.linear.largest_pole) << " | " << fixed("%.3f", r.linear.pair_damping)
+      << " | " << fixed("%.2f", r.linear.pair_frequency_hz) << " | "
+      << fixed("%.4f", r.linear_vs_sim_rms_mn) << (r.aborted_runs ? " (aborted runs)" : "")
+      << " |\n";
+  }
+  return t.str();
+}
+
+std::string FilterStudySummary::table_csv() const {
+  std::ostringstream t;
+  t << "gains,g,ti,td,smoothing,samples,cutoff_hz,clean_overshoot_pct,clean_rise_s,"
+       "clean_settling_s,clean_steady_error_mn,clean_mse,band_crossings,clean_late_p2p_mn,"
+       "noisy_overshoot_pct,noisy_rise_s,noisy_settling_s,noisy_mse,noisy_late_rms_mn,"
+       "phase_margin_deg,crossover_hz,gain_margin,phase_crossover_hz,critical_g,pair_damping,"
+       "pair_frequency_hz,largest_pole,linear_vs_sim_rms_mn,aborted_runs\n";
+  char buf[768];
+  for (const FilterCaseResult& r : results) {
+    const WedgeGainsSet& g = options.gains_sets[r.gains_index];
+    const controller::ForcePidGains& z = g.gains.gains[2];
+    std::snprintf(
+        buf, sizeof buf,
+        "%s,%.10g,%.10g,%.10g,%s,%zu,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%.6g,"
+        "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.8g,%.6g,%d\n",
+        g.label.c_str(), z.g, z.ti, z.td, controller::smoothing_kind_name(r.smoothing.kind),
+        r.smoothing.samples, r.smoothing.cutoff_hz, r.clean.overshoot_pct, r.clean.rise_time_s,
+        r.clean.settling_time_s, r.clean.steady_state_error, r.clean.mse, r.clean_crossings,
+        r.clean_late_p2p_mn, r.noisy.overshoot_pct, r.noisy.rise_time_s, r.noisy.settling_time_s,
+        r.noisy.mse, r.noisy_late_rms_mn, r.linear.phase_margin_deg, r.linear.crossover_hz,
+        r.linear.gain_margin, r.linear.phase_crossover_hz, r.linear.critical_g,
+        r.linear.pair_damping, r.linear.pair_frequency_hz, r.linear.largest_pole,
+        r.linear_vs_sim_rms_mn, r.aborted_runs);
+    t << buf;
+  }
+  return t.str();
+}
+
+std::string FilterStudySummary::report() const {
+  const FilterStudyOptions& o = options;
+  std::ostringstream p;
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "Filter study (SPEC 6.3): force step %g -> %g mN at t = %g s on the 5 degree "
+                "wedge (the tuner's step, tuning/force_step.h), control program at %g Hz; per "
+                "case one noise-free run and %d noisy seeds; %zu runs in %.2f s wall. Band "
+                "crossings: passages between reference +2 %% and -2 %% of the step after the "
+                "step (noise-free); late: the last %g s.",
+                o.preload_mn, o.reference_mn, o.approach_s, o.frequency_hz, o.seeds,
+                results.size() * static_cast<std::size_t>(1 + o.seeds), wall_s, 0.5 * o.step_s);
+  p << buf;
+  if (o.command_delay_periods > 0) {
+    std::snprintf(buf, sizeof buf,
+                  " Investigation setting: the Z commands reach the stage %d period(s) late (a "
+                  "slower command path than the modelled rig's), in the simulation and in the "
+                  "linear model.",
+                  o.command_delay_periods);
+    p << buf;
+  }
+  for (const FilterCaseResult& r : results) {
+    const bool oscillates =
+        r.clean_crossings >= 3 || r.linear.pair_damping < 0.15 || r.linear.largest_pole >= 1.0;
+    std::snprintf(
+        buf, sizeof buf,
+        "\n  %s: noise-free overshoot %s %%, settling %s s, %d band crossing(s); linearised "
+        "loop: phase margin %s deg at %s Hz, gain margin %s (oscillates from G = %s), "
+        "least-damped closed-loop pair zeta = %s at %s Hz; linear model vs simulation %s mN "
+        "RMS -> %s.",
+        case_label(static_cast<std::size_t>(&r - results.data())).c_str(),
+        fixed("%.1f", r.clean.overshoot_pct).c_str(),
+        fixed("%.3f", r.clean.settling_time_s).c_str(), r.clean_crossings,
+        fixed("%.1f", r.linear.phase_margin_deg).c_str(),
+        fixed("%.2f", r.linear.crossover_hz).c_str(), fixed("%.2f", r.linear.gain_margin).c_str(),
+        fixed("%.3f", r.linear.critical_g).c_str(), fixed("%.3f", r.linear.pair_damping).c_str(),
+        fixed("%.2f", r.linear.pair_frequency_hz).c_str(),
+        fixed("%.4f", r.linear_vs_sim_rms_mn).c_str(),
+        oscillates ? "OSCILLATES (lightly damped or unstable)" : "well damped, no oscillation");
+    p << buf;
+  }
+  return p.str();
+}
+
+std::string FilterStudySummary::traces_path(const std::string& dir) const {
+  return (std::filesystem::path(dir) / "filter_study_traces.tsv").string();
+}
+
+void FilterStudySummary::write_files(const std::string& dir) const {
+  auto write_text = [](const std::filesystem::path& path, const std::string& text) {
+    std::ofstream f(path);
+    if (!f) throw std::runtime_error(path.string() + ": cannot open for writing");
+    f << text;
+    f.close();
+    if (!f) throw std::runtime_error(path.string() + ": write failed");
+  };
+  const std::filesystem::path root(dir);
+  std::filesystem::create_directories(root);
+  write_text(root / "filter_study.md", table_markdown());
+  write_text(root / "filter_study.csv", table_csv());
+  std::ostringstream t;
+  t << "# time_s";
+  for (std::size_t k = 0; k < results.size(); ++k) {
+    t << "\tclean_" << k << "\tnoisy_seed1_" << k << "\tlinear_" << k;
+  }
+  t << "\treference_mn\n";
+  std::size_t rows = 0;
+  for (const FilterCaseResult& r : results) rows = std::max(rows, r.t_s.size());
+  const double T = 1.0 / options.frequency_hz;
+  char b[40];
+  auto cell = [&](const std::vector<double>& v, std::size_t i) {
+    if (i < v.size() && std::isfinite(v[i])) {
+      std::snprintf(b, sizeof b, "\t%.6f", v[i]);
+      t << b;
+    } else {
+      t << "\tNaN";
+    }
+  };
+  for (std::size_t i = 0; i < rows; ++i) {
+    std::snprintf(b, sizeof b, "%.6f", static_cast<double>(i) * T);
+    t << b;
+    for (const FilterCaseResult& r : results) {
+      cell(r.clean_mn, i);
+      cell(r.noisy_mn, i);
+      cell(r.linear_mn, i);
+    }
+    t << '\t'
+      << (static_cast<double>(i) * T < step_time_s - 1e-9 ? options.preload_mn
+                                                          : options.reference_mn)
+      << '\n';
+  }
+  write_text(traces_path(dir), t.str());
+}
+
+}  // namespace ipamacs::experiments
