@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -21,9 +22,7 @@
 
 #include "controller/calibration_file.h"
 #include "controller/force_pid.h"
-#include "controller/pattern_file.h"
-#include "hw/sim/sim_rig.h"
-#include "model/rig_file.h"
+#include "hw/forwarding_axis.h"
 #include "tuning/force_step.h"
 
 namespace ipamacs::experiments {
@@ -122,85 +121,36 @@ int band_crossings(const std::vector<double>& t, const std::vector<double>& y, d
 
 // Forwards each Z velocity command `delay` calls (periods) late; the first `delay` commands
 // of a run reach the stage as nothing (it keeps its state). Everything else passes through.
-class DelayedAxis final : public hw::MotionAxis {
+class DelayedAxis final : public hw::ForwardingAxis {
  public:
-  DelayedAxis(hw::MotionAxis& inner, int delay) : inner_(inner), delay_(delay) {}
-  void move_to(double target_mm, double v, double a, double d) override {
-    inner_.move_to(target_mm, v, a, d);
-  }
+  DelayedAxis(hw::MotionAxis& inner, int delay) : ForwardingAxis(inner), delay_(delay) {}
   void set_velocity(double v, double a, double d) override {
     queue_[head_ % kMax] = {v, a, d};
     ++head_;
     if (head_ > static_cast<std::size_t>(delay_)) {
       const Command& c = queue_[(head_ - 1 - static_cast<std::size_t>(delay_)) % kMax];
-      inner_.set_velocity(c.v, c.a, c.d);
+      inner().set_velocity(c.v, c.a, c.d);
     }
   }
-  void stop(double d) override { inner_.stop(d); }
-  double position_mm() const override { return inner_.position_mm(); }
-  double velocity_mm_s() const override { return inner_.velocity_mm_s(); }
-  hw::TravelLimits travel_limits() const override { return inner_.travel_limits(); }
-  double max_velocity_mm_s() const override { return inner_.max_velocity_mm_s(); }
-  double acceleration_mm_s2() const override { return inner_.acceleration_mm_s2(); }
 
  private:
   static constexpr std::size_t kMax = 16;
   struct Command {
     double v = 0.0, a = 0.0, d = 0.0;
   };
-  hw::MotionAxis& inner_;
   int delay_;
   std::array<Command, kMax> queue_{};
   std::size_t head_ = 0;
 };
 
-class ResponseSink final : public controller::LogSink {
- public:
-  ResponseSink(tuning::ForceStepResponse& r, std::size_t rows) : r_(r) {
-    r_.t_s.reserve(rows);
-    r_.force_mn.reserve(rows);
-    r_.z_mm.reserve(rows);
-  }
-  void write(const controller::LogRow& row) noexcept override {
-    if (r_.t_s.size() == r_.t_s.capacity()) return;
-    r_.t_s.push_back(row.time_s);
-    r_.force_mn.push_back(-row.force_mn[1]);
-    r_.z_mm.push_back(row.position_mm[2]);
-  }
-
- private:
-  tuning::ForceStepResponse& r_;
-};
-
-// tuning::run_force_step, and with a command delay the same run (rig, environment, pattern
-// and options as that function sets them up) with a DelayedAxis on Z.
+// tuning::run_force_step, with a DelayedAxis on Z when there is a command delay.
 tuning::ForceStepResponse run_step(const tuning::ForceStepProblem& problem,
                                    const controller::ForcePidGains& gains, std::uint64_t seed,
                                    int delay) {
   if (delay == 0) return tuning::run_force_step(problem, gains, seed);
-  problem.validate();
-  model::RigParams rig = problem.rig;
-  rig.seed = seed;
-  rig.sensor.noise_enabled = problem.noise;
-  rig.environment.kind = model::EnvironmentKind::kPlane;
-  rig.environment.wedge_angle_deg =
-      problem.environment == tuning::StepEnvironment::kWedge ? 5.0 : 0.0;
-  rig.environment.surface_z0_mm = -problem.gap_mm;
-  controller::ControlOptions control = problem.control;
-  control.gains[2] = gains;
-  controller::PatternFile patterns =
-      controller::parse_pattern_file(problem.pattern_text(), "force step");
-  hw::SimRig sim(rig);
-  hw::RigHandles handles = sim.handles();
-  DelayedAxis z(*handles.axes[2], delay);
-  handles.axes[2] = &z;
-  controller::ControlProgram program(std::move(patterns), problem.calibration, control, handles);
-  tuning::ForceStepResponse r;
-  r.step_time_s = problem.approach_s;
-  ResponseSink sink(r, static_cast<std::size_t>(
-                           (problem.approach_s + problem.step_s) * control.frequency_hz + 4.0));
-  r.summary = program.run(sink);
-  return r;
+  return tuning::run_force_step(problem, gains, seed, [delay](hw::MotionAxis& z) {
+    return std::make_unique<DelayedAxis>(z, delay);
+  });
 }
 
 }  // namespace

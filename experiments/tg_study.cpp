@@ -16,6 +16,7 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
+#include "hw/forwarding_axis.h"
 #include "hw/sim/rig_factory.h"
 #include "hw/sim/sim_rig.h"
 #include "model/stage.h"
@@ -42,14 +43,11 @@ std::string number(double v) {
 // The study's instrument: forwards every command to the rig's axis and, at each velocity
 // command, first reads what the card's trajectory generator holds at that instant (the
 // command itself acts from the next servo cycle on).
-class RecordingAxis final : public hw::MotionAxis {
+class RecordingAxis final : public hw::ForwardingAxis {
  public:
   RecordingAxis(hw::MotionAxis& inner, const model::Stage& stage, hw::Clock& clock, TgLog& log)
-      : inner_(inner), stage_(stage), clock_(clock), log_(log) {}
+      : ForwardingAxis(inner), stage_(stage), clock_(clock), log_(log) {}
 
-  void move_to(double target_mm, double v, double a, double d) override {
-    inner_.move_to(target_mm, v, a, d);
-  }
   void set_velocity(double v, double a, double d) override {
     log_.time_s.push_back(clock_.now_s());
     log_.velocity_mm_s.push_back(v);
@@ -57,17 +55,10 @@ class RecordingAxis final : public hw::MotionAxis {
                                   stage_.params().counts_per_mm());
     log_.profile_velocity_mm_s.push_back(stage_.commanded_velocity_mm_s());
     log_.encoder_mm.push_back(stage_.actual_position_mm());
-    inner_.set_velocity(v, a, d);
+    inner().set_velocity(v, a, d);
   }
-  void stop(double d) override { inner_.stop(d); }
-  double position_mm() const override { return inner_.position_mm(); }
-  double velocity_mm_s() const override { return inner_.velocity_mm_s(); }
-  hw::TravelLimits travel_limits() const override { return inner_.travel_limits(); }
-  double max_velocity_mm_s() const override { return inner_.max_velocity_mm_s(); }
-  double acceleration_mm_s2() const override { return inner_.acceleration_mm_s2(); }
 
  private:
-  hw::MotionAxis& inner_;
   const model::Stage& stage_;
   hw::Clock& clock_;
   TgLog& log_;

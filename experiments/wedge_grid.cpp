@@ -19,6 +19,7 @@
 #include "controller/calibration_file.h"
 #include "controller/log_writer.h"
 #include "controller/pattern_file.h"
+#include "hw/forwarding_axis.h"
 #include "hw/sim/rig_factory.h"
 #include "hw/sim/sim_rig.h"
 #include "tuning/step_metrics.h"
@@ -90,31 +91,21 @@ class MemorySink final : public controller::LogSink {
 
 // Forwards every command to the Z axis and notes, per velocity command (one per period in
 // force feedback), its size and — on the simulated rig — the noise-free normal force then.
-class ZTap final : public hw::MotionAxis {
+class ZTap final : public hw::ForwardingAxis {
  public:
   ZTap(hw::MotionAxis& inner, const hw::SimRig* sim, double limit_mm_s, WedgeRun& run,
        std::vector<double>& true_pressing, std::size_t capacity)
-      : inner_(inner), sim_(sim), limit_(limit_mm_s), run_(run), true_(true_pressing) {
+      : ForwardingAxis(inner), sim_(sim), limit_(limit_mm_s), run_(run), true_(true_pressing) {
     true_.reserve(capacity);
-  }
-  void move_to(double target_mm, double v, double a, double d) override {
-    inner_.move_to(target_mm, v, a, d);
   }
   void set_velocity(double v, double a, double d) override {
     run_.z_max_speed_mm_s = std::max(run_.z_max_speed_mm_s, std::fabs(v));
     if (std::fabs(v) >= limit_ * (1.0 - 1e-9)) ++run_.z_at_velocity_limit;
     if (sim_ && true_.size() < true_.capacity()) true_.push_back(-sim_->rig().true_force_z_mn());
-    inner_.set_velocity(v, a, d);
+    inner().set_velocity(v, a, d);
   }
-  void stop(double d) override { inner_.stop(d); }
-  double position_mm() const override { return inner_.position_mm(); }
-  double velocity_mm_s() const override { return inner_.velocity_mm_s(); }
-  hw::TravelLimits travel_limits() const override { return inner_.travel_limits(); }
-  double max_velocity_mm_s() const override { return inner_.max_velocity_mm_s(); }
-  double acceleration_mm_s2() const override { return inner_.acceleration_mm_s2(); }
 
  private:
-  hw::MotionAxis& inner_;
   const hw::SimRig* sim_;
   double limit_;
   WedgeRun& run_;

@@ -76,7 +76,8 @@ ForceStepProblem make_force_step_problem(const std::string& rig_file,
 }
 
 ForceStepResponse run_force_step(const ForceStepProblem& problem,
-                                 const controller::ForcePidGains& gains, std::uint64_t seed) {
+                                 const controller::ForcePidGains& gains, std::uint64_t seed,
+                                 const AxisWrapper& wrap_z) {
   problem.validate();
   model::RigParams rig = problem.rig;
   rig.seed = seed;
@@ -92,8 +93,10 @@ ForceStepResponse run_force_step(const ForceStepProblem& problem,
   controller::PatternFile patterns =
       controller::parse_pattern_file(problem.pattern_text(), "force step");
   hw::SimRig sim(rig);
-  controller::ControlProgram program(std::move(patterns), problem.calibration, control,
-                                     sim.handles());
+  hw::RigHandles handles = sim.handles();
+  std::unique_ptr<hw::MotionAxis> z = wrap_z ? wrap_z(*handles.axes[2]) : nullptr;
+  if (z) handles.axes[2] = z.get();
+  controller::ControlProgram program(std::move(patterns), problem.calibration, control, handles);
   ForceStepResponse r;
   r.step_time_s = problem.approach_s;
   const auto rows = static_cast<std::size_t>(

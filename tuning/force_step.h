@@ -17,12 +17,15 @@
 //   ForceStepResponse r = run_force_step(p, controller::ForcePidGains{}, 1);
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/force_pid.h"
+#include "hw/interfaces.h"
 #include "model/rig.h"
 
 namespace ipamacs::tuning {
@@ -60,10 +63,16 @@ struct ForceStepResponse {
   bool completed() const { return !summary.aborted; }
 };
 
-/// One closed-loop run with the Z-axis gains `gains` and noise seed `seed`. Never
-/// throws for gains that pass ForcePidGains::validate(): an unstable loop that trips
-/// the force limit comes back with summary.aborted and the samples up to the trip.
+/// Puts an instrument between the control program and the rig's Z axis (e.g. a
+/// delaying wrapper, experiments/filter_study); it must forward to the axis it gets.
+using AxisWrapper = std::function<std::unique_ptr<hw::MotionAxis>(hw::MotionAxis& z)>;
+
+/// One closed-loop run with the Z-axis gains `gains` and noise seed `seed`, the Z axis
+/// seen through `wrap_z` if given. Never throws for gains that pass
+/// ForcePidGains::validate(): an unstable loop that trips the force limit comes back
+/// with summary.aborted and the samples up to the trip.
 ForceStepResponse run_force_step(const ForceStepProblem& problem,
-                                 const controller::ForcePidGains& gains, std::uint64_t seed);
+                                 const controller::ForcePidGains& gains, std::uint64_t seed,
+                                 const AxisWrapper& wrap_z = {});
 
 }  // namespace ipamacs::tuning
