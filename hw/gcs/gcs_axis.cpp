@@ -58,6 +58,10 @@ void GcsAxisOptions::validate() const {
   if (!finite_positive(reference_timeout_s)) {
     throw std::invalid_argument("GCS axis " + axis_id + ": reference_timeout_s must be > 0");
   }
+  if (!(deadman_s >= 0.0) || !std::isfinite(deadman_s)) {
+    throw std::invalid_argument("GCS axis " + axis_id +
+                                ": deadman_s must be >= 0 (0: far target at the travel limit)");
+  }
 }
 
 GcsAxis::GcsAxis(std::shared_ptr<GcsClient> client, GcsAxisOptions options)
@@ -165,9 +169,26 @@ void GcsAxis::set_velocity(double v, double a, double d) {
   const double t = now_s();
   replica_.advance(t);
   double target, speed;
+  bool renew = false;  // the dead-man target is running out: push it on
   if (v != 0.0) {
-    target = v > 0.0 ? limits_.max_mm : limits_.min_mm;
     speed = std::fabs(v);
+    const double limit = v > 0.0 ? limits_.max_mm : limits_.min_mm;
+    if (options_.deadman_s > 0.0) {
+      // Far enough that the controller holds the speed for deadman_s after its braking
+      // distance, near enough that a lost link stops the stage within that.
+      const double u = std::max(std::fabs(replica_.velocity_mm_s()), speed);
+      const double brake = u * u / (2.0 * d);
+      const double p = replica_.position_mm();
+      const double remaining = (contouring_target_ - p) * (v > 0.0 ? 1.0 : -1.0);
+      renew = !contouring_ || (contouring_target_ - p) * v < 0.0 ||
+              remaining < 0.5 * speed * options_.deadman_s + brake;
+      const double ahead = (speed * options_.deadman_s + brake) * (v > 0.0 ? 1.0 : -1.0);
+      target = renew ? p + ahead : contouring_target_;
+      target = v > 0.0 ? std::min(target, limit) : std::max(target, limit);
+      if (!renew && contouring_target_ != target) renew = true;
+    } else {
+      target = limit;
+    }
   } else {
     if (replica_.at_rest() || stopping_) return;  // standing, or already ramping down
     const double u = replica_.velocity_mm_s();
@@ -181,7 +202,7 @@ void GcsAxis::set_velocity(double v, double a, double d) {
   Text acc{}, dec{};
   std::snprintf(acc.data(), acc.size(), "%.6f", a);
   std::snprintf(dec.data(), dec.size(), "%.6f", d);
-  if (v != 0.0 && contouring_ && contouring_target_ == target &&
+  if (v != 0.0 && contouring_ && !renew && contouring_target_ == target &&
       std::strcmp(vel.data(), vel_sent_.data()) == 0 &&
       std::strcmp(acc.data(), acc_sent_.data()) == 0 &&
       std::strcmp(dec.data(), dec_sent_.data()) == 0) {

@@ -12,9 +12,11 @@
 // The control program commands a signed velocity every period (set_velocity). A GCS DC-servo
 // controller has no velocity mode in its common command set, so it is realised the way
 // users drive these controllers: a far target at the commanded speed.
-//   v ≠ 0:  "VEL <axis> |v|" then "MOV <axis> <travel limit in v's direction>" (plus ACC/DEC
-//           when a, d changed), re-sent only when the formatted |v|, the direction or a, d
-//           change. The controller ramps from its current speed to |v| at ACC (speeding up) or
+//   v ≠ 0:  "VEL <axis> |v|" then "MOV <axis> <far target in v's direction>" (plus ACC/DEC
+//           when a, d changed), re-sent when the formatted |v|, the direction or a, d change,
+//           or when the stage has used up half of the dead-man horizon (below). The far
+//           target is |v|·deadman_s + v²/(2d) ahead of the profile (0.25 s by default),
+//           clipped to the travel limit; deadman_s = 0 puts it at the travel limit. The controller ramps from its current speed to |v| at ACC (speeding up) or
 //           DEC (slowing down) and holds it — SPEC §6.5's type-II assumption.
 //           |v| below 1e-6 mm/s (VEL's printed resolution) counts as v = 0.
 //   v = 0:  MOV to the stopping point p̂ + v̂·|v̂|/(2d) of the replica's state (below) with
@@ -42,10 +44,14 @@
 //     to the measured position whenever the replica is at rest.
 //   - Each new velocity acts one transmission later than on the in-process card (≈ half a
 //     round trip), which shortens the first frame by that much.
-//   - No dead-man: if the link is lost during contouring, the controller keeps going towards
-//     the far target and stops only at the travel limit (the tests show it). Whoever
-//     catches the TransportError must assume the stage may still be moving and say so; a
-//     controller-side watchdog is not used here.
+//   - Dead-man: if the link is lost (or the host stops sending) during contouring, the
+//     controller runs on to the far target and stops there by itself: at most
+//     |v|·deadman_s + v²/(2d) beyond where it was (0.5 mm at 2 mm/s; the tests measure it).
+//     With deadman_s = 0 it would run to the travel limit. Whoever catches the
+//     TransportError must still assume the stage may be moving for up to that long.
+//   - The horizon costs one extra "MOV" line every deadman_s/2 of steady contouring; it
+//     does not change the profile as long as the updates arrive (the target stays beyond
+//     the braking distance, so the controller never starts to brake on its own).
 //
 // ---- Per-period cost ---------------------------------------------------------------------
 // position_mm(): one query (POS?), one round trip, measured (position_round_trips()).
@@ -90,6 +96,12 @@ struct GcsAxisOptions {
   /// Default profile acceleration [mm/s²]; 0: the controller's ACC? at construction.
   double acceleration_mm_s2 = 0.0;
   double reference_timeout_s = 60.0;  ///< reference() gives up (and halts) after this
+  /// Dead-man horizon of velocity contouring [s]: the far target is placed
+  /// |v|·deadman_s + v²/(2d) ahead of the profile (within the travel limits) and pushed on
+  /// as the stage approaches it, so if the host stops sending (lost link, hung process) the
+  /// controller brakes to a stop within that distance by itself. 0: the far target is the
+  /// travel limit (no dead-man).
+  double deadman_s = 0.25;
   /// set_velocity()'s ERR? is read with the next exchange instead of waited for.
   bool deferred_error_check = true;
   /// Throws std::invalid_argument naming the bad field.

@@ -126,6 +126,10 @@ TEST_P(GcsAxisTest, MoveToReachesTheTargetOnceServoIsOnAndTheAxisReferenced) {
 
 TEST_P(GcsAxisTest, SetVelocityMovesAtTheCommandedSpeedTowardsTheTravelLimit) {
   make_ready();
+  GcsAxisOptions no_deadman;
+  no_deadman.deadman_s = 0.0;  // the far target is the travel limit
+  axis.reset();
+  axis = std::make_unique<GcsAxis>(gcs, no_deadman);
   axis->set_velocity(2.0, 200.0, 200.0);
   std::this_thread::sleep_for(std::chrono::milliseconds(40));  // past the 10 ms ramp
   GcsAxisSnapshot s = emulator.axis(0);
@@ -215,7 +219,7 @@ TEST_P(GcsAxisTest, ARefusedVelocityCommandSurfacesWithTheNextExchange) {
   } catch (const GcsError& e) {
     EXPECT_EQ(e.code(), kGcsMoveWithoutRefOrNoServo);
     EXPECT_NE(
-        std::string(e.what()).find("DEC 1 200.000000; VEL 1 1.000000; MOV 1 10.000000' failed"),
+        std::string(e.what()).find("DEC 1 200.000000; VEL 1 1.000000; MOV 1 0.252500' failed"),
         std::string::npos)
         << e.what();
   }
@@ -225,7 +229,7 @@ TEST_P(GcsAxisTest, ARefusedVelocityCommandSurfacesWithTheNextExchange) {
   make_ready();
   axis->set_velocity(1.0, 200.0, 200.0);
   axis->position_mm();
-  EXPECT_EQ(emulator.axis(0).target_mm, 10.0);
+  EXPECT_NEAR(emulator.axis(0).target_mm, 0.2525, 1e-6);  // the dead-man target, 1·0.25 + 1/400
   axis->stop(200.0);
 }
 
@@ -245,10 +249,31 @@ TEST_P(GcsAxisTest, ReferencesAtTheNegativeLimitWhenConfigured) {
   EXPECT_THROW(parse_reference_method("home"), std::invalid_argument);
 }
 
-TEST_P(GcsAxisTest, ADroppedLinkMidRunIsReportedAndTheCallerStopsCleanly) {
+TEST_P(GcsAxisTest, TheDeadManTargetKeepsTheSpeedWhileUpdatesArrive) {
+  make_ready();
+  // 2 mm/s at d = 200 mm/s²: the target runs 2·0.25 + 2²/400 = 0.51 mm ahead of the profile.
+  const double p0 = axis->position_mm();
+  axis->set_velocity(2.0, 200.0, 200.0);
+  axis->position_mm();
+  EXPECT_NEAR(emulator.axis(0).target_mm, p0 + 0.51, 1e-6);
+  // Updated every 20 ms for 1 s (2 mm, four times the horizon), the speed never drops.
+  double min_speed = 1e9;
+  for (int k = 0; k < 50; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    axis->position_mm();
+    axis->set_velocity(2.0, 200.0, 200.0);
+    if (k >= 2) min_speed = std::min(min_speed, emulator.axis(0).profile_velocity_mm_s);
+  }
+  EXPECT_NEAR(min_speed, 2.0, 1e-5);
+  const GcsAxisSnapshot s = emulator.axis(0);
+  EXPECT_GT(s.target_mm - s.commanded_mm, 0.5 * 2.0 * 0.25);  // still ahead by half a horizon
+  axis->stop(200.0);
+}
+
+TEST_P(GcsAxisTest, ADroppedLinkMidRunIsReportedAndTheDeadManStopsTheStage) {
   make_ready();
   axis->set_velocity(1.0, 200.0, 200.0);
-  axis->position_mm();
+  const double p_sent = axis->position_mm();  // the replica's start: target = p + 0.2525
   emulator.drop_connections();
   EXPECT_THROW(
       {
@@ -258,8 +283,25 @@ TEST_P(GcsAxisTest, ADroppedLinkMidRunIsReportedAndTheCallerStopsCleanly) {
   EXPECT_THROW(axis->stop(200.0), TransportError);  // the HLT cannot be delivered either
   axis.reset();                                     // and nothing hangs on the way out
   gcs.reset();
-  // The consequence of a far target: the controller, unaware, keeps going towards it.
-  EXPECT_TRUE(emulator.axis(0).moving);
+  // The controller, unaware, runs on to the dead-man target and stops there by itself:
+  // 1·0.25 + 1²/400 = 0.2525 mm from where the command started.
+  ASSERT_TRUE(testing::wait_until([&] { return !emulator.axis(0).moving; }, 2.0));
+  EXPECT_NEAR(emulator.axis(0).commanded_mm, p_sent + 0.2525, 1e-3);
+}
+
+TEST_P(GcsAxisTest, WithoutTheDeadManALostLinkLeavesTheStageRunningToTheTravelLimit) {
+  make_ready();
+  GcsAxisOptions no_deadman;
+  no_deadman.deadman_s = 0.0;
+  axis.reset();
+  axis = std::make_unique<GcsAxis>(gcs, no_deadman);
+  axis->set_velocity(1.0, 200.0, 200.0);
+  axis->position_mm();
+  emulator.drop_connections();
+  EXPECT_THROW(axis->position_mm(), TransportError);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_TRUE(emulator.axis(0).moving);  // why the dead-man is on by default
+  EXPECT_EQ(emulator.axis(0).target_mm, 10.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Links, GcsAxisTest, ::testing::Values(Link::kTcp, Link::kPty),
