@@ -1,6 +1,7 @@
 #include "controller/control_program.h"
 
 #include <algorithm>
+#include <csignal>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -46,6 +47,9 @@ void ControlOptions::validate() const {
   }
   if (!(force_limit_mn > 0.0)) throw std::invalid_argument("force limit must be > 0 mN");
   if (!(tare_s >= 0.0)) throw std::invalid_argument("tare time must be >= 0");
+  if (!(following_error_limit_mm >= 0.0)) {
+    throw std::invalid_argument("following-error limit must be >= 0 mm (0: no limit)");
+  }
   if (max_missed_deadlines < 0) {
     throw std::invalid_argument("max missed deadlines must be >= 0 (0: never stop)");
   }
@@ -195,6 +199,7 @@ struct ControlProgram::Impl {
   std::array<double, 2> tare{0, 0};
 
   double now_s = 0.0;  // run time of the current period, for event reports
+  double t_start = 0.0;  // clock time of the first logged period
   void note_limit(int a, const char* what, RunSummary& s) const {
     if (s.limit_events++ == 0) {
       s.first_limit_s = now_s;
@@ -258,11 +263,29 @@ struct ControlProgram::Impl {
     }
   }
 
-  void stop_all() {
-    for (hw::MotionAxis* a : rig.axes) {
-      if (a) a->stop(a->acceleration_mm_s2());
+  // Stops every axis; a device error on one does not keep the others moving. What could
+  // not be stopped is recorded (the stage may still move) rather than thrown.
+  void stop_all(RunSummary& s) noexcept {
+    for (int a = 0; a < 3; ++a) {
+      if (!rig.axes[a]) continue;
+      try {
+        rig.axes[a]->stop(rig.axes[a]->acceleration_mm_s2());
+      } catch (const std::exception& e) {
+        s.stop_failures += std::string(s.stop_failures.empty() ? "" : "; ") + "XYZ"[a] +
+                           " axis: " + e.what();
+      }
     }
   }
+  void stop_camera(RunSummary& s) noexcept {
+    try {
+      rig.camera->stop();
+    } catch (const std::exception& e) {
+      s.stop_failures += std::string(s.stop_failures.empty() ? "" : "; ") + "camera trigger: " +
+                         e.what();
+    }
+  }
+  void run_loop(LogSink& log, const ProgressFn& progress, RunSummary& s, LogRow& pending,
+                bool& has_pending, long& n);
 };
 
 ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFile> calibration,
@@ -311,6 +334,39 @@ ControlProgram::~ControlProgram() = default;
 RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
   Impl& m = *impl_;
   RunSummary s;
+  LogRow pending;
+  bool has_pending = false;
+  long n = 0;
+  try {
+    m.run_loop(log, progress, s, pending, has_pending, n);
+  } catch (const std::exception& e) {
+    // A device call failed (link lost, controller refused, DAQ overflow, …): stop the rest.
+    s.aborted = true;
+    s.stop_reason = std::string("device error: ") + e.what();
+    m.stop_all(s);
+  }
+  if (has_pending) {  // the last period's edges, then its row
+    try {
+      m.attribute_edges(m.t_start, m.period, n, s);
+    } catch (const std::exception& e) {
+      if (!s.aborted) {
+        s.aborted = true;
+        s.stop_reason = std::string("device error: ") + e.what();
+      }
+    }
+    pending.camera = pending.camera || m.pending_flag || m.carry_edges > 0;
+    log.write(pending);
+  }
+  m.stop_camera(s);
+  s.duration_s = n * m.period;
+  s.overruns = m.rig.clock->overruns();
+  s.latency = m.rig.clock->latency();
+  return s;
+}
+
+void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, RunSummary& s,
+                                    LogRow& pending, bool& has_pending, long& n) {
+  Impl& m = *this;
   hw::Clock& clock = *m.rig.clock;
   const double T = m.period;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -335,11 +391,18 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
                 m.rig.axes[a]->velocity_mm_s() == 0.0;
       }
       if (there) break;
+      if (m.options.stop_request && m.options.stop_request->load(std::memory_order_relaxed)) {
+        s.aborted = true;
+        s.stop_signal = m.options.stop_request->load(std::memory_order_relaxed);
+        s.stop_reason = "stop requested while moving to the zero position";
+        m.stop_all(s);
+        return;
+      }
       if (t - t0 > 60.0) {
         s.aborted = true;
         s.stop_reason = "the axes did not reach the zero position within 60 s";
-        m.stop_all();
-        return s;
+        m.stop_all(s);
+        return;
       }
     }
   }
@@ -366,10 +429,8 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
   }
 
   const double t_start = clock.now_s();
-  long n = 0;
+  m.t_start = t_start;
   bool first_row = true;
-  LogRow pending;
-  bool has_pending = false;
   const int pattern_count = static_cast<int>(m.patterns.patterns.size());
   for (int pi = 0; pi < pattern_count && !s.aborted; ++pi) {
     const Pattern& p = m.patterns.patterns[static_cast<std::size_t>(pi)];
@@ -409,6 +470,25 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
       // 3. Safety on the readings.
       const char* stop = nullptr;
       if (saturated) stop = "force sensor saturated (ADC at full scale)";
+      if (m.options.stop_request) {
+        if (const int sig = m.options.stop_request->load(std::memory_order_relaxed)) {
+          s.stop_signal = sig;
+          stop = sig == SIGINT    ? "interrupted (SIGINT)"
+                 : sig == SIGTERM ? "terminated (SIGTERM)"
+                                  : "stop requested";
+        }
+      }
+      if (m.options.following_error_limit_mm > 0 && !stop) {
+        for (int a = 0; a < 3; ++a) {
+          if (std::fabs(m.rig.axes[a]->following_error_mm()) > m.options.following_error_limit_mm) {
+            static constexpr const char* kWhat[3] = {"X axis: following error above its limit",
+                                                     "Y axis: following error above its limit",
+                                                     "Z axis: following error above its limit"};
+            stop = kWhat[a];
+            break;
+          }
+        }
+      }
       if (m.options.max_missed_deadlines > 0 &&
           clock.missed_streak() >= m.options.max_missed_deadlines) {
         stop = "too many consecutive missed deadlines (the machine cannot keep the period)";
@@ -422,7 +502,7 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
         }
       }
       if (stop) {
-        m.stop_all();
+        m.stop_all(s);
         s.aborted = true;
         s.stop_reason = stop;
       } else {
@@ -503,17 +583,7 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
     }
     if (!s.aborted) ++s.patterns_run;
   }
-  if (!s.aborted) m.stop_all();
-  if (has_pending) {  // the last period's edges, then its row
-    m.attribute_edges(t_start, T, n, s);
-    pending.camera = pending.camera || m.pending_flag || m.carry_edges > 0;
-    log.write(pending);
-  }
-  m.rig.camera->stop();
-  s.duration_s = n * T;
-  s.overruns = clock.overruns();
-  s.latency = clock.latency();
-  return s;
+  if (!s.aborted) m.stop_all(s);
 }
 
 }  // namespace ipamacs::controller

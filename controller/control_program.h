@@ -12,16 +12,20 @@
 //   F(g(t))  every period: v from the force PID (SPEC §6.4), limited, type-II corrected —
 // clip every velocity to the axis limit and so that the soft travel limits are never
 // crossed (counted as limit events), issue the commands, and stream one 9-column log
-// row (SPEC §7.3). A force above the force limit, or a NaN or saturated reading, stops
-// all axes and ends the run; the log is complete up to that period.
+// row (SPEC §7.3). Safety: a force above the force limit, a NaN or saturated reading, a
+// following error beyond its limit, too many missed deadlines in a row, an external stop
+// request (SIGINT/SIGTERM in `ipamacs run`) or any device error (an exception from a device
+// call) stops all axes (each one, even if another fails), stops the camera trigger and
+// ends the run; the log is complete up to that period and RunSummary says why.
 //
 // All validation happens in check_program() / the constructor; run() allocates
-// nothing per period and does not throw from the loop.
+// nothing per period and does not throw: device errors end the run as above.
 //
 //   ControlProgram program(patterns, calibration, options, backend->handles());
 //   RunSummary summary = program.run(log_writer);
 
 #include <array>
+#include <atomic>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -53,6 +57,12 @@ struct ControlOptions {
   /// Stop all axes and end the run after this many deadlines missed in a row
   /// (real-time clocks; 0: never).
   long max_missed_deadlines = 0;
+  /// Stop all axes and end the run when an axis' following error (MotionAxis::
+  /// following_error_mm) exceeds this [mm] (0: never).
+  double following_error_limit_mm = 0.5;
+  /// Set (non-zero: the signal number, or any value) from outside — a signal handler, another
+  /// thread — to stop all axes and end the run at the next period. Not owned; may be null.
+  const std::atomic<int>* stop_request = nullptr;
   /// Zero position [mm, in the axes' own frame, where 0 is the middle of travel]: at
   /// start the axes move there and it becomes the origin of abs() targets and of the
   /// logged positions (travel limits follow). Unset: the middle of travel.
@@ -107,6 +117,9 @@ struct RunSummary {
   std::array<double, 2> force_min_mn{0, 0}, force_max_mn{0, 0};
   bool aborted = false;
   std::string stop_reason;  ///< empty when all patterns ran
+  /// The stop could not be delivered to some axis (device error): they may still move.
+  std::string stop_failures;
+  int stop_signal = 0;  ///< the stop_request value that ended the run (0: none)
   int patterns_run = 0;
 };
 

@@ -24,6 +24,7 @@ class ForwardingAxis : public MotionAxis {
   TravelLimits travel_limits() const override { return inner_.travel_limits(); }
   double max_velocity_mm_s() const override { return inner_.max_velocity_mm_s(); }
   double acceleration_mm_s2() const override { return inner_.acceleration_mm_s2(); }
+  double following_error_mm() const override { return inner_.following_error_mm(); }
 
  protected:
   MotionAxis& inner() { return inner_; }

@@ -40,6 +40,9 @@ class MotionAxis {
   virtual double max_velocity_mm_s() const = 0;
   /// The profile acceleration the axis uses by default [mm/s²].
   virtual double acceleration_mm_s2() const = 0;
+  /// Following error: profile (commanded) position − actual position [mm], as of the last
+  /// position_mm() reading. Axes that cannot tell return 0.
+  virtual double following_error_mm() const { return 0.0; }
 };
 
 /// One DAQ sample of both force channels (0 = lateral X, 1 = normal Z).

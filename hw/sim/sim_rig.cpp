@@ -25,6 +25,9 @@ class SimRig::Axis final : public MotionAxis {
   }
   double max_velocity_mm_s() const override { return stage().params().max_velocity_mm_s; }
   double acceleration_mm_s2() const override { return stage().params().acceleration_mm_s2; }
+  double following_error_mm() const override {
+    return static_cast<double>(stage().following_error_counts()) / stage().params().counts_per_mm();
+  }
 
  private:
   const model::Stage& stage() const { return rig_.stage(axis_of(index_)); }

@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <csignal>
+#include <stdexcept>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -15,6 +18,7 @@
 #include "controller/pattern_file.h"
 #include "hw/sim/rig_factory.h"
 #include "hw/sim/sim_rig.h"
+#include "hw/forwarding_axis.h"
 #include "hw/testing/scripted_rig.h"
 
 namespace ipamacs::controller {
@@ -243,6 +247,128 @@ TEST(ControlProgram, SameCodeRunsOnAScriptedTestDouble) {
   }
   EXPECT_NEAR(log.rows[1].force_mn[1], -1.0, 1e-3);
   EXPECT_FALSE(s.aborted);
+}
+
+
+// ---- Safety: every stop path halts every axis, stops the trigger, keeps the log ----------
+
+// Counts stop() calls; throws from position_mm() after `fail_after` readings (a device that
+// goes away), from stop() too if `stop_fails`.
+class FailingAxis final : public hw::ForwardingAxis {
+ public:
+  using ForwardingAxis::ForwardingAxis;
+  void stop(double d) override {
+    ++stops;
+    if (stop_fails) throw std::runtime_error("link lost (stop)");
+    inner().stop(d);
+  }
+  double position_mm() const override {
+    if (fail_after >= 0 && readings++ >= fail_after) throw std::runtime_error("link lost");
+    return ForwardingAxis::position_mm();
+  }
+  double following_error_mm() const override { return following_error; }
+  int stops = 0;
+  long fail_after = -1;
+  mutable long readings = 0;
+  bool stop_fails = false;
+  double following_error = 0.0;
+};
+
+struct SafetyRig {
+  hw::testing::ScriptedRig scripted;
+  std::array<std::unique_ptr<FailingAxis>, 3> axes;
+  struct Camera final : hw::CameraTrigger {
+    void start(double, double) override { ++starts; }
+    void stop() override { ++stops; }
+    std::size_t read_edges(double*, std::size_t) override { return 0; }
+    int starts = 0, stops = 0;
+  } camera;
+  SafetyRig() {
+    for (int a = 0; a < 3; ++a) axes[a] = std::make_unique<FailingAxis>(scripted.axes[a]);
+  }
+  hw::RigHandles handles() {
+    hw::RigHandles h = scripted.handles();
+    for (int a = 0; a < 3; ++a) h.axes[a] = axes[a].get();
+    h.camera = &camera;
+    return h;
+  }
+  void expect_all_stopped() const {
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(axes[a]->stops, 1) << "axis " << a;
+      EXPECT_EQ(scripted.axes[a].v, 0.0) << "axis " << a;
+    }
+    EXPECT_GE(camera.stops, 1);
+  }
+};
+
+const PatternFile& sweep_pattern() {
+  static const PatternFile p = parse_pattern_file(
+      "dt=2000: fx(t)=t, fy(t)=-t, fz(t)=0.5*t, videoRate=25;", "sweep.txt");
+  return p;
+}
+
+TEST(ControlProgramSafety, AStopRequestHaltsEveryAxisAtTheNextPeriod) {
+  SafetyRig rig;
+  std::atomic<int> request{0};
+  ControlOptions o;
+  o.tare_s = 0.0;
+  o.stop_request = &request;
+  ControlProgram program(sweep_pattern(), reference_calibration(), o, rig.handles());
+  MemoryLog log;
+  const RunSummary s = program.run(log, [&](int, int, double t) {
+    if (t >= 0.5 - 1e-9) request.store(SIGINT);  // after the row of 0.48 s
+  });
+  EXPECT_TRUE(s.aborted);
+  EXPECT_EQ(s.stop_reason, "interrupted (SIGINT)");
+  EXPECT_EQ(s.stop_signal, SIGINT);
+  rig.expect_all_stopped();
+  // Rows 0 … 0.48 s ran, plus the period that saw the request: 26 rows, the last at 0.50 s.
+  ASSERT_EQ(log.rows.size(), 26u);
+  EXPECT_NEAR(log.rows.back().time_s, 0.50, 1e-12);
+  EXPECT_EQ(s.periods, 26);
+  EXPECT_TRUE(s.stop_failures.empty());
+}
+
+TEST(ControlProgramSafety, AFollowingErrorBeyondTheLimitStopsTheRun) {
+  SafetyRig rig;
+  ControlOptions o;
+  o.tare_s = 0.0;
+  o.following_error_limit_mm = 0.1;
+  ControlProgram program(sweep_pattern(), reference_calibration(), o, rig.handles());
+  MemoryLog log;
+  const RunSummary s = program.run(log, [&](int, int, double t) {
+    rig.axes[1]->following_error = t >= 0.2 - 1e-9 ? 0.1000001 : 0.1;  // exactly at: fine
+  });
+  EXPECT_TRUE(s.aborted);
+  EXPECT_EQ(s.stop_reason, "Y axis: following error above its limit");
+  rig.expect_all_stopped();
+  EXPECT_EQ(log.rows.size(), 11u);  // 0 … 0.18 s, then 0.20 s trips
+}
+
+TEST(ControlProgramSafety, ADeviceErrorStopsTheOtherAxesAndKeepsTheLog) {
+  SafetyRig rig;
+  rig.axes[2]->fail_after = 30;  // Z's link goes on its 31st reading
+  rig.axes[2]->stop_fails = true;
+  ControlOptions o;
+  o.tare_s = 0.0;
+  ControlProgram program(sweep_pattern(), reference_calibration(), o, rig.handles());
+  rig.axes[2]->readings = 0;  // the check before the run read the start position
+  MemoryLog log;
+  const RunSummary s = program.run(log);
+  EXPECT_TRUE(s.aborted);
+  EXPECT_EQ(s.stop_reason, "device error: link lost");
+  // X and Y were stopped although Z's stop failed; the failure is reported, not hidden.
+  for (int a : {0, 1}) {
+    EXPECT_GE(rig.axes[a]->stops, 1);
+    EXPECT_EQ(rig.scripted.axes[a].v, 0.0);
+  }
+  EXPECT_EQ(rig.axes[2]->stops, 1);
+  EXPECT_EQ(s.stop_failures, "Z axis: link lost (stop)");
+  EXPECT_EQ(rig.camera.stops, 1);
+  // Periods 0 … 29 are complete rows; period 30 failed before it had a row.
+  ASSERT_EQ(log.rows.size(), 30u);
+  EXPECT_NEAR(log.rows.back().time_s, 29 * 0.02, 1e-12);
+  EXPECT_NEAR(log.rows.back().position_mm[0], 29 * 0.02, 1e-8);  // x = f(t) on the ideal axis
 }
 
 }  // namespace
