@@ -21,7 +21,7 @@
 #include "controller/pattern_file.h"
 #include "controller/threaded_log_writer.h"
 #include "hw/realtime_setup.h"
-#include "hw/sim/rig_factory.h"
+#include "hw/rig/rig_factory.h"
 
 namespace ipamacs::app {
 namespace {

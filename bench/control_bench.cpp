@@ -13,7 +13,7 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
-#include "hw/sim/rig_factory.h"
+#include "hw/rig/rig_factory.h"
 #include "hw/testing/scripted_rig.h"
 
 namespace {

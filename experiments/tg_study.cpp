@@ -17,7 +17,7 @@
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
 #include "hw/forwarding_axis.h"
-#include "hw/sim/rig_factory.h"
+#include "hw/rig/rig_factory.h"
 #include "hw/sim/sim_rig.h"
 #include "model/stage.h"
 

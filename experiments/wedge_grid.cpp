@@ -20,7 +20,7 @@
 #include "controller/log_writer.h"
 #include "controller/pattern_file.h"
 #include "hw/forwarding_axis.h"
-#include "hw/sim/rig_factory.h"
+#include "hw/rig/rig_factory.h"
 #include "hw/sim/sim_rig.h"
 #include "tuning/step_metrics.h"
 

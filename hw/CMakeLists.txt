@@ -5,9 +5,15 @@ target_link_libraries(ipamacs_hw PUBLIC Threads::Threads)
 add_library(ipamacs::hw ALIAS ipamacs_hw)
 target_include_directories(ipamacs_hw PUBLIC ${PROJECT_SOURCE_DIR})
 
-add_library(ipamacs_hw_sim sim/sim_rig.cpp sim/rig_factory.cpp)
+add_library(ipamacs_hw_sim sim/sim_rig.cpp)
 add_library(ipamacs::hw_sim ALIAS ipamacs_hw_sim)
 target_link_libraries(ipamacs_hw_sim PUBLIC ipamacs::hw ipamacs::model)
 
 # PI GCS stage controllers (client, axis) and their emulator.
 add_subdirectory(gcs)
+
+# ipamacs::hw_rig — the rig file's choice of backends (make_rig_backend): simulated,
+# loopback, or hardware per part (HardwareRig: GCS axes, the rest simulated, wall clock).
+add_library(ipamacs_hw_rig rig/rig_factory.cpp rig/hardware_config.cpp rig/hardware_rig.cpp)
+add_library(ipamacs::hw_rig ALIAS ipamacs_hw_rig)
+target_link_libraries(ipamacs_hw_rig PUBLIC ipamacs::hw_sim ipamacs::hw_gcs ipamacs::model)

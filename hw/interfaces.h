@@ -2,7 +2,7 @@
 // The hardware boundary: the only things the control program (controller/) sees.
 // Like ros2_control's read/write, a rig is a set of motion axes, two force channels,
 // a camera trigger and a clock. The simulated rig (hw/sim) and real hardware
-// implement these; the rig description file chooses which (hw/sim/rig_factory.h).
+// implement these; the rig description file chooses which (hw/rig/rig_factory.h).
 //
 // Units: mm, mm/s, mm/s², s, V. Axis order everywhere: 0 = X, 1 = Y, 2 = Z.
 //
@@ -12,6 +12,8 @@
 
 #include <array>
 #include <cstddef>
+#include <string>
+#include <vector>
 
 #include "hw/latency_histogram.h"
 
@@ -104,6 +106,15 @@ class RigBackend {
   /// True when the clock is wall time (hardware): the run then writes its log from a
   /// separate thread and may ask for real-time scheduling.
   virtual bool real_time() const { return false; }
+  /// What keeps the devices from running a pattern (servo off, axis not referenced, …),
+  /// found without moving anything; empty when ready.
+  virtual std::vector<std::string> readiness_problems() { return {}; }
+  /// Makes the devices ready: servo on, and, if `reference`, the configured referencing
+  /// move of every axis that is not referenced (this MOVES the stages). Throws on failure.
+  virtual void prepare(bool /*reference*/) {}
+  /// What is connected (identification, axes, stages, limits, servo and reference state),
+  /// read without moving anything: `ipamacs hw-info`.
+  virtual std::string describe() { return std::string(name()) + "\n"; }
 };
 
 }  // namespace ipamacs::hw

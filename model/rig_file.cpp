@@ -187,8 +187,9 @@ StageParams stage_from_table(const toml::table& root, const std::string& source,
     if (const toml::table* mine = sub_table(*axes, a, source, "[axes." + a + "]")) {
       Binder axis_keys("axes." + a, source);
       axis_keys.number("carried_mass_kg", &params.drive.carried_mass_kg)
-          .boolean("vertical", &params.drive.vertical);
-      std::vector<std::string> section_names;
+          .boolean("vertical", &params.drive.vertical)
+          .text("backend", [](const std::string&) {});  // hw/rig reads it
+      std::vector<std::string> section_names{"gcs"};     // hw/rig's table
       for (const auto& [name, binder] : sections.tables) section_names.push_back(name);
       axis_keys.apply(*mine, section_names);
       Sections axis_sections = bind(params, source);
@@ -376,6 +377,16 @@ StageParams load_stage_params(const std::string& path, Axis axis) {
 
 RigParams load_rig_params(const std::string& path) {
   return parse_rig_params(read_file(path), path);
+}
+
+toml::table load_rig_toml(const std::string& path) {
+  return resolve_base(parse_toml(read_file(path), path), path, 0);
+}
+
+std::string rig_file_where(const toml::node& node, const std::string& fallback_source) {
+  const toml::source_region& r = node.source();
+  const std::string source = r.path && !r.path->empty() ? *r.path : fallback_source;
+  return where(source, r);
 }
 
 }  // namespace ipamacs::model

@@ -34,7 +34,7 @@ add_executable(controller_tests
   controller/smoothing_test.cpp
   controller/velocity_correction_test.cpp
 )
-target_link_libraries(controller_tests PRIVATE ipamacs::controller ipamacs::hw_sim GTest::gtest GTest::gtest_main)
+target_link_libraries(controller_tests PRIVATE ipamacs::controller ipamacs::hw_rig GTest::gtest GTest::gtest_main)
 target_compile_definitions(controller_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(controller_tests DISCOVERY_TIMEOUT 60)
 
@@ -44,7 +44,7 @@ add_executable(identification_tests identification/arx_test.cpp identification/l
 target_link_libraries(identification_tests PRIVATE ipamacs::identification Eigen3::Eigen GTest::gtest GTest::gtest_main)
 # The sensor-calibration tests log the control program on the simulated rig (the
 # published way to produce calibration logs), so they link those two as well.
-target_link_libraries(identification_tests PRIVATE ipamacs::controller ipamacs::hw_sim)
+target_link_libraries(identification_tests PRIVATE ipamacs::controller ipamacs::hw_rig)
 target_compile_definitions(identification_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(identification_tests DISCOVERY_TIMEOUT 60)
 
@@ -82,7 +82,7 @@ set_tests_properties(cli_emulate_gcs PROPERTIES PASS_REGULAR_EXPRESSION
 # Its own executable: it replaces the global operator new to count allocations.
 add_executable(controller_alloc_tests controller/no_allocation_test.cpp
                controller/counting_allocator.cpp)
-target_link_libraries(controller_alloc_tests PRIVATE ipamacs::controller ipamacs::hw_sim
+target_link_libraries(controller_alloc_tests PRIVATE ipamacs::controller ipamacs::hw_rig
                       GTest::gtest GTest::gtest_main)
 target_compile_definitions(controller_alloc_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(controller_alloc_tests DISCOVERY_TIMEOUT 60)

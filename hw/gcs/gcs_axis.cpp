@@ -275,6 +275,7 @@ double GcsAxis::position_mm() const {
   last_pos_t_s_[1] = t;
   ++pos_readings_;
   replica_.advance(t);
+  following_error_mm_ = replica_.position_mm() - p;
   if (replica_.at_rest()) replica_.reset(t, p);
   return p;
 }

@@ -127,6 +127,10 @@ class GcsAxis final : public MotionAxis {
   TravelLimits travel_limits() const override { return limits_; }
   double max_velocity_mm_s() const override { return options_.max_velocity_mm_s; }
   double acceleration_mm_s2() const override { return acceleration_mm_s2_; }
+  /// The replica's profile position − POS? at the last position_mm() (GCS has no query for
+  /// the controller's commanded position): the following error to within the replica's
+  /// timing error times the speed (≈ 1 µm at 15 mm/s over loopback TCP).
+  double following_error_mm() const override { return following_error_mm_; }
 
   // GCS-specific; each is one synchronous exchange.
   void servo_on();
@@ -179,6 +183,7 @@ class GcsAxis final : public MotionAxis {
   mutable double last_pos_mm_[2] = {0.0, 0.0};
   mutable double last_pos_t_s_[2] = {0.0, 0.0};
   mutable int pos_readings_ = 0;
+  mutable double following_error_mm_ = 0.0;
 };
 
 }  // namespace ipamacs::hw

@@ -16,7 +16,7 @@
 #include "controller/calibration_file.h"
 #include "controller/log_writer.h"
 #include "controller/pattern_file.h"
-#include "hw/sim/rig_factory.h"
+#include "hw/rig/rig_factory.h"
 #include "hw/sim/sim_rig.h"
 #include "hw/forwarding_axis.h"
 #include "hw/testing/scripted_rig.h"
@@ -194,9 +194,9 @@ TEST(RigBackend, TheRigFileChoosesTheBackend) {
   }
   try {
     hw::make_rig_backend(path);
-    FAIL() << "an unknown backend must be refused";
+    FAIL() << "a [rig] backend other than sim/loopback must be refused";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("backend = \"gcs\" is not available"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("[rig] backend = \"gcs\" is not known"), std::string::npos)
         << e.what();
   }
   EXPECT_STREQ(hw::make_rig_backend(kData + "/rig/wedge.toml")->name(), "simulated rig");

@@ -7,7 +7,7 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
-#include "hw/sim/rig_factory.h"
+#include "hw/rig/rig_factory.h"
 
 long allocation_count();  // tests/controller/counting_allocator.cpp
 

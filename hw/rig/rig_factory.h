@@ -2,8 +2,10 @@
 // Builds the rig backend the rig description file asks for: `[rig] backend = "sim"`
 // (the default) is the simulated rig; "loopback" is a rig without devices on the
 // real-time clock (hw/loopback_rig.h: the hardware run's loop, log thread and
-// scheduling with nothing behind them); hardware backends are added by the hardware
-// issues and selected the same way. The control program only sees RigHandles.
+// scheduling with nothing behind them). Hardware is chosen per part: an axis with
+// `[axes.<x|y|z>] backend = "gcs"` is a PI GCS controller axis, and then the rig is a
+// HardwareRig (hw/rig/hardware_rig.h: the configured devices, the rest simulated, on the
+// wall clock). The control program only sees RigHandles.
 //
 //   std::unique_ptr<hw::RigBackend> rig = hw::make_rig_backend("data/rig/reference.toml", 1);
 

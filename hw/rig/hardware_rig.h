@@ -1,0 +1,97 @@
+#pragma once
+// A rig with real devices behind some of its parts, on the wall clock: the axes whose rig
+// file section says backend = "gcs" are PI GCS controller axes (hw/gcs), everything else is
+// the simulated rig (hw/sim) advanced to wall time at every period, so a user can put one
+// stage on hardware and keep the rest simulated. The control program sees RigHandles only.
+//
+// Frames: the control program's axis frame has 0 at the stage's origin (the rig file's
+// origin_mm in the controller's frame; by default the middle of TMN…TMX), and its travel
+// is the controller's TMN…TMX intersected with the rig file's soft limits ±travel_mm/2
+// around the origin. Out-of-range patterns are therefore refused by check_program() before
+// anything moves, against the tighter of the two.
+//
+// Nothing moves on construction: it connects, checks every axis and stage (SAI?, CST?)
+// and reads travel and state. readiness_problems() lists servo-off or unreferenced axes;
+// prepare(true) switches servos on and references (Z first, then Y, then X, so the tip is
+// lifted before the stage under it moves), which `ipamacs run --reference` asks for.
+//
+//   HardwareRig rig(model::load_rig_params(file), load_hardware_config(file, speeds));
+//   for (auto& p : rig.readiness_problems()) std::puts(p.c_str());
+
+#include <array>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hw/forwarding_axis.h"
+#include "hw/gcs/gcs_axis.h"
+#include "hw/interfaces.h"
+#include "hw/realtime_clock.h"
+#include "hw/rig/hardware_config.h"
+#include "hw/sim/sim_rig.h"
+#include "model/rig.h"
+
+namespace ipamacs::hw {
+
+/// A MotionAxis in the control program's frame: positions shifted by `origin_mm`, travel
+/// limited to `limits` (already in the program's frame).
+class FramedAxis final : public ForwardingAxis {
+ public:
+  FramedAxis(MotionAxis& inner, double origin_mm, TravelLimits limits)
+      : ForwardingAxis(inner), origin_mm_(origin_mm), limits_(limits) {}
+  void move_to(double target_mm, double v, double a, double d) override {
+    ForwardingAxis::move_to(target_mm + origin_mm_, v, a, d);
+  }
+  double position_mm() const override { return ForwardingAxis::position_mm() - origin_mm_; }
+  TravelLimits travel_limits() const override { return limits_; }
+  double origin_mm() const { return origin_mm_; }
+
+ private:
+  double origin_mm_;
+  TravelLimits limits_;
+};
+
+class HardwareRig final : public RigBackend {
+ public:
+  /// Connects to every configured controller. Throws std::runtime_error naming the rig
+  /// file's section for anything that does not answer or does not match.
+  HardwareRig(const model::RigParams& params, const HardwareConfig& config);
+  ~HardwareRig() override;
+  RigHandles handles() override;
+  const char* name() const override { return name_.c_str(); }
+  bool real_time() const override { return true; }
+  std::vector<std::string> readiness_problems() override;
+  void prepare(bool reference) override;
+  std::string describe() override;
+
+  /// The GCS axis of program axis `a` (0 X … 2 Z), or null when that axis is simulated.
+  GcsAxis* gcs_axis(int a) { return gcs_[a].get(); }
+  SimRig& simulated() { return sim_; }
+
+ private:
+  struct WallClock final : Clock {
+    Clock* sim = nullptr;
+    RealTimeClock rt;
+    double now_s() override { return rt.now_s(); }
+    void wait_until(double t_s) override {
+      rt.wait_until(t_s);
+      sim->wait_until(t_s);  // the simulated parts catch up with wall time
+    }
+    long overruns() const override { return rt.overruns(); }
+    LatencyStats latency() const override { return rt.latency(); }
+    long missed_streak() const override { return rt.missed_streak(); }
+  };
+  std::string axis_label(int a) const;
+
+  SimRig sim_;
+  HardwareConfig config_;
+  std::map<std::string, std::shared_ptr<GcsClient>> controllers_;  // by address
+  std::array<std::unique_ptr<GcsAxis>, 3> gcs_;
+  std::array<std::unique_ptr<FramedAxis>, 3> framed_;
+  std::array<TravelLimits, 3> soft_limits_{};
+  WallClock clock_;
+  std::string name_;
+};
+
+}  // namespace ipamacs::hw
