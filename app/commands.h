@@ -25,5 +25,7 @@ void add_tune(CLI::App& app);
 void add_rt_check(CLI::App& app);
 /// `emulate gcs`: a PI GCS stage controller in software, the model behind it.
 void add_emulate(CLI::App& app);
+/// `hw-info`: what the rig file's hardware reports, without moving anything.
+void add_hw_info(CLI::App& app);
 
 }  // namespace ipamacs::app

@@ -78,6 +78,12 @@ void run_emulate_gcs(const EmulateOptions& o) {
   const char* why = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "duration elapsed";
   std::printf("ipamacs GCS emulator: stopped (%s) after %ld commands, %ld TCP connections\n", why,
               emulator.commands_received(), emulator.connections_accepted());
+  for (int a = 0; a < 3; ++a) {
+    const hw::GcsAxisSnapshot x = emulator.axis(a);
+    std::printf("  axis %d (%c): %s, position %.6f mm, servo %s, %s\n", a + 1, "XYZ"[a],
+                x.moving ? "MOVING" : "halted", x.position_mm, x.servo ? "on" : "off",
+                x.referenced ? "referenced" : "not referenced");
+  }
 }
 
 }  // namespace

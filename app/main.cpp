@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   ipamacs::app::add_tune(app);
   ipamacs::app::add_rt_check(app);
   ipamacs::app::add_emulate(app);
+  ipamacs::app::add_hw_info(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

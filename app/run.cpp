@@ -1,8 +1,10 @@
 // ipamacs run PATTERNS / ipamacs check PATTERNS: the control program on the rig the
 // rig file describes (default: the simulated reference rig).
+#include <signal.h>
 #include <unistd.h>
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -44,7 +46,67 @@ struct RunOptions {
   bool trigger_with_motion = false;
   bool published_pid = false;
   std::vector<double> zero;
+  double following_error_limit_mm = 0.5;
+  long max_missed = 10;
+  bool reference = false;
 };
+
+// SIGINT/SIGTERM during a run: the first one asks the control loop to stop (it halts every
+// axis at its next period, stops the trigger and finishes the log); later ones only say that
+// the stop is under way, so a second Ctrl-C never cuts the stop short and never leaves a
+// stage moving. The previous handlers come back when the run is over.
+std::atomic<int> g_stop_request{0};
+
+extern "C" void on_stop_signal(int sig) {
+  int expected = 0;
+  if (!g_stop_request.compare_exchange_strong(expected, sig)) {
+    static const char kMsg[] = "\nipamacs: stopping all axes and finishing the log...\n";
+    const ssize_t ignored = write(STDERR_FILENO, kMsg, sizeof kMsg - 1);
+    (void)ignored;
+  }
+}
+
+class StopOnSignals {
+ public:
+  StopOnSignals() {
+    g_stop_request.store(0);
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopOnSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopOnSignals(const StopOnSignals&) = delete;
+  StopOnSignals& operator=(const StopOnSignals&) = delete;
+  const std::atomic<int>* flag() const { return &g_stop_request; }
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+// Hardware backends: servo and reference state before the first move. With --reference the
+// axes are switched on and referenced (the only way referencing ever happens); without it a
+// rig that is not ready is refused with what is wrong.
+void make_ready(hw::RigBackend& backend, bool reference) {
+  if (reference) {
+    std::fprintf(stderr, "preparing %s: servo on, referencing...\n", backend.name());
+    backend.prepare(true);
+  }
+  const std::vector<std::string> problems = backend.readiness_problems();
+  if (problems.empty()) return;
+  std::string text = "the rig is not ready, nothing was moved:";
+  for (const std::string& p : problems) text += "\n  " + p;
+  if (!reference) {
+    text += "\n(run with --reference to switch the servos on and reference the axes first)";
+  }
+  throw std::runtime_error(text);
+}
 
 controller::ControlOptions control_options(const RunOptions& o) {
   controller::ControlOptions c;
@@ -55,6 +117,8 @@ controller::ControlOptions control_options(const RunOptions& o) {
   c.velocity_correction = !o.no_correction;
   c.force_limit_mn = o.force_limit_mn;
   c.trigger_with_motion = o.trigger_with_motion;
+  c.following_error_limit_mm = o.following_error_limit_mm;
+  c.max_missed_deadlines = o.max_missed;
   if (!o.gains.empty()) {
     const controller::GainsFile g = controller::load_gains_file(o.gains);
     c.gains = g.gains;
@@ -95,12 +159,15 @@ int run_check(const RunOptions& o) {
   if (!o.zero.empty()) options.zero_mm = std::array<double, 3>{o.zero[0], o.zero[1], o.zero[2]};
   auto backend = hw::make_rig_backend(o.rig);
   const auto issues = controller::check_program(patterns, calibration, options, backend->handles());
+  const std::vector<std::string> rig_problems = backend->readiness_problems();
   double total_ms = 0;
   for (const auto& p : patterns.patterns) total_ms += p.duration_ms;
   for (const auto& i : issues) std::printf("%s\n", i.text().c_str());
-  if (!issues.empty()) {
-    std::printf("%s: %zu problem%s; nothing would run\n", o.patterns.c_str(), issues.size(),
-                issues.size() == 1 ? "" : "s");
+  for (const auto& p : rig_problems) std::printf("%s: %s\n", o.rig.c_str(), p.c_str());
+  const std::size_t n = issues.size() + rig_problems.size();
+  if (n != 0) {
+    std::printf("%s: %zu problem%s; nothing would run\n", o.patterns.c_str(), n,
+                n == 1 ? "" : "s");
     return 1;
   }
   std::printf("%s: OK, %zu pattern%s, %.3f s at %g Hz on the %s\n", o.patterns.c_str(),
@@ -116,7 +183,11 @@ void run_patterns(const RunOptions& o) {
   const controller::ControlOptions options = control_options(o);
   auto backend = hw::make_rig_backend(
       o.rig, o.seed >= 0 ? std::optional<std::uint64_t>(o.seed) : std::nullopt);
-  controller::ControlProgram program(patterns, calibration, options, backend->handles());
+  StopOnSignals signals;  // from here on, Ctrl-C stops the axes instead of killing us
+  make_ready(*backend, o.reference);
+  controller::ControlOptions run_options = options;
+  run_options.stop_request = signals.flag();
+  controller::ControlProgram program(patterns, calibration, run_options, backend->handles());
   // Simulated time: rows are written as they come (the loop waits for nothing). Wall
   // time: a writer thread takes them from a preallocated ring, so the period never
   // waits for the disk, and the loop asks for real-time scheduling.
@@ -190,7 +261,15 @@ void run_patterns(const RunOptions& o) {
                {7, "normal force [mN]", true}}});
     std::printf("  plot:      %s\n", o.plot.c_str());
   }
-  if (s.aborted) throw std::runtime_error("run stopped: " + s.stop_reason);
+  if (!s.stop_failures.empty()) {
+    std::printf("  STOP FAILURES: %s (check the stages!)\n", s.stop_failures.c_str());
+  }
+  if (s.aborted) {
+    std::printf("  stopped:   %s; all axes halted, log complete up to the stop\n",
+                s.stop_reason.c_str());
+    std::fflush(stdout);
+    throw std::runtime_error("run stopped: " + s.stop_reason);
+  }
 }
 
 }  // namespace
@@ -227,6 +306,19 @@ void add_run(CLI::App& app) {
   run->add_flag("--trigger-with-motion", o->trigger_with_motion,
                 "Start the camera trigger after the first motion command of each pattern, "
                 "so the published ~32 ms trigger-to-motion lag disappears");
+  run->add_option("--following-error-limit", o->following_error_limit_mm,
+                  "Stop all axes when an axis' following error (profile - actual) exceeds "
+                  "this [mm] (0: never)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  run->add_option("--max-missed-deadlines", o->max_missed,
+                  "Stop all axes after this many control periods missed in a row "
+                  "(real-time rigs; 0: never)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  run->add_flag("--reference", o->reference,
+                "Hardware axes: switch the servos on and reference them (FRF/FNL/FPL as the "
+                "rig file says) before the run; without it a rig that is not ready is refused");
   run->add_flag("--published-pid", o->published_pid,
                 "Use the literal period-bound force law of SPEC §6.4 instead of the "
                 "rate-independent form");

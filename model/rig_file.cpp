@@ -255,13 +255,19 @@ namespace {
 std::string read_file(const std::string& path);
 
 // Child tables override the base's key by key (recursively); other values replace.
-void merge_into(toml::table& base, const toml::table& child) {
-  for (const auto& [key, node] : child) {
+// Moves, not copies: a copied toml++ node forgets where it came from, and every error
+// message needs file:line:column, also for a table that a base file merged underneath.
+void merge_into(toml::table& base, toml::table&& child) {
+  for (auto&& [key, node] : child) {
     toml::node* existing = base.get(key);
     if (existing && existing->is_table() && node.is_table()) {
-      merge_into(*existing->as_table(), *node.as_table());
+      merge_into(*existing->as_table(), std::move(*node.as_table()));
+    } else if (node.is_table()) {
+      base.insert_or_assign(key, std::move(*node.as_table()));
+    } else if (node.is_array()) {
+      base.insert_or_assign(key, std::move(*node.as_array()));
     } else {
-      base.insert_or_assign(key, node);
+      node.visit([&](auto&& value) { base.insert_or_assign(key, std::move(value)); });
     }
   }
 }
@@ -280,7 +286,7 @@ toml::table resolve_base(toml::table root, const std::string& source, int depth)
     path = source.substr(0, slash + 1) + path;
   }
   toml::table merged = resolve_base(parse_toml(read_file(path), path), path, depth + 1);
-  merge_into(merged, root);
+  merge_into(merged, std::move(root));
   return merged;
 }
 

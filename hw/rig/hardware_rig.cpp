@@ -27,17 +27,24 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
     soft_limits_[a] = {-half, half};
     if (!config_.gcs[a]) continue;
     const GcsAxisConfig& c = *config_.gcs[a];
-    try {
-      std::shared_ptr<GcsClient>& client = controllers_[c.address];
-      if (!client) {
-        GcsClientOptions o;
-        o.answer_timeout_s = c.answer_timeout_s;
+    const std::string table = c.where + "[axes." + std::string(1, "xyz"[a]) + ".gcs]: ";
+    std::shared_ptr<GcsClient>& client = controllers_[c.address];
+    if (!client) {
+      GcsClientOptions o;
+      o.answer_timeout_s = c.answer_timeout_s;
+      try {
         client = GcsClient::open(c.address, c.baud, o);
+      } catch (const std::exception& e) {
+        controllers_.erase(c.address);
+        throw std::runtime_error(table + e.what() +
+                                 " (is the controller switched on, connected and at this "
+                                 "address? With no hardware: ipamacs emulate gcs)");
       }
+    }
+    try {
       gcs_[a] = std::make_unique<GcsAxis>(client, c.axis);
     } catch (const std::exception& e) {
-      throw std::runtime_error(c.where + "[axes." + std::string(1, "xyz"[a]) +
-                               ".gcs]: " + e.what());
+      throw std::runtime_error(table + e.what());
     }
     const TravelLimits t = gcs_[a]->travel_limits();
     const double origin = c.origin_mm ? *c.origin_mm : 0.5 * (t.min_mm + t.max_mm);

@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# End to end through the CLI on the GCS path: `ipamacs emulate gcs` in its own process,
+# `ipamacs run` of the sawtooth at 50 Hz against it over loopback TCP, compared with the
+# in-process simulated rig (tracking R² within 0.02); then SIGINT (twice) during a run:
+# non-zero exit, a complete log, and the emulator reports every axis halted.
+#   tests/cli/gcs_end_to_end.sh IPAMACS SOURCE_DIR WORK_DIR
+set -euo pipefail
+IPAMACS="$1"; SRC="$2"; WORK="$3"
+mkdir -p "$WORK"; cd "$WORK"
+rm -f emu.out gcs.tsv sim.tsv int.tsv int.out gcs_e2e.toml
+
+fail() { echo "FAIL: $*"; [ -f emu.out ] && { echo "--- emulator:"; cat emu.out; }; exit 1; }
+
+"$IPAMACS" emulate gcs --listen 127.0.0.1:0 --ready > emu.out 2>&1 &
+EMU=$!
+trap 'kill $EMU 2>/dev/null || true' EXIT
+port=""
+for _ in $(seq 100); do
+  port=$(sed -n 's/.*listening on tcp 127\.0\.0\.1:\([0-9]*\).*/\1/p' emu.out)
+  [ -n "$port" ] && break
+  sleep 0.05
+done
+[ -n "$port" ] || fail "the emulator did not say where it listens"
+
+cat > gcs_e2e.toml <<EOF
+[rig]
+base = "$SRC/data/rig/reference.toml"
+EOF
+for a in x y z; do
+  id=$(( $(expr index xyz $a) ))
+  cat >> gcs_e2e.toml <<EOF
+[axes.$a]
+backend = "gcs"
+[axes.$a.gcs]
+address = "127.0.0.1:$port"
+axis = "$id"
+stage = "IPAMACS-REF-$(echo $a | tr a-z A-Z)"
+EOF
+done
+
+# R² of logged X against the ideal sawtooth (0 → 0.5 mm → 0 …, reversing every second).
+r2() {
+  awk '{ t = $1; leg = int(t); u = t - leg; ideal = (leg % 2 == 0) ? 0.5 * u : 0.5 - 0.5 * u;
+         x[NR] = $3; i[NR] = ideal; s += $3 }
+       END { m = s / NR; for (k = 1; k <= NR; ++k) { e += (x[k] - i[k])^2; v += (x[k] - m)^2 }
+             printf "%.6f", 1 - e / v }' "$1"
+}
+
+"$IPAMACS" run "$SRC/data/patterns/sawtooth.txt" --rig gcs_e2e.toml --freq 50 --log gcs.tsv \
+  || fail "the run on the emulator failed"
+"$IPAMACS" run "$SRC/data/patterns/sawtooth.txt" --freq 50 --seed 1 --log sim.tsv > /dev/null
+[ "$(wc -l < gcs.tsv)" -eq 450 ] || fail "gcs.tsv has $(wc -l < gcs.tsv) rows, expected 450"
+r_gcs=$(r2 gcs.tsv); r_sim=$(r2 sim.tsv)
+echo "tracking R²: GCS emulator $r_gcs, simulated rig $r_sim"
+awk -v a="$r_gcs" -v b="$r_sim" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 0.02 && b >= 0.99) }' \
+  || fail "R² differ by more than 0.02"
+
+# Ctrl-C twice during a run.
+"$IPAMACS" run "$SRC/data/patterns/sawtooth.txt" --rig gcs_e2e.toml --log int.tsv > int.out 2>&1 &
+RUN=$!
+for _ in $(seq 200); do  # until about 1.5 s of the 9 s have been logged
+  [ -f int.tsv ] && [ "$(wc -l < int.tsv)" -ge 75 ] && break
+  kill -0 $RUN 2>/dev/null || break
+  sleep 0.05
+done
+kill -INT $RUN || { cat int.out; fail "the run ended before it was interrupted"; }
+sleep 0.01; kill -INT $RUN || true
+rc=0; wait $RUN || rc=$?
+cat int.out
+[ "$rc" -ne 0 ] || fail "an interrupted run must exit non-zero"
+grep -q "stopped:   interrupted (SIGINT)" int.out || fail "no stop report"
+rows=$(sed -n 's/.*log: *\([0-9]*\) rows.*/\1/p' int.out)
+[ -n "$rows" ] && [ "$(wc -l < int.tsv)" -eq "$rows" ] || fail "log rows: file $(wc -l < int.tsv), report '$rows'"
+[ "$rows" -gt 50 ] && [ "$rows" -lt 450 ] || fail "$rows rows: the run did not stop midway"
+awk 'NF != 9 { exit 1 }' int.tsv || fail "a log row without its 9 columns"
+sleep 0.5
+kill -INT $EMU; wait $EMU || true
+trap - EXIT
+cat emu.out
+[ "$(grep -c ': halted, position' emu.out)" -eq 3 ] || fail "the emulator does not report all axes halted"
+echo "OK"

@@ -1,0 +1,282 @@
+// The rig file's hardware sections and the hardware rig: GCS axes on the in-process
+// emulator (loopback TCP, real time), the rest simulated. The same ControlProgram object code
+// runs on the simulated rig and on the GCS rig.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "controller/calibration_file.h"
+#include "controller/control_program.h"
+#include "controller/pattern_file.h"
+#include "hw/gcs/gcs_emulator.h"
+#include "hw/rig/hardware_config.h"
+#include "hw/rig/hardware_rig.h"
+#include "hw/rig/rig_factory.h"
+#include "model/rig_file.h"
+
+namespace ipamacs::hw {
+namespace {
+
+using controller::ControlOptions;
+using controller::ControlProgram;
+using controller::LogRow;
+using controller::RunSummary;
+
+const std::string kData = std::string(IPAMACS_SOURCE_DIR) + "/data";
+
+struct MemoryLog final : controller::LogSink {
+  std::vector<LogRow> rows;
+  MemoryLog() { rows.reserve(100000); }
+  void write(const LogRow& r) noexcept override { rows.push_back(r); }
+};
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+// A rig file: the reference rig with the given axes on the controller at `port`.
+std::string gcs_rig_file(const std::string& name, int port, const std::string& axes = "xyz",
+                         const std::string& extra = "") {
+  std::string t = "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n";
+  for (char a : axes) {
+    const int id = a == 'x' ? 1 : a == 'y' ? 2 : 3;
+    t += std::string("[axes.") + a + "]\nbackend = \"gcs\"\n[axes." + a + ".gcs]\n" +
+         "address = \"127.0.0.1:" + std::to_string(port) + "\"\naxis = \"" +
+         std::to_string(id) + "\"\nstage = \"IPAMACS-REF-" + char(a - 'a' + 'A') + "\"\n" +
+         extra;
+  }
+  return write_file(name, t);
+}
+
+std::string load_error(const std::string& text) {
+  const std::string path = write_file("bad_hw.toml", text);
+  try {
+    load_hardware_config(path, {15, 15, 15});
+  } catch (const model::RigFileError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(HardwareConfig, ReadsTheGcsSections) {
+  const std::string path = write_file(
+      "hw_ok.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                        "[axes.z]\nbackend = \"gcs\"\n[axes.z.gcs]\naddress = \"/dev/ttyUSB0\"\n"
+                        "baud = 38400\naxis = 2\nstage = \"M-111.1DG\"\nreference = \"fnl\"\n"
+                        "origin_mm = 7.5\ndeadman_s = 0.1\n");
+  const HardwareConfig c = load_hardware_config(path, {15, 14, 13});
+  EXPECT_FALSE(c.gcs[0]);
+  EXPECT_FALSE(c.gcs[1]);
+  ASSERT_TRUE(c.gcs[2]);
+  EXPECT_EQ(c.gcs[2]->address, "/dev/ttyUSB0");
+  EXPECT_EQ(c.gcs[2]->baud, 38400);
+  EXPECT_EQ(c.gcs[2]->axis.axis_id, "2");
+  EXPECT_EQ(c.gcs[2]->axis.stage_name, "M-111.1DG");
+  EXPECT_EQ(c.gcs[2]->axis.reference_method, ReferenceMethod::kNegativeLimit);
+  EXPECT_DOUBLE_EQ(*c.gcs[2]->origin_mm, 7.5);
+  EXPECT_DOUBLE_EQ(c.gcs[2]->axis.deadman_s, 0.1);
+  EXPECT_DOUBLE_EQ(c.gcs[2]->axis.max_velocity_mm_s, 13);
+  EXPECT_FALSE(load_hardware_config(kData + "/rig/wedge.toml", {15, 15, 15}).any());
+}
+
+TEST(HardwareConfig, ErrorsSayWhereAndWhatWasExpected) {
+  // line 2, column 1: the table without its address
+  EXPECT_NE(load_error("[axes.x]\nbackend = \"gcs\"\n").find("address"), std::string::npos);
+  const std::string bad_ref =
+      load_error("[axes.y]\nbackend = \"gcs\"\n[axes.y.gcs]\naddress = \"h\"\nreference = 3\n");
+  EXPECT_NE(bad_ref.find("bad_hw.toml:5:13"), std::string::npos) << bad_ref;
+  EXPECT_NE(bad_ref.find("expected a string"), std::string::npos) << bad_ref;
+  const std::string bad_method = load_error(
+      "[axes.y]\nbackend = \"gcs\"\n[axes.y.gcs]\naddress = \"h\"\nreference = \"home\"\n");
+  EXPECT_NE(bad_method.find(":5:13"), std::string::npos) << bad_method;
+  EXPECT_NE(bad_method.find("\"frf\", \"fnl\" or \"fpl\""), std::string::npos) << bad_method;
+  const std::string unknown = load_error(
+      "[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nspeed = 3\n");
+  EXPECT_NE(unknown.find(":5:9"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("speed"), std::string::npos) << unknown;
+  const std::string backend = load_error("[axes.x]\nbackend = \"pmd\"\n");
+  EXPECT_NE(backend.find(":2:11"), std::string::npos) << backend;
+  EXPECT_NE(backend.find("\"gcs\""), std::string::npos) << backend;
+  const std::string baud = load_error(
+      "[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nbaud = -9600\n");
+  EXPECT_NE(baud.find(":5:8"), std::string::npos) << baud;
+  EXPECT_NE(baud.find("positive integer"), std::string::npos) << baud;
+}
+
+class GcsRig : public ::testing::Test {
+ protected:
+  void SetUp() override { start(/*ready=*/false); }
+  void start(bool ready) {
+    GcsEmulatorOptions o = emulator_options_for_rig(model::default_rig_params());
+    o.power_on_ready = ready;
+    emulator_ = std::make_unique<GcsEmulator>(o);
+    port_ = emulator_->listen_tcp("127.0.0.1", 0);
+  }
+  std::unique_ptr<GcsEmulator> emulator_;
+  int port_ = 0;
+};
+
+TEST_F(GcsRig, ReadinessIsCheckedAndPrepareMakesTheRigReady) {
+  auto rig = make_rig_backend(gcs_rig_file("ready.toml", port_));
+  EXPECT_TRUE(rig->real_time());
+  std::vector<std::string> problems = rig->readiness_problems();
+  ASSERT_EQ(problems.size(), 6u);  // servo off and not referenced, per axis
+  EXPECT_NE(problems[0].find("X axis"), std::string::npos) << problems[0];
+  EXPECT_NE(problems[0].find("servo is off"), std::string::npos) << problems[0];
+  EXPECT_NE(problems[1].find("not referenced (FRF"), std::string::npos) << problems[1];
+  // Nothing was switched on by looking.
+  for (int a = 0; a < 3; ++a) EXPECT_FALSE(emulator_->axis(a).servo);
+  rig->prepare(true);
+  EXPECT_TRUE(rig->readiness_problems().empty());
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_TRUE(emulator_->axis(a).servo);
+    EXPECT_TRUE(emulator_->axis(a).referenced);
+  }
+  const std::string d = rig->describe();
+  EXPECT_NE(d.find("*IDN?  ipamacs, GCS emulator"), std::string::npos) << d;
+  EXPECT_NE(d.find("stage IPAMACS-REF-Y"), std::string::npos) << d;
+  EXPECT_NE(d.find("TMN -12.5 … TMX 12.5 mm"), std::string::npos) << d;
+}
+
+TEST_F(GcsRig, ALimitsFrameIsTheControllersTravelIntersectedWithTheRigFile) {
+  // The program's 0 at controller position 20 mm: the controller allows −32.5 … −7.5 mm
+  // around it, the rig file ±12.5 mm; the intersection is −12.5 … −7.5 mm.
+  auto rig = make_rig_backend(gcs_rig_file("framed.toml", port_, "x", "origin_mm = 20\n"));
+  const TravelLimits l = rig->handles().axes[0]->travel_limits();
+  EXPECT_DOUBLE_EQ(l.min_mm, -12.5);
+  EXPECT_DOUBLE_EQ(l.max_mm, -7.5);
+  // Y and Z stay simulated: the full ±12.5 mm of the model stage.
+  EXPECT_DOUBLE_EQ(rig->handles().axes[1]->travel_limits().max_mm, 12.5);
+  // Referenced, the stage is at controller 0 = program −20 mm: outside, and said so.
+  rig->prepare(true);
+  const auto problems = rig->readiness_problems();
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].find("position -20.0000 mm is outside the allowed travel -12.5 … -7.5"),
+            std::string::npos)
+      << problems[0];
+}
+
+TEST_F(GcsRig, AStageOtherThanTheRigFileSaysIsRefused) {
+  const std::string path = write_file(
+      "wrong_stage.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                              "[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"127.0.0.1:" +
+                              std::to_string(port_) + "\"\naxis = \"1\"\nstage = \"M-126.PD1\"\n");
+  try {
+    make_rig_backend(path);
+    FAIL() << "the wrong stage must be refused";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("wrong_stage.toml:5:1"), std::string::npos) << what;
+    EXPECT_NE(what.find("M-126.PD1"), std::string::npos) << what;
+    EXPECT_NE(what.find("IPAMACS-REF-X"), std::string::npos) << what;
+  }
+}
+
+TEST(GcsRigNoController, NoControllerListeningIsAClearError) {
+  // A port nobody listens on (the emulator's, after it is gone).
+  int port = 0;
+  {
+    GcsEmulator e;
+    port = e.listen_tcp("127.0.0.1", 0);
+  }
+  try {
+    make_rig_backend(gcs_rig_file("nobody.toml", port, "x"));
+    FAIL() << "connecting to nothing must fail";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("nobody.toml:"), std::string::npos) << what;
+    EXPECT_NE(what.find("127.0.0.1:" + std::to_string(port)), std::string::npos) << what;
+  }
+}
+
+double tracking_r_squared(const std::vector<LogRow>& rows) {
+  // The sawtooth's ideal X: 0 → 0.5 mm → 0 … at 0.5 mm/s, reversing every second.
+  double mean = 0, e2 = 0, y2 = 0;
+  for (const LogRow& r : rows) mean += r.position_mm[0];
+  mean /= static_cast<double>(rows.size());
+  for (const LogRow& r : rows) {
+    const int leg = static_cast<int>(r.time_s);
+    const double u = r.time_s - leg;
+    const double ideal = leg % 2 == 0 ? 0.5 * u : 0.5 - 0.5 * u;
+    e2 += (r.position_mm[0] - ideal) * (r.position_mm[0] - ideal);
+    y2 += (r.position_mm[0] - mean) * (r.position_mm[0] - mean);
+  }
+  return 1.0 - e2 / y2;
+}
+
+const char kSawtooth[] =
+    "dt=1000: fx(t)=0.5*t,  fy(t)=0, fz(t)=0, videoRate=0;\n"
+    "dt=1000: fx(t)=-0.5*t, fy(t)=0, fz(t)=0, videoRate=0;\n"
+    "dt=1000: fx(t)=0.5*t,  fy(t)=0, fz(t)=0, videoRate=0;\n";
+
+TEST_F(GcsRig, TheSameControlProgramRunsOnTheSimulatedAndTheGcsRig) {
+  const controller::PatternFile p = controller::parse_pattern_file(kSawtooth, "saw3.txt");
+  const auto calibration =
+      controller::load_calibration_file(kData + "/calibration/reference.calib");
+  ControlOptions o;  // 50 Hz, velocity correction on
+  std::array<double, 2> r2{};
+  std::array<std::size_t, 2> rows{};
+  for (int k = 0; k < 2; ++k) {
+    const std::string file =
+        k == 0 ? kData + "/rig/reference.toml" : gcs_rig_file("saw.toml", port_);
+    auto rig = make_rig_backend(file, 1);
+    if (k == 1) rig->prepare(true);
+    ASSERT_TRUE(rig->readiness_problems().empty());
+    ControlProgram program(p, calibration, o, rig->handles());
+    MemoryLog log;
+    const RunSummary s = program.run(log);
+    ASSERT_FALSE(s.aborted) << rig->name() << ": " << s.stop_reason;
+    rows[k] = log.rows.size();
+    r2[k] = tracking_r_squared(log.rows);
+    RecordProperty(k == 0 ? "r_squared_sim" : "r_squared_gcs", std::to_string(r2[k]));
+  }
+  EXPECT_EQ(rows[0], 150u);
+  EXPECT_EQ(rows[1], 150u);
+  EXPECT_GE(r2[0], 0.99);
+  EXPECT_NEAR(r2[1], r2[0], 0.02) << "simulated " << r2[0] << ", GCS " << r2[1];
+  // The emulated stage really went there and came back to rest at the end: 0.5 mm.
+  EXPECT_NEAR(emulator_->axis(0).position_mm, 0.5, 0.01);
+}
+
+TEST_F(GcsRig, ADroppedConnectionStopsTheRunCleanlyWithTheLogIntact) {
+  const controller::PatternFile p = controller::parse_pattern_file(
+      "dt=4000: fx(t)=1*t, fy(t)=0, fz(t)=0, videoRate=0;\n", "long.txt");
+  const auto calibration =
+      controller::load_calibration_file(kData + "/calibration/reference.calib");
+  auto rig = make_rig_backend(gcs_rig_file("drop.toml", port_, "x"), 1);
+  rig->prepare(true);
+  ControlProgram program(p, calibration, ControlOptions{}, rig->handles());
+  MemoryLog log;
+  std::thread dropper([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(600));
+    emulator_->drop_connections();
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  const RunSummary s = program.run(log);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  dropper.join();
+  EXPECT_TRUE(s.aborted);
+  EXPECT_NE(s.stop_reason.find("device error"), std::string::npos) << s.stop_reason;
+  EXPECT_LT(wall, 2.0);  // it did not run on for the pattern's 4 s
+  // One row per period that ran, in order, 20 ms apart: the log is complete up to the stop.
+  ASSERT_EQ(log.rows.size(), static_cast<std::size_t>(s.periods));
+  EXPECT_GE(log.rows.size(), 15u);  // 0.6 s minus the tare at the start
+  for (std::size_t k = 1; k < log.rows.size(); ++k) {
+    EXPECT_NEAR(log.rows[k].time_s - log.rows[k - 1].time_s, 0.02, 1e-9);
+  }
+  // The controller keeps what it was told last: the dead-man far target, 1 mm/s × 0.25 s
+  // ahead, so the stage comes to rest by itself shortly after the link went.
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  EXPECT_FALSE(emulator_->axis(0).moving);
+  const double rest = emulator_->axis(0).position_mm;
+  EXPECT_LT(rest, log.rows.back().position_mm[0] + 0.3);
+}
+
+}  // namespace
+}  // namespace ipamacs::hw
