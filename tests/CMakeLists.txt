@@ -74,10 +74,29 @@ add_executable(hw_gcs_alloc_tests hw/gcs_no_allocation_test.cpp hw/thread_counti
 target_link_libraries(hw_gcs_alloc_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs_emulator
                       GTest::gtest GTest::gtest_main)
 gtest_discover_tests(hw_gcs_alloc_tests DISCOVERY_TIMEOUT 60)
+# The rig file's hardware sections and the hardware rig (GCS axes on the in-process emulator;
+# real time), the control program on both rigs.
+add_executable(hw_rig_tests hw/hardware_rig_test.cpp)
+target_link_libraries(hw_rig_tests PRIVATE ipamacs::hw_rig ipamacs::hw_gcs_emulator
+                      ipamacs::controller GTest::gtest GTest::gtest_main)
+target_compile_definitions(hw_rig_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(hw_rig_tests DISCOVERY_TIMEOUT 60)
 # `ipamacs emulate gcs` starts, reports where it listens and stops by itself.
 add_test(NAME cli_emulate_gcs COMMAND ipamacs emulate gcs --listen 127.0.0.1:0 --duration 0.2)
 set_tests_properties(cli_emulate_gcs PROPERTIES PASS_REGULAR_EXPRESSION
   "listening on tcp 127\\.0\\.0\\.1:[1-9][0-9]*\n.*stopped \\(duration elapsed\\)")
+
+# The GCS path end to end through the CLI: emulator process, run at 50 Hz vs the simulated
+# rig, Ctrl-C during a run (real time: about 25 s).
+add_test(NAME cli_gcs_end_to_end
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gcs_end_to_end.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/gcs_e2e)
+set_tests_properties(cli_gcs_end_to_end PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n" TIMEOUT 120)
+# hw-info on a rig file whose controller is not there: a clear error, nothing else.
+add_test(NAME cli_hw_info_no_controller
+  COMMAND ipamacs hw-info --rig ${PROJECT_SOURCE_DIR}/data/rig/gcs_emulator.toml)
+set_tests_properties(cli_hw_info_no_controller PROPERTIES PASS_REGULAR_EXPRESSION
+  "gcs_emulator\\.toml:14:1: \\[axes\\.x\\.gcs\\]: tcp 127\\.0\\.0\\.1:50000: connect")
 
 # Its own executable: it replaces the global operator new to count allocations.
 add_executable(controller_alloc_tests controller/no_allocation_test.cpp
@@ -276,3 +295,5 @@ add_test(NAME cli_bad_rig_key
           --rig ${PROJECT_SOURCE_DIR}/tests/data/bad_key.toml --log ${CMAKE_CURRENT_BINARY_DIR}/bad.tsv)
 set_tests_properties(cli_bad_rig_key PROPERTIES
   PASS_REGULAR_EXPRESSION "bad_key.toml:3:1: unknown key 'resistanse_ohm' in \\[motor\\]")
+include(hw_analog.cmake)
+include(hw_comedi.cmake)

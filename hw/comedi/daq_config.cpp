@@ -1,0 +1,260 @@
+#include "hw/comedi/daq_config.h"
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include "hw/comedi/comedilib_device.h"
+#include "hw/comedi/testing/eseries_double.h"
+#include "model/rig_toml.h"
+
+namespace ipamacs::hw {
+namespace {
+
+using model::RigFileError;
+
+class Reader {
+ public:
+  explicit Reader(std::string file) : file_(std::move(file)) {}
+
+  std::string at(const toml::node& node) const { return model::rig_file_where(node, file_); }
+
+  const std::string& text(const toml::node& n, const std::string& key) const {
+    if (!n.is_string()) throw RigFileError(at(n) + key + ": expected a string");
+    return n.as_string()->get();
+  }
+  double number(const toml::node& n, const std::string& key) const {
+    if (!n.is_number()) throw RigFileError(at(n) + key + ": expected a number");
+    const double v = *n.value<double>();
+    if (!std::isfinite(v)) throw RigFileError(at(n) + key + ": expected a finite number");
+    return v;
+  }
+  double positive(const toml::node& n, const std::string& key) const {
+    const double v = number(n, key);
+    if (!(v > 0.0)) throw RigFileError(at(n) + key + ": expected a number > 0");
+    return v;
+  }
+  unsigned index(const toml::node& n, const std::string& key, long long max = 1 << 20) const {
+    if (!n.is_integer()) throw RigFileError(at(n) + key + ": expected an integer >= 0");
+    const long long v = n.as_integer()->get();
+    if (v < 0 || v > max) {
+      throw RigFileError(at(n) + key + ": expected an integer in 0 … " + std::to_string(max));
+    }
+    return static_cast<unsigned>(v);
+  }
+  const toml::table& table(const toml::node& n, const std::string& key) const {
+    if (!n.is_table()) throw RigFileError(at(n) + key + ": expected a table");
+    return *n.as_table();
+  }
+  [[noreturn]] void unknown(const toml::node& n, const std::string& key, const std::string& path,
+                            const char* expected) const {
+    throw RigFileError(at(n) + "unknown key '" + key + "' in " + path +
+                       " (expected one of: " + expected + ")");
+  }
+
+ private:
+  std::string file_;
+};
+
+Aref parse_aref(const Reader& r, const toml::node& n, const std::string& key) {
+  const std::string& s = r.text(n, key);
+  if (s == "ground") return Aref::kGround;
+  if (s == "common") return Aref::kCommon;
+  if (s == "diff") return Aref::kDiff;
+  if (s == "other") return Aref::kOther;
+  throw RigFileError(r.at(n) + key + ": \"" + s +
+                     "\" is not known (expected \"ground\", \"common\", \"diff\" or \"other\")");
+}
+
+void read_channel(const Reader& r, const toml::table& t, const std::string& path,
+                  ComediForceChannel* c) {
+  for (auto&& [k, v] : t) {
+    const std::string key(k.str());
+    const std::string name = path + " " + key;
+    if (key == "channel") {
+      c->channel = r.index(v, name, 255);
+    } else if (key == "range_v") {
+      c->range_v = r.positive(v, name);
+    } else if (key == "aref") {
+      c->aref = parse_aref(r, v, name);
+    } else {
+      r.unknown(v, key, path, "channel, range_v, aref");
+    }
+  }
+}
+
+}  // namespace
+
+DaqConfig parse_daq_config(const toml::table& rig, const std::string& file) {
+  DaqConfig cfg;
+  const toml::node* node = rig.get("daq");
+  if (!node) return cfg;
+  const Reader r(file);
+  const toml::table& daq = r.table(*node, "[daq]");
+  cfg.where = r.at(daq);
+  bool device_given = false;
+  for (auto&& [k, v] : daq) {
+    const std::string key(k.str());
+    const std::string name = "[daq] " + key;
+    if (key == "backend") {
+      const std::string& b = r.text(v, name);
+      if (b == "sim") {
+        cfg.backend = DaqBackend::kSim;
+      } else if (b == "comedi") {
+        cfg.backend = DaqBackend::kComedi;
+      } else {
+        throw RigFileError(r.at(v) + name + ": \"" + b +
+                           "\" is not known (expected \"sim\" or \"comedi\")");
+      }
+    } else if (key == "device") {
+      cfg.force.device = r.text(v, name);
+      if (cfg.force.device.empty()) {
+        throw RigFileError(r.at(v) + name +
+                           ": expected a device node such as \"/dev/comedi0\" "
+                           "or \"" +
+                           std::string(kESeriesDoubleName) + "\"");
+      }
+      device_given = true;
+    } else if (key == "ai_subdevice") {
+      cfg.force.ai_subdevice = r.index(v, name, 255);
+    } else if (key == "rate_hz") {
+      cfg.force.rate_hz = r.positive(v, name);
+      if (cfg.force.rate_hz > 1e5) {
+        throw RigFileError(r.at(v) + name + ": expected a number in (0, 100000] Hz");
+      }
+    } else if (key == "tare_samples") {
+      cfg.force.tare_samples = r.index(v, name, 10000000);
+      if (cfg.force.tare_samples == 0) {
+        throw RigFileError(r.at(v) + name + ": expected an integer >= 1");
+      }
+    } else if (key == "force") {
+      const toml::table& force = r.table(v, "[daq.force]");
+      for (auto&& [fk, fv] : force) {
+        const std::string axis(fk.str());
+        if (axis == "x") {
+          read_channel(r, r.table(fv, "[daq.force.x]"), "[daq.force.x]", &cfg.force.channels[0]);
+        } else if (axis == "z") {
+          read_channel(r, r.table(fv, "[daq.force.z]"), "[daq.force.z]", &cfg.force.channels[1]);
+        } else {
+          r.unknown(fv, axis, "[daq.force]", "x, z");
+        }
+      }
+    } else if (key == "camera") {
+      for (auto&& [ck, cv] : r.table(v, "[daq.camera]")) {
+        const std::string ckey(ck.str());
+        const std::string cname = "[daq.camera] " + ckey;
+        if (ckey == "counter_subdevice") {
+          cfg.camera.counter_subdevice = r.index(cv, cname, 255);
+        } else if (ckey == "duty") {
+          cfg.camera.duty = r.number(cv, cname);
+          if (!(cfg.camera.duty > 0.0 && cfg.camera.duty < 1.0)) {
+            throw RigFileError(r.at(cv) + cname + ": expected a number in (0, 1)");
+          }
+        } else {
+          r.unknown(cv, ckey, "[daq.camera]", "counter_subdevice, duty");
+        }
+      }
+    } else if (key == "amp_reset") {
+      AmplifierResetConfig a;
+      bool has_line = false;
+      const toml::table& t = r.table(v, "[daq.amp_reset]");
+      for (auto&& [ak, av] : t) {
+        const std::string akey(ak.str());
+        const std::string aname = "[daq.amp_reset] " + akey;
+        if (akey == "dio_subdevice") {
+          a.dio_subdevice = r.index(av, aname, 255);
+        } else if (akey == "line") {
+          a.line = r.index(av, aname, 255);
+          has_line = true;
+        } else if (akey == "pulse_ms") {
+          a.pulse_ms = r.positive(av, aname);
+          if (a.pulse_ms > 10000.0) {
+            throw RigFileError(r.at(av) + aname + ": expected a number in (0, 10000] ms");
+          }
+        } else {
+          r.unknown(av, akey, "[daq.amp_reset]", "dio_subdevice, line, pulse_ms");
+        }
+      }
+      if (!has_line) {
+        throw RigFileError(r.at(t) +
+                           "[daq.amp_reset]: 'line' is required (the DIO line wired to "
+                           "the amplifiers' reset input)");
+      }
+      cfg.force.amp_reset = a;
+    } else {
+      r.unknown(v, key, "[daq]",
+                "backend, device, ai_subdevice, rate_hz, tare_samples, force, camera, "
+                "amp_reset");
+    }
+  }
+  if (cfg.backend == DaqBackend::kComedi && !device_given) {
+    throw RigFileError(cfg.where +
+                       "[daq] backend = \"comedi\" needs a device (e.g. device = "
+                       "\"/dev/comedi0\")");
+  }
+  return cfg;
+}
+
+DaqConfig load_daq_config(const std::string& rig_file) {
+  return parse_daq_config(model::load_rig_toml(rig_file), rig_file);
+}
+
+std::unique_ptr<ComediDevice> open_daq_device(const std::string& name) {
+  if (name == kESeriesDoubleName) return std::make_unique<ESeriesDouble>(name);
+  if (name.rfind("double:", 0) == 0) {
+    throw ComediError(name, "open",
+                      std::string("unknown double (expected \"") + kESeriesDoubleName + "\")");
+  }
+  return open_comedi_device(name);
+}
+
+std::string describe_device(ComediDevice& device) {
+  std::ostringstream s;
+  s << device.device_name() << ": " << device.board_name() << " (driver " << device.driver_name()
+    << "), " << device.n_subdevices() << " subdevices\n";
+  for (unsigned i = 0; i < device.n_subdevices(); ++i) {
+    const SubdeviceType type = device.subdevice_type(i);
+    s << "  " << std::setw(2) << i << "  " << subdevice_type_name(type);
+    if (type == SubdeviceType::kUnused) {
+      s << "\n";
+      continue;
+    }
+    const std::uint32_t flags = device.subdevice_flags(i);
+    const unsigned n = device.n_channels(i);
+    s << ": " << n << " channel" << (n == 1 ? "" : "s");
+    if (n > 0) {
+      const std::uint32_t md = device.maxdata(i, 0);
+      s << ", maxdata " << md;
+      const unsigned nr = device.n_ranges(i, 0);
+      if (type == SubdeviceType::kAnalogInput || type == SubdeviceType::kAnalogOutput) {
+        s << ", ranges";
+        for (unsigned r = 0; r < nr; ++r) {
+          s << (r ? ", " : " ") << "[" << r << "] " << describe_range(device.range(i, 0, r));
+        }
+      }
+    }
+    std::string f;
+    auto flag = [&](std::uint32_t bit, const char* name) {
+      if (flags & bit) f += std::string(f.empty() ? "" : " ") + name;
+    };
+    flag(kSdfReadable, "readable");
+    flag(kSdfWritable, "writable");
+    flag(kSdfCmdRead, "cmd-read");
+    flag(kSdfCmdWrite, "cmd-write");
+    flag(kSdfSoftCalibrated, "soft-calibrated");
+    flag(kSdfGround, "aref-ground");
+    flag(kSdfCommon, "aref-common");
+    flag(kSdfDiff, "aref-diff");
+    flag(kSdfOther, "aref-other");
+    flag(kSdfLsampl, "32-bit-samples");
+    flag(kSdfBusy, "busy");
+    if (!f.empty()) s << "; " << f;
+    const std::size_t buffer = device.buffer_size_bytes(i);
+    if (buffer > 0) s << "; buffer " << buffer / 1024 << " KiB";
+    s << "\n";
+  }
+  return s.str();
+}
+
+}  // namespace ipamacs::hw
