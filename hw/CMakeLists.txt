@@ -13,9 +13,11 @@ target_link_libraries(ipamacs_hw_sim PUBLIC ipamacs::hw ipamacs::model)
 add_subdirectory(gcs)
 
 # ipamacs::hw_rig — the rig file's choice of backends (make_rig_backend): simulated,
-# loopback, or hardware per part (HardwareRig: GCS axes, the rest simulated, wall clock).
+# loopback, or hardware per part (HardwareRig: GCS or analog axes, comedi DAQ, the rest
+# simulated, wall clock).
 add_library(ipamacs_hw_rig rig/rig_factory.cpp rig/hardware_config.cpp rig/hardware_rig.cpp)
 add_library(ipamacs::hw_rig ALIAS ipamacs_hw_rig)
-target_link_libraries(ipamacs_hw_rig PUBLIC ipamacs::hw_sim ipamacs::hw_gcs ipamacs::model)
+target_link_libraries(ipamacs_hw_rig PUBLIC ipamacs::hw_sim ipamacs::hw_gcs ipamacs::hw_comedi
+                      ipamacs::hw_analog ipamacs::model)
 add_subdirectory(analog)
 add_subdirectory(comedi)

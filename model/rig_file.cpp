@@ -189,7 +189,7 @@ StageParams stage_from_table(const toml::table& root, const std::string& source,
       axis_keys.number("carried_mass_kg", &params.drive.carried_mass_kg)
           .boolean("vertical", &params.drive.vertical)
           .text("backend", [](const std::string&) {});  // hw/rig reads it
-      std::vector<std::string> section_names{"gcs"};     // hw/rig's table
+      std::vector<std::string> section_names{"gcs", "analog"};  // hw/rig's tables
       for (const auto& [name, binder] : sections.tables) section_names.push_back(name);
       axis_keys.apply(*mine, section_names);
       Sections axis_sections = bind(params, source);

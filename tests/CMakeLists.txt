@@ -98,6 +98,13 @@ add_test(NAME cli_hw_info_no_controller
 set_tests_properties(cli_hw_info_no_controller PROPERTIES PASS_REGULAR_EXPRESSION
   "gcs_emulator\\.toml:14:1: \\[axes\\.x\\.gcs\\]: tcp 127\\.0\\.0\\.1:50000: connect")
 
+# A rig file naming a comedi card that is not there: a clear message, no log written.
+add_test(NAME cli_run_daq_no_device
+  COMMAND ${CMAKE_COMMAND} -E env sh -c
+          "rm -f nodaq.tsv; $<TARGET_FILE:ipamacs> run ${PROJECT_SOURCE_DIR}/data/patterns/sawtooth.txt --rig ${CMAKE_CURRENT_SOURCE_DIR}/data/daq_missing.toml --log nodaq.tsv 2>&1; test ! -e nodaq.tsv && echo no-log-written")
+set_tests_properties(cli_run_daq_no_device PROPERTIES PASS_REGULAR_EXPRESSION
+  "daq_missing\\.toml:5:1: \\[daq\\]: device \"/dev/comedi_nonexistent\": .*no such device node.*ipamacs hw-info.*\nno-log-written")
+
 # Its own executable: it replaces the global operator new to count allocations.
 add_executable(controller_alloc_tests controller/no_allocation_test.cpp
                controller/counting_allocator.cpp)

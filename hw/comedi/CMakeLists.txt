@@ -8,8 +8,10 @@ add_library(ipamacs_hw_comedi
   comedi_force_channels.cpp
   comedi_camera_trigger.cpp
   daq_config.cpp
+  comedi_servo_io.cpp
   testing/eseries_double.cpp
 )
 add_library(ipamacs::hw_comedi ALIAS ipamacs_hw_comedi)
+# comedi_servo_io.cpp: the analog servo axis' I/O (hw/analog/servo_io.h, header only).
 target_link_libraries(ipamacs_hw_comedi PUBLIC ipamacs::hw ipamacs::model tomlplusplus::tomlplusplus
                       PRIVATE PkgConfig::COMEDI)

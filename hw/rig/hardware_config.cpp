@@ -1,6 +1,7 @@
 #include "hw/rig/hardware_config.h"
 
 #include <cmath>
+#include <utility>
 #include <stdexcept>
 
 #include "model/rig_toml.h"
@@ -83,6 +84,66 @@ GcsAxisConfig read_gcs(const toml::table& t, const std::string& file, const std:
   return c;
 }
 
+unsigned index(const toml::node& node, const std::string& file, const std::string& key) {
+  if (!node.is_integer() || *node.value<std::int64_t>() < 0 ||
+      *node.value<std::int64_t>() > 1000) {
+    throw RigFileError(at(node, file) + key + ": expected a subdevice or channel number (≥ 0)");
+  }
+  return static_cast<unsigned>(*node.value<std::int64_t>());
+}
+
+double positive(const toml::node& node, const std::string& file, const std::string& key) {
+  const double v = number(node, file, key);
+  if (!(v > 0)) throw RigFileError(at(node, file) + key + ": must be > 0");
+  return v;
+}
+
+AnalogAxisConfig read_analog(const toml::table& t, const std::string& file,
+                             const std::string& path) {
+  AnalogAxisConfig c;
+  c.where = at(t, file);
+  bool has_io = false;
+  for (const auto& [k, node] : t) {
+    const std::string name(k.str());
+    const std::string key = path + " " + name;
+    if (name == "io") {
+      const std::string& io = text(node, file, key);
+      if (io != "model" && io != "comedi") {
+        throw RigFileError(at(node, file) + key + ": expected \"comedi\" (a comedi board's "
+                           "counter and AO) or \"model\" (the model stage in software)");
+      }
+      c.model_io = io == "model";
+      has_io = true;
+    } else if (name == "device") {
+      c.device = text(node, file, key);
+    } else if (name == "counter_subdevice") {
+      c.comedi.counter_subdevice = index(node, file, key);
+    } else if (name == "ao_subdevice") {
+      c.comedi.ao_subdevice = index(node, file, key);
+    } else if (name == "ao_channel") {
+      c.comedi.ao_channel = index(node, file, key);
+    } else if (name == "servo_rate_hz") {
+      c.servo_rate_hz = positive(node, file, key);
+    } else if (name == "full_scale_v") {
+      c.full_scale_v = positive(node, file, key);
+    } else if (name == "output_limit_v") {
+      c.output_limit_v = positive(node, file, key);
+    } else if (name == "following_error_limit_mm") {
+      c.following_error_limit_mm = positive(node, file, key);
+    } else {
+      throw RigFileError(at(node, file) + "unknown key '" + name + "' in " + path +
+                         " (expected one of: io, device, counter_subdevice, ao_subdevice, "
+                         "ao_channel, servo_rate_hz, full_scale_v, output_limit_v, "
+                         "following_error_limit_mm)");
+    }
+  }
+  if (!has_io) {
+    throw RigFileError(c.where + path + ": 'io' is required (\"comedi\" or \"model\")");
+  }
+  c.comedi.range_v = c.full_scale_v;
+  return c;
+}
+
 }  // namespace
 
 HardwareConfig load_hardware_config(const std::string& file,
@@ -95,25 +156,45 @@ HardwareConfig load_hardware_config(const std::string& file,
     if (!axis || !axis->is_table()) continue;  // the model part reports a non-table
     const toml::node* backend = axis->as_table()->get("backend");
     const toml::node* gcs = axis->as_table()->get("gcs");
+    const toml::node* analog = axis->as_table()->get("analog");
     const std::string kind = backend ? text(*backend, file, "[axes." + name + "] backend") : "sim";
-    if (kind == "sim") {
-      if (gcs) {
-        throw RigFileError(at(*gcs, file) + "[axes." + name +
-                           ".gcs] is given but [axes." + name + "] backend is \"sim\"; set "
-                           "backend = \"gcs\" to use it");
+    if (kind != "sim" && kind != "gcs" && kind != "analog") {
+      throw RigFileError(at(*backend, file) + "[axes." + name + "] backend: \"" + kind +
+                         "\" is not known (expected \"sim\", \"gcs\" or \"analog\")");
+    }
+    for (const auto& [table, node] : {std::pair<const char*, const toml::node*>{"gcs", gcs},
+                                      {"analog", analog}}) {
+      if (node && kind != table) {
+        throw RigFileError(at(*node, file) + "[axes." + name + "." + table +
+                           "] is given but [axes." + name + "] backend is \"" + kind +
+                           "\"; set backend = \"" + table + "\" to use it");
       }
+    }
+    if (kind == "sim") continue;
+    const toml::node* table = kind == "gcs" ? gcs : analog;
+    if (!table || !table->is_table()) {
+      throw RigFileError(at(*backend, file) + "[axes." + name + "] backend = \"" + kind +
+                         "\" needs a table [axes." + name + "." + kind + "] (" +
+                         (kind == "gcs" ? "at least address = \"HOST:PORT\"" : "at least io") +
+                         ")");
+    }
+    if (kind == "gcs") {
+      config.gcs[a] = read_gcs(*table->as_table(), file, "[axes." + name + ".gcs]",
+                               max_velocity_mm_s[a]);
+    } else {
+      config.analog[a] = read_analog(*table->as_table(), file, "[axes." + name + ".analog]");
+    }
+  }
+  config.daq = parse_daq_config(root, file);
+  for (int a = 0; a < 3; ++a) {
+    if (!config.analog[a] || config.analog[a]->model_io || !config.analog[a]->device.empty()) {
       continue;
     }
-    if (kind != "gcs") {
-      throw RigFileError(at(*backend, file) + "[axes." + name + "] backend: \"" + kind +
-                         "\" is not known (expected \"sim\" or \"gcs\")");
+    if (config.daq.backend != DaqBackend::kComedi) {
+      throw RigFileError(config.analog[a]->where + "[axes." + std::string(1, "xyz"[a]) +
+                         ".analog]: io = \"comedi\" needs a device (here or in [daq])");
     }
-    if (!gcs || !gcs->is_table()) {
-      throw RigFileError(at(*backend, file) + "[axes." + name + "] backend = \"gcs\" needs a "
-                         "table [axes." + name + ".gcs] with at least address = \"HOST:PORT\"");
-    }
-    config.gcs[a] = read_gcs(*gcs->as_table(), file, "[axes." + name + ".gcs]",
-                             max_velocity_mm_s[a]);
+    config.analog[a]->device = config.daq.force.device;
   }
   return config;
 }

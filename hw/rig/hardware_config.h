@@ -15,6 +15,27 @@
 //   answer_timeout_s = 0.5
 //   deadman_s = 0.25                # velocity-contouring dead-man horizon (hw/gcs/gcs_axis.h)
 //
+//   [axes.y]
+//   backend = "analog"              # our servo loop on the host, an analog amplifier
+//   [axes.y.analog]
+//   io = "comedi"                   # "comedi": encoder counter + AO of a comedi board;
+//                                   # "model": the model's amplifier and stage in software
+//   device = "/dev/comedi0"         # default: [daq] device
+//   counter_subdevice = 12          # the encoder's counter (E-series GPCT1)
+//   ao_subdevice = 1
+//   ao_channel = 0
+//   servo_rate_hz = 2441.40625      # default: 1/servo_cycle_s of the stage ([axes.y.units])
+//   full_scale_v = 10               # command volts of a ±100 % servo-filter output
+//   output_limit_v = 10
+//   following_error_limit_mm = 0.5
+// The servo-filter gains and encoder resolution are the stage's ([axes.y.servo], [.encoder]):
+// put the gains identified with `ipamacs fit servo` there.
+//
+//   [daq]                           # hw/comedi/daq_config.h: force channels, camera trigger
+//   backend = "comedi"
+//   device = "/dev/comedi0"         # or "double:ni-6035e": the software board, fed with the
+//                                   # model's force sensor (the DAQ path without a card)
+//
 // Axes of one controller share one connection (same address). Mixing is allowed: axes
 // without a hardware backend stay simulated, and so do the force channels and the trigger
 // until a DAQ backend is configured; a rig with any hardware runs on the wall clock.
@@ -26,6 +47,8 @@
 #include <optional>
 #include <string>
 
+#include "hw/comedi/comedi_servo_io.h"
+#include "hw/comedi/daq_config.h"
 #include "hw/gcs/gcs_axis.h"
 
 namespace ipamacs::hw {
@@ -39,12 +62,31 @@ struct GcsAxisConfig {
   std::string where;                ///< "file:line:column" of the [axes.<a>.gcs] table
 };
 
-struct HardwareConfig {
-  std::array<std::optional<GcsAxisConfig>, 3> gcs;  ///< X, Y, Z: set where backend = "gcs"
-  bool any() const { return gcs[0] || gcs[1] || gcs[2]; }
+struct AnalogAxisConfig {
+  bool model_io = false;    ///< io = "model": ModelServoIo instead of a comedi board
+  std::string device;       ///< comedi device (empty: the [daq] device)
+  ComediServoIoConfig comedi;
+  double servo_rate_hz = 0.0;  ///< 0: the stage's servo cycle
+  double full_scale_v = 10.0;
+  double output_limit_v = 10.0;
+  double following_error_limit_mm = 0.5;
+  std::string where;  ///< "file:line:column: " of the [axes.<a>.analog] table
 };
 
-/// Reads [axes.<a>] backend and [axes.<a>.gcs] (with [rig] base merged). The stages' rated
+struct HardwareConfig {
+  std::array<std::optional<GcsAxisConfig>, 3> gcs;        ///< X, Y, Z: where backend = "gcs"
+  std::array<std::optional<AnalogAxisConfig>, 3> analog;  ///< where backend = "analog"
+  DaqConfig daq;                                          ///< [daq] (backend sim without it)
+  bool any() const {
+    for (int a = 0; a < 3; ++a) {
+      if (gcs[a] || analog[a]) return true;
+    }
+    return daq.backend == DaqBackend::kComedi;
+  }
+};
+
+/// Reads [axes.<a>] backend, [axes.<a>.gcs], [axes.<a>.analog] and [daq] (with [rig] base
+/// merged). The stages' rated
 /// speeds come from the model part of the file (`max_velocity_mm_s`, one per axis).
 /// Throws model::RigFileError.
 HardwareConfig load_hardware_config(const std::string& rig_file,

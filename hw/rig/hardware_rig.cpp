@@ -4,6 +4,10 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "hw/analog/model_servo_io.h"
+#include "hw/comedi/comedi_servo_io.h"
+#include "hw/comedi/daq_config.h"
+
 namespace ipamacs::hw {
 namespace {
 
@@ -59,14 +63,118 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
     framed_[a] = std::make_unique<FramedAxis>(*gcs_[a], origin, program);
     parts += std::string(parts.empty() ? "" : ", ") + kAxisLetter[a];
   }
-  name_ = "rig with " + parts + " on GCS controller" + (controllers_.size() > 1 ? "s" : "") +
-          " (" ;
-  bool first = true;
-  for (const auto& [address, client] : controllers_) {
-    name_ += (first ? "" : ", ") + client->device();
-    first = false;
+  std::string analog_parts;
+  for (int a = 0; a < 3; ++a) {
+    if (!config_.analog[a]) continue;
+    const AnalogAxisConfig& c = *config_.analog[a];
+    const std::string table = c.where + "[axes." + std::string(1, "xyz"[a]) + ".analog]: ";
+    AnalogAxisOptions o = AnalogAxisOptions::for_stage(params.stages[a], c.full_scale_v);
+    if (c.servo_rate_hz > 0) o.servo_rate_hz = c.servo_rate_hz;
+    o.output_limit_v = c.output_limit_v;
+    o.following_error_limit_mm = c.following_error_limit_mm;
+    try {
+      if (c.model_io) {
+        ModelServoIoOptions m = ModelServoIoOptions::for_stage(params.stages[a], c.full_scale_v);
+        m.tick_s = 1.0 / o.servo_rate_hz;
+        analog_io_[a] = std::make_unique<ModelServoIo>(m);
+      } else {
+        analog_io_[a] = std::make_unique<ComediServoIo>(comedi_device(c.device), c.comedi);
+      }
+      analog_[a] = std::make_unique<AnalogAxis>(*analog_io_[a], o);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(table + e.what());
+    }
+    analog_parts += std::string(analog_parts.empty() ? "" : ", ") + kAxisLetter[a];
   }
-  name_ += "), the rest simulated, on the wall clock";
+  if (config_.daq.backend == DaqBackend::kComedi) {
+    try {
+      ComediDevice& board = comedi_device(config_.daq.force.device);
+      force_ = std::make_unique<ComediForceChannels>(board, config_.daq.force, &clock_);
+      // Channel, range and reference checked against the board now, before anything moves;
+      // the acquisition proper starts at the run's first read.
+      force_->start();
+      force_->stop();
+      lazy_force_.force = force_.get();
+      camera_ = std::make_unique<ComediCameraTrigger>(board, config_.daq.camera, &clock_);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(config_.daq.where + "[daq]: " + e.what());
+    }
+  }
+  clock_.rig = this;
+
+  std::vector<std::string> kinds;
+  if (!parts.empty()) {
+    std::string g = parts + " on GCS controller" + (controllers_.size() > 1 ? "s" : "") + " (";
+    bool first = true;
+    for (const auto& [address, client] : controllers_) {
+      g += (first ? "" : ", ") + client->device();
+      first = false;
+    }
+    kinds.push_back(g + ")");
+  }
+  if (!analog_parts.empty()) kinds.push_back(analog_parts + " on analog servo loops");
+  if (force_) kinds.push_back("force and camera on " + config_.daq.force.device);
+  name_ = "rig with ";
+  for (std::size_t k = 0; k < kinds.size(); ++k) name_ += (k ? ", " : "") + kinds[k];
+  name_ += ", the rest simulated, on the wall clock";
+}
+
+ComediDevice& HardwareRig::comedi_device(const std::string& name) {
+  auto it = boards_.find(name);
+  if (it != boards_.end()) return *it->second;
+  std::unique_ptr<ComediDevice> device;
+  try {
+    device = open_daq_device(name);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("device \"" + name + "\": " + e.what());
+  }
+  auto* software = dynamic_cast<ESeriesDouble*>(device.get());
+  auto locked = std::make_unique<LockedComediDevice>(std::move(device));
+  if (software && !double_) {
+    double_ = software;
+    double_locked_ = locked.get();
+    // Its analog inputs: the simulated rig's force sensor (lateral X, normal Z).
+    for (int i = 0; i < 2; ++i) {
+      double_->set_signal(config_.daq.force.channels[i].channel,
+                          [this, i](double t) { return feed_volts(i, t); });
+    }
+  }
+  return *boards_.emplace(name, std::move(locked)).first->second;
+}
+
+void HardwareRig::after_wait() {
+  if (!double_) return;
+  ForceChannels* sim_force = sim_.handles().force;
+  VoltageSample batch[64];
+  for (;;) {
+    const std::size_t n = sim_force->read(batch, 64);
+    for (std::size_t k = 0; k < n; ++k) feed_[(feed_count_++) % feed_.size()] = batch[k];
+    if (n < 64) break;
+  }
+  const double now = clock_.rt.now_s();
+  double_locked_->call([&] {
+    if (now > double_->time_s()) double_->advance(now - double_->time_s());
+  });
+}
+
+double HardwareRig::feed_volts(int channel, double t_s) const {
+  // The latest sample of the simulated sensor at or before t (the board samples in between
+  // hold it); before the first one, 0 V.
+  const std::size_t n = std::min(feed_count_, feed_.size());
+  for (std::size_t k = 1; k <= n; ++k) {
+    const VoltageSample& v = feed_[(feed_count_ - k) % feed_.size()];
+    if (v.time_s <= t_s) return v.volts[channel];
+  }
+  return 0.0;
+}
+
+std::size_t HardwareRig::LazyForce::read(VoltageSample* out, std::size_t max) {
+  if (!started) {
+    started = true;
+    if (force->config().amp_reset) force->reset_amplifier();
+    force->start();
+  }
+  return force->read(out, max);
 }
 
 HardwareRig::~HardwareRig() = default;
@@ -75,18 +183,36 @@ RigHandles HardwareRig::handles() {
   RigHandles h = sim_.handles();
   for (int a = 0; a < 3; ++a) {
     if (framed_[a]) h.axes[a] = framed_[a].get();
+    if (analog_[a]) h.axes[a] = analog_[a].get();
   }
+  if (force_) h.force = &lazy_force_;
+  if (camera_) h.camera = camera_.get();
   h.clock = &clock_;
   return h;
 }
 
 std::string HardwareRig::axis_label(int a) const {
-  return std::string(1, kAxisLetter[a]) + " axis (" + gcs_[a]->client().device() + " axis " +
-         gcs_[a]->axis_id() + ")";
+  const std::string axis = std::string(1, kAxisLetter[a]) + " axis";
+  if (gcs_[a]) {
+    return axis + " (" + gcs_[a]->client().device() + " axis " + gcs_[a]->axis_id() + ")";
+  }
+  if (analog_[a]) {
+    const AnalogAxisConfig& c = *config_.analog[a];
+    return axis + (c.model_io ? std::string(" (analog servo loop, model stage)")
+                              : " (analog servo loop, " + c.device + ")");
+  }
+  return axis + " (simulated)";
 }
 
 std::vector<std::string> HardwareRig::readiness_problems() {
   std::vector<std::string> problems;
+  for (int a = 0; a < 3; ++a) {
+    if (!analog_[a]) continue;
+    if (!analog_[a]->running()) problems.push_back(axis_label(a) + ": servo loop is not running");
+    if (analog_[a]->faulted()) {
+      problems.push_back(axis_label(a) + ": faulted: " + analog_[a]->fault_message());
+    }
+  }
   for (int a = 0; a < 3; ++a) {
     if (!gcs_[a]) continue;
     GcsAxis& g = *gcs_[a];
@@ -112,6 +238,16 @@ std::vector<std::string> HardwareRig::readiness_problems() {
 }
 
 void HardwareRig::prepare(bool reference) {
+  for (int a : {2, 1, 0}) {
+    if (!analog_[a]) continue;
+    analog_[a]->clear_fault();
+    if (!analog_[a]->running()) {
+      analog_[a]->start();  // holds the stage where it is: the encoder's 0 is where it started
+      for (const std::string& w : analog_[a]->realtime_warnings()) {
+        std::fprintf(stderr, "%s: warning: %s\n", axis_label(a).c_str(), w.c_str());
+      }
+    }
+  }
   for (int a : {2, 1, 0}) {  // Z first: lift the tip before anything moves under it
     if (!gcs_[a]) continue;
     GcsAxis& g = *gcs_[a];
@@ -158,7 +294,50 @@ std::string HardwareRig::describe() {
     out += format("  max velocity       %.6g mm/s (rig file), acceleration %.6g mm/s²\n",
                   g.max_velocity_mm_s(), g.acceleration_mm_s2());
   }
-  out += "force channels, camera trigger: simulated (no DAQ backend configured)\n";
+  for (int a = 0; a < 3; ++a) {
+    if (!analog_[a]) continue;
+    const AnalogAxisConfig& c = *config_.analog[a];
+    const AnalogAxis& x = *analog_[a];
+    out += std::string(1, kAxisLetter[a]) + " axis: analog servo loop on the host, ";
+    out += c.model_io ? std::string("model amplifier and stage (io = \"model\")\n")
+                      : format("%s counter %u, AO %u channel %u\n", c.device.c_str(),
+                               c.comedi.counter_subdevice, c.comedi.ao_subdevice,
+                               c.comedi.ao_channel);
+    const model::ServoGains& g = x.options().gains;
+    out += format("  servo rate         %.6g Hz, full scale %.4g V, output limit %.4g V\n",
+                  x.options().servo_rate_hz, x.options().full_scale_v,
+                  x.options().output_limit_v);
+    out += format("  gains              kp %d ki %d kd %d kvff %d kaff %d kout %d, "
+                  "integration limit %lld\n",
+                  g.kp, g.ki, g.kd, g.kvff, g.kaff, g.kout,
+                  static_cast<long long>(g.integration_limit));
+    out += format("  following error    trips at %.4g mm\n", x.options().following_error_limit_mm);
+    out += std::string("  servo loop         ") + (x.running() ? "running" : "not running") +
+           (x.faulted() ? ", FAULT: " + x.fault_message() : std::string()) + "\n";
+    out += format("  position           %.6f mm (encoder %lld counts)\n", x.position_mm(),
+                  static_cast<long long>(x.encoder_counts()));
+  }
+  if (!force_) {
+    out += "force channels, camera trigger: simulated (no [daq] backend = \"comedi\")\n";
+  }
+  for (const auto& [name, board] : boards_) {
+    out += "comedi device " + name + (board.get() == double_locked_
+                                          ? " (software PCI-6035E fed by the model's sensor)\n"
+                                          : "\n");
+    out += describe_device(*board);
+  }
+  if (force_) {
+    const ComediForceConfig& f = config_.daq.force;
+    for (int i = 0; i < 2; ++i) {
+      out += format("%s force: AI %u channel %u, ±%.4g V, aref %s\n",
+                    i == 0 ? "lateral" : "normal", f.ai_subdevice, f.channels[i].channel,
+                    f.channels[i].range_v, aref_name(f.channels[i].aref));
+    }
+    out += format("  sampled at %.6g Hz (hardware-timed command where the board has one)\n",
+                  f.rate_hz);
+    out += format("camera trigger: counter subdevice %u, duty %.2g\n",
+                  config_.daq.camera.counter_subdevice, config_.daq.camera.duty);
+  }
   return out;
 }
 

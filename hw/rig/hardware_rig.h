@@ -1,8 +1,19 @@
 #pragma once
 // A rig with real devices behind some of its parts, on the wall clock: the axes whose rig
-// file section says backend = "gcs" are PI GCS controller axes (hw/gcs), everything else is
-// the simulated rig (hw/sim) advanced to wall time at every period, so a user can put one
-// stage on hardware and keep the rest simulated. The control program sees RigHandles only.
+// file section says backend = "gcs" are PI GCS controller axes (hw/gcs), those with backend =
+// "analog" run our servo loop on the host in a real-time thread (hw/analog) through a comedi
+// board's encoder counter and AO (or the model stage, io = "model"); with [daq] backend =
+// "comedi" the force channels and the camera trigger are a comedi board's (hw/comedi).
+// Everything else is the simulated rig (hw/sim) advanced to wall time at every period, so a
+// user can put one part on hardware and keep the rest simulated. The control program sees
+// RigHandles only.
+//
+// The software board (device = "double:ni-6035e") gets its analog inputs from the simulated
+// rig's force sensor, sample by sample, and its time from the wall clock: the DAQ code path
+// (buffered command, 16-bit conversion, saturation, pulse train) with the model's forces.
+// The force acquisition starts at the first read (the controller's tare at the start of the
+// run), after the amplifier-reset pulse where one is wired, so a long referencing does not
+// overflow the card's buffer.
 //
 // Frames: the control program's axis frame has 0 at the stage's origin (the rig file's
 // origin_mm in the controller's frame; by default the middle of TMN…TMX), and its travel
@@ -24,6 +35,11 @@
 #include <string>
 #include <vector>
 
+#include "hw/analog/analog_axis.h"
+#include "hw/comedi/comedi_camera_trigger.h"
+#include "hw/comedi/comedi_force_channels.h"
+#include "hw/comedi/locked_device.h"
+#include "hw/comedi/testing/eseries_double.h"
 #include "hw/forwarding_axis.h"
 #include "hw/gcs/gcs_axis.h"
 #include "hw/interfaces.h"
@@ -72,16 +88,30 @@ class HardwareRig final : public RigBackend {
  private:
   struct WallClock final : Clock {
     Clock* sim = nullptr;
+    HardwareRig* rig = nullptr;
     RealTimeClock rt;
     double now_s() override { return rt.now_s(); }
     void wait_until(double t_s) override {
       rt.wait_until(t_s);
       sim->wait_until(t_s);  // the simulated parts catch up with wall time
+      rig->after_wait();
     }
     long overruns() const override { return rt.overruns(); }
     LatencyStats latency() const override { return rt.latency(); }
     long missed_streak() const override { return rt.missed_streak(); }
   };
+  // Starts the comedi force acquisition at its first read (see the header comment).
+  struct LazyForce final : ForceChannels {
+    ComediForceChannels* force = nullptr;
+    bool started = false;
+    std::size_t read(VoltageSample* out, std::size_t max) override;
+    double sample_rate_hz() const override { return force->sample_rate_hz(); }
+    bool has_channel(int axis) const override { return force->has_channel(axis); }
+  };
+  void after_wait();
+  double feed_volts(int channel, double t_s) const;
+  /// Opens (once) and returns the board `name`; throws std::runtime_error naming it.
+  ComediDevice& comedi_device(const std::string& name);
   std::string axis_label(int a) const;
 
   SimRig sim_;
@@ -89,6 +119,17 @@ class HardwareRig final : public RigBackend {
   std::map<std::string, std::shared_ptr<GcsClient>> controllers_;  // by address
   std::array<std::unique_ptr<GcsAxis>, 3> gcs_;
   std::array<std::unique_ptr<FramedAxis>, 3> framed_;
+  // comedi boards by device name, shared by the DAQ and the analog axes (thread-safe).
+  std::map<std::string, std::unique_ptr<LockedComediDevice>> boards_;
+  ESeriesDouble* double_ = nullptr;  // the software board, if one is used (fed from sim_)
+  LockedComediDevice* double_locked_ = nullptr;
+  std::unique_ptr<ComediForceChannels> force_;
+  LazyForce lazy_force_;
+  std::unique_ptr<ComediCameraTrigger> camera_;
+  std::array<VoltageSample, 4096> feed_{};  // the simulated sensor's latest samples (ring)
+  std::size_t feed_count_ = 0;
+  std::array<std::unique_ptr<ServoIo>, 3> analog_io_;
+  std::array<std::unique_ptr<AnalogAxis>, 3> analog_;
   std::array<TravelLimits, 3> soft_limits_{};
   WallClock clock_;
   std::string name_;

@@ -3,7 +3,9 @@
 // runs on the simulated rig and on the GCS rig.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <string>
 #include <thread>
@@ -276,6 +278,126 @@ TEST_F(GcsRig, ADroppedConnectionStopsTheRunCleanlyWithTheLogIntact) {
   EXPECT_FALSE(emulator_->axis(0).moving);
   const double rest = emulator_->axis(0).position_mm;
   EXPECT_LT(rest, log.rows.back().position_mm[0] + 0.3);
+}
+
+}  // namespace
+}  // namespace ipamacs::hw
+
+namespace ipamacs::hw {
+namespace {
+
+const char kDaqDouble[] =
+    "[daq]\nbackend = \"comedi\"\ndevice = \"double:ni-6035e\"\n"
+    "[daq.force.x]\nchannel = 0\n[daq.force.z]\nchannel = 1\n";
+
+const char kSawtoothWithCamera[] =
+    "dt=1000: fx(t)=0.5*t,  fy(t)=0, fz(t)=0, videoRate=50;\n"
+    "dt=1000: fx(t)=-0.5*t, fy(t)=0, fz(t)=0, videoRate=0;\n";
+
+struct RunResult {
+  RunSummary summary;
+  std::vector<LogRow> rows;
+};
+
+RunResult run_on(const std::string& rig_file) {
+  const controller::PatternFile p = controller::parse_pattern_file(kSawtoothWithCamera, "cam.txt");
+  auto rig = make_rig_backend(rig_file, 1);
+  rig->prepare(true);
+  EXPECT_TRUE(rig->readiness_problems().empty());
+  ControlProgram program(
+      p, controller::load_calibration_file(kData + "/calibration/reference.calib"),
+      ControlOptions{}, rig->handles());
+  MemoryLog log;
+  RunResult r{program.run(log), {}};
+  r.rows = log.rows;
+  return r;
+}
+
+double sawtooth_r2(const std::vector<LogRow>& rows) {
+  double mean = 0, e2 = 0, y2 = 0;
+  for (const LogRow& r : rows) mean += r.position_mm[0];
+  mean /= static_cast<double>(rows.size());
+  for (const LogRow& r : rows) {
+    const double ideal = r.time_s < 1.0 ? 0.5 * r.time_s : 0.5 - 0.5 * (r.time_s - 1.0);
+    e2 += (r.position_mm[0] - ideal) * (r.position_mm[0] - ideal);
+    y2 += (r.position_mm[0] - mean) * (r.position_mm[0] - mean);
+  }
+  return 1.0 - e2 / y2;
+}
+
+TEST_F(GcsRig, AxesOnTheEmulatorAndTheDaqOnTheSoftwareBoardBehaveAsTheSimulatedRig) {
+  const RunResult sim = run_on(kData + "/rig/reference.toml");
+  const std::string hw_file =
+      write_file("gcs_daq.toml", std::string("[rig]\nbase = \"") + gcs_rig_file("gcs_part.toml", port_) +
+                                     "\"\n" + kDaqDouble);
+  const RunResult hw = run_on(hw_file);
+  ASSERT_FALSE(sim.summary.aborted) << sim.summary.stop_reason;
+  ASSERT_FALSE(hw.summary.aborted) << hw.summary.stop_reason;
+  ASSERT_EQ(hw.rows.size(), sim.rows.size());
+  EXPECT_EQ(hw.rows.size(), 100u);
+  // The camera: 50 frames in the first second on both, the log's frame column as on the sim.
+  EXPECT_EQ(hw.summary.trigger_edges, sim.summary.trigger_edges);
+  EXPECT_EQ(hw.summary.trigger_edges, 50);
+  long frames_hw = 0, frames_sim = 0;
+  for (std::size_t k = 0; k < hw.rows.size(); ++k) {
+    frames_hw += hw.rows[k].camera;
+    frames_sim += sim.rows[k].camera;
+    EXPECT_DOUBLE_EQ(hw.rows[k].time_s, sim.rows[k].time_s);
+  }
+  EXPECT_EQ(frames_hw, frames_sim);
+  // Tracking as on the simulated rig.
+  EXPECT_NEAR(sawtooth_r2(hw.rows), sawtooth_r2(sim.rows), 0.02);
+  // The volts went through the 16-bit ±10 V converter: each period's mean of whole codes.
+  double largest = 0;
+  for (const LogRow& r : hw.rows) largest = std::max(largest, std::abs(r.volts[1]));
+  EXPECT_GT(largest, 0.0);   // the model sensor's noise arrived through the board
+  EXPECT_LT(largest, 0.05);  // free space: noise and drift only, as on the simulated rig
+}
+
+TEST(AnalogRig, AnAnalogAxisOnTheModelStageRunsThePatternLikeTheSimulatedRig) {
+  const std::string file = write_file(
+      "analog.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                         "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"model\"\n");
+  auto rig = make_rig_backend(file, 1);
+  const auto before = rig->readiness_problems();
+  ASSERT_EQ(before.size(), 1u);
+  EXPECT_NE(before[0].find("servo loop is not running"), std::string::npos) << before[0];
+  EXPECT_NE(rig->describe().find("analog servo loop on the host, model amplifier"),
+            std::string::npos);
+  const RunResult analog = run_on(file);
+  const RunResult sim = run_on(kData + "/rig/reference.toml");
+  ASSERT_FALSE(analog.summary.aborted) << analog.summary.stop_reason;
+  ASSERT_EQ(analog.rows.size(), sim.rows.size());
+  EXPECT_NEAR(sawtooth_r2(analog.rows), sawtooth_r2(sim.rows), 0.02);
+}
+
+TEST(AnalogRig, ConfigErrorsAndAMissingBoardAreClear) {
+  const std::string no_io = write_file(
+      "analog_bad.toml", "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\ndevice = \"x\"\n");
+  try {
+    load_hardware_config(no_io, {15, 15, 15});
+    FAIL();
+  } catch (const model::RigFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("analog_bad.toml:3:1: [axes.x.analog]: 'io' is required"),
+              std::string::npos)
+        << e.what();
+  }
+  const std::string no_device = write_file(
+      "analog_nodev.toml", "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\n");
+  EXPECT_THROW(load_hardware_config(no_device, {15, 15, 15}), model::RigFileError);
+  const std::string missing = write_file(
+      "analog_missing.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                                 "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\n"
+                                 "device = \"/dev/comedi_nonexistent\"\n");
+  try {
+    make_rig_backend(missing);
+    FAIL() << "no board, no rig";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("analog_missing.toml:5:1"), std::string::npos) << what;
+    EXPECT_NE(what.find("/dev/comedi_nonexistent"), std::string::npos) << what;
+    EXPECT_NE(what.find("ipamacs hw-info"), std::string::npos) << what;
+  }
 }
 
 }  // namespace

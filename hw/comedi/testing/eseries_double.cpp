@@ -247,6 +247,7 @@ void ESeriesDouble::data_write(unsigned s, unsigned channel, unsigned r, Aref ar
     error("comedi_data_write(subdevice " + std::to_string(s) + ")", "Invalid argument");
   }
   if (d.type == SubdeviceType::kCounter && channel == 0) counters_[s].count = raw;
+  if (s == kAo) ao_raw_[channel] = raw;
 }
 
 int ESeriesDouble::command_test(ComediCommand& c) {

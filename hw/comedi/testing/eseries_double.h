@@ -36,6 +36,7 @@
 //   card.set_signal(0, [](double t) { return 2.0 * t; });
 //   card.advance(0.01);   // 10 ms of simulated time
 
+#include <array>
 #include <functional>
 #include <map>
 #include <optional>
@@ -105,6 +106,8 @@ class ESeriesDouble final : public ComediDevice {
   std::size_t buffered_samples() const { return buffer_count_; }
   /// Caldac writes done by apply_calibration().
   int caldac_writes() const { return caldac_writes_; }
+  /// The last raw code written to AO channel 0 or 1 (0 before any write).
+  std::uint32_t ao_raw(unsigned channel) const { return ao_raw_.at(channel); }
   /// data_read() calls (not logged one by one: the single-read fallback makes many).
   std::size_t data_reads() const { return data_reads_; }
 
@@ -194,6 +197,7 @@ class ESeriesDouble final : public ComediDevice {
   std::vector<ComediCommand> commands_;
   std::vector<DioWrite> dio_writes_;
   int caldac_writes_ = 0;
+  std::array<std::uint32_t, 2> ao_raw_{};
   std::size_t data_reads_ = 0;
 };
 
