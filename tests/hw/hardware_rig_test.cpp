@@ -87,6 +87,25 @@ TEST(HardwareConfig, ReadsTheGcsSections) {
   EXPECT_FALSE(load_hardware_config(kData + "/rig/wedge.toml", {15, 15, 15}).any());
 }
 
+TEST(HardwareConfig, TheShippedHardwareRigFilesAreValid) {
+  const HardwareConfig published =
+      load_hardware_config(kData + "/rig/published_hardware.toml", {15, 15, 15});
+  for (int a = 0; a < 3; ++a) {
+    ASSERT_TRUE(published.gcs[a]);
+    EXPECT_EQ(published.gcs[a]->address, "/dev/ttyUSB0");
+    EXPECT_EQ(published.gcs[a]->axis.axis_id, std::to_string(a + 1));
+  }
+  EXPECT_EQ(published.daq.backend, DaqBackend::kComedi);
+  EXPECT_EQ(published.daq.force.device, "/dev/comedi0");
+  EXPECT_EQ(published.daq.force.channels[1].channel, 1u);
+  EXPECT_EQ(published.daq.force.channels[1].aref, Aref::kDiff);
+  ASSERT_TRUE(published.daq.force.amp_reset);
+  EXPECT_EQ(published.daq.camera.counter_subdevice, 11u);
+  EXPECT_TRUE(load_hardware_config(kData + "/rig/gcs_emulator.toml", {15, 15, 15}).gcs[2]);
+  EXPECT_EQ(load_hardware_config(kData + "/rig/daq_double.toml", {15, 15, 15}).daq.force.device,
+            "double:ni-6035e");
+}
+
 TEST(HardwareConfig, ErrorsSayWhereAndWhatWasExpected) {
   // line 2, column 1: the table without its address
   EXPECT_NE(load_error("[axes.x]\nbackend = \"gcs\"\n").find("address"), std::string::npos);
