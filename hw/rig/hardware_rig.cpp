@@ -101,6 +101,17 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
     }
   }
   clock_.rig = this;
+  // The model's sensor is in use (simulated, or feeding the software board): its contact
+  // environment must see the hardware axes move, so their commands go to the model too.
+  if (!force_ || (double_ && boards_.count(config_.daq.force.device) &&
+                  boards_.at(config_.daq.force.device).get() == double_locked_)) {
+    const RigHandles sim = sim_.handles();
+    for (int a = 0; a < 3; ++a) {
+      MotionAxis* hardware = framed_[a] ? static_cast<MotionAxis*>(framed_[a].get())
+                                        : static_cast<MotionAxis*>(analog_[a].get());
+      if (hardware) shadowed_[a] = std::make_unique<ShadowedAxis>(*hardware, *sim.axes[a]);
+    }
+  }
 
   std::vector<std::string> kinds;
   if (!parts.empty()) {
@@ -184,6 +195,7 @@ RigHandles HardwareRig::handles() {
   for (int a = 0; a < 3; ++a) {
     if (framed_[a]) h.axes[a] = framed_[a].get();
     if (analog_[a]) h.axes[a] = analog_[a].get();
+    if (shadowed_[a]) h.axes[a] = shadowed_[a].get();
   }
   if (force_) h.force = &lazy_force_;
   if (camera_) h.camera = camera_.get();

@@ -11,6 +11,9 @@
 // The software board (device = "double:ni-6035e") gets its analog inputs from the simulated
 // rig's force sensor, sample by sample, and its time from the wall clock: the DAQ code path
 // (buffered command, 16-bit conversion, saturation, pulse train) with the model's forces.
+// Where the model's sensor is used (simulated force channels or the software board), the
+// hardware axes are ShadowedAxis: their commands also drive the model's stages, so the model's
+// contact environment sees the stage where the hardware is commanded to be.
 // The force acquisition starts at the first read (the controller's tare at the start of the
 // run), after the amplifier-reset pulse where one is wired, so a long referencing does not
 // overflow the card's buffer.
@@ -66,6 +69,42 @@ class FramedAxis final : public ForwardingAxis {
  private:
   double origin_mm_;
   TravelLimits limits_;
+};
+
+/// A hardware axis whose motion commands also go to the simulated rig's stage of the same
+/// axis (its shadow), so the simulated parts — the model's force sensor and its contact
+/// environment — see the stage move as commanded: with the force channels simulated or on
+/// the software board, a force-feedback pattern meets the model's wedge at the shadow's
+/// position. Readings come from the hardware; the shadow's own limits or errors are ignored
+/// (it must never stop a hardware run).
+class ShadowedAxis final : public ForwardingAxis {
+ public:
+  ShadowedAxis(MotionAxis& hardware, MotionAxis& shadow)
+      : ForwardingAxis(hardware), shadow_(shadow) {}
+  void move_to(double target_mm, double v, double a, double d) override {
+    inner().move_to(target_mm, v, a, d);
+    try {
+      shadow_.move_to(target_mm, v, a, d);
+    } catch (...) {  // see the class comment
+    }
+  }
+  void set_velocity(double v, double a, double d) override {
+    inner().set_velocity(v, a, d);
+    try {
+      shadow_.set_velocity(v, a, d);
+    } catch (...) {
+    }
+  }
+  void stop(double d) override {
+    try {
+      shadow_.stop(d);
+    } catch (...) {
+    }
+    inner().stop(d);
+  }
+
+ private:
+  MotionAxis& shadow_;
 };
 
 class HardwareRig final : public RigBackend {
@@ -130,6 +169,7 @@ class HardwareRig final : public RigBackend {
   std::size_t feed_count_ = 0;
   std::array<std::unique_ptr<ServoIo>, 3> analog_io_;
   std::array<std::unique_ptr<AnalogAxis>, 3> analog_;
+  std::array<std::unique_ptr<ShadowedAxis>, 3> shadowed_;  // where the sensor is the model's
   std::array<TravelLimits, 3> soft_limits_{};
   WallClock clock_;
   std::string name_;

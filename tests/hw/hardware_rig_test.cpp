@@ -318,8 +318,8 @@ struct RunResult {
   std::vector<LogRow> rows;
 };
 
-RunResult run_on(const std::string& rig_file) {
-  const controller::PatternFile p = controller::parse_pattern_file(kSawtoothWithCamera, "cam.txt");
+RunResult run_on(const std::string& rig_file, const char* patterns = kSawtoothWithCamera) {
+  const controller::PatternFile p = controller::parse_pattern_file(patterns, "test.txt");
   auto rig = make_rig_backend(rig_file, 1);
   rig->prepare(true);
   EXPECT_TRUE(rig->readiness_problems().empty());
@@ -371,6 +371,41 @@ TEST_F(GcsRig, AxesOnTheEmulatorAndTheDaqOnTheSoftwareBoardBehaveAsTheSimulatedR
   for (const LogRow& r : hw.rows) largest = std::max(largest, std::abs(r.volts[1]));
   EXPECT_GT(largest, 0.0);   // the model sensor's noise arrived through the board
   EXPECT_LT(largest, 0.05);  // free space: noise and drift only, as on the simulated rig
+}
+
+// Force feedback on the wedge with the stages on the emulator and the sensor on the software
+// board: the model's sensor sees the emulated stages through their shadows, so the approach,
+// the contact at the wedge surface (7 mm below) and the regulated −1 mN come out as on the
+// simulated rig.
+TEST_F(GcsRig, ForceFeedbackOnTheWedgeWorksWithTheAxesOnTheEmulatorAndTheDaqOnTheBoard) {
+  const char kWedge[] =
+      "dt=2500: fx(t)=0,       fy(t)=0, fz(t)=F(-1), videoRate=0;\n"
+      "dt=1000: fx(t)=0.25*t,  fy(t)=0, fz(t)=F(-1), videoRate=50;\n";
+  const RunResult sim = run_on(kData + "/rig/wedge.toml", kWedge);
+  std::string gcs = "[rig]\nbase = \"" + kData + "/rig/wedge.toml\"\n";
+  for (char a : std::string("xyz")) {
+    gcs += std::string("[axes.") + a + "]\nbackend = \"gcs\"\n[axes." + a +
+           ".gcs]\naddress = \"127.0.0.1:" + std::to_string(port_) + "\"\naxis = \"" +
+           std::to_string(a - 'x' + 1) + "\"\n";
+  }
+  const RunResult hw = run_on(write_file("wedge_gcs_daq.toml", gcs + kDaqDouble), kWedge);
+  ASSERT_FALSE(sim.summary.aborted) << sim.summary.stop_reason;
+  ASSERT_FALSE(hw.summary.aborted) << hw.summary.stop_reason;
+  ASSERT_EQ(hw.rows.size(), sim.rows.size());
+  auto mean_last = [](const std::vector<LogRow>& rows, auto field) {
+    double sum = 0;
+    const std::size_t n = 25;  // the last 0.5 s
+    for (std::size_t k = rows.size() - n; k < rows.size(); ++k) sum += field(rows[k]);
+    return sum / n;
+  };
+  const auto normal = [](const LogRow& r) { return r.force_mn[1]; };
+  const auto z = [](const LogRow& r) { return r.position_mm[2]; };
+  EXPECT_NEAR(mean_last(sim.rows, normal), -1.0, 0.1);
+  EXPECT_NEAR(mean_last(hw.rows, normal), -1.0, 0.1);
+  EXPECT_NEAR(mean_last(hw.rows, z), mean_last(sim.rows, z), 0.02);
+  EXPECT_LT(mean_last(hw.rows, z), -6.9);  // down at the wedge, 7 mm below the start
+  RecordProperty("normal_force_sim_mn", std::to_string(mean_last(sim.rows, normal)));
+  RecordProperty("normal_force_gcs_daq_mn", std::to_string(mean_last(hw.rows, normal)));
 }
 
 TEST(AnalogRig, AnAnalogAxisOnTheModelStageRunsThePatternLikeTheSimulatedRig) {
