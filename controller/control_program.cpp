@@ -407,7 +407,13 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
     }
   }
   // Tare: the force zero is the mean voltage over the first tare_s with nothing moving.
+  // Samples from before (the move to the zero position) are dropped first; the first read
+  // is also what starts a hardware acquisition that waits for its reader.
   {
+    if (m.rig.force) {
+      while (m.rig.force->read(m.samples.data(), m.samples.size()) > 0) {
+      }
+    }
     const double t0 = clock.now_s();
     clock.wait_until(t0 + m.options.tare_s);
     double sum[2] = {0, 0};
@@ -421,7 +427,12 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
         count += n;
       }
     }
-    if (count > 0) m.tare = {sum[0] / count, sum[1] / count};
+    if (count > 0) {
+      m.tare = {sum[0] / count, sum[1] / count};
+      // A first period without samples (a hardware acquisition's samples all went into the
+      // tare) then reads the at-rest voltage, not 0 V.
+      for (int c = 0; c < 2; ++c) m.smoothers[c].seed(m.tare[c]);
+    }
   }
   if (m.rig.camera) {  // drop edges from before the run
     while (m.rig.camera->read_edges(m.edges.data(), m.edges.size()) > 0) {

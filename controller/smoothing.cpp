@@ -106,4 +106,9 @@ void ForceSmoother::reset() {
   has_value_ = false;
 }
 
+void ForceSmoother::seed(double value) {
+  value_ = value;
+  has_value_ = true;
+}
+
 }  // namespace ipamacs::controller

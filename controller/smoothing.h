@@ -49,6 +49,9 @@ class ForceSmoother {
 
   /// Back to the state after construction (no value yet).
   void reset();
+  /// As if `value` had been the last result: what a period without samples repeats, and
+  /// where the low-pass starts (the control program seeds it with the tare voltage).
+  void seed(double value);
 
   double value() const { return value_; }
   bool has_value() const { return has_value_; }

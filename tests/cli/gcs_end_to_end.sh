@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # End to end through the CLI on the GCS path: `ipamacs emulate gcs` in its own process,
 # `ipamacs run` of the sawtooth at 50 Hz against it over loopback TCP, compared with the
-# in-process simulated rig (tracking R² within 0.02); then SIGINT (twice) during a run:
+# in-process simulated rig (tracking R² within 0.02), also with the force channels and camera
+# trigger on the comedi software board; then SIGINT (twice) during a run:
 # non-zero exit, a complete log, and the emulator reports every axis halted.
 #   tests/cli/gcs_end_to_end.sh IPAMACS SOURCE_DIR WORK_DIR
 set -euo pipefail
 IPAMACS="$1"; SRC="$2"; WORK="$3"
 mkdir -p "$WORK"; cd "$WORK"
-rm -f emu.out gcs.tsv sim.tsv int.tsv int.out gcs_e2e.toml
+rm -f emu.out gcs.tsv sim.tsv daq.tsv daq.out int.tsv int.out gcs_e2e.toml gcs_daq_e2e.toml
 
 fail() { echo "FAIL: $*"; [ -f emu.out ] && { echo "--- emulator:"; cat emu.out; }; exit 1; }
 
@@ -54,6 +55,26 @@ r_gcs=$(r2 gcs.tsv); r_sim=$(r2 sim.tsv)
 echo "tracking R²: GCS emulator $r_gcs, simulated rig $r_sim"
 awk -v a="$r_gcs" -v b="$r_sim" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 0.02 && b >= 0.99) }' \
   || fail "R² differ by more than 0.02"
+
+# The same run with the force channels and the camera trigger on the comedi software board.
+cat > gcs_daq_e2e.toml <<EOF
+[rig]
+base = "$WORK/gcs_e2e.toml"
+[daq]
+backend = "comedi"
+device = "double:ni-6035e"
+EOF
+# (--zero: back to 0 first; the first run left X at 0.5 mm)
+"$IPAMACS" run "$SRC/data/patterns/sawtooth.txt" --rig gcs_daq_e2e.toml --freq 50 --zero 0,0,0 \
+  --log daq.tsv > daq.out \
+  || { cat daq.out; fail "the run on the emulator + software board failed"; }
+grep -q "force and camera on double:ni-6035e" daq.out || fail "the board was not used"
+[ "$(wc -l < daq.tsv)" -eq 450 ] || fail "daq.tsv has $(wc -l < daq.tsv) rows, expected 450"
+awk 'NF != 9 { exit 1 }' daq.tsv || fail "a daq.tsv row without its 9 columns"
+r_daq=$(r2 daq.tsv)
+echo "tracking R² with the DAQ on the software board: $r_daq"
+awk -v a="$r_daq" -v b="$r_sim" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 0.02) }' \
+  || fail "R² (board) differs by more than 0.02"
 
 # Ctrl-C twice during a run.
 "$IPAMACS" run "$SRC/data/patterns/sawtooth.txt" --rig gcs_e2e.toml --log int.tsv > int.out 2>&1 &

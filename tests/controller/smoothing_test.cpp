@@ -132,6 +132,20 @@ TEST(ForceSmoother, LowPassStartsAtItsFirstInput) {
   EXPECT_DOUBLE_EQ(s.update(y, 1), -1.0);
 }
 
+TEST(ForceSmoother, ASeedIsWhatAnEmptyPeriodRepeatsAndWhereTheLowPassStarts) {
+  for (SmoothingKind kind : {SmoothingKind::kMean, SmoothingKind::kMedian}) {
+    ForceSmoother s(kind, kT, 10.0);
+    s.seed(0.25);
+    EXPECT_DOUBLE_EQ(s.update(nullptr, 0), 0.25);
+    const double x[] = {1.0};
+    EXPECT_DOUBLE_EQ(s.update(x, 1), 1.0);  // the window alone, as before
+  }
+  ForceSmoother lp(SmoothingKind::kLowPass, kT, 10.0);
+  lp.seed(1.0);
+  const double zero[] = {0.0};
+  EXPECT_DOUBLE_EQ(lp.update(zero, 1), 1.0 - lp.alpha());  // y = α·0 + (1 − α)·1
+}
+
 TEST(ForceSmoother, NonFiniteSampleGivesNaN) {
   const double bad[] = {1.0, NAN, 2.0};
   for (SmoothingKind kind :

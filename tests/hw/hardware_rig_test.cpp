@@ -408,6 +408,24 @@ TEST_F(GcsRig, ForceFeedbackOnTheWedgeWorksWithTheAxesOnTheEmulatorAndTheDaqOnTh
   RecordProperty("normal_force_gcs_daq_mn", std::to_string(mean_last(hw.rows, normal)));
 }
 
+// The amplifiers' offsets reach the log's volts through the board, and the tare at the start
+// of the run (the acquisition's first samples) takes them out of the forces.
+TEST(DaqRig, TheTareRemovesTheAmplifierOffsetsSeenThroughTheBoard) {
+  const std::string file = write_file(
+      "offsets.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                          "[sensor.x]\namplifier_offset_v = 0.25\n[sensor.z]\n"
+                          "amplifier_offset_v = -0.5\n" + kDaqDouble);
+  const RunResult r = run_on(file, "dt=500: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n");
+  ASSERT_FALSE(r.summary.aborted) << r.summary.stop_reason;
+  ASSERT_EQ(r.rows.size(), 25u);
+  for (const LogRow& row : r.rows) {
+    EXPECT_NEAR(row.volts[0], 0.25, 0.02);
+    EXPECT_NEAR(row.volts[1], -0.5, 0.02);
+    EXPECT_NEAR(row.force_mn[0], 0.0, 0.2);  // ±10 V/16 bit and the model's noise
+    EXPECT_NEAR(row.force_mn[1], 0.0, 0.2);
+  }
+}
+
 TEST(AnalogRig, AnAnalogAxisOnTheModelStageRunsThePatternLikeTheSimulatedRig) {
   const std::string file = write_file(
       "analog.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
