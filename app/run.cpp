@@ -93,14 +93,15 @@ class StopOnSignals {
 // Hardware backends: servo and reference state before the first move. With --reference the
 // axes are switched on and referenced (the only way referencing ever happens); without it a
 // rig that is not ready is refused with what is wrong.
-void make_ready(hw::RigBackend& backend, bool reference) {
+void make_ready(hw::RigBackend& backend, bool reference, const std::atomic<int>* stop) {
   if (reference) {
     std::fprintf(stderr, "preparing %s: servo on, referencing...\n", backend.name());
-    backend.prepare(true);
+    backend.prepare(true, stop);
   }
   const std::vector<std::string> problems = backend.readiness_problems();
   if (problems.empty()) return;
-  std::string text = "the rig is not ready, nothing was moved:";
+  std::string text = reference ? "the rig is not ready after referencing; the run did not start:"
+                               : "the rig is not ready, nothing was moved:";
   for (const std::string& p : problems) text += "\n  " + p;
   if (!reference) {
     text += "\n(run with --reference to switch the servos on and reference the axes first)";
@@ -181,10 +182,17 @@ void run_patterns(const RunOptions& o) {
   const controller::PatternFile patterns = controller::load_pattern_file(o.patterns);
   const auto calibration = load_calibration(o.calib);
   const controller::ControlOptions options = control_options(o);
+  // Declared before the backend so that it goes after it: its destructor unlocks the memory
+  // of the whole process, which the backend's servo threads (analog axes) still rely on.
+  std::unique_ptr<hw::RealtimeSetup> rt;
   auto backend = hw::make_rig_backend(
       o.rig, o.seed >= 0 ? std::optional<std::uint64_t>(o.seed) : std::nullopt);
   StopOnSignals signals;  // from here on, Ctrl-C stops the axes instead of killing us
-  make_ready(*backend, o.reference);
+  make_ready(*backend, o.reference, signals.flag());
+  if (const int sig = signals.flag()->load()) {  // during referencing: no run after it
+    throw std::runtime_error(std::string(sig == SIGTERM ? "terminated" : "interrupted") +
+                             " during the preparation; the run did not start");
+  }
   controller::ControlOptions run_options = options;
   run_options.stop_request = signals.flag();
   controller::ControlProgram program(patterns, calibration, run_options, backend->handles());
@@ -193,7 +201,6 @@ void run_patterns(const RunOptions& o) {
   // waits for the disk, and the loop asks for real-time scheduling.
   std::unique_ptr<controller::LogWriter> direct;
   std::unique_ptr<controller::ThreadedLogWriter> threaded;
-  std::unique_ptr<hw::RealtimeSetup> rt;
   controller::LogSink* log = nullptr;
   if (backend->real_time()) {
     threaded = std::make_unique<controller::ThreadedLogWriter>(o.log, o.log_header);

@@ -371,6 +371,16 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
   const double T = m.period;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+  // A stop asked for before the run began: nothing is moved.
+  if (m.options.stop_request) {
+    if (const int sig = m.options.stop_request->load(std::memory_order_relaxed)) {
+      s.aborted = true;
+      s.stop_signal = sig;
+      s.stop_reason = "stop requested before the run began";
+      m.stop_all(s);
+      return;
+    }
+  }
   // Initialisation: move to the zero position if one is given.
   std::array<double, 3> zero{0, 0, 0};
   if (m.options.zero_mm) {

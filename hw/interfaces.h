@@ -11,6 +11,7 @@
 //   rig.clock->wait_until(0.02);
 
 #include <array>
+#include <atomic>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -110,8 +111,9 @@ class RigBackend {
   /// found without moving anything; empty when ready.
   virtual std::vector<std::string> readiness_problems() { return {}; }
   /// Makes the devices ready: servo on, and, if `reference`, the configured referencing
-  /// move of every axis that is not referenced (this MOVES the stages). Throws on failure.
-  virtual void prepare(bool /*reference*/) {}
+  /// move of every axis that is not referenced (this MOVES the stages). `stop` (may be null)
+  /// interrupts referencing (the axis is halted, std::runtime_error). Throws on failure.
+  virtual void prepare(bool /*reference*/, const std::atomic<int>* /*stop*/ = nullptr) {}
   /// What is connected (identification, axes, stages, limits, servo and reference state),
   /// read without moving anything: `ipamacs hw-info`.
   virtual std::string describe() { return std::string(name()) + "\n"; }

@@ -188,6 +188,16 @@ DaqConfig parse_daq_config(const toml::table& rig, const std::string& file) {
                 "amp_reset");
     }
   }
+  if (cfg.backend == DaqBackend::kSim) {
+    // Settings for a card that would not be used: the forces would come from the model while
+    // the user believes the card's channels (and the force limit on them) are live.
+    for (auto&& [k, v] : daq) {
+      if (k.str() == "backend") continue;
+      throw RigFileError(r.at(v) + "[daq] " + std::string(k.str()) +
+                         " is given but [daq] backend is \"sim\" (the default); set backend = "
+                         "\"comedi\" to use the card, or remove the [daq] settings");
+    }
+  }
   if (cfg.backend == DaqBackend::kComedi && !device_given) {
     throw RigFileError(cfg.where +
                        "[daq] backend = \"comedi\" needs a device (e.g. device = "

@@ -311,13 +311,18 @@ bool GcsAxis::on_target() const {
   return client_->query_bool(std::string_view(ont_query_.data()), options_.axis_id);
 }
 
-void GcsAxis::reference() {
+void GcsAxis::reference(const std::atomic<int>* stop) {
   const char* cmd = reference_command(options_.reference_method);
   client_->command(std::string(cmd) + " " + options_.axis_id);
   contouring_ = false;
   stopping_ = false;
   const double give_up = now_s() + options_.reference_timeout_s;
   while (!referenced()) {
+    if (stop && stop->load()) {
+      client_->command_accepting("HLT " + options_.axis_id, kGcsStop);
+      throw std::runtime_error(client_->device() + " axis " + options_.axis_id + ": " + cmd +
+                               " interrupted; axis halted");
+    }
     if (now_s() > give_up) {
       client_->command_accepting("HLT " + options_.axis_id, kGcsStop);
       throw std::runtime_error(client_->device() + " axis " + options_.axis_id + ": " + cmd +

@@ -67,6 +67,7 @@
 //   GcsAxis x(gcs, o);  x.servo_on();  x.reference();  x.move_to(1.0, 2.0, 200.0, 200.0);
 
 #include <array>
+#include <atomic>
 #include <memory>
 #include <string>
 
@@ -140,7 +141,9 @@ class GcsAxis final : public MotionAxis {
   bool on_target() const;      ///< ONT?
   /// Starts the configured referencing move and waits (FRF? every 20 ms) until the axis
   /// reports referenced. On timeout: HLT and std::runtime_error.
-  void reference();
+  /// `stop` (may be null): polled while waiting; when it becomes non-zero the axis is halted
+  /// and std::runtime_error thrown ("referencing interrupted").
+  void reference(const std::atomic<int>* stop = nullptr);
   /// Re-reads TMN?/TMX? (after the controller's limits were changed).
   void refresh_limits();
   /// (p₁ − p₀)/(t₁ − t₀) of the last two position_mm() readings [mm/s]; 0 before two.

@@ -1,6 +1,7 @@
 #include "hw/rig/hardware_config.h"
 
 #include <cmath>
+#include <map>
 #include <utility>
 #include <stdexcept>
 
@@ -128,20 +129,72 @@ AnalogAxisConfig read_analog(const toml::table& t, const std::string& file,
       c.full_scale_v = positive(node, file, key);
     } else if (name == "output_limit_v") {
       c.output_limit_v = positive(node, file, key);
+    } else if (name == "ao_range_v") {
+      c.comedi.range_v = positive(node, file, key);
     } else if (name == "following_error_limit_mm") {
       c.following_error_limit_mm = positive(node, file, key);
     } else {
       throw RigFileError(at(node, file) + "unknown key '" + name + "' in " + path +
                          " (expected one of: io, device, counter_subdevice, ao_subdevice, "
-                         "ao_channel, servo_rate_hz, full_scale_v, output_limit_v, "
+                         "ao_channel, ao_range_v, servo_rate_hz, full_scale_v, output_limit_v, "
                          "following_error_limit_mm)");
     }
   }
   if (!has_io) {
     throw RigFileError(c.where + path + ": 'io' is required (\"comedi\" or \"model\")");
   }
-  c.comedi.range_v = c.full_scale_v;
+  if (c.output_limit_v > c.comedi.range_v && !c.model_io) {
+    throw RigFileError(c.where + path + ": output_limit_v " + std::to_string(c.output_limit_v) +
+                       " V exceeds the AO range ±" + std::to_string(c.comedi.range_v) +
+                       " V (ao_range_v)");
+  }
   return c;
+}
+
+// Two parts of the rig on one piece of hardware (two program axes on one controller axis, two
+// servo loops on one encoder or one DAC, an encoder on the camera's counter) would drive a
+// stage whose motion another part measures: refused, naming both places.
+void check_unique_hardware(const HardwareConfig& c) {
+  std::map<std::string, std::string> used;  // resource → "where (what)"
+  auto claim = [&](const std::string& resource, const std::string& where,
+                   const std::string& what) {
+    const auto [it, fresh] = used.emplace(resource, where + what);
+    if (!fresh) {
+      throw RigFileError(where + what + " is also " + it->second + ": one piece of hardware "
+                         "cannot serve two parts of the rig");
+    }
+  };
+  if (c.daq.backend == DaqBackend::kComedi) {
+    const std::string& d = c.daq.force.device;
+    for (int i = 0; i < 2; ++i) {
+      claim(d + " AI " + std::to_string(c.daq.force.ai_subdevice) + " channel " +
+                std::to_string(c.daq.force.channels[i].channel),
+            c.daq.where,
+            std::string("[daq.force.") + (i == 0 ? "x" : "z") + "] channel " +
+                std::to_string(c.daq.force.channels[i].channel));
+    }
+    claim(d + " counter " + std::to_string(c.daq.camera.counter_subdevice), c.daq.where,
+          "[daq.camera] counter_subdevice " + std::to_string(c.daq.camera.counter_subdevice));
+  }
+  for (int a = 0; a < 3; ++a) {
+    const std::string axis(1, "xyz"[a]);
+    if (c.gcs[a]) {
+      claim("gcs " + c.gcs[a]->address + " axis " + c.gcs[a]->axis.axis_id, c.gcs[a]->where,
+            "[axes." + axis + ".gcs] axis \"" + c.gcs[a]->axis.axis_id + "\" of " +
+                c.gcs[a]->address);
+    }
+    if (c.analog[a] && !c.analog[a]->model_io) {
+      const AnalogAxisConfig& g = *c.analog[a];
+      claim(g.device + " counter " + std::to_string(g.comedi.counter_subdevice), g.where,
+            "[axes." + axis + ".analog] counter_subdevice " +
+                std::to_string(g.comedi.counter_subdevice) + " of " + g.device);
+      claim(g.device + " AO " + std::to_string(g.comedi.ao_subdevice) + " channel " +
+                std::to_string(g.comedi.ao_channel),
+            g.where,
+            "[axes." + axis + ".analog] AO " + std::to_string(g.comedi.ao_subdevice) +
+                " channel " + std::to_string(g.comedi.ao_channel) + " of " + g.device);
+    }
+  }
 }
 
 }  // namespace
@@ -196,6 +249,7 @@ HardwareConfig load_hardware_config(const std::string& file,
     }
     config.analog[a]->device = config.daq.force.device;
   }
+  check_unique_hardware(config);
   return config;
 }
 

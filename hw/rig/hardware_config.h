@@ -24,6 +24,7 @@
 //   counter_subdevice = 12          # the encoder's counter (E-series GPCT1)
 //   ao_subdevice = 1
 //   ao_channel = 0
+//   ao_range_v = 10                 # the AO range used (a bipolar range the board has)
 //   servo_rate_hz = 2441.40625      # default: 1/servo_cycle_s of the stage ([axes.y.units])
 //   full_scale_v = 10               # command volts of a ±100 % servo-filter output
 //   output_limit_v = 10

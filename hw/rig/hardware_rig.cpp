@@ -1,7 +1,10 @@
 #include "hw/rig/hardware_rig.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <thread>
 #include <stdexcept>
 
 #include "hw/analog/model_servo_io.h"
@@ -95,6 +98,7 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
       force_->start();
       force_->stop();
       lazy_force_.force = force_.get();
+      lazy_force_.rig = this;
       camera_ = std::make_unique<ComediCameraTrigger>(board, config_.daq.camera, &clock_);
     } catch (const std::exception& e) {
       throw std::runtime_error(config_.daq.where + "[daq]: " + e.what());
@@ -103,8 +107,8 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
   clock_.rig = this;
   // The model's sensor is in use (simulated, or feeding the software board): its contact
   // environment must see the hardware axes move, so their commands go to the model too.
-  if (!force_ || (double_ && boards_.count(config_.daq.force.device) &&
-                  boards_.at(config_.daq.force.device).get() == double_locked_)) {
+  feeding_ = force_ && double_ && boards_.at(config_.daq.force.device).get() == double_locked_;
+  if (!force_ || feeding_) {
     const RigHandles sim = sim_.handles();
     for (int a = 0; a < 3; ++a) {
       MotionAxis* hardware = framed_[a] ? static_cast<MotionAxis*>(framed_[a].get())
@@ -154,18 +158,30 @@ ComediDevice& HardwareRig::comedi_device(const std::string& name) {
 }
 
 void HardwareRig::after_wait() {
-  if (!double_) return;
+  if (!feeding_) return;
+  // The model sensor's new samples into the ring, and the board's time forward with them
+  // (batch by batch, so the ring always covers the conversions of the advance), then to now.
   ForceChannels* sim_force = sim_.handles().force;
   VoltageSample batch[64];
   for (;;) {
     const std::size_t n = sim_force->read(batch, 64);
     for (std::size_t k = 0; k < n; ++k) feed_[(feed_count_++) % feed_.size()] = batch[k];
+    if (n > 0) advance_board_to(batch[n - 1].time_s);
     if (n < 64) break;
   }
-  const double now = clock_.rt.now_s();
+  advance_board_to(clock_.rt.now_s());
+}
+
+void HardwareRig::advance_board_to(double t_s) {
   double_locked_->call([&] {
-    if (now > double_->time_s()) double_->advance(now - double_->time_s());
+    if (t_s > double_->time_s()) double_->advance(t_s - double_->time_s());
   });
+}
+
+void HardwareRig::catch_up() {
+  const double now = clock_.rt.now_s();
+  clock_.sim->wait_until(now);
+  after_wait();
 }
 
 double HardwareRig::feed_volts(int channel, double t_s) const {
@@ -181,9 +197,13 @@ double HardwareRig::feed_volts(int channel, double t_s) const {
 
 std::size_t HardwareRig::LazyForce::read(VoltageSample* out, std::size_t max) {
   if (!started) {
-    started = true;
+    // The software board's time (and the model behind it) to now first: it moves only in
+    // the clock's waits, and the time since construction (referencing: tens of seconds) must
+    // not be converted, or overflow the buffer, at the next wait.
+    rig->catch_up();
     if (force->config().amp_reset) force->reset_amplifier();
     force->start();
+    started = true;
   }
   return force->read(out, max);
 }
@@ -191,6 +211,7 @@ std::size_t HardwareRig::LazyForce::read(VoltageSample* out, std::size_t max) {
 HardwareRig::~HardwareRig() = default;
 
 RigHandles HardwareRig::handles() {
+  sync_shadows(/*wait=*/false);  // prepare() waits for it; without it, it happens in the tare
   RigHandles h = sim_.handles();
   for (int a = 0; a < 3; ++a) {
     if (framed_[a]) h.axes[a] = framed_[a].get();
@@ -249,7 +270,7 @@ std::vector<std::string> HardwareRig::readiness_problems() {
   return problems;
 }
 
-void HardwareRig::prepare(bool reference) {
+void HardwareRig::prepare(bool reference, const std::atomic<int>* stop) {
   for (int a : {2, 1, 0}) {
     if (!analog_[a]) continue;
     analog_[a]->clear_fault();
@@ -267,8 +288,42 @@ void HardwareRig::prepare(bool reference) {
     if (reference && !g.referenced()) {
       std::fprintf(stderr, "%s: referencing (%s) …\n", axis_label(a).c_str(),
                    reference_command(config_.gcs[a]->axis.reference_method));
-      g.reference();
+      g.reference(stop);
     }
+  }
+  sync_shadows(/*wait=*/true);
+}
+
+void HardwareRig::sync_shadows(bool wait) {
+  // The model's copy of each hardware axis to where the hardware is (the model starts at 0;
+  // the stage is wherever referencing or the last run left it). With `wait`, the model is run
+  // in wall time until its stages are there (at most 5 s).
+  const RigHandles sim = sim_.handles();
+  bool any = false;
+  for (int a = 0; a < 3; ++a) {
+    if (!shadowed_[a]) continue;
+    MotionAxis& copy = *sim.axes[a];
+    const double target = shadowed_[a]->position_mm();
+    if (std::abs(copy.position_mm() - target) <= 1e-3) continue;
+    try {
+      copy.move_to(target, copy.max_velocity_mm_s(), copy.acceleration_mm_s2(),
+                   copy.acceleration_mm_s2());
+      any = true;
+    } catch (const std::exception&) {  // outside the model's travel: it cannot follow
+    }
+  }
+  if (!any || !wait) return;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  for (;;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    catch_up();
+    bool there = true;
+    for (int a = 0; a < 3; ++a) {
+      if (!shadowed_[a]) continue;
+      there = there && sim.axes[a]->velocity_mm_s() == 0.0 &&
+              std::abs(sim.axes[a]->position_mm() - shadowed_[a]->position_mm()) <= 1e-3;
+    }
+    if (there || std::chrono::steady_clock::now() > give_up) return;
   }
 }
 
@@ -283,6 +338,10 @@ std::string HardwareRig::describe() {
   }
   for (int a = 0; a < 3; ++a) {
     out += std::string(1, kAxisLetter[a]) + " axis: ";
+    if (analog_[a]) {
+      out += "analog servo loop (below)\n";
+      continue;
+    }
     if (!gcs_[a]) {
       out += "simulated (model stage)\n";
       continue;

@@ -96,11 +96,11 @@ class ShadowedAxis final : public ForwardingAxis {
     }
   }
   void stop(double d) override {
+    inner().stop(d);  // the hardware first: if it throws, the shadow does not matter
     try {
       shadow_.stop(d);
     } catch (...) {
     }
-    inner().stop(d);
   }
 
  private:
@@ -117,7 +117,7 @@ class HardwareRig final : public RigBackend {
   const char* name() const override { return name_.c_str(); }
   bool real_time() const override { return true; }
   std::vector<std::string> readiness_problems() override;
-  void prepare(bool reference) override;
+  void prepare(bool reference, const std::atomic<int>* stop = nullptr) override;
   std::string describe() override;
 
   /// The GCS axis of program axis `a` (0 X … 2 Z), or null when that axis is simulated.
@@ -142,12 +142,17 @@ class HardwareRig final : public RigBackend {
   // Starts the comedi force acquisition at its first read (see the header comment).
   struct LazyForce final : ForceChannels {
     ComediForceChannels* force = nullptr;
+    HardwareRig* rig = nullptr;
     bool started = false;
     std::size_t read(VoltageSample* out, std::size_t max) override;
     double sample_rate_hz() const override { return force->sample_rate_hz(); }
     bool has_channel(int axis) const override { return force->has_channel(axis); }
   };
   void after_wait();
+  void advance_board_to(double t_s);
+  /// The simulated parts and the software board to wall time now (outside a wait).
+  void catch_up();
+  void sync_shadows(bool wait);
   double feed_volts(int channel, double t_s) const;
   /// Opens (once) and returns the board `name`; throws std::runtime_error naming it.
   ComediDevice& comedi_device(const std::string& name);
@@ -160,7 +165,8 @@ class HardwareRig final : public RigBackend {
   std::array<std::unique_ptr<FramedAxis>, 3> framed_;
   // comedi boards by device name, shared by the DAQ and the analog axes (thread-safe).
   std::map<std::string, std::unique_ptr<LockedComediDevice>> boards_;
-  ESeriesDouble* double_ = nullptr;  // the software board, if one is used (fed from sim_)
+  ESeriesDouble* double_ = nullptr;  // the software board, if one is used
+  bool feeding_ = false;  // the force channels are on it: fed from sim_'s sensor
   LockedComediDevice* double_locked_ = nullptr;
   std::unique_ptr<ComediForceChannels> force_;
   LazyForce lazy_force_;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <thread>
@@ -36,8 +37,12 @@ struct MemoryLog final : controller::LogSink {
   void write(const LogRow& r) noexcept override { rows.push_back(r); }
 };
 
+// In a directory of the test's own: ctest runs the tests of this file in parallel processes.
 std::string write_file(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + "/" + name;
+  const std::string dir =
+      ::testing::TempDir() + "/" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/" + name;
   std::ofstream(path) << text;
   return path;
 }
@@ -128,6 +133,42 @@ TEST(HardwareConfig, ErrorsSayWhereAndWhatWasExpected) {
       "[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nbaud = -9600\n");
   EXPECT_NE(baud.find(":5:8"), std::string::npos) << baud;
   EXPECT_NE(baud.find("positive integer"), std::string::npos) << baud;
+}
+
+TEST(HardwareConfig, OnePieceOfHardwareCannotServeTwoParts) {
+  const std::string two_on_one = load_error(
+      "[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\naxis = \"1\"\n"
+      "[axes.y]\nbackend = \"gcs\"\n[axes.y.gcs]\naddress = \"h\"\naxis = \"1\"\n");
+  EXPECT_NE(two_on_one.find("bad_hw.toml:8:1: [axes.y.gcs] axis \"1\" of h is also "),
+            std::string::npos)
+      << two_on_one;
+  EXPECT_NE(two_on_one.find("bad_hw.toml:3:1: [axes.x.gcs] axis \"1\" of h"), std::string::npos)
+      << two_on_one;
+  const std::string encoder = load_error(
+      "[daq]\nbackend = \"comedi\"\ndevice = \"double:ni-6035e\"\n[daq.camera]\n"
+      "counter_subdevice = 12\n"
+      "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\n");
+  EXPECT_NE(encoder.find("[axes.x.analog] counter_subdevice 12 of double:ni-6035e is also"),
+            std::string::npos)
+      << encoder;
+  EXPECT_NE(encoder.find("[daq.camera] counter_subdevice 12"), std::string::npos) << encoder;
+  const std::string dac = load_error(
+      "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\ndevice = \"d\"\n"
+      "counter_subdevice = 11\n"
+      "[axes.y]\nbackend = \"analog\"\n[axes.y.analog]\nio = \"comedi\"\ndevice = \"d\"\n");
+  EXPECT_NE(dac.find("[axes.y.analog] AO 1 channel 0 of d is also"), std::string::npos) << dac;
+}
+
+TEST(HardwareConfig, SettingsThatWouldNotBeUsedAreErrors) {
+  // A [daq] that stays simulated while naming a card: the forces would silently be the model's.
+  const std::string daq = load_error("[daq]\ndevice = \"/dev/comedi0\"\n");
+  EXPECT_NE(daq.find("bad_hw.toml:2:10: [daq] device is given but [daq] backend is \"sim\""),
+            std::string::npos)
+      << daq;
+  const std::string limit = load_error(
+      "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\ndevice = \"d\"\n"
+      "output_limit_v = 12\n");
+  EXPECT_NE(limit.find("exceeds the AO range"), std::string::npos) << limit;
 }
 
 class GcsRig : public ::testing::Test {
@@ -422,6 +463,28 @@ TEST(DaqRig, TheTareRemovesTheAmplifierOffsetsSeenThroughTheBoard) {
     EXPECT_NEAR(row.volts[0], 0.25, 0.02);
     EXPECT_NEAR(row.volts[1], -0.5, 0.02);
     EXPECT_NEAR(row.force_mn[0], 0.0, 0.2);  // ±10 V/16 bit and the model's noise
+    EXPECT_NEAR(row.force_mn[1], 0.0, 0.2);
+  }
+}
+
+// Time between opening the rig and the run (referencing real stages takes tens of seconds):
+// the board must not convert it all at the first wait (wrong tare, buffer overrun).
+TEST(DaqRig, ALongPreparationDoesNotSpoilTheTare) {
+  const std::string file = write_file(
+      "offsets_late.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                               "[sensor.z]\namplifier_offset_v = -0.5\n" + kDaqDouble);
+  auto rig = make_rig_backend(file, 1);
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  const controller::PatternFile p = controller::parse_pattern_file(
+      "dt=300: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n", "rest.txt");
+  ControlProgram program(
+      p, controller::load_calibration_file(kData + "/calibration/reference.calib"),
+      ControlOptions{}, rig->handles());
+  MemoryLog log;
+  const RunSummary s = program.run(log);
+  ASSERT_FALSE(s.aborted) << s.stop_reason;
+  for (const LogRow& row : log.rows) {
+    EXPECT_NEAR(row.volts[1], -0.5, 0.02);
     EXPECT_NEAR(row.force_mn[1], 0.0, 0.2);
   }
 }
