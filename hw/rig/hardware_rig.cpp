@@ -95,7 +95,7 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
       force_ = std::make_unique<ComediForceChannels>(board, config_.daq.force, &clock_);
       // Channel, range and reference checked against the board now, before anything moves;
       // the acquisition proper starts at the run's first read.
-      force_->start();
+      force_start_ = force_->start().text();
       force_->stop();
       lazy_force_.force = force_.get();
       lazy_force_.rig = this;
@@ -404,8 +404,14 @@ std::string HardwareRig::describe() {
                     i == 0 ? "lateral" : "normal", f.ai_subdevice, f.channels[i].channel,
                     f.channels[i].range_v, aref_name(f.channels[i].aref));
     }
-    out += format("  sampled at %.6g Hz (hardware-timed command where the board has one)\n",
-                  f.rate_hz);
+    out += "  test acquisition:\n";
+    std::size_t from = 0;
+    while (from < force_start_.size()) {  // the report's lines, indented
+      std::size_t to = force_start_.find('\n', from);
+      if (to == std::string::npos) to = force_start_.size();
+      out += "    " + force_start_.substr(from, to - from) + "\n";
+      from = to + 1;
+    }
     out += format("camera trigger: counter subdevice %u, duty %.2g\n",
                   config_.daq.camera.counter_subdevice, config_.daq.camera.duty);
   }

@@ -169,6 +169,7 @@ class HardwareRig final : public RigBackend {
   bool feeding_ = false;  // the force channels are on it: fed from sim_'s sensor
   LockedComediDevice* double_locked_ = nullptr;
   std::unique_ptr<ComediForceChannels> force_;
+  std::string force_start_;  // the start-up report of the check at construction
   LazyForce lazy_force_;
   std::unique_ptr<ComediCameraTrigger> camera_;
   std::array<VoltageSample, 4096> feed_{};  // the simulated sensor's latest samples (ring)

@@ -10,7 +10,13 @@ IPAMACS="$1"; SRC="$2"; WORK="$3"
 mkdir -p "$WORK"; cd "$WORK"
 rm -f emu.out gcs.tsv sim.tsv daq.tsv daq.out int.tsv int.out gcs_e2e.toml gcs_daq_e2e.toml
 
-fail() { echo "FAIL: $*"; [ -f emu.out ] && { echo "--- emulator:"; cat emu.out; }; exit 1; }
+RUN=""
+fail() {
+  echo "FAIL: $*"
+  [ -n "$RUN" ] && kill -INT "$RUN" 2>/dev/null || true
+  [ -f emu.out ] && { echo "--- emulator:"; cat emu.out; }
+  exit 1
+}
 
 "$IPAMACS" emulate gcs --listen 127.0.0.1:0 --ready > emu.out 2>&1 &
 EMU=$!
