@@ -14,50 +14,7 @@ namespace {
 
 using model::RigFileError;
 
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-
-  std::string at(const toml::node& node) const { return model::rig_file_where(node, file_); }
-
-  const std::string& text(const toml::node& n, const std::string& key) const {
-    if (!n.is_string()) throw RigFileError(at(n) + key + ": expected a string");
-    return n.as_string()->get();
-  }
-  double number(const toml::node& n, const std::string& key) const {
-    if (!n.is_number()) throw RigFileError(at(n) + key + ": expected a number");
-    const double v = *n.value<double>();
-    if (!std::isfinite(v)) throw RigFileError(at(n) + key + ": expected a finite number");
-    return v;
-  }
-  double positive(const toml::node& n, const std::string& key) const {
-    const double v = number(n, key);
-    if (!(v > 0.0)) throw RigFileError(at(n) + key + ": expected a number > 0");
-    return v;
-  }
-  unsigned index(const toml::node& n, const std::string& key, long long max = 1 << 20) const {
-    if (!n.is_integer()) throw RigFileError(at(n) + key + ": expected an integer >= 0");
-    const long long v = n.as_integer()->get();
-    if (v < 0 || v > max) {
-      throw RigFileError(at(n) + key + ": expected an integer in 0 … " + std::to_string(max));
-    }
-    return static_cast<unsigned>(v);
-  }
-  const toml::table& table(const toml::node& n, const std::string& key) const {
-    if (!n.is_table()) throw RigFileError(at(n) + key + ": expected a table");
-    return *n.as_table();
-  }
-  [[noreturn]] void unknown(const toml::node& n, const std::string& key, const std::string& path,
-                            const char* expected) const {
-    throw RigFileError(at(n) + "unknown key '" + key + "' in " + path +
-                       " (expected one of: " + expected + ")");
-  }
-
- private:
-  std::string file_;
-};
-
-Aref parse_aref(const Reader& r, const toml::node& n, const std::string& key) {
+Aref parse_aref(const model::RigTomlReader& r, const toml::node& n, const std::string& key) {
   const std::string& s = r.text(n, key);
   if (s == "ground") return Aref::kGround;
   if (s == "common") return Aref::kCommon;
@@ -67,7 +24,7 @@ Aref parse_aref(const Reader& r, const toml::node& n, const std::string& key) {
                      "\" is not known (expected \"ground\", \"common\", \"diff\" or \"other\")");
 }
 
-void read_channel(const Reader& r, const toml::table& t, const std::string& path,
+void read_channel(const model::RigTomlReader& r, const toml::table& t, const std::string& path,
                   ComediForceChannel* c) {
   for (auto&& [k, v] : t) {
     const std::string key(k.str());
@@ -90,7 +47,7 @@ DaqConfig parse_daq_config(const toml::table& rig, const std::string& file) {
   DaqConfig cfg;
   const toml::node* node = rig.get("daq");
   if (!node) return cfg;
-  const Reader r(file);
+  const model::RigTomlReader r(file);
   const toml::table& daq = r.table(*node, "[daq]");
   cfg.where = r.at(daq);
   bool device_given = false;

@@ -2,8 +2,8 @@
 
 #include <cmath>
 #include <map>
-#include <utility>
 #include <stdexcept>
+#include <utility>
 
 #include "model/rig_toml.h"
 
@@ -12,66 +12,49 @@ namespace {
 
 using model::RigFileError;
 
-std::string at(const toml::node& node, const std::string& file) {
-  return model::rig_file_where(node, file);
-}
-
-const std::string& text(const toml::node& node, const std::string& file, const std::string& key) {
-  if (!node.is_string()) throw RigFileError(at(node, file) + key + ": expected a string");
-  return node.as_string()->get();
-}
-
-double number(const toml::node& node, const std::string& file, const std::string& key) {
-  if (!node.is_number()) throw RigFileError(at(node, file) + key + ": expected a number");
-  const double v = *node.value<double>();
-  if (!std::isfinite(v)) throw RigFileError(at(node, file) + key + ": expected a finite number");
-  return v;
-}
-
-GcsAxisConfig read_gcs(const toml::table& t, const std::string& file, const std::string& path,
+GcsAxisConfig read_gcs(const toml::table& t, const model::RigTomlReader& r, const std::string& path,
                        double max_velocity_mm_s) {
   GcsAxisConfig c;
-  c.where = at(t, file);
+  c.where = r.at(t);
   c.axis.max_velocity_mm_s = max_velocity_mm_s;
   bool has_address = false;
   for (const auto& [k, node] : t) {
     const std::string key = path + " " + std::string(k.str());
     const std::string name(k.str());
     if (name == "address") {
-      c.address = text(node, file, key);
-      if (c.address.empty()) throw RigFileError(at(node, file) + key + ": must not be empty");
+      c.address = r.text(node, key);
+      if (c.address.empty()) throw RigFileError(r.at(node) + key + ": must not be empty");
       has_address = true;
     } else if (name == "baud") {
       if (!node.is_integer() || *node.value<std::int64_t>() <= 0) {
-        throw RigFileError(at(node, file) + key + ": expected a positive integer (e.g. 115200)");
+        throw RigFileError(r.at(node) + key + ": expected a positive integer (e.g. 115200)");
       }
       c.baud = static_cast<int>(*node.value<std::int64_t>());
     } else if (name == "axis") {
-      c.axis.axis_id = node.is_integer() ? std::to_string(*node.value<std::int64_t>())
-                                         : text(node, file, key);
+      c.axis.axis_id =
+          node.is_integer() ? std::to_string(*node.value<std::int64_t>()) : r.text(node, key);
     } else if (name == "stage") {
-      c.axis.stage_name = text(node, file, key);
+      c.axis.stage_name = r.text(node, key);
     } else if (name == "reference") {
       try {
-        c.axis.reference_method = parse_reference_method(text(node, file, key));
+        c.axis.reference_method = parse_reference_method(r.text(node, key));
       } catch (const std::invalid_argument&) {
-        throw RigFileError(at(node, file) + key + ": expected \"frf\", \"fnl\" or \"fpl\"");
+        throw RigFileError(r.at(node) + key + ": expected \"frf\", \"fnl\" or \"fpl\"");
       }
     } else if (name == "origin_mm") {
-      c.origin_mm = number(node, file, key);
+      c.origin_mm = r.number(node, key);
     } else if (name == "acceleration_mm_s2") {
-      c.axis.acceleration_mm_s2 = number(node, file, key);
+      c.axis.acceleration_mm_s2 = r.number(node, key);
     } else if (name == "answer_timeout_s") {
-      c.answer_timeout_s = number(node, file, key);
-      if (!(c.answer_timeout_s > 0)) throw RigFileError(at(node, file) + key + ": must be > 0");
+      c.answer_timeout_s = r.positive(node, key);
     } else if (name == "deadman_s") {
-      c.axis.deadman_s = number(node, file, key);
+      c.axis.deadman_s = r.number(node, key);
     } else if (name == "reference_timeout_s") {
-      c.axis.reference_timeout_s = number(node, file, key);
+      c.axis.reference_timeout_s = r.number(node, key);
     } else {
-      throw RigFileError(at(node, file) + "unknown key '" + name + "' in " + path +
-                         " (expected one of: address, baud, axis, stage, reference, origin_mm, "
-                         "acceleration_mm_s2, answer_timeout_s, deadman_s, reference_timeout_s)");
+      r.unknown(node, name, path,
+                "address, baud, axis, stage, reference, origin_mm, acceleration_mm_s2, "
+                "answer_timeout_s, deadman_s, reference_timeout_s");
     }
   }
   if (!has_address) {
@@ -85,59 +68,45 @@ GcsAxisConfig read_gcs(const toml::table& t, const std::string& file, const std:
   return c;
 }
 
-unsigned index(const toml::node& node, const std::string& file, const std::string& key) {
-  if (!node.is_integer() || *node.value<std::int64_t>() < 0 ||
-      *node.value<std::int64_t>() > 1000) {
-    throw RigFileError(at(node, file) + key + ": expected a subdevice or channel number (≥ 0)");
-  }
-  return static_cast<unsigned>(*node.value<std::int64_t>());
-}
-
-double positive(const toml::node& node, const std::string& file, const std::string& key) {
-  const double v = number(node, file, key);
-  if (!(v > 0)) throw RigFileError(at(node, file) + key + ": must be > 0");
-  return v;
-}
-
-AnalogAxisConfig read_analog(const toml::table& t, const std::string& file,
+AnalogAxisConfig read_analog(const toml::table& t, const model::RigTomlReader& r,
                              const std::string& path) {
   AnalogAxisConfig c;
-  c.where = at(t, file);
+  c.where = r.at(t);
   bool has_io = false;
   for (const auto& [k, node] : t) {
     const std::string name(k.str());
     const std::string key = path + " " + name;
     if (name == "io") {
-      const std::string& io = text(node, file, key);
+      const std::string& io = r.text(node, key);
       if (io != "model" && io != "comedi") {
-        throw RigFileError(at(node, file) + key + ": expected \"comedi\" (a comedi board's "
+        throw RigFileError(r.at(node) + key +
+                           ": expected \"comedi\" (a comedi board's "
                            "counter and AO) or \"model\" (the model stage in software)");
       }
       c.model_io = io == "model";
       has_io = true;
     } else if (name == "device") {
-      c.device = text(node, file, key);
+      c.device = r.text(node, key);
     } else if (name == "counter_subdevice") {
-      c.comedi.counter_subdevice = index(node, file, key);
+      c.comedi.counter_subdevice = r.index(node, key, 1000);
     } else if (name == "ao_subdevice") {
-      c.comedi.ao_subdevice = index(node, file, key);
+      c.comedi.ao_subdevice = r.index(node, key, 1000);
     } else if (name == "ao_channel") {
-      c.comedi.ao_channel = index(node, file, key);
+      c.comedi.ao_channel = r.index(node, key, 1000);
     } else if (name == "servo_rate_hz") {
-      c.servo_rate_hz = positive(node, file, key);
+      c.servo_rate_hz = r.positive(node, key);
     } else if (name == "full_scale_v") {
-      c.full_scale_v = positive(node, file, key);
+      c.full_scale_v = r.positive(node, key);
     } else if (name == "output_limit_v") {
-      c.output_limit_v = positive(node, file, key);
+      c.output_limit_v = r.positive(node, key);
     } else if (name == "ao_range_v") {
-      c.comedi.range_v = positive(node, file, key);
+      c.comedi.range_v = r.positive(node, key);
     } else if (name == "following_error_limit_mm") {
-      c.following_error_limit_mm = positive(node, file, key);
+      c.following_error_limit_mm = r.positive(node, key);
     } else {
-      throw RigFileError(at(node, file) + "unknown key '" + name + "' in " + path +
-                         " (expected one of: io, device, counter_subdevice, ao_subdevice, "
-                         "ao_channel, ao_range_v, servo_rate_hz, full_scale_v, output_limit_v, "
-                         "following_error_limit_mm)");
+      r.unknown(node, name, path,
+                "io, device, counter_subdevice, ao_subdevice, ao_channel, ao_range_v, "
+                "servo_rate_hz, full_scale_v, output_limit_v, following_error_limit_mm");
     }
   }
   if (!has_io) {
@@ -156,11 +125,11 @@ AnalogAxisConfig read_analog(const toml::table& t, const std::string& file,
 // stage whose motion another part measures: refused, naming both places.
 void check_unique_hardware(const HardwareConfig& c) {
   std::map<std::string, std::string> used;  // resource → "where (what)"
-  auto claim = [&](const std::string& resource, const std::string& where,
-                   const std::string& what) {
+  auto claim = [&](const std::string& resource, const std::string& where, const std::string& what) {
     const auto [it, fresh] = used.emplace(resource, where + what);
     if (!fresh) {
-      throw RigFileError(where + what + " is also " + it->second + ": one piece of hardware "
+      throw RigFileError(where + what + " is also " + it->second +
+                         ": one piece of hardware "
                          "cannot serve two parts of the rig");
     }
   };
@@ -191,8 +160,8 @@ void check_unique_hardware(const HardwareConfig& c) {
       claim(g.device + " AO " + std::to_string(g.comedi.ao_subdevice) + " channel " +
                 std::to_string(g.comedi.ao_channel),
             g.where,
-            "[axes." + axis + ".analog] AO " + std::to_string(g.comedi.ao_subdevice) +
-                " channel " + std::to_string(g.comedi.ao_channel) + " of " + g.device);
+            "[axes." + axis + ".analog] AO " + std::to_string(g.comedi.ao_subdevice) + " channel " +
+                std::to_string(g.comedi.ao_channel) + " of " + g.device);
     }
   }
 }
@@ -202,6 +171,7 @@ void check_unique_hardware(const HardwareConfig& c) {
 HardwareConfig load_hardware_config(const std::string& file,
                                     const std::array<double, 3>& max_velocity_mm_s) {
   const toml::table root = model::load_rig_toml(file);
+  const model::RigTomlReader r(file);
   HardwareConfig config;
   for (int a = 0; a < 3; ++a) {
     const std::string name(1, "xyz"[a]);
@@ -210,32 +180,32 @@ HardwareConfig load_hardware_config(const std::string& file,
     const toml::node* backend = axis->as_table()->get("backend");
     const toml::node* gcs = axis->as_table()->get("gcs");
     const toml::node* analog = axis->as_table()->get("analog");
-    const std::string kind = backend ? text(*backend, file, "[axes." + name + "] backend") : "sim";
+    const std::string kind = backend ? r.text(*backend, "[axes." + name + "] backend") : "sim";
     if (kind != "sim" && kind != "gcs" && kind != "analog") {
-      throw RigFileError(at(*backend, file) + "[axes." + name + "] backend: \"" + kind +
+      throw RigFileError(r.at(*backend) + "[axes." + name + "] backend: \"" + kind +
                          "\" is not known (expected \"sim\", \"gcs\" or \"analog\")");
     }
-    for (const auto& [table, node] : {std::pair<const char*, const toml::node*>{"gcs", gcs},
-                                      {"analog", analog}}) {
+    for (const auto& [table, node] :
+         {std::pair<const char*, const toml::node*>{"gcs", gcs}, {"analog", analog}}) {
       if (node && kind != table) {
-        throw RigFileError(at(*node, file) + "[axes." + name + "." + table +
-                           "] is given but [axes." + name + "] backend is \"" + kind +
-                           "\"; set backend = \"" + table + "\" to use it");
+        throw RigFileError(r.at(*node) + "[axes." + name + "." + table + "] is given but [axes." +
+                           name + "] backend is \"" + kind + "\"; set backend = \"" + table +
+                           "\" to use it");
       }
     }
     if (kind == "sim") continue;
     const toml::node* table = kind == "gcs" ? gcs : analog;
     if (!table || !table->is_table()) {
-      throw RigFileError(at(*backend, file) + "[axes." + name + "] backend = \"" + kind +
+      throw RigFileError(r.at(*backend) + "[axes." + name + "] backend = \"" + kind +
                          "\" needs a table [axes." + name + "." + kind + "] (" +
                          (kind == "gcs" ? "at least address = \"HOST:PORT\"" : "at least io") +
                          ")");
     }
     if (kind == "gcs") {
-      config.gcs[a] = read_gcs(*table->as_table(), file, "[axes." + name + ".gcs]",
-                               max_velocity_mm_s[a]);
+      config.gcs[a] =
+          read_gcs(*table->as_table(), r, "[axes." + name + ".gcs]", max_velocity_mm_s[a]);
     } else {
-      config.analog[a] = read_analog(*table->as_table(), file, "[axes." + name + ".analog]");
+      config.analog[a] = read_analog(*table->as_table(), r, "[axes." + name + ".analog]");
     }
   }
   config.daq = parse_daq_config(root, file);
