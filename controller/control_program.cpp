@@ -1,8 +1,8 @@
 #include "controller/control_program.h"
 
 #include <algorithm>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -198,7 +198,7 @@ struct ControlProgram::Impl {
   std::vector<ForcePid> pids;
   std::array<double, 2> tare{0, 0};
 
-  double now_s = 0.0;  // run time of the current period, for event reports
+  double now_s = 0.0;    // run time of the current period, for event reports
   double t_start = 0.0;  // clock time of the first logged period
   void note_limit(int a, const char* what, RunSummary& s) const {
     if (s.limit_events++ == 0) {
@@ -263,6 +263,11 @@ struct ControlProgram::Impl {
     }
   }
 
+  /// The external stop request's value (0: none, or no request source).
+  int stop_requested() const {
+    return options.stop_request ? options.stop_request->load(std::memory_order_relaxed) : 0;
+  }
+
   // Stops every axis; a device error on one does not keep the others moving. What could
   // not be stopped is recorded (the stage may still move) rather than thrown.
   void stop_all(RunSummary& s) noexcept {
@@ -271,8 +276,8 @@ struct ControlProgram::Impl {
       try {
         rig.axes[a]->stop(rig.axes[a]->acceleration_mm_s2());
       } catch (const std::exception& e) {
-        s.stop_failures += std::string(s.stop_failures.empty() ? "" : "; ") + "XYZ"[a] +
-                           " axis: " + e.what();
+        s.stop_failures +=
+            std::string(s.stop_failures.empty() ? "" : "; ") + "XYZ"[a] + " axis: " + e.what();
       }
     }
   }
@@ -280,8 +285,8 @@ struct ControlProgram::Impl {
     try {
       rig.camera->stop();
     } catch (const std::exception& e) {
-      s.stop_failures += std::string(s.stop_failures.empty() ? "" : "; ") + "camera trigger: " +
-                         e.what();
+      s.stop_failures +=
+          std::string(s.stop_failures.empty() ? "" : "; ") + "camera trigger: " + e.what();
     }
   }
   void run_loop(LogSink& log, const ProgressFn& progress, RunSummary& s, LogRow& pending,
@@ -372,14 +377,12 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
   // A stop asked for before the run began: nothing is moved.
-  if (m.options.stop_request) {
-    if (const int sig = m.options.stop_request->load(std::memory_order_relaxed)) {
-      s.aborted = true;
-      s.stop_signal = sig;
-      s.stop_reason = "stop requested before the run began";
-      m.stop_all(s);
-      return;
-    }
+  if (const int sig = m.stop_requested()) {
+    s.aborted = true;
+    s.stop_signal = sig;
+    s.stop_reason = "stop requested before the run began";
+    m.stop_all(s);
+    return;
   }
   // Initialisation: move to the zero position if one is given.
   std::array<double, 3> zero{0, 0, 0};
@@ -401,9 +404,9 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
                 m.rig.axes[a]->velocity_mm_s() == 0.0;
       }
       if (there) break;
-      if (m.options.stop_request && m.options.stop_request->load(std::memory_order_relaxed)) {
+      if (const int sig = m.stop_requested()) {
         s.aborted = true;
-        s.stop_signal = m.options.stop_request->load(std::memory_order_relaxed);
+        s.stop_signal = sig;
         s.stop_reason = "stop requested while moving to the zero position";
         m.stop_all(s);
         return;
@@ -491,13 +494,11 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
       // 3. Safety on the readings.
       const char* stop = nullptr;
       if (saturated) stop = "force sensor saturated (ADC at full scale)";
-      if (m.options.stop_request) {
-        if (const int sig = m.options.stop_request->load(std::memory_order_relaxed)) {
-          s.stop_signal = sig;
-          stop = sig == SIGINT    ? "interrupted (SIGINT)"
-                 : sig == SIGTERM ? "terminated (SIGTERM)"
-                                  : "stop requested";
-        }
+      if (const int sig = m.stop_requested()) {
+        s.stop_signal = sig;
+        stop = sig == SIGINT    ? "interrupted (SIGINT)"
+               : sig == SIGTERM ? "terminated (SIGTERM)"
+                                : "stop requested";
       }
       if (m.options.following_error_limit_mm > 0 && !stop) {
         for (int a = 0; a < 3; ++a) {

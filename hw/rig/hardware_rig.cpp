@@ -4,8 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <thread>
 #include <stdexcept>
+#include <thread>
 
 #include "hw/analog/model_servo_io.h"
 #include "hw/comedi/comedi_servo_io.h"
@@ -59,8 +59,8 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
                                std::min(t.max_mm - origin, soft_limits_[a].max_mm)};
     if (!(program.min_mm < program.max_mm)) {
       throw std::runtime_error(
-          c.where + "[axes." + std::string(1, "xyz"[a]) + ".gcs]: the controller's travel " +
-          format("%.4g … %.4g mm", t.min_mm, t.max_mm) + " and the rig file's soft limits " +
+          table + "the controller's travel " + format("%.4g … %.4g mm", t.min_mm, t.max_mm) +
+          " and the rig file's soft limits " +
           format("±%.4g mm around origin %.4g mm do not overlap", half, origin));
     }
     framed_[a] = std::make_unique<FramedAxis>(*gcs_[a], origin, program);
@@ -256,8 +256,7 @@ std::vector<std::string> HardwareRig::readiness_problems() {
       problems.push_back(axis_label(a) + ": not referenced (" +
                          reference_command(config_.gcs[a]->axis.reference_method) +
                          " has not been run since power-on)");
-    }
-    if (referenced) {
+    } else {
       const double p = framed_[a]->position_mm();
       const TravelLimits l = framed_[a]->travel_limits();
       if (p < l.min_mm - 1e-6 || p > l.max_mm + 1e-6) {
@@ -339,7 +338,27 @@ std::string HardwareRig::describe() {
   for (int a = 0; a < 3; ++a) {
     out += std::string(1, kAxisLetter[a]) + " axis: ";
     if (analog_[a]) {
-      out += "analog servo loop (below)\n";
+      const AnalogAxisConfig& c = *config_.analog[a];
+      const AnalogAxis& x = *analog_[a];
+      out += "analog servo loop on the host, ";
+      out += c.model_io
+                 ? std::string("model amplifier and stage (io = \"model\")\n")
+                 : format("%s counter %u, AO %u channel %u\n", c.device.c_str(),
+                          c.comedi.counter_subdevice, c.comedi.ao_subdevice, c.comedi.ao_channel);
+      const model::ServoGains& g = x.options().gains;
+      out +=
+          format("  servo rate         %.6g Hz, full scale %.4g V, output limit %.4g V\n",
+                 x.options().servo_rate_hz, x.options().full_scale_v, x.options().output_limit_v);
+      out += format(
+          "  gains              kp %d ki %d kd %d kvff %d kaff %d kout %d, "
+          "integration limit %lld\n",
+          g.kp, g.ki, g.kd, g.kvff, g.kaff, g.kout, static_cast<long long>(g.integration_limit));
+      out +=
+          format("  following error    trips at %.4g mm\n", x.options().following_error_limit_mm);
+      out += std::string("  servo loop         ") + (x.running() ? "running" : "not running") +
+             (x.faulted() ? ", FAULT: " + x.fault_message() : std::string()) + "\n";
+      out += format("  position           %.6f mm (encoder %lld counts)\n", x.position_mm(),
+                    static_cast<long long>(x.encoder_counts()));
       continue;
     }
     if (!gcs_[a]) {
@@ -355,9 +374,10 @@ std::string HardwareRig::describe() {
     out += c.device() + " axis " + id + ", stage " + stage + "\n";
     out += format("  controller travel  TMN %.6g … TMX %.6g mm\n", t.min_mm, t.max_mm);
     out += format("  origin             %.6g mm (controller frame)\n", framed_[a]->origin_mm());
-    out += format("  allowed travel     %.6g … %.6g mm (program frame: controller ∩ rig file "
-                  "±%.6g mm)\n",
-                  l.min_mm, l.max_mm, soft_limits_[a].max_mm);
+    out += format(
+        "  allowed travel     %.6g … %.6g mm (program frame: controller ∩ rig file "
+        "±%.6g mm)\n",
+        l.min_mm, l.max_mm, soft_limits_[a].max_mm);
     out += std::string("  servo              ") + (g.servo_enabled() ? "on" : "off") + "\n";
     out += std::string("  referenced         ") + (g.referenced() ? "yes" : "no") + "\n";
     out += format("  position           %.6f mm (program frame), on target: %s\n",
@@ -365,44 +385,21 @@ std::string HardwareRig::describe() {
     out += format("  max velocity       %.6g mm/s (rig file), acceleration %.6g mm/s²\n",
                   g.max_velocity_mm_s(), g.acceleration_mm_s2());
   }
-  for (int a = 0; a < 3; ++a) {
-    if (!analog_[a]) continue;
-    const AnalogAxisConfig& c = *config_.analog[a];
-    const AnalogAxis& x = *analog_[a];
-    out += std::string(1, kAxisLetter[a]) + " axis: analog servo loop on the host, ";
-    out += c.model_io ? std::string("model amplifier and stage (io = \"model\")\n")
-                      : format("%s counter %u, AO %u channel %u\n", c.device.c_str(),
-                               c.comedi.counter_subdevice, c.comedi.ao_subdevice,
-                               c.comedi.ao_channel);
-    const model::ServoGains& g = x.options().gains;
-    out += format("  servo rate         %.6g Hz, full scale %.4g V, output limit %.4g V\n",
-                  x.options().servo_rate_hz, x.options().full_scale_v,
-                  x.options().output_limit_v);
-    out += format("  gains              kp %d ki %d kd %d kvff %d kaff %d kout %d, "
-                  "integration limit %lld\n",
-                  g.kp, g.ki, g.kd, g.kvff, g.kaff, g.kout,
-                  static_cast<long long>(g.integration_limit));
-    out += format("  following error    trips at %.4g mm\n", x.options().following_error_limit_mm);
-    out += std::string("  servo loop         ") + (x.running() ? "running" : "not running") +
-           (x.faulted() ? ", FAULT: " + x.fault_message() : std::string()) + "\n";
-    out += format("  position           %.6f mm (encoder %lld counts)\n", x.position_mm(),
-                  static_cast<long long>(x.encoder_counts()));
-  }
   if (!force_) {
     out += "force channels, camera trigger: simulated (no [daq] backend = \"comedi\")\n";
   }
   for (const auto& [name, board] : boards_) {
-    out += "comedi device " + name + (board.get() == double_locked_
-                                          ? " (software PCI-6035E fed by the model's sensor)\n"
+    out += "comedi device " + name +
+           (board.get() == double_locked_ ? " (software PCI-6035E fed by the model's sensor)\n"
                                           : "\n");
     out += describe_device(*board);
   }
   if (force_) {
     const ComediForceConfig& f = config_.daq.force;
     for (int i = 0; i < 2; ++i) {
-      out += format("%s force: AI %u channel %u, ±%.4g V, aref %s\n",
-                    i == 0 ? "lateral" : "normal", f.ai_subdevice, f.channels[i].channel,
-                    f.channels[i].range_v, aref_name(f.channels[i].aref));
+      out += format("%s force: AI %u channel %u, ±%.4g V, aref %s\n", i == 0 ? "lateral" : "normal",
+                    f.ai_subdevice, f.channels[i].channel, f.channels[i].range_v,
+                    aref_name(f.channels[i].aref));
     }
     out += "  test acquisition:\n";
     std::size_t from = 0;
