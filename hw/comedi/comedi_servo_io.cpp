@@ -69,7 +69,6 @@ void ComediServoIo::write_command_v(double volts) {
   const double v = std::clamp(volts, -config_.range_v, config_.range_v);
   const std::uint32_t raw = from_volts_.from_physical(v, maxdata_);
   device_.data_write(config_.ao_subdevice, config_.ao_channel, range_, Aref::kGround, raw);
-  last_raw_ = raw;
 }
 
 void ComediServoIo::safe_off() noexcept {

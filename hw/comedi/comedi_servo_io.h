@@ -43,9 +43,6 @@ class ComediServoIo final : public ServoIo {
   double command_limit_v() const override { return config_.range_v; }
   void safe_off() noexcept override;
 
-  /// The raw code the last write sent.
-  std::uint32_t last_raw() const { return last_raw_; }
-
  private:
   ComediDevice& device_;
   ComediServoIoConfig config_;
@@ -54,7 +51,6 @@ class ComediServoIo final : public ServoIo {
   ComediPolynomial from_volts_;
   std::uint32_t last_register_ = 0;
   std::int64_t count_ = 0;
-  std::uint32_t last_raw_ = 0;
 };
 
 }  // namespace ipamacs::hw

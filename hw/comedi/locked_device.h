@@ -18,8 +18,6 @@ namespace ipamacs::hw {
 class LockedComediDevice final : public ComediDevice {
  public:
   explicit LockedComediDevice(std::unique_ptr<ComediDevice> device) : d_(std::move(device)) {}
-  ComediDevice& unlocked() { return *d_; }
-
   /// Runs f with the lock held (for operations of the wrapped device's own type, e.g. the
   /// software board's advance()).
   template <typename F>
@@ -28,18 +26,25 @@ class LockedComediDevice final : public ComediDevice {
     return f();
   }
 
-
   const std::string& device_name() const override { return d_->device_name(); }
-  std::string driver_name() const override { return call([&] { return d_->driver_name(); }); }
-  std::string board_name() const override { return call([&] { return d_->board_name(); }); }
-  unsigned n_subdevices() const override { return call([&] { return d_->n_subdevices(); }); }
+  std::string driver_name() const override {
+    return call([&] { return d_->driver_name(); });
+  }
+  std::string board_name() const override {
+    return call([&] { return d_->board_name(); });
+  }
+  unsigned n_subdevices() const override {
+    return call([&] { return d_->n_subdevices(); });
+  }
   SubdeviceType subdevice_type(unsigned s) const override {
     return call([&] { return d_->subdevice_type(s); });
   }
   std::uint32_t subdevice_flags(unsigned s) const override {
     return call([&] { return d_->subdevice_flags(s); });
   }
-  unsigned n_channels(unsigned s) const override { return call([&] { return d_->n_channels(s); }); }
+  unsigned n_channels(unsigned s) const override {
+    return call([&] { return d_->n_channels(s); });
+  }
   std::uint32_t maxdata(unsigned s, unsigned c) const override {
     return call([&] { return d_->maxdata(s, c); });
   }
@@ -58,9 +63,15 @@ class LockedComediDevice final : public ComediDevice {
   void data_write(unsigned s, unsigned c, unsigned r, Aref a, std::uint32_t raw) override {
     call([&] { d_->data_write(s, c, r, a, raw); });
   }
-  int command_test(ComediCommand& cmd) override { return call([&] { return d_->command_test(cmd); }); }
-  void command(const ComediCommand& cmd) override { call([&] { d_->command(cmd); }); }
-  void cancel(unsigned s) override { call([&] { d_->cancel(s); }); }
+  int command_test(ComediCommand& cmd) override {
+    return call([&] { return d_->command_test(cmd); });
+  }
+  void command(const ComediCommand& cmd) override {
+    call([&] { d_->command(cmd); });
+  }
+  void cancel(unsigned s) override {
+    call([&] { d_->cancel(s); });
+  }
   std::size_t read_buffer(unsigned s, std::uint32_t* out, std::size_t max) override {
     return call([&] { return d_->read_buffer(s, out, max); });
   }
@@ -70,9 +81,15 @@ class LockedComediDevice final : public ComediDevice {
   void configure_quadrature_encoder(unsigned s, std::uint32_t initial) override {
     call([&] { d_->configure_quadrature_encoder(s, initial); });
   }
-  void arm(unsigned s) override { call([&] { d_->arm(s); }); }
-  void disarm(unsigned s) override { call([&] { d_->disarm(s); }); }
-  void reset_counter(unsigned s) override { call([&] { d_->reset_counter(s); }); }
+  void arm(unsigned s) override {
+    call([&] { d_->arm(s); });
+  }
+  void disarm(unsigned s) override {
+    call([&] { d_->disarm(s); });
+  }
+  void reset_counter(unsigned s) override {
+    call([&] { d_->reset_counter(s); });
+  }
   void dio_config(unsigned s, unsigned line, bool output) override {
     call([&] { d_->dio_config(s, line, output); });
   }
