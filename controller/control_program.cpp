@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "controller/velocity_correction.h"
 
@@ -33,6 +34,27 @@ double stiffness(const ChannelCoefficients& c, double y_mm) {
 
 std::string at(const PatternFile& f, int line, int column) {
   return f.source + ":" + std::to_string(line) + ":" + std::to_string(column);
+}
+
+// Periods a pattern of `duration_ms` runs at period T (what run() does).
+long periods_of(int duration_ms, double T) { return std::lround(duration_ms * 1e-3 / T); }
+
+// Times at which a pattern's expressions are checked: every period start k·T the run
+// evaluates (and t_exc), and a grid of at most 1 ms between them (at most kMaxDense points
+// per pattern and axis), so that what lies between the periods is seen too.
+template <typename Visit>
+bool scan_times(double t_exc, double T, const Visit& visit) {
+  constexpr double kMaxDense = 2e6;
+  const double h = std::max(std::min(T, 1e-3), t_exc / kMaxDense);
+  const long dense = static_cast<long>(std::ceil(t_exc / h));
+  for (long k = 0; k <= dense; ++k) {
+    if (!visit(std::min(k * h, t_exc))) return false;
+  }
+  const long periods = std::lround(t_exc / T);
+  for (long k = 0; k <= periods; ++k) {
+    if (!visit(k * T)) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -65,7 +87,8 @@ std::size_t camera_buffer_samples(double rate_hz) {
 
 std::vector<CheckIssue> check_program(const PatternFile& f,
                                       const std::optional<CalibrationFile>& calibration,
-                                      const ControlOptions& options, const hw::RigHandles& rig) {
+                                      const ControlOptions& options, const hw::RigHandles& rig,
+                                      bool start_positions_known) {
   std::vector<CheckIssue> issues;
   try {
     options.validate();
@@ -86,6 +109,11 @@ std::vector<CheckIssue> check_program(const PatternFile& f,
   }
   // Positions in the axes' frame; abs() targets are relative to the zero position.
   std::array<double, 3> zero{0, 0, 0}, intended{};
+  // Where an axis will stand is unknown until it is referenced (hardware prepared later),
+  // a zero position is given or an abs() move puts it somewhere: relative formulas are not
+  // range-checked before that.
+  std::array<bool, 3> known{};
+  known.fill(start_positions_known || options.zero_mm.has_value());
   if (options.zero_mm) zero = *options.zero_mm;
   for (int a = 0; a < 3; ++a) {
     intended[a] = options.zero_mm ? zero[a] : (rig.axes[a] ? rig.axes[a]->position_mm() : 0.0);
@@ -97,8 +125,25 @@ std::vector<CheckIssue> check_program(const PatternFile& f,
       }
     }
   }
+  // One compiled copy of each distinct expression text (long generated files repeat them).
+  std::unordered_map<std::string, std::unique_ptr<Expression>> cache;
+  auto compiled = [&cache](const std::string& text) -> const Expression& {
+    std::unique_ptr<Expression>& e = cache[text];
+    if (!e) e = std::make_unique<Expression>(text);  // throws: not cached
+    return *e;
+  };
   for (const Pattern& p : f.patterns) {
     const double t_exc = p.duration_ms * 1e-3;
+    const long periods = periods_of(p.duration_ms, period);
+    if (periods == 0) {
+      std::ostringstream m;
+      m << "dt=" << p.duration_ms << " ms is shorter than half a control period (" << period * 1e3
+        << " ms at " << options.frequency_hz
+        << " Hz): the pattern would run no period at all; make dt at least "
+        << std::ceil(period * 500.0) << " ms or raise --freq";
+      issues.push_back({at(f, p.line, p.column), m.str()});
+      continue;
+    }
     // Camera buffer (SPEC §6.6).
     if (p.video_rate_hz > 0) {
       const double frames = p.video_rate_hz * t_exc;
@@ -123,10 +168,41 @@ std::vector<CheckIssue> check_program(const PatternFile& f,
           issues.push_back({where, "F() on " + name + ": this rig has no force channel along " +
                                        std::string(1, kAxisName[a])});
         }
-        continue;  // positions under force feedback are not known in advance
+        // The reference over the whole pattern: finite, and inside the force limit (a
+        // reference the run may never reach, since reaching it stops the run).
+        try {
+          const Expression& e = compiled(m.expression);
+          double bad_t = 0.0, bad_v = 0.0;
+          const bool ok = scan_times(periods * period, period, [&](double t) {
+            const double v = e(t);
+            if (std::isfinite(v) && std::fabs(v) < options.force_limit_mn) return true;
+            bad_t = t;
+            bad_v = v;
+            return false;
+          });
+          if (!ok) {
+            std::ostringstream s;
+            if (!std::isfinite(bad_v)) {
+              s << name << " force reference F(" << m.expression
+                << ") is not finite at t = " << bad_t << " s (value " << bad_v << ")";
+            } else {
+              s << name << " force reference F(" << m.expression << ") is " << bad_v
+                << " mN at t = " << bad_t << " s, not inside the force limit ±"
+                << options.force_limit_mn
+                << " mN (--force-limit): the run would stop on reaching it";
+            }
+            issues.push_back({where, s.str()});
+          }
+        } catch (const ExpressionError& e) {
+          issues.push_back({at(f, m.line, m.column + e.column() - 1), e.what()});
+        }
+        known[a] = false;  // positions under force feedback are not known in advance
+        continue;
       }
       if (m.kind == ModeKind::kAbsolute) {
         const double target = zero[a] + m.absolute_mm;
+        const bool from_known = known[a];
+        known[a] = true;
         if (target < lim.min_mm || target > lim.max_mm) {
           std::ostringstream s;
           s << name << " abs(" << m.absolute_mm << ") is outside the travel "
@@ -134,7 +210,7 @@ std::vector<CheckIssue> check_program(const PatternFile& f,
             << " mm around the zero position";
           issues.push_back({where, s.str()});
         }
-        if (t_exc > 0 && std::fabs(target - intended[a]) / t_exc > vmax) {
+        if (from_known && t_exc > 0 && std::fabs(target - intended[a]) / t_exc > vmax) {
           std::ostringstream s;
           s << name << " abs(" << m.absolute_mm << ") in " << p.duration_ms << " ms needs "
             << std::fabs(target - intended[a]) / t_exc << " mm/s, above the axis limit " << vmax
@@ -146,24 +222,33 @@ std::vector<CheckIssue> check_program(const PatternFile& f,
       }
       // Position formula: relative to where the pattern starts.
       try {
-        Expression e(m.expression);
+        const Expression& e = compiled(m.expression);
         const double f0 = e(0.0);
-        const long steps = std::max(1L, std::lround(t_exc / period));
+        const long steps = periods;
         double worst_v = 0.0, lo = intended[a], hi = intended[a], prev = f0;
-        bool finite = std::isfinite(f0);
+        double bad_t = 0.0, bad_v = 0.0;
+        const bool finite = scan_times(steps * period, period, [&](double t) {
+          const double v = e(t);
+          if (std::isfinite(v)) return true;
+          bad_t = t;
+          bad_v = v;
+          return false;
+        });
+        if (!finite) {
+          std::ostringstream s;
+          s << name << " is not finite at t = " << bad_t << " s (value " << bad_v << ")";
+          issues.push_back({where, s.str()});
+          known[a] = false;
+          continue;
+        }
         for (long k = 1; k <= steps; ++k) {
           const double v = e(k * period);
-          finite = finite && std::isfinite(v);
           worst_v = std::max(worst_v, std::fabs(v - prev) / period);
           lo = std::min(lo, intended[a] + v - f0);
           hi = std::max(hi, intended[a] + v - f0);
           prev = v;
         }
-        if (!finite) {
-          issues.push_back({where, name + " is not finite somewhere in 0 … dt"});
-          continue;
-        }
-        if (lo < lim.min_mm || hi > lim.max_mm) {
+        if (known[a] && (lo < lim.min_mm || hi > lim.max_mm)) {
           std::ostringstream s;
           s << name << " would move the axis to " << (lo < lim.min_mm ? lo : hi)
             << " mm, outside the travel " << lim.min_mm << " … " << lim.max_mm << " mm";
@@ -189,8 +274,10 @@ struct ControlProgram::Impl {
   ControlOptions options;
   hw::RigHandles rig;
   double period = 0.02;
-  // Compiled expressions per pattern and axis (null for abs()).
-  std::vector<std::array<std::unique_ptr<Expression>, 3>> expressions;
+  // Compiled expressions per pattern and axis (null for abs()); one compiled copy of each
+  // distinct text (a muparser parser is tens of kB: long generated files repeat theirs).
+  std::vector<std::unique_ptr<Expression>> compiled;
+  std::vector<std::array<const Expression*, 3>> expressions;
   std::vector<hw::VoltageSample> samples;
   std::array<std::vector<double>, 2> channel;
   std::vector<double> edges;
@@ -312,14 +399,20 @@ ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFi
   m.options = options;
   m.rig = rig;
   m.period = 1.0 / options.frequency_hz;
+  std::unordered_map<std::string, const Expression*> by_text;
+  m.expressions.reserve(m.patterns.patterns.size());
   for (const Pattern& p : m.patterns.patterns) {
-    std::array<std::unique_ptr<Expression>, 3> e;
+    std::array<const Expression*, 3> e{};
     for (int a = 0; a < 3; ++a) {
-      if (p.axes[a].kind != ModeKind::kAbsolute) {
-        e[a] = std::make_unique<Expression>(p.axes[a].expression);
+      if (p.axes[a].kind == ModeKind::kAbsolute) continue;
+      const Expression*& slot = by_text[p.axes[a].expression];
+      if (!slot) {
+        m.compiled.push_back(std::make_unique<Expression>(p.axes[a].expression));
+        slot = m.compiled.back().get();
       }
+      e[a] = slot;
     }
-    m.expressions.push_back(std::move(e));
+    m.expressions.push_back(e);
   }
   // Room for a whole period of samples at the DAQ rate, with margin.
   const double rate = rig.force ? rig.force->sample_rate_hz() : 1000.0;
@@ -361,6 +454,11 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
     }
     pending.camera = pending.camera || m.pending_flag || m.carry_edges > 0;
     log.write(pending);
+    if (const char* lost = log.failure(); lost && !s.aborted) {
+      s.aborted = true;
+      s.log_failed = true;
+      s.stop_reason = lost;
+    }
   }
   m.stop_camera(s);
   s.duration_s = n * m.period;
@@ -511,6 +609,10 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
           }
         }
       }
+      if (const char* lost = log.failure(); lost && !stop) {  // a threaded sink reports late
+        stop = lost;
+        s.log_failed = true;
+      }
       if (m.options.max_missed_deadlines > 0 &&
           clock.missed_streak() >= m.options.max_missed_deadlines) {
         stop = "too many consecutive missed deadlines (the machine cannot keep the period)";
@@ -582,6 +684,13 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
       if (has_pending) {
         pending.camera = pending.camera || m.pending_flag;
         log.write(pending);
+        if (const char* lost = log.failure(); lost && !s.aborted) {
+          // Data would be lost from here on: a fault like any other.
+          m.stop_all(s);
+          s.aborted = true;
+          s.log_failed = true;
+          s.stop_reason = lost;
+        }
       }
       m.pending_flag = false;
       pending.time_s = n * T;

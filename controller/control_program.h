@@ -78,13 +78,19 @@ struct CheckIssue {
   std::string text() const { return where + ": " + message; }
 };
 
-/// Everything run() would refuse, without moving anything: modes against the
-/// rig's force channels, calibration where forces are needed, travel range
-/// (intended positions simulated pattern by pattern), velocity limit, camera buffer
-/// (SPEC §6.6), options.
+/// Everything run() would refuse, without moving anything: options; modes against the
+/// rig's force channels; calibration where forces are needed; patterns too short to run a
+/// single period (dt < T/2: an error, never silently skipped); position formulas finite
+/// and force references finite and inside ±force_limit_mn over the whole pattern (at every
+/// period the run evaluates and on a ≤ 1 ms grid between); travel range (intended positions
+/// simulated pattern by pattern); velocity limit; camera buffer (SPEC §6.6).
+/// `start_positions_known` false (a hardware rig that is referenced only later): the travel
+/// range of relative formulas is checked only once a zero position or an abs() move fixes
+/// where an axis stands; everything else is checked as usual.
 std::vector<CheckIssue> check_program(const PatternFile& patterns,
                                       const std::optional<CalibrationFile>& calibration,
-                                      const ControlOptions& options, const hw::RigHandles& rig);
+                                      const ControlOptions& options, const hw::RigHandles& rig,
+                                      bool start_positions_known = true);
 
 /// Camera buffer of SPEC §6.6 for a rate [Hz] (samples).
 std::size_t camera_buffer_samples(double rate_hz);
@@ -97,10 +103,16 @@ struct LogRow {
   std::array<double, 2> volts{};
 };
 
+/// Where the run's rows go. A sink that loses a row (disk full, write error, a ring that
+/// overflowed) says so through failure(): the run then stops like at any other fault, since
+/// data would be lost (all axes halted, RunSummary::log_failed set).
 class LogSink {
  public:
   virtual ~LogSink() = default;
   virtual void write(const LogRow& row) noexcept = 0;
+  /// Null while every row so far is stored; afterwards a fixed text saying what failed. Cheap
+  /// (called once per period) and safe to call from the control loop's thread.
+  virtual const char* failure() const noexcept { return nullptr; }
 };
 
 struct RunSummary {
@@ -112,11 +124,12 @@ struct RunSummary {
   std::string first_limit_what;  ///< "velocity limit" or "travel limit"
   long uncorrectable = 0;        ///< periods whose velocity correction had no exact root
   long trigger_edges = 0;
-  long overruns = 0;  ///< real-time clocks only
+  long overruns = 0;         ///< real-time clocks only
   hw::LatencyStats latency;  ///< wake-up lateness per period (real-time clocks only)
   std::array<double, 2> force_min_mn{0, 0}, force_max_mn{0, 0};
   bool aborted = false;
   std::string stop_reason;  ///< empty when all patterns ran
+  bool log_failed = false;  ///< the run stopped because the log lost a row (LogSink::failure)
   /// The stop could not be delivered to some axis (device error): they may still move.
   std::string stop_failures;
   int stop_signal = 0;  ///< the stop_request value that ended the run (0: none)

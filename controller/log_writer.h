@@ -1,14 +1,19 @@
 #pragma once
-// The 9-column log of SPEC §7.3, streamed to disk: every row is written and flushed
-// to the kernel as its period ends, so a crash or Ctrl-C leaves every completed row on
-// disk. Columns (TAB-separated): time [s], camera (1/0), X, Y, Z position [mm],
-// lateral and normal force [mN], X and Z voltage [V]. An optional '#' header line
-// names them (older tools wrote none; readers accept both).
+// The 9-column log of SPEC §7.3, streamed to disk: every row goes to the kernel with one
+// write(2) as its period ends, so a crash or Ctrl-C leaves every completed row on disk.
+// Columns (TAB-separated): time [s], camera (1/0), X, Y, Z position [mm], lateral and normal
+// force [mN], X and Z voltage [V]. An optional '#' header line names them (older tools wrote
+// none; readers accept both).
+//
+// A row that cannot be written whole (disk full, /dev/full, an I/O error) is a fault: the
+// file is cut back to the last complete row (where the file can be truncated), no further
+// row is written, and failure() names the error, so the control program stops the run. The
+// log is then complete up to the row before the failure; it never ends mid-row.
 //
 //   LogWriter log("run.tsv", /*header=*/true);   // throws std::runtime_error
 //   log.write(row);
+//   if (log.failure()) ...
 
-#include <cstdio>
 #include <string>
 
 #include "controller/control_program.h"
@@ -17,21 +22,26 @@ namespace ipamacs::controller {
 
 class LogWriter final : public LogSink {
  public:
+  /// Creates or truncates `path`; throws std::runtime_error naming it (cannot open, or the
+  /// header cannot be written).
   LogWriter(const std::string& path, bool header);
   ~LogWriter() override;
   LogWriter(const LogWriter&) = delete;
   LogWriter& operator=(const LogWriter&) = delete;
 
   void write(const LogRow& row) noexcept override;
-  long rows() const { return rows_; }
-  /// False once a write failed (disk full…); the run's summary reports it.
-  bool ok() const { return ok_; }
+  const char* failure() const noexcept override { return failed_ ? failure_ : nullptr; }
+  long rows() const { return rows_; }  ///< rows complete on disk
+  bool ok() const { return !failed_; }
   static const char* header_line();
 
  private:
-  std::FILE* file_ = nullptr;
+  bool write_all(const char* data, std::size_t size) noexcept;
+  int fd_ = -1;
   long rows_ = 0;
-  bool ok_ = true;
+  long long bytes_ = 0;  // file size after the last complete row
+  bool failed_ = false;
+  char failure_[160] = {};
 };
 
 }  // namespace ipamacs::controller

@@ -35,9 +35,18 @@ void ThreadedLogWriter::drain() {
   const std::size_t head = head_.load(std::memory_order_acquire);
   while (tail != head) {
     file_.write(ring_[tail]);
+    if (!file_.ok()) write_failed_.store(true, std::memory_order_release);
     tail = (tail + 1) % ring_.size();
     tail_.store(tail, std::memory_order_release);
   }
+}
+
+const char* ThreadedLogWriter::failure() const noexcept {
+  if (write_failed_.load(std::memory_order_acquire)) return file_.failure();
+  if (dropped_.load(std::memory_order_relaxed) > 0) {
+    return "log rows dropped: the log writer thread did not keep up with the control loop";
+  }
+  return nullptr;
 }
 
 void ThreadedLogWriter::finish() {

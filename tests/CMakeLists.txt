@@ -31,6 +31,7 @@ add_executable(controller_tests
   controller/gains_file_test.cpp
   controller/threaded_log_writer_test.cpp
   controller/pattern_file_test.cpp
+  controller/run_faults_test.cpp
   controller/smoothing_test.cpp
   controller/velocity_correction_test.cpp
 )
@@ -304,3 +305,18 @@ set_tests_properties(cli_bad_rig_key PROPERTIES
   PASS_REGULAR_EXPRESSION "bad_key.toml:3:1: unknown key 'resistanse_ohm' in \\[motor\\]")
 include(hw_analog.cmake)
 include(hw_comedi.cmake)
+
+# The fault table (tests/faults/cases.txt): bad inputs and injected faults through the CLI,
+# each with its exit status, a message fragment and what must (not) be on disk.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/faults/cases.txt _fault_text)
+string(REGEX MATCHALL "(^|\n)[a-z0-9_]+ \\|" _fault_heads "${_fault_text}")
+foreach(_head IN LISTS _fault_heads)
+  string(REGEX MATCH "[a-z0-9_]+" _name "${_head}")
+  add_test(NAME fault_${_name}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/faults/run_case.sh $<TARGET_FILE:ipamacs>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/faults
+            ${CMAKE_CURRENT_SOURCE_DIR}/faults/cases.txt ${_name})
+  set_tests_properties(fault_${_name} PROPERTIES TIMEOUT 180 LABELS fault)
+endforeach()
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${CMAKE_CURRENT_SOURCE_DIR}/faults/cases.txt)
