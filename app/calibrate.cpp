@@ -135,6 +135,19 @@ void write_plot(const CalibrateOptions& o, const SensorCalibrationResult& r) {
 }
 
 void run_calibrate(const CalibrateOptions& o) {
+  {
+    std::vector<NamedPath> in = {{"--base", "base calibration file", o.base},
+                                 {"--spring", "spring log", o.spring}};
+    for (const std::string& w : o.weights) {
+      const std::size_t eq = w.find('=');
+      if (eq != std::string::npos) in.push_back({"--weight", "weight log", w.substr(eq + 1)});
+    }
+    check_outputs({{"--out", "calibration file", o.out},
+                   {"--report", "report", o.report},
+                   {"--plot", "plot", o.plot},
+                   {"--plot", "plot data", o.plot.empty() ? "" : o.plot + ".tsv"}},
+                  in);
+  }
   if (o.order < 0 || o.order > 2) {
     throw std::invalid_argument(
         "--order must be 0, 1 or 2: the calibration file (SPEC §7.2) "

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/output_file.h"
 #include "app/plot.h"
 #include "model/rig_file.h"
 
@@ -29,6 +30,8 @@ struct ContactOptions {
 };
 
 void run_contact(const ContactOptions& o) {
+  check_outputs({{"--log", "log", o.log}, {"--plot", "plot", o.plot}},
+                {{"--rig", "rig file", o.rig}});
   model::RigParams params = model::load_rig_params(o.rig);
   if (!o.env.empty()) {
     params.environment.kind = model::parse_environment_kind(o.env);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/output_file.h"
 #include "app/plot.h"
 #include "identification/arx.h"
 #include "identification/log_table.h"
@@ -51,6 +52,12 @@ double mean_r2(const ArxModel& m, const std::vector<Experiment>& data, bool free
 }
 
 void run_fit_arx(const FitArxOptions& o) {
+  {
+    std::vector<NamedPath> in;
+    for (const std::string& p : o.logs) in.push_back({"LOGS", "log", p});
+    for (const std::string& p : o.validate) in.push_back({"--validate", "validation log", p});
+    check_outputs({{"--out", "model file", o.out}, {"--plot", "plot", o.plot}}, in);
+  }
   std::vector<Experiment> est, val;
   for (const std::string& p : o.logs) est.push_back(load_experiment(p, o.input, o.output));
   for (const std::string& p : o.validate) val.push_back(load_experiment(p, o.input, o.output));

@@ -66,8 +66,8 @@ void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const 
     const double t_from = l.time_s.front() + 0.5 * (span - shown);
     for (std::size_t n = 0; n < sim.size(); ++n) {
       if (l.time_s[n] < t_from || l.time_s[n] > t_from + shown) continue;
-      f << logs[i].time_s[n] << '\t' << logs[i].position_mm[n] << '\t' << sim[n] << '\t'
-        << start[n] << '\t' << logs[i].voltage_v[n] << '\n';
+      f << logs[i].time_s[n] << '\t' << logs[i].position_mm[n] << '\t' << sim[n] << '\t' << start[n]
+        << '\t' << logs[i].voltage_v[n] << '\n';
     }
     f.close();
     char title[160];
@@ -91,6 +91,11 @@ void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const 
 }
 
 void run_fit_motor(const FitMotorOptions& o) {
+  {
+    std::vector<NamedPath> in = {{"--rig", "rig file", o.rig}};
+    for (const std::string& p : o.logs) in.push_back({"LOGS", "log", p});
+    check_outputs({{"--out", "rig file", o.out}, {"--plot", "plot", o.plot}}, in);
+  }
   const model::Axis axis = model::parse_axis(o.axis);
   const model::StageParams start = model::load_stage_params(o.rig, axis);
   MotorFitOptions fo;

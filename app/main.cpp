@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "app/commands.h"
+#include "app/exit_status.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -23,8 +24,14 @@ int main(int argc, char** argv) {
   ipamacs::app::add_hw_info(app);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+  } catch (const CLI::RuntimeError& e) {  // a command's own "exit with status N"
+    return e.get_exit_code();
+  } catch (const CLI::ParseError& e) {  // usage errors are status 2; --help, --version 0
+    const int status = app.exit(e);
+    return status == 0 ? 0 : ipamacs::app::kExitUsage;
+  } catch (const ipamacs::app::CommandFailure& e) {
+    std::cerr << "ipamacs: " << e.what() << "\n";
+    return e.status();
   } catch (const std::exception& e) {
     std::cerr << "ipamacs: " << e.what() << "\n";
     return 1;

@@ -1,9 +1,11 @@
 #include "app/plot.h"
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -41,13 +43,35 @@ std::string panel_script(const PlotSpec& spec) {
 }
 
 void run_gnuplot(const std::string& script, const std::string& png_path) {
-  FILE* pipe = popen("gnuplot 2>&1", "w");
-  if (!pipe) throw std::runtime_error("cannot start gnuplot (install the gnuplot-nox package)");
+  // gnuplot's messages go to a temporary file, its standard output nowhere: when it cannot
+  // open the PNG it would otherwise write the image to our standard output.
+  char messages[] = "/tmp/ipamacs-gnuplot-XXXXXX";
+  const int fd = mkstemp(messages);
+  if (fd < 0) throw std::runtime_error(png_path + ": cannot create a temporary file for gnuplot");
+  close(fd);
+  const std::string command = std::string("gnuplot >/dev/null 2>") + messages;
+  FILE* pipe = popen(command.c_str(), "w");
+  if (!pipe) {
+    std::remove(messages);
+    throw std::runtime_error("cannot start gnuplot (install the gnuplot-nox package)");
+  }
   std::fwrite(script.data(), 1, script.size(), pipe);
   const int status = pclose(pipe);
-  if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    throw std::runtime_error(png_path + ": gnuplot failed (status " + std::to_string(status) +
-                             "; is the gnuplot-nox package installed?)");
+  std::string said;
+  if (std::FILE* f = std::fopen(messages, "r")) {
+    char buf[512];
+    const std::size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+    said.assign(buf, n);
+    std::fclose(f);
+  }
+  std::remove(messages);
+  while (!said.empty() && (said.back() == '\n' || said.back() == ' ')) said.pop_back();
+  if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) == 127) {
+    throw std::runtime_error(png_path + ": cannot run gnuplot (install the gnuplot-nox package)");
+  }
+  if (WEXITSTATUS(status) != 0 || said.find("cannot open") != std::string::npos) {
+    throw std::runtime_error(png_path + ": gnuplot failed" +
+                             (said.empty() ? std::string() : ": " + said));
   }
 }
 

@@ -23,8 +23,8 @@ struct PlotSpec {
   std::string y_label;
   std::string y2_label;  ///< empty: no right axis
   std::vector<PlotSeries> series;
-  bool log_x = false;   ///< logarithmic x axis
-  bool points = false;  ///< mark the data points (lines and points)
+  bool log_x = false;     ///< logarithmic x axis
+  bool points = false;    ///< mark the data points (lines and points)
   std::string y_range{};  ///< gnuplot range of the left axis, e.g. "[0:1]"; empty: automatic
   std::string x_range{};  ///< gnuplot range of the x axis, e.g. "[2.5:6]"; empty: automatic
   std::string key{};      ///< gnuplot key placement, e.g. "top right"; empty: top left

@@ -38,8 +38,8 @@ void run_rt_check(const RtCheckOptions& o) {
   hw::LoopbackRig rig;
   // The loop converts the (constant) force readings like a real run: it needs the
   // calibration of both channels.
-  controller::ControlProgram program(patterns, controller::load_calibration_file(o.calib),
-                                     options, rig.handles());
+  controller::ControlProgram program(patterns, controller::load_calibration_file(o.calib), options,
+                                     rig.handles());
   const hw::RealtimeSetup rt(o.priority);
   for (const std::string& w : rt.warnings()) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf("rt-check: the control loop at %g Hz for %g s on the %s, %s\n", o.freq_hz,
@@ -49,11 +49,13 @@ void run_rt_check(const RtCheckOptions& o) {
   const controller::RunSummary s = program.run(log);
   const hw::LatencyStats& l = s.latency;
   std::printf("  periods:   %ld of %.3f ms\n", s.periods, 1e3 / o.freq_hz);
-  std::printf("  wake-up:   median %.1f µs, p99 %.1f µs, p99.9 %.1f µs, max %.1f µs (mean %.1f µs)\n",
-              1e6 * l.median_s, 1e6 * l.p99_s, 1e6 * l.p999_s, 1e6 * l.max_s, 1e6 * l.mean_s);
-  std::printf("  deadlines: %ld missed (the loop was already late when it asked to sleep), "
-              "longest run %ld\n",
-              l.missed, l.longest_streak);
+  std::printf(
+      "  wake-up:   median %.1f µs, p99 %.1f µs, p99.9 %.1f µs, max %.1f µs (mean %.1f µs)\n",
+      1e6 * l.median_s, 1e6 * l.p99_s, 1e6 * l.p999_s, 1e6 * l.max_s, 1e6 * l.mean_s);
+  std::printf(
+      "  deadlines: %ld missed (the loop was already late when it asked to sleep), "
+      "longest run %ld\n",
+      l.missed, l.longest_streak);
   const double period = 1.0 / o.freq_hz;
   std::printf("  verdict:   %s\n",
               l.missed == 0 && l.p999_s < 0.5 * period

@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/exit_status.h"
+#include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
@@ -136,6 +138,8 @@ std::optional<controller::CalibrationFile> load_calibration(const std::string& p
   return controller::load_calibration_file(path);
 }
 
+// The options of both `run` and `check`: check validates exactly what run would (the same
+// control options, gains, calibration and rig).
 void add_shared(CLI::App& cmd, RunOptions& o) {
   cmd.add_option("PATTERNS", o.patterns, "Movement-pattern file (SPEC §7.1)")->required();
   cmd.add_option("--rig", o.rig, "Rig description file: which rig ([rig] backend) and its model")
@@ -150,14 +154,52 @@ void add_shared(CLI::App& cmd, RunOptions& o) {
                  "first; abs() targets and logged positions are relative to it")
       ->delimiter(',')
       ->expected(3);
+  cmd.add_option("--gains", o.gains, "Force-controller gains file (TOML; default: published)");
+  cmd.add_option("--filter", o.filter, "Force smoothing per period: mean, median or lowpass")
+      ->check(CLI::IsMember({"mean", "median", "lowpass"}))
+      ->capture_default_str();
+  cmd.add_option("--samples", o.samples, "Use the last N samples of each period (0: all)")
+      ->capture_default_str();
+  cmd.add_option("--cutoff", o.cutoff_hz, "Low-pass cut-off [Hz]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_flag("--no-velocity-correction", o.no_correction,
+               "Send the intended velocities uncorrected (SPEC §6.5)");
+  cmd.add_option("--force-limit", o.force_limit_mn,
+                 "|F| above this stops all axes [mN]; force references must stay inside it")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_flag("--trigger-with-motion", o.trigger_with_motion,
+               "Start the camera trigger after the first motion command of each pattern, "
+               "so the published ~32 ms trigger-to-motion lag disappears");
+  cmd.add_option("--following-error-limit", o.following_error_limit_mm,
+                 "Stop all axes when an axis' following error (profile - actual) exceeds "
+                 "this [mm] (0: never)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--max-missed-deadlines", o.max_missed,
+                 "Stop all axes after this many control periods missed in a row "
+                 "(real-time rigs; 0: never)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_flag("--published-pid", o.published_pid,
+               "Use the literal period-bound force law of SPEC §6.4 instead of the "
+               "rate-independent form");
+}
+
+// The files the run reads, for the output checks.
+std::vector<NamedPath> inputs_of(const RunOptions& o) {
+  std::vector<NamedPath> in = {{"PATTERNS", "pattern file", o.patterns},
+                               {"--rig", "rig file", o.rig},
+                               {"--gains", "gains file", o.gains}};
+  if (o.calib != "none") in.push_back({"--calib", "calibration file", o.calib});
+  return in;
 }
 
 int run_check(const RunOptions& o) {
   const controller::PatternFile patterns = controller::load_pattern_file(o.patterns);
   const auto calibration = load_calibration(o.calib);
-  controller::ControlOptions options;
-  options.frequency_hz = o.freq_hz;
-  if (!o.zero.empty()) options.zero_mm = std::array<double, 3>{o.zero[0], o.zero[1], o.zero[2]};
+  const controller::ControlOptions options = control_options(o);
   auto backend = hw::make_rig_backend(o.rig);
   const auto issues = controller::check_program(patterns, calibration, options, backend->handles());
   const std::vector<std::string> rig_problems = backend->readiness_problems();
@@ -167,8 +209,7 @@ int run_check(const RunOptions& o) {
   for (const auto& p : rig_problems) std::printf("%s: %s\n", o.rig.c_str(), p.c_str());
   const std::size_t n = issues.size() + rig_problems.size();
   if (n != 0) {
-    std::printf("%s: %zu problem%s; nothing would run\n", o.patterns.c_str(), n,
-                n == 1 ? "" : "s");
+    std::printf("%s: %zu problem%s; nothing would run\n", o.patterns.c_str(), n, n == 1 ? "" : "s");
     return 1;
   }
   std::printf("%s: OK, %zu pattern%s, %.3f s at %g Hz on the %s\n", o.patterns.c_str(),
@@ -177,16 +218,37 @@ int run_check(const RunOptions& o) {
   return 0;
 }
 
+// The exit status of a run that ended (exit_status.h).
+int status_of(const controller::RunSummary& s) {
+  if (!s.stop_failures.empty()) return kExitStopFailure;
+  if (!s.aborted) return kExitOk;
+  if (s.stop_signal == SIGINT || s.stop_signal == SIGTERM) return kExitSignalBase + s.stop_signal;
+  return kExitRunFault;
+}
+
 void run_patterns(const RunOptions& o) {
-  // Everything is read and validated before anything moves or is written.
+  // Everything is read and validated before anything moves or is written: the files, the
+  // options, the output paths (never an input), the patterns against the rig (before the
+  // servos are switched on or referenced), and only then does anything reach a device.
   const controller::PatternFile patterns = controller::load_pattern_file(o.patterns);
   const auto calibration = load_calibration(o.calib);
   const controller::ControlOptions options = control_options(o);
+  check_outputs({{"--log", "log file", o.log}, {"--plot", "plot", o.plot}}, inputs_of(o));
   // Declared before the backend so that it goes after it: its destructor unlocks the memory
   // of the whole process, which the backend's servo threads (analog axes) still rely on.
   std::unique_ptr<hw::RealtimeSetup> rt;
   auto backend = hw::make_rig_backend(
       o.rig, o.seed >= 0 ? std::optional<std::uint64_t>(o.seed) : std::nullopt);
+  {
+    // Before the preparation: with --reference, where the axes will stand is not known yet.
+    const auto issues =
+        controller::check_program(patterns, calibration, options, backend->handles(), !o.reference);
+    if (!issues.empty()) {
+      std::string text;
+      for (const auto& i : issues) text += (text.empty() ? "" : "\n") + i.text();
+      throw std::runtime_error(text + "\nnothing was moved");
+    }
+  }
   StopOnSignals signals;  // from here on, Ctrl-C stops the axes instead of killing us
   make_ready(*backend, o.reference, signals.flag());
   if (const int sig = signals.flag()->load()) {  // during referencing: no run after it
@@ -233,11 +295,17 @@ void run_patterns(const RunOptions& o) {
               o.no_correction ? "off" : "on");
   std::printf("  patterns:  %d of %zu run, %ld periods, %.3f s\n", s.patterns_run,
               patterns.patterns.size(), s.periods, s.duration_s);
+  controller::RunSummary summary = s;
   if (threaded) threaded->finish();
   const long rows = threaded ? threaded->rows() : direct->rows();
-  const bool log_ok = threaded ? threaded->ok() : direct->ok();
+  if (const char* lost = log->failure(); lost && !summary.aborted) {
+    // The writer thread failed on the last rows, after the loop had ended.
+    summary.aborted = true;
+    summary.log_failed = true;
+    summary.stop_reason = lost;
+  }
   std::printf("  log:       %ld rows -> %s%s\n", rows, o.log.c_str(),
-              log_ok ? "" : " (WRITE FAILED or rows dropped)");
+              summary.log_failed ? " (INCOMPLETE: the log lost rows, see below)" : "");
   std::printf("  forces:    lateral %.3f … %.3f mN, normal %.3f … %.3f mN\n", s.force_min_mn[0],
               s.force_max_mn[0], s.force_min_mn[1], s.force_max_mn[1]);
   std::printf(
@@ -254,7 +322,7 @@ void run_patterns(const RunOptions& o) {
     std::printf("  speed:     %.3f s in %.3f s wall (%.0fx real time)\n", s.duration_s, wall,
                 s.duration_s / wall);
   }
-  if (!o.plot.empty()) {
+  if (!o.plot.empty() && rows > 0) {
     plot_log({o.plot,
               "ipamacs run " + o.patterns,
               o.log,
@@ -268,14 +336,25 @@ void run_patterns(const RunOptions& o) {
                {7, "normal force [mN]", true}}});
     std::printf("  plot:      %s\n", o.plot.c_str());
   }
-  if (!s.stop_failures.empty()) {
-    std::printf("  STOP FAILURES: %s (check the stages!)\n", s.stop_failures.c_str());
-  }
-  if (s.aborted) {
-    std::printf("  stopped:   %s; all axes halted, log complete up to the stop\n",
-                s.stop_reason.c_str());
+  const int status = status_of(summary);
+  if (!summary.stop_failures.empty()) {
+    std::printf("  STOP FAILURES: %s (check the stages!)\n", summary.stop_failures.c_str());
+    std::printf(
+        "  stopped:   %s; the stop did NOT reach every axis (above), log %s\n",
+        summary.aborted ? summary.stop_reason.c_str() : "at the end of the run",
+        summary.log_failed ? "complete only up to the failed write" : "complete up to the stop");
     std::fflush(stdout);
-    throw std::runtime_error("run stopped: " + s.stop_reason);
+    throw CommandFailure(
+        status,
+        "run stopped: " + (summary.aborted ? summary.stop_reason : std::string("stop failed")) +
+            "; some axes may still move: check the stages");
+  }
+  if (summary.aborted) {
+    std::printf("  stopped:   %s; all axes halted, log %s\n", summary.stop_reason.c_str(),
+                summary.log_failed ? "complete up to the last row written before the failure"
+                                   : "complete up to the stop");
+    std::fflush(stdout);
+    throw CommandFailure(status, "run stopped: " + summary.stop_reason);
   }
 }
 
@@ -290,53 +369,30 @@ void add_run(CLI::App& app) {
       "Example: ipamacs run data/patterns/wedge_force_feedback.txt --log wedge.tsv --plot "
       "wedge.png");
   add_shared(*run, *o);
-  run->add_option("--gains", o->gains, "Force-controller gains file (TOML; default: published)");
-  run->add_option("--filter", o->filter, "Force smoothing per period: mean, median or lowpass")
-      ->check(CLI::IsMember({"mean", "median", "lowpass"}))
-      ->capture_default_str();
-  run->add_option("--samples", o->samples, "Use the last N samples of each period (0: all)")
-      ->capture_default_str();
-  run->add_option("--cutoff", o->cutoff_hz, "Low-pass cut-off [Hz]")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  run->add_flag("--no-velocity-correction", o->no_correction,
-                "Send the intended velocities uncorrected (SPEC §6.5)");
+  run->footer(
+      "Everything is validated before anything moves or is written; a fault during the run\n"
+      "halts all axes and leaves the log complete up to it. Exit status: 0 done, 1 input\n"
+      "refused (nothing moved), 2 usage, 3 a fault ended the run, 4 the stop did not reach\n"
+      "every axis, 130/143 Ctrl-C/SIGTERM.");
   run->add_option("--seed", o->seed, "Noise seed of the simulated rig (default: rig file)")
       ->check(CLI::NonNegativeNumber);
   run->add_option("--log", o->log, "Log file (9 TAB-separated columns, SPEC §7.3)")
       ->capture_default_str();
   run->add_flag("--log-header", o->log_header, "Start the log with a '#' header line");
   run->add_option("--plot", o->plot, "Draw positions and forces as a PNG (gnuplot)");
-  run->add_option("--force-limit", o->force_limit_mn, "|F| above this stops all axes [mN]")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  run->add_flag("--trigger-with-motion", o->trigger_with_motion,
-                "Start the camera trigger after the first motion command of each pattern, "
-                "so the published ~32 ms trigger-to-motion lag disappears");
-  run->add_option("--following-error-limit", o->following_error_limit_mm,
-                  "Stop all axes when an axis' following error (profile - actual) exceeds "
-                  "this [mm] (0: never)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  run->add_option("--max-missed-deadlines", o->max_missed,
-                  "Stop all axes after this many control periods missed in a row "
-                  "(real-time rigs; 0: never)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
   run->add_flag("--reference", o->reference,
                 "Hardware axes: switch the servos on and reference them (FRF/FNL/FPL as the "
                 "rig file says) before the run; without it a rig that is not ready is refused");
-  run->add_flag("--published-pid", o->published_pid,
-                "Use the literal period-bound force law of SPEC §6.4 instead of the "
-                "rate-independent form");
   run->callback([o]() { run_patterns(*o); });
 
   auto c = std::make_shared<RunOptions>();
   auto* check = app.add_subcommand(
       "check",
-      "Validate a movement-pattern file without running it: syntax, expressions over\n"
-      "0…dt, travel range, velocity limit, camera buffer, F() only where a force channel\n"
-      "exists, calibration where forces are needed. Exit status 1 on any problem.");
+      "Validate a movement-pattern file without running it, exactly as 'run' would with the\n"
+      "same options: syntax, expressions finite over the whole pattern, force references\n"
+      "inside --force-limit, patterns at least half a period long, travel range, velocity\n"
+      "limit, camera buffer, F() only where a force channel exists, calibration where\n"
+      "forces are needed, the rig file and the rig's readiness. Exit status 1 on any problem.");
   add_shared(*check, *c);
   check->callback([c]() {
     if (run_check(*c) != 0) throw CLI::RuntimeError(1);

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "app/commands.h"
+#include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/expression.h"
 #include "model/open_loop.h"
@@ -70,6 +71,8 @@ struct RigEffects {
 
 void run_open_loop(const CommonOptions& o, const std::string& voltage_text, double duration_s,
                    const std::string& input, const RigEffects& effects) {
+  check_outputs({{"--log", "log", o.log}, {"--plot", "plot", o.plot}},
+                {{"--rig", "rig file", o.rig}});
   const model::Axis axis = model::parse_axis(o.axis);
   const model::StageParams params = model::load_stage_params(o.rig, axis);
   std::unique_ptr<controller::Expression> voltage;
@@ -112,9 +115,10 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
                   : "motor command register written every servo cycle");
   std::printf("  log:     %ld rows at %g Hz -> %s\n", s.samples, o.rate_hz, o.log.c_str());
   if (effects.voltage_noise_v > 0.0 || effects.glitches > 0) {
-    std::printf("  effects: amplifier noise %.3g V rms (not in the logged voltage), %d encoder "
-                "glitches of ±%g counts, seed %llu\n",
-                effects.voltage_noise_v, effects.glitches, effects.glitch_counts, effects.seed);
+    std::printf(
+        "  effects: amplifier noise %.3g V rms (not in the logged voltage), %d encoder "
+        "glitches of ±%g counts, seed %llu\n",
+        effects.voltage_noise_v, effects.glitches, effects.glitch_counts, effects.seed);
   }
   std::printf("  encoder: final %.4f mm, range [%.4f, %.4f] mm\n", s.final_position_mm,
               s.min_position_mm, s.max_position_mm);
@@ -136,6 +140,9 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
 
 void run_move(const CommonOptions& o, double to_mm, double velocity, double accel, double decel,
               double settle_s) {
+  check_outputs(
+      {{"--log", "log", o.log}, {"--plot", "plot", o.plot}, {"--trace", "trace", o.trace}},
+      {{"--rig", "rig file", o.rig}});
   const model::Axis axis = model::parse_axis(o.axis);
   const model::StageParams params = model::load_stage_params(o.rig, axis);
   if (accel <= 0.0) accel = params.acceleration_mm_s2;

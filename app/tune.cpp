@@ -78,14 +78,16 @@ void plot_steps(const std::string& png, const tuning::ForceStepProblem& p,
 }
 
 void run_tune(const TuneCliOptions& o) {
+  check_outputs({{"--out", "gains file", o.out}, {"--plot", "plot", o.plot}},
+                {{"--rig", "rig file", o.rig}, {"--calib", "calibration file", o.calib}});
   if (o.axis != "z") {
     throw std::runtime_error("--axis " + o.axis +
                              ": only the Z axis has a contact environment for a force step");
   }
   tuning::ForceStepProblem p =
       tuning::make_force_step_problem(o.rig, controller::load_calibration_file(o.calib));
-  p.environment = o.env == "plane" ? tuning::StepEnvironment::kPlane
-                                   : tuning::StepEnvironment::kWedge;
+  p.environment =
+      o.env == "plane" ? tuning::StepEnvironment::kPlane : tuning::StepEnvironment::kWedge;
   p.reference_mn = o.step_mn;
   p.preload_mn = o.preload_mn;
   p.step_s = o.step_s;
@@ -117,10 +119,11 @@ void run_tune(const TuneCliOptions& o) {
                  s.best.td, tty ? "   " : "\n");
   };
   t.validate();
-  std::printf("tuning the Z force PID: step %.4g -> %.4g mN on the %s, %g Hz, %s of %zu, "
-              "noise %s, %d seeds\n",
-              p.preload_mn, p.reference_mn, o.env.c_str(), o.freq_hz, o.filter.c_str(), o.samples,
-              p.noise ? "on" : "off", t.seeds);
+  std::printf(
+      "tuning the Z force PID: step %.4g -> %.4g mN on the %s, %g Hz, %s of %zu, "
+      "noise %s, %d seeds\n",
+      p.preload_mn, p.reference_mn, o.env.c_str(), o.freq_hz, o.filter.c_str(), o.samples,
+      p.noise ? "on" : "off", t.seeds);
   std::fflush(stdout);
   const tuning::TuneResult r = tuning::tune(p, t);
   if (tty) std::fprintf(stderr, "\r%100s\r", "");
