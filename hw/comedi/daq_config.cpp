@@ -32,7 +32,7 @@ void read_channel(const model::RigTomlReader& r, const toml::table& t, const std
     if (key == "channel") {
       c->channel = r.index(v, name, 255);
     } else if (key == "range_v") {
-      c->range_v = r.positive(v, name);
+      c->range_v = r.quantity(v, name, model::RigRange::positive("an input range", "V"));
     } else if (key == "aref") {
       c->aref = parse_aref(r, v, name);
     } else {
@@ -76,10 +76,9 @@ DaqConfig parse_daq_config(const toml::table& rig, const std::string& file) {
     } else if (key == "ai_subdevice") {
       cfg.force.ai_subdevice = r.index(v, name, 255);
     } else if (key == "rate_hz") {
-      cfg.force.rate_hz = r.positive(v, name);
-      if (cfg.force.rate_hz > 1e5) {
-        throw RigFileError(r.at(v) + name + ": expected a number in (0, 100000] Hz");
-      }
+      cfg.force.rate_hz = r.quantity(
+          v, name,
+          model::RigRange::between("a sample rate", "Hz", 0.0, 1e5, true, false, "per channel"));
     } else if (key == "tare_samples") {
       cfg.force.tare_samples = r.index(v, name, 10000000);
       if (cfg.force.tare_samples == 0) {
@@ -94,7 +93,7 @@ DaqConfig parse_daq_config(const toml::table& rig, const std::string& file) {
         } else if (axis == "z") {
           read_channel(r, r.table(fv, "[daq.force.z]"), "[daq.force.z]", &cfg.force.channels[1]);
         } else {
-          r.unknown(fv, axis, "[daq.force]", "x, z");
+          r.unknown(fv, axis, "[daq.force]", "[daq.force.x], [daq.force.z]");
         }
       }
     } else if (key == "camera") {
@@ -104,10 +103,8 @@ DaqConfig parse_daq_config(const toml::table& rig, const std::string& file) {
         if (ckey == "counter_subdevice") {
           cfg.camera.counter_subdevice = r.index(cv, cname, 255);
         } else if (ckey == "duty") {
-          cfg.camera.duty = r.number(cv, cname);
-          if (!(cfg.camera.duty > 0.0 && cfg.camera.duty < 1.0)) {
-            throw RigFileError(r.at(cv) + cname + ": expected a number in (0, 1)");
-          }
+          cfg.camera.duty = r.quantity(
+              cv, cname, model::RigRange::between("a duty cycle", "", 0.0, 1.0, true, true));
         } else {
           r.unknown(cv, ckey, "[daq.camera]", "counter_subdevice, duty");
         }
@@ -125,10 +122,8 @@ DaqConfig parse_daq_config(const toml::table& rig, const std::string& file) {
           a.line = r.index(av, aname, 255);
           has_line = true;
         } else if (akey == "pulse_ms") {
-          a.pulse_ms = r.positive(av, aname);
-          if (a.pulse_ms > 10000.0) {
-            throw RigFileError(r.at(av) + aname + ": expected a number in (0, 10000] ms");
-          }
+          a.pulse_ms = r.quantity(
+              av, aname, model::RigRange::between("a pulse length", "ms", 0.0, 10000.0, true));
         } else {
           r.unknown(av, akey, "[daq.amp_reset]", "dio_subdevice, line, pulse_ms");
         }
@@ -141,8 +136,8 @@ DaqConfig parse_daq_config(const toml::table& rig, const std::string& file) {
       cfg.force.amp_reset = a;
     } else {
       r.unknown(v, key, "[daq]",
-                "backend, device, ai_subdevice, rate_hz, tare_samples, force, camera, "
-                "amp_reset");
+                "backend, device, ai_subdevice, rate_hz, tare_samples; tables [daq.force], "
+                "[daq.camera], [daq.amp_reset]");
     }
   }
   if (cfg.backend == DaqBackend::kSim) {

@@ -42,15 +42,20 @@ GcsAxisConfig read_gcs(const toml::table& t, const model::RigTomlReader& r, cons
         throw RigFileError(r.at(node) + key + ": expected \"frf\", \"fnl\" or \"fpl\"");
       }
     } else if (name == "origin_mm") {
-      c.origin_mm = r.number(node, key);
+      c.origin_mm = r.quantity(node, key, model::RigRange::finite("a position", "mm"));
     } else if (name == "acceleration_mm_s2") {
-      c.axis.acceleration_mm_s2 = r.number(node, key);
+      c.axis.acceleration_mm_s2 = r.quantity(
+          node, key,
+          model::RigRange::non_negative("an acceleration", "mm/s²", "0: the controller's ACC?"));
     } else if (name == "answer_timeout_s") {
-      c.answer_timeout_s = r.positive(node, key);
+      c.answer_timeout_s = r.quantity(node, key, model::RigRange::positive("a timeout", "s"));
     } else if (name == "deadman_s") {
-      c.axis.deadman_s = r.number(node, key);
+      c.axis.deadman_s = r.quantity(
+          node, key,
+          model::RigRange::non_negative("a horizon", "s", "0: far target at the travel limit"));
     } else if (name == "reference_timeout_s") {
-      c.axis.reference_timeout_s = r.number(node, key);
+      c.axis.reference_timeout_s =
+          r.quantity(node, key, model::RigRange::positive("a timeout", "s"));
     } else {
       r.unknown(node, name, path,
                 "address, baud, axis, stage, reference, origin_mm, acceleration_mm_s2, "
@@ -94,15 +99,16 @@ AnalogAxisConfig read_analog(const toml::table& t, const model::RigTomlReader& r
     } else if (name == "ao_channel") {
       c.comedi.ao_channel = r.index(node, key, 1000);
     } else if (name == "servo_rate_hz") {
-      c.servo_rate_hz = r.positive(node, key);
+      c.servo_rate_hz = r.quantity(node, key, model::RigRange::positive("a servo rate", "Hz"));
     } else if (name == "full_scale_v") {
-      c.full_scale_v = r.positive(node, key);
+      c.full_scale_v = r.quantity(node, key, model::RigRange::positive("a voltage", "V"));
     } else if (name == "output_limit_v") {
-      c.output_limit_v = r.positive(node, key);
+      c.output_limit_v = r.quantity(node, key, model::RigRange::positive("a voltage", "V"));
     } else if (name == "ao_range_v") {
-      c.comedi.range_v = r.positive(node, key);
+      c.comedi.range_v = r.quantity(node, key, model::RigRange::positive("an output range", "V"));
     } else if (name == "following_error_limit_mm") {
-      c.following_error_limit_mm = r.positive(node, key);
+      c.following_error_limit_mm =
+          r.quantity(node, key, model::RigRange::positive("a following-error limit", "mm"));
     } else {
       r.unknown(node, name, path,
                 "io, device, counter_subdevice, ao_subdevice, ao_channel, ao_range_v, "

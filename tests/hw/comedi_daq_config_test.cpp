@@ -101,11 +101,29 @@ pulse_ms = 20
 TEST(DaqConfig, ErrorsCarryFileLineColumn) {
   EXPECT_EQ(error_of("[daq]\nbackend = \"comedi\"\ndevice = \"/dev/comedi0\"\nrat_hz = 1000\n"),
             "rig.toml:4:10: unknown key 'rat_hz' in [daq] (expected one of: backend, device, "
-            "ai_subdevice, rate_hz, tare_samples, force, camera, amp_reset)");
+            "ai_subdevice, rate_hz, tare_samples; tables [daq.force], [daq.camera], "
+            "[daq.amp_reset])");
+  // A misspelt table is an unknown table, not a silently ignored one.
+  EXPECT_EQ(error_of("[daq.forse.x]\nchannel = 0\n"),
+            "rig.toml:1:1: unknown table '[daq.forse]' (expected one of: backend, device, "
+            "ai_subdevice, rate_hz, tare_samples; tables [daq.force], [daq.camera], "
+            "[daq.amp_reset])");
+  EXPECT_EQ(error_of("[daq.camera.trigger]\nduty = 0.5\n"),
+            "rig.toml:1:1: unknown table '[daq.camera.trigger]' (expected one of: "
+            "counter_subdevice, duty)");
   EXPECT_EQ(error_of("[daq]\nrate_hz = \"fast\"\n"),
             "rig.toml:2:11: [daq] rate_hz: expected a number");
   EXPECT_EQ(error_of("[daq]\nrate_hz = -5\n"),
-            "rig.toml:2:11: [daq] rate_hz: expected a number > 0");
+            "rig.toml:2:11: [daq] rate_hz = -5: expected a sample rate in (0, 100000] Hz (per "
+            "channel)");
+  EXPECT_EQ(error_of("[daq]\nrate_hz = nan\n"),
+            "rig.toml:2:11: [daq] rate_hz = nan: expected a sample rate in (0, 100000] Hz (per "
+            "channel)");
+  EXPECT_EQ(error_of("[daq.force.z]\nrange_v = 0\n"),
+            "rig.toml:2:11: [daq.force.z] range_v = 0: expected an input range > 0 V");
+  EXPECT_EQ(error_of("[daq.amp_reset]\nline = 0\npulse_ms = 1e5\n"),
+            "rig.toml:3:12: [daq.amp_reset] pulse_ms = 100000: expected a pulse length in (0, "
+            "10000] ms");
   EXPECT_EQ(error_of("[daq]\nbackend = \"ni\"\n"),
             "rig.toml:2:11: [daq] backend: \"ni\" is not known (expected \"sim\" or \"comedi\")");
   EXPECT_EQ(error_of("[daq]\nbackend = \"comedi\"\n"),
@@ -124,9 +142,10 @@ TEST(DaqConfig, ErrorsCarryFileLineColumn) {
             "rig.toml:2:9: unknown key 'range' in [daq.force.x] (expected one of: channel, "
             "range_v, aref)");
   EXPECT_EQ(error_of("[daq.force.y]\nchannel = 2\n"),
-            "rig.toml:1:1: unknown key 'y' in [daq.force] (expected one of: x, z)");
+            "rig.toml:1:1: unknown table '[daq.force.y]' (expected one of: [daq.force.x], "
+            "[daq.force.z])");
   EXPECT_EQ(error_of("[daq.camera]\nduty = 1.5\n"),
-            "rig.toml:2:8: [daq.camera] duty: expected a number in (0, 1)");
+            "rig.toml:2:8: [daq.camera] duty = 1.5: expected a duty cycle in (0, 1)");
   EXPECT_EQ(error_of("[daq.amp_reset]\npulse_ms = 5\n"),
             "rig.toml:1:1: [daq.amp_reset]: 'line' is required (the DIO line wired to the "
             "amplifiers' reset input)");

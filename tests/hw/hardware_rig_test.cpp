@@ -1,6 +1,8 @@
 // The rig file's hardware sections and the hardware rig: GCS axes on the in-process
 // emulator (loopback TCP, real time), the rest simulated. The same ControlProgram object code
 // runs on the simulated rig and on the GCS rig.
+#include "hw/rig/hardware_rig.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,7 +19,6 @@
 #include "controller/pattern_file.h"
 #include "hw/gcs/gcs_emulator.h"
 #include "hw/rig/hardware_config.h"
-#include "hw/rig/hardware_rig.h"
 #include "hw/rig/rig_factory.h"
 #include "model/rig_file.h"
 
@@ -54,9 +55,8 @@ std::string gcs_rig_file(const std::string& name, int port, const std::string& a
   for (char a : axes) {
     const int id = a == 'x' ? 1 : a == 'y' ? 2 : 3;
     t += std::string("[axes.") + a + "]\nbackend = \"gcs\"\n[axes." + a + ".gcs]\n" +
-         "address = \"127.0.0.1:" + std::to_string(port) + "\"\naxis = \"" +
-         std::to_string(id) + "\"\nstage = \"IPAMACS-REF-" + char(a - 'a' + 'A') + "\"\n" +
-         extra;
+         "address = \"127.0.0.1:" + std::to_string(port) + "\"\naxis = \"" + std::to_string(id) +
+         "\"\nstage = \"IPAMACS-REF-" + char(a - 'a' + 'A') + "\"\n" + extra;
   }
   return write_file(name, t);
 }
@@ -122,17 +122,53 @@ TEST(HardwareConfig, ErrorsSayWhereAndWhatWasExpected) {
       "[axes.y]\nbackend = \"gcs\"\n[axes.y.gcs]\naddress = \"h\"\nreference = \"home\"\n");
   EXPECT_NE(bad_method.find(":5:13"), std::string::npos) << bad_method;
   EXPECT_NE(bad_method.find("\"frf\", \"fnl\" or \"fpl\""), std::string::npos) << bad_method;
-  const std::string unknown = load_error(
-      "[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nspeed = 3\n");
+  const std::string unknown =
+      load_error("[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nspeed = 3\n");
   EXPECT_NE(unknown.find(":5:9"), std::string::npos) << unknown;
   EXPECT_NE(unknown.find("speed"), std::string::npos) << unknown;
   const std::string backend = load_error("[axes.x]\nbackend = \"pmd\"\n");
   EXPECT_NE(backend.find(":2:11"), std::string::npos) << backend;
   EXPECT_NE(backend.find("\"gcs\""), std::string::npos) << backend;
-  const std::string baud = load_error(
-      "[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nbaud = -9600\n");
+  const std::string baud =
+      load_error("[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nbaud = -9600\n");
   EXPECT_NE(baud.find(":5:8"), std::string::npos) << baud;
   EXPECT_NE(baud.find("positive integer"), std::string::npos) << baud;
+}
+
+// Misspelt tables and keys of the hardware sections, at any depth, and their values' ranges.
+TEST(HardwareConfig, UnknownTablesAndValuesOutOfRangeAreLocated) {
+  // The message from the file name on (the file lives in a temporary directory).
+  auto located = [](const std::string& text) {
+    const std::string e = load_error(text);
+    const std::size_t at = e.find("bad_hw.toml:");
+    return at == std::string::npos ? e : e.substr(at);
+  };
+  const std::string gcs = "[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\n";
+  EXPECT_EQ(located(gcs + "[axes.x.gcs.limits]\nmax = 1\n"),
+            "bad_hw.toml:5:1: unknown table '[axes.x.gcs.limits]' (expected one of: address, "
+            "baud, axis, stage, reference, origin_mm, acceleration_mm_s2, answer_timeout_s, "
+            "deadman_s, reference_timeout_s)");
+  EXPECT_EQ(located(gcs + "deadman_s = -0.1\n"),
+            "bad_hw.toml:5:13: [axes.x.gcs] deadman_s = -0.1: expected a horizon >= 0 s (0: far "
+            "target at the travel limit)");
+  EXPECT_EQ(located(gcs + "origin_mm = nan\n"),
+            "bad_hw.toml:5:13: [axes.x.gcs] origin_mm = nan: expected a finite number (a "
+            "position) in mm");
+  EXPECT_EQ(located(gcs + "acceleration_mm_s2 = -1\n"),
+            "bad_hw.toml:5:22: [axes.x.gcs] acceleration_mm_s2 = -1: expected an acceleration >= "
+            "0 mm/s² (0: the controller's ACC?)");
+  EXPECT_EQ(located(gcs + "reference_timeout_s = 0\n"),
+            "bad_hw.toml:5:23: [axes.x.gcs] reference_timeout_s = 0: expected a timeout > 0 s");
+  const std::string analog = "[axes.y]\nbackend = \"analog\"\n[axes.y.analog]\nio = \"model\"\n";
+  EXPECT_EQ(located(analog + "following_error_limit_mm = 0\n"),
+            "bad_hw.toml:5:28: [axes.y.analog] following_error_limit_mm = 0: expected a "
+            "following-error limit > 0 mm");
+  EXPECT_EQ(located(analog + "servo_rate_hz = inf\n"),
+            "bad_hw.toml:5:17: [axes.y.analog] servo_rate_hz = inf: expected a servo rate > 0 Hz");
+  EXPECT_EQ(
+      located(analog + "[axes.y.analog.io2]\nx = 1\n")
+          .rfind("bad_hw.toml:5:1: unknown table '[axes.y.analog.io2]' (expected one of: io,", 0),
+      0u);
 }
 
 TEST(HardwareConfig, OnePieceOfHardwareCannotServeTwoParts) {
@@ -364,9 +400,9 @@ RunResult run_on(const std::string& rig_file, const char* patterns = kSawtoothWi
   auto rig = make_rig_backend(rig_file, 1);
   rig->prepare(true);
   EXPECT_TRUE(rig->readiness_problems().empty());
-  ControlProgram program(
-      p, controller::load_calibration_file(kData + "/calibration/reference.calib"),
-      ControlOptions{}, rig->handles());
+  ControlProgram program(p,
+                         controller::load_calibration_file(kData + "/calibration/reference.calib"),
+                         ControlOptions{}, rig->handles());
   MemoryLog log;
   RunResult r{program.run(log), {}};
   r.rows = log.rows;
@@ -388,8 +424,8 @@ double sawtooth_r2(const std::vector<LogRow>& rows) {
 TEST_F(GcsRig, AxesOnTheEmulatorAndTheDaqOnTheSoftwareBoardBehaveAsTheSimulatedRig) {
   const RunResult sim = run_on(kData + "/rig/reference.toml");
   const std::string hw_file =
-      write_file("gcs_daq.toml", std::string("[rig]\nbase = \"") + gcs_rig_file("gcs_part.toml", port_) +
-                                     "\"\n" + kDaqDouble);
+      write_file("gcs_daq.toml", std::string("[rig]\nbase = \"") +
+                                     gcs_rig_file("gcs_part.toml", port_) + "\"\n" + kDaqDouble);
   const RunResult hw = run_on(hw_file);
   ASSERT_FALSE(sim.summary.aborted) << sim.summary.stop_reason;
   ASSERT_FALSE(hw.summary.aborted) << hw.summary.stop_reason;
@@ -452,10 +488,11 @@ TEST_F(GcsRig, ForceFeedbackOnTheWedgeWorksWithTheAxesOnTheEmulatorAndTheDaqOnTh
 // The amplifiers' offsets reach the log's volts through the board, and the tare at the start
 // of the run (the acquisition's first samples) takes them out of the forces.
 TEST(DaqRig, TheTareRemovesTheAmplifierOffsetsSeenThroughTheBoard) {
-  const std::string file = write_file(
-      "offsets.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
-                          "[sensor.x]\namplifier_offset_v = 0.25\n[sensor.z]\n"
-                          "amplifier_offset_v = -0.5\n" + kDaqDouble);
+  const std::string file =
+      write_file("offsets.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                                     "[sensor.x]\namplifier_offset_v = 0.25\n[sensor.z]\n"
+                                     "amplifier_offset_v = -0.5\n" +
+                                     kDaqDouble);
   const RunResult r = run_on(file, "dt=500: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n");
   ASSERT_FALSE(r.summary.aborted) << r.summary.stop_reason;
   ASSERT_EQ(r.rows.size(), 25u);
@@ -470,16 +507,16 @@ TEST(DaqRig, TheTareRemovesTheAmplifierOffsetsSeenThroughTheBoard) {
 // Time between opening the rig and the run (referencing real stages takes tens of seconds):
 // the board must not convert it all at the first wait (wrong tare, buffer overrun).
 TEST(DaqRig, ALongPreparationDoesNotSpoilTheTare) {
-  const std::string file = write_file(
-      "offsets_late.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
-                               "[sensor.z]\namplifier_offset_v = -0.5\n" + kDaqDouble);
+  const std::string file =
+      write_file("offsets_late.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                                          "[sensor.z]\namplifier_offset_v = -0.5\n" + kDaqDouble);
   auto rig = make_rig_backend(file, 1);
   std::this_thread::sleep_for(std::chrono::seconds(3));
   const controller::PatternFile p = controller::parse_pattern_file(
       "dt=300: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n", "rest.txt");
-  ControlProgram program(
-      p, controller::load_calibration_file(kData + "/calibration/reference.calib"),
-      ControlOptions{}, rig->handles());
+  ControlProgram program(p,
+                         controller::load_calibration_file(kData + "/calibration/reference.calib"),
+                         ControlOptions{}, rig->handles());
   MemoryLog log;
   const RunSummary s = program.run(log);
   ASSERT_FALSE(s.aborted) << s.stop_reason;
@@ -520,10 +557,11 @@ TEST(AnalogRig, ConfigErrorsAndAMissingBoardAreClear) {
   const std::string no_device = write_file(
       "analog_nodev.toml", "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\n");
   EXPECT_THROW(load_hardware_config(no_device, {15, 15, 15}), model::RigFileError);
-  const std::string missing = write_file(
-      "analog_missing.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
-                                 "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\n"
-                                 "device = \"/dev/comedi_nonexistent\"\n");
+  const std::string missing =
+      write_file("analog_missing.toml",
+                 "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                     "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\n"
+                     "device = \"/dev/comedi_nonexistent\"\n");
   try {
     make_rig_backend(missing);
     FAIL() << "no board, no rig";
