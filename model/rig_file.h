@@ -4,9 +4,23 @@
 // [friction], [dead_zone], [backlash], [servo], [integrator], each overridable per
 // axis under [axes.<x|y|z>.<table>], plus per-axis keys in [axes.<x|y|z>]
 // (carried_mass_kg, vertical). Keys not set keep the built-in defaults (the values
-// of SPEC §11). Unknown keys and wrong types in these tables are errors, reported as
-// `file:line:column: message`; other top-level tables belong to other parts of the
-// rig and are left alone.
+// of SPEC §11). Errors are `file:line:column: message` (the file is the base file for a
+// value that a `[rig] base = …` file gave):
+//  - an unknown key, or an unknown table at any depth ([stagee], [axis.x.stage],
+//    [axes.w], [motor.extra]); the contents of [daq] and [axes.<a>.gcs|analog] belong to
+//    hw/ (hw/rig/hardware_config.h), and load_stage_params() leaves the contents of the
+//    non-stage tables to load_rig_params();
+//  - a wrong type;
+//  - a number outside its physical range (RigRange in model/rig_toml.h: "[screw] mass_kg =
+//    -0.1: expected a mass >= 0 kg"), NaN and ±inf included;
+//  - checks across values, after the per-axis overrides, reported at the value that was
+//    given: servo cycle in [102.4 µs (the PMD, per axis), τm/10] with τm = R·Jt/(Km·Ke + R·µ);
+//    velocity limit ≤ the PMD's 16.16 counts/cycle register and the motor's no-load speed
+//    supply_v/Ke; default acceleration ≤ the 16.16 counts/cycle² register and the stall
+//    acceleration (Km·supply_v/R)/Jt, and ≥ half a register unit; travel within ±2^31
+//    counts; static ≥ Coulomb friction; a vertical axis' weight below the stall torque;
+//    one servo cycle for all axes (load_rig_params).
+// What these readers accept, the model's validate() accepts (fuzz/rig_file_fuzz.cpp).
 //
 //   StageParams z = load_stage_params("data/rig/reference.toml", Axis::kZ);
 //   Stage stage(z);

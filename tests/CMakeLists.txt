@@ -302,5 +302,16 @@ add_test(NAME cli_bad_rig_key
           --rig ${PROJECT_SOURCE_DIR}/tests/data/bad_key.toml --log ${CMAKE_CURRENT_BINARY_DIR}/bad.tsv)
 set_tests_properties(cli_bad_rig_key PROPERTIES
   PASS_REGULAR_EXPRESSION "bad_key.toml:3:1: unknown key 'resistanse_ohm' in \\[motor\\]")
+# check refuses what run would refuse, at the value's location (issue 13).
+add_test(NAME cli_check_bad_rig_table
+  COMMAND ipamacs check ${PROJECT_SOURCE_DIR}/data/patterns/sawtooth.txt
+          --rig ${PROJECT_SOURCE_DIR}/tests/data/rig_bad_table.toml)
+set_tests_properties(cli_check_bad_rig_table PROPERTIES
+  PASS_REGULAR_EXPRESSION "rig_bad_table.toml:2:2: unknown table '\\[stagee\\]'")
+add_test(NAME cli_check_bad_rig_servo_cycle
+  COMMAND ipamacs check ${PROJECT_SOURCE_DIR}/data/patterns/sawtooth.txt
+          --rig ${PROJECT_SOURCE_DIR}/tests/data/rig_bad_servo_cycle.toml)
+set_tests_properties(cli_check_bad_rig_servo_cycle PROPERTIES
+  PASS_REGULAR_EXPRESSION "rig_bad_servo_cycle.toml:3:17: \\[stage\\] servo_cycle_s = 1: expected a servo cycle <= ")
 include(hw_analog.cmake)
 include(hw_comedi.cmake)
