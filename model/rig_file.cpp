@@ -606,7 +606,8 @@ void merge_into(toml::table& base, toml::table&& child) {
     } else if (node.is_array()) {
       base.insert_or_assign(key, std::move(*node.as_array()));
     } else {
-      node.visit([&](auto&& value) { base.insert_or_assign(key, std::move(value)); });
+      const toml::key& k = key;  // C++17 lambdas cannot capture a structured binding (clang)
+      node.visit([&](auto&& value) { base.insert_or_assign(k, std::move(value)); });
     }
   }
 }
