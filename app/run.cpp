@@ -252,7 +252,8 @@ void run_patterns(const RunOptions& o) {
   StopOnSignals signals;  // from here on, Ctrl-C stops the axes instead of killing us
   make_ready(*backend, o.reference, signals.flag());
   if (const int sig = signals.flag()->load()) {  // during referencing: no run after it
-    throw std::runtime_error(std::string(sig == SIGTERM ? "terminated" : "interrupted") +
+    throw CommandFailure(kExitSignalBase + sig,
+                         std::string(sig == SIGTERM ? "terminated" : "interrupted") +
                              " during the preparation; the run did not start");
   }
   controller::ControlOptions run_options = options;
