@@ -59,7 +59,7 @@ target_link_libraries(tuning_tests PRIVATE ipamacs::tuning GTest::gtest GTest::g
 target_compile_definitions(tuning_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(tuning_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(hw_tests hw/latency_histogram_test.cpp hw/realtime_clock_test.cpp)
+add_executable(hw_tests hw/device_lock_test.cpp hw/latency_histogram_test.cpp hw/realtime_clock_test.cpp)
 target_link_libraries(hw_tests PRIVATE ipamacs::hw GTest::gtest GTest::gtest_main)
 gtest_discover_tests(hw_tests DISCOVERY_TIMEOUT 60)
 

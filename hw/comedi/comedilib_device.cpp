@@ -9,10 +9,13 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <climits>
 #include <cstdlib>
 #include <cstring>
 #include <utility>
 #include <vector>
+
+#include "hw/device_lock.h"
 
 namespace ipamacs::hw {
 
@@ -56,7 +59,8 @@ std::string sub_call(const char* call, unsigned subdevice) {
 
 class ComedilibDevice final : public ComediDevice {
  public:
-  ComedilibDevice(std::string path, comedi_t* dev) : path_(std::move(path)), dev_(dev) {
+  ComedilibDevice(std::string path, comedi_t* dev, std::unique_ptr<DeviceLock> lock)
+      : lock_(std::move(lock)), path_(std::move(path)), dev_(dev) {
     const int n = comedi_get_n_subdevices(dev_);
     if (n < 0) fail("comedi_get_n_subdevices");
     n_subdevices_ = static_cast<unsigned>(n);
@@ -361,6 +365,7 @@ class ComedilibDevice final : public ComediDevice {
     cmd->chanlist_len = static_cast<unsigned>(c.n_channels);
   }
 
+  std::unique_ptr<DeviceLock> lock_;  // released after comedi_close (members go last)
   std::string path_;
   comedi_t* dev_;
   unsigned n_subdevices_ = 0;
@@ -401,6 +406,11 @@ std::unique_ptr<ComediDevice> open_comedi_device(const std::string& path) {
     }
     throw ComediError(path, "open", std::string(std::strerror(e)) + kCheckHint);
   }
+  // One ipamacs per board: the lock before comedi_open, so a board in use is not touched.
+  char real[PATH_MAX];
+  auto lock = std::make_unique<DeviceLock>(
+      device_lock_name("comedi", ::realpath(path.c_str(), real) ? std::string(real) : path), path,
+      "board");
   comedi_loglevel(0);  // errors come back as exceptions, not on stderr
   comedi_t* dev = comedi_open(path.c_str());
   if (!dev) {
@@ -408,7 +418,7 @@ std::unique_ptr<ComediDevice> open_comedi_device(const std::string& path) {
                       std::string(comedi_strerror(comedi_errno())) +
                           " (is a board attached to this node? comedi_config)" + kCheckHint);
   }
-  return std::make_unique<ComedilibDevice>(path, dev);
+  return std::make_unique<ComedilibDevice>(path, dev, std::move(lock));
 }
 
 }  // namespace ipamacs::hw

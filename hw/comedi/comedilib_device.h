@@ -18,7 +18,11 @@
 // way (comedi's gpct_pulse_generator and gpct_encoder demos): pulse trains by toggling on
 // terminal count between load registers A (low time) and B (high time) on timebase 1 (20 MHz).
 //
-// The destructor cancels running commands and calls comedi_close.
+// Exclusive use: opening takes a DeviceLock (hw/device_lock.h) named "comedi-<real path>"
+// before comedi_open; a board another ipamacs holds throws DeviceInUseError ("/dev/comedi0:
+// the board is in use by another ipamacs (pid 1234: ipamacs run …)") and is not opened.
+//
+// The destructor cancels running commands and calls comedi_close, then releases the lock.
 //
 //   std::unique_ptr<ComediDevice> dev = open_comedi_device("/dev/comedi0");
 //   std::cout << describe_device(*dev);   // hw/comedi/daq_config.h
@@ -30,7 +34,8 @@
 
 namespace ipamacs::hw {
 
-/// Opens `path` (a comedi device node). Throws ComediError as described above.
+/// Opens `path` (a comedi device node). Throws ComediError or DeviceInUseError as described
+/// above.
 std::unique_ptr<ComediDevice> open_comedi_device(const std::string& path);
 
 }  // namespace ipamacs::hw

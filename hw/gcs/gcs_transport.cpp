@@ -12,7 +12,10 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <climits>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <system_error>
 
 namespace ipamacs::hw {
@@ -171,9 +174,28 @@ TcpTransport::TcpTransport(const std::string& host, int port, double connect_tim
   const Clock::time_point deadline = deadline_after(connect_timeout_s);
   std::string last_error = "no address";
   for (addrinfo* a = found; a != nullptr && fd_ < 0; a = a->ai_next) {
+    // The lock first: a controller another ipamacs drives gets no connection from us.
+    char numeric[NI_MAXHOST] = "";
+    if (::getnameinfo(a->ai_addr, a->ai_addrlen, numeric, sizeof numeric, nullptr, 0,
+                      NI_NUMERICHOST) != 0) {
+      std::snprintf(numeric, sizeof numeric, "%s", host.c_str());
+    }
+    const std::string numeric_host = numeric;
+    const std::string shown =
+        (numeric_host.find(':') != std::string::npos ? "[" + numeric_host + "]" : numeric_host) +
+        ":" + std::to_string(port);
+    try {
+      lock_ = std::make_unique<DeviceLock>(
+          device_lock_name("gcs-tcp", numeric_host + "-" + std::to_string(port)), shown,
+          "controller");
+    } catch (...) {
+      ::freeaddrinfo(found);
+      throw;
+    }
     int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC, a->ai_protocol);
     if (fd < 0) {
       last_error = "socket: " + errno_text(errno);
+      lock_.reset();
       continue;
     }
     int r = ::connect(fd, a->ai_addr, a->ai_addrlen);
@@ -181,6 +203,7 @@ TcpTransport::TcpTransport(const std::string& host, int port, double connect_tim
       const short ev = wait_for(fd, POLLOUT, deadline, name_);
       if (ev == 0) {
         ::close(fd);
+        lock_.reset();
         ::freeaddrinfo(found);
         throw TransportError(
             name_ + ": connect timed out after " + std::to_string(connect_timeout_s) + " s", true);
@@ -194,6 +217,7 @@ TcpTransport::TcpTransport(const std::string& host, int port, double connect_tim
     if (r < 0) {
       last_error = "connect: " + errno_text(errno);
       ::close(fd);
+      lock_.reset();
       continue;
     }
     const int one = 1;
@@ -232,6 +256,12 @@ void SerialOptions::validate() const {
 SerialTransport::SerialTransport(const std::string& device, const SerialOptions& options)
     : name_("serial " + device) {
   options.validate();
+  {
+    char real[PATH_MAX];
+    const std::string path = ::realpath(device.c_str(), real) ? std::string(real) : device;
+    lock_ =
+        std::make_unique<DeviceLock>(device_lock_name("gcs-serial", path), device, "controller");
+  }
   fd_ = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd_ < 0) throw TransportError(name_ + ": cannot open: " + errno_text(errno));
   termios t{};

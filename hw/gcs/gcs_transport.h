@@ -7,6 +7,12 @@
 // Errors throw TransportError; its what() names the link ("tcp 192.168.0.5:50000",
 // "serial /dev/ttyUSB0") and the errno text, e.g.
 //   "tcp 127.0.0.1:50000: connect: Connection refused".
+// Exclusive use: each transport holds a DeviceLock (hw/device_lock.h) on its controller,
+// taken before connecting or opening: "gcs-tcp-<numeric address>-<port>" for each address
+// tried, "gcs-serial-<real path>" (symlinks such as /dev/serial/by-id/… resolved). A
+// controller another ipamacs holds throws DeviceInUseError ("127.0.0.1:50000: the controller
+// is in use by another ipamacs (pid 1234: ipamacs run …)") and nothing is sent. The lock is
+// held until the transport is destroyed.
 // A peer that closed (TCP FIN, a serial/pty hang-up) is an error too: the controller is gone.
 //
 //   std::unique_ptr<Transport> link = open_transport("192.168.0.5:50000");
@@ -17,6 +23,8 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+
+#include "hw/device_lock.h"
 
 namespace ipamacs::hw {
 
@@ -61,7 +69,8 @@ class TcpTransport final : public Transport {
   static constexpr int kDefaultPort = 50000;  ///< PI controllers' GCS port
 
   /// Resolves `host` (name or numeric address) and connects within connect_timeout_s (> 0).
-  /// Throws TransportError naming host:port and the reason (refused, timed out, no route).
+  /// Throws TransportError naming host:port and the reason (refused, timed out, no route),
+  /// DeviceInUseError when another ipamacs holds the controller (nothing is connected then).
   TcpTransport(const std::string& host, int port = kDefaultPort, double connect_timeout_s = 2.0);
   ~TcpTransport() override;
 
@@ -72,6 +81,7 @@ class TcpTransport final : public Transport {
   const std::string& name() const override { return name_; }
 
  private:
+  std::unique_ptr<DeviceLock> lock_;
   int fd_ = -1;
   std::string name_;
 };
@@ -92,7 +102,8 @@ struct SerialOptions {
 class SerialTransport final : public Transport {
  public:
   /// Opens `device`. Throws TransportError (device and errno text) if it cannot be opened or
-  /// configured, std::invalid_argument for bad options.
+  /// configured, std::invalid_argument for bad options, DeviceInUseError when another ipamacs
+  /// holds the device (it is not opened then).
   explicit SerialTransport(const std::string& device, const SerialOptions& options = {});
   ~SerialTransport() override;
 
@@ -103,6 +114,7 @@ class SerialTransport final : public Transport {
   const std::string& name() const override { return name_; }
 
  private:
+  std::unique_ptr<DeviceLock> lock_;
   int fd_ = -1;
   std::string name_;
 };

@@ -41,6 +41,9 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
       o.answer_timeout_s = c.answer_timeout_s;
       try {
         client = GcsClient::open(c.address, c.baud, o);
+      } catch (const DeviceInUseError& e) {  // no hint about cables: it is there, and busy
+        controllers_.erase(c.address);
+        throw DeviceInUseError(table + e.what(), e.holder_pid(), e.holder_command());
       } catch (const std::exception& e) {
         controllers_.erase(c.address);
         throw std::runtime_error(table + e.what() +
@@ -84,6 +87,8 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
         analog_io_[a] = std::make_unique<ComediServoIo>(comedi_device(c.device), c.comedi);
       }
       analog_[a] = std::make_unique<AnalogAxis>(*analog_io_[a], o);
+    } catch (const DeviceInUseError& e) {
+      throw DeviceInUseError(table + e.what(), e.holder_pid(), e.holder_command());
     } catch (const std::exception& e) {
       throw std::runtime_error(table + e.what());
     }
@@ -100,6 +105,9 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
       lazy_force_.force = force_.get();
       lazy_force_.rig = this;
       camera_ = std::make_unique<ComediCameraTrigger>(board, config_.daq.camera, &clock_);
+    } catch (const DeviceInUseError& e) {
+      throw DeviceInUseError(config_.daq.where + "[daq]: " + e.what(), e.holder_pid(),
+                             e.holder_command());
     } catch (const std::exception& e) {
       throw std::runtime_error(config_.daq.where + "[daq]: " + e.what());
     }
@@ -140,6 +148,9 @@ ComediDevice& HardwareRig::comedi_device(const std::string& name) {
   std::unique_ptr<ComediDevice> device;
   try {
     device = open_daq_device(name);
+  } catch (const DeviceInUseError& e) {
+    throw DeviceInUseError("device \"" + name + "\": " + e.what(), e.holder_pid(),
+                           e.holder_command());
   } catch (const std::exception& e) {
     throw std::runtime_error("device \"" + name + "\": " + e.what());
   }

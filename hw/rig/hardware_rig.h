@@ -110,7 +110,9 @@ class ShadowedAxis final : public ForwardingAxis {
 class HardwareRig final : public RigBackend {
  public:
   /// Connects to every configured controller. Throws std::runtime_error naming the rig
-  /// file's section for anything that does not answer or does not match.
+  /// file's section for anything that does not answer or does not match; DeviceInUseError
+  /// (hw/device_lock.h, a std::runtime_error) with the section when another ipamacs holds a
+  /// controller or board, before anything was sent to it.
   HardwareRig(const model::RigParams& params, const HardwareConfig& config);
   ~HardwareRig() override;
   RigHandles handles() override;
@@ -166,7 +168,7 @@ class HardwareRig final : public RigBackend {
   // comedi boards by device name, shared by the DAQ and the analog axes (thread-safe).
   std::map<std::string, std::unique_ptr<LockedComediDevice>> boards_;
   ESeriesDouble* double_ = nullptr;  // the software board, if one is used
-  bool feeding_ = false;  // the force channels are on it: fed from sim_'s sensor
+  bool feeding_ = false;             // the force channels are on it: fed from sim_'s sensor
   LockedComediDevice* double_locked_ = nullptr;
   std::unique_ptr<ComediForceChannels> force_;
   std::string force_start_;  // the start-up report of the check at construction

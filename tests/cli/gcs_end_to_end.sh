@@ -2,13 +2,15 @@
 # End to end through the CLI on the GCS path: `ipamacs emulate gcs` in its own process,
 # `ipamacs run` of the sawtooth at 50 Hz against it over loopback TCP, compared with the
 # in-process simulated rig (tracking R² within 0.02), also with the force channels and camera
-# trigger on the comedi software board; then SIGINT (twice) during a run:
+# trigger on the comedi software board; then, during a run, a second run on the same controller
+# (refused, naming the first) and SIGINT (twice):
 # non-zero exit, a complete log, and the emulator reports every axis halted.
 #   tests/cli/gcs_end_to_end.sh IPAMACS SOURCE_DIR WORK_DIR
 set -euo pipefail
 IPAMACS="$1"; SRC="$2"; WORK="$3"
 mkdir -p "$WORK"; cd "$WORK"
-rm -f emu.out gcs.tsv sim.tsv daq.tsv daq.out int.tsv int.out gcs_e2e.toml gcs_daq_e2e.toml
+rm -f emu.out gcs.tsv sim.tsv daq.tsv daq.out int.tsv int.out second.tsv second.out gcs_e2e.toml \
+  gcs_daq_e2e.toml
 
 RUN=""
 fail() {
@@ -90,6 +92,13 @@ for _ in $(seq 200); do  # until about 1.5 s of the 9 s have been logged
   kill -0 $RUN 2>/dev/null || break
   sleep 0.05
 done
+# Meanwhile a second ipamacs on the same controller is refused, naming the first; nothing moves.
+rc2=0; "$IPAMACS" run "$SRC/data/patterns/sawtooth.txt" --rig gcs_e2e.toml --log second.tsv \
+  > second.out 2>&1 || rc2=$?
+[ "$rc2" -ne 0 ] || fail "a second run on the same controller was let through"
+grep -q "127\.0\.0\.1:$port: the controller is in use by another ipamacs (pid $RUN: " second.out \
+  || { cat second.out; fail "the second run does not name the first"; }
+[ ! -s second.tsv ] || fail "the refused second run wrote a log"
 kill -INT $RUN || { cat int.out; fail "the run ended before it was interrupted"; }
 sleep 0.01; kill -INT $RUN || true
 rc=0; wait $RUN || rc=$?

@@ -3,10 +3,15 @@
 // stalled controller, and a dropped connection. The transports' own error reports too.
 #include "hw/gcs/gcs_client.h"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
 
 #include "hw/gcs/gcs_emulator.h"
@@ -254,12 +259,28 @@ TEST(GcsTransport, ParsesAddresses) {
   EXPECT_THROW(parse_gcs_address("host:x1"), std::invalid_argument);
 }
 
-TEST(GcsTransport, ReportsConnectionFailuresWithTheDeviceAndTheReason) {
+// A port nothing listens on, for as long as the object lives: bound (so no other process
+// can take it meanwhile) but not listening, so a connect is refused.
+struct ClosedPort {
+  int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   int port = 0;
-  {
-    GcsEmulator e;  // take an ephemeral port, then free it: nothing listens there now
-    port = e.listen_tcp("127.0.0.1", 0);
+  ClosedPort() {
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof a;
+    if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+      throw std::runtime_error("ClosedPort: cannot bind a loopback socket");
+    }
+    port = ntohs(a.sin_port);
   }
+  ~ClosedPort() { ::close(fd); }
+};
+
+TEST(GcsTransport, ReportsConnectionFailuresWithTheDeviceAndTheReason) {
+  const ClosedPort closed;
+  const int port = closed.port;
   try {
     TcpTransport t("127.0.0.1", port, 0.5);
     ADD_FAILURE() << "connected to a closed port";
@@ -285,6 +306,39 @@ TEST(GcsTransport, ReportsConnectionFailuresWithTheDeviceAndTheReason) {
   SerialOptions o;
   o.baud = 12345;
   EXPECT_THROW(SerialTransport("/dev/null", o), std::invalid_argument);
+}
+
+// Two ipamacs on one controller: the second is refused before it connects, naming the first.
+TEST(GcsTransport, ASecondClientOfTheSameControllerIsRefusedBeforeItConnects) {
+  GcsEmulator e;
+  const int port = e.listen_tcp("127.0.0.1", 0);
+  const std::string address = "127.0.0.1:" + std::to_string(port);
+  auto first = GcsClient::open(address);
+  EXPECT_EQ(first->error_code(), 0);  // connected, and the emulator has seen it
+  ASSERT_EQ(e.connections_accepted(), 1);
+  const long commands = e.commands_received();
+  try {
+    auto second = GcsClient::open(address);
+    ADD_FAILURE() << "a second client of " << address << " was let through";
+  } catch (const DeviceInUseError& err) {
+    EXPECT_EQ(err.holder_pid(), ::getpid());
+    const std::string what = err.what();
+    EXPECT_EQ(what.rfind(address + ": the controller is in use by another ipamacs (pid " +
+                             std::to_string(::getpid()) + ": ",
+                         0),
+              0u)
+        << what;
+  }
+  EXPECT_EQ(e.connections_accepted(), 1);  // nothing reached the controller
+  EXPECT_EQ(e.commands_received(), commands);
+  // "localhost" is the same controller when it resolves to 127.0.0.1.
+  EXPECT_THROW(TcpTransport("localhost", port), DeviceInUseError);
+  first.reset();  // released with the client
+  EXPECT_NO_THROW(GcsClient::open(address));
+  // A serial device: the same rule, on the device's real path.
+  const std::string pty = e.open_pty();
+  SerialTransport a(pty);
+  EXPECT_THROW(SerialTransport b(pty), DeviceInUseError);
 }
 
 TEST(GcsTransport, ReadTimesOutWithoutData) {
