@@ -21,6 +21,13 @@ std::string to_text(const ComediCommand& c) {
   return s.str();
 }
 
+// Appends, dropping the oldest entry when the record is full (setup calls only: rare).
+template <typename T>
+void record(std::vector<T>& v, T entry) {
+  if (v.size() >= ESeriesDouble::kRecordCapacity) v.erase(v.begin());
+  v.push_back(std::move(entry));
+}
+
 }  // namespace
 
 ESeriesDouble::ESeriesDouble(std::string name) : name_(std::move(name)) {
@@ -164,7 +171,7 @@ void ESeriesDouble::advance(double seconds) {
       if (t > t_end + 1e-12) break;
       if (buffer_count_ == buffer_.size()) {
         overrun_ = true;  // the card stops the acquisition (comedi: COMEDI_CB_OVERFLOW)
-        log_.push_back("overrun at t = " + std::to_string(t) + " s");
+        record<std::string>(log_, "overrun at t = " + std::to_string(t) + " s");
         break;
       }
       const ChannelSpec& c = cmd_.channels[next_channel_];
@@ -225,24 +232,26 @@ std::size_t ESeriesDouble::buffer_size_bytes(unsigned s) const {
 std::uint32_t ESeriesDouble::data_read(unsigned s, unsigned channel, unsigned r, Aref aref) {
   check("data_read");
   const Subdevice& d = sub("comedi_data_read", s);
-  const std::string call = "comedi_data_read(subdevice " + std::to_string(s) + ")";
-  if (channel >= d.n_channels || r >= d.ranges.size()) error(call, "Invalid argument");
+  // The call's name is built on the error path only: a servo tick reads every period.
+  const auto fail = [&](const char* reason) {
+    error("comedi_data_read(subdevice " + std::to_string(s) + ")", reason);
+  };
+  if (channel >= d.n_channels || r >= d.ranges.size()) fail("Invalid argument");
   ++data_reads_;
   if (s == kAi) {
-    if (running_) error(call, "Device or resource busy");
-    if (!(d.flags & aref_flag(aref))) error(call, "Invalid argument (aref)");
+    if (running_) fail("Device or resource busy");
+    if (!(d.flags & aref_flag(aref))) fail("Invalid argument (aref)");
     return sample(channel, r, time_s_);
   }
   if (d.type == SubdeviceType::kCounter) return channel == 0 ? counter(s).count : 0;
   return 0;
 }
 
-void ESeriesDouble::data_write(unsigned s, unsigned channel, unsigned r, Aref aref,
+void ESeriesDouble::data_write(unsigned s, unsigned channel, unsigned /*range*/, Aref /*aref*/,
                                std::uint32_t raw) {
   check("data_write");
   const Subdevice& d = sub("comedi_data_write", s);
-  log_.push_back("data_write(" + std::to_string(s) + ", " + std::to_string(channel) + ", " +
-                 std::to_string(r) + ", " + aref_name(aref) + ", " + std::to_string(raw) + ")");
+  ++data_writes_;  // counted, not logged: a servo loop writes every tick
   if (!(d.flags & kSdfWritable) || channel >= d.n_channels || raw > d.maxdata) {
     error("comedi_data_write(subdevice " + std::to_string(s) + ")", "Invalid argument");
   }
@@ -257,7 +266,7 @@ int ESeriesDouble::command_test(ComediCommand& c) {
   if (!(subdevice_flags(c.subdevice) & kSdfCmd)) {
     error(call, "Input/output error (the subdevice has no command support)");
   }
-  log_.push_back("command_test" + to_text(c));
+  record<std::string>(log_, "command_test" + to_text(c));
   if (reject_stage_ != 0) return reject_stage_;
   if (c.n_channels == 0) return kCommandBadChannelList;
   for (std::size_t i = 0; i < c.n_channels; ++i) {
@@ -299,10 +308,10 @@ void ESeriesDouble::command(const ComediCommand& c) {
   const std::string call = "comedi_command(subdevice " + std::to_string(c.subdevice) + ")";
   ComediCommand copy = c;
   const int stage = command_test(copy);
-  log_.push_back("command" + to_text(c));
+  record<std::string>(log_, "command" + to_text(c));
   if (stage != kCommandValid) error(call, "Invalid argument (" + command_test_text(stage) + ")");
   if (running_) error(call, "Device or resource busy");
-  commands_.push_back(c);
+  record(commands_, c);
   cmd_ = c;
   running_ = true;
   overrun_ = false;
@@ -316,7 +325,7 @@ void ESeriesDouble::command(const ComediCommand& c) {
 void ESeriesDouble::cancel(unsigned s) {
   check("cancel");
   sub("comedi_cancel", s);
-  log_.push_back("cancel(" + std::to_string(s) + ")");
+  record<std::string>(log_, "cancel(" + std::to_string(s) + ")");
   if (s == kAi) {
     running_ = false;
     overrun_ = false;
@@ -349,10 +358,10 @@ std::size_t ESeriesDouble::read_buffer(unsigned s, std::uint32_t* out, std::size
 void ESeriesDouble::configure_pulse_train(unsigned s, const PulseTrain& train) {
   check("configure_pulse_train");
   CounterState& c = counter_mut("configure_pulse_train", s);
-  log_.push_back("configure_pulse_train(" + std::to_string(s) + ", initial " +
-                 std::to_string(train.initial_ticks) + ", high " +
-                 std::to_string(train.high_ticks) + ", low " + std::to_string(train.low_ticks) +
-                 ")");
+  record<std::string>(log_, "configure_pulse_train(" + std::to_string(s) + ", initial " +
+                                std::to_string(train.initial_ticks) + ", high " +
+                                std::to_string(train.high_ticks) + ", low " +
+                                std::to_string(train.low_ticks) + ")");
   const std::uint32_t max = subdevices_[s].maxdata;
   if (train.high_ticks == 0 || train.low_ticks == 0 || train.high_ticks > max ||
       train.low_ticks > max || train.initial_ticks > max) {
@@ -368,8 +377,8 @@ void ESeriesDouble::configure_pulse_train(unsigned s, const PulseTrain& train) {
 void ESeriesDouble::configure_quadrature_encoder(unsigned s, std::uint32_t initial) {
   check("configure_quadrature_encoder");
   CounterState& c = counter_mut("configure_quadrature_encoder", s);
-  log_.push_back("configure_quadrature_encoder(" + std::to_string(s) + ", " +
-                 std::to_string(initial) + ")");
+  record<std::string>(log_, "configure_quadrature_encoder(" + std::to_string(s) + ", " +
+                                std::to_string(initial) + ")");
   c.pulse_train.reset();
   c.quadrature = true;
   c.count = initial;
@@ -378,7 +387,7 @@ void ESeriesDouble::configure_quadrature_encoder(unsigned s, std::uint32_t initi
 void ESeriesDouble::arm(unsigned s) {
   check("arm");
   CounterState& c = counter_mut("comedi_arm", s);
-  log_.push_back("arm(" + std::to_string(s) + ")");
+  record<std::string>(log_, "arm(" + std::to_string(s) + ")");
   c.armed = true;
   c.armed_at_s = time_s_;
 }
@@ -386,7 +395,7 @@ void ESeriesDouble::arm(unsigned s) {
 void ESeriesDouble::disarm(unsigned s) {
   check("disarm");
   CounterState& c = counter_mut("comedi_disarm", s);
-  log_.push_back("disarm(" + std::to_string(s) + ")");
+  record<std::string>(log_, "disarm(" + std::to_string(s) + ")");
   c.armed = false;
   c.disarmed_at_s = time_s_;
 }
@@ -394,7 +403,7 @@ void ESeriesDouble::disarm(unsigned s) {
 void ESeriesDouble::reset_counter(unsigned s) {
   check("reset_counter");
   CounterState& c = counter_mut("comedi_reset", s);
-  log_.push_back("reset_counter(" + std::to_string(s) + ")");
+  record<std::string>(log_, "reset_counter(" + std::to_string(s) + ")");
   if (c.armed) c.disarmed_at_s = time_s_;
   c.armed = false;
   c.count = 0;
@@ -403,8 +412,8 @@ void ESeriesDouble::reset_counter(unsigned s) {
 void ESeriesDouble::dio_config(unsigned s, unsigned line, bool output) {
   check("dio_config");
   const Subdevice& d = sub("comedi_dio_config", s);
-  log_.push_back("dio_config(" + std::to_string(s) + ", " + std::to_string(line) + ", " +
-                 (output ? "output" : "input") + ")");
+  record<std::string>(log_, "dio_config(" + std::to_string(s) + ", " + std::to_string(line) + ", " +
+                                (output ? "output" : "input") + ")");
   if (d.type != SubdeviceType::kDigitalIo || line >= d.n_channels) {
     error("comedi_dio_config(subdevice " + std::to_string(s) + ")", "Invalid argument");
   }
@@ -414,20 +423,21 @@ void ESeriesDouble::dio_config(unsigned s, unsigned line, bool output) {
 void ESeriesDouble::dio_write(unsigned s, unsigned line, bool high) {
   check("dio_write");
   const Subdevice& d = sub("comedi_dio_write", s);
-  log_.push_back("dio_write(" + std::to_string(s) + ", " + std::to_string(line) + ", " +
-                 (high ? "1" : "0") + ")");
+  record<std::string>(log_, "dio_write(" + std::to_string(s) + ", " + std::to_string(line) + ", " +
+                                (high ? "1" : "0") + ")");
   if (d.type != SubdeviceType::kDigitalIo || line >= d.n_channels) {
     error("comedi_dio_write(subdevice " + std::to_string(s) + ")", "Invalid argument");
   }
-  dio_writes_.push_back({s, line, high, time_s_});
+  record(dio_writes_, DioWrite{s, line, high, time_s_});
 }
 
 CalibrationResult ESeriesDouble::apply_calibration(unsigned s, unsigned channel, unsigned r,
                                                    Aref aref) {
   check("apply_calibration");
   sub("comedi_apply_calibration", s);
-  log_.push_back("apply_calibration(" + std::to_string(s) + ", " + std::to_string(channel) + ", " +
-                 std::to_string(r) + ", " + aref_name(aref) + ")");
+  record<std::string>(log_, "apply_calibration(" + std::to_string(s) + ", " +
+                                std::to_string(channel) + ", " + std::to_string(r) + ", " +
+                                aref_name(aref) + ")");
   if (!has_calibration_file_) return CalibrationResult::kNoCalibrationFile;
   caldac_writes_ += 4;  // the E-series AI offset/gain caldacs
   return CalibrationResult::kApplied;

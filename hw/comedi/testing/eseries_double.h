@@ -29,8 +29,11 @@
 //
 // Faults on request: command_test() answering a stage (reject_commands), no command support on
 // AI (set_command_support(false): the single-read fallback), a failing call (fail("dio_write",
-// "Input/output error")). Every operation is logged (log(), plus typed records for commands,
-// pulse trains and DIO writes).
+// "Input/output error")). Every operation but the per-sample ones is logged (log(), plus typed
+// records for commands and DIO writes); data_read and data_write, which a servo loop calls
+// every tick, are only counted (data_reads(), data_writes(), ao_raw()): they allocate nothing
+// and add nothing. The records keep the last kRecordCapacity entries each, so a long run on
+// the software board (`device = "double:ni-6035e"`) grows nothing without bound.
 //
 //   ESeriesDouble card;
 //   card.set_signal(0, [](double t) { return 2.0 * t; });
@@ -95,8 +98,10 @@ class ESeriesDouble final : public ComediDevice {
     double armed_at_s = -1.0;
     double disarmed_at_s = -1.0;
   };
+  /// Entries kept in log(), commands() and dio_writes() (the oldest go first).
+  static constexpr std::size_t kRecordCapacity = 256;
   /// "dio_write(2, 0, 1)", "command(0: 2 ch, scan 1000000 ns)", … in call order (all calls
-  /// but data_read and read_buffer).
+  /// but data_read, data_write and read_buffer), the last kRecordCapacity.
   const std::vector<std::string>& log() const { return log_; }
   const std::vector<ComediCommand>& commands() const { return commands_; }
   const std::vector<DioWrite>& dio_writes() const { return dio_writes_; }
@@ -110,6 +115,8 @@ class ESeriesDouble final : public ComediDevice {
   std::uint32_t ao_raw(unsigned channel) const { return ao_raw_.at(channel); }
   /// data_read() calls (not logged one by one: the single-read fallback makes many).
   std::size_t data_reads() const { return data_reads_; }
+  /// data_write() calls (not logged one by one: an analog axis makes one per servo tick).
+  std::size_t data_writes() const { return data_writes_; }
 
   // ---- ComediDevice ------------------------------------------------------------------------
   const std::string& device_name() const override { return name_; }
@@ -178,7 +185,7 @@ class ESeriesDouble final : public ComediDevice {
   bool has_calibration_file_ = false;
   int reject_stage_ = 0;
   bool command_support_ = true;
-  std::map<std::string, std::string> failures_;
+  std::map<std::string, std::string, std::less<>> failures_;  // find(const char*): no string
 
   // Running command.
   bool running_ = false;
@@ -199,6 +206,7 @@ class ESeriesDouble final : public ComediDevice {
   int caldac_writes_ = 0;
   std::array<std::uint32_t, 2> ao_raw_{};
   std::size_t data_reads_ = 0;
+  std::size_t data_writes_ = 0;
 };
 
 }  // namespace ipamacs::hw
