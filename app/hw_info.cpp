@@ -22,6 +22,7 @@ void add_hw_info(CLI::App& app) {
   cmd->add_option("--rig", *rig, "Rig description file (TOML)")->capture_default_str();
   cmd->callback([rig]() {
     auto backend = hw::make_rig_backend(*rig);
+    for (const std::string& n : backend->notices()) std::printf("note: %s\n", n.c_str());
     std::printf("%s", backend->describe().c_str());
     const std::vector<std::string> problems = backend->readiness_problems();
     if (problems.empty()) {

@@ -159,6 +159,7 @@ int run_check(const RunOptions& o) {
   options.frequency_hz = o.freq_hz;
   if (!o.zero.empty()) options.zero_mm = std::array<double, 3>{o.zero[0], o.zero[1], o.zero[2]};
   auto backend = hw::make_rig_backend(o.rig);
+  for (const std::string& n : backend->notices()) std::fprintf(stderr, "note: %s\n", n.c_str());
   const auto issues = controller::check_program(patterns, calibration, options, backend->handles());
   const std::vector<std::string> rig_problems = backend->readiness_problems();
   double total_ms = 0;
@@ -167,8 +168,7 @@ int run_check(const RunOptions& o) {
   for (const auto& p : rig_problems) std::printf("%s: %s\n", o.rig.c_str(), p.c_str());
   const std::size_t n = issues.size() + rig_problems.size();
   if (n != 0) {
-    std::printf("%s: %zu problem%s; nothing would run\n", o.patterns.c_str(), n,
-                n == 1 ? "" : "s");
+    std::printf("%s: %zu problem%s; nothing would run\n", o.patterns.c_str(), n, n == 1 ? "" : "s");
     return 1;
   }
   std::printf("%s: OK, %zu pattern%s, %.3f s at %g Hz on the %s\n", o.patterns.c_str(),
@@ -187,6 +187,7 @@ void run_patterns(const RunOptions& o) {
   std::unique_ptr<hw::RealtimeSetup> rt;
   auto backend = hw::make_rig_backend(
       o.rig, o.seed >= 0 ? std::optional<std::uint64_t>(o.seed) : std::nullopt);
+  for (const std::string& n : backend->notices()) std::fprintf(stderr, "note: %s\n", n.c_str());
   StopOnSignals signals;  // from here on, Ctrl-C stops the axes instead of killing us
   make_ready(*backend, o.reference, signals.flag());
   if (const int sig = signals.flag()->load()) {  // during referencing: no run after it

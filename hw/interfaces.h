@@ -117,6 +117,9 @@ class RigBackend {
   /// What is connected (identification, axes, stages, limits, servo and reference state),
   /// read without moving anything: `ipamacs hw-info`.
   virtual std::string describe() { return std::string(name()) + "\n"; }
+  /// What was found and corrected on connecting, for the user (e.g. an error code a
+  /// controller kept from an earlier session, read and cleared); empty normally.
+  virtual std::vector<std::string> notices() const { return {}; }
 };
 
 }  // namespace ipamacs::hw

@@ -41,6 +41,14 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
       o.answer_timeout_s = c.answer_timeout_s;
       try {
         client = GcsClient::open(c.address, c.baud, o);
+        // A controller keeps its error code until ERR? reads it, across connections: an
+        // error left by an earlier session (the HLT at its stop: 10) would otherwise fail
+        // this session's first command. Read and cleared here, and reported.
+        if (const int old = client->error_code(); old != 0) {
+          notices_.push_back(table + client->device() + " held controller error " +
+                             std::to_string(old) + " from before this connection (" +
+                             gcs_error_text(old) + "); read and cleared");
+        }
       } catch (const DeviceInUseError& e) {  // no hint about cables: it is there, and busy
         controllers_.erase(c.address);
         throw DeviceInUseError(table + e.what(), e.holder_pid(), e.holder_command());

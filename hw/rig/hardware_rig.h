@@ -121,6 +121,7 @@ class HardwareRig final : public RigBackend {
   std::vector<std::string> readiness_problems() override;
   void prepare(bool reference, const std::atomic<int>* stop = nullptr) override;
   std::string describe() override;
+  std::vector<std::string> notices() const override { return notices_; }
 
   /// The GCS axis of program axis `a` (0 X … 2 Z), or null when that axis is simulated.
   GcsAxis* gcs_axis(int a) { return gcs_[a].get(); }
@@ -182,6 +183,7 @@ class HardwareRig final : public RigBackend {
   std::array<TravelLimits, 3> soft_limits_{};
   WallClock clock_;
   std::string name_;
+  std::vector<std::string> notices_;  // found and corrected on connecting
 };
 
 }  // namespace ipamacs::hw
