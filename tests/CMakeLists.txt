@@ -29,7 +29,6 @@ add_executable(controller_tests
   controller/expression_test.cpp
   controller/force_pid_test.cpp
   controller/gains_file_test.cpp
-  controller/threaded_log_writer_test.cpp
   controller/pattern_file_test.cpp
   controller/smoothing_test.cpp
   controller/velocity_correction_test.cpp
@@ -37,6 +36,19 @@ add_executable(controller_tests
 target_link_libraries(controller_tests PRIVATE ipamacs::controller ipamacs::hw_rig GTest::gtest GTest::gtest_main)
 target_compile_definitions(controller_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(controller_tests DISCOVERY_TIMEOUT 60)
+
+# Tests that run on the wall clock share one resource, so that ctest -j never runs two of them
+# at once (their periods and the emulator's real time compete for the same cores); those that
+# also start threads carry the label tsan: the ThreadSanitizer build (scripts/build.sh Tsan)
+# builds only the target tsan_tests (these executables) and runs ctest -L tsan.
+set(WALLCLOCK RESOURCE_LOCK wallclock)
+set(WALLCLOCK_THREADS RESOURCE_LOCK wallclock LABELS tsan)
+# The threaded log writer and the loop on the real-time clock (loopback rig): threads.
+add_executable(controller_thread_tests controller/threaded_log_writer_test.cpp)
+target_link_libraries(controller_thread_tests PRIVATE ipamacs::controller ipamacs::hw_rig
+                      GTest::gtest GTest::gtest_main)
+target_compile_definitions(controller_thread_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(controller_thread_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK_THREADS})
 
 add_executable(identification_tests identification/arx_test.cpp identification/log_table_test.cpp
                identification/motor_fit_test.cpp identification/sensor_calibration_test.cpp
@@ -61,29 +73,29 @@ gtest_discover_tests(tuning_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(hw_tests hw/device_lock_test.cpp hw/latency_histogram_test.cpp hw/realtime_clock_test.cpp)
 target_link_libraries(hw_tests PRIVATE ipamacs::hw GTest::gtest GTest::gtest_main)
-gtest_discover_tests(hw_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(hw_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK_THREADS})
 
 # The PI GCS client and axis against the emulator (loopback TCP and a pty; real time).
 add_executable(hw_gcs_tests hw/gcs_client_test.cpp hw/gcs_emulator_test.cpp hw/gcs_axis_test.cpp
                hw/profile_replica_test.cpp)
 target_link_libraries(hw_gcs_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs_emulator
                       GTest::gtest GTest::gtest_main)
-gtest_discover_tests(hw_gcs_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(hw_gcs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK_THREADS})
 # Its own executable: it replaces the global operator new to count one thread's allocations.
 add_executable(hw_gcs_alloc_tests hw/gcs_no_allocation_test.cpp hw/thread_counting_allocator.cpp)
 target_link_libraries(hw_gcs_alloc_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs_emulator
                       GTest::gtest GTest::gtest_main)
-gtest_discover_tests(hw_gcs_alloc_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(hw_gcs_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK})
 # The rig file's hardware sections and the hardware rig (GCS axes on the in-process emulator;
 # real time), the control program on both rigs.
 add_executable(hw_rig_tests hw/hardware_rig_test.cpp)
 target_link_libraries(hw_rig_tests PRIVATE ipamacs::hw_rig ipamacs::hw_gcs_emulator
                       ipamacs::controller GTest::gtest GTest::gtest_main)
 target_compile_definitions(hw_rig_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(hw_rig_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(hw_rig_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK})
 # `ipamacs emulate gcs` starts, reports where it listens and stops by itself.
 add_test(NAME cli_emulate_gcs COMMAND ipamacs emulate gcs --listen 127.0.0.1:0 --duration 0.2)
-set_tests_properties(cli_emulate_gcs PROPERTIES PASS_REGULAR_EXPRESSION
+set_tests_properties(cli_emulate_gcs PROPERTIES ${WALLCLOCK} PASS_REGULAR_EXPRESSION
   "listening on tcp 127\\.0\\.0\\.1:[1-9][0-9]*\n.*stopped \\(duration elapsed\\)")
 
 # The GCS path end to end through the CLI: emulator process, run at 50 Hz vs the simulated
@@ -91,12 +103,14 @@ set_tests_properties(cli_emulate_gcs PROPERTIES PASS_REGULAR_EXPRESSION
 add_test(NAME cli_gcs_end_to_end
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gcs_end_to_end.sh $<TARGET_FILE:ipamacs>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/gcs_e2e)
-set_tests_properties(cli_gcs_end_to_end PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n" TIMEOUT 120)
+set_tests_properties(cli_gcs_end_to_end PROPERTIES ${WALLCLOCK} PASS_REGULAR_EXPRESSION "\nOK\n"
+                     TIMEOUT 120)
 # hw-info on a rig file whose controller is not there: a clear error, nothing else.
 add_test(NAME cli_hw_info_no_controller
-  COMMAND ipamacs hw-info --rig ${PROJECT_SOURCE_DIR}/data/rig/gcs_emulator.toml)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hw_info_no_controller.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/hw_info_closed)
 set_tests_properties(cli_hw_info_no_controller PROPERTIES PASS_REGULAR_EXPRESSION
-  "gcs_emulator\\.toml:14:1: \\[axes\\.x\\.gcs\\]: tcp 127\\.0\\.0\\.1:50000: connect")
+  "gcs_closed\\.toml:14:1: \\[axes\\.x\\.gcs\\]: tcp 127\\.0\\.0\\.1:[1-9][0-9]*: connect: Connection refused")
 
 # A rig file naming a comedi card that is not there: a clear message, no log written.
 add_test(NAME cli_run_daq_no_device
@@ -187,12 +201,12 @@ set_tests_properties(cli_run_bad_gains PROPERTIES
 # (wall-clock periods, threaded log) writes every row and reports its timing.
 add_test(NAME cli_rt_check
   COMMAND ipamacs rt-check --freq 500 --duration 0.5)
-set_tests_properties(cli_rt_check PROPERTIES PASS_REGULAR_EXPRESSION
+set_tests_properties(cli_rt_check PROPERTIES ${WALLCLOCK} PASS_REGULAR_EXPRESSION
   "periods: +250 of 2\\.000 ms.*wake-up: +median [0-9.]+ µs, p99 [0-9.]+ µs, p99\\.9 [0-9.]+ µs, max [0-9.]+ µs")
 add_test(NAME cli_run_loopback
   COMMAND ipamacs run ${PROJECT_SOURCE_DIR}/data/patterns/sawtooth.txt --rig ${PROJECT_SOURCE_DIR}/data/rig/loopback.toml
           --freq 50 --log ${CMAKE_CURRENT_BINARY_DIR}/loopback.tsv)
-set_tests_properties(cli_run_loopback PROPERTIES PASS_REGULAR_EXPRESSION
+set_tests_properties(cli_run_loopback PROPERTIES ${WALLCLOCK} PASS_REGULAR_EXPRESSION
   "9 of 9 run, 450 periods.*450 rows.*timing: +4[0-9][0-9] wake-ups: median")
 
 # Motor fit (SPEC §8.2): the committed 1 s sample (truth: Mc = 0.8e-3 N·m, U± = ±0.3 V,
@@ -304,3 +318,6 @@ set_tests_properties(cli_bad_rig_key PROPERTIES
   PASS_REGULAR_EXPRESSION "bad_key.toml:3:1: unknown key 'resistanse_ohm' in \\[motor\\]")
 include(hw_analog.cmake)
 include(hw_comedi.cmake)
+
+# ThreadSanitizer: the executables whose tests start threads (label tsan above).
+add_custom_target(tsan_tests DEPENDS hw_tests hw_analog_tests hw_gcs_tests controller_thread_tests)

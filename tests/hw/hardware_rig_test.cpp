@@ -1,6 +1,8 @@
 // The rig file's hardware sections and the hardware rig: GCS axes on the in-process
 // emulator (loopback TCP, real time), the rest simulated. The same ControlProgram object code
 // runs on the simulated rig and on the GCS rig.
+#include "hw/rig/hardware_rig.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,9 +17,9 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
+#include "hw/gcs/gcs_client.h"
 #include "hw/gcs/gcs_emulator.h"
 #include "hw/rig/hardware_config.h"
-#include "hw/rig/hardware_rig.h"
 #include "hw/rig/rig_factory.h"
 #include "model/rig_file.h"
 
@@ -54,9 +56,8 @@ std::string gcs_rig_file(const std::string& name, int port, const std::string& a
   for (char a : axes) {
     const int id = a == 'x' ? 1 : a == 'y' ? 2 : 3;
     t += std::string("[axes.") + a + "]\nbackend = \"gcs\"\n[axes." + a + ".gcs]\n" +
-         "address = \"127.0.0.1:" + std::to_string(port) + "\"\naxis = \"" +
-         std::to_string(id) + "\"\nstage = \"IPAMACS-REF-" + char(a - 'a' + 'A') + "\"\n" +
-         extra;
+         "address = \"127.0.0.1:" + std::to_string(port) + "\"\naxis = \"" + std::to_string(id) +
+         "\"\nstage = \"IPAMACS-REF-" + char(a - 'a' + 'A') + "\"\n" + extra;
   }
   return write_file(name, t);
 }
@@ -122,15 +123,15 @@ TEST(HardwareConfig, ErrorsSayWhereAndWhatWasExpected) {
       "[axes.y]\nbackend = \"gcs\"\n[axes.y.gcs]\naddress = \"h\"\nreference = \"home\"\n");
   EXPECT_NE(bad_method.find(":5:13"), std::string::npos) << bad_method;
   EXPECT_NE(bad_method.find("\"frf\", \"fnl\" or \"fpl\""), std::string::npos) << bad_method;
-  const std::string unknown = load_error(
-      "[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nspeed = 3\n");
+  const std::string unknown =
+      load_error("[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nspeed = 3\n");
   EXPECT_NE(unknown.find(":5:9"), std::string::npos) << unknown;
   EXPECT_NE(unknown.find("speed"), std::string::npos) << unknown;
   const std::string backend = load_error("[axes.x]\nbackend = \"pmd\"\n");
   EXPECT_NE(backend.find(":2:11"), std::string::npos) << backend;
   EXPECT_NE(backend.find("\"gcs\""), std::string::npos) << backend;
-  const std::string baud = load_error(
-      "[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nbaud = -9600\n");
+  const std::string baud =
+      load_error("[axes.x]\nbackend = \"gcs\"\n[axes.x.gcs]\naddress = \"h\"\nbaud = -9600\n");
   EXPECT_NE(baud.find(":5:8"), std::string::npos) << baud;
   EXPECT_NE(baud.find("positive integer"), std::string::npos) << baud;
 }
@@ -204,6 +205,40 @@ TEST_F(GcsRig, ReadinessIsCheckedAndPrepareMakesTheRigReady) {
   EXPECT_NE(d.find("*IDN?  ipamacs, GCS emulator"), std::string::npos) << d;
   EXPECT_NE(d.find("stage IPAMACS-REF-Y"), std::string::npos) << d;
   EXPECT_NE(d.find("TMN -12.5 … TMX 12.5 mm"), std::string::npos) << d;
+}
+
+// A controller keeps an error code until ERR? reads it, across connections: an earlier
+// session that ended with one pending (here a refused MOV sent without its ERR?, as when a
+// process dies between a command and its check) must not fail the next session's first
+// command. The rig reads and clears it at connect and says so.
+TEST_F(GcsRig, AnErrorLeftByAnEarlierSessionIsClearedAtConnectAndReported) {
+  {
+    auto earlier = GcsClient::open("127.0.0.1:" + std::to_string(port_));
+    earlier->send("MOV 1 1");  // servo off: refused with error 5, nobody reads it
+    earlier->query("*IDN?");   // (answered after the MOV: the error is set by now)
+  }
+  auto rig = make_rig_backend(gcs_rig_file("stale.toml", port_, "x"));
+  const std::vector<std::string> notices = rig->notices();
+  ASSERT_EQ(notices.size(), 1u);
+  EXPECT_NE(notices[0].find("stale.toml:5:1: [axes.x.gcs]: tcp 127.0.0.1:" + std::to_string(port_) +
+                            " held controller error 5 from before this "
+                            "connection"),
+            std::string::npos)
+      << notices[0];
+  EXPECT_NE(notices[0].find("read and cleared"), std::string::npos) << notices[0];
+  rig->prepare(true);  // SVO and FRF, each checked with ERR?: they must not see the old 5
+  EXPECT_TRUE(rig->readiness_problems().empty());
+  const controller::PatternFile p = controller::parse_pattern_file(
+      "dt=200: fx(t)=0.5*t, fy(t)=0, fz(t)=0, videoRate=0;\n", "short.txt");
+  ControlProgram program(p,
+                         controller::load_calibration_file(kData + "/calibration/reference.calib"),
+                         ControlOptions{}, rig->handles());
+  MemoryLog log;
+  const RunSummary s = program.run(log);
+  EXPECT_FALSE(s.aborted) << s.stop_reason;
+  // A clean controller: no notice.
+  rig.reset();
+  EXPECT_TRUE(make_rig_backend(gcs_rig_file("clean.toml", port_, "x"))->notices().empty());
 }
 
 TEST_F(GcsRig, ALimitsFrameIsTheControllersTravelIntersectedWithTheRigFile) {
@@ -364,9 +399,9 @@ RunResult run_on(const std::string& rig_file, const char* patterns = kSawtoothWi
   auto rig = make_rig_backend(rig_file, 1);
   rig->prepare(true);
   EXPECT_TRUE(rig->readiness_problems().empty());
-  ControlProgram program(
-      p, controller::load_calibration_file(kData + "/calibration/reference.calib"),
-      ControlOptions{}, rig->handles());
+  ControlProgram program(p,
+                         controller::load_calibration_file(kData + "/calibration/reference.calib"),
+                         ControlOptions{}, rig->handles());
   MemoryLog log;
   RunResult r{program.run(log), {}};
   r.rows = log.rows;
@@ -388,23 +423,33 @@ double sawtooth_r2(const std::vector<LogRow>& rows) {
 TEST_F(GcsRig, AxesOnTheEmulatorAndTheDaqOnTheSoftwareBoardBehaveAsTheSimulatedRig) {
   const RunResult sim = run_on(kData + "/rig/reference.toml");
   const std::string hw_file =
-      write_file("gcs_daq.toml", std::string("[rig]\nbase = \"") + gcs_rig_file("gcs_part.toml", port_) +
-                                     "\"\n" + kDaqDouble);
+      write_file("gcs_daq.toml", std::string("[rig]\nbase = \"") +
+                                     gcs_rig_file("gcs_part.toml", port_) + "\"\n" + kDaqDouble);
   const RunResult hw = run_on(hw_file);
   ASSERT_FALSE(sim.summary.aborted) << sim.summary.stop_reason;
   ASSERT_FALSE(hw.summary.aborted) << hw.summary.stop_reason;
   ASSERT_EQ(hw.rows.size(), sim.rows.size());
   EXPECT_EQ(hw.rows.size(), 100u);
-  // The camera: 50 frames in the first second on both, the log's frame column as on the sim.
-  EXPECT_EQ(hw.summary.trigger_edges, sim.summary.trigger_edges);
-  EXPECT_EQ(hw.summary.trigger_edges, 50);
+  // The camera: 50 frames in the first second on the simulated rig. The board's counter is
+  // armed when the first period of the pattern gets to it, on the wall clock, and halted by
+  // the next pattern's first period: a start later than the end by L loses the frames of
+  // L (the frames are the card's, the pulse train really stops). L is at most that period's
+  // wake-up lateness (≤ the run's maximum, which the loop reports) plus the I/O before the
+  // start, which is less than one 20 ms frame (else the period would be late itself).
+  EXPECT_EQ(sim.summary.trigger_edges, 50);
+  const long lag_frames = static_cast<long>(std::ceil(hw.summary.latency.max_s / 0.02)) + 1;
+  EXPECT_LE(hw.summary.trigger_edges, 50);
+  EXPECT_GE(hw.summary.trigger_edges, 50 - lag_frames)
+      << "max wake-up lateness " << hw.summary.latency.max_s << " s";
   long frames_hw = 0, frames_sim = 0;
   for (std::size_t k = 0; k < hw.rows.size(); ++k) {
     frames_hw += hw.rows[k].camera;
     frames_sim += sim.rows[k].camera;
     EXPECT_DOUBLE_EQ(hw.rows[k].time_s, sim.rows[k].time_s);
   }
-  EXPECT_EQ(frames_hw, frames_sim);
+  // At 50 frames/s and 50 periods/s each frame flags its own row.
+  EXPECT_EQ(frames_sim, sim.summary.trigger_edges);
+  EXPECT_EQ(frames_hw, hw.summary.trigger_edges);
   // Tracking as on the simulated rig.
   EXPECT_NEAR(sawtooth_r2(hw.rows), sawtooth_r2(sim.rows), 0.02);
   // The volts went through the 16-bit ±10 V converter: each period's mean of whole codes.
@@ -452,10 +497,11 @@ TEST_F(GcsRig, ForceFeedbackOnTheWedgeWorksWithTheAxesOnTheEmulatorAndTheDaqOnTh
 // The amplifiers' offsets reach the log's volts through the board, and the tare at the start
 // of the run (the acquisition's first samples) takes them out of the forces.
 TEST(DaqRig, TheTareRemovesTheAmplifierOffsetsSeenThroughTheBoard) {
-  const std::string file = write_file(
-      "offsets.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
-                          "[sensor.x]\namplifier_offset_v = 0.25\n[sensor.z]\n"
-                          "amplifier_offset_v = -0.5\n" + kDaqDouble);
+  const std::string file =
+      write_file("offsets.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                                     "[sensor.x]\namplifier_offset_v = 0.25\n[sensor.z]\n"
+                                     "amplifier_offset_v = -0.5\n" +
+                                     kDaqDouble);
   const RunResult r = run_on(file, "dt=500: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n");
   ASSERT_FALSE(r.summary.aborted) << r.summary.stop_reason;
   ASSERT_EQ(r.rows.size(), 25u);
@@ -470,16 +516,16 @@ TEST(DaqRig, TheTareRemovesTheAmplifierOffsetsSeenThroughTheBoard) {
 // Time between opening the rig and the run (referencing real stages takes tens of seconds):
 // the board must not convert it all at the first wait (wrong tare, buffer overrun).
 TEST(DaqRig, ALongPreparationDoesNotSpoilTheTare) {
-  const std::string file = write_file(
-      "offsets_late.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
-                               "[sensor.z]\namplifier_offset_v = -0.5\n" + kDaqDouble);
+  const std::string file =
+      write_file("offsets_late.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                                          "[sensor.z]\namplifier_offset_v = -0.5\n" + kDaqDouble);
   auto rig = make_rig_backend(file, 1);
   std::this_thread::sleep_for(std::chrono::seconds(3));
   const controller::PatternFile p = controller::parse_pattern_file(
       "dt=300: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n", "rest.txt");
-  ControlProgram program(
-      p, controller::load_calibration_file(kData + "/calibration/reference.calib"),
-      ControlOptions{}, rig->handles());
+  ControlProgram program(p,
+                         controller::load_calibration_file(kData + "/calibration/reference.calib"),
+                         ControlOptions{}, rig->handles());
   MemoryLog log;
   const RunSummary s = program.run(log);
   ASSERT_FALSE(s.aborted) << s.stop_reason;
@@ -520,10 +566,11 @@ TEST(AnalogRig, ConfigErrorsAndAMissingBoardAreClear) {
   const std::string no_device = write_file(
       "analog_nodev.toml", "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\n");
   EXPECT_THROW(load_hardware_config(no_device, {15, 15, 15}), model::RigFileError);
-  const std::string missing = write_file(
-      "analog_missing.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
-                                 "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\n"
-                                 "device = \"/dev/comedi_nonexistent\"\n");
+  const std::string missing =
+      write_file("analog_missing.toml",
+                 "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\n" +
+                     "[axes.x]\nbackend = \"analog\"\n[axes.x.analog]\nio = \"comedi\"\n"
+                     "device = \"/dev/comedi_nonexistent\"\n");
   try {
     make_rig_backend(missing);
     FAIL() << "no board, no rig";

@@ -16,7 +16,13 @@ TEST(RealTimeClock, SleepsToAbsoluteDeadlinesWithoutDrift) {
   for (int n = 1; n <= 20; ++n) clock.wait_until(start + n * 0.005);
   const double end = clock.now_s();
   EXPECT_GE(end, start + 0.100);
-  EXPECT_LT(end, start + 0.100 + 0.050);  // generous: a loaded CI machine
+  // Past the last deadline by that wake-up's lateness only (which the clock recorded), not
+  // by the sum of all 20: a relative sleep would add them up. The one allowance is the
+  // now_s() call right after the wake-up: a thread that has just woken runs for at least the
+  // scheduler's minimum granularity (CFS: 0.75 ms × (1 + log2 CPUs) ≤ 3 ms) before it can be
+  // preempted, so 3 ms covers it on a loaded machine too.
+  EXPECT_LE(end, start + 0.100 + clock.latency().max_s + 0.003)
+      << "max wake-up lateness " << clock.latency().max_s << " s";
 }
 
 TEST(RealTimeClock, CountsDeadlinesAlreadyPassedAsOverruns) {
