@@ -16,6 +16,11 @@ set(CMAKE_CXX_FLAGS_SANITIZE
     CACHE STRING "Flags for the Sanitize build type" FORCE)
 set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined" CACHE STRING "" FORCE)
 set(CMAKE_SHARED_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined" CACHE STRING "" FORCE)
+# Tsan: ThreadSanitizer; scripts/build.sh Tsan builds only the threaded tests (tsan_tests).
+set(CMAKE_CXX_FLAGS_TSAN "-O1 -g -fno-omit-frame-pointer -fsanitize=thread"
+    CACHE STRING "Flags for the Tsan build type" FORCE)
+set(CMAKE_EXE_LINKER_FLAGS_TSAN "-fsanitize=thread" CACHE STRING "" FORCE)
+set(CMAKE_SHARED_LINKER_FLAGS_TSAN "-fsanitize=thread" CACHE STRING "" FORCE)
 
 option(IPAMACS_WERROR "Treat warnings as errors" OFF)
 option(IPAMACS_FUZZ "Build the libFuzzer targets in fuzz/ (clang++; see fuzz/README.md)" OFF)

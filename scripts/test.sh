@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Quick start, command 2: installs, builds, and runs the whole test suite, first in
-# the Release build, then under AddressSanitizer + UndefinedBehaviorSanitizer.
-#   scripts/test.sh [--no-sanitize]
+# the Release build, then under AddressSanitizer + UndefinedBehaviorSanitizer; then the
+# threaded tests (label tsan) under ThreadSanitizer.
+#   scripts/test.sh [--no-sanitize]   (--no-sanitize: the Release pass only)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-TYPES=(Release Sanitize)
+TYPES=(Release Sanitize Tsan)
 if [ "${1:-}" = "--no-sanitize" ]; then TYPES=(Release); fi
 
 for type in "${TYPES[@]}"; do
@@ -12,6 +13,13 @@ for type in "${TYPES[@]}"; do
   bash "$ROOT/scripts/build.sh" "$type"
   echo "== $type: test"
   dir="$ROOT/build/$(echo "$type" | tr '[:upper:]' '[:lower:]')"
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir "$dir" --output-on-failure -j"$(nproc)"
+  if [ "$type" = "Tsan" ]; then
+    # No suppressions: a report fails the test (halt_on_error), the second stack of a
+    # deadlock report included.
+    TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+      ctest --test-dir "$dir" --output-on-failure -j"$(nproc)" -L tsan
+  else
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+      ctest --test-dir "$dir" --output-on-failure -j"$(nproc)"
+  fi
 done
