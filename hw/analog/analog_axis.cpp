@@ -146,12 +146,13 @@ void AnalogAxis::post(const Command& c) {
   check_fault();
   const std::uint64_t s = seq_.load(std::memory_order_relaxed);
   seq_.store(s + 1, std::memory_order_relaxed);
-  std::atomic_thread_fence(std::memory_order_release);
-  slot_kind_.store(static_cast<int>(c.kind), std::memory_order_relaxed);
-  slot_target_.store(c.target_counts, std::memory_order_relaxed);
-  slot_velocity_.store(c.velocity, std::memory_order_relaxed);
-  slot_accel_.store(c.accel, std::memory_order_relaxed);
-  slot_decel_.store(c.decel, std::memory_order_relaxed);
+  // Release stores (not a release fence, which ThreadSanitizer does not model): a reader
+  // that sees any of them sees the odd sequence before them (Boehm's fence-free seqlock).
+  slot_kind_.store(static_cast<int>(c.kind), std::memory_order_release);
+  slot_target_.store(c.target_counts, std::memory_order_release);
+  slot_velocity_.store(c.velocity, std::memory_order_release);
+  slot_accel_.store(c.accel, std::memory_order_release);
+  slot_decel_.store(c.decel, std::memory_order_release);
   seq_.store(s + 2, std::memory_order_release);
 }
 
@@ -204,8 +205,7 @@ void AnalogAxis::clear_fault() {
   reset_requested_.store(true);
   const std::uint64_t s = seq_.load(std::memory_order_relaxed);
   seq_.store(s + 1, std::memory_order_relaxed);
-  std::atomic_thread_fence(std::memory_order_release);
-  slot_kind_.store(static_cast<int>(Kind::kNone), std::memory_order_relaxed);
+  slot_kind_.store(static_cast<int>(Kind::kNone), std::memory_order_release);  // as in post()
   seq_.store(s + 2, std::memory_order_release);
   {
     std::lock_guard<std::mutex> f(fault_mutex_);
@@ -245,12 +245,13 @@ std::vector<std::string> AnalogAxis::realtime_warnings() const {
 bool AnalogAxis::take(Command& c) {
   const std::uint64_t s1 = seq_.load(std::memory_order_acquire);
   if (s1 == last_seq_ || (s1 & 1U) != 0) return false;  // nothing new, or being written
-  c.kind = static_cast<Kind>(slot_kind_.load(std::memory_order_relaxed));
-  c.target_counts = slot_target_.load(std::memory_order_relaxed);
-  c.velocity = slot_velocity_.load(std::memory_order_relaxed);
-  c.accel = slot_accel_.load(std::memory_order_relaxed);
-  c.decel = slot_decel_.load(std::memory_order_relaxed);
-  std::atomic_thread_fence(std::memory_order_acquire);
+  // Acquire loads pair with post()'s release stores: a value of a newer write brings its odd
+  // sequence along, so the check below sees the change (no fence: TSan does not model them).
+  c.kind = static_cast<Kind>(slot_kind_.load(std::memory_order_acquire));
+  c.target_counts = slot_target_.load(std::memory_order_acquire);
+  c.velocity = slot_velocity_.load(std::memory_order_acquire);
+  c.accel = slot_accel_.load(std::memory_order_acquire);
+  c.decel = slot_decel_.load(std::memory_order_acquire);
   if (seq_.load(std::memory_order_relaxed) != s1) return false;  // torn: next tick
   last_seq_ = s1;
   return true;
