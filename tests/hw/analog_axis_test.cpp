@@ -30,6 +30,7 @@ class RecordingIo final : public ServoIo {
   void write_command_v(double volts) override {
     if (fail_write) throw std::runtime_error(message);
     written.push_back(volts);
+    ++writes;
   }
   double command_limit_v() const override { return limit_v; }
   void safe_off() noexcept override { ++safe_offs; }
@@ -38,6 +39,7 @@ class RecordingIo final : public ServoIo {
   double limit_v = 10.0;
   std::vector<double> written;
   std::atomic<int> safe_offs{0};
+  std::atomic<long> writes{0};  // for a test thread watching the servo thread
   long reads = 0;
   long fail_read_after = -1;  // < 0: never
   bool fail_write = false;
@@ -227,7 +229,12 @@ TEST(AnalogAxis, StepIsRefusedWhileTheThreadRunsAndDestructorJoinsAndSwitchesOff
     EXPECT_TRUE(axis.running());
     EXPECT_THROW(axis.step(), std::logic_error);
     EXPECT_THROW(axis.start(), std::logic_error);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    // Until the loop has ticked a few times (not a fixed sleep: a thread's start takes what
+    // the machine gives it; 5 s is the bound of a broken loop, not a speed target).
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (io.writes.load() < 5 && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
   }                                  // joined here, then safe_off
   EXPECT_GT(io.written.size(), 0u);  // the loop ticked (E = 0: 0 V)
   for (double v : io.written) EXPECT_EQ(v, 0.0);

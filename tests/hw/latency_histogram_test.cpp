@@ -78,13 +78,17 @@ TEST(LoopbackRig, DevicesFollowWallTime) {
   LoopbackRig rig;
   RigHandles h = rig.handles();
   EXPECT_TRUE(rig.real_time());
-  h.axes[0]->set_velocity(2.0, 1e9, 1e9);
+  // The ideal devices are advanced to each deadline (not to whenever the wake-up came), from
+  // time 0 at the rig's construction: after the last deadline t_end they have run t_end,
+  // however long this machine took to get to t0 (a loaded or instrumented one: tens of ms).
+  h.axes[0]->set_velocity(2.0, 1e9, 1e9);  // at device time 0: no wait has advanced them
   const double t0 = h.clock->now_s();
   for (int n = 1; n <= 20; ++n) h.clock->wait_until(t0 + n * 0.005);
-  EXPECT_NEAR(h.axes[0]->position_mm(), 2.0 * 0.1, 0.02);
-  VoltageSample buf[256];
-  const std::size_t got = h.force->read(buf, 256);
-  EXPECT_NEAR(static_cast<double>(got), 100.0, 10.0);  // 1 kHz for ~0.1 s
+  const double t_end = t0 + 20 * 0.005;
+  EXPECT_NEAR(h.axes[0]->position_mm(), 2.0 * t_end, 1e-9);
+  VoltageSample buf[512];
+  const std::size_t got = h.force->read(buf, 512);
+  EXPECT_NEAR(static_cast<double>(got), 1000.0 * t_end, 1.0);  // 1 kHz up to t_end
   const LatencyStats s = h.clock->latency();
   EXPECT_EQ(s.samples, 20);
   EXPECT_TRUE(std::isfinite(s.max_s));

@@ -27,7 +27,7 @@ TEST(RealTimeClock, SleepsToAbsoluteDeadlinesWithoutDrift) {
 
 TEST(RealTimeClock, CountsDeadlinesAlreadyPassedAsOverruns) {
   RealTimeClock clock;
-  clock.wait_until(0.01);
+  clock.wait_until(clock.now_s() + 0.05);  // ahead of now by far more than one call takes
   EXPECT_EQ(clock.overruns(), 0);
   clock.wait_until(0.0);  // in the past
   clock.wait_until(0.005);
