@@ -201,6 +201,7 @@ int run_check(const RunOptions& o) {
   const auto calibration = load_calibration(o.calib);
   const controller::ControlOptions options = control_options(o);
   auto backend = hw::make_rig_backend(o.rig);
+  for (const std::string& n : backend->notices()) std::fprintf(stderr, "note: %s\n", n.c_str());
   const auto issues = controller::check_program(patterns, calibration, options, backend->handles());
   const std::vector<std::string> rig_problems = backend->readiness_problems();
   double total_ms = 0;
@@ -249,6 +250,7 @@ void run_patterns(const RunOptions& o) {
       throw std::runtime_error(text + "\nnothing was moved");
     }
   }
+  for (const std::string& n : backend->notices()) std::fprintf(stderr, "note: %s\n", n.c_str());
   StopOnSignals signals;  // from here on, Ctrl-C stops the axes instead of killing us
   make_ready(*backend, o.reference, signals.flag());
   if (const int sig = signals.flag()->load()) {  // during referencing: no run after it

@@ -110,7 +110,9 @@ class ShadowedAxis final : public ForwardingAxis {
 class HardwareRig final : public RigBackend {
  public:
   /// Connects to every configured controller. Throws std::runtime_error naming the rig
-  /// file's section for anything that does not answer or does not match.
+  /// file's section for anything that does not answer or does not match; DeviceInUseError
+  /// (hw/device_lock.h, a std::runtime_error) with the section when another ipamacs holds a
+  /// controller or board, before anything was sent to it.
   HardwareRig(const model::RigParams& params, const HardwareConfig& config);
   ~HardwareRig() override;
   RigHandles handles() override;
@@ -119,6 +121,7 @@ class HardwareRig final : public RigBackend {
   std::vector<std::string> readiness_problems() override;
   void prepare(bool reference, const std::atomic<int>* stop = nullptr) override;
   std::string describe() override;
+  std::vector<std::string> notices() const override { return notices_; }
 
   /// The GCS axis of program axis `a` (0 X … 2 Z), or null when that axis is simulated.
   GcsAxis* gcs_axis(int a) { return gcs_[a].get(); }
@@ -166,7 +169,7 @@ class HardwareRig final : public RigBackend {
   // comedi boards by device name, shared by the DAQ and the analog axes (thread-safe).
   std::map<std::string, std::unique_ptr<LockedComediDevice>> boards_;
   ESeriesDouble* double_ = nullptr;  // the software board, if one is used
-  bool feeding_ = false;  // the force channels are on it: fed from sim_'s sensor
+  bool feeding_ = false;             // the force channels are on it: fed from sim_'s sensor
   LockedComediDevice* double_locked_ = nullptr;
   std::unique_ptr<ComediForceChannels> force_;
   std::string force_start_;  // the start-up report of the check at construction
@@ -180,6 +183,7 @@ class HardwareRig final : public RigBackend {
   std::array<TravelLimits, 3> soft_limits_{};
   WallClock clock_;
   std::string name_;
+  std::vector<std::string> notices_;  // found and corrected on connecting
 };
 
 }  // namespace ipamacs::hw
