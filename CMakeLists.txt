@@ -19,6 +19,7 @@ set(CMAKE_SHARED_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined" CACHE STRI
 
 option(IPAMACS_WERROR "Treat warnings as errors" OFF)
 option(IPAMACS_FUZZ "Build the libFuzzer targets in fuzz/ (clang++; see fuzz/README.md)" OFF)
+option(IPAMACS_FUZZ_REPLAY "Replay each fuzz target's corpus as a ctest test (any compiler)" ON)
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(IPAMACS_WERROR)
   add_compile_options(-Werror)
@@ -42,6 +43,8 @@ enable_testing()
 
 # One library per folder; the dependency arrows point as STYLE.md says:
 # model <- hw(sim) <- controller ; model <- identification ; tuning -> controller+hw
+# core (header-only, no dependency) sits below all of them.
+add_subdirectory(core)
 add_subdirectory(model)
 add_subdirectory(hw)
 add_subdirectory(controller)
@@ -51,6 +54,6 @@ add_subdirectory(experiments)
 add_subdirectory(app)
 add_subdirectory(bench)
 add_subdirectory(tests)
-if(IPAMACS_FUZZ)
+if(IPAMACS_FUZZ OR IPAMACS_FUZZ_REPLAY)
   add_subdirectory(fuzz)
 endif()

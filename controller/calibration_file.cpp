@@ -1,8 +1,14 @@
 #include "controller/calibration_file.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <initializer_list>
 #include <stdexcept>
+#include <utility>
+
+#include "core/input_file.h"
 
 namespace ipamacs::controller {
 namespace {
@@ -77,6 +83,9 @@ class CalibrationParser {
       if (src_.word(pos_) != name) fail_with("'" + name + "='", describe_key(pos_));
       pos_ = src_.word_end(pos_);
       expect('=', "'=' after '" + name + "'");
+      pos_ = src_.skip_blank(pos_);
+      coefficients.value_at[k] = {src_.line(pos_), src_.column(pos_)};
+      value_pos_[k] = pos_;
       coefficients.*key.field = parse_float(name, key.reserved);
       if (k + 1 < std::size(kKeys)) {
         expect(',', "',' after the value of " + name);
@@ -87,7 +96,24 @@ class CalibrationParser {
       throw src_.error(pos_, "unterminated entry: expected ';' before end of file");
     }
     expect(';', "';' after the value of offset");
+    check_not_identically_zero(channel, coefficients);
     *slot = coefficients;
+  }
+
+  // The sense checks that need no rig: k_U and U/F must not vanish at every lever arm.
+  void check_not_identically_zero(const std::string& channel, const ChannelCoefficients& c) const {
+    if (c.slope == 0 && c.offset == 0) {
+      throw src_.error(value_pos_[static_cast<std::size_t>(CalibrationKey::kSlope)],
+                       channel +
+                           ": slope and offset are both 0: U/F = slope·l + offset is 0 V/mN at "
+                           "every lever arm (the force U / (U/F) would be infinite)");
+    }
+    if (c.a == 0 && c.b == 0 && c.c == 0) {
+      throw src_.error(value_pos_[static_cast<std::size_t>(CalibrationKey::kA)],
+                       channel +
+                           ": a, b and c are all 0: k_U = a·l² + b·l + c is 0 V/mm at every "
+                           "lever arm (the force feedback's spring constant would be 0)");
+    }
   }
 
   [[noreturn]] void fail_with(const std::string& what, const std::string& found) const {
@@ -122,6 +148,13 @@ class CalibrationParser {
     }
     const std::optional<double> value = src_.float_value(digits, end);
     if (!value) throw src_.error(pos_, name + " is out of range, found " + src_.found(pos_));
+    if (*value > kMaxCoefficientMagnitude) {
+      char range[32];
+      std::snprintf(range, sizeof range, "%g", kMaxCoefficientMagnitude);
+      throw src_.error(pos_, name + " is " + src_.quote(pos_, end) + ", outside ±" + range +
+                                 ", the range of any real calibration coefficient (a typo or a "
+                                 "unit mistake?)");
+    }
     const bool negative = src_.at(pos_) == '-';
     pos_ = end;
     return negative ? -*value : *value;
@@ -129,6 +162,7 @@ class CalibrationParser {
 
   const SourceText& src_;
   std::size_t pos_ = 0;
+  std::size_t value_pos_[std::size(kKeys)] = {};  // of each value of the current entry
 };
 
 // The shortest form that reads back as exactly v (locale-independent).
@@ -166,12 +200,115 @@ void append_channel(std::string& out, const char* name, const ChannelCoefficient
 }  // namespace
 
 CalibrationFile parse_calibration_file(const std::string& text, const std::string& source_name) {
-  const SourceText src(text, source_name);
+  check_text_size(text, source_name, kMaxCalibrationFileBytes, "calibration");
+  const SourceText src(core::strip_utf8_bom(text), source_name);
   return CalibrationParser(src).parse();
 }
 
 CalibrationFile load_calibration_file(const std::string& path) {
-  return parse_calibration_file(read_source_file(path), path);
+  return parse_calibration_file(read_source_file(path, kMaxCalibrationFileBytes, "calibration"),
+                                path);
+}
+
+namespace {
+
+std::string number(double v) {
+  if (std::isnan(v)) return "nan";  // not "-nan"
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+std::string where_of(const CalibrationFile& file, const ChannelCoefficients& c,
+                     CalibrationKey key) {
+  const ValuePosition& p = c.at(key);
+  if (p.line <= 0) return file.source;
+  return file.source + ":" + std::to_string(p.line) + ":" + std::to_string(p.column);
+}
+
+// The smallest value of g among the candidate lever arms (NaN the smallest), and where.
+struct Worst {
+  double value;
+  double lever_mm;
+};
+
+template <class F>
+Worst minimum_over(F g, std::initializer_list<double> candidates) {
+  Worst w{g(*candidates.begin()), *candidates.begin()};
+  for (double l : candidates) {
+    const double v = g(l);
+    // A NaN is the worst of all.
+    if (std::isnan(v) || (!std::isnan(w.value) && v < w.value)) w = {v, l};
+  }
+  return w;
+}
+
+// The key whose term (its coefficient times its power of l) is the most negative, or NaN;
+// the first if none is.
+CalibrationKey most_negative(std::initializer_list<std::pair<CalibrationKey, double>> terms) {
+  CalibrationKey key = terms.begin()->first;
+  double worst = 0;
+  for (const auto& [k, term] : terms) {
+    if (term < worst || std::isnan(term)) {
+      worst = term;
+      key = k;
+    }
+  }
+  return key;
+}
+
+}  // namespace
+
+std::vector<CalibrationProblem> calibration_sense_problems(const CalibrationFile& file,
+                                                           double y_min_mm, double y_max_mm) {
+  if (!std::isfinite(y_min_mm) || !std::isfinite(y_max_mm) || y_min_mm > y_max_mm) {
+    throw std::invalid_argument("calibration_sense_problems: Y travel " + number(y_min_mm) + " … " +
+                                number(y_max_mm) + " mm is not a finite interval");
+  }
+  std::vector<CalibrationProblem> problems;
+  for (const auto& [name, channel] :
+       {std::pair<const char*, const std::optional<ChannelCoefficients>*>{"x-koef", &file.x},
+        {"z-koef", &file.z}}) {
+    if (!*channel) continue;
+    const ChannelCoefficients& c = **channel;
+    const double l_lo = std::fabs(c.l_ofs_mm) + y_min_mm;
+    const double l_hi = std::fabs(c.l_ofs_mm) + y_max_mm;
+    const std::string range = " (lever arms l = |l_ofs| + Y = " + number(l_lo) + " … " +
+                              number(l_hi) + " mm for the Y travel " + number(y_min_mm) + " … " +
+                              number(y_max_mm) + " mm)";
+    auto at_lever = [&](double l) {
+      return "at l = " + number(l) + " mm (Y = " + number(l - std::fabs(c.l_ofs_mm)) + " mm)";
+    };
+
+    const auto u_per_f = [&](double l) { return c.slope * l + c.offset; };
+    const Worst s = minimum_over(u_per_f, {l_lo, l_hi});
+    if (!(s.value > 0) || !std::isfinite(s.value)) {
+      const CalibrationKey key = most_negative(
+          {{CalibrationKey::kSlope, c.slope * s.lever_mm}, {CalibrationKey::kOffset, c.offset}});
+      problems.push_back({where_of(file, c, key),
+                          std::string(name) + ": the sensitivity U/F = slope·l + offset is " +
+                              number(s.value) + " V/mN " + at_lever(s.lever_mm) +
+                              ", expected finite and > 0 over the whole travel" + range +
+                              ": the force U / (U/F) would be infinite or of the wrong sign"});
+    }
+
+    const auto k_u = [&](double l) { return (c.a * l + c.b) * l + c.c; };
+    double vertex = l_lo;
+    if (c.a != 0) vertex = std::clamp(-c.b / (2 * c.a), l_lo, l_hi);
+    const Worst k = minimum_over(k_u, {l_lo, l_hi, vertex});
+    if (!(k.value > 0) || !std::isfinite(k.value)) {
+      const double l = k.lever_mm;
+      const CalibrationKey key = most_negative({{CalibrationKey::kA, c.a * l * l},
+                                                {CalibrationKey::kB, c.b * l},
+                                                {CalibrationKey::kC, c.c}});
+      problems.push_back({where_of(file, c, key),
+                          std::string(name) + ": the spring constant k_U = a·l² + b·l + c is " +
+                              number(k.value) + " V/mm " + at_lever(l) +
+                              ", expected finite and > 0 over the whole travel" + range +
+                              ", so that k_F = k_U / (U/F) > 0 mN/mm for the force feedback"});
+    }
+  }
+  return problems;
 }
 
 std::string format_calibration_file(const CalibrationFile& file, const std::string& comment) {

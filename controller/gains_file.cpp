@@ -3,9 +3,9 @@
 #include <toml++/toml.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
+
+#include "core/input_file.h"
 
 namespace ipamacs::controller {
 namespace {
@@ -23,9 +23,14 @@ double number(const toml::node& node, const std::string& at) {
 }  // namespace
 
 GainsFile parse_gains_file(const std::string& text, const std::string& source) {
+  if (text.size() > kMaxGainsFileBytes) {
+    throw std::runtime_error(source + ": is " + std::to_string(text.size()) +
+                             " bytes, above the limit of " +
+                             core::describe_bytes(kMaxGainsFileBytes) + " for a gains file");
+  }
   toml::table root;
   try {
-    root = toml::parse(text, source);
+    root = toml::parse(core::strip_utf8_bom(text), source);
   } catch (const toml::parse_error& e) {
     throw std::runtime_error(where(source, e.source()) + std::string(e.description()));
   }
@@ -85,7 +90,8 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
         }
       } else {
         throw std::runtime_error(where(source, gk.source()) + "unknown key '" + name + "' in [" +
-                                 k + "] (expected g, ti, td, anti_windup, schedule_factor, "
+                                 k +
+                                 "] (expected g, ti, td, anti_windup, schedule_factor, "
                                  "schedule_band_mn)");
       }
     }
@@ -99,11 +105,8 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
 }
 
 GainsFile load_gains_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open gains file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_gains_file(text.str(), path);
+  // InputFileError is a std::runtime_error with the message "path: …".
+  return parse_gains_file(core::read_input_file(path, {kMaxGainsFileBytes, "gains"}), path);
 }
 
 }  // namespace ipamacs::controller

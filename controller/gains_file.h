@@ -12,14 +12,22 @@
 //   schedule_band_mn = 1.0    # optional: |error| at which the full factor applies
 //
 // Axes not given keep the published gains (G = 0.3555, Ti = 107, Td = 0.01983).
-// Errors are `file:line:column: message`.
+// Errors are `file:line:column: message`. A UTF-8 byte-order mark at the start is skipped
+// (columns count from after it). The file must be a regular file or a pipe of at most 1 MiB
+// (kMaxGainsFileBytes; a real one is < 1 KB); a directory or a device such as /dev/zero is
+// refused before it is opened (core/input_file.h), e.g.
+//   /dev/zero: cannot read a gains file from a character device (expected a regular file or a pipe)
 
 #include <array>
+#include <cstdint>
 #include <string>
 
 #include "controller/force_pid.h"
 
 namespace ipamacs::controller {
+
+/// The largest gains file read [bytes].
+constexpr std::uint64_t kMaxGainsFileBytes = std::uint64_t{1} << 20;
 
 struct GainsFile {
   std::array<ForcePidGains, 3> gains{};

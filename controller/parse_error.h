@@ -7,6 +7,9 @@
 // the comment rule once, by blanking comment lines to spaces, so a parser only ever skips
 // whitespace and every byte keeps its original line and column.
 //
+// A UTF-8 byte-order mark (EF BB BF) at the start of a file is skipped by the parsers before
+// SourceText sees the text (core::strip_utf8_bom), so line 1's columns count from after it.
+//
 // Positions are 1-based. Columns count characters (UTF-8 code points; a tab is one
 // column), so an editor's column display matches. An error "found" at the end of the file is
 // reported just after the last non-blank character, where the missing token belongs.
@@ -18,15 +21,15 @@
 #include <charconv>
 #include <cmath>
 #include <cstddef>
-#include <filesystem>
-#include <fstream>
+#include <cstdint>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <system_error>
 #include <utility>
 #include <vector>
+
+#include "core/input_file.h"
 
 namespace ipamacs::controller {
 
@@ -278,19 +281,30 @@ class SourceText {
   std::vector<int> column_;
 };
 
-/// The bytes of the file at `path`. Throws ParseError(path, 0, 0, "cannot open …") if it
-/// cannot be read.
-inline std::string read_source_file(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw ParseError(path, 0, 0, "cannot open file: it is a directory");
+/// The bytes of the file at `path`, read with bounded resources (core/input_file.h): only a
+/// regular file or a pipe of at most `max_bytes`; `kind` ("pattern", "calibration") names the
+/// file in messages. Throws ParseError(path, 0, 0, …) if it cannot or may not be read, e.g.
+/// "/dev/zero: cannot read a pattern file from a character device (expected a regular file or
+/// a pipe)" or "big.txt: is 17000000 bytes, above the limit of 16777216 bytes (16 MiB) for a
+/// pattern file".
+inline std::string read_source_file(const std::string& path, std::uint64_t max_bytes,
+                                    const char* kind) {
+  try {
+    return core::read_input_file(path, {max_bytes, kind});
+  } catch (const core::InputFileError& e) {
+    throw ParseError(path, 0, 0, e.message());
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ParseError(path, 0, 0, "cannot open file for reading");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw ParseError(path, 0, 0, "cannot read file");
-  return text.str();
+}
+
+/// Throws the size error of read_source_file() if `text` (given directly to a parser) is
+/// larger than `max_bytes`.
+inline void check_text_size(const std::string& text, const std::string& source,
+                            std::uint64_t max_bytes, const char* kind) {
+  if (text.size() > max_bytes) {
+    throw ParseError(source, 0, 0,
+                     "is " + std::to_string(text.size()) + " bytes, above the limit of " +
+                         core::describe_bytes(max_bytes) + " for a " + kind + " file");
+  }
 }
 
 }  // namespace ipamacs::controller

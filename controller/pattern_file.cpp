@@ -4,14 +4,22 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "controller/expression.h"
+#include "core/input_file.h"
 
 namespace ipamacs::controller {
 namespace {
 
 constexpr const char* kAxisNames[3] = {"fx", "fy", "fz"};
 constexpr int kEvaluationPoints = 11;  // t = 0, dt/10, …, dt
+// Checked expressions are remembered so that a repeated text ("0", "0.001*t") is compiled
+// once, and a repeated (text, dt) not evaluated again. Bounded: past these sizes the caches
+// start afresh (correct, only slower).
+constexpr std::size_t kMaxCompiled = 256;
+constexpr std::size_t kMaxChecked = 4096;
 // Besides letters, digits and '_', the characters of muparser's numbers and built-in
 // operators. Anything else is reported here: muparser would call the rest of the
 // expression an "unknown name".
@@ -43,12 +51,18 @@ std::string clean_expression_message(std::string m) {
 
 class PatternParser {
  public:
-  explicit PatternParser(const SourceText& src) : src_(src) {}
+  PatternParser(const SourceText& src, const PatternFileLimits& limits)
+      : src_(src), limits_(limits) {}
 
   PatternFile parse() {
     PatternFile file;
     file.source = src_.source();
     for (pos_ = src_.skip_blank(0); !src_.at_end(pos_); pos_ = src_.skip_blank(pos_)) {
+      if (file.patterns.size() >= limits_.max_entries) {
+        throw src_.error(pos_, "more than " + std::to_string(limits_.max_entries) +
+                                   " entries in a pattern file (the limit: the control program "
+                                   "compiles every expression of every entry before the run)");
+      }
       file.patterns.push_back(parse_entry());
     }
     if (file.patterns.empty()) {
@@ -313,14 +327,22 @@ class PatternParser {
       origin.push_back(i);
     }
 
-    std::optional<Expression> expression;
-    try {
-      expression.emplace(text);
-    } catch (const ExpressionError& e) {
-      const std::size_t k = static_cast<std::size_t>(std::max(e.column(), 1) - 1);
-      const std::size_t at = k < origin.size() ? origin[k] : end;
-      throw src_.error(at, "invalid " + label + ": " + clean_expression_message(e.what()));
+    const std::string checked_key = std::to_string(duration_ms) + ":" + text;
+    if (checked_.count(checked_key) != 0) return text;
+    auto compiled = compiled_.find(text);
+    if (compiled == compiled_.end()) {
+      std::optional<Expression> fresh;
+      try {
+        fresh.emplace(text);
+      } catch (const ExpressionError& e) {
+        const std::size_t k = static_cast<std::size_t>(std::max(e.column(), 1) - 1);
+        const std::size_t at = k < origin.size() ? origin[k] : end;
+        throw src_.error(at, "invalid " + label + ": " + clean_expression_message(e.what()));
+      }
+      if (compiled_.size() >= kMaxCompiled) compiled_.clear();
+      compiled = compiled_.emplace(text, std::move(*fresh)).first;
     }
+    const Expression* expression = &compiled->second;
     const double duration_s = duration_ms / 1000.0;
     for (int k = 0; k < kEvaluationPoints; ++k) {
       const double t = duration_s * k / (kEvaluationPoints - 1);
@@ -339,22 +361,30 @@ class PatternParser {
                                     format_number(value) + ")");
       }
     }
+    if (checked_.size() >= kMaxChecked) checked_.clear();
+    checked_.insert(checked_key);
     return text;
   }
 
   const SourceText& src_;
+  PatternFileLimits limits_;
   std::size_t pos_ = 0;
+  // Mutable caches of checked_expression(), which is logically const.
+  mutable std::unordered_map<std::string, Expression> compiled_;
+  mutable std::unordered_set<std::string> checked_;
 };
 
 }  // namespace
 
-PatternFile parse_pattern_file(const std::string& text, const std::string& source_name) {
-  const SourceText src(text, source_name);
-  return PatternParser(src).parse();
+PatternFile parse_pattern_file(const std::string& text, const std::string& source_name,
+                               const PatternFileLimits& limits) {
+  check_text_size(text, source_name, limits.max_bytes, "pattern");
+  const SourceText src(core::strip_utf8_bom(text), source_name);
+  return PatternParser(src, limits).parse();
 }
 
-PatternFile load_pattern_file(const std::string& path) {
-  return parse_pattern_file(read_source_file(path), path);
+PatternFile load_pattern_file(const std::string& path, const PatternFileLimits& limits) {
+  return parse_pattern_file(read_source_file(path, limits.max_bytes, "pattern"), path, limits);
 }
 
 }  // namespace ipamacs::controller

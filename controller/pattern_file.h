@@ -27,6 +27,20 @@
 // parenthesis depth 0, so `pow(t, 2)` keeps its comma. It is checked here: compiled, and
 // evaluated at 11 evenly spaced times over 0 … dt, every value must be finite.
 //
+// A UTF-8 byte-order mark at the start of the file is skipped (columns count from after it).
+//
+// Bounded resources (issue 13; PatternFileLimits): a pattern file is a regular file or a pipe
+// (a directory or a device such as /dev/zero is refused before it is opened) of at most
+// 16 MiB (far above any hand-written or generated file: 100 000 one-line entries are ~5 MB),
+// with at most 100 000 entries: ControlProgram compiles one muparser expression per entry and
+// axis before the run (about 8 KB each, see pattern_file.cpp), so 100 000 entries cost ~2.4 GB
+// at most there; at 1 ms each they already make 100 s of motion.
+//   big.txt: is 17000000 bytes, above the limit of 16777216 bytes (16 MiB) for a pattern file
+//   /dev/zero: cannot read a pattern file from a character device (expected a regular file or a
+//   pipe) p.txt:100001:1: more than 100000 entries in a pattern file (the limit: …)
+// Identical expression texts are compiled once while parsing, so parse time grows with the
+// number of distinct expressions, not of entries.
+//
 // Errors: the first error in the file aborts the parse with a ParseError at the 1-based line
 // and column of the offending character or token, naming what was found and what was
 // expected, e.g. `patterns.txt:7:23: expected ',' after fy(t) mode, found 'fz'`. The messages:
@@ -61,6 +75,8 @@
 //   for (const Pattern& p : f.patterns) run(p);
 
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -101,11 +117,21 @@ struct PatternFile {
   std::vector<Pattern> patterns;
 };
 
-/// Parses pattern-file text; `source_name` prefixes error messages. Throws ParseError.
-PatternFile parse_pattern_file(const std::string& text, const std::string& source_name);
+/// The resource limits of the pattern reader (the defaults are the documented ones; tests
+/// pass small ones).
+struct PatternFileLimits {
+  std::uint64_t max_bytes = std::uint64_t{16} << 20;  ///< file size [bytes]
+  std::size_t max_entries = 100000;                   ///< entries (patterns) per file
+};
+
+/// Parses pattern-file text; `source_name` prefixes error messages. Throws ParseError (also
+/// when `text` is larger than limits.max_bytes).
+PatternFile parse_pattern_file(const std::string& text, const std::string& source_name,
+                               const PatternFileLimits& limits = {});
 
 /// Reads and parses the file at `path`. Throws ParseError (source = path, line 0) if the
-/// file cannot be read, or ParseError from the parse.
-PatternFile load_pattern_file(const std::string& path);
+/// file cannot or may not be read (not a regular file or pipe, above the size limit), or
+/// ParseError from the parse.
+PatternFile load_pattern_file(const std::string& path, const PatternFileLimits& limits = {});
 
 }  // namespace ipamacs::controller

@@ -3,4 +3,4 @@
 add_library(ipamacs_identification arx.cpp log_table.cpp motor_fit.cpp sensor_calibration.cpp servo_check.cpp)
 add_library(ipamacs::identification ALIAS ipamacs_identification)
 target_include_directories(ipamacs_identification PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ipamacs_identification PUBLIC ipamacs::model PRIVATE Eigen3::Eigen Ceres::ceres)
+target_link_libraries(ipamacs_identification PUBLIC ipamacs::model ipamacs::core PRIVATE Eigen3::Eigen Ceres::ceres)

@@ -9,6 +9,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace ipamacs::controller {
 namespace {
@@ -158,7 +159,8 @@ TEST(CalibrationFile, RoundTripsExactly) {
   // Random doubles over many magnitudes, signs and awkward digits must come back bit-exact.
   std::mt19937_64 rng(20080607);
   std::uniform_real_distribution<double> mantissa(-1.0, 1.0);
-  std::uniform_int_distribution<int> exponent(-300, 300);
+  // Up to 2^19 < 1e6 = kMaxCoefficientMagnitude, the largest magnitude the parser accepts.
+  std::uniform_int_distribution<int> exponent(-300, 199);
   const auto draw = [&] { return std::ldexp(mantissa(rng), exponent(rng) / 10) * (1 + 1e-15); };
   for (int trial = 0; trial < 200; ++trial) {
     CalibrationFile r;
@@ -198,8 +200,189 @@ TEST(CalibrationFile, ReportsUnreadableFiles) {
     FAIL() << "expected a ParseError";
   } catch (const ParseError& e) {
     EXPECT_EQ(e.line(), 0);
-    EXPECT_EQ(std::string(e.what()), path + ": cannot open file for reading");
+    EXPECT_EQ(std::string(e.what()), path + ": cannot open file (No such file or directory)");
   }
+}
+
+std::string load_error(const std::string& path) {
+  try {
+    load_calibration_file(path);
+  } catch (const ParseError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+std::string parse_error(const std::string& text) {
+  try {
+    parse_calibration_file(text, "c.calib");
+  } catch (const ParseError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+const std::string kReferenceZ =
+    "z-koef: a=0.0013044, b=-0.099907, c=2.5497, j=1, v_correct=1.0, v_max=10, l_ofs=27, "
+    "crosstalk=0, slope=0.0052878, offset=0.10033;\n";
+
+// The Z entry with one value replaced: key=value for key=<reference value>.
+std::string reference_z_with(const std::string& key, const std::string& value) {
+  std::string text = kReferenceZ;
+  const std::size_t at = text.find(" " + key + "=") + key.size() + 2;
+  const std::size_t end = text.find_first_of(",;", at);
+  return text.replace(at, end - at, value);
+}
+
+TEST(CalibrationFile, RefusesDevicesDirectoriesAndLargeFiles) {
+  // `run --calib /dev/zero` hung reading forever; now it is refused before it is opened.
+  EXPECT_EQ(load_error("/dev/zero"),
+            "/dev/zero: cannot read a calibration file from a character device (expected a "
+            "regular file or a pipe)");
+  const std::string dir = testing::TempDir() + "calibration_file_test_dir/";
+  std::filesystem::create_directories(dir);
+  EXPECT_EQ(load_error(dir), dir +
+                                 ": cannot read a calibration file from a directory (expected "
+                                 "a regular file or a pipe)");
+  // Just above 1 MiB: comment lines before a valid entry.
+  const std::string path = dir + "big.calib";
+  const std::string comments(kMaxCalibrationFileBytes + 1 - kReferenceZ.size(), '#');
+  std::ofstream(path) << comments << kReferenceZ.substr(0, kReferenceZ.size() - 1) << "\n\n";
+  EXPECT_EQ(load_error(path), path +
+                                  ": is 1048578 bytes, above the limit of 1048576 bytes (1 MiB) "
+                                  "for a calibration file");
+  std::ofstream(path) << "#\n" << kReferenceZ;
+  EXPECT_TRUE(load_calibration_file(path).z.has_value());
+}
+
+TEST(CalibrationFile, SkipsAUtf8ByteOrderMark) {
+  const CalibrationFile cal = parse_calibration_file("\xEF\xBB\xBF" + kReferenceZ, "bom.calib");
+  ASSERT_TRUE(cal.z.has_value());
+  expect_same_values(*cal.z, spec_z());
+  EXPECT_EQ(cal.z->column, 1);  // counted from after the mark
+  EXPECT_EQ(
+      parse_error("\xEF\xBB\xBF"
+                  "y-koef: a=1;"),
+      "c.calib:1:1: expected 'x-koef:' or 'z-koef:' at the start of an entry, found 'y-koef'");
+}
+
+TEST(CalibrationFile, RecordsWhereEachValueStands) {
+  const CalibrationFile cal = parse_calibration_file("\n  " + kReferenceZ, "c.calib");
+  ASSERT_TRUE(cal.z.has_value());
+  EXPECT_EQ(cal.z->at(CalibrationKey::kA).line, 2);
+  EXPECT_EQ(cal.z->at(CalibrationKey::kA).column, 13);  // "  z-koef: a=" is 12 characters
+  EXPECT_EQ(cal.z->at(CalibrationKey::kOffset).column,
+            static_cast<int>(kReferenceZ.find("0.10033")) + 3);
+}
+
+TEST(CalibrationFile, RejectsCoefficientsNoBeamCanHave) {
+  // 1e300 is finite, but no coefficient of a real beam comes near ±1e6 in any unit used.
+  const std::string c_column = std::to_string(kReferenceZ.find(" c=") + 4);
+  EXPECT_EQ(parse_error(reference_z_with("c", "1e300")),
+            "c.calib:1:" + c_column +
+                ": c is '1e300', outside ±1e+06, the range of any real calibration "
+                "coefficient (a typo or a unit mistake?)");
+  EXPECT_NE(parse_error(reference_z_with("slope", "-2e6")).find("slope is '-2e6', outside ±1e+06"),
+            std::string::npos);
+  EXPECT_NE(parse_error(reference_z_with("v_max", "1e300")).find("v_max is '1e300'"),
+            std::string::npos);                                          // reserved terms too
+  EXPECT_EQ(parse_error(reference_z_with("l_ofs", "1e6")), "no error");  // the bound itself
+}
+
+TEST(CalibrationFile, RejectsASensitivityOrSpringConstantThatIsZeroEverywhere) {
+  const std::string zero_gain = reference_z_with("offset", "0");
+  const std::string zero_both =
+      zero_gain.substr(0, zero_gain.find("slope=")) + "slope=0, offset=0;";
+  EXPECT_EQ(parse_error(zero_both),
+            "c.calib:1:" + std::to_string(zero_both.find("slope=0") + 7) +
+                ": z-koef: slope and offset are both 0: U/F = slope·l + offset is 0 V/mN "
+                "at every lever arm (the force U / (U/F) would be infinite)");
+  const std::string k_zero =
+      "z-koef: a=0, b=0, c=0, j=1, v_correct=1.0, v_max=10, l_ofs=27, "
+      "crosstalk=0, slope=0.0052878, offset=0.10033;";
+  EXPECT_EQ(parse_error(k_zero),
+            "c.calib:1:11: z-koef: a, b and c are all 0: k_U = a·l² + b·l + c is 0 V/mm at every "
+            "lever arm (the force feedback's spring constant would be 0)");
+  // One of slope and offset zero is fine: U/F is then a constant or proportional to l.
+  EXPECT_EQ(parse_error(reference_z_with("slope", "0")), "no error");
+  EXPECT_EQ(parse_error(zero_gain), "no error");
+}
+
+TEST(CalibrationSense, TheReferenceCalibrationMakesSenseOverTheReferenceTravel) {
+  const CalibrationFile cal =
+      load_calibration_file(source_dir() + "/data/calibration/reference.calib");
+  // Y travels ±12.5 mm on the reference rig (data/rig/reference.toml).
+  EXPECT_TRUE(calibration_sense_problems(cal, -12.5, 12.5).empty());
+  EXPECT_TRUE(calibration_sense_problems(cal, 0, 0).empty());
+  EXPECT_THROW(calibration_sense_problems(cal, 1, -1), std::invalid_argument);
+  EXPECT_THROW(calibration_sense_problems(cal, NAN, 1), std::invalid_argument);
+}
+
+std::vector<CalibrationProblem> problems_of(const std::string& text, double y_min, double y_max) {
+  return calibration_sense_problems(parse_calibration_file(text, "c.calib"), y_min, y_max);
+}
+
+TEST(CalibrationSense, ANegativeSensitivityIsLocatedAtTheCoefficient) {
+  // Negative gains: U/F < 0 everywhere. The slope's term is the most negative at l = 39.5.
+  std::string neg = reference_z_with("slope", "-0.0052878");
+  neg = neg.replace(neg.find("offset=0.10033"), 14, "offset=-0.10033");
+  const auto p = problems_of(neg, -12.5, 12.5);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0].where, "c.calib:1:" + std::to_string(neg.find("-0.0052878") + 1));
+  EXPECT_EQ(p[0].message,
+            "z-koef: the sensitivity U/F = slope·l + offset is -0.309198 V/mN at l = 39.5 mm "
+            "(Y = 12.5 mm), expected finite and > 0 over the whole travel (lever arms l = |l_ofs| "
+            "+ Y = 14.5 … 39.5 mm for the Y travel -12.5 … 12.5 mm): the force U / (U/F) would "
+            "be infinite or of the wrong sign");
+  EXPECT_EQ(p[0].text(), p[0].where + ": " + p[0].message);
+}
+
+TEST(CalibrationSense, ASensitivityThatCrossesZeroInsideTheTravelIsFound) {
+  // U/F = 0.01·l − 0.2 is > 0 only for l > 20 mm: fine at Y = 12.5 (l = 39.5), not at
+  // Y = −12.5 (l = 14.5, U/F = −0.055). Blamed on the offset, the negative term.
+  std::string text = reference_z_with("slope", "0.01");
+  text = text.replace(text.find("offset=0.10033"), 14, "offset=-0.2");
+  const auto p = problems_of(text, -12.5, 12.5);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0].where, "c.calib:1:" + std::to_string(text.find("-0.2") + 1));
+  EXPECT_NE(p[0].message.find("is -0.055 V/mN at l = 14.5 mm (Y = -12.5 mm)"), std::string::npos)
+      << p[0].message;
+  // A travel that keeps l above 20 mm is fine.
+  EXPECT_TRUE(problems_of(text, 0, 12.5).empty());
+}
+
+TEST(CalibrationSense, ASpringConstantNegativeOnlyAtTheParabolasVertexIsFound) {
+  // k_U = 0.01·l² − 0.4·l + 3.9: 0.2025 at l = 14.5, 3.7025 at 39.5, but −0.1 at the
+  // vertex l = 20 (Y = −7): the ends alone would miss it. b's term (−8) is the most negative.
+  const std::string text =
+      "z-koef: a=0.01, b=-0.4, c=3.9, j=1, v_correct=1.0, v_max=10, l_ofs=27, crosstalk=0, "
+      "slope=0.0052878, offset=0.10033;";
+  const auto p = problems_of(text, -12.5, 12.5);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0].where, "c.calib:1:" + std::to_string(text.find("-0.4") + 1));
+  EXPECT_NE(p[0].message.find("k_U = a·l² + b·l + c is -0.1 V/mm at l = 20 mm (Y = -7 mm)"),
+            std::string::npos)
+      << p[0].message;
+  EXPECT_NE(p[0].message.find("so that k_F = k_U / (U/F) > 0 mN/mm"), std::string::npos);
+  EXPECT_TRUE(problems_of(text, 0, 12.5).empty());  // l from 27: past the vertex, all > 0
+}
+
+TEST(CalibrationSense, NonFiniteValuesBuiltInCodeAreProblemsWithoutALocation) {
+  CalibrationFile cal;
+  cal.source = "built";
+  cal.x = spec_x();
+  cal.x->slope = std::nan("");
+  cal.z = spec_z();
+  cal.z->c = INFINITY;  // k_U infinite
+  const auto p = calibration_sense_problems(cal, -12.5, 12.5);
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p[0].where, "built");
+  EXPECT_NE(p[0].message.find("x-koef: the sensitivity U/F = slope·l + offset is nan"),
+            std::string::npos)
+      << p[0].message;
+  EXPECT_NE(p[1].message.find("z-koef: the spring constant k_U = a·l² + b·l + c is inf"),
+            std::string::npos)
+      << p[1].message;
 }
 
 struct Malformed {

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace ipamacs::controller {
@@ -18,8 +20,8 @@ std::string error_of(const std::string& text) {
 }
 
 TEST(GainsFile, ReadsFormAndAxes) {
-  const GainsFile g = parse_gains_file("form = \"published\"\n[z]\ng = 0.5\nti = 50\ntd = 0\n",
-                                       "g.toml");
+  const GainsFile g =
+      parse_gains_file("form = \"published\"\n[z]\ng = 0.5\nti = 50\ntd = 0\n", "g.toml");
   EXPECT_EQ(g.form, PidForm::kPublished);
   EXPECT_EQ(g.gains[2].g, 0.5);
   EXPECT_EQ(g.gains[2].ti, 50);
@@ -45,12 +47,56 @@ TEST(GainsFile, ReadsTheOptionalExtensions) {
 
 TEST(GainsFile, BadFilesGetLocatedErrors) {
   EXPECT_NE(error_of("form = \"fast\"\n").find("g.toml:1:"), std::string::npos);
-  EXPECT_NE(error_of("[z]\ng = -1\n").find("g.toml:2:"), std::string::npos) << error_of("[z]\ng = -1\n");
+  EXPECT_NE(error_of("[z]\ng = -1\n").find("g.toml:2:"), std::string::npos)
+      << error_of("[z]\ng = -1\n");
   EXPECT_NE(error_of("[z]\ngain = 1\n").find("gain"), std::string::npos);
   EXPECT_NE(error_of("[w]\ng = 1\n").find("w"), std::string::npos);
   EXPECT_NE(error_of("[z]\ng = \"big\"\n").find("g.toml:2:"), std::string::npos);
   EXPECT_NE(error_of("[z\n").find("g.toml:1:"), std::string::npos);
   EXPECT_THROW(load_gains_file("/nonexistent/gains.toml"), std::runtime_error);
+}
+
+std::string load_error(const std::string& path) {
+  try {
+    load_gains_file(path);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(GainsFile, RefusesDevicesDirectoriesAndLargeFiles) {
+  EXPECT_EQ(load_error("/dev/zero"),
+            "/dev/zero: cannot read a gains file from a character device (expected a regular "
+            "file or a pipe)");
+  const std::string dir = testing::TempDir() + "gains_file_test_dir/";
+  std::filesystem::create_directories(dir);
+  EXPECT_EQ(
+      load_error(dir),
+      dir + ": cannot read a gains file from a directory (expected a regular file or a pipe)");
+  const std::string path = dir + "big.toml";
+  std::ofstream(path) << "[z]\ng = 0.5\n#" << std::string(kMaxGainsFileBytes - 14, 'x') << "\n";
+  EXPECT_EQ(load_gains_file(path).gains[2].g, 0.5);  // exactly at the limit
+  std::ofstream(path) << "[z]\ng = 0.5\n#" << std::string(kMaxGainsFileBytes - 13, 'x') << "\n";
+  EXPECT_EQ(load_error(path),
+            path + ": is 1048577 bytes, above the limit of 1048576 bytes (1 MiB) for a gains file");
+}
+
+TEST(GainsFile, SkipsAUtf8ByteOrderMark) {
+  const GainsFile g = parse_gains_file("\xEF\xBB\xBF[z]\ng = 0.5\n", "bom.toml");
+  EXPECT_EQ(g.gains[2].g, 0.5);
+  // Columns count from after the mark.
+  EXPECT_EQ(error_of("\xEF\xBB\xBF"
+                     "gain = 1\n"),
+            "g.toml:1:1: unknown key 'gain' (expected form, [x], [y] or [z])");
+}
+
+TEST(GainsFile, RejectsNonFiniteGainsWhereTheyStand) {
+  EXPECT_EQ(error_of("[z]\ng = nan\n"), "g.toml:2:5: [z] g: expected a finite number > 0");
+  EXPECT_EQ(error_of("[z]\ng = inf\n"), "g.toml:2:5: [z] g: expected a finite number > 0");
+  EXPECT_EQ(error_of("[x]\nti = nan\n"),
+            "g.toml:2:6: [x] ti: expected a number > 0 (inf: no integral action)");
+  EXPECT_EQ(error_of("[y]\ntd = -inf\n"), "g.toml:2:6: [y] td: expected a finite number >= 0 [s]");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -207,9 +208,121 @@ TEST(PatternFile, LoadsFromDiskAndReportsUnreadableFiles) {
   } catch (const ParseError& e) {
     EXPECT_EQ(e.source(), path);
     EXPECT_EQ(e.line(), 0);
-    EXPECT_EQ(std::string(e.what()), path + ": cannot open file for reading");
+    EXPECT_EQ(std::string(e.what()), path + ": cannot open file (No such file or directory)");
   }
   EXPECT_THROW(load_pattern_file(testing::TempDir()), ParseError);  // a directory
+}
+
+std::string load_error(const std::string& path, const PatternFileLimits& limits = {}) {
+  try {
+    load_pattern_file(path, limits);
+  } catch (const ParseError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// A fresh directory per test, so parallel runs never share files.
+std::string temp_dir() {
+  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+  const std::string dir = testing::TempDir() + "pattern_file_test_" + info->name() + "/";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+TEST(PatternFile, RefusesDevicesAndDirectoriesWithoutReadingThem) {
+  // /dev/zero ended in std::bad_alloc; now it is refused before it is opened.
+  EXPECT_EQ(load_error("/dev/zero"),
+            "/dev/zero: cannot read a pattern file from a character device (expected a regular "
+            "file or a pipe)");
+  const std::string dir = temp_dir();
+  EXPECT_EQ(load_error(dir), dir +
+                                 ": cannot read a pattern file from a directory (expected a "
+                                 "regular file or a pipe)");
+}
+
+TEST(PatternFile, RefusesFilesAboveTheSizeLimit) {
+  const std::string path = temp_dir() + "p.txt";
+  const std::string entry = "dt=1: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n";  // 46 bytes
+  ASSERT_EQ(entry.size(), 46u);
+  std::ofstream(path) << entry << entry;
+  PatternFileLimits limits;
+  limits.max_bytes = 92;
+  EXPECT_EQ(load_pattern_file(path, limits).patterns.size(), 2u);  // at the limit
+  limits.max_bytes = 91;
+  EXPECT_EQ(load_error(path, limits),
+            path + ": is 92 bytes, above the limit of 91 bytes for a pattern file");
+  try {
+    parse_pattern_file(entry + entry, "text", limits);
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "text: is 92 bytes, above the limit of 91 bytes for a pattern file");
+  }
+  EXPECT_EQ(PatternFileLimits{}.max_bytes, 16u << 20);  // the documented default
+}
+
+TEST(PatternFile, RefusesMoreEntriesThanTheLimit) {
+  const std::string entry = "dt=1: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n";
+  PatternFileLimits limits;
+  limits.max_entries = 2;
+  EXPECT_EQ(parse_pattern_file(entry + entry, "p.txt", limits).patterns.size(), 2u);
+  try {
+    parse_pattern_file(entry + entry + "  " + entry, "p.txt", limits);
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_EQ(e.column(), 3);
+    EXPECT_EQ(e.message(),
+              "more than 2 entries in a pattern file (the limit: the control program compiles "
+              "every expression of every entry before the run)");
+  }
+  EXPECT_EQ(PatternFileLimits{}.max_entries, 100000u);
+}
+
+TEST(PatternFile, SkipsAUtf8ByteOrderMark) {
+  const PatternFile f = parse_pattern_file("\xEF\xBB\xBF"s + kSpecExample, "bom.txt");
+  ASSERT_EQ(f.patterns.size(), 1u);
+  expect_spec_example(f.patterns[0]);
+  // Columns count from after the mark: the bad key is at 1:1, and shown without it.
+  try {
+    parse_pattern_file(
+        "\xEF\xBB\xBF"
+        "dx=1: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;",
+        "bom.txt");
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "bom.txt:1:1: expected 'dt=' at the start of an entry, found 'dx='");
+  }
+  // A mark elsewhere is not skipped: it is a character the format does not allow.
+  EXPECT_THROW(parse_pattern_file("dt=1\xEF\xBB\xBF: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;", "b"),
+               ParseError);
+}
+
+TEST(PatternFile, RepeatedExpressionsAreCheckedForEachDuration) {
+  // The parser compiles a repeated text once; the check over 0 … dt must still run for
+  // every new dt: 1/(t-1) is finite up to 0.5 s but not at 1 s.
+  const std::string ok = "dt=500: fx(t)=1/(t-1), fy(t)=0, fz(t)=0, videoRate=0;\n";
+  const std::string bad = "dt=1000: fx(t)=1/(t-1), fy(t)=0, fz(t)=0, videoRate=0;\n";
+  EXPECT_EQ(parse_pattern_file(ok + ok + ok, "p").patterns.size(), 3u);
+  try {
+    parse_pattern_file(ok + ok + bad, "p");
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "p:3:16: fx(t) expression is not finite at t = 1 s (value inf)");
+  }
+  // Many distinct texts (more than the parser's cache holds) all come back right.
+  std::string many;
+  for (int k = 0; k < 600; ++k) {
+    many += "dt=1: fx(t)=" + std::to_string(k) + "*t, fy(t)=0, fz(t)=0, videoRate=0;\n";
+  }
+  const PatternFile f = parse_pattern_file(many, "many");
+  ASSERT_EQ(f.patterns.size(), 600u);
+  EXPECT_EQ(f.patterns[599].axes[0].expression, "599*t");
+  EXPECT_DOUBLE_EQ(value_at(f.patterns[599].axes[0].expression, 2.0), 1198.0);
 }
 
 TEST(PatternFile, ErrorMessageHasSourceLineAndColumn) {
