@@ -1,21 +1,109 @@
 #include "identification/log_table.h"
 
-#include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
+#include <cstring>
+
+#include "core/input_file.h"
 
 namespace ipamacs::identification {
 namespace {
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::istringstream in(line);
-  std::string field;
-  while (in >> field) out.push_back(field);
-  return out;
+bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+// A field as quoted in a message: at most 40 bytes.
+std::string quoted(const std::string& field) {
+  constexpr std::size_t kMax = 40;
+  return "'" + (field.size() > kMax ? field.substr(0, kMax) + "..." : field) + "'";
 }
+
+// The words of [begin, end), separated by blanks.
+void split(const char* begin, const char* end, std::vector<std::string>& out) {
+  out.clear();
+  const char* p = begin;
+  while (p < end) {
+    while (p < end && is_blank(*p)) ++p;
+    const char* word = p;
+    while (p < end && !is_blank(*p)) ++p;
+    if (p > word) out.emplace_back(word, p);
+  }
+}
+
+std::string line_too_long(const std::string& source, int line, const LogLimits& limits) {
+  return source + ":" + std::to_string(line) + ": line is longer than " +
+         core::describe_bytes(limits.max_line_bytes) + ", the limit for a log line";
+}
+
+// Builds the table one line at a time, so load_log_table never holds the whole text.
+class LogParser {
+ public:
+  LogParser(const std::string& source, const LogLimits& limits) : limits_(limits) {
+    table_.source = source;
+  }
+
+  // One line without its '\n'.
+  void line(const char* begin, const char* end) {
+    ++line_no_;
+    if (line_no_ == 1 && end - begin >= 3 && std::string(begin, 3) == "\xEF\xBB\xBF") begin += 3;
+    if (static_cast<std::size_t>(end - begin) > limits_.max_line_bytes) {
+      throw LogError(line_too_long(table_.source, line_no_, limits_));
+    }
+    const char* first = begin;
+    while (first < end && is_blank(*first)) ++first;
+    if (first == end) return;
+    if (*first == '#') {
+      if (table_.columns.empty() && table_.names.empty()) split(first + 1, end, table_.names);
+      return;
+    }
+    split(first, end, fields_);
+    LogTable& t = table_;
+    if (t.columns.empty()) {
+      t.columns.resize(fields_.size());
+      first_data_line_ = line_no_;
+      if (!t.names.empty() && t.names.size() != fields_.size()) t.names.clear();  // not a header
+    }
+    if (fields_.size() != t.columns.size()) {
+      throw LogError(here() + "expected " + std::to_string(t.columns.size()) +
+                     " columns (as on line " + std::to_string(first_data_line_) + "), found " +
+                     std::to_string(fields_.size()));
+    }
+    values_ += fields_.size();
+    if (values_ > limits_.max_values) {
+      throw LogError(here() + "more than " + std::to_string(limits_.max_values) +
+                     " values (rows × columns), the limit for a log");
+    }
+    for (std::size_t c = 0; c < fields_.size(); ++c) {
+      char* stop = nullptr;
+      const double v = std::strtod(fields_[c].c_str(), &stop);
+      if (stop == fields_[c].c_str() || *stop != '\0') {
+        throw LogError(here() + t.column_label(c) + " is not a number: " + quoted(fields_[c]));
+      }
+      if (!std::isfinite(v)) {
+        throw LogError(here() + t.column_label(c) + " is not finite: " + quoted(fields_[c]));
+      }
+      t.columns[c].push_back(v);
+    }
+    t.lines.push_back(line_no_);
+  }
+
+  int next_line() const { return line_no_ + 1; }
+
+  LogTable finish() {
+    if (table_.rows() == 0) throw LogError(table_.source + ": no data rows");
+    return std::move(table_);
+  }
+
+ private:
+  std::string here() const { return table_.source + ":" + std::to_string(line_no_) + ": "; }
+
+  LogLimits limits_;
+  LogTable table_;
+  std::vector<std::string> fields_;
+  int line_no_ = 0;
+  int first_data_line_ = 0;
+  std::uint64_t values_ = 0;
+};
 
 }  // namespace
 
@@ -36,61 +124,77 @@ std::size_t LogTable::find(const std::string& key) const {
                  "or a number 1…" + std::to_string(columns.size()) + ")");
 }
 
+std::string LogTable::where(std::size_t row) const {
+  if (row < lines.size()) return source + ":" + std::to_string(lines[row]);
+  return source + ": data row " + std::to_string(row + 1);
+}
+
+std::string LogTable::column_label(std::size_t index) const {
+  std::string s = "column " + std::to_string(index + 1);
+  if (index < names.size()) s += " (" + names[index] + ")";
+  return s;
+}
+
 void LogTable::require_increasing(std::size_t index) const {
   const std::vector<double>& c = column(index);
   for (std::size_t k = 1; k < c.size(); ++k) {
     if (!(c[k] > c[k - 1])) {
-      throw LogError(source + ": column " + std::to_string(index + 1) +
-                     " (time) does not increase at data row " + std::to_string(k + 1));
+      char values[80];
+      std::snprintf(values, sizeof values, "%.9g after %.9g", c[k], c[k - 1]);
+      const std::string previous =
+          k - 1 < lines.size() ? " on line " + std::to_string(lines[k - 1]) : " in the row before";
+      throw LogError(where(k) + ": " + column_label(index) + " does not increase: " + values +
+                     previous);
     }
   }
 }
 
-LogTable parse_log_table(const std::string& text, const std::string& source) {
-  LogTable t;
-  t.source = source;
-  std::istringstream in(text);
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::size_t first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos) continue;
-    if (line[first] == '#') {
-      if (t.columns.empty() && t.names.empty()) t.names = split(line.substr(first + 1));
-      continue;
-    }
-    const std::vector<std::string> fields = split(line);
-    if (t.columns.empty()) {
-      t.columns.resize(fields.size());
-      if (!t.names.empty() && t.names.size() != fields.size()) t.names.clear();  // not a header
-    }
-    if (fields.size() != t.columns.size()) {
-      throw LogError(source + ":" + std::to_string(line_no) + ": expected " +
-                     std::to_string(t.columns.size()) + " fields, found " +
-                     std::to_string(fields.size()));
-    }
-    for (std::size_t c = 0; c < fields.size(); ++c) {
-      char* end = nullptr;
-      errno = 0;
-      const double v = std::strtod(fields[c].c_str(), &end);
-      if (!end || *end != '\0' || !std::isfinite(v)) {
-        throw LogError(source + ":" + std::to_string(line_no) + ": field " + std::to_string(c + 1) +
-                       " is not a finite number: '" + fields[c] + "'");
+LogTable parse_log_table(const std::string& text, const std::string& source,
+                         const LogLimits& limits) {
+  if (text.size() > limits.max_bytes) {
+    throw LogError(source + ": is " + std::to_string(text.size()) + " bytes, above the limit of " +
+                   core::describe_bytes(limits.max_bytes) + " for a log file");
+  }
+  LogParser parser(source, limits);
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    parser.line(text.data() + start, text.data() + end);
+    start = end + 1;
+  }
+  return parser.finish();
+}
+
+LogTable load_log_table(const std::string& path, const LogLimits& limits) {
+  try {
+    core::InputStream in(path, {limits.max_bytes, "log"});
+    LogParser parser(path, limits);
+    std::string pending;  // the start of a line whose '\n' has not been read yet
+    std::vector<char> buf(std::size_t{1} << 16);
+    for (std::size_t n; (n = in.read(buf.data(), buf.size())) > 0;) {
+      const char* p = buf.data();
+      const char* end = p + n;
+      while (p < end) {
+        const char* nl =
+            static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+        const char* stop = nl ? nl : end;
+        // +3: a byte-order mark on line 1 does not count towards the limit.
+        if (pending.size() + static_cast<std::size_t>(stop - p) > limits.max_line_bytes + 3) {
+          throw LogError(line_too_long(path, parser.next_line(), limits));
+        }
+        pending.append(p, stop);
+        if (!nl) break;
+        parser.line(pending.data(), pending.data() + pending.size());
+        pending.clear();
+        p = nl + 1;
       }
-      t.columns[c].push_back(v);
     }
+    if (!pending.empty()) parser.line(pending.data(), pending.data() + pending.size());
+    return parser.finish();
+  } catch (const core::InputFileError& e) {
+    throw LogError(e.what());
   }
-  if (t.rows() == 0) throw LogError(source + ": no data rows");
-  return t;
-}
-
-LogTable load_log_table(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw LogError(path + ": cannot open log file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_log_table(text.str(), path);
 }
 
 }  // namespace ipamacs::identification

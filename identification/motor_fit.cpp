@@ -3,18 +3,17 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Dense>
-#include <unsupported/Eigen/FFT>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <complex>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+#include <unsupported/Eigen/FFT>
 
 #include "identification/log_table.h"
 #include "model/encoder.h"
@@ -56,16 +55,26 @@ const ParameterInfo& info(MotorParameter p) {
 double get(const StageParams& s, MotorParameter p) {
   const model::DriveParams& d = s.drive;
   switch (p) {
-    case MotorParameter::kViscous: return d.friction.viscous_nm_s_per_rad;
-    case MotorParameter::kCoulomb: return d.friction.coulomb_nm;
-    case MotorParameter::kStatic: return d.friction.static_nm;
-    case MotorParameter::kUpper: return d.dead_zone.upper_v;
-    case MotorParameter::kLower: return d.dead_zone.lower_v;
-    case MotorParameter::kBacklash: return d.velocity_backlash_rad_s;
-    case MotorParameter::kResistance: return d.resistance_ohm;
-    case MotorParameter::kInductance: return d.inductance_h;
-    case MotorParameter::kBackEmf: return d.back_emf_v_s_per_rad;
-    case MotorParameter::kInertia: return d.rotor_inertia_kg_m2;
+    case MotorParameter::kViscous:
+      return d.friction.viscous_nm_s_per_rad;
+    case MotorParameter::kCoulomb:
+      return d.friction.coulomb_nm;
+    case MotorParameter::kStatic:
+      return d.friction.static_nm;
+    case MotorParameter::kUpper:
+      return d.dead_zone.upper_v;
+    case MotorParameter::kLower:
+      return d.dead_zone.lower_v;
+    case MotorParameter::kBacklash:
+      return d.velocity_backlash_rad_s;
+    case MotorParameter::kResistance:
+      return d.resistance_ohm;
+    case MotorParameter::kInductance:
+      return d.inductance_h;
+    case MotorParameter::kBackEmf:
+      return d.back_emf_v_s_per_rad;
+    case MotorParameter::kInertia:
+      return d.rotor_inertia_kg_m2;
   }
   return 0.0;
 }
@@ -73,19 +82,37 @@ double get(const StageParams& s, MotorParameter p) {
 void set(StageParams& s, MotorParameter p, double v) {
   model::DriveParams& d = s.drive;
   switch (p) {
-    case MotorParameter::kViscous: d.friction.viscous_nm_s_per_rad = v; break;
-    case MotorParameter::kCoulomb: d.friction.coulomb_nm = v; break;
-    case MotorParameter::kStatic: d.friction.static_nm = v; break;
-    case MotorParameter::kUpper: d.dead_zone.upper_v = v; break;
-    case MotorParameter::kLower: d.dead_zone.lower_v = v; break;
-    case MotorParameter::kBacklash: d.velocity_backlash_rad_s = v; break;
-    case MotorParameter::kResistance: d.resistance_ohm = v; break;
-    case MotorParameter::kInductance: d.inductance_h = v; break;
+    case MotorParameter::kViscous:
+      d.friction.viscous_nm_s_per_rad = v;
+      break;
+    case MotorParameter::kCoulomb:
+      d.friction.coulomb_nm = v;
+      break;
+    case MotorParameter::kStatic:
+      d.friction.static_nm = v;
+      break;
+    case MotorParameter::kUpper:
+      d.dead_zone.upper_v = v;
+      break;
+    case MotorParameter::kLower:
+      d.dead_zone.lower_v = v;
+      break;
+    case MotorParameter::kBacklash:
+      d.velocity_backlash_rad_s = v;
+      break;
+    case MotorParameter::kResistance:
+      d.resistance_ohm = v;
+      break;
+    case MotorParameter::kInductance:
+      d.inductance_h = v;
+      break;
     case MotorParameter::kBackEmf:
       d.back_emf_v_s_per_rad = v;
       d.torque_constant_nm_per_a = v;  // Km = Ke in SI units
       break;
-    case MotorParameter::kInertia: d.rotor_inertia_kg_m2 = v; break;
+    case MotorParameter::kInertia:
+      d.rotor_inertia_kg_m2 = v;
+      break;
   }
 }
 
@@ -99,9 +126,18 @@ void bounds(MotorParameter p, double start, double* lo, double* hi) {
       *lo = 0.0;
       *hi = 20.0 * std::max(a, info(p).nominal);
       return;
-    case MotorParameter::kUpper: *lo = 0.0; *hi = 5.0; return;
-    case MotorParameter::kLower: *lo = -5.0; *hi = 0.0; return;
-    case MotorParameter::kBacklash: *lo = 0.0; *hi = 100.0; return;
+    case MotorParameter::kUpper:
+      *lo = 0.0;
+      *hi = 5.0;
+      return;
+    case MotorParameter::kLower:
+      *lo = -5.0;
+      *hi = 0.0;
+      return;
+    case MotorParameter::kBacklash:
+      *lo = 0.0;
+      *hi = 100.0;
+      return;
     default:  // datasheet quantities: within a factor of 3 of the datasheet
       *lo = a / 3.0;
       *hi = 3.0 * a;
@@ -252,13 +288,18 @@ bool simulate_into(const StageParams& params, const SineLog& log, const VoltageK
 
 void require_uniform(const SineLog& log) {
   const std::size_t n = log.time_s.size();
-  const double dt = (log.time_s.back() - log.time_s.front()) / static_cast<double>(n - 1);
+  // The median interval, not the mean: one missing line shifts the mean, and every interval
+  // would then look wrong from the first on; the median still points at the gap.
+  std::vector<double> intervals(n - 1);
+  for (std::size_t k = 1; k < n; ++k) intervals[k - 1] = log.time_s[k] - log.time_s[k - 1];
+  std::nth_element(intervals.begin(), intervals.begin() + (n - 1) / 2, intervals.end());
+  const double dt = intervals[(n - 1) / 2];
   for (std::size_t k = 1; k < n; ++k) {
     if (std::fabs(log.time_s[k] - log.time_s[k - 1] - dt) > 1e-3 * dt) {
-      throw std::invalid_argument(log.name + ": sample " + std::to_string(k + 1) +
-                                  ": the motor fit needs a constant sample rate (interval " +
-                                  std::to_string(log.time_s[k] - log.time_s[k - 1]) +
-                                  " s, expected " + std::to_string(dt) + " s)");
+      throw std::invalid_argument(
+          log.where(k) + ": the motor fit needs a constant sample rate (interval " +
+          std::to_string(log.time_s[k] - log.time_s[k - 1]) + " s, expected " + std::to_string(dt) +
+          " s): a line missing or a pause in the logging?");
     }
   }
 }
@@ -279,8 +320,7 @@ void residuals_of(const std::vector<double>& sim, const std::vector<double>& log
     return;
   }
   for (std::size_t n = window; n < sim.size(); ++n) {
-    r[n - window] =
-        ((sim[n] - sim[n - window]) - (logged[n] - logged[n - window])) * counts_per_mm;
+    r[n - window] = ((sim[n] - sim[n - window]) - (logged[n] - logged[n - window])) * counts_per_mm;
   }
 }
 
@@ -376,7 +416,8 @@ LogFitQuality quality(const SineLog& log, const std::vector<double>& sim,
   q.r2_start = r_squared_of(log.position_mm, sim_start, use);
   // Velocity over ±5 ms (at least ±1 sample); outliers spoil the windows around them.
   const double dt = (log.time_s.back() - log.time_s.front()) / static_cast<double>(sim.size() - 1);
-  const std::size_t half = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(5e-3 / dt)));
+  const std::size_t half =
+      std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(5e-3 / dt)));
   const std::vector<double> v_log = central_velocity(log.position_mm, log.time_s, half);
   const std::vector<double> v_sim = central_velocity(sim, log.time_s, half);
   std::vector<char> use_v(r.size(), 0);
@@ -412,6 +453,14 @@ double correlation_factor(ceres::Problem* problem, long count) {
 
 }  // namespace
 
+std::string SineLog::where(std::size_t k) const {
+  const std::string who = name.empty() ? std::string("log") : name;
+  if (lines.size() == time_s.size() && k < lines.size()) {
+    return who + ":" + std::to_string(lines[k]);
+  }
+  return who + ": sample " + std::to_string(k + 1);
+}
+
 void SineLog::validate() const {
   const std::string who = name.empty() ? std::string("log") : name;
   if (time_s.size() < 20) throw std::invalid_argument(who + ": too few samples (need 20)");
@@ -421,11 +470,10 @@ void SineLog::validate() const {
   for (std::size_t k = 0; k < time_s.size(); ++k) {
     if (!std::isfinite(time_s[k]) || !std::isfinite(voltage_v[k]) ||
         !std::isfinite(position_mm[k])) {
-      throw std::invalid_argument(who + ": sample " + std::to_string(k + 1) + " is not finite");
+      throw std::invalid_argument(where(k) + ": not finite");
     }
     if (k > 0 && !(time_s[k] > time_s[k - 1])) {
-      throw std::invalid_argument(who + ": sample " + std::to_string(k + 1) +
-                                  ": time does not increase");
+      throw std::invalid_argument(where(k) + ": time does not increase");
     }
   }
 }
@@ -514,6 +562,7 @@ SineLog load_sine_log(const std::string& path, const std::string& time_column,
   log.time_s = t.column(ti);
   log.voltage_v = t.column(t.find(voltage_column));
   log.position_mm = t.column(t.find(position_column));
+  log.lines = t.lines;
   // Positions relative to the first sample: the model starts at rest at 0.
   const double p0 = log.position_mm.empty() ? 0.0 : log.position_mm.front();
   for (double& p : log.position_mm) p -= p0;
@@ -635,8 +684,9 @@ MotorFitResult fit_motor(const std::vector<SineLog>& logs, const model::StagePar
   so.max_num_iterations = options.max_iterations;
   so.function_tolerance = options.function_tolerance;
   so.parameter_tolerance = options.parameter_tolerance;
-  so.num_threads = options.threads > 0 ? options.threads
-                                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  so.num_threads = options.threads > 0
+                       ? options.threads
+                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   // With bounds, Ceres follows each trust-region step by a projected line search whose
   // every trial costs a Jacobian (2k+1 model runs per log); projecting the step onto
   // the bounds alone is enough here and halves the wall time.
@@ -690,8 +740,7 @@ MotorFitResult fit_motor(const std::vector<SineLog>& logs, const model::StagePar
                     covariance.GetCovarianceBlock(x.data(), x.data(), cov.data());
   const double dof = static_cast<double>(total_residuals - static_cast<long>(param.size()));
   r.correlation_factor = correlation_factor(problem.get(), total_residuals);
-  const double sigma2 =
-      dof > 0 ? 2.0 * summary.final_cost / dof * r.correlation_factor : 0.0;
+  const double sigma2 = dof > 0 ? 2.0 * summary.final_cost / dof * r.correlation_factor : 0.0;
   for (std::size_t k = 0; k < param.size(); ++k) {
     FittedValue v;
     v.parameter = param.parameter(k);
@@ -721,8 +770,7 @@ std::string MotorFitResult::report() const {
                 "motor fit: %zu free parameters, %zu log(s), %d iterations (%d residual, %d "
                 "Jacobian evaluations), %ld model runs, %.2f s; %s\n",
                 values.size(), logs.size(), iterations, residual_evaluations, jacobian_evaluations,
-                simulations, wall_s,
-                converged ? "converged" : "NOT converged");
+                simulations, wall_s, converged ? "converged" : "NOT converged");
   out += line;
   std::snprintf(line, sizeof line,
                 "  matched: %s; cost ½·Σρ(r²), r in counts: Huber %.6g -> %.6g, then Cauchy "
@@ -786,8 +834,8 @@ std::string MotorFitResult::rig_file(const std::string& base_rig, model::Axis ax
   bool motor = false;
   for (const FittedValue& v : values) {
     motor = motor || v.parameter == MotorParameter::kResistance ||
-            v.parameter == MotorParameter::kInductance ||
-            v.parameter == MotorParameter::kBackEmf || v.parameter == MotorParameter::kInertia;
+            v.parameter == MotorParameter::kInductance || v.parameter == MotorParameter::kBackEmf ||
+            v.parameter == MotorParameter::kInertia;
   }
   if (motor) {
     o << "\n[axes." << a << ".motor]\n"

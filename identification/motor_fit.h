@@ -62,7 +62,12 @@ namespace ipamacs::identification {
 struct SineLog {
   std::string name;
   std::vector<double> time_s, voltage_v, position_mm;
+  /// The 1-based file line of each sample (LogTable::lines); empty if not read from a file.
+  std::vector<int> lines;
   void validate() const;
+  /// Where sample k (0-based) stands, for messages: "name:LINE" when the file line is known,
+  /// else "name: sample k+1".
+  std::string where(std::size_t k) const;
   /// Dominant frequency of the voltage [Hz]: the periodogram's peak, refined by a
   /// least-squares sine fit (0 if there is none).
   double frequency_hz() const;
@@ -103,7 +108,7 @@ struct MotorFitOptions {
   int max_iterations = 100;
   double function_tolerance = 1e-10;
   double parameter_tolerance = 1e-9;
-  int threads = 0;  ///< 0: one per core
+  int threads = 0;        ///< 0: one per core
   bool progress = false;  ///< print Ceres' per-iteration line to stdout
   /// Throws std::invalid_argument (no free parameter, a duplicate, scale ≤ 0, …).
   void validate() const;
@@ -119,11 +124,11 @@ struct LogFitQuality {
   std::string name;
   double frequency_hz = 0.0;
   long samples = 0;
-  long outliers = 0;           ///< samples with |r| > max(20 counts, 8·MAD), left out of R²
-  double rms_counts = 0.0;     ///< RMS residual without the outliers
-  double r2_position = 0.0;    ///< SPEC §8.1 R² of the simulated encoder position
-  double r2_velocity = 0.0;    ///< R² of the velocity (10 ms central differences)
-  double r2_start = 0.0;       ///< position R² with the start values
+  long outliers = 0;         ///< samples with |r| > max(20 counts, 8·MAD), left out of R²
+  double rms_counts = 0.0;   ///< RMS residual without the outliers
+  double r2_position = 0.0;  ///< SPEC §8.1 R² of the simulated encoder position
+  double r2_velocity = 0.0;  ///< R² of the velocity (10 ms central differences)
+  double r2_start = 0.0;     ///< position R² with the start values
 };
 
 struct MotorFitResult {

@@ -52,8 +52,7 @@ Columns columns_of(const LogTable& log, ForceChannel channel) {
     const std::vector<double>& col = log.column(index);
     for (std::size_t k = 0; k < col.size(); ++k) {
       if (!std::isfinite(col[k])) {
-        throw LogError(log.source + ": column '" + w.name + "' is not finite at data row " +
-                       std::to_string(k + 1));
+        throw LogError(log.where(k) + ": column '" + w.name + "' is not finite");
       }
     }
     *w.into = &col;

@@ -74,8 +74,7 @@ TEST(MotorFit, RecoversTrueParametersFromFiftyPercentOff) {
   EXPECT_TRUE(r.converged) << r.termination;
   const model::DriveParams& f = r.fitted.drive;
   const model::DriveParams& t = truth.drive;
-  EXPECT_LT(relative_error(f.friction.viscous_nm_s_per_rad, t.friction.viscous_nm_s_per_rad),
-            0.03);
+  EXPECT_LT(relative_error(f.friction.viscous_nm_s_per_rad, t.friction.viscous_nm_s_per_rad), 0.03);
   EXPECT_LT(relative_error(f.friction.coulomb_nm, t.friction.coulomb_nm), 0.03);
   EXPECT_LT(relative_error(f.dead_zone.upper_v, t.dead_zone.upper_v), 0.03);
   EXPECT_LT(relative_error(f.dead_zone.lower_v, t.dead_zone.lower_v), 0.03);
@@ -201,6 +200,36 @@ TEST(MotorFit, FreeParameterList) {
     EXPECT_NE(std::string(e.what()).find("coulomb"), std::string::npos);
   }
   EXPECT_THROW(parse_free_parameters(" , "), std::invalid_argument);
+}
+
+TEST(MotorFit, AMissingLineInALogFileIsReportedAtItsFileLine) {
+  // The issue: a line missing in a `fit motor` log was reported "at sample 2". Line 1 is
+  // the header, so the sample after the gap stands on file line 12.
+  const model::StageParams truth = truth_params();
+  const SineLog log = generate(truth, kSines[1], 0.5, 1, 0.0, 0);
+  const std::string dir = testing::TempDir() + "motor_fit_test_missing_line/";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "gap.tsv";
+  {
+    std::ofstream out(path);
+    out << "# time_s voltage_v position_mm\n";
+    for (std::size_t k = 0; k < log.time_s.size(); ++k) {
+      if (k == 10) continue;  // the missing line
+      out << log.time_s[k] << " " << log.voltage_v[k] << " " << log.position_mm[k] << "\n";
+    }
+  }
+  const SineLog gap = load_sine_log(path);
+  EXPECT_EQ(gap.lines.front(), 2);
+  EXPECT_EQ(gap.where(10), path + ":12");
+  try {
+    fit_motor({gap}, truth);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(
+        std::string(e.what()).rfind(path + ":12: the motor fit needs a constant sample rate", 0),
+        0u)
+        << e.what();
+  }
 }
 
 TEST(MotorFit, BadLogsGetClearErrors) {

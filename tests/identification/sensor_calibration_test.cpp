@@ -297,7 +297,7 @@ TEST(SensorCalibration, BadLogsGiveClearErrors) {
     std::vector<WeightRun> w = hand_weights();
     w[1].log.columns[4][3] = std::numeric_limits<double>::quiet_NaN();
     EXPECT_EQ(error_of(w, hand_spring_log(), o),
-              "200mg.tsv: column 'z_mm' is not finite at data row 4");
+              "200mg.tsv: data row 4: column 'z_mm' is not finite");
     EXPECT_THROW(parse_log_table("0 0 0 0 0 0 0 0 0\n0.1 0 0 0 nan 0 0 0 0\n", "x.tsv"), LogError);
   }
   {  // no holds: Z ramps all the time (as a pattern of abs() moves without hold entries does)
