@@ -1,12 +1,14 @@
 // libFuzzer target: the calibration-file parser (controller/calibration_file.h, SPEC §7.2).
 // Any input must end in a CalibrationFile or a ParseError; another exception, a crash, a
 // hang or a sanitizer report is a bug. A successful parse must also survive the round trip
-// through format_calibration_file bit for bit. Build and run: fuzz/README.md.
+// through format_calibration_file bit for bit, and calibration_sense_problems must neither
+// throw nor point outside the file. Build and run: fuzz/README.md.
 
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <string>
+#include <utility>
 
 #include "controller/calibration_file.h"
 
@@ -39,6 +41,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     require(file.x.has_value() == back.x.has_value() && file.z.has_value() == back.z.has_value());
     if (file.x) require(same(*file.x, *back.x));
     if (file.z) require(same(*file.z, *back.z));
+    // The sense check never throws on a parsed file and always points into it.
+    for (const auto& [y_min, y_max] : {std::pair{-12.5, 12.5}, std::pair{0.0, 0.0}}) {
+      for (const CalibrationProblem& p : calibration_sense_problems(file, y_min, y_max)) {
+        require(p.where.rfind("fuzz:", 0) == 0 && !p.message.empty());
+      }
+    }
   } catch (const ParseError& e) {
     require(e.line() >= 1 && e.column() >= 1 && !e.message().empty());
   }
