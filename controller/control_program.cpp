@@ -107,6 +107,19 @@ std::vector<CheckIssue> check_program(const PatternFile& f,
                             " force channel needs a calibration"});
     }
   }
+  // The calibration's physical sense over every lever arm the Y travel allows (the force is
+  // U / (U/F), the force PID divides by k_F): only where the rig's force channels use it.
+  if (calibration && rig.force) {
+    double y_min = 0.0, y_max = 0.0;
+    if (rig.axes[1]) {
+      const hw::TravelLimits y = rig.axes[1]->travel_limits();
+      y_min = y.min_mm;
+      y_max = y.max_mm;
+    }
+    for (const CalibrationProblem& p : calibration_sense_problems(*calibration, y_min, y_max)) {
+      issues.push_back({p.where, p.message});
+    }
+  }
   // Positions in the axes' frame; abs() targets are relative to the zero position.
   std::array<double, 3> zero{0, 0, 0}, intended{};
   // Where an axis will stand is unknown until it is referenced (hardware prepared later),

@@ -79,7 +79,8 @@ struct CheckIssue {
 };
 
 /// Everything run() would refuse, without moving anything: options; modes against the
-/// rig's force channels; calibration where forces are needed; patterns too short to run a
+/// rig's force channels; calibration where forces are needed, and its physical sense
+/// (calibration_sense_problems over the Y travel); patterns too short to run a
 /// single period (dt < T/2: an error, never silently skipped); position formulas finite
 /// and force references finite and inside ±force_limit_mn over the whole pattern (at every
 /// period the run evaluates and on a ≤ 1 ms grid between); travel range (intended positions
