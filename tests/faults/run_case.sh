@@ -19,7 +19,38 @@ W="$ROOT/$NAME"
 rm -rf "$W"; mkdir -p "$W"; cd "$W" || exit 2
 export IPAMACS SRC W PAT="$SRC/data/patterns" RIG="$SRC/data/rig" \
   CAL="$SRC/data/calibration/reference.calib" TD="$SRC/tests/data"
+# start_emulator [ARGS]: `ipamacs emulate gcs` on an ephemeral port (ARGS added, e.g.
+# --ready, --duration S), and gcs.toml: the reference rig with its three stages on it.
+start_emulator() {
+  "$IPAMACS" emulate gcs --listen 127.0.0.1:0 "$@" > emu.out 2>&1 &
+  echo $! > emu.pid
+  local port="" i
+  for i in $(seq 200); do
+    port=$(sed -n 's/.*listening on tcp 127\.0\.0\.1:\([0-9]*\).*/\1/p' emu.out)
+    [ -n "$port" ] && break
+    sleep 0.05
+  done
+  [ -n "$port" ] || { echo "the emulator did not start"; cat emu.out; return 1; }
+  printf '[rig]\nbase = "%s"\n' "$RIG/reference.toml" > gcs.toml
+  local a id=0
+  for a in x y z; do
+    id=$((id + 1))
+    printf '[axes.%s]\nbackend = "gcs"\n[axes.%s.gcs]\naddress = "127.0.0.1:%s"\naxis = "%s"\nstage = "IPAMACS-REF-%s"\nreference = "frf"\n' \
+      $a $a "$port" $id "$(echo $a | tr a-z A-Z)" >> gcs.toml
+  done
+}
+# wait_rows FILE N: until FILE holds N rows (at most 30 s).
+wait_rows() {
+  local i
+  for i in $(seq 600); do
+    [ -f "$1" ] && [ "$(grep -vc '^#' "$1")" -ge "$2" ] && return 0
+    sleep 0.05
+  done
+  return 1
+}
+export -f start_emulator wait_rows
 out=$(bash -c "$command" 2>&1); got=$?
+[ -f emu.pid ] && kill "$(cat emu.pid)" 2>/dev/null
 fail() { printf 'FAIL %s: %s\n--- command: %s\n--- output:\n%s\n' "$NAME" "$1" "$command" "$out"; exit 1; }
 [ "$got" = "$status" ] || fail "exit status $got, expected $status"
 case "$out" in *"$fragment"*) ;; *) fail "output lacks '$fragment'" ;; esac
