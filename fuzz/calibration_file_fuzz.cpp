@@ -11,14 +11,11 @@
 #include <utility>
 
 #include "controller/calibration_file.h"
+#include "fuzz/require.h"
 
 namespace {
 
 using ipamacs::controller::ChannelCoefficients;
-
-void require(bool condition) {
-  if (!condition) __builtin_trap();
-}
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
@@ -30,6 +27,8 @@ bool same(const ChannelCoefficients& a, const ChannelCoefficients& b) {
 }
 
 }  // namespace
+
+using ipamacs::fuzz::require;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace ipamacs::controller;

@@ -11,14 +11,9 @@
 #include <string>
 
 #include "controller/gains_file.h"
+#include "fuzz/require.h"
 
-namespace {
-
-void require(bool condition) {
-  if (!condition) __builtin_trap();
-}
-
-}  // namespace
+using ipamacs::fuzz::require;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace ipamacs::controller;

@@ -10,15 +10,10 @@
 #include <cstdint>
 #include <string>
 
+#include "fuzz/require.h"
 #include "identification/log_table.h"
 
-namespace {
-
-void require(bool condition) {
-  if (!condition) __builtin_trap();
-}
-
-}  // namespace
+using ipamacs::fuzz::require;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace ipamacs::identification;

@@ -10,14 +10,9 @@
 
 #include "controller/expression.h"
 #include "controller/pattern_file.h"
+#include "fuzz/require.h"
 
-namespace {
-
-void require(bool condition) {
-  if (!condition) __builtin_trap();
-}
-
-}  // namespace
+using ipamacs::fuzz::require;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace ipamacs::controller;
