@@ -47,6 +47,8 @@ struct RunOptions {
   double force_limit_mn = 40.0;
   bool trigger_with_motion = false;
   bool published_pid = false;
+  bool published_formula = false;
+  double max_tracking_error_mm = 0.0;
   std::vector<double> zero;
   double following_error_limit_mm = 0.5;
   long max_missed = 10;
@@ -120,6 +122,8 @@ controller::ControlOptions control_options(const RunOptions& o) {
   c.velocity_correction = !o.no_correction;
   c.force_limit_mn = o.force_limit_mn;
   c.trigger_with_motion = o.trigger_with_motion;
+  c.published_formula = o.published_formula;
+  c.max_tracking_error_mm = o.max_tracking_error_mm;
   c.following_error_limit_mm = o.following_error_limit_mm;
   c.max_missed_deadlines = o.max_missed;
   if (!o.gains.empty()) {
@@ -182,6 +186,15 @@ void add_shared(CLI::App& cmd, RunOptions& o) {
                  "(real-time rigs; 0: never)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd.add_flag("--published-formula", o.published_formula,
+               "Position formulas by the published law v = (f(t+T) - f(t))/T (a distance a "
+               "period misses is never made up; v_ref uncorrected where the correction has no "
+               "root) instead of tracking the absolute trajectory x0 + f(t) - f(0)");
+  cmd.add_option("--max-tracking-error", o.max_tracking_error_mm,
+                 "Stop all axes when an axis' position deviates from its ideal trajectory by "
+                 "more than this [mm] (0: never)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd.add_flag("--published-pid", o.published_pid,
                "Use the literal period-bound force law of SPEC §6.4 instead of the "
                "rate-independent form");
@@ -224,6 +237,31 @@ int status_of(const controller::RunSummary& s) {
   if (!s.aborted) return kExitOk;
   if (s.stop_signal == SIGINT || s.stop_signal == SIGTERM) return kExitSignalBase + s.stop_signal;
   return kExitRunFault;
+}
+
+// Tracking error per axis and pattern (the worst named), and the late-period warning.
+void print_tracking(const controller::RunSummary& s, const controller::PatternFile& patterns) {
+  if (s.worst_tracking >= 0) {
+    const controller::TrackingError& w = s.tracking[static_cast<std::size_t>(s.worst_tracking)];
+    const controller::Pattern& p = patterns.patterns[static_cast<std::size_t>(w.pattern)];
+    std::printf(
+        "  tracking:  worst: pattern %d (%s:%d) %c axis, max %.3f µm at %.3f s, RMS %.3f µm\n",
+        w.pattern + 1, patterns.source.c_str(), p.line, "XYZ"[w.axis], w.max_mm * 1e3,
+        w.max_at_s, w.rms_mm * 1e3);
+    constexpr std::size_t kListed = 30;
+    for (std::size_t k = 0; k < s.tracking.size() && k < kListed; ++k) {
+      const controller::TrackingError& t = s.tracking[k];
+      std::printf("    pattern %d %c: RMS %.3f µm, max %.3f µm\n", t.pattern + 1, "XYZ"[t.axis],
+                  t.rms_mm * 1e3, t.max_mm * 1e3);
+    }
+    if (s.tracking.size() > kListed) {
+      std::printf("    (%zu more axis-patterns not listed)\n", s.tracking.size() - kListed);
+    }
+  }
+  if (!s.tracking_warning.empty()) {
+    std::fprintf(stderr, "warning: %s\n", s.tracking_warning.c_str());
+    std::printf("  WARNING:   %s\n", s.tracking_warning.c_str());
+  }
 }
 
 void run_patterns(const RunOptions& o) {
@@ -290,9 +328,10 @@ void run_patterns(const RunOptions& o) {
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  std::printf("run: %s on the %s at %g Hz (%s, %zu samples, velocity correction %s)\n",
-              o.patterns.c_str(), backend->name(), o.freq_hz, o.filter.c_str(), o.samples,
-              o.no_correction ? "off" : "on");
+  std::printf(
+      "run: %s on the %s at %g Hz (%s, %zu samples, velocity correction %s, formulas: %s)\n",
+      o.patterns.c_str(), backend->name(), o.freq_hz, o.filter.c_str(), o.samples,
+      o.no_correction ? "off" : "on", s.formula_law.c_str());
   std::printf("  patterns:  %d of %zu run, %ld periods, %.3f s\n", s.patterns_run,
               patterns.patterns.size(), s.periods, s.duration_s);
   controller::RunSummary summary = s;
@@ -316,6 +355,7 @@ void run_patterns(const RunOptions& o) {
     std::printf("  limits:    first clip at %.3f s: %c axis at its %s\n", s.first_limit_s,
                 "XYZ"[s.first_limit_axis], s.first_limit_what.c_str());
   }
+  print_tracking(s, patterns);
   if (backend->real_time()) {
     std::printf("  timing:    %s; %s\n", s.latency.text().c_str(), rt->text().c_str());
   } else {

@@ -10,6 +10,7 @@ add_library(ipamacs_controller
   pattern_file.cpp
   smoothing.cpp
   threaded_log_writer.cpp
+  position_tracking.cpp
   velocity_correction.cpp
 )
 add_library(ipamacs::controller ALIAS ipamacs_controller)

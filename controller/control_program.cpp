@@ -8,12 +8,14 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "controller/position_tracking.h"
 #include "controller/velocity_correction.h"
 
 namespace ipamacs::controller {
 namespace {
 
 constexpr const char* kAxisName = "xyz";
+constexpr double kNaNValue = std::numeric_limits<double>::quiet_NaN();
 // Axis → force channel (0 lateral X, 1 normal Z); Y has none.
 constexpr int kChannelOfAxis[3] = {0, -1, 1};
 
@@ -71,6 +73,9 @@ void ControlOptions::validate() const {
   if (!(tare_s >= 0.0)) throw std::invalid_argument("tare time must be >= 0");
   if (!(following_error_limit_mm >= 0.0)) {
     throw std::invalid_argument("following-error limit must be >= 0 mm (0: no limit)");
+  }
+  if (!(max_tracking_error_mm >= 0.0) || !std::isfinite(max_tracking_error_mm)) {
+    throw std::invalid_argument("max tracking error must be >= 0 mm (0: no limit)");
   }
   if (max_missed_deadlines < 0) {
     throw std::invalid_argument("max missed deadlines must be >= 0 (0: never stop)");
@@ -285,6 +290,59 @@ struct ControlProgram::Impl {
   std::vector<ForcePid> pids;
   std::array<double, 2> tare{0, 0};
 
+  // ---- Ideal trajectories (position tracking and tracking error) ----
+  // Per axis, of the running pattern: kind, formula x₀ and f(0), abs() ramp start/target.
+  struct Reference {
+    ModeKind kind = ModeKind::kForce;
+    double x0 = 0.0, f0 = 0.0;  // formula
+    double start = 0.0, target = 0.0;  // abs()
+  };
+  std::array<Reference, 3> ref{};
+  // Ideal end of the previous pattern per axis (NaN after force feedback: unknown).
+  std::array<double, 3> chain{};
+  std::vector<TrackingError> tracking;  // sized in the constructor: patterns × 3
+  std::vector<int> tracking_index;      // pattern·3 + axis → index in `tracking` (−1: none)
+  // Late periods: per axis the |deviation| before the event, and the window's end.
+  std::array<double, 3> last_dev{};
+  std::array<double, 3> dev_before{};
+  double late_until = -1.0;
+  long overruns_seen = 0;
+
+  double profile_position(int a, double encoder) const {
+    const double p = rig.axes[a]->profile_position_mm();
+    return std::isfinite(p) ? p : encoder;
+  }
+  // The ideal of pattern pi on axis a at local time tau ∈ [0, t_exc] (its reference set).
+  double ideal(int pi, int a, double tau, double t_exc) const {
+    const Reference& r = ref[a];
+    if (r.kind == ModeKind::kFormula) {
+      return r.x0 + (*expressions[static_cast<std::size_t>(pi)][a])(tau) - r.f0;
+    }
+    return r.start + (r.target - r.start) * std::clamp(tau / t_exc, 0.0, 1.0);
+  }
+  // The target for a formula axis at local time tau, also beyond the pattern's end: the next
+  // pattern continues it from this one's ideal end (a formula or abs() ramp), otherwise the
+  // target stands at the end.
+  double target_at(int pi, int a, double tau, double t_exc, const std::array<double, 3>& zero) const {
+    if (tau <= t_exc) return ideal(pi, a, tau, t_exc);
+    const double end = ideal(pi, a, t_exc, t_exc);
+    const std::size_t next = static_cast<std::size_t>(pi) + 1;
+    if (next >= patterns.patterns.size()) return end;
+    const Pattern& q = patterns.patterns[next];
+    const double dt = tau - t_exc;
+    const double q_exc = std::max(1.0, static_cast<double>(std::lround(q.duration_ms * 1e-3 / period))) * period;
+    if (q.axes[a].kind == ModeKind::kFormula) {
+      const Expression& e = *expressions[next][a];
+      const double v = e(std::min(dt, q_exc)) - e(0.0);
+      return std::isfinite(v) ? end + v : end;
+    }
+    if (q.axes[a].kind == ModeKind::kAbsolute) {
+      const double target = zero[a] + q.axes[a].absolute_mm;
+      return end + (target - end) * std::min(dt / q_exc, 1.0);
+    }
+    return end;
+  }
+
   double now_s = 0.0;    // run time of the current period, for event reports
   double t_start = 0.0;  // clock time of the first logged period
   void note_limit(int a, const char* what, RunSummary& s) const {
@@ -378,6 +436,9 @@ struct ControlProgram::Impl {
   }
   void run_loop(LogSink& log, const ProgressFn& progress, RunSummary& s, LogRow& pending,
                 bool& has_pending, long& n);
+  void finish_tracking(RunSummary& s) const;
+  int tracking_stop_axis = -1;
+  double tracking_stop_dev = 0.0;
 };
 
 ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFile> calibration,
@@ -425,6 +486,17 @@ ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFi
                              std::max<std::size_t>(per_period, 16), options.samples);
   }
   for (int a = 0; a < 3; ++a) m.pids.emplace_back(options.gains[a], options.pid_form, m.period);
+  m.tracking_index.assign(m.patterns.patterns.size() * 3, -1);
+  for (std::size_t pi = 0; pi < m.patterns.patterns.size(); ++pi) {
+    for (int a = 0; a < 3; ++a) {
+      if (m.patterns.patterns[pi].axes[a].kind == ModeKind::kForce) continue;
+      m.tracking_index[pi * 3 + static_cast<std::size_t>(a)] = static_cast<int>(m.tracking.size());
+      TrackingError t;
+      t.pattern = static_cast<int>(pi);
+      t.axis = a;
+      m.tracking.push_back(t);
+    }
+  }
 }
 
 ControlProgram::~ControlProgram() = default;
@@ -461,10 +533,43 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
     }
   }
   m.stop_camera(s);
+  m.finish_tracking(s);
   s.duration_s = n * m.period;
   s.overruns = m.rig.clock->overruns();
   s.latency = m.rig.clock->latency();
   return s;
+}
+
+void ControlProgram::Impl::finish_tracking(RunSummary& s) const {
+  s.formula_law = options.published_formula ? "published increments" : "absolute trajectory";
+  for (const TrackingError& t : tracking) {
+    if (t.rows == 0) continue;
+    TrackingError r = t;
+    r.rms_mm = std::sqrt(t.sum_sq_mm2 / static_cast<double>(t.rows));
+    if (s.worst_tracking < 0 || r.max_mm > s.tracking[static_cast<std::size_t>(s.worst_tracking)].max_mm) {
+      s.worst_tracking = static_cast<int>(s.tracking.size());
+    }
+    s.tracking.push_back(r);
+  }
+  if (tracking_stop_axis >= 0 && s.aborted) {
+    std::ostringstream m;
+    m << "XYZ"[tracking_stop_axis] << " axis: tracking error " << tracking_stop_dev * 1e3
+      << " µm, above the limit " << options.max_tracking_error_mm * 1e3
+      << " µm (--max-tracking-error)";
+    if (s.stop_reason.find("tracking error") != std::string::npos) s.stop_reason = m.str();
+  }
+  if (s.late_cost_axis >= 0) {
+    const double res = rig.axes[s.late_cost_axis]->encoder_resolution_mm();
+    s.late_cost_counts = res > 0 ? s.late_cost_mm / res : kNaNValue;
+    const double threshold = res > 0 ? 2 * res : 1e-3;
+    if (s.late_cost_mm > threshold) {
+      std::ostringstream m;
+      m << "late or missed control periods cost " << s.late_cost_mm * 1e3 << " µm of tracking on "
+        << "XYZ"[s.late_cost_axis] << " (more than "
+        << (res > 0 ? "2 encoder counts" : "1 µm") << "); the machine did not keep the period";
+      s.tracking_warning = m.str();
+    }
+  }
 }
 
 void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, RunSummary& s,
@@ -552,6 +657,10 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
 
   const double t_start = clock.now_s();
   m.t_start = t_start;
+  // The first pattern's trajectories start where the axes stand (the profile's position
+  // where the axis knows it, else the encoder).
+  for (int a = 0; a < 3; ++a) m.chain[a] = m.profile_position(a, m.rig.axes[a]->position_mm());
+  m.overruns_seen = clock.overruns();
   bool first_row = true;
   const int pattern_count = static_cast<int>(m.patterns.patterns.size());
   for (int pi = 0; pi < pattern_count && !s.aborted; ++pi) {
@@ -559,6 +668,23 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
     const long periods = std::lround(p.duration_ms * 1e-3 / T);
     const double t_exc = periods * T;
     for (ForcePid& pid : m.pids) pid.reset();
+    const double t_pattern = t_start + n * T;  // clock time of the pattern's first period
+    for (int a = 0; a < 3; ++a) {
+      Reference& r = m.ref[a];
+      const AxisMode& mode = p.axes[a];
+      r.kind = mode.kind;
+      // After force feedback the ideal end is unknown: start from where the axis is.
+      const double from = std::isfinite(m.chain[a])
+                              ? m.chain[a]
+                              : m.profile_position(a, m.rig.axes[a]->position_mm());
+      if (mode.kind == ModeKind::kFormula) {
+        r.x0 = from;
+        r.f0 = (*m.expressions[static_cast<std::size_t>(pi)][a])(0.0);
+      } else if (mode.kind == ModeKind::kAbsolute) {
+        r.start = from;
+        r.target = zero[a] + mode.absolute_mm;
+      }
+    }
     if (!m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
     for (long k = 0; k < periods; ++k) {
       const double t_local = k * T;
@@ -566,6 +692,37 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
       // 1. Encoder positions.
       std::array<double, 3> pos{};
       for (int a = 0; a < 3; ++a) pos[a] = m.rig.axes[a]->position_mm();
+      // A period that starts a whole period late (a stall of the host) aims at the target of
+      // the time it really runs at, and its reading is compared with the ideal of that time.
+      const double now_local = clock.now_s() - t_pattern;
+      const bool late = now_local >= t_local + T;
+      const double t_read = late ? std::min(now_local, t_exc) : t_local;
+      const long overruns_now = clock.overruns();
+      const bool late_event = late || overruns_now > m.overruns_seen;
+      m.overruns_seen = overruns_now;
+      if (late_event) {
+        if (m.late_until < m.now_s) m.dev_before = m.last_dev;
+        m.late_until = m.now_s + 0.5;
+      }
+      std::array<double, 3> dev{kNaN, kNaN, kNaN};
+      for (int a = 0; a < 3; ++a) {
+        const int idx = m.tracking_index[static_cast<std::size_t>(pi) * 3 + static_cast<std::size_t>(a)];
+        if (idx < 0) continue;
+        dev[a] = pos[a] - m.ideal(pi, a, t_read, t_exc);
+        const double d = std::fabs(dev[a]);
+        TrackingError& te = m.tracking[static_cast<std::size_t>(idx)];
+        ++te.rows;
+        te.sum_sq_mm2 += dev[a] * dev[a];
+        if (d > te.max_mm || te.rows == 1) {
+          te.max_mm = d;
+          te.max_at_s = m.now_s;
+        }
+        if (m.now_s <= m.late_until && d - m.dev_before[a] > s.late_cost_mm) {
+          s.late_cost_mm = d - m.dev_before[a];
+          s.late_cost_axis = a;
+        }
+        m.last_dev[a] = d;
+      }
       // 2. Force voltages of this period → smoothed → forces.
       std::array<double, 2> volts{kNaN, kNaN}, force{kNaN, kNaN};
       bool saturated = false;
@@ -613,6 +770,17 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
         stop = lost;
         s.log_failed = true;
       }
+      for (int a = 0; a < 3 && !stop && m.options.max_tracking_error_mm > 0; ++a) {
+        if (std::fabs(dev[a]) > m.options.max_tracking_error_mm) {  // NaN: no reference
+          static constexpr const char* kWhat[3] = {
+              "X axis: tracking error above the limit (--max-tracking-error)",
+              "Y axis: tracking error above the limit (--max-tracking-error)",
+              "Z axis: tracking error above the limit (--max-tracking-error)"};
+          stop = kWhat[a];
+          m.tracking_stop_axis = a;
+          m.tracking_stop_dev = dev[a];
+        }
+      }
       if (m.options.max_missed_deadlines > 0 &&
           clock.missed_streak() >= m.options.max_missed_deadlines) {
         stop = "too many consecutive missed deadlines (the machine cannot keep the period)";
@@ -657,6 +825,25 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
           }
           const Expression& e = *m.expressions[static_cast<std::size_t>(pi)][a];
           double v_ref;
+          if (mode.kind == ModeKind::kFormula && !m.options.published_formula) {
+            // Position tracking: from the profile's state to the target of the period's end.
+            const double tau = late ? now_local : t_local;
+            const double x1 = m.target_at(pi, a, tau + T, t_exc, zero);
+            const double x2 = m.target_at(pi, a, tau + 2 * T, t_exc, zero);
+            const double x0 = m.target_at(pi, a, tau, t_exc, zero);
+            const double p_now = m.profile_position(a, pos[a]);
+            double v = (x1 - p_now) / T;
+            if (m.options.velocity_correction) {
+              const TrackingCommand c =
+                  track_position({p_now, v_act, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)},
+                                 {acc, T, axis.max_velocity_mm_s()});
+              v = c.v_new_mm_s;
+              if (!c.exact) ++s.uncorrectable;
+            }
+            v = m.clip_to_limits(a, v, pos[a], s);
+            axis.set_velocity(v, acc, acc);
+            continue;
+          }
           if (mode.kind == ModeKind::kFormula) {
             v_ref = (e(t_local + T) - e(t_local)) / T;
           } else {
@@ -669,7 +856,9 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
           double v = v_ref;
           if (m.options.velocity_correction) {
             const CorrectionResult r = correct_type2(v_ref, v_act, acc, T);
-            v = r.v_new_mm_s;
+            // The published program commanded v_ref where the correction had no root.
+            const bool published = mode.kind == ModeKind::kFormula;
+            v = r.exact || !published ? r.v_new_mm_s : v_ref;
             if (!r.exact) ++s.uncorrectable;
           }
           v = m.clip_to_limits(a, v, pos[a], s);
@@ -713,6 +902,9 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
       clock.wait_until(t_start + n * T);
     }
     if (!s.aborted) ++s.patterns_run;
+    for (int a = 0; a < 3; ++a) {  // the next pattern starts from this one's ideal end
+      m.chain[a] = m.ref[a].kind == ModeKind::kForce ? kNaN : m.ideal(pi, a, t_exc, t_exc);
+    }
   }
   if (!s.aborted) m.stop_all(s);
 }

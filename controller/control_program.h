@@ -8,7 +8,14 @@
 // (F = (U − U_tare)/(slope·y + offset)), compute each axis' command from its mode —
 //   abs(P)   once per pattern: trapezoidal move to P at v = (P − p)/t_exc, type-I
 //            corrected (SPEC §6.5);
-//   f(t)     every period: v = (f(t+T) − f(t))/T, type-II corrected;
+//   f(t)     every period, by default: follow the absolute trajectory
+//            x*(t) = x₀ + f(t) − f(0), x₀ the ideal end of the previous pattern (for the
+//            first, where the axis stood when the run began): the command that brings the
+//            profile from where it is to x*(t+T), type-II corrected with a braking-curve
+//            approach where one period cannot (controller/position_tracking.h), so what a
+//            period could not do is made up later;
+//            with published_formula: v = (f(t+T) − f(t))/T, type-II corrected, v_ref
+//            uncorrected where the correction has no root (the published program);
 //   F(g(t))  every period: v from the force PID (SPEC §6.4), limited, type-II corrected —
 // clip every velocity to the axis limit and so that the soft travel limits are never
 // crossed (counted as limit events), issue the commands, and stream one 9-column log
@@ -16,7 +23,12 @@
 // following error beyond its limit, too many missed deadlines in a row, an external stop
 // request (SIGINT/SIGTERM in `ipamacs run`) or any device error (an exception from a device
 // call) stops all axes (each one, even if another fails), stops the camera trigger and
-// ends the run; the log is complete up to that period and RunSummary says why.
+// ends the run; the log is complete up to that period and RunSummary says why. So does a
+// tracking error (logged position − ideal trajectory) above max_tracking_error_mm.
+// Tracking error is measured in every run against the ideal trajectory (formula: x*(t)
+// above; abs(): the straight ramp from its start to its target over the pattern; force
+// feedback: none), at each row's time (at the time of the reading for a period that ran a
+// whole period late).
 //
 // All validation happens in check_program() / the constructor; run() allocates
 // nothing per period and does not throw: device errors end the run as above.
@@ -48,6 +60,11 @@ struct ControlOptions {
   std::size_t samples = 10;  ///< use the last N samples of each period (0: all)
   double cutoff_hz = 10.0;   ///< low-pass cut-off
   bool velocity_correction = true;
+  /// Position formulas by the published law v = (f(t+T) − f(t))/T (a distance one period
+  /// does not travel is never made up) instead of tracking the absolute trajectory.
+  bool published_formula = false;
+  /// Stop all axes and end the run when an axis' tracking error exceeds this [mm] (0: never).
+  double max_tracking_error_mm = 0.0;
   PidForm pid_form = PidForm::kRateIndependent;
   std::array<ForcePidGains, 3> gains{};     ///< per axis (X, Y, Z)
   double force_velocity_limit_mm_s = 10.0;  ///< |v| of force feedback
@@ -115,7 +132,32 @@ class LogSink {
   virtual const char* failure() const noexcept { return nullptr; }
 };
 
+/// Tracking error of one axis in one pattern: logged position − ideal trajectory.
+struct TrackingError {
+  int pattern = 0;  ///< index in the pattern file (0-based)
+  int axis = 0;     ///< 0 X, 1 Y, 2 Z
+  long rows = 0;
+  double rms_mm = 0.0;
+  double max_mm = 0.0;       ///< largest |deviation|
+  double max_at_s = 0.0;     ///< run time of it
+  double sum_sq_mm2 = 0.0;   ///< Σ deviation² (rms_mm = √(sum_sq/rows))
+};
+
 struct RunSummary {
+  /// Which law ran position formulas: "absolute trajectory" or "published increments".
+  std::string formula_law;
+  /// Per pattern and axis with an ideal trajectory (formulas, abs()), in pattern order.
+  std::vector<TrackingError> tracking;
+  int worst_tracking = -1;  ///< index into `tracking` of the largest max_mm (−1: none)
+  /// Largest growth of an axis' |tracking error| within 0.5 s after a period that ran a whole
+  /// period late or overran [mm], its axis, and that growth in encoder counts (NaN where the
+  /// axis does not know its resolution).
+  double late_cost_mm = 0.0;
+  int late_cost_axis = -1;
+  double late_cost_counts = 0.0;
+  /// Non-empty when late periods cost more than 2 encoder counts of tracking (or 1 µm where
+  /// the resolution is unknown): what to tell the user.
+  std::string tracking_warning;
   double duration_s = 0.0;
   long periods = 0;
   long limit_events = 0;         ///< commands clipped at a travel or velocity limit

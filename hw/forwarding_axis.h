@@ -25,6 +25,8 @@ class ForwardingAxis : public MotionAxis {
   double max_velocity_mm_s() const override { return inner_.max_velocity_mm_s(); }
   double acceleration_mm_s2() const override { return inner_.acceleration_mm_s2(); }
   double following_error_mm() const override { return inner_.following_error_mm(); }
+  double profile_position_mm() const override { return inner_.profile_position_mm(); }
+  double encoder_resolution_mm() const override { return inner_.encoder_resolution_mm(); }
 
  protected:
   MotionAxis& inner() { return inner_; }

@@ -13,6 +13,7 @@
 #include <array>
 #include <atomic>
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,13 @@ class MotionAxis {
   /// Following error: profile (commanded) position − actual position [mm], as of the last
   /// position_mm() reading. Axes that cannot tell return 0.
   virtual double following_error_mm() const { return 0.0; }
+  /// Profile (commanded) position of the axis' trajectory generator now [mm], where the
+  /// velocity commands act: the base of position tracking (controller/position_tracking.h).
+  /// NaN where the axis cannot tell; the control program then uses position_mm() (the
+  /// encoder, which lags the profile by the following error).
+  virtual double profile_position_mm() const { return std::numeric_limits<double>::quiet_NaN(); }
+  /// Encoder resolution [mm per count]; 0 where unknown.
+  virtual double encoder_resolution_mm() const { return 0.0; }
 };
 
 /// One DAQ sample of both force channels (0 = lateral X, 1 = normal Z).

@@ -58,7 +58,7 @@ Rig::~Rig() = default;
 double Rig::y_stage_mm() const { return stages_[1]->carriage_position_mm(); }
 
 void Rig::issue(const Command& c) {
-  if (time_s() < lag_until_s_) {
+  if (time_s() < lag_until_s_ && !lag_exempt_[static_cast<std::size_t>(c.axis)]) {
     Command delayed = c;
     delayed.apply_at_s = lag_until_s_;
     // All delayed commands act at the same instant, where the last one per axis wins
@@ -121,6 +121,11 @@ void Rig::start_trigger(double rate_hz, double duration_s) {
     return;
   }
   lag_until_s_ = time_s() + params_.camera.motion_lag_s;
+  for (int a = 0; a < 3; ++a) {
+    const Stage& st = *stages_[a];
+    lag_exempt_[static_cast<std::size_t>(a)] =
+        st.commanded_velocity_mm_s() != 0.0 || !st.motion_complete();
+  }
   trigger_start_s_ = time_s();
   trigger_end_s_ = time_s() + duration_s;
   trigger_period_s_ = 1.0 / rate_hz;

@@ -16,9 +16,13 @@
 // and camera trigger edges that fall in (t₀, t₁] are buffered for read-out.
 //
 // Camera trigger timing: the published rig started the trigger ~32 ms before the
-// stages moved. Modelled causally: motion commands issued within
-// CameraParams::motion_lag_s after a trigger start act only when that lag has passed,
-// so the first frames precede the motion by the lag (0 removes it).
+// stages moved. Modelled causally: the trigger start holds back the *start* of motion —
+// commands to an axis that was at rest when the trigger started (commanded velocity 0,
+// profile complete), issued within CameraParams::motion_lag_s after it, act only when that
+// lag has passed, so the first frames precede the motion by the lag (0 removes it). An axis
+// already under way at the trigger start (a command issued just before it, as
+// --trigger-with-motion does) is not held back: the lag is one of starting, and delaying
+// the commands of a moving stage would freeze its velocity for the whole lag.
 //
 // Forces (read-outs and ground truth) follow the sensor's convention: the force the
 // sensor exerts on the object along +axis, so pressing onto a surface below is
@@ -123,6 +127,7 @@ class Rig {
   std::unique_ptr<Environment> environment_;
   std::vector<Command> pending_;
   double lag_until_s_ = -1.0;
+  std::array<bool, 3> lag_exempt_{};  // under way at the last trigger start: not held back
   double carriage_velocity_[3] = {0, 0, 0};  // over the last cycle [mm/s]
   // Trigger schedule
   double trigger_start_s_ = 0.0, trigger_end_s_ = -1.0, trigger_period_s_ = 0.0;

@@ -161,6 +161,9 @@ class AnalogAxis final : public MotionAxis {
   double acceleration_mm_s2() const override { return options_.acceleration_mm_s2; }
   /// Commanded − encoder position of the last tick [mm].
   double following_error_mm() const override;
+  /// The host trajectory generator's commanded position after the last tick [mm] (exact).
+  double profile_position_mm() const override { return commanded_position_mm(); }
+  double encoder_resolution_mm() const override { return 1.0 / options_.counts_per_mm; }
 
   /// One servo tick in the calling thread. Throws std::logic_error while the thread runs.
   void step();

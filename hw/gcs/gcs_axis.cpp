@@ -285,6 +285,11 @@ double GcsAxis::velocity_mm_s() const {
   return replica_.velocity_mm_s();
 }
 
+double GcsAxis::profile_position_mm() const {
+  replica_.advance(now_s());
+  return replica_.position_mm();
+}
+
 double GcsAxis::measured_velocity_mm_s() const {
   if (pos_readings_ < 2 || last_pos_t_s_[1] <= last_pos_t_s_[0]) return 0.0;
   return (last_pos_mm_[1] - last_pos_mm_[0]) / (last_pos_t_s_[1] - last_pos_t_s_[0]);

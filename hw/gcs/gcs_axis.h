@@ -132,6 +132,9 @@ class GcsAxis final : public MotionAxis {
   /// the controller's commanded position): the following error to within the replica's
   /// timing error times the speed (≈ 1 µm at 15 mm/s over loopback TCP).
   double following_error_mm() const override { return following_error_mm_; }
+  /// The replica's profile position now (GCS has no query for it; see above for its
+  /// accuracy: the command timing error times the speed).
+  double profile_position_mm() const override;
 
   // GCS-specific; each is one synchronous exchange.
   void servo_on();

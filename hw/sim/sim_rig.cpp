@@ -28,6 +28,9 @@ class SimRig::Axis final : public MotionAxis {
   double following_error_mm() const override {
     return static_cast<double>(stage().following_error_counts()) / stage().params().counts_per_mm();
   }
+  /// The PMD trajectory generator's commanded position (exact: the replica is the chip's).
+  double profile_position_mm() const override { return stage().commanded_position_mm(); }
+  double encoder_resolution_mm() const override { return 1.0 / stage().params().counts_per_mm(); }
 
  private:
   const model::Stage& stage() const { return rig_.stage(axis_of(index_)); }

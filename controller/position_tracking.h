@@ -1,0 +1,92 @@
+#pragma once
+// Position tracking (the default law of position formulas, SPEC §6.2): each period, the velocity
+// to command so that the stage follows an absolute target trajectory x*(t) and makes up anything
+// an earlier period could not do (the start from rest, a clipped velocity, a late or missed
+// period, a dropped command), without overshooting.
+//
+// Units: mm, mm/s, mm/s² (> 0), s (> 0). All velocities are signed.
+//
+// The stage is velocity contouring (SPEC §6.5 type II): from the profile state (p, u) a command
+// v ramps the profile velocity at ±a towards v and holds it, so after one period T the profile
+// has moved d₂(v) = type2_distance(v, u, a, T) (velocity_correction.h), a continuous,
+// non-decreasing function of v. Inputs, at the instant the command takes effect:
+//   p   the profile (commanded) position of the trajectory generator; the encoder only where
+//       the axis cannot tell (see MotionAxis::profile_position_mm) — the profile is what the
+//       command acts on and what d₂ predicts exactly, while the encoder adds the servo's
+//       following error and quantisation, and feeding those back would close a second,
+//       slower loop around the servo;
+//   u   the profile velocity;
+//   x₁  the target at the end of the period, x*(t + T);
+//   V   the target's velocity after it, (x*(t + 2T) − x*(t + T))/T;
+//   A   the target's acceleration, (x*(t + 2T) − 2·x*(t + T) + x*(t))/T².
+// With e = x₁ − p:
+//  1. Exact: v_ref = e/T, and v = correct_type2(v_ref, u, a, T) is the root of d₂(v) = e (it
+//     exists iff |v_ref − u| ≤ a·T/2). It is commanded when it exists, |v| ≤ v_max, and it
+//     arrives with |v − V| ≤ a·T/2: the next period then has a root again on a target that
+//     keeps its velocity, so tracking stays exact period after period (on a path whose
+//     periods all have roots and start on target this is the published law's correction).
+//  2. Otherwise the period cannot land on the target, or could only by arriving so fast that
+//     it would overshoot afterwards. Then we plan beyond the period as a time-optimal
+//     second-order approach to the moving target (the braking curve of an online trajectory
+//     generator): in the target's frame, with error e' and relative velocity w = v − V, a state
+//     with w = σ(e') = sgn(e')·√(2·a'·|e'|) brakes at a' onto the target exactly, without
+//     crossing it. The command is the unique root of
+//       φ(v) = (v − V) − σ(e − d₂(v)) = 0,
+//     φ strictly increasing (v − V rises, e − d₂(v) falls), so the profile ends the period on
+//     the braking curve, as fast as it may approach and never beyond it. Where the root lies
+//     outside [u − a·T, u + a·T] the profile ramps at ±a all period (d₂ is constant there) and
+//     the root is explicit: v = V + σ(e − d₂(u ± a·T)). The braking deceleration is
+//       a' = clamp(a − |A|, min_braking_fraction·a, braking_fraction·a)
+//     (defaults 0.1·a … 0.5·a): relative to a target that accelerates by itself at A, the
+//     stage can only brake at a − |A|, and the margin up to a lets the profile stay on the
+//     curve between updates. Where the target out-accelerates the profile (|A| > a: a sine
+//     faster than the card's acceleration), the floor keeps a slow, non-oscillating approach;
+//     measured on the reference rig, a fixed a' = a/2 there doubled the error (R² 0.40 against
+//     0.92 for sine3 at 60 mm/s²). Approaching along the curve shrinks e until case 1 applies
+//     and the stage lands on the target.
+// The result is clipped to ±v_max (reaching less far is always safe). Travel limits are the
+// caller's (ControlProgram::clip_to_limits stays in force after this).
+// Invalid arguments (non-finite, a ≤ 0, T ≤ 0, v_max ≤ 0, not 0 < min_braking_fraction ≤
+// braking_fraction ≤ 1) return
+// v = 0 (hold still rather than guess), exact = false.
+//
+// Example:
+//   TrackingCommand c = track_position({/*p*/ 0, /*u*/ 0, /*x1*/ 0.01, /*V*/ 0.5, /*A*/ 0},
+//                                      {/*a*/ 200, /*T*/ 0.02, /*v_max*/ 15});
+//   axis.set_velocity(c.v_new_mm_s, 200, 200);
+//
+// Pure; never throws, never allocates.
+
+namespace ipamacs::controller {
+
+struct TrackingState {
+  double position_mm = 0;           ///< p: profile position when the command takes effect
+  double velocity_mm_s = 0;         ///< u: profile velocity then
+  double target_mm = 0;             ///< x₁: target at the end of the period
+  double target_velocity_mm_s = 0;  ///< V: target velocity after the period
+  double target_accel_mm_s2 = 0;    ///< A: target acceleration
+};
+
+struct TrackingLimits {
+  double accel_mm_s2 = 200;        ///< a: the profile acceleration (and deceleration)
+  double period_s = 0.02;          ///< T
+  double max_velocity_mm_s = 15;   ///< |v| ≤ v_max
+  double braking_fraction = 0.5;      ///< largest a'/a of the braking curve
+  double min_braking_fraction = 0.1;  ///< smallest a'/a (a target faster than the profile)
+};
+
+struct TrackingCommand {
+  double v_new_mm_s = 0;
+  /// True when case 1 (the exact type-II root) was commanded.
+  bool exact = false;
+  /// x₁ − (p + d₂(v_new)): where the profile ends the period relative to the target [mm]
+  /// (0 when exact, up to rounding); NaN for invalid arguments.
+  double predicted_error_mm = 0;
+};
+
+/// σ(e) = sgn(e)·√(2·a'·|e|): the approach speed of the braking curve at distance e [mm/s].
+double braking_speed(double e_mm, double a_brake_mm_s2);
+
+TrackingCommand track_position(const TrackingState& state, const TrackingLimits& limits);
+
+}  // namespace ipamacs::controller
