@@ -2,6 +2,7 @@
 //   experiment tg-study   the trajectory-generator ARX study of SPEC §8.1
 //   experiment wedge-grid the force-feedback robustness grid of SPEC §10.4
 //   experiment filter-study force smoothing and loop stability (SPEC §6.3)
+//   experiment tracking   R² of position formulas per law, rate and correction (issue 14)
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -17,6 +18,7 @@
 #include "app/plot.h"
 #include "experiments/filter_study.h"
 #include "experiments/tg_study.h"
+#include "experiments/tracking_study.h"
 #include "experiments/wedge_grid.h"
 
 namespace ipamacs::app {
@@ -318,6 +320,17 @@ void run_filter_study_cli(FilterStudyCliOptions o) {
 
 }  // namespace
 
+void run_tracking_cli(const experiments::TrackingStudyOptions& o) {
+  const experiments::TrackingStudyResult r = experiments::run_tracking_study(o);
+  std::printf(
+      "R² of X against the ideal trajectory (SPEC §8.1), %s%s\n", o.rig_file.c_str(),
+      o.acceleration_mm_s2 > 0
+          ? (", [stage] acceleration_mm_s2 = " + std::to_string(o.acceleration_mm_s2)).c_str()
+          : "");
+  std::printf("%s", r.table().c_str());
+  if (o.acceleration_mm_s2 <= 0) std::printf("\ntargets (issue 14):\n%s", r.verdict().c_str());
+}
+
 void add_experiment(CLI::App& app) {
   auto* exp = app.add_subcommand("experiment", "Run a published experiment on the simulated rig");
   exp->require_subcommand(1);
@@ -415,6 +428,34 @@ void add_experiment(CLI::App& app) {
       ->capture_default_str();
   wg->add_option("--plot", w->plot, "Force traces per reference force and gains set (PNG)");
   wg->callback([w]() { run_wedge_grid_cli(*w); });
+
+  auto ts = std::make_shared<experiments::TrackingStudyOptions>();
+  ts->rig_file = IPAMACS_DEFAULT_RIG;
+  ts->calibration_file = IPAMACS_DEFAULT_CALIB;
+  auto* tr = exp->add_subcommand(
+      "tracking",
+      "Position formulas (SPEC §6.2, §10.1, §10.2): R² of X against the ideal trajectory for\n"
+      "sine1 = 0.5·sin(3t), sine2 = 0.25·sin(10t), sine3 = 0.1·sin(30t) (10 s each) and the\n"
+      "±0.5 mm/s sawtooth (9 s) at each rate, with the default law (absolute trajectory) and\n"
+      "the published one (--published-formula), with and without velocity correction; then\n"
+      "the issue's targets, met or not.\n"
+      "Example: ipamacs experiment tracking --rates 50,200,1000");
+  tr->add_option("--rig", ts->rig_file, "Rig description file")->capture_default_str();
+  tr->add_option("--calib", ts->calibration_file, "Calibration-coefficient file (SPEC §7.2)")
+      ->capture_default_str();
+  tr->add_option("--acceleration", ts->acceleration_mm_s2,
+                 "Override [stage] acceleration_mm_s2 [mm/s²] (0: the rig file's)")
+      ->check(CLI::NonNegativeNumber);
+  tr->add_option("--cases", ts->cases, "sine1, sine2, sine3, sawtooth")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"sine1", "sine2", "sine3", "sawtooth"}))
+      ->capture_default_str();
+  tr->add_option("--rates", ts->rates_hz, "Command rates [Hz]")
+      ->delimiter(',')
+      ->check(CLI::Range(0.1, 10000.0))
+      ->capture_default_str();
+  tr->add_option("--threads", ts->threads, "Runs in parallel (0: one per core)");
+  tr->callback([ts]() { run_tracking_cli(*ts); });
 
   auto fs = std::make_shared<FilterStudyCliOptions>();
   fs->study.rig_file = IPAMACS_DEFAULT_RIG;
