@@ -31,6 +31,8 @@ add_executable(controller_tests
   controller/gains_file_test.cpp
   controller/threaded_log_writer_test.cpp
   controller/pattern_file_test.cpp
+  controller/position_tracking_test.cpp
+  controller/position_tracking_run_test.cpp
   controller/run_faults_test.cpp
   controller/smoothing_test.cpp
   controller/velocity_correction_test.cpp

@@ -1,0 +1,284 @@
+// Position formulas in the control program on the simulated reference rig: the published law
+// reproduces main's numbers, the default law recovers a stall of the loop, tracking error is
+// reported and can stop the run, and --trigger-with-motion starts the stage with the frames.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "controller/calibration_file.h"
+#include "controller/control_program.h"
+#include "controller/pattern_file.h"
+#include "hw/sim/sim_rig.h"
+#include "model/rig_file.h"
+
+namespace ipamacs::controller {
+namespace {
+
+const std::string kData = std::string(IPAMACS_SOURCE_DIR) + "/data";
+
+struct MemoryLog final : LogSink {
+  std::vector<LogRow> rows;
+  void write(const LogRow& r) noexcept override { rows.push_back(r); }
+};
+
+std::string sawtooth_text() {
+  std::string t;
+  for (int i = 0; i < 9; ++i) {
+    t += std::string("dt=1000: fx(t)=") + (i % 2 == 0 ? "0.5*t" : "-0.5*t") +
+         ", fy(t)=0, fz(t)=0, videoRate=0;\n";
+  }
+  return t;
+}
+double sawtooth(double t) {  // the ideal, chained at the ideal ends
+  const int i = std::min(8, static_cast<int>(std::floor(t + 1e-9)));
+  const double base = i % 2 == 0 ? 0.0 : 0.5;
+  return base + (i % 2 == 0 ? 0.5 : -0.5) * (t - i);
+}
+
+double r_squared(const std::vector<LogRow>& rows, double (*ideal)(double)) {
+  double mean = 0, sse = 0, sst = 0;
+  for (const LogRow& r : rows) mean += r.position_mm[0];
+  mean /= static_cast<double>(rows.size());
+  for (const LogRow& r : rows) {
+    const double x = r.position_mm[0];
+    sse += (x - ideal(r.time_s)) * (x - ideal(r.time_s));
+    sst += (x - mean) * (x - mean);
+  }
+  return 1.0 - sse / sst;
+}
+
+double sine1(double t) { return 0.5 * std::sin(3 * t); }
+double sine2(double t) { return 0.25 * std::sin(10 * t); }
+double sine3(double t) { return 0.1 * std::sin(30 * t); }
+
+struct RunResult {
+  RunSummary summary;
+  std::vector<LogRow> rows;
+};
+
+RunResult run_on(hw::RigHandles h, const std::string& text, ControlOptions o) {
+  ControlProgram program(parse_pattern_file(text, "p.txt"),
+                         load_calibration_file(kData + "/calibration/reference.calib"), o, h);
+  MemoryLog log;
+  RunResult r;
+  r.summary = program.run(log);
+  r.rows = std::move(log.rows);
+  return r;
+}
+
+RunResult run_sim(const std::string& text, ControlOptions o) {
+  hw::SimRig rig(model::load_rig_params(kData + "/rig/reference.toml"));
+  return run_on(rig.handles(), text, o);
+}
+
+std::string sine_text(const char* f) {
+  return std::string("dt=10000: fx(t)=") + f + ", fy(t)=0, fz(t)=0, videoRate=0;";
+}
+
+// R² measured on main's code (before issue 14) on the reference rig: the published law with
+// --published-formula must give them to 1e-6 wherever every period has a root (all uncorrected
+// runs; corrected at 50 Hz: sine1 and the sawtooth; sine2 and sine3 have 1 and 2 periods
+// without a root at the start from rest, where the published rule now commands v_ref).
+TEST(PublishedFormula, ReproducesMainWhereEveryPeriodHasARoot) {
+  struct Case {
+    const char* name;
+    double (*ideal)(double);
+    std::string text;
+    double freq;
+    bool correction;
+    double r2_main;
+  };
+  const std::vector<Case> cases = {
+      {"sine1", sine1, sine_text("0.5*sin(3*t)"), 50, true, 0.999995621},
+      {"sawtooth", sawtooth, sawtooth_text(), 50, true, 0.999984668},
+      {"sine1", sine1, sine_text("0.5*sin(3*t)"), 50, false, 0.999798072},
+      {"sine2", sine2, sine_text("0.25*sin(10*t)"), 50, false, 0.994053273},
+      {"sine3", sine3, sine_text("0.1*sin(30*t)"), 50, false, 0.969985440},
+      {"sawtooth", sawtooth, sawtooth_text(), 50, false, 0.999913283},
+      {"sine3", sine3, sine_text("0.1*sin(30*t)"), 200, false, 0.934962116},
+      {"sine3", sine3, sine_text("0.1*sin(30*t)"), 1000, false, 0.920570227},
+  };
+  for (const Case& c : cases) {
+    ControlOptions o;
+    o.frequency_hz = c.freq;
+    o.velocity_correction = c.correction;
+    o.published_formula = true;
+    const RunResult r = run_sim(c.text, o);
+    ASSERT_FALSE(r.summary.aborted) << r.summary.stop_reason;
+    EXPECT_EQ(r.summary.formula_law, "published increments");
+    if (c.correction) {
+      EXPECT_EQ(r.summary.uncorrectable, 0) << c.name;
+    }
+    EXPECT_NEAR(r_squared(r.rows, c.ideal), c.r2_main, 1e-6)
+        << c.name << " at " << c.freq << " Hz, correction " << c.correction;
+  }
+}
+
+TEST(PositionTracking, DefaultLawTracksSine3AndNamesItself) {
+  ControlOptions o;
+  const RunResult r = run_sim(sine_text("0.1*sin(30*t)"), o);
+  ASSERT_FALSE(r.summary.aborted);
+  EXPECT_EQ(r.summary.formula_law, "absolute trajectory");
+  EXPECT_GE(r_squared(r.rows, sine3), 0.995);  // published: 0.965
+  // Tracking error: the worst axis-pattern is X of pattern 1; its max is the start from rest
+  // (≈ (Aω)²/(2a) scale, 3²/400 = 22.5 µm bound), its RMS is microns.
+  ASSERT_GE(r.summary.worst_tracking, 0);
+  const TrackingError& w = r.summary.tracking[static_cast<std::size_t>(r.summary.worst_tracking)];
+  EXPECT_EQ(w.axis, 0);
+  EXPECT_EQ(w.rows, 500);
+  EXPECT_LT(w.max_mm, 22.5e-3);
+  EXPECT_GT(w.max_mm, 5e-3);
+  EXPECT_LT(w.rms_mm, 2e-3);
+  EXPECT_LT(w.max_at_s, 0.1);  // the start
+}
+
+TEST(PositionTracking, TrackingErrorAboveTheLimitStopsTheRun) {
+  ControlOptions o;
+  o.max_tracking_error_mm = 0.005;
+  hw::SimRig rig(model::load_rig_params(kData + "/rig/reference.toml"));
+  const RunResult r = run_on(rig.handles(), sine_text("0.1*sin(30*t)"), o);
+  ASSERT_TRUE(r.summary.aborted);
+  EXPECT_NE(r.summary.stop_reason.find("X axis: tracking error"), std::string::npos)
+      << r.summary.stop_reason;
+  EXPECT_NE(r.summary.stop_reason.find("above the limit 5 µm"), std::string::npos);
+  EXPECT_EQ(static_cast<long>(r.rows.size()), r.summary.periods);  // log complete
+  rig.rig().advance_to(rig.rig().time_s() + 0.2);
+  for (int a = 0; a < 3; ++a) EXPECT_EQ(rig.handles().axes[a]->velocity_mm_s(), 0.0) << a;
+}
+
+// A clock that stalls once: the wait for the period due at `at_s` returns `stall_s` late (the
+// host was descheduled), as a real-time clock would after a stall, and counts an overrun.
+class StallClock final : public hw::Clock {
+ public:
+  StallClock(hw::Clock& inner, double at_s, double stall_s)
+      : inner_(inner), at_(at_s), stall_(stall_s) {}
+  double now_s() override { return inner_.now_s(); }
+  void wait_until(double t) override {
+    if (!done_ && t >= at_ - 1e-9) {
+      done_ = true;
+      ++overruns_;
+      inner_.wait_until(t + stall_);
+      return;
+    }
+    inner_.wait_until(t);
+  }
+  long overruns() const override { return overruns_; }
+
+ private:
+  hw::Clock& inner_;
+  double at_, stall_;
+  bool done_ = false;
+  long overruns_ = 0;
+};
+
+TEST(PositionTracking, RecoversAStallOfFivePeriodsAtASawtoothReversal) {
+  // 100 ms stall (5 periods at 50 Hz) from 3.96 s, across the reversal at 4 s: the stage runs
+  // on at +0.5 mm/s, 60 µm past the ideal. Back within 2 encoder counts (0.25 µm) within
+  // 0.3 s of the stall's end, and within 2 counts at the end; the summary warns.
+  hw::SimRig rig(model::load_rig_params(kData + "/rig/reference.toml"));
+  const double count = rig.handles().axes[0]->encoder_resolution_mm();
+  ASSERT_DOUBLE_EQ(count, 0.125e-3);
+  // The run without the stall is the reference: on the sawtooth the steady deviation from the
+  // ideal itself is 2–3 counts (the position is read up to one 409.6 µs servo cycle after the
+  // row's time, 0.2 µm at 0.5 mm/s, plus a count of quantisation), so "back" is measured
+  // against it: what the stall cost.
+  std::vector<LogRow> reference;
+  {
+    ControlOptions o;
+    reference = run_sim(sawtooth_text(), o).rows;
+  }
+  for (bool published : {false, true}) {
+    hw::SimRig sim(model::load_rig_params(kData + "/rig/reference.toml"));
+    hw::RigHandles h = sim.handles();
+    StallClock clock(*h.clock, h.clock->now_s() + 0.2 /*tare*/ + 3.96, 0.1);
+    h.clock = &clock;
+    ControlOptions o;
+    o.published_formula = published;
+    const RunResult r = run_on(h, sawtooth_text(), o);
+    ASSERT_FALSE(r.summary.aborted) << r.summary.stop_reason;
+    ASSERT_EQ(r.rows.size(), reference.size());
+    // The stall also shifts the 409.6 µs servo cycles against the period grid (0.1 s is 244.14
+    // cycles), so the two runs read their encoders at instants up to a cycle apart: 2 counts
+    // plus v·t_cycle = 0.205 µm.
+    const double tol = 2 * count + 0.5 * 409.6e-6;
+    double worst = 0, back = -1, last = 0;
+    for (std::size_t k = 0; k < r.rows.size(); ++k) {
+      const LogRow& row = r.rows[k];
+      const double dev = std::fabs(row.position_mm[0] - reference[k].position_mm[0]);
+      if (row.time_s > 4.06 + 1e-9) {
+        if (dev > tol) {
+          back = -1;
+        } else if (back < 0) {
+          back = row.time_s - 4.06;
+        }
+      }
+      if (row.time_s > 4.0 && row.time_s < 4.2) worst = std::max(worst, dev);
+      last = dev;
+    }
+    EXPECT_GT(worst, 0.04) << "the stall must cost tracking (test can fail)";
+    if (published) {  // never made up: a permanent offset
+      EXPECT_GT(last, 0.03);
+      continue;
+    }
+    ASSERT_GE(back, 0) << "never back within 2 counts";
+    EXPECT_LE(back, 0.3);
+    EXPECT_LE(last, tol);
+    EXPECT_GT(r.summary.late_cost_counts, 2.0);
+    EXPECT_NE(r.summary.tracking_warning.find("late or missed control periods"), std::string::npos);
+  }
+}
+
+// --trigger-with-motion: the first frame comes with the first command and the axis is under
+// way within one period of it, at every rate, with and without correction; without the flag
+// the published ~32 ms lag holds the axis back (so the check can fail).
+TEST(TriggerWithMotion, AxisUnderWayWithinOnePeriodOfTheFirstFrame) {
+  const std::string text = "dt=1000: fx(t)=0.5*t, fy(t)=0, fz(t)=0, videoRate=100;";
+  for (double freq : {50.0, 200.0, 1000.0}) {
+    for (bool correction : {true, false}) {
+      for (bool flag : {true, false}) {
+        ControlOptions o;
+        o.frequency_hz = freq;
+        o.velocity_correction = correction;
+        o.trigger_with_motion = flag;
+        const RunResult r = run_sim(text, o);
+        ASSERT_FALSE(r.summary.aborted) << r.summary.stop_reason;
+        std::size_t first_frame = r.rows.size();
+        for (std::size_t k = 0; k < r.rows.size(); ++k) {
+          if (r.rows[k].camera) {
+            first_frame = k;
+            break;
+          }
+        }
+        ASSERT_LT(first_frame, r.rows.size());
+        const double t_frame = r.rows[first_frame].time_s;
+        // Under way within one period of the first frame: the encoder has moved by the
+        // row after that period (2T: a count is 0.125 µm, the ramp from rest 0.4 µm at 1 kHz).
+        const double T = 1.0 / freq;
+        bool moved = false, moved_20ms = false;
+        double dev_after_lag = 0;
+        for (const LogRow& row : r.rows) {
+          const double dt = row.time_s - t_frame;
+          if (dt > 0 && dt <= 2 * T + 1e-9) moved = moved || row.position_mm[0] != 0.0;
+          if (dt > 0 && dt <= 0.02 + 1e-9) moved_20ms = moved_20ms || row.position_mm[0] != 0.0;
+          if (row.time_s >= 0.04 && row.time_s <= 0.1) {
+            dev_after_lag =
+                std::max(dev_after_lag, std::fabs(row.position_mm[0] - 0.5 * row.time_s));
+          }
+        }
+        if (flag) {
+          EXPECT_TRUE(moved) << freq << " Hz, correction " << correction;
+          // 40–100 ms in: the ramp's start-from-rest lag only (0.5²/(2·200) = 0.6 µm), not
+          // 32 ms of it (16 µm).
+          EXPECT_LT(dev_after_lag, 5e-3) << freq << " Hz, correction " << correction;
+        } else {
+          EXPECT_FALSE(moved_20ms) << "without the flag the published lag holds the axis";
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ipamacs::controller
