@@ -294,7 +294,7 @@ struct ControlProgram::Impl {
   // Per axis, of the running pattern: kind, formula x₀ and f(0), abs() ramp start/target.
   struct Reference {
     ModeKind kind = ModeKind::kForce;
-    double x0 = 0.0, f0 = 0.0;  // formula
+    double x0 = 0.0, f0 = 0.0;         // formula
     double start = 0.0, target = 0.0;  // abs()
   };
   std::array<Reference, 3> ref{};
@@ -316,21 +316,23 @@ struct ControlProgram::Impl {
   double ideal(int pi, int a, double tau, double t_exc) const {
     const Reference& r = ref[a];
     if (r.kind == ModeKind::kFormula) {
-      return r.x0 + (*expressions[static_cast<std::size_t>(pi)][a])(tau) - r.f0;
+      return r.x0 + (*expressions[static_cast<std::size_t>(pi)][a])(tau)-r.f0;
     }
     return r.start + (r.target - r.start) * std::clamp(tau / t_exc, 0.0, 1.0);
   }
   // The target for a formula axis at local time tau, also beyond the pattern's end: the next
   // pattern continues it from this one's ideal end (a formula or abs() ramp), otherwise the
   // target stands at the end.
-  double target_at(int pi, int a, double tau, double t_exc, const std::array<double, 3>& zero) const {
+  double target_at(int pi, int a, double tau, double t_exc,
+                   const std::array<double, 3>& zero) const {
     if (tau <= t_exc) return ideal(pi, a, tau, t_exc);
     const double end = ideal(pi, a, t_exc, t_exc);
     const std::size_t next = static_cast<std::size_t>(pi) + 1;
     if (next >= patterns.patterns.size()) return end;
     const Pattern& q = patterns.patterns[next];
     const double dt = tau - t_exc;
-    const double q_exc = std::max(1.0, static_cast<double>(std::lround(q.duration_ms * 1e-3 / period))) * period;
+    const double q_exc =
+        std::max(1.0, static_cast<double>(std::lround(q.duration_ms * 1e-3 / period))) * period;
     if (q.axes[a].kind == ModeKind::kFormula) {
       const Expression& e = *expressions[next][a];
       const double v = e(std::min(dt, q_exc)) - e(0.0);
@@ -546,7 +548,8 @@ void ControlProgram::Impl::finish_tracking(RunSummary& s) const {
     if (t.rows == 0) continue;
     TrackingError r = t;
     r.rms_mm = std::sqrt(t.sum_sq_mm2 / static_cast<double>(t.rows));
-    if (s.worst_tracking < 0 || r.max_mm > s.tracking[static_cast<std::size_t>(s.worst_tracking)].max_mm) {
+    if (s.worst_tracking < 0 ||
+        r.max_mm > s.tracking[static_cast<std::size_t>(s.worst_tracking)].max_mm) {
       s.worst_tracking = static_cast<int>(s.tracking.size());
     }
     s.tracking.push_back(r);
@@ -565,8 +568,8 @@ void ControlProgram::Impl::finish_tracking(RunSummary& s) const {
     if (s.late_cost_mm > threshold) {
       std::ostringstream m;
       m << "late or missed control periods cost " << s.late_cost_mm * 1e3 << " µm of tracking on "
-        << "XYZ"[s.late_cost_axis] << " (more than "
-        << (res > 0 ? "2 encoder counts" : "1 µm") << "); the machine did not keep the period";
+        << "XYZ"[s.late_cost_axis] << " (more than " << (res > 0 ? "2 encoder counts" : "1 µm")
+        << "); the machine did not keep the period";
       s.tracking_warning = m.str();
     }
   }
@@ -659,7 +662,8 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
   m.t_start = t_start;
   // The first pattern's trajectories start where the axes stand (the profile's position
   // where the axis knows it, else the encoder).
-  for (int a = 0; a < 3; ++a) m.chain[a] = m.profile_position(a, m.rig.axes[a]->position_mm());
+  // (NaN: unknown; the first encoder reading is used then).
+  for (int a = 0; a < 3; ++a) m.chain[a] = m.rig.axes[a]->profile_position_mm();
   m.overruns_seen = clock.overruns();
   bool first_row = true;
   const int pattern_count = static_cast<int>(m.patterns.patterns.size());
@@ -669,22 +673,6 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
     const double t_exc = periods * T;
     for (ForcePid& pid : m.pids) pid.reset();
     const double t_pattern = t_start + n * T;  // clock time of the pattern's first period
-    for (int a = 0; a < 3; ++a) {
-      Reference& r = m.ref[a];
-      const AxisMode& mode = p.axes[a];
-      r.kind = mode.kind;
-      // After force feedback the ideal end is unknown: start from where the axis is.
-      const double from = std::isfinite(m.chain[a])
-                              ? m.chain[a]
-                              : m.profile_position(a, m.rig.axes[a]->position_mm());
-      if (mode.kind == ModeKind::kFormula) {
-        r.x0 = from;
-        r.f0 = (*m.expressions[static_cast<std::size_t>(pi)][a])(0.0);
-      } else if (mode.kind == ModeKind::kAbsolute) {
-        r.start = from;
-        r.target = zero[a] + mode.absolute_mm;
-      }
-    }
     if (!m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
     for (long k = 0; k < periods; ++k) {
       const double t_local = k * T;
@@ -692,6 +680,25 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
       // 1. Encoder positions.
       std::array<double, 3> pos{};
       for (int a = 0; a < 3; ++a) pos[a] = m.rig.axes[a]->position_mm();
+      if (k == 0) {  // the pattern's ideal trajectories (no extra encoder reading)
+        for (int a = 0; a < 3; ++a) {
+          Reference& r = m.ref[a];
+          const AxisMode& mode = p.axes[a];
+          r.kind = mode.kind;
+          // After force feedback the ideal end is unknown: start from where the axis is.
+          const double profile = m.rig.axes[a]->profile_position_mm();
+          const double from = std::isfinite(m.chain[a]) ? m.chain[a]
+                              : std::isfinite(profile)  ? profile
+                                                        : pos[a];
+          if (mode.kind == ModeKind::kFormula) {
+            r.x0 = from;
+            r.f0 = (*m.expressions[static_cast<std::size_t>(pi)][a])(0.0);
+          } else if (mode.kind == ModeKind::kAbsolute) {
+            r.start = from;
+            r.target = zero[a] + mode.absolute_mm;
+          }
+        }
+      }
       // A period that starts a whole period late (a stall of the host) aims at the target of
       // the time it really runs at, and its reading is compared with the ideal of that time.
       const double now_local = clock.now_s() - t_pattern;
@@ -706,7 +713,8 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
       }
       std::array<double, 3> dev{kNaN, kNaN, kNaN};
       for (int a = 0; a < 3; ++a) {
-        const int idx = m.tracking_index[static_cast<std::size_t>(pi) * 3 + static_cast<std::size_t>(a)];
+        const int idx =
+            m.tracking_index[static_cast<std::size_t>(pi) * 3 + static_cast<std::size_t>(a)];
         if (idx < 0) continue;
         dev[a] = pos[a] - m.ideal(pi, a, t_read, t_exc);
         const double d = std::fabs(dev[a]);

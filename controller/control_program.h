@@ -138,9 +138,9 @@ struct TrackingError {
   int axis = 0;     ///< 0 X, 1 Y, 2 Z
   long rows = 0;
   double rms_mm = 0.0;
-  double max_mm = 0.0;       ///< largest |deviation|
-  double max_at_s = 0.0;     ///< run time of it
-  double sum_sq_mm2 = 0.0;   ///< Σ deviation² (rms_mm = √(sum_sq/rows))
+  double max_mm = 0.0;      ///< largest |deviation|
+  double max_at_s = 0.0;    ///< run time of it
+  double sum_sq_mm2 = 0.0;  ///< Σ deviation² (rms_mm = √(sum_sq/rows))
 };
 
 struct RunSummary {

@@ -68,9 +68,9 @@ struct TrackingState {
 };
 
 struct TrackingLimits {
-  double accel_mm_s2 = 200;        ///< a: the profile acceleration (and deceleration)
-  double period_s = 0.02;          ///< T
-  double max_velocity_mm_s = 15;   ///< |v| ≤ v_max
+  double accel_mm_s2 = 200;           ///< a: the profile acceleration (and deceleration)
+  double period_s = 0.02;             ///< T
+  double max_velocity_mm_s = 15;      ///< |v| ≤ v_max
   double braking_fraction = 0.5;      ///< largest a'/a of the braking curve
   double min_braking_fraction = 0.1;  ///< smallest a'/a (a target faster than the profile)
 };

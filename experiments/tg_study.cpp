@@ -166,6 +166,9 @@ TgLog record_tg_sine(const TgStudyOptions& o, double frequency_hz) {
   controller::ControlOptions control;
   control.frequency_hz = o.command_hz;
   control.velocity_correction = o.velocity_correction;
+  // The published study fed the velocity sine through the published increments law (each
+  // period's distance commanded as a velocity); the ARX fit is of that command path.
+  control.published_formula = true;
   const double half_span_mm = o.amplitude_mm_s / (2.0 * kPi * frequency_hz);
   const hw::TravelLimits travel = handles.axes[o.axis]->travel_limits();
   if (half_span_mm >= std::min(-travel.min_mm, travel.max_mm)) {
