@@ -246,8 +246,8 @@ void print_tracking(const controller::RunSummary& s, const controller::PatternFi
     const controller::Pattern& p = patterns.patterns[static_cast<std::size_t>(w.pattern)];
     std::printf(
         "  tracking:  worst: pattern %d (%s:%d) %c axis, max %.3f µm at %.3f s, RMS %.3f µm\n",
-        w.pattern + 1, patterns.source.c_str(), p.line, "XYZ"[w.axis], w.max_mm * 1e3,
-        w.max_at_s, w.rms_mm * 1e3);
+        w.pattern + 1, patterns.source.c_str(), p.line, "XYZ"[w.axis], w.max_mm * 1e3, w.max_at_s,
+        w.rms_mm * 1e3);
     constexpr std::size_t kListed = 30;
     for (std::size_t k = 0; k < s.tracking.size() && k < kListed; ++k) {
       const controller::TrackingError& t = s.tracking[k];

@@ -4,7 +4,8 @@
 //
 //   class Tap final : public hw::ForwardingAxis {
 //     using ForwardingAxis::ForwardingAxis;
-//     void set_velocity(double v, double a, double d) override { ...; inner().set_velocity(v, a, d); }
+//     void set_velocity(double v, double a, double d) override { ...; inner().set_velocity(v, a,
+//     d); }
 //   };
 
 #include "hw/interfaces.h"

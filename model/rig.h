@@ -127,7 +127,7 @@ class Rig {
   std::unique_ptr<Environment> environment_;
   std::vector<Command> pending_;
   double lag_until_s_ = -1.0;
-  std::array<bool, 3> lag_exempt_{};  // under way at the last trigger start: not held back
+  std::array<bool, 3> lag_exempt_{};         // under way at the last trigger start: not held back
   double carriage_velocity_[3] = {0, 0, 0};  // over the last cycle [mm/s]
   // Trigger schedule
   double trigger_start_s_ = 0.0, trigger_end_s_ = -1.0, trigger_period_s_ = 0.0;

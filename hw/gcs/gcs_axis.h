@@ -16,9 +16,10 @@
 //           when a, d changed), re-sent when the formatted |v|, the direction or a, d change,
 //           or when the stage has used up half of the dead-man horizon (below). The far
 //           target is |v|·deadman_s + v²/(2d) ahead of the profile (0.25 s by default),
-//           clipped to the travel limit; deadman_s = 0 puts it at the travel limit. The controller ramps from its current speed to |v| at ACC (speeding up) or
-//           DEC (slowing down) and holds it — SPEC §6.5's type-II assumption.
-//           |v| below 1e-6 mm/s (VEL's printed resolution) counts as v = 0.
+//           clipped to the travel limit; deadman_s = 0 puts it at the travel limit. The controller
+//           ramps from its current speed to |v| at ACC (speeding up) or DEC (slowing down) and
+//           holds it — SPEC §6.5's type-II assumption. |v| below 1e-6 mm/s (VEL's printed
+//           resolution) counts as v = 0.
 //   v = 0:  MOV to the stopping point p̂ + v̂·|v̂|/(2d) of the replica's state (below) with
 //           VEL = |v̂|: a pure ramp-down at d, as velocity contouring to 0 does. Not HLT: HLT
 //           sets error 10 (PI_CNTR_STOP) on the controller, and its deceleration is the
