@@ -690,7 +690,8 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
     for (long k = 0; k < periods; ++k) {
       const double t_local = k * T;
       m.now_s = n * T;
-      // 1. Encoder positions.
+      // 1. Encoder positions, and when they were read (the latch they belong to, LogRow).
+      const double read_time = clock.now_s() - t_start;
       std::array<double, 3> pos{};
       for (int a = 0; a < 3; ++a) pos[a] = m.rig.axes[a]->position_mm();
       if (k == 0) {  // the pattern's ideal trajectories (no extra encoder reading)
@@ -853,14 +854,14 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
             const double x2 = m.target_at(pi, a, tau + 2 * T, t_exc, zero);
             const double x0 = m.target_at(pi, a, tau, t_exc, zero);
             const double p_now = m.profile_position(a, pos[a]);
-            double v = (x1 - p_now) / T;
-            if (m.options.velocity_correction) {
-              const TrackingCommand c =
-                  track_position({p_now, v_act, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)},
-                                 {acc, T, axis.max_velocity_mm_s()});
-              v = c.v_new_mm_s;
-              if (!c.exact) ++s.uncorrectable;
-            }
+            // Without correction the law still plans under the acceleration limit; only the
+            // type-II distance correction of the exact root is off (position_tracking.h).
+            TrackingLimits lim{acc, T, axis.max_velocity_mm_s()};
+            lim.distance_correction = m.options.velocity_correction;
+            const TrackingCommand c = track_position(
+                {p_now, v_act, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)}, lim);
+            double v = c.v_new_mm_s;
+            if (m.options.velocity_correction && !c.exact) ++s.uncorrectable;
             v = m.clip_to_limits(a, v, pos[a], s);
             axis.set_velocity(v, acc, acc);
             continue;
@@ -904,6 +905,7 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
       }
       m.pending_flag = false;
       pending.time_s = n * T;
+      pending.read_time_s = read_time;
       pending.camera = m.carry_edges > 0 ? 1 : 0;
       m.carry_edges = 0;
       for (int a = 0; a < 3; ++a) pending.position_mm[a] = pos[a] - zero[a];

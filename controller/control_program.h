@@ -13,7 +13,8 @@
 //            first, where the axis stood when the run began): the command that brings the
 //            profile from where it is to x*(t+T), type-II corrected with a braking-curve
 //            approach where one period cannot (controller/position_tracking.h), so what a
-//            period could not do is made up later;
+//            period could not do is made up later; without velocity correction the same
+//            planning with v_ref = e/T in place of the type-II root;
 //            with published_formula: v = (f(t+T) − f(t))/T, type-II corrected, v_ref
 //            uncorrected where the correction has no root (the published program);
 //   F(g(t))  every period: v from the force PID (SPEC §6.4), limited, type-II corrected —
@@ -114,7 +115,15 @@ std::vector<CheckIssue> check_program(const PatternFile& patterns,
 std::size_t camera_buffer_samples(double rate_hz);
 
 struct LogRow {
-  double time_s = 0.0;
+  double time_s = 0.0;  ///< n·T, the log's column 1 (SPEC §7.3: a multiple of the period)
+  /// When the positions were read [s since the first period's start]: the clock's time at the
+  /// encoder reads. A motion card latches its encoders at its servo cycle, so the reading
+  /// belongs to a servo-cycle instant, not to n·T: on the simulated rig wait_until(n·T) ends
+  /// at the first servo cycle at or after it and this is exactly that latch (0 … one 409.6 µs
+  /// cycle after time_s); on hardware the host's read time, at most a cycle after the card's
+  /// latch. Not written to the log file (its column 1 stays n·T); compare a position with an
+  /// ideal trajectory at this time.
+  double read_time_s = 0.0;
   int camera = 0;
   std::array<double, 3> position_mm{};
   std::array<double, 2> force_mn{};  ///< lateral X, normal Z

@@ -27,8 +27,9 @@ TrackingCommand track_position(const TrackingState& s, const TrackingLimits& l) 
   const double e = x1 - p;
   // 1. The exact root, when it lands on the target at a velocity the next period can absorb.
   const CorrectionResult r = correct_type2(e / T, u, a, T);
-  if (r.exact && std::fabs(r.v_new_mm_s - V) <= 0.5 * a * T && std::fabs(r.v_new_mm_s) <= vmax) {
-    return {r.v_new_mm_s, true, -r.distance_error_mm};
+  const double v1 = l.distance_correction ? r.v_new_mm_s : e / T;
+  if (r.exact && std::fabs(v1 - V) <= 0.5 * a * T && std::fabs(v1) <= vmax) {
+    return {v1, true, e - type2_distance(v1, u, a, T)};
   }
   // 2. The braking curve: the root of φ(v) = (v − V) − σ(e − d₂(v)), φ strictly increasing.
   const double ab = std::clamp(a - std::fabs(A), beta_min * a, beta * a);

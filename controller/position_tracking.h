@@ -44,6 +44,12 @@
 //     measured on the reference rig, a fixed a' = a/2 there doubled the error (R² 0.40 against
 //     0.92 for sine3 at 60 mm/s²). Approaching along the curve shrinks e until case 1 applies
 //     and the stage lands on the target.
+// Without velocity correction (distance_correction = false, --no-velocity-correction) case 1
+// commands v_ref = e/T itself instead of the root, under the same conditions (|v_ref − u| ≤
+// a·T/2, |v_ref − V| ≤ a·T/2, |v_ref| ≤ v_max), and case 2 is unchanged: the acceleration limit
+// is still planned for. Only the type-II distance correction is switched off — commanding
+// v_ref = e/T in every period is a deadbeat P law that the acceleration limit turns into a
+// limit cycle (measured on the reference rig at 60 mm/s², sine3 at 50 Hz: R² −1.06).
 // The result is clipped to ±v_max (reaching less far is always safe). Travel limits are the
 // caller's (ControlProgram::clip_to_limits stays in force after this).
 // Invalid arguments (non-finite, a ≤ 0, T ≤ 0, v_max ≤ 0, not 0 < min_braking_fraction ≤
@@ -73,6 +79,8 @@ struct TrackingLimits {
   double max_velocity_mm_s = 15;      ///< |v| ≤ v_max
   double braking_fraction = 0.5;      ///< largest a'/a of the braking curve
   double min_braking_fraction = 0.1;  ///< smallest a'/a (a target faster than the profile)
+  /// false: case 1 commands v_ref = e/T, not the type-II root (no velocity correction).
+  bool distance_correction = true;
 };
 
 struct TrackingCommand {

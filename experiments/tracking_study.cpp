@@ -89,7 +89,11 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
   double sum = 0, lo = 1e300, hi = -1e300;
   std::vector<double> ideal(log.rows.size());
   for (std::size_t k = 0; k < log.rows.size(); ++k) {
-    const double t = log.rows[k].time_s;
+    // The ideal at the instant the position belongs to (the encoder latch at the servo cycle
+    // at or after n·T, LogRow::read_time_s), not at n·T: comparing a position latched up to
+    // 409.6 µs later with the ideal at n·T adds up to v·409.6 µs of error that has nothing to
+    // do with the law (1.2 µm at sine3's 3 mm/s), and it made R² fall with the rate.
+    const double t = log.rows[k].read_time_s;
     double base = x0, t0 = 0;
     for (std::size_t i = 0; i < segments.size(); ++i) {
       const Segment& g = segments[i];
@@ -102,7 +106,7 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
     }
     const double x = log.rows[k].position_mm[0];
     sum += x;
-    if (t >= 1.0) lo = std::min(lo, x), hi = std::max(hi, x);
+    if (log.rows[k].time_s >= 1.0) lo = std::min(lo, x), hi = std::max(hi, x);
   }
   const double mean = sum / static_cast<double>(log.rows.size());
   double sse = 0, sst = 0;

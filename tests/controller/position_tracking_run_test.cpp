@@ -3,6 +3,7 @@
 // reported and can stop the run, and --trigger-with-motion starts the stage with the frames.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
+#include "controller/velocity_correction.h"
 #include "hw/sim/sim_rig.h"
 #include "model/rig_file.h"
 
@@ -70,6 +72,14 @@ RunResult run_on(hw::RigHandles h, const std::string& text, ControlOptions o) {
 
 RunResult run_sim(const std::string& text, ControlOptions o) {
   hw::SimRig rig(model::load_rig_params(kData + "/rig/reference.toml"));
+  return run_on(rig.handles(), text, o);
+}
+
+RunResult run_sim_accel(const std::string& text, ControlOptions o, double accel_mm_s2) {
+  model::RigParams params = model::load_rig_params(kData + "/rig/reference.toml");
+  for (auto& st : params.stages) st.acceleration_mm_s2 = accel_mm_s2;
+  hw::SimRig rig(params);
+  o.following_error_limit_mm = 0;  // a slow profile lags far behind: measured, not stopped
   return run_on(rig.handles(), text, o);
 }
 
@@ -228,6 +238,105 @@ TEST(PositionTracking, RecoversAStallOfFivePeriodsAtASawtoothReversal) {
     EXPECT_GT(r.summary.late_cost_counts, 2.0);
     EXPECT_NE(r.summary.tracking_warning.find("late or missed control periods"), std::string::npos);
   }
+}
+
+// A slow card profile (issue 14): the stage cannot follow sine3 (90 mm/s² peak) at 60 mm/s²,
+// nor sine2 (25 mm/s² peak) at 25 mm/s². The default law, with and without velocity
+// correction, must track at least as well as the published law without correction (which
+// commands the formula's increments and so can neither oscillate nor recover). Without
+// correction the default law used to command v = (x₁ − p)/T every period, a deadbeat P law
+// the acceleration limit turned into a limit cycle: R² −1.06 (sine3) and −0.81 (sine2).
+// Measured now: 0.7589 / 0.7595 against 0.6062 (sine3, 60 mm/s²) and 0.9953 / 0.9952
+// against 0.7727 (sine2, 25 mm/s²), corrected / uncorrected against published uncorrected.
+TEST(PositionTracking, SlowProfileNeverWorseThanThePublishedUncorrectedLaw) {
+  struct Case {
+    const char* name;
+    double (*ideal)(double);
+    std::string text;
+    double accel;
+  };
+  const std::vector<Case> cases = {{"sine3", sine3, sine_text("0.1*sin(30*t)"), 60},
+                                   {"sine2", sine2, sine_text("0.25*sin(10*t)"), 25}};
+  for (const Case& c : cases) {
+    ControlOptions published;
+    published.published_formula = true;
+    published.velocity_correction = false;
+    const double r2_published = r_squared(run_sim_accel(c.text, published, c.accel).rows, c.ideal);
+    EXPECT_LT(r2_published, 0.9) << "the profile must be too slow to follow (test can fail)";
+    for (bool correction : {true, false}) {
+      ControlOptions o;
+      o.velocity_correction = correction;
+      const RunResult r = run_sim_accel(c.text, o, c.accel);
+      ASSERT_FALSE(r.summary.aborted) << r.summary.stop_reason;
+      const double r2 = r_squared(r.rows, c.ideal);
+      EXPECT_GE(r2, r2_published) << c.name << " at " << c.accel << " mm/s², correction "
+                                  << correction;
+    }
+  }
+}
+
+// --published-formula with correction is worse than without at 60 mm/s² (0.5793 against
+// 0.6062 on the rig, sine3 at 50 Hz), and that is the published law itself, not a fault of its
+// no-root rule: the rule is applied as SPEC §6.5 says (v_ref uncorrected in the 444 periods
+// without a root), and the same law on an exact velocity-contouring profile (no servo, no
+// encoder) gives 0.5668 corrected against 0.5726 uncorrected (444 periods without a root).
+// Why: in a period with a root the correction lands the period's distance but ends up to a·T
+// beyond v_ref (Δ = 2u/(1 + √(1 − 2u/(aT))), twice v_ref − v_act at the edge), so the next
+// period starts further from its v_ref and has no root; there v_ref is commanded and the
+// distance the ramp does not travel is lost for good (the law never makes it up). Without
+// correction the profile lags v_ref but no period starts off that far.
+TEST(PublishedFormula, WithCorrectionWorseThanWithoutOnASlowProfileIsTheLawItself) {
+  const double a = 60, T = 0.02;
+  auto model = [&](bool correction, long& no_root) {
+    double p = 0, u = 0, mean = 0;
+    std::vector<double> x, ideal;
+    no_root = 0;
+    for (int k = 0; k < 500; ++k) {
+      const double t = k * T;
+      x.push_back(p);
+      ideal.push_back(sine3(t));
+      const double v_ref = (sine3(t + T) - sine3(t)) / T;
+      double v = v_ref;
+      if (correction) {
+        const CorrectionResult r = correct_type2(v_ref, u, a, T);
+        if (r.exact) {
+          v = r.v_new_mm_s;
+        } else {
+          ++no_root;
+        }
+      }
+      p += type2_distance(v, u, a, T);
+      u = std::fabs(v - u) <= a * T ? v : u + std::copysign(a * T, v - u);
+    }
+    for (double xi : x) mean += xi / 500;
+    double sse = 0, sst = 0;
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      sse += (x[k] - ideal[k]) * (x[k] - ideal[k]);
+      sst += (x[k] - mean) * (x[k] - mean);
+    }
+    return 1 - sse / sst;
+  };
+  long no_root_c = 0, no_root_u = 0;
+  const double model_c = model(true, no_root_c), model_u = model(false, no_root_u);
+  EXPECT_NEAR(model_c, 0.5668, 1e-3);
+  EXPECT_NEAR(model_u, 0.5726, 1e-3);
+  EXPECT_EQ(no_root_c, 444);
+  EXPECT_LT(model_c, model_u);
+  double rig[2];
+  for (bool correction : {true, false}) {
+    ControlOptions o;
+    o.published_formula = true;
+    o.velocity_correction = correction;
+    const RunResult r = run_sim_accel(sine_text("0.1*sin(30*t)"), o, a);
+    ASSERT_FALSE(r.summary.aborted) << r.summary.stop_reason;
+    rig[correction ? 0 : 1] = r_squared(r.rows, sine3);
+    if (correction) {
+      EXPECT_EQ(r.summary.uncorrectable, 444);
+    }
+  }
+  EXPECT_NEAR(rig[0], 0.5793, 1e-3);
+  EXPECT_NEAR(rig[1], 0.6062, 1e-3);
+  EXPECT_LT(rig[0], rig[1]);  // same order as the exact profile: the law, not the rig
 }
 
 // --trigger-with-motion: the first frame comes with the first command and the axis is under
