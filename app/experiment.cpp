@@ -328,7 +328,8 @@ void run_tracking_cli(const experiments::TrackingStudyOptions& o) {
           ? (", [stage] acceleration_mm_s2 = " + std::to_string(o.acceleration_mm_s2)).c_str()
           : "");
   std::printf("%s", r.table().c_str());
-  if (o.acceleration_mm_s2 <= 0) std::printf("\ntargets (issue 14):\n%s", r.verdict().c_str());
+  std::printf("\ntargets (issue 14%s):\n%s", o.acceleration_mm_s2 > 0 ? ", slow card profile" : "",
+              r.verdict(o.acceleration_mm_s2).c_str());
 }
 
 void add_experiment(CLI::App& app) {

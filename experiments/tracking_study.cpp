@@ -198,12 +198,48 @@ std::string TrackingStudyResult::table() const {
   return out;
 }
 
-std::string TrackingStudyResult::verdict() const {
+std::string TrackingStudyResult::verdict(double accel) const {
   std::string out;
-  char buf[200];
+  char buf[320];
   auto line = [&](bool met, const std::string& what) {
     out += std::string(met ? "met     " : "NOT met ") + what + "\n";
   };
+  if (accel > 0) {
+    struct Sine {
+      const char* name;
+      double amp, w;
+    };
+    for (const Sine& g : {Sine{"sine1", 0.5, 3}, Sine{"sine2", 0.25, 10}, Sine{"sine3", 0.1, 30}}) {
+      for (double rate : {50.0, 200.0, 1000.0}) {
+        const TrackingCase* dc = find(g.name, rate, false, true);
+        const TrackingCase* du = find(g.name, rate, false, false);
+        const TrackingCase* pc = find(g.name, rate, true, true);
+        const TrackingCase* pu = find(g.name, rate, true, false);
+        if (!dc || !du || !pc || !pu) continue;
+        std::snprintf(buf, sizeof buf,
+                      "%s at %g Hz: default law R² >= published uncorrected: %.6f (corrected), "
+                      "%.6f (uncorrected) vs %.6f",
+                      g.name, rate, dc->r2, du->r2, pu->r2);
+        line(dc->r2 >= pu->r2 && du->r2 >= pu->r2, buf);
+        std::snprintf(buf, sizeof buf,
+                      "%s at %g Hz: published law with correction >= without: %.6f vs %.6f "
+                      "(the law itself: tests/controller/position_tracking_run_test.cpp)",
+                      g.name, rate, pc->r2, pu->r2);
+        line(pc->r2 >= pu->r2, buf);
+        const double P = 2 * 3.14159265358979323846 / g.w;
+        const double bound = accel * P * P / 32;
+        std::snprintf(buf, sizeof buf,
+                      "%s at %g Hz: amplitude within 5 %% of %g mm (default law, after 1 s): "
+                      "%.4f mm corrected, %.4f mm uncorrected; |x''| <= %g mm/s² bounds any "
+                      "periodic profile of period %.4f s to a·P²/32 = %.4f mm",
+                      g.name, rate, g.amp, dc->amplitude_mm, du->amplitude_mm, accel, P, bound);
+        line(std::fabs(dc->amplitude_mm - g.amp) <= 0.05 * g.amp &&
+                 std::fabs(du->amplitude_mm - g.amp) <= 0.05 * g.amp,
+             buf);
+      }
+    }
+    return out;
+  }
   if (const TrackingCase* c = find("sine3", 50, false, true)) {
     std::snprintf(buf, sizeof buf, "sine3 R² >= 0.995 at 50 Hz (default law): %.6f", c->r2);
     line(c->r2 >= 0.995, buf);

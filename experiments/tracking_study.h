@@ -39,9 +39,14 @@ struct TrackingStudyResult {
   std::vector<TrackingCase> cases;
   /// The table, one line per case and rate with the four law/correction columns.
   std::string table() const;
-  /// The targets that apply at the reference acceleration (200 mm/s²), each line
-  /// "met"/"NOT met" with the numbers.
-  std::string verdict() const;
+  /// The targets that apply at the reference acceleration (200 mm/s², acceleration
+  /// 0), each line "met"/"NOT met" with the numbers. With a slow card profile (acceleration
+  /// > 0 [mm/s²]) the slow-profile targets instead, per sine case: the default law (with and
+  /// without correction) at least as good as the published law without correction, the
+  /// published law with correction at least as good as without, and the amplitude within 5 %
+  /// of the formula's, printed with the bound a·P²/32 that no periodic motion of period P
+  /// with |x''| ≤ a can exceed (of the profile: the encoder adds the servo's response).
+  std::string verdict(double acceleration_mm_s2 = 0) const;
   const TrackingCase* find(const std::string& name, double rate, bool published,
                            bool correction) const;
 };
