@@ -323,7 +323,8 @@ void run_filter_study_cli(FilterStudyCliOptions o) {
 void run_tracking_cli(const experiments::TrackingStudyOptions& o) {
   const experiments::TrackingStudyResult r = experiments::run_tracking_study(o);
   std::printf(
-      "R² of X against the ideal trajectory (SPEC §8.1), %s%s\n", o.rig_file.c_str(),
+      "R² of X against the ideal trajectory (SPEC §8.1; the ideal at each reading's encoder "
+      "latch, LogRow::read_time_s), %s%s\n", o.rig_file.c_str(),
       o.acceleration_mm_s2 > 0
           ? (", [stage] acceleration_mm_s2 = " + std::to_string(o.acceleration_mm_s2)).c_str()
           : "");
