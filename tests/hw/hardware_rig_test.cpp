@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -375,6 +376,95 @@ TEST_F(GcsRig, TheSameControlProgramRunsOnTheSimulatedAndTheGcsRig) {
   EXPECT_NEAR(r2[1], r2[0], 0.02) << "simulated " << r2[0] << ", GCS " << r2[1];
   // The emulated stage really went there and came back to rest at the end: 0.5 mm.
   EXPECT_NEAR(emulator_->axis(0).position_mm, 0.5, 0.01);
+}
+
+// A 100 ms stall of the host loop in the middle of the sawtooth, across its reversal at
+// 1.5 s, on the GCS emulator in real time: the absolute-trajectory law makes it up. The stall
+// is a clock double that sleeps 0.1 s (5 periods at 50 Hz) in one wait. Mechanism and what the
+// 10 µm / 0.5 s target allows for: during the stall the axis keeps its last command (0.5 mm/s
+// across the reversal: 50 µm off); afterwards the law brakes onto the trajectory at ≥ a/10, a
+// 100 µm error takes √(2·0.1 mm / 20 mm/s²) = 0.1 s at worst, so 0.5 s leaves 0.4 s for
+// the host's own lateness on this shared machine: a period woken L late costs ≤ 0.5 mm/s·L of
+// deviation, so 10 µm allows 20 ms of lateness in a period. The run's reported wake-up
+// lateness is checked against that and recorded; beyond it the test is skipped (says why)
+// rather than widened.
+class StallClock final : public Clock {
+ public:
+  StallClock(Clock& inner, double at_s, double stall_s)
+      : inner_(inner), at_(at_s), stall_(stall_s) {}
+  double now_s() override { return inner_.now_s(); }
+  void wait_until(double t) override {
+    if (!done_ && t >= at_ - 1e-9) {
+      done_ = true;
+      std::this_thread::sleep_until(std::chrono::steady_clock::now() +
+                                    std::chrono::duration<double>(stall_));
+    }
+    inner_.wait_until(t);
+    // The host's own lateness, outside the stall and the periods it made late.
+    if (t < at_ - 1e-9 || t > at_ + stall_ + 0.02) {
+      max_late_ = std::max(max_late_, inner_.now_s() - t);
+    }
+  }
+  double max_late_s() const { return max_late_; }
+  long overruns() const override { return inner_.overruns(); }
+  LatencyStats latency() const override { return inner_.latency(); }
+  long missed_streak() const override { return inner_.missed_streak(); }
+
+ private:
+  Clock& inner_;
+  double at_, stall_;
+  bool done_ = false;
+  double max_late_ = 0;
+};
+
+TEST_F(GcsRig, AStallOfTheHostLoopIsRecoveredOnTheEmulator) {
+  const controller::PatternFile p = controller::parse_pattern_file(kSawtooth, "saw3.txt");
+  auto rig = make_rig_backend(gcs_rig_file("stall.toml", port_, "x"), 1);
+  rig->prepare(true);
+  ASSERT_TRUE(rig->readiness_problems().empty());
+  RigHandles h = rig->handles();
+  StallClock clock(*h.clock, h.clock->now_s() + 0.2 /*tare*/ + 1.46, 0.1);
+  h.clock = &clock;
+  ControlProgram program(p,
+                         controller::load_calibration_file(kData + "/calibration/reference.calib"),
+                         ControlOptions{}, h);
+  MemoryLog log;
+  const RunSummary s = program.run(log);
+  ASSERT_FALSE(s.aborted) << s.stop_reason;
+  const LatencyStats lat = h.clock->latency();
+  RecordProperty("lateness", lat.text());
+  auto ideal = [](double t) {
+    return t < 1.0 ? 0.5 * t : t < 2.0 ? 0.5 - 0.5 * (t - 1.0) : 0.5 * (t - 2.0);
+  };
+  double worst = 0, back = -1, stall_end = -1, before = 0;
+  for (const LogRow& r : log.rows) {
+    const double dev = std::fabs(r.position_mm[0] - ideal(r.read_time_s));
+    if (r.read_time_s < 1.4 && r.read_time_s > 0.5) before = std::max(before, dev);
+    if (stall_end < 0 && r.read_time_s > 1.55) stall_end = r.read_time_s;  // first row after
+    if (stall_end < 0) continue;
+    worst = std::max(worst, dev);
+    if (dev > 10e-3) {
+      back = -1;
+    } else if (back < 0) {
+      back = r.read_time_s - stall_end;
+    }
+  }
+  RecordProperty("deviation_before_um", std::to_string(before * 1e3));
+  RecordProperty("worst_after_stall_um", std::to_string(worst * 1e3));
+  RecordProperty("max_lateness_outside_stall_ms", std::to_string(clock.max_late_s() * 1e3));
+  if (clock.max_late_s() > 0.02) {
+    GTEST_SKIP() << "outside the stall the host woke up to " << clock.max_late_s() * 1e3
+                 << " ms late (" << lat.text() << "), above the 20 ms the 10 µm target allows";
+  }
+  EXPECT_LT(before, 10e-3) << "steady deviation before the stall";
+  EXPECT_GT(worst, 20e-3) << "the stall must cost tracking (the test can fail); " << lat.text();
+  ASSERT_GE(back, 0) << "never back within 10 µm; " << lat.text();
+  EXPECT_LE(back, 0.5) << lat.text();
+  EXPECT_LT(std::fabs(log.rows.back().position_mm[0] - ideal(log.rows.back().read_time_s)), 10e-3);
+  std::printf(
+      "stall on the GCS emulator: back within 10 µm %.3f s after it, worst %.1f µm, "
+      "before %.1f µm; lateness outside the stall at most %.2f ms (%s)\n",
+      back, worst * 1e3, before * 1e3, clock.max_late_s() * 1e3, lat.text().c_str());
 }
 
 TEST_F(GcsRig, ADroppedConnectionStopsTheRunCleanlyWithTheLogIntact) {
