@@ -334,20 +334,34 @@ struct ControlProgram::Impl {
     return v;
   }
 
-  // Reads the edges issued so far: those before period n's start belong to the
-  // pending row (n − 1), the others are carried to row n.
+  // Reads the edges issued so far and flags the row of the period each falls in,
+  // [t_start + k·T, t_start + (k+1)·T): before period n's start the pending row (n − 1), in
+  // period n row n (carried), later ones are held for the call of their period. Later edges
+  // are readable when period n runs more than T late (the loop catches up with periods whose
+  // deadline has passed; a hardware trigger's edges up to now are there): counted into row n
+  // they would merge two frames into one flagged row and leave the next row without its own.
   long carry_edges = 0;
   bool pending_flag = false;
+  std::vector<double> held_edges;  // edges of periods after n, in time order
+  std::size_t held_count = 0;
   void attribute_edges(double t_start, double T, long n, RunSummary& s) {
     const std::size_t count = rig.camera->read_edges(edges.data(), edges.size());
     s.trigger_edges += static_cast<long>(count);
-    for (std::size_t k = 0; k < count; ++k) {
-      if (edges[k] < t_start + n * T - 1e-9) {
+    const double row_start = t_start + n * T - 1e-9;
+    const double row_end = t_start + (n + 1) * T - 1e-9;
+    std::size_t kept = 0;  // compacts held_edges in place (kept ≤ the index read)
+    const auto attribute = [&](double t) {
+      if (t < row_start) {
         pending_flag = true;
-      } else {
+      } else if (t < row_end || kept == held_edges.size()) {  // full: the nearest row
         ++carry_edges;
+      } else {
+        held_edges[kept++] = t;
       }
-    }
+    };
+    for (std::size_t k = 0; k < held_count; ++k) attribute(held_edges[k]);
+    for (std::size_t k = 0; k < count; ++k) attribute(edges[k]);
+    held_count = kept;
   }
 
   /// The external stop request's value (0: none, or no request source).
@@ -420,6 +434,7 @@ ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFi
   m.samples.resize(per_period);
   for (auto& c : m.channel) c.reserve(per_period);
   m.edges.resize(static_cast<std::size_t>(1e6 * m.period) + 64);
+  m.held_edges.resize(m.edges.size());
   for (int c = 0; c < 2; ++c) {
     m.smoothers.emplace_back(options.smoothing, m.period, options.cutoff_hz,
                              std::max<std::size_t>(per_period, 16), options.samples);
@@ -452,7 +467,7 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
         s.stop_reason = std::string("device error: ") + e.what();
       }
     }
-    pending.camera = pending.camera || m.pending_flag || m.carry_edges > 0;
+    pending.camera = pending.camera || m.pending_flag || m.carry_edges > 0 || m.held_count > 0;
     log.write(pending);
     if (const char* lost = log.failure(); lost && !s.aborted) {
       s.aborted = true;
@@ -546,6 +561,7 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
     }
   }
   if (m.rig.camera) {  // drop edges from before the run
+    m.held_count = 0;
     while (m.rig.camera->read_edges(m.edges.data(), m.edges.size()) > 0) {
     }
   }

@@ -25,6 +25,47 @@ std::string format(const char* fmt, Args... args) {
 
 }  // namespace
 
+void ShadowedAxis::move_to(double target_mm, double v, double a, double d) {
+  inner().move_to(target_mm, v, a, d);
+  try {
+    model_.wait_until(wall_.now_s());
+    shadow_.move_to(target_mm, v, a, d);
+  } catch (...) {  // see the class comment
+  }
+}
+
+void ShadowedAxis::set_velocity(double v, double a, double d) {
+  inner().set_velocity(v, a, d);
+  try {
+    model_.wait_until(wall_.now_s());
+    const double limit = shadow_.max_velocity_mm_s();
+    shadow_.set_velocity(std::clamp(v - offset_mm_ / kShadowTau_s, -limit, limit), a, d);
+  } catch (...) {
+  }
+}
+
+void ShadowedAxis::stop(double d) {
+  inner().stop(d);  // the hardware first: if it throws, the shadow does not matter
+  try {
+    model_.wait_until(wall_.now_s());
+    shadow_.stop(d);
+  } catch (...) {
+  }
+}
+
+double ShadowedAxis::position_mm() const {
+  const double t0 = wall_.now_s();
+  const double p = ForwardingAxis::position_mm();
+  const double t = 0.5 * (t0 + wall_.now_s());  // the hardware sampled it about here
+  try {
+    model_.wait_until(t);  // the model steps whole servo cycles: it may end a little past t
+    const double shadow = shadow_.position_mm() - shadow_.velocity_mm_s() * (model_.now_s() - t);
+    offset_mm_ = shadow - p;
+  } catch (...) {
+  }
+  return p;
+}
+
 HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& config)
     : sim_(params), config_(config) {
   clock_.sim = sim_.handles().clock;
@@ -129,7 +170,9 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
     for (int a = 0; a < 3; ++a) {
       MotionAxis* hardware = framed_[a] ? static_cast<MotionAxis*>(framed_[a].get())
                                         : static_cast<MotionAxis*>(analog_[a].get());
-      if (hardware) shadowed_[a] = std::make_unique<ShadowedAxis>(*hardware, *sim.axes[a]);
+      if (hardware)
+        shadowed_[a] =
+            std::make_unique<ShadowedAxis>(*hardware, *sim.axes[a], *sim.clock, clock_.rt);
     }
   }
 

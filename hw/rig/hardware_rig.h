@@ -73,38 +73,47 @@ class FramedAxis final : public ForwardingAxis {
 
 /// A hardware axis whose motion commands also go to the simulated rig's stage of the same
 /// axis (its shadow), so the simulated parts — the model's force sensor and its contact
-/// environment — see the stage move as commanded: with the force channels simulated or on
+/// environment — see the stage where the hardware is: with the force channels simulated or on
 /// the software board, a force-feedback pattern meets the model's wedge at the shadow's
 /// position. Readings come from the hardware; the shadow's own limits or errors are ignored
 /// (it must never stop a hardware run).
+///
+/// Timing: a command acts on the hardware when it is sent (plus its transmission), i.e. at
+/// the wall time of the call: the period's deadline plus the loop's wake-up lateness L plus
+/// the work before it. The model stands at the deadline (the clock advances it there in its
+/// wait), so before each command it is advanced to `wall`'s now and the shadow gets the
+/// command at the same instant as the hardware. (Commanded at the deadline, it would act L
+/// early, and every change of speed Δv would leave it Δv·L off the hardware for good: 10 mm/s
+/// of force-feedback approach stopped at the surface with L = 5 ms, 0.05 mm.)
+///
+/// What remains is the hardware's own delay in taking a command up (transmission, a real
+/// controller's command cycle, the emulator's thread when the host is busy), which again
+/// leaves Δv·delay behind at each change of speed. So the shadow is also servoed onto the
+/// measured position: position_mm() records e = shadow − hardware at the instant of the
+/// reading (the model advanced to it), and each set_velocity(v) gives the shadow
+/// v − e/kShadowTau_s (within its velocity limit): an offset decays with kShadowTau_s, many
+/// periods, so the correction stays a small, smooth part of the shadow's motion. move_to()
+/// needs none: both end at the same target.
 class ShadowedAxis final : public ForwardingAxis {
  public:
-  ShadowedAxis(MotionAxis& hardware, MotionAxis& shadow)
-      : ForwardingAxis(hardware), shadow_(shadow) {}
-  void move_to(double target_mm, double v, double a, double d) override {
-    inner().move_to(target_mm, v, a, d);
-    try {
-      shadow_.move_to(target_mm, v, a, d);
-    } catch (...) {  // see the class comment
-    }
-  }
-  void set_velocity(double v, double a, double d) override {
-    inner().set_velocity(v, a, d);
-    try {
-      shadow_.set_velocity(v, a, d);
-    } catch (...) {
-    }
-  }
-  void stop(double d) override {
-    inner().stop(d);  // the hardware first: if it throws, the shadow does not matter
-    try {
-      shadow_.stop(d);
-    } catch (...) {
-    }
-  }
+  static constexpr double kShadowTau_s = 0.1;
+  /// `model` is the simulated rig's clock (wait_until advances the model), `wall` the run's
+  /// real-time clock, in the same time base; both must outlive this object.
+  ShadowedAxis(MotionAxis& hardware, MotionAxis& shadow, Clock& model, Clock& wall)
+      : ForwardingAxis(hardware), shadow_(shadow), model_(model), wall_(wall) {}
+  void move_to(double target_mm, double v, double a, double d) override;
+  void set_velocity(double v, double a, double d) override;
+  void stop(double d) override;
+  /// The hardware's position; also measures the shadow's offset from it (see above).
+  double position_mm() const override;
+  /// Shadow − hardware at the last position_mm() [mm] (0 before the first).
+  double shadow_offset_mm() const { return offset_mm_; }
 
  private:
   MotionAxis& shadow_;
+  Clock& model_;
+  Clock& wall_;
+  mutable double offset_mm_ = 0.0;
 };
 
 class HardwareRig final : public RigBackend {

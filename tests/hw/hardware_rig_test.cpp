@@ -16,6 +16,7 @@
 
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
+#include "controller/force_pid.h"
 #include "controller/pattern_file.h"
 #include "hw/gcs/gcs_client.h"
 #include "hw/gcs/gcs_emulator.h"
@@ -483,12 +484,14 @@ TEST_F(GcsRig, AxesOnTheEmulatorAndTheDaqOnTheSoftwareBoardBehaveAsTheSimulatedR
     frames_sim += sim.rows[k].camera;
     EXPECT_DOUBLE_EQ(hw.rows[k].time_s, sim.rows[k].time_s);
   }
-  // At 50 frames/s and 50 periods/s each frame flags its own row on the simulated rig. On the
-  // board a flagged row has at least one edge; that it has exactly one is not so under load
-  // (seen: 50 edges in 46 rows), an open question of the edge attribution, not of the count.
+  // At 50 frames/s and 50 periods/s each frame flags its own row, on both rigs: the board's
+  // pulse train runs at exactly the loop's period (400000 ticks of 50 ns) on the run's clock,
+  // so each row's 20 ms holds exactly one edge time, and each edge flags the row its time falls
+  // in. (Before the edges of later periods were held for their row, a period run more than
+  // 20 ms late counted the next row's edge into its own: 50 edges in 46 rows under load.)
   EXPECT_EQ(frames_sim, sim.summary.trigger_edges);
-  EXPECT_LE(frames_hw, hw.summary.trigger_edges);
-  EXPECT_GE(frames_hw, hw.summary.trigger_edges / 2);  // at most two edges per 20 ms row
+  EXPECT_EQ(frames_hw, hw.summary.trigger_edges)
+      << "max wake-up lateness " << hw.summary.latency.max_s << " s";
   // Tracking as on the simulated rig.
   EXPECT_NEAR(sawtooth_r2(hw.rows), sawtooth_r2(sim.rows), 0.02);
   // The volts went through the 16-bit ±10 V converter: each period's mean of whole codes.
@@ -527,10 +530,36 @@ TEST_F(GcsRig, ForceFeedbackOnTheWedgeWorksWithTheAxesOnTheEmulatorAndTheDaqOnTh
   const auto z = [](const LogRow& r) { return r.position_mm[2]; };
   EXPECT_NEAR(mean_last(sim.rows, normal), -1.0, 0.1);
   EXPECT_NEAR(mean_last(hw.rows, normal), -1.0, 0.1);
-  EXPECT_NEAR(mean_last(hw.rows, z), mean_last(sim.rows, z), 0.02);
   EXPECT_LT(mean_last(hw.rows, z), -6.9);  // down at the wedge, 7 mm below the start
+  // Where the model's sensor meets the wedge: the tip is the carriage plus the beam's
+  // deflection F/k_F, on the surface z0 + X·tan 5° (plus the contact's and the lateral beam's
+  // few µm, the same on both rigs). With the hardware's X, Z and the board's F, this holds
+  // only if the model's stages (the shadows) are where the emulator's are. Their offset decays
+  // with ShadowedAxis::kShadowTau_s (0.1 s; contact is made in the first second, the rows
+  // compared are the last 0.5 s of 3.5 s: e⁻²⁰ of an offset is left) down
+  // to the error of the readings' instants, |v|·rtt/2 (X: 0.25 mm/s · 5 ms, × tan 5°: 0.05 µm;
+  // Z slower), and the encoder's 0.125 µm: 2 µm is a bound with margin. Without the shadows
+  // commanded at the hardware's instant a busy machine left them 30…60 µm off (Δv·L at the
+  // 10 mm/s approach's stop); with that alone, up to 6 µm (the emulator's own delay).
+  const controller::CalibrationFile cal =
+      controller::load_calibration_file(kData + "/calibration/reference.calib");
+  const controller::ChannelCoefficients& zc = *cal.z;
+  const double k_f = controller::lever_arm_stiffness_mn_per_mm(zc.a, zc.b, zc.c, zc.slope,
+                                                               zc.offset, zc.l_ofs_mm, 0.0);
+  const auto surface = [k_f](const LogRow& r) {
+    return r.position_mm[2] - r.force_mn[1] / k_f - r.position_mm[0] * std::tan(5.0 * M_PI / 180);
+  };
+  EXPECT_NEAR(mean_last(hw.rows, surface), mean_last(sim.rows, surface), 2e-3);
+  // And Z itself: that plus the difference of the two runs' mean forces over k_F (each within
+  // 0.1 mN of −1 mN, above: 0.06 mm) and of X (the same formula; the simulated camera's
+  // 32 ms motion lag: 8 µm × tan 5°).
+  EXPECT_NEAR(mean_last(hw.rows, z), mean_last(sim.rows, z),
+              2e-3 + std::fabs(mean_last(hw.rows, normal) - mean_last(sim.rows, normal)) / k_f +
+                  0.01 * std::tan(5.0 * M_PI / 180));
   RecordProperty("normal_force_sim_mn", std::to_string(mean_last(sim.rows, normal)));
   RecordProperty("normal_force_gcs_daq_mn", std::to_string(mean_last(hw.rows, normal)));
+  RecordProperty("surface_offset_um", std::to_string(1e3 * (mean_last(hw.rows, surface) -
+                                                            mean_last(sim.rows, surface))));
 }
 
 // The amplifiers' offsets reach the log's volts through the board, and the tare at the start
