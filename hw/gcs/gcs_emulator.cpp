@@ -138,7 +138,8 @@ struct GcsEmulator::Impl {
     bool referenced = false;
     Referencing referencing = Referencing::kNone;
     double vel = 1, acc = 200, dec = 200;
-    double target_mm = 0;  // controller frame
+    double target_mm = 0;       // controller frame
+    double move_started_s = 0;  // steady_clock time of the last MOV (GcsAxisSnapshot)
     double tmn = -12.5, tmx = 12.5, vmax = 15;
 
     double position() const { return stage->actual_position_mm() - offset_mm; }
@@ -278,6 +279,7 @@ struct GcsEmulator::Impl {
   void start_move(Axis& x, double target_ctrl_mm) {
     x.stage->move_to(target_ctrl_mm + x.offset_mm, x.vel, x.acc, x.dec);
     x.target_mm = target_ctrl_mm;
+    x.move_started_s = origin_s + x.stage->time_s();
   }
 
   std::string help() const {
@@ -666,6 +668,7 @@ GcsAxisSnapshot GcsEmulator::axis(int index) const {
   s.referenced = x.referenced;
   s.referencing = x.referencing != Referencing::kNone;
   s.moving = x.moving();
+  s.move_started_s = x.move_started_s;
   return s;
 }
 

@@ -83,6 +83,10 @@ struct GcsAxisSnapshot {
   bool referenced = false;
   bool referencing = false;
   bool moving = false;  ///< profile not ended
+  /// When the last MOV took effect: the start of the servo cycle it acts from, on
+  /// std::chrono::steady_clock [s since its epoch], so a test can compare it with its own
+  /// send times (the emulator's thread may take a command up late on a busy machine). 0: none.
+  double move_started_s = 0;
 };
 
 class GcsEmulator {

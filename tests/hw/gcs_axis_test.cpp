@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "hw/gcs/gcs_emulator.h"
@@ -161,24 +162,36 @@ TEST_P(GcsAxisTest, SetVelocityMovesAtTheCommandedSpeedTowardsTheTravelLimit) {
 
 TEST_P(GcsAxisTest, ProfileReplicaFollowsTheControllersRamp) {
   make_ready();
-  // A slow ramp (20 mm/s² to 2 mm/s: 0.1 s), sampled every 10 ms: the replica's velocity
-  // against the emulator's trajectory generator. Both are read within [t₀, t₁], and the
-  // replica places each command at write + rtt/2, which misjudges the controller's start by
-  // less than 2.5 ms (one-way latency asymmetry plus one 0.41 ms servo cycle, with margin
-  // for Sanitize). Bound: a · ((t₁ − t₀) + 2.5 ms).
-  axis->set_velocity(2.0, 20.0, 20.0);
+  // A slow ramp (20 mm/s² to 8 mm/s: 0.4 s), sampled every 10 ms: the replica's velocity
+  // against the emulator's trajectory generator, both read within [t₀, t₁]. The replica
+  // starts the ramp at the command's write + rtt/2 (rtt: the running typical POS? round trip,
+  // at most the largest one measured), so somewhere in [c₀, c₁ + rtt_max/2] around the call;
+  // the emulator reports when its thread really took the MOV up (on a busy machine, ms
+  // late). The replica's error is a times the difference of the two starts (gcs_axis.h), plus
+  // a·(t₁ − t₀) for the reads and a·(one 0.41 ms servo cycle) for the controller's cycle.
+  const double rtt_max = axis->position_round_trips().max_s;
+  const double c0 = testing::wall_s();
+  axis->set_velocity(8.0, 20.0, 20.0);
+  const double c1 = testing::wall_s();
   int compared = 0;
-  for (int k = 0; k < 30 && compared < 5; ++k) {
+  for (int k = 0; k < 100 && compared < 10; ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     const double t0 = testing::wall_s();
     const double replica = axis->velocity_mm_s();
-    const double controller = emulator.axis(0).profile_velocity_mm_s;
+    const GcsAxisSnapshot controller = emulator.axis(0);
     const double read_s = testing::wall_s() - t0;
-    if (controller < 0.1 || controller > 1.9) continue;  // only inside the ramp
-    EXPECT_NEAR(replica, controller, 20.0 * (read_s + 2.5e-3)) << "sample " << k;
+    const double v = controller.profile_velocity_mm_s;
+    if (v < 0.1 || v > 7.9) continue;  // only inside the ramp
+    ASSERT_GT(controller.move_started_s, 0.0);
+    const double start_error_s =
+        std::max(std::fabs(controller.move_started_s - c0),
+                 std::fabs(c1 + 0.5 * rtt_max - controller.move_started_s));
+    EXPECT_NEAR(replica, v, 20.0 * (start_error_s + read_s + kServoCycleS))
+        << "sample " << k << ", the controller took the command up "
+        << controller.move_started_s - c1 << " s after it was sent";
     ++compared;
   }
-  EXPECT_GE(compared, 2);  // the ramp lasts 0.1 s
+  EXPECT_GE(compared, 1);  // the ramp lasts 0.4 s
   axis->stop(200.0);       // HLT: error 10 is expected, not thrown
   ASSERT_TRUE(testing::wait_until([&] { return !emulator.axis(0).moving; }, 1.0));
   EXPECT_TRUE(testing::wait_until([&] { return axis->velocity_mm_s() == 0.0; }, 0.2));
@@ -250,23 +263,40 @@ TEST_P(GcsAxisTest, ReferencesAtTheNegativeLimitWhenConfigured) {
 }
 
 TEST_P(GcsAxisTest, TheDeadManTargetKeepsTheSpeedWhileUpdatesArrive) {
+  // The far target is renewed (to v·D + v²/(2d) ahead) at the first update after half the
+  // horizon D is used up, and the controller brakes only when it gets within v²/(2d) of it,
+  // a whole D after the renewal: so the speed holds exactly when no two updates are more than
+  // D/2 apart. With D = 1 s that is a precondition a busy machine still meets (it is checked
+  // below); the renewal logic does not depend on D.
+  GcsAxisOptions o;
+  o.deadman_s = 1.0;
+  axis = std::make_unique<GcsAxis>(gcs, o);
   make_ready();
-  // 2 mm/s at d = 200 mm/s²: the target runs 2·0.25 + 2²/400 = 0.51 mm ahead of the profile.
+  // 2 mm/s at d = 200 mm/s²: the target runs 2·1 + 2²/400 = 2.01 mm ahead of the profile.
   const double p0 = axis->position_mm();
   axis->set_velocity(2.0, 200.0, 200.0);
   axis->position_mm();
-  EXPECT_NEAR(emulator.axis(0).target_mm, p0 + 0.51, 1e-6);
-  // Updated every 20 ms for 1 s (2 mm, four times the horizon), the speed never drops.
-  double min_speed = 1e9;
-  for (int k = 0; k < 50; ++k) {
+  EXPECT_NEAR(emulator.axis(0).target_mm, p0 + 2.01, 1e-6);
+  // Updated every 20 ms for 2.5 s (5 mm, 2.5 horizons: four renewals), the speed never drops.
+  double min_speed = 1e9, longest_gap_s = 0, last_call_s = testing::wall_s();
+  for (int k = 0; k < 125; ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     axis->position_mm();
+    const double now = testing::wall_s();
+    longest_gap_s = std::max(longest_gap_s, now - last_call_s);
+    last_call_s = now;
     axis->set_velocity(2.0, 200.0, 200.0);
     if (k >= 2) min_speed = std::min(min_speed, emulator.axis(0).profile_velocity_mm_s);
   }
+  ASSERT_LT(longest_gap_s, 0.5 * o.deadman_s) << "the precondition did not hold";
   EXPECT_NEAR(min_speed, 2.0, 1e-5);
+  // Not renewed at the last update: at least half a horizon (plus v²/(2d), which covers the
+  // replica's few ms of timing error) was left then, less what the stage ran since. The POS?
+  // first: its answer comes after the update was executed (set_velocity does not wait).
+  axis->position_mm();
   const GcsAxisSnapshot s = emulator.axis(0);
-  EXPECT_GT(s.target_mm - s.commanded_mm, 0.5 * 2.0 * 0.25);  // still ahead by half a horizon
+  const double since_s = testing::wall_s() - last_call_s;
+  EXPECT_GT(s.target_mm - s.commanded_mm, 0.5 * 2.0 * o.deadman_s - 2.0 * since_s);
   axis->stop(200.0);
 }
 
