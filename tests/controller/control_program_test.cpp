@@ -7,18 +7,18 @@
 #include <atomic>
 #include <cmath>
 #include <csignal>
-#include <stdexcept>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "controller/calibration_file.h"
 #include "controller/log_writer.h"
 #include "controller/pattern_file.h"
+#include "hw/forwarding_axis.h"
 #include "hw/rig/rig_factory.h"
 #include "hw/sim/sim_rig.h"
-#include "hw/forwarding_axis.h"
 #include "hw/testing/scripted_rig.h"
 
 namespace ipamacs::controller {
@@ -223,6 +223,80 @@ TEST(ControlProgram, CheckFindsProblemsBeforeAnythingMoves) {
   EXPECT_EQ(x_before, 0.0);
 }
 
+// A period that starts more than one period after its deadline (a busy machine) can already
+// read the camera edges of the periods after it; each edge must still flag the row its time
+// falls in, not the late one (which would merge two frames into one row and leave the next
+// rows unflagged: 50 edges in 46 rows, seen on the software board under load).
+TEST(ControlProgram, EachTriggerEdgeFlagsTheRowItsTimeFallsInAlsoAfterALatePeriod) {
+  struct LateRig {
+    hw::testing::ScriptedRig scripted;
+    struct Clock final : hw::Clock {
+      hw::Clock* inner = nullptr;
+      int calls = 0, late_call = 0;
+      double late_at_s = -1;
+      double now_s() override { return inner->now_s(); }
+      void wait_until(double t_s) override {
+        if (++calls == late_call) {
+          inner->wait_until(t_s + 0.05);  // 2.5 periods late; the next two run at once
+          late_at_s = inner->now_s();
+        } else {
+          inner->wait_until(t_s);
+        }
+      }
+    } clock;
+    // A pulse train on the run's clock: edge k at start + 5 ms + k/rate, readable once the
+    // clock has passed it (a hardware counter's edges, as hw/comedi's trigger gives them).
+    struct Camera final : hw::CameraTrigger {
+      hw::Clock* clock = nullptr;
+      double t0 = 0, period = 0, end = -1;
+      long next = 0;
+      void start(double rate_hz, double duration_s) override {
+        if (rate_hz <= 0) return;
+        t0 = clock->now_s() + 0.005;
+        period = 1.0 / rate_hz;
+        end = clock->now_s() + duration_s;
+        next = 0;
+      }
+      void stop() override { end = -1; }
+      std::size_t read_edges(double* out, std::size_t max) override {
+        std::size_t n = 0;
+        for (double e = t0 + next * period; n < max && e < end && e <= clock->now_s();
+             e = t0 + next * period) {
+          out[n++] = e;
+          ++next;
+        }
+        return n;
+      }
+    } camera;
+    explicit LateRig(int late_call) {
+      clock.inner = &scripted.clock;
+      clock.late_call = late_call;
+      camera.clock = &clock;
+    }
+    hw::RigHandles handles() {
+      hw::RigHandles h = scripted.handles();
+      h.clock = &clock;
+      h.camera = &camera;
+      return h;
+    }
+  };
+  const PatternFile p =
+      parse_pattern_file("dt=1000: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=50;", "late.txt");
+  ControlOptions o;
+  o.tare_s = 0.0;
+  LateRig rig(20);
+  ControlProgram program(p, reference_calibration(), o, rig.handles());
+  MemoryLog log;
+  const RunSummary s = program.run(log);
+  ASSERT_FALSE(s.aborted) << s.stop_reason;
+  ASSERT_EQ(log.rows.size(), 50u);
+  ASSERT_GT(rig.clock.late_at_s, rig.camera.t0 + 0.1);  // the late period was in the pattern
+  EXPECT_EQ(s.trigger_edges, 50);
+  for (std::size_t k = 0; k < log.rows.size(); ++k) {
+    EXPECT_EQ(log.rows[k].camera, 1) << "row " << k << " (" << log.rows[k].time_s << " s)";
+  }
+}
+
 TEST(ControlProgram, SameCodeRunsOnAScriptedTestDouble) {
   hw::testing::ScriptedRig rig;
   const PatternFile p =
@@ -248,7 +322,6 @@ TEST(ControlProgram, SameCodeRunsOnAScriptedTestDouble) {
   EXPECT_NEAR(log.rows[1].force_mn[1], -1.0, 1e-3);
   EXPECT_FALSE(s.aborted);
 }
-
 
 // ---- Safety: every stop path halts every axis, stops the trigger, keeps the log ----------
 
@@ -302,8 +375,8 @@ struct SafetyRig {
 };
 
 const PatternFile& sweep_pattern() {
-  static const PatternFile p = parse_pattern_file(
-      "dt=2000: fx(t)=t, fy(t)=-t, fz(t)=0.5*t, videoRate=25;", "sweep.txt");
+  static const PatternFile p =
+      parse_pattern_file("dt=2000: fx(t)=t, fy(t)=-t, fz(t)=0.5*t, videoRate=25;", "sweep.txt");
   return p;
 }
 
