@@ -12,8 +12,9 @@
 // rig's force sensor, sample by sample, and its time from the wall clock: the DAQ code path
 // (buffered command, 16-bit conversion, saturation, pulse train) with the model's forces.
 // Where the model's sensor is used (simulated force channels or the software board), the
-// hardware axes are ShadowedAxis: their commands also drive the model's stages, so the model's
-// contact environment sees the stage where the hardware is commanded to be.
+// hardware axes are ShadowedAxis: their commands also drive the model's stages, at the instant
+// they reach the hardware and corrected onto its measured position, so the model's contact
+// environment sees the stage where the hardware is.
 // The force acquisition starts at the first read (the controller's tare at the start of the
 // run), after the amplifier-reset pulse where one is wired, so a long referencing does not
 // overflow the card's buffer.
