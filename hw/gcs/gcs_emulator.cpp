@@ -6,6 +6,8 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <termios.h>
@@ -114,6 +116,9 @@ void GcsEmulatorOptions::validate() const {
           "GCS emulator: reference and power-on velocities must be in (0, max_velocity_mm_s]");
     }
   }
+  if (realtime_priority < 0 || realtime_priority > 99) {
+    throw std::invalid_argument("GCS emulator: realtime_priority must be in 0 … 99 (0: normal)");
+  }
   if (!(on_target_window_mm > 0) || !std::isfinite(on_target_window_mm)) {
     throw std::invalid_argument("GCS emulator: on_target_window_mm must be > 0");
   }
@@ -158,6 +163,7 @@ struct GcsEmulator::Impl {
   std::vector<Connection> connections;
   int wake_fd = -1;
   std::atomic<bool> stopping{false};
+  std::atomic<bool> realtime{false};
   long commands = 0, accepted = 0;
   std::thread thread;
 
@@ -500,6 +506,11 @@ struct GcsEmulator::Impl {
   }
 
   void run() {
+    if (options.realtime_priority > 0) {  // where permitted; otherwise normal scheduling
+      sched_param p{};
+      p.sched_priority = options.realtime_priority;
+      realtime = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &p) == 0;
+    }
     std::vector<pollfd> fds;
     while (!stopping) {
       double timeout_s = 0.002;  // the model keeps pace with the clock between commands
@@ -671,6 +682,8 @@ GcsAxisSnapshot GcsEmulator::axis(int index) const {
   s.move_started_s = x.move_started_s;
   return s;
 }
+
+bool GcsEmulator::realtime() const { return impl_->realtime; }
 
 long GcsEmulator::commands_received() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);

@@ -64,6 +64,12 @@ struct GcsEmulatorOptions {
   double on_target_window_mm = 0.001;   ///< 8 counts of the reference encoder
   double power_on_velocity_mm_s = 1.0;  ///< VEL before any VEL command
   std::string idn = "ipamacs, GCS emulator (model/ stages), 0, 0.1";
+  /// SCHED_FIFO priority of the emulator's thread, where the system permits it (else normal
+  /// scheduling; GcsEmulator::realtime() says which). A controller has its own processor: the
+  /// host's load must not delay its answers or its commands, or a busy machine starves the
+  /// emulated hardware and a host loop on SCHED_FIFO waits for it all the same (seen: 441 ms
+  /// periods). Below the run's 80, so it does not preempt the loop it serves. 0: normal.
+  int realtime_priority = 70;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };
@@ -115,6 +121,9 @@ class GcsEmulator {
 
   GcsAxisSnapshot axis(int index) const;  ///< index 0 … 2
   long commands_received() const;
+  /// Whether the thread runs on SCHED_FIFO (options.realtime_priority granted); false until
+  /// the thread has started.
+  bool realtime() const;
   long connections_accepted() const;
 
  private:

@@ -170,9 +170,10 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
     for (int a = 0; a < 3; ++a) {
       MotionAxis* hardware = framed_[a] ? static_cast<MotionAxis*>(framed_[a].get())
                                         : static_cast<MotionAxis*>(analog_[a].get());
-      if (hardware)
+      if (hardware) {
         shadowed_[a] =
             std::make_unique<ShadowedAxis>(*hardware, *sim.axes[a], *sim.clock, clock_.rt);
+      }
     }
   }
 

@@ -445,16 +445,39 @@ RunResult run_on(const std::string& rig_file, const char* patterns = kSawtoothWi
   return r;
 }
 
-double sawtooth_r2(const std::vector<LogRow>& rows) {
-  double mean = 0, e2 = 0, y2 = 0;
+// X against the ideal sawtooth (0 → 0.5 mm in 1 s → 0): mean square error and variance [mm²].
+struct SawtoothFit {
+  double e2 = 0, var = 0;
+  double r2() const { return 1.0 - e2 / var; }
+};
+SawtoothFit sawtooth_fit(const std::vector<LogRow>& rows) {
+  double mean = 0;
   for (const LogRow& r : rows) mean += r.position_mm[0];
   mean /= static_cast<double>(rows.size());
+  SawtoothFit f;
   for (const LogRow& r : rows) {
     const double ideal = r.time_s < 1.0 ? 0.5 * r.time_s : 0.5 - 0.5 * (r.time_s - 1.0);
-    e2 += (r.position_mm[0] - ideal) * (r.position_mm[0] - ideal);
-    y2 += (r.position_mm[0] - mean) * (r.position_mm[0] - mean);
+    f.e2 += (r.position_mm[0] - ideal) * (r.position_mm[0] - ideal);
+    f.var += (r.position_mm[0] - mean) * (r.position_mm[0] - mean);
   }
-  return 1.0 - e2 / y2;
+  f.e2 /= static_cast<double>(rows.size());
+  f.var /= static_cast<double>(rows.size());
+  return f;
+}
+
+// Tracking on a wall-clock rig as on the simulated rig: their R² within 0.02 (the quiet
+// machine's difference), plus what the run's timing costs. The formula modes contour
+// velocities without a position loop, so a period late by L logs X |v|·L off and leaves
+// every later row |Δv|·L off after a change of speed: on the sawtooth (|v| ≤ 0.5 mm/s,
+// Σ|Δv| = 0.5 + 1 + 0.5 mm/s) each row moves by at most δ = 2.5 mm/s · L_max, L_max the
+// largest lateness the loop reports, so the RMS error by at most δ and R² by at most
+// (2·e_rms·δ + δ²)/var.
+void expect_tracking_as_simulated(const RunResult& rig, const RunResult& sim) {
+  const SawtoothFit f = sawtooth_fit(rig.rows), s = sawtooth_fit(sim.rows);
+  const double delta = 2.5 * rig.summary.latency.max_s;
+  const double timing = (2.0 * std::sqrt(s.e2) * delta + delta * delta) / f.var;
+  EXPECT_NEAR(f.r2(), s.r2(), 0.02 + timing)
+      << "largest lateness " << rig.summary.latency.max_s << " s";
 }
 
 TEST_F(GcsRig, AxesOnTheEmulatorAndTheDaqOnTheSoftwareBoardBehaveAsTheSimulatedRig) {
@@ -493,7 +516,7 @@ TEST_F(GcsRig, AxesOnTheEmulatorAndTheDaqOnTheSoftwareBoardBehaveAsTheSimulatedR
   EXPECT_EQ(frames_hw, hw.summary.trigger_edges)
       << "max wake-up lateness " << hw.summary.latency.max_s << " s";
   // Tracking as on the simulated rig.
-  EXPECT_NEAR(sawtooth_r2(hw.rows), sawtooth_r2(sim.rows), 0.02);
+  expect_tracking_as_simulated(hw, sim);
   // The volts went through the 16-bit ±10 V converter: each period's mean of whole codes.
   double largest = 0;
   for (const LogRow& r : hw.rows) largest = std::max(largest, std::abs(r.volts[1]));
@@ -617,7 +640,7 @@ TEST(AnalogRig, AnAnalogAxisOnTheModelStageRunsThePatternLikeTheSimulatedRig) {
   const RunResult sim = run_on(kData + "/rig/reference.toml");
   ASSERT_FALSE(analog.summary.aborted) << analog.summary.stop_reason;
   ASSERT_EQ(analog.rows.size(), sim.rows.size());
-  EXPECT_NEAR(sawtooth_r2(analog.rows), sawtooth_r2(sim.rows), 0.02);
+  expect_tracking_as_simulated(analog, sim);
 }
 
 TEST(AnalogRig, ConfigErrorsAndAMissingBoardAreClear) {
