@@ -523,8 +523,13 @@ struct GcsEmulator::Impl {
         for (const Connection& c : connections) {
           short ev = POLLIN;
           if (!c.out.empty()) {
-            if (c.out.front().first <= now) ev |= POLLOUT;
-            timeout_s = std::min(timeout_s, std::max(0.0, c.out.front().first - now));
+            // Due: wait for room to write (a timeout of 0 would spin while the client does
+            // not read, on SCHED_FIFO at that); not yet: wake up when it is.
+            if (c.out.front().first <= now) {
+              ev |= POLLOUT;
+            } else {
+              timeout_s = std::min(timeout_s, c.out.front().first - now);
+            }
           }
           fds.push_back({c.fd, ev, 0});
         }
