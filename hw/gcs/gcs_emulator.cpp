@@ -6,6 +6,8 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <termios.h>
@@ -114,6 +116,9 @@ void GcsEmulatorOptions::validate() const {
           "GCS emulator: reference and power-on velocities must be in (0, max_velocity_mm_s]");
     }
   }
+  if (realtime_priority < 0 || realtime_priority > 99) {
+    throw std::invalid_argument("GCS emulator: realtime_priority must be in 0 … 99 (0: normal)");
+  }
   if (!(on_target_window_mm > 0) || !std::isfinite(on_target_window_mm)) {
     throw std::invalid_argument("GCS emulator: on_target_window_mm must be > 0");
   }
@@ -138,7 +143,8 @@ struct GcsEmulator::Impl {
     bool referenced = false;
     Referencing referencing = Referencing::kNone;
     double vel = 1, acc = 200, dec = 200;
-    double target_mm = 0;  // controller frame
+    double target_mm = 0;       // controller frame
+    double move_started_s = 0;  // steady_clock time of the last MOV (GcsAxisSnapshot)
     double tmn = -12.5, tmx = 12.5, vmax = 15;
 
     double position() const { return stage->actual_position_mm() - offset_mm; }
@@ -157,6 +163,7 @@ struct GcsEmulator::Impl {
   std::vector<Connection> connections;
   int wake_fd = -1;
   std::atomic<bool> stopping{false};
+  std::atomic<bool> realtime{false};
   long commands = 0, accepted = 0;
   std::thread thread;
 
@@ -278,6 +285,7 @@ struct GcsEmulator::Impl {
   void start_move(Axis& x, double target_ctrl_mm) {
     x.stage->move_to(target_ctrl_mm + x.offset_mm, x.vel, x.acc, x.dec);
     x.target_mm = target_ctrl_mm;
+    x.move_started_s = origin_s + x.stage->time_s();
   }
 
   std::string help() const {
@@ -498,6 +506,11 @@ struct GcsEmulator::Impl {
   }
 
   void run() {
+    if (options.realtime_priority > 0) {  // where permitted; otherwise normal scheduling
+      sched_param p{};
+      p.sched_priority = options.realtime_priority;
+      realtime = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &p) == 0;
+    }
     std::vector<pollfd> fds;
     while (!stopping) {
       double timeout_s = 0.002;  // the model keeps pace with the clock between commands
@@ -510,8 +523,13 @@ struct GcsEmulator::Impl {
         for (const Connection& c : connections) {
           short ev = POLLIN;
           if (!c.out.empty()) {
-            if (c.out.front().first <= now) ev |= POLLOUT;
-            timeout_s = std::min(timeout_s, std::max(0.0, c.out.front().first - now));
+            // Due: wait for room to write (a timeout of 0 would spin while the client does
+            // not read, on SCHED_FIFO at that); not yet: wake up when it is.
+            if (c.out.front().first <= now) {
+              ev |= POLLOUT;
+            } else {
+              timeout_s = std::min(timeout_s, c.out.front().first - now);
+            }
           }
           fds.push_back({c.fd, ev, 0});
         }
@@ -666,8 +684,11 @@ GcsAxisSnapshot GcsEmulator::axis(int index) const {
   s.referenced = x.referenced;
   s.referencing = x.referencing != Referencing::kNone;
   s.moving = x.moving();
+  s.move_started_s = x.move_started_s;
   return s;
 }
+
+bool GcsEmulator::realtime() const { return impl_->realtime; }
 
 long GcsEmulator::commands_received() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
