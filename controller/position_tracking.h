@@ -41,9 +41,9 @@
 //     stage can only brake at a − |A|, and the margin up to a lets the profile stay on the
 //     curve between updates. Where the target out-accelerates the profile (|A| > a: a sine
 //     faster than the card's acceleration), the floor keeps a slow, non-oscillating approach;
-//     measured on the reference rig, a fixed a' = a/2 there doubled the error (R² 0.40 against
-//     0.92 for sine3 at 60 mm/s²). Approaching along the curve shrinks e until case 1 applies
-//     and the stage lands on the target.
+//     measured on the reference rig, a fixed a' = a/2 there gave R² 0.40 against 0.76 with
+//     the clamp (sine3 at 60 mm/s², 50 Hz). Approaching along the curve shrinks e until case 1
+//     applies and the stage lands on the target.
 // Without velocity correction (distance_correction = false, --no-velocity-correction) case 1
 // commands v_ref = e/T itself instead of the root, under the same conditions (|v_ref − u| ≤
 // a·T/2, |v_ref − V| ≤ a·T/2, |v_ref| ≤ v_max), and case 2 is unchanged: the acceleration limit
