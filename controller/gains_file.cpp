@@ -24,9 +24,8 @@ double number(const toml::node& node, const std::string& at) {
 
 GainsFile parse_gains_file(const std::string& text, const std::string& source) {
   if (text.size() > kMaxGainsFileBytes) {
-    throw std::runtime_error(source + ": is " + std::to_string(text.size()) +
-                             " bytes, above the limit of " +
-                             core::describe_bytes(kMaxGainsFileBytes) + " for a gains file");
+    throw std::runtime_error(source + ": " +
+                             core::size_limit_message(text.size(), {kMaxGainsFileBytes, "gains"}));
   }
   toml::table root;
   try {

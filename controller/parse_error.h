@@ -301,9 +301,7 @@ inline std::string read_source_file(const std::string& path, std::uint64_t max_b
 inline void check_text_size(const std::string& text, const std::string& source,
                             std::uint64_t max_bytes, const char* kind) {
   if (text.size() > max_bytes) {
-    throw ParseError(source, 0, 0,
-                     "is " + std::to_string(text.size()) + " bytes, above the limit of " +
-                         core::describe_bytes(max_bytes) + " for a " + kind + " file");
+    throw ParseError(source, 0, 0, core::size_limit_message(text.size(), {max_bytes, kind}));
   }
 }
 

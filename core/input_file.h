@@ -61,6 +61,13 @@ inline std::string describe_bytes(std::uint64_t n) {
   return s;
 }
 
+/// "is N bytes, above the limit of M bytes (… MiB) for a <kind> file": the message for a file
+/// or a text given to a parser directly that is too large.
+inline std::string size_limit_message(std::uint64_t size, const InputLimits& limits) {
+  return "is " + std::to_string(size) + " bytes, above the limit of " +
+         describe_bytes(limits.max_bytes) + " for a " + limits.kind + " file";
+}
+
 /// An open input file, read in chunks; the checks above are made by the constructor.
 class InputStream {
  public:
@@ -80,9 +87,8 @@ class InputStream {
         const int flags = ::fcntl(fd_, F_GETFL);
         if (flags >= 0) ::fcntl(fd_, F_SETFL, flags & ~O_NONBLOCK);
       } else if (static_cast<std::uint64_t>(st.st_size) > limits_.max_bytes) {
-        throw InputFileError(
-            path_, "is " + std::to_string(st.st_size) + " bytes, above the limit of " +
-                       describe_bytes(limits_.max_bytes) + " for a " + limits_.kind + " file");
+        throw InputFileError(path_,
+                             size_limit_message(static_cast<std::uint64_t>(st.st_size), limits_));
       }
     } catch (...) {
       ::close(fd_);  // the destructor does not run for a throwing constructor

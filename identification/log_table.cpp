@@ -152,8 +152,8 @@ void LogTable::require_increasing(std::size_t index) const {
 LogTable parse_log_table(const std::string& text, const std::string& source,
                          const LogLimits& limits) {
   if (text.size() > limits.max_bytes) {
-    throw LogError(source + ": is " + std::to_string(text.size()) + " bytes, above the limit of " +
-                   core::describe_bytes(limits.max_bytes) + " for a log file");
+    throw LogError(source + ": " +
+                   core::size_limit_message(text.size(), {limits.max_bytes, "log"}));
   }
   LogParser parser(source, limits);
   std::size_t start = 0;
