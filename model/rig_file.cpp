@@ -77,6 +77,15 @@ std::string rig_number_text(double v) {
   return buf;
 }
 
+double rig_quantity(const toml::node& n, const std::string& prefix, const RigRange& range) {
+  if (!n.is_number()) throw RigFileError(prefix + ": expected a number");
+  const double v = *n.value<double>();
+  if (!range.contains(v)) {
+    throw RigFileError(prefix + " = " + rig_number_text(v) + ": expected " + range.text());
+  }
+  return v;
+}
+
 namespace {
 
 std::string where(const toml::source_region& region, const std::string& fallback) {
@@ -127,15 +136,7 @@ class Binder {
     return bind(
         key, target,
         [target, range](const toml::node& node, const std::string& at, const std::string& label) {
-          if (!(node.is_floating_point() || node.is_integer())) {
-            throw RigFileError(at + label + ": expected a number");
-          }
-          const double v = *node.value<double>();
-          if (!range.contains(v)) {
-            throw RigFileError(at + label + " = " + rig_number_text(v) + ": expected " +
-                               range.text());
-          }
-          *target = v;
+          *target = rig_quantity(node, at + label, range);
         });
   }
   /// A whole number in [lo, hi] stored as double (counts_per_rev).
@@ -143,11 +144,8 @@ class Binder {
     return bind(
         key, target,
         [target, range](const toml::node& node, const std::string& at, const std::string& label) {
-          if (!(node.is_floating_point() || node.is_integer())) {
-            throw RigFileError(at + label + ": expected a number");
-          }
-          const double v = *node.value<double>();
-          if (!range.contains(v) || v != std::floor(v)) {
+          const double v = rig_quantity(node, at + label, range);
+          if (v != std::floor(v)) {
             throw RigFileError(at + label + " = " + rig_number_text(v) + ": expected " +
                                range.text());
           }

@@ -49,6 +49,9 @@ struct RigRange {
 };
 /// A value as the messages show it ("%.6g": 409.6e-6 → "0.0004096", NaN → "nan").
 std::string rig_number_text(double v);
+/// The number at `n`, inside `range`; else RigFileError "<prefix>: expected a number" or
+/// "<prefix> = <value>: expected <range>", where prefix is "file:line:column: key".
+double rig_quantity(const toml::node& n, const std::string& prefix, const RigRange& range);
 
 /// Reads typed values of the merged table with errors that say where: "file:line:column: "
 /// + key + what was expected (RigFileError). For the hardware sections read in hw/.
@@ -71,12 +74,7 @@ class RigTomlReader {
   }
   /// A number within `range`; else "file:line:column: key = value: expected " + range.text().
   double quantity(const toml::node& n, const std::string& key, const RigRange& range) const {
-    if (!n.is_number()) throw RigFileError(at(n) + key + ": expected a number");
-    const double v = *n.value<double>();
-    if (!range.contains(v)) {
-      throw RigFileError(at(n) + key + " = " + rig_number_text(v) + ": expected " + range.text());
-    }
-    return v;
+    return rig_quantity(n, at(n) + key, range);
   }
   double positive(const toml::node& n, const std::string& key) const {
     const double v = number(n, key);
