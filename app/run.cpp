@@ -278,27 +278,41 @@ void run_patterns(const RunOptions& o) {
   std::unique_ptr<hw::RealtimeSetup> rt;
   auto backend = hw::make_rig_backend(
       o.rig, o.seed >= 0 ? std::optional<std::uint64_t>(o.seed) : std::nullopt);
-  {
-    // Before the preparation: with --reference, where the axes will stand is not known yet.
+  StopOnSignals signals;  // from here on, Ctrl-C stops the axes instead of killing us
+  controller::ControlOptions run_options = options;
+  run_options.stop_request = signals.flag();
+  // The program checks everything against the rig when it is made. Without --reference the
+  // rig stands where the run starts, so it is made now, before anything reaches a device;
+  // with --reference the patterns are checked now as far as positions are known, and the
+  // program is made (and checks again, from the referenced positions) after the preparation.
+  auto make_program = [&]() {
+    try {
+      return std::make_unique<controller::ControlProgram>(patterns, calibration, run_options,
+                                                          backend->handles());
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string(e.what()) + "\nnothing was moved");
+    }
+  };
+  std::unique_ptr<controller::ControlProgram> program;
+  if (o.reference) {
     const auto issues =
-        controller::check_program(patterns, calibration, options, backend->handles(), !o.reference);
+        controller::check_program(patterns, calibration, options, backend->handles(), false);
     if (!issues.empty()) {
       std::string text;
       for (const auto& i : issues) text += (text.empty() ? "" : "\n") + i.text();
       throw std::runtime_error(text + "\nnothing was moved");
     }
+  } else {
+    program = make_program();
   }
   for (const std::string& n : backend->notices()) std::fprintf(stderr, "note: %s\n", n.c_str());
-  StopOnSignals signals;  // from here on, Ctrl-C stops the axes instead of killing us
   make_ready(*backend, o.reference, signals.flag());
-  if (const int sig = signals.flag()->load()) {  // during referencing: no run after it
+  if (const int sig = signals.flag()->load()) {  // during the checks or referencing: no run
     throw CommandFailure(kExitSignalBase + sig,
                          std::string(sig == SIGTERM ? "terminated" : "interrupted") +
                              " during the preparation; the run did not start");
   }
-  controller::ControlOptions run_options = options;
-  run_options.stop_request = signals.flag();
-  controller::ControlProgram program(patterns, calibration, run_options, backend->handles());
+  if (!program) program = make_program();
   // Simulated time: rows are written as they come (the loop waits for nothing). Wall
   // time: a writer thread takes them from a preallocated ring, so the period never
   // waits for the disk, and the loop asks for real-time scheduling.
@@ -320,7 +334,7 @@ void run_patterns(const RunOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   auto last = start;
   const bool tty = isatty(fileno(stderr));
-  const controller::RunSummary s = program.run(*log, [&](int k, int n, double t) {
+  const controller::RunSummary s = program->run(*log, [&](int k, int n, double t) {
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last).count() < 0.5) return;
     last = now;

@@ -15,7 +15,7 @@ namespace ipamacs::controller {
 namespace {
 
 constexpr const char* kAxisName = "xyz";
-constexpr double kNaNValue = std::numeric_limits<double>::quiet_NaN();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Axis → force channel (0 lateral X, 1 normal Z); Y has none.
 constexpr int kChannelOfAxis[3] = {0, -1, 1};
 
@@ -344,8 +344,7 @@ struct ControlProgram::Impl {
     if (next >= patterns.patterns.size()) return end;
     const Pattern& q = patterns.patterns[next];
     const double dt = tau - t_exc;
-    const double q_exc =
-        std::max(1.0, static_cast<double>(std::lround(q.duration_ms * 1e-3 / period))) * period;
+    const double q_exc = periods_of(q.duration_ms, period) * period;  // ≥ 1 period: checked
     if (q.axes[a].kind == ModeKind::kFormula) {
       const Expression& e = *expressions[next][a];
       const double v = e(std::min(dt, q_exc)) - e(0.0);
@@ -591,7 +590,7 @@ void ControlProgram::Impl::finish_tracking(RunSummary& s) const {
   }
   if (s.late_cost_axis >= 0) {
     const double res = rig.axes[s.late_cost_axis]->encoder_resolution_mm();
-    s.late_cost_counts = res > 0 ? s.late_cost_mm / res : kNaNValue;
+    s.late_cost_counts = res > 0 ? s.late_cost_mm / res : kNaN;
     const double threshold = res > 0 ? 2 * res : 1e-3;
     if (s.late_cost_mm > threshold) {
       std::ostringstream m;
@@ -608,7 +607,6 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
   Impl& m = *this;
   hw::Clock& clock = *m.rig.clock;
   const double T = m.period;
-  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
   // A stop asked for before the run began: nothing is moved.
   if (const int sig = m.stop_requested()) {
@@ -698,7 +696,7 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
   const int pattern_count = static_cast<int>(m.patterns.patterns.size());
   for (int pi = 0; pi < pattern_count && !s.aborted; ++pi) {
     const Pattern& p = m.patterns.patterns[static_cast<std::size_t>(pi)];
-    const long periods = std::lround(p.duration_ms * 1e-3 / T);
+    const long periods = periods_of(p.duration_ms, T);
     const double t_exc = periods * T;
     for (ForcePid& pid : m.pids) pid.reset();
     const double t_pattern = t_start + n * T;  // clock time of the pattern's first period
@@ -716,10 +714,8 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
           const AxisMode& mode = p.axes[a];
           r.kind = mode.kind;
           // After force feedback the ideal end is unknown: start from where the axis is.
-          const double profile = m.rig.axes[a]->profile_position_mm();
-          const double from = std::isfinite(m.chain[a]) ? m.chain[a]
-                              : std::isfinite(profile)  ? profile
-                                                        : pos[a];
+          const double from =
+              std::isfinite(m.chain[a]) ? m.chain[a] : m.profile_position(a, pos[a]);
           if (mode.kind == ModeKind::kFormula) {
             r.x0 = from;
             r.f0 = (*m.expressions[static_cast<std::size_t>(pi)][a])(0.0);
