@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <thread>
 #include <vector>
@@ -380,53 +381,62 @@ TEST_F(GcsRig, TheSameControlProgramRunsOnTheSimulatedAndTheGcsRig) {
 }
 
 // A 100 ms stall of the host loop in the middle of the sawtooth, across its reversal at
-// 1.5 s, on the GCS emulator in real time: the absolute-trajectory law makes it up. The stall
-// is a clock double that sleeps 0.1 s (5 periods at 50 Hz) in one wait. Mechanism and what the
-// 10 µm / 0.5 s target allows for: during the stall the axis keeps its last command (0.5 mm/s
-// across the reversal: 50 µm off); afterwards the law brakes onto the trajectory at ≥ a/10, a
-// 100 µm error takes √(2·0.1 mm / 20 mm/s²) = 0.1 s at worst, so 0.5 s leaves 0.4 s for
-// the host's own lateness on this shared machine: a period woken L late costs ≤ 0.5 mm/s·L of
-// deviation, so 10 µm allows 20 ms of lateness in a period. The run's reported wake-up
-// lateness is checked against that and recorded; beyond it the test is skipped (says why)
-// rather than widened.
+// pattern time 1.0 s, on the GCS emulator in real time: the absolute-trajectory law makes it up.
+// The stall is a clock double that sleeps 0.1 s (5 periods at 50 Hz) in the wait for pattern
+// time 0.96 s, which begins just after the reading at 0.94 s: no reading between 0.94 and
+// 1.04 s. Mechanism and what the 10 µm / 0.5 s target allows for: during the stall the
+// axis keeps its last command (GcsAxis's dead-man target is 0.25 s ahead, so the stage runs on
+// at +0.5 mm/s past the reversal, about 2·0.5 mm/s·0.04 s = 40 µm off the falling ideal when
+// the host wakes at 1.04 s: the stall must cost > 20 µm, or the test proves nothing); afterwards the law brakes onto the
+// trajectory at ≥ a/10, a 100 µm error takes √(2·0.1 mm / 20 mm/s²) = 0.1 s at worst, so 0.5 s
+// leaves 0.4 s for the host's own lateness on this shared machine: a period woken L late costs
+// ≤ 0.5 mm/s·L of deviation, so 10 µm allows 20 ms of lateness in a period. The run's reported
+// wake-up lateness is checked against that and recorded; beyond it the test is skipped (says
+// why) rather than widened. A stall in the middle of a ramp costs nothing on this axis (the
+// dead-man target carries the stage on at the right speed), which is why it straddles the
+// reversal.
 class StallClock final : public Clock {
  public:
-  StallClock(Clock& inner, double at_s, double stall_s)
-      : inner_(inner), at_(at_s), stall_(stall_s) {}
+  // at_pattern_s: pattern time of the wait that stalls. The control program's first wait is
+  // the end of the tare, which is where pattern time starts (ControlProgram::run).
+  StallClock(Clock& inner, double at_pattern_s, double stall_s)
+      : inner_(inner), at_pattern_(at_pattern_s), stall_(stall_s) {}
   double now_s() override { return inner_.now_s(); }
   void wait_until(double t) override {
-    if (!done_ && t >= at_ - 1e-9) {
+    if (std::isnan(origin_)) origin_ = t;  // NaN until the first wait
+    const double at = origin_ + at_pattern_;
+    if (!done_ && t >= at - 1e-9) {
       done_ = true;
       std::this_thread::sleep_until(std::chrono::steady_clock::now() +
                                     std::chrono::duration<double>(stall_));
     }
     inner_.wait_until(t);
     // The host's own lateness, outside the stall and the periods it made late.
-    if (t < at_ - 1e-9 || t > at_ + stall_ + 0.02) {
+    if (t < at - 1e-9 || t > at + stall_ + 0.02) {
       max_late_ = std::max(max_late_, inner_.now_s() - t);
     }
   }
   double max_late_s() const { return max_late_; }
+  bool stalled() const { return done_; }
   long overruns() const override { return inner_.overruns(); }
   LatencyStats latency() const override { return inner_.latency(); }
   long missed_streak() const override { return inner_.missed_streak(); }
 
  private:
   Clock& inner_;
-  double at_, stall_;
+  double at_pattern_, stall_;
+  double origin_ = std::numeric_limits<double>::quiet_NaN();
   bool done_ = false;
   double max_late_ = 0;
 };
 
-// Disabled: on this machine the stall has not yet been seen to cost tracking (worst 1.1 µm after
-// it, see issue 14's note); kept to be finished, run it with --gtest_also_run_disabled_tests.
-TEST_F(GcsRig, DISABLED_AStallOfTheHostLoopIsRecoveredOnTheEmulator) {
+TEST_F(GcsRig, AStallOfTheHostLoopIsRecoveredOnTheEmulator) {
   const controller::PatternFile p = controller::parse_pattern_file(kSawtooth, "saw3.txt");
   auto rig = make_rig_backend(gcs_rig_file("stall.toml", port_, "x"), 1);
   rig->prepare(true);
   ASSERT_TRUE(rig->readiness_problems().empty());
   RigHandles h = rig->handles();
-  StallClock clock(*h.clock, h.clock->now_s() + 0.2 /*tare*/ + 1.46, 0.1);
+  StallClock clock(*h.clock, 0.96, 0.1);
   h.clock = &clock;
   ControlProgram program(p,
                          controller::load_calibration_file(kData + "/calibration/reference.calib"),
@@ -434,6 +444,7 @@ TEST_F(GcsRig, DISABLED_AStallOfTheHostLoopIsRecoveredOnTheEmulator) {
   MemoryLog log;
   const RunSummary s = program.run(log);
   ASSERT_FALSE(s.aborted) << s.stop_reason;
+  ASSERT_TRUE(clock.stalled());
   const LatencyStats lat = h.clock->latency();
   RecordProperty("lateness", lat.text());
   auto ideal = [](double t) {
@@ -442,8 +453,10 @@ TEST_F(GcsRig, DISABLED_AStallOfTheHostLoopIsRecoveredOnTheEmulator) {
   double worst = 0, back = -1, stall_end = -1, before = 0;
   for (const LogRow& r : log.rows) {
     const double dev = std::fabs(r.position_mm[0] - ideal(r.read_time_s));
-    if (r.read_time_s < 1.4 && r.read_time_s > 0.5) before = std::max(before, dev);
-    if (stall_end < 0 && r.read_time_s > 1.55) stall_end = r.read_time_s;  // first row after
+    if (r.read_time_s < 0.95 && r.read_time_s > 0.5) before = std::max(before, dev);
+    // The stall starts in the wait after the row read at 0.94 s and lasts 0.1 s: the next
+    // reading comes after 1.0 s.
+    if (stall_end < 0 && r.read_time_s > 1.0) stall_end = r.read_time_s;  // first row after
     if (stall_end < 0) continue;
     worst = std::max(worst, dev);
     if (dev > 10e-3) {
