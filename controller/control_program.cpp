@@ -861,7 +861,13 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
           double v_ref;
           if (mode.kind == ModeKind::kFormula && !m.options.published_formula) {
             // Position tracking: from the profile's state to the target of the period's end.
-            const double tau = late ? now_local : t_local;
+            // From the instant the command really acts (now_local: on the simulated rig the
+            // servo cycle at or after n·T, up to 409.6 µs later; on hardware the wake-up
+            // lateness) and one period on: the stage then lands where the ideal is when the
+            // next command acts, to first order whatever the lateness (aiming at x*(n·T + T)
+            // from a command that acts δ late lands v·δ off, which at 1 kHz left the exact
+            // root in only 10 % of the periods).
+            const double tau = std::max(now_local, t_local);
             const double x1 = m.target_at(pi, a, tau + T, t_exc, zero);
             const double x2 = m.target_at(pi, a, tau + 2 * T, t_exc, zero);
             const double x0 = m.target_at(pi, a, tau, t_exc, zero);

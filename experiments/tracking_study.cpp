@@ -12,6 +12,7 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
+#include "hw/forwarding_axis.h"
 #include "hw/sim/sim_rig.h"
 #include "model/rig_file.h"
 
@@ -21,6 +22,19 @@ namespace {
 struct Rows final : controller::LogSink {
   std::vector<controller::LogRow> rows;
   void write(const controller::LogRow& r) noexcept override { rows.push_back(r); }
+};
+
+// Records, at each encoder reading of X, the profile (commanded) position at that instant: the
+// law's own tracking, without the servo's following error that the encoder adds.
+class ProfileTap final : public hw::ForwardingAxis {
+ public:
+  using ForwardingAxis::ForwardingAxis;
+  double position_mm() const override {
+    const double x = ForwardingAxis::position_mm();
+    readings.push_back({x, profile_position_mm()});
+    return x;
+  }
+  mutable std::vector<std::pair<double, double>> readings;  // (encoder, profile) [mm]
 };
 
 struct Segment {
@@ -73,6 +87,9 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
     for (auto& st : params.stages) st.acceleration_mm_s2 = acceleration_mm_s2;
   }
   hw::SimRig rig(params);
+  hw::RigHandles handles = rig.handles();
+  ProfileTap tap(*handles.axes[0]);
+  handles.axes[0] = &tap;
   controller::ControlOptions o;
   o.frequency_hz = rate_hz;
   o.velocity_correction = correction;
@@ -80,7 +97,7 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
   o.following_error_limit_mm = 0;  // slow profiles lag far behind: measured, not stopped
   controller::ControlProgram program(controller::parse_pattern_file(text, name),
                                      controller::load_calibration_file(calibration_file), o,
-                                     rig.handles());
+                                     handles);
   Rows log;
   const controller::RunSummary s = program.run(log);
   if (s.aborted) throw std::runtime_error(name + ": the run stopped: " + s.stop_reason);
@@ -109,13 +126,24 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
     if (log.rows[k].time_s >= 1.0) lo = std::min(lo, x), hi = std::max(hi, x);
   }
   const double mean = sum / static_cast<double>(log.rows.size());
-  double sse = 0, sst = 0;
+  // The profile at each row's reading: the rows are the period readings, in order, among all
+  // the readings of X (a row's position is the one read at its period's start).
+  std::vector<double> profile(log.rows.size(), std::nan(""));
+  for (std::size_t k = 0, j = 0; k < log.rows.size(); ++k) {
+    while (j < tap.readings.size() && tap.readings[j].first != log.rows[k].position_mm[0]) ++j;
+    if (j < tap.readings.size()) profile[k] = tap.readings[j++].second;
+  }
+  double sse = 0, sst = 0, sse_p = 0, sse_f = 0;
   for (std::size_t k = 0; k < log.rows.size(); ++k) {
     const double x = log.rows[k].position_mm[0];
     sse += (x - ideal[k]) * (x - ideal[k]);
     sst += (x - mean) * (x - mean);
+    sse_p += (profile[k] - ideal[k]) * (profile[k] - ideal[k]);
+    sse_f += (profile[k] - x) * (profile[k] - x);
   }
   c.r2 = 1.0 - sse / sst;
+  c.r2_profile = 1.0 - sse_p / sst;  // NaN if a row's profile was not found
+  c.following_rms_mm = std::sqrt(sse_f / static_cast<double>(log.rows.size()));
   c.amplitude_mm = 0.5 * (hi - lo);
   return c;
 }
@@ -263,8 +291,11 @@ std::string TrackingStudyResult::verdict(double accel) const {
     const TrackingCase* c = find(name, 1000, false, true);
     if (!a || !b || !c) continue;
     std::snprintf(buf, sizeof buf,
-                  "%s R² does not fall from 50 to 200 to 1000 Hz (default law): %.7f, %.7f, %.7f",
-                  name, a->r2, b->r2, c->r2);
+                  "%s R² does not fall from 50 to 200 to 1000 Hz (default law): %.7f, %.7f, %.7f; "
+                  "the law's own (profile vs ideal) %.7f, %.7f, %.7f; servo following error "
+                  "%.3f, %.3f, %.3f µm RMS",
+                  name, a->r2, b->r2, c->r2, a->r2_profile, b->r2_profile, c->r2_profile,
+                  a->following_rms_mm * 1e3, b->following_rms_mm * 1e3, c->following_rms_mm * 1e3);
     line(b->r2 >= a->r2 && c->r2 >= b->r2, buf);
   }
   return out;

@@ -22,6 +22,11 @@ struct TrackingCase {
   bool published = false;  ///< --published-formula
   bool correction = true;
   double r2 = 0;
+  /// R² of the profile (commanded) position at each reading against the same ideal: the law's
+  /// own tracking, without the card servo's following error (which the host cannot command).
+  double r2_profile = 0;
+  /// RMS of profile − encoder at the readings [mm]: the servo's following error.
+  double following_rms_mm = 0;
   long uncorrectable = 0;   ///< periods without an exact correction
   double amplitude_mm = 0;  ///< (max − min)/2 of X after the first second (sines)
 };
