@@ -48,11 +48,13 @@ enable_testing()
 
 # One library per folder; the dependency arrows point as STYLE.md says:
 # model <- hw(sim) <- controller ; model <- identification ; tuning -> controller+hw
+# session -> controller+hw (the run session; app and experiments use it)
 # core (header-only, no dependency) sits below all of them.
 add_subdirectory(core)
 add_subdirectory(model)
 add_subdirectory(hw)
 add_subdirectory(controller)
+add_subdirectory(session)
 add_subdirectory(identification)
 add_subdirectory(tuning)
 add_subdirectory(experiments)

@@ -16,6 +16,8 @@
 
 #include "app/commands.h"
 #include "app/plot.h"
+#include "controller/control_program.h"
+#include "controller/smoothing.h"
 #include "experiments/filter_study.h"
 #include "experiments/tg_study.h"
 #include "experiments/tracking_study.h"
@@ -145,8 +147,9 @@ struct WedgeGridCliOptions {
   experiments::WedgeGridOptions grid;
   std::vector<std::string> gains;
   bool no_published = false;
-  std::string filter = "mean";
-  bool no_correction = false;
+  // Defaults of the control program's options as everywhere (controller::ControlOptions).
+  std::string filter = controller::smoothing_kind_name(controller::ControlOptions{}.smoothing);
+  bool no_correction = !controller::ControlOptions{}.velocity_correction;
   std::int64_t seed = -1;
   std::string out_dir = "wedge_grid";
   std::string plot;
@@ -257,9 +260,9 @@ struct FilterStudyCliOptions {
   std::vector<std::string> gains;
   bool no_published = false;
   std::vector<std::string> filters = {"mean", "lowpass"};
-  std::size_t samples = 10;
-  double cutoff_hz = 10.0;
-  bool no_correction = false;
+  std::size_t samples = controller::ControlOptions{}.samples;
+  double cutoff_hz = controller::ControlOptions{}.cutoff_hz;
+  bool no_correction = !controller::ControlOptions{}.velocity_correction;
   std::string out_dir = "filter_study";
   std::string plot;
 };

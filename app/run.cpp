@@ -1,16 +1,16 @@
 // ipamacs run PATTERNS / ipamacs check PATTERNS: the control program on the rig the
-// rig file describes (default: the simulated reference rig).
+// rig file describes (default: the simulated reference rig). The session around it (order of
+// checks, signals, referencing, log writer, real-time setup, summary) is the library
+// session/run_session.h; this file maps the command line onto it and its outcome onto the
+// exit status.
 #include <signal.h>
 #include <unistd.h>
 
 #include <array>
-#include <atomic>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -18,179 +18,98 @@
 #include "app/exit_status.h"
 #include "app/output_file.h"
 #include "app/plot.h"
-#include "controller/calibration_file.h"
-#include "controller/control_program.h"
-#include "controller/gains_file.h"
-#include "controller/log_writer.h"
-#include "controller/pattern_file.h"
-#include "controller/threaded_log_writer.h"
-#include "hw/realtime_setup.h"
+#include "controller/smoothing.h"
 #include "hw/rig/rig_factory.h"
+#include "session/run_report.h"
+#include "session/run_session.h"
 
 namespace ipamacs::app {
 namespace {
 
+// The command line's view of session::RunOptions. Every control default is
+// controller::ControlOptions' (bound directly, or, for the options the command line spells
+// differently, initialised from it): one set of defaults.
 struct RunOptions {
-  std::string patterns;
-  std::string rig = IPAMACS_DEFAULT_RIG;
-  std::string calib = IPAMACS_DEFAULT_CALIB;
-  std::string gains;
-  double freq_hz = 50.0;
-  std::string filter = "mean";
-  std::size_t samples = 10;
-  double cutoff_hz = 10.0;
-  bool no_correction = false;
+  session::RunOptions session;
+  std::string filter =
+      controller::smoothing_kind_name(controller::ControlOptions{}.smoothing);
+  bool no_correction = !controller::ControlOptions{}.velocity_correction;
   std::int64_t seed = -1;
-  std::string log = "run.tsv";
-  bool log_header = false;
   std::string plot;
-  double force_limit_mn = 40.0;
-  bool trigger_with_motion = false;
-  bool published_pid = false;
-  bool published_formula = false;
-  double max_tracking_error_mm = 0.0;
   std::vector<double> zero;
-  double following_error_limit_mm = 0.5;
-  long max_missed = 10;
-  bool reference = false;
+  RunOptions() {
+    session.rig_file = IPAMACS_DEFAULT_RIG;
+    session.calibration_file = IPAMACS_DEFAULT_CALIB;
+  }
+  // The command line's spellings, into the session's options.
+  session::RunOptions resolved() const {
+    session::RunOptions r = session;
+    r.control.smoothing = controller::parse_smoothing_kind(filter);
+    r.control.velocity_correction = !no_correction;
+    if (!zero.empty()) r.control.zero_mm = std::array<double, 3>{zero[0], zero[1], zero[2]};
+    if (!plot.empty()) r.extra_outputs.push_back({"--plot", "plot", plot});
+    r.message = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+    return r;
+  }
+  session::BackendFactory backend() const {
+    const std::string rig = session.rig_file;
+    const std::optional<std::uint64_t> s =
+        seed >= 0 ? std::optional<std::uint64_t>(seed) : std::nullopt;
+    return [rig, s]() { return hw::make_rig_backend(rig, s); };
+  }
 };
-
-// SIGINT/SIGTERM during a run: the first one asks the control loop to stop (it halts every
-// axis at its next period, stops the trigger and finishes the log); later ones only say that
-// the stop is under way, so a second Ctrl-C never cuts the stop short and never leaves a
-// stage moving. The previous handlers come back when the run is over.
-std::atomic<int> g_stop_request{0};
-
-extern "C" void on_stop_signal(int sig) {
-  int expected = 0;
-  if (!g_stop_request.compare_exchange_strong(expected, sig)) {
-    static const char kMsg[] = "\nipamacs: stopping all axes and finishing the log...\n";
-    const ssize_t ignored = write(STDERR_FILENO, kMsg, sizeof kMsg - 1);
-    (void)ignored;
-  }
-}
-
-class StopOnSignals {
- public:
-  StopOnSignals() {
-    g_stop_request.store(0);
-    struct sigaction sa {};
-    sa.sa_handler = on_stop_signal;
-    sigemptyset(&sa.sa_mask);
-    sa.sa_flags = SA_RESTART;
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-  }
-  ~StopOnSignals() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  StopOnSignals(const StopOnSignals&) = delete;
-  StopOnSignals& operator=(const StopOnSignals&) = delete;
-  const std::atomic<int>* flag() const { return &g_stop_request; }
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
-};
-
-// Hardware backends: servo and reference state before the first move. With --reference the
-// axes are switched on and referenced (the only way referencing ever happens); without it a
-// rig that is not ready is refused with what is wrong.
-void make_ready(hw::RigBackend& backend, bool reference, const std::atomic<int>* stop) {
-  if (reference) {
-    std::fprintf(stderr, "preparing %s: servo on, referencing...\n", backend.name());
-    backend.prepare(true, stop);
-  }
-  const std::vector<std::string> problems = backend.readiness_problems();
-  if (problems.empty()) return;
-  std::string text = reference ? "the rig is not ready after referencing; the run did not start:"
-                               : "the rig is not ready, nothing was moved:";
-  for (const std::string& p : problems) text += "\n  " + p;
-  if (!reference) {
-    text += "\n(run with --reference to switch the servos on and reference the axes first)";
-  }
-  throw std::runtime_error(text);
-}
-
-controller::ControlOptions control_options(const RunOptions& o) {
-  controller::ControlOptions c;
-  c.frequency_hz = o.freq_hz;
-  c.smoothing = controller::parse_smoothing_kind(o.filter);
-  c.samples = o.samples;
-  c.cutoff_hz = o.cutoff_hz;
-  c.velocity_correction = !o.no_correction;
-  c.force_limit_mn = o.force_limit_mn;
-  c.trigger_with_motion = o.trigger_with_motion;
-  c.published_formula = o.published_formula;
-  c.max_tracking_error_mm = o.max_tracking_error_mm;
-  c.following_error_limit_mm = o.following_error_limit_mm;
-  c.max_missed_deadlines = o.max_missed;
-  if (!o.gains.empty()) {
-    const controller::GainsFile g = controller::load_gains_file(o.gains);
-    c.gains = g.gains;
-    c.pid_form = g.form;
-  }
-  if (o.published_pid) c.pid_form = controller::PidForm::kPublished;
-  if (!o.zero.empty()) c.zero_mm = std::array<double, 3>{o.zero[0], o.zero[1], o.zero[2]};
-  c.validate();
-  return c;
-}
-
-std::optional<controller::CalibrationFile> load_calibration(const std::string& path) {
-  if (path.empty() || path == "none") return std::nullopt;
-  return controller::load_calibration_file(path);
-}
 
 // The options of both `run` and `check`: check validates exactly what run would (the same
 // control options, gains, calibration and rig).
-void add_shared(CLI::App& cmd, RunOptions& o) {
-  cmd.add_option("PATTERNS", o.patterns, "Movement-pattern file (SPEC §7.1)")->required();
-  cmd.add_option("--rig", o.rig, "Rig description file: which rig ([rig] backend) and its model")
+void add_shared(CLI::App& cmd, RunOptions& cli) {
+  session::RunOptions& o = cli.session;
+  controller::ControlOptions& c = o.control;
+  cmd.add_option("PATTERNS", o.patterns_file, "Movement-pattern file (SPEC §7.1)")->required();
+  cmd.add_option("--rig", o.rig_file, "Rig description file: which rig ([rig] backend) and its model")
       ->capture_default_str();
-  cmd.add_option("--calib", o.calib, "Calibration-coefficient file (SPEC §7.2), 'none' for none")
+  cmd.add_option("--calib", o.calibration_file, "Calibration-coefficient file (SPEC §7.2), 'none' for none")
       ->capture_default_str();
-  cmd.add_option("--freq", o.freq_hz, "Operation frequency [Hz] (published program: 50)")
+  cmd.add_option("--freq", c.frequency_hz, "Operation frequency [Hz] (published program: 50)")
       ->check(CLI::Range(0.1, 10000.0))
       ->capture_default_str();
-  cmd.add_option("--zero", o.zero,
+  cmd.add_option("--zero", cli.zero,
                  "Zero position X,Y,Z [mm from the middle of travel]: the axes move there "
                  "first; abs() targets and logged positions are relative to it")
       ->delimiter(',')
       ->expected(3);
-  cmd.add_option("--gains", o.gains, "Force-controller gains file (TOML; default: published)");
-  cmd.add_option("--filter", o.filter, "Force smoothing per period: mean, median or lowpass")
+  cmd.add_option("--gains", o.gains_file, "Force-controller gains file (TOML; default: published)");
+  cmd.add_option("--filter", cli.filter, "Force smoothing per period: mean, median or lowpass")
       ->check(CLI::IsMember({"mean", "median", "lowpass"}))
       ->capture_default_str();
-  cmd.add_option("--samples", o.samples, "Use the last N samples of each period (0: all)")
+  cmd.add_option("--samples", c.samples, "Use the last N samples of each period (0: all)")
       ->capture_default_str();
-  cmd.add_option("--cutoff", o.cutoff_hz, "Low-pass cut-off [Hz]")
+  cmd.add_option("--cutoff", c.cutoff_hz, "Low-pass cut-off [Hz]")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd.add_flag("--no-velocity-correction", o.no_correction,
+  cmd.add_flag("--no-velocity-correction", cli.no_correction,
                "Send the intended velocities uncorrected (SPEC §6.5)");
-  cmd.add_option("--force-limit", o.force_limit_mn,
+  cmd.add_option("--force-limit", c.force_limit_mn,
                  "|F| above this stops all axes [mN]; force references must stay inside it")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd.add_flag("--trigger-with-motion", o.trigger_with_motion,
+  cmd.add_flag("--trigger-with-motion", c.trigger_with_motion,
                "Start the camera trigger after the first motion command of each pattern, "
                "so the published ~32 ms trigger-to-motion lag disappears");
-  cmd.add_option("--following-error-limit", o.following_error_limit_mm,
+  cmd.add_option("--following-error-limit", c.following_error_limit_mm,
                  "Stop all axes when an axis' following error (profile - actual) exceeds "
                  "this [mm] (0: never)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd.add_option("--max-missed-deadlines", o.max_missed,
+  cmd.add_option("--max-missed-deadlines", c.max_missed_deadlines,
                  "Stop all axes after this many control periods missed in a row "
                  "(real-time rigs; 0: never)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd.add_flag("--published-formula", o.published_formula,
+  cmd.add_flag("--published-formula", c.published_formula,
                "Position formulas by the published law v = (f(t+T) - f(t))/T (a distance a "
                "period misses is never made up; v_ref uncorrected where the correction has no "
                "root) instead of tracking the absolute trajectory x0 + f(t) - f(0)");
-  cmd.add_option("--max-tracking-error", o.max_tracking_error_mm,
+  cmd.add_option("--max-tracking-error", c.max_tracking_error_mm,
                  "Stop all axes when an axis' position deviates from its ideal trajectory by "
                  "more than this [mm] (0: never)")
       ->check(CLI::NonNegativeNumber)
@@ -200,141 +119,52 @@ void add_shared(CLI::App& cmd, RunOptions& o) {
                "rate-independent form");
 }
 
-// The files the run reads, for the output checks.
-std::vector<NamedPath> inputs_of(const RunOptions& o) {
-  std::vector<NamedPath> in = {{"PATTERNS", "pattern file", o.patterns},
-                               {"--rig", "rig file", o.rig},
-                               {"--gains", "gains file", o.gains}};
-  if (o.calib != "none") in.push_back({"--calib", "calibration file", o.calib});
-  return in;
-}
-
-int run_check(const RunOptions& o) {
-  const controller::PatternFile patterns = controller::load_pattern_file(o.patterns);
-  const auto calibration = load_calibration(o.calib);
-  const controller::ControlOptions options = control_options(o);
-  auto backend = hw::make_rig_backend(o.rig);
-  for (const std::string& n : backend->notices()) std::fprintf(stderr, "note: %s\n", n.c_str());
-  const auto issues = controller::check_program(patterns, calibration, options, backend->handles());
-  const std::vector<std::string> rig_problems = backend->readiness_problems();
-  double total_ms = 0;
-  for (const auto& p : patterns.patterns) total_ms += p.duration_ms;
-  for (const auto& i : issues) std::printf("%s\n", i.text().c_str());
-  for (const auto& p : rig_problems) std::printf("%s: %s\n", o.rig.c_str(), p.c_str());
-  const std::size_t n = issues.size() + rig_problems.size();
+int run_check(const RunOptions& cli) {
+  session::RunSession session(cli.resolved(), cli.backend());
+  const session::CheckResult c = session.check();
+  const session::RunOptions& o = session.options();
+  for (const auto& i : c.issues) std::printf("%s\n", i.text().c_str());
+  for (const auto& p : c.rig_problems) std::printf("%s: %s\n", o.rig_file.c_str(), p.c_str());
+  const std::size_t n = c.issues.size() + c.rig_problems.size();
   if (n != 0) {
-    std::printf("%s: %zu problem%s; nothing would run\n", o.patterns.c_str(), n, n == 1 ? "" : "s");
+    std::printf("%s: %zu problem%s; nothing would run\n", o.patterns_file.c_str(), n,
+                n == 1 ? "" : "s");
     return 1;
   }
-  std::printf("%s: OK, %zu pattern%s, %.3f s at %g Hz on the %s\n", o.patterns.c_str(),
-              patterns.patterns.size(), patterns.patterns.size() == 1 ? "" : "s", total_ms * 1e-3,
-              o.freq_hz, backend->name());
+  std::printf("%s: OK, %zu pattern%s, %.3f s at %g Hz on the %s\n", o.patterns_file.c_str(),
+              c.patterns, c.patterns == 1 ? "" : "s", c.total_s, session.control().frequency_hz,
+              c.backend_name.c_str());
   return 0;
 }
 
 // The exit status of a run that ended (exit_status.h).
-int status_of(const controller::RunSummary& s) {
-  if (!s.stop_failures.empty()) return kExitStopFailure;
-  if (!s.aborted) return kExitOk;
-  if (s.stop_signal == SIGINT || s.stop_signal == SIGTERM) return kExitSignalBase + s.stop_signal;
+int status_of(const session::SessionResult& r) {
+  switch (r.outcome()) {
+    case session::Outcome::kCompleted:
+      return kExitOk;
+    case session::Outcome::kFault:
+      return kExitRunFault;
+    case session::Outcome::kStopFailure:
+      return kExitStopFailure;
+    case session::Outcome::kSignal:
+      return kExitSignalBase + r.summary.stop_signal;
+  }
   return kExitRunFault;
 }
 
-// Tracking error per axis and pattern (the worst named), and the late-period warning.
-void print_tracking(const controller::RunSummary& s, const controller::PatternFile& patterns) {
-  if (s.worst_tracking >= 0) {
-    const controller::TrackingError& w = s.tracking[static_cast<std::size_t>(s.worst_tracking)];
-    const controller::Pattern& p = patterns.patterns[static_cast<std::size_t>(w.pattern)];
-    std::printf(
-        "  tracking:  worst: pattern %d (%s:%d) %c axis, max %.3f µm at %.3f s, RMS %.3f µm\n",
-        w.pattern + 1, patterns.source.c_str(), p.line, "XYZ"[w.axis], w.max_mm * 1e3, w.max_at_s,
-        w.rms_mm * 1e3);
-    constexpr std::size_t kListed = 30;
-    for (std::size_t k = 0; k < s.tracking.size() && k < kListed; ++k) {
-      const controller::TrackingError& t = s.tracking[k];
-      std::printf("    pattern %d %c: RMS %.3f µm, max %.3f µm\n", t.pattern + 1, "XYZ"[t.axis],
-                  t.rms_mm * 1e3, t.max_mm * 1e3);
-    }
-    if (s.tracking.size() > kListed) {
-      std::printf("    (%zu more axis-patterns not listed)\n", s.tracking.size() - kListed);
-    }
+void run_patterns(const RunOptions& cli) {
+  session::RunSession session(cli.resolved(), cli.backend());
+  try {
+    session.reference();  // validate → prepare the backend → readiness / referencing
+  } catch (const session::Interrupted& e) {
+    throw CommandFailure(kExitSignalBase + e.signal(), e.what());
   }
-  if (!s.tracking_warning.empty()) {
-    std::fprintf(stderr, "warning: %s\n", s.tracking_warning.c_str());
-    std::printf("  WARNING:   %s\n", s.tracking_warning.c_str());
-  }
-}
-
-void run_patterns(const RunOptions& o) {
-  // Everything is read and validated before anything moves or is written: the files, the
-  // options, the output paths (never an input), the patterns against the rig (before the
-  // servos are switched on or referenced), and only then does anything reach a device.
-  const controller::PatternFile patterns = controller::load_pattern_file(o.patterns);
-  const auto calibration = load_calibration(o.calib);
-  const controller::ControlOptions options = control_options(o);
-  check_outputs({{"--log", "log file", o.log}, {"--plot", "plot", o.plot}}, inputs_of(o));
-  // Declared before the backend so that it goes after it: its destructor unlocks the memory
-  // of the whole process, which the backend's servo threads (analog axes) still rely on.
-  std::unique_ptr<hw::RealtimeSetup> rt;
-  auto backend = hw::make_rig_backend(
-      o.rig, o.seed >= 0 ? std::optional<std::uint64_t>(o.seed) : std::nullopt);
-  StopOnSignals signals;  // from here on, Ctrl-C stops the axes instead of killing us
-  controller::ControlOptions run_options = options;
-  run_options.stop_request = signals.flag();
-  // The program checks everything against the rig when it is made. Without --reference the
-  // rig stands where the run starts, so it is made now, before anything reaches a device;
-  // with --reference the patterns are checked now as far as positions are known, and the
-  // program is made (and checks again, from the referenced positions) after the preparation.
-  auto make_program = [&]() {
-    try {
-      return std::make_unique<controller::ControlProgram>(patterns, calibration, run_options,
-                                                          backend->handles());
-    } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(std::string(e.what()) + "\nnothing was moved");
-    }
-  };
-  std::unique_ptr<controller::ControlProgram> program;
-  if (o.reference) {
-    const auto issues =
-        controller::check_program(patterns, calibration, options, backend->handles(), false);
-    if (!issues.empty()) {
-      std::string text;
-      for (const auto& i : issues) text += (text.empty() ? "" : "\n") + i.text();
-      throw std::runtime_error(text + "\nnothing was moved");
-    }
-  } else {
-    program = make_program();
-  }
-  for (const std::string& n : backend->notices()) std::fprintf(stderr, "note: %s\n", n.c_str());
-  make_ready(*backend, o.reference, signals.flag());
-  if (const int sig = signals.flag()->load()) {  // during the checks or referencing: no run
-    throw CommandFailure(kExitSignalBase + sig,
-                         std::string(sig == SIGTERM ? "terminated" : "interrupted") +
-                             " during the preparation; the run did not start");
-  }
-  if (!program) program = make_program();
-  // Simulated time: rows are written as they come (the loop waits for nothing). Wall
-  // time: a writer thread takes them from a preallocated ring, so the period never
-  // waits for the disk, and the loop asks for real-time scheduling.
-  std::unique_ptr<controller::LogWriter> direct;
-  std::unique_ptr<controller::ThreadedLogWriter> threaded;
-  controller::LogSink* log = nullptr;
-  if (backend->real_time()) {
-    threaded = std::make_unique<controller::ThreadedLogWriter>(o.log, o.log_header);
-    log = threaded.get();
-    rt = std::make_unique<hw::RealtimeSetup>(80);
-    for (const std::string& w : rt->warnings()) std::fprintf(stderr, "warning: %s\n", w.c_str());
-  } else {
-    direct = std::make_unique<controller::LogWriter>(o.log, o.log_header);
-    log = direct.get();
-  }
-
+  const session::RunOptions& o = session.options();
   double total_s = 0;
-  for (const auto& p : patterns.patterns) total_s += p.duration_ms * 1e-3;
-  const auto start = std::chrono::steady_clock::now();
-  auto last = start;
+  for (const auto& p : session.patterns().patterns) total_s += p.duration_ms * 1e-3;
+  auto last = std::chrono::steady_clock::now();
   const bool tty = isatty(fileno(stderr));
-  const controller::RunSummary s = program->run(*log, [&](int k, int n, double t) {
+  const session::SessionResult r = session.run([&](int k, int n, double t) {
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last).count() < 0.5) return;
     last = now;
@@ -342,47 +172,14 @@ void run_patterns(const RunOptions& o) {
                  total_s, tty ? "   " : "\n");
   });
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-  std::printf(
-      "run: %s on the %s at %g Hz (%s, %zu samples, velocity correction %s, formulas: %s)\n",
-      o.patterns.c_str(), backend->name(), o.freq_hz, o.filter.c_str(), o.samples,
-      o.no_correction ? "off" : "on", s.formula_law.c_str());
-  std::printf("  patterns:  %d of %zu run, %ld periods, %.3f s\n", s.patterns_run,
-              patterns.patterns.size(), s.periods, s.duration_s);
-  controller::RunSummary summary = s;
-  if (threaded) threaded->finish();
-  const long rows = threaded ? threaded->rows() : direct->rows();
-  if (const char* lost = log->failure(); lost && !summary.aborted) {
-    // The writer thread failed on the last rows, after the loop had ended.
-    summary.aborted = true;
-    summary.log_failed = true;
-    summary.stop_reason = lost;
+  if (!r.summary.tracking_warning.empty()) {
+    std::fprintf(stderr, "warning: %s\n", r.summary.tracking_warning.c_str());
   }
-  std::printf("  log:       %ld rows -> %s%s\n", rows, o.log.c_str(),
-              summary.log_failed ? " (INCOMPLETE: the log lost rows, see below)" : "");
-  std::printf("  forces:    lateral %.3f … %.3f mN, normal %.3f … %.3f mN\n", s.force_min_mn[0],
-              s.force_max_mn[0], s.force_min_mn[1], s.force_max_mn[1]);
-  std::printf(
-      "  events:    %ld limit clips, %ld periods without exact velocity correction, "
-      "%ld camera frames, %ld overruns\n",
-      s.limit_events, s.uncorrectable, s.trigger_edges, s.overruns);
-  if (s.first_limit_axis >= 0) {
-    std::printf("  limits:    first clip at %.3f s: %c axis at its %s\n", s.first_limit_s,
-                "XYZ"[s.first_limit_axis], s.first_limit_what.c_str());
-  }
-  print_tracking(s, patterns);
-  if (backend->real_time()) {
-    std::printf("  timing:    %s; %s\n", s.latency.text().c_str(), rt->text().c_str());
-  } else {
-    std::printf("  speed:     %.3f s in %.3f s wall (%.0fx real time)\n", s.duration_s, wall,
-                s.duration_s / wall);
-  }
-  if (!o.plot.empty() && rows > 0) {
-    plot_log({o.plot,
-              "ipamacs run " + o.patterns,
-              o.log,
+  std::fputs(session::format_run_summary(session, r).c_str(), stdout);
+  if (!cli.plot.empty() && r.log_rows > 0) {
+    plot_log({cli.plot,
+              "ipamacs run " + o.patterns_file,
+              o.log_file,
               "time [s]",
               "position [mm]",
               "force [mN]",
@@ -391,27 +188,12 @@ void run_patterns(const RunOptions& o) {
                {5, "Z [mm]", false},
                {6, "lateral force [mN]", true},
                {7, "normal force [mN]", true}}});
-    std::printf("  plot:      %s\n", o.plot.c_str());
+    std::printf("  plot:      %s\n", cli.plot.c_str());
   }
-  const int status = status_of(summary);
-  if (!summary.stop_failures.empty()) {
-    std::printf("  STOP FAILURES: %s (check the stages!)\n", summary.stop_failures.c_str());
-    std::printf(
-        "  stopped:   %s; the stop did NOT reach every axis (above), log %s\n",
-        summary.aborted ? summary.stop_reason.c_str() : "at the end of the run",
-        summary.log_failed ? "complete only up to the failed write" : "complete up to the stop");
+  if (r.outcome() != session::Outcome::kCompleted) {
+    std::fputs(session::format_run_stop(r).c_str(), stdout);
     std::fflush(stdout);
-    throw CommandFailure(
-        status,
-        "run stopped: " + (summary.aborted ? summary.stop_reason : std::string("stop failed")) +
-            "; some axes may still move: check the stages");
-  }
-  if (summary.aborted) {
-    std::printf("  stopped:   %s; all axes halted, log %s\n", summary.stop_reason.c_str(),
-                summary.log_failed ? "complete up to the last row written before the failure"
-                                   : "complete up to the stop");
-    std::fflush(stdout);
-    throw CommandFailure(status, "run stopped: " + summary.stop_reason);
+    throw CommandFailure(status_of(r), session::run_stop_message(r));
   }
 }
 
@@ -433,11 +215,11 @@ void add_run(CLI::App& app) {
       "every axis, 130/143 Ctrl-C/SIGTERM.");
   run->add_option("--seed", o->seed, "Noise seed of the simulated rig (default: rig file)")
       ->check(CLI::NonNegativeNumber);
-  run->add_option("--log", o->log, "Log file (9 TAB-separated columns, SPEC §7.3)")
+  run->add_option("--log", o->session.log_file, "Log file (9 TAB-separated columns, SPEC §7.3)")
       ->capture_default_str();
-  run->add_flag("--log-header", o->log_header, "Start the log with a '#' header line");
+  run->add_flag("--log-header", o->session.log_header, "Start the log with a '#' header line");
   run->add_option("--plot", o->plot, "Draw positions and forces as a PNG (gnuplot)");
-  run->add_flag("--reference", o->reference,
+  run->add_flag("--reference", o->session.reference,
                 "Hardware axes: switch the servos on and reference them (FRF/FNL/FPL as the "
                 "rig file says) before the run; without it a rig that is not ready is refused");
   run->callback([o]() { run_patterns(*o); });

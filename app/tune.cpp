@@ -12,6 +12,7 @@
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/calibration_file.h"
+#include "controller/control_program.h"
 #include "controller/smoothing.h"
 #include "tuning/tuner.h"
 
@@ -27,10 +28,11 @@ struct TuneCliOptions {
   double step_s = 10.0;
   double approach_s = 3.0;
   std::string env = "wedge";
-  double freq_hz = 50.0;
-  std::string filter = "mean";
-  std::size_t samples = 10;
-  double cutoff_hz = 10.0;
+  // The control program's options default as everywhere (controller::ControlOptions).
+  double freq_hz = controller::ControlOptions{}.frequency_hz;
+  std::string filter = controller::smoothing_kind_name(controller::ControlOptions{}.smoothing);
+  std::size_t samples = controller::ControlOptions{}.samples;
+  double cutoff_hz = controller::ControlOptions{}.cutoff_hz;
   bool published_pid = false;
   std::string objective = "mse";
   double max_overshoot = 0.0;

@@ -55,28 +55,47 @@
 
 namespace ipamacs::controller {
 
+/// The control program's options. Their defaults are the one set of control defaults: the
+/// values `ipamacs run` and `check` use when an option is not given (the CLI takes them from
+/// here, session/run_session.h), and what every embedder, experiment and tuning run gets.
 struct ControlOptions {
-  double frequency_hz = 50.0;  ///< operation frequency (published: 50 Hz)
+  /// Operation frequency [Hz] (the published program: 50 Hz; `--freq`).
+  double frequency_hz = 50.0;
+  /// Force smoothing per period: mean of the last `samples` (the published program; `--filter`).
   SmoothingKind smoothing = SmoothingKind::kMean;
-  std::size_t samples = 10;  ///< use the last N samples of each period (0: all)
-  double cutoff_hz = 10.0;   ///< low-pass cut-off
+  /// Use the last N samples of each period (0: all). 10 of the 20 a 1 kHz DAQ gives at 50 Hz
+  /// (`--samples`).
+  std::size_t samples = 10;
+  /// Low-pass cut-off [Hz] for SmoothingKind::kLowPass (`--cutoff`).
+  double cutoff_hz = 10.0;
+  /// Type-I/II velocity correction on (`--no-velocity-correction` turns it off).
   bool velocity_correction = true;
   /// Position formulas by the published law v = (f(t+T) − f(t))/T (a distance one period
-  /// does not travel is never made up) instead of tracking the absolute trajectory.
+  /// does not travel is never made up) instead of tracking the absolute trajectory
+  /// (default: tracking; `--published-formula`).
   bool published_formula = false;
-  /// Stop all axes and end the run when an axis' tracking error exceeds this [mm] (0: never).
+  /// Stop all axes and end the run when an axis' tracking error exceeds this [mm] (0: never,
+  /// the default: tracking error is measured, not enforced; `--max-tracking-error`).
   double max_tracking_error_mm = 0.0;
+  /// Force law: rate-independent by default (`--published-pid`: the literal published one).
   PidForm pid_form = PidForm::kRateIndependent;
-  std::array<ForcePidGains, 3> gains{};     ///< per axis (X, Y, Z)
-  double force_velocity_limit_mm_s = 10.0;  ///< |v| of force feedback
-  double force_limit_mn = 40.0;             ///< |F| above this stops the run
-  bool trigger_with_motion = false;         ///< start the camera after the first motion
-  double tare_s = 0.2;                      ///< force zero taken over this time at start
-  /// Stop all axes and end the run after this many deadlines missed in a row
-  /// (real-time clocks; 0: never).
-  long max_missed_deadlines = 0;
+  /// Per axis (X, Y, Z); default: the published gains (ForcePidGains; `--gains FILE`).
+  std::array<ForcePidGains, 3> gains{};
+  /// |v| of force feedback [mm/s] (the published limit).
+  double force_velocity_limit_mm_s = 10.0;
+  /// |F| above this stops the run [mN] (`--force-limit`).
+  double force_limit_mn = 40.0;
+  /// Start the camera after the first motion command instead of at the pattern's start
+  /// (default: at the start, as published; `--trigger-with-motion`).
+  bool trigger_with_motion = false;
+  /// The force zero is taken over this time at the start [s].
+  double tare_s = 0.2;
+  /// Stop all axes and end the run after this many deadlines missed in a row (real-time
+  /// clocks; 0: never). 10 periods (0.2 s at 50 Hz): a host that stalls that long no longer
+  /// controls the stage; simulated clocks never miss one (`--max-missed-deadlines`).
+  long max_missed_deadlines = 10;
   /// Stop all axes and end the run when an axis' following error (MotionAxis::
-  /// following_error_mm) exceeds this [mm] (0: never).
+  /// following_error_mm) exceeds this [mm] (0: never; `--following-error-limit`).
   double following_error_limit_mm = 0.5;
   /// Set (non-zero: the signal number, or any value) from outside — a signal handler, another
   /// thread — to stop all axes and end the run at the next period. Not owned; may be null.

@@ -4,5 +4,5 @@ add_library(ipamacs_experiments tg_study.cpp wedge_grid.cpp filter_study.cpp tra
 add_library(ipamacs::experiments ALIAS ipamacs_experiments)
 target_include_directories(ipamacs_experiments PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ipamacs_experiments
-  PUBLIC ipamacs::identification ipamacs::model ipamacs::controller ipamacs::hw_rig ipamacs::tuning)
+  PUBLIC ipamacs::identification ipamacs::model ipamacs::controller ipamacs::session ipamacs::hw_rig ipamacs::tuning)
 target_link_libraries(ipamacs_experiments PRIVATE Eigen3::Eigen Threads::Threads)

@@ -22,6 +22,7 @@
 #include "hw/forwarding_axis.h"
 #include "hw/rig/rig_factory.h"
 #include "hw/sim/sim_rig.h"
+#include "session/run_report.h"
 #include "tuning/step_metrics.h"
 
 namespace ipamacs::experiments {
@@ -430,15 +431,9 @@ std::string WedgeGridSummary::table_markdown() const {
         t << " | " << fixed("%.2f", m.time_to_reach_s) << " | " << fixed("%.1f", m.overshoot_pct)
           << " | " << fixed("%+.2f", m.offset_up_pct) << " | " << fixed("%+.2f", m.offset_down_pct)
           << (flagged ? " *" : "");
-        if (r.summary.aborted) {
-          notes += "* " + options.gains_sets[g].label + ", " + r.name + ": aborted at " +
-                   fixed("%.2f", r.summary.duration_s) + " s: " + r.summary.stop_reason + "\n";
-        } else if (r.summary.limit_events > 0) {
+        if (flagged) {
           notes += "* " + options.gains_sets[g].label + ", " + r.name + ": " +
-                   std::to_string(r.summary.limit_events) + " clip(s), first at " +
-                   fixed("%.2f", r.summary.first_limit_s) +
-                   " s: " + std::string(1, "XYZ"[std::max(0, r.summary.first_limit_axis)]) +
-                   " axis at its " + r.summary.first_limit_what + "\n";
+                   session::run_note(r.summary, 2) + "\n";
         }
       }
       t << " |\n";
