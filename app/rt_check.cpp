@@ -34,6 +34,7 @@ void run_rt_check(const RtCheckOptions& o) {
   controller::ControlOptions options;
   options.frequency_hz = o.freq_hz;
   options.tare_s = 0.0;
+  options.max_missed_deadlines = 0;  // it measures missed deadlines: none may end the check
   options.validate();
   hw::LoopbackRig rig;
   // The loop converts the (constant) force readings like a real run: it needs the

@@ -70,6 +70,7 @@ TEST(ThreadedLogWriter, RealTimeRunOnTheLoopbackRig) {
   ControlOptions o;
   o.frequency_hz = 200;
   o.tare_s = 0.0;
+  o.max_missed_deadlines = 0;  // as before the default became 10: every period, however late
   hw::LoopbackRig rig;
   ControlProgram program(patterns, calib, o, rig.handles());
   const std::string p = testing::TempDir() + "rt.tsv";

@@ -35,6 +35,14 @@ using controller::RunSummary;
 
 const std::string kData = std::string(IPAMACS_SOURCE_DIR) + "/data";
 
+// These wall-clock runs were written when missed deadlines never stopped a run (the old
+// ControlOptions default, 0); they keep it, so a slow shared host cannot end them early.
+ControlOptions wall_clock_options() {
+  ControlOptions o;
+  o.max_missed_deadlines = 0;
+  return o;
+}
+
 struct MemoryLog final : controller::LogSink {
   std::vector<LogRow> rows;
   MemoryLog() { rows.reserve(100000); }
@@ -270,7 +278,7 @@ TEST_F(GcsRig, AnErrorLeftByAnEarlierSessionIsClearedAtConnectAndReported) {
       "dt=200: fx(t)=0.5*t, fy(t)=0, fz(t)=0, videoRate=0;\n", "short.txt");
   ControlProgram program(p,
                          controller::load_calibration_file(kData + "/calibration/reference.calib"),
-                         ControlOptions{}, rig->handles());
+                         wall_clock_options(), rig->handles());
   MemoryLog log;
   const RunSummary s = program.run(log);
   EXPECT_FALSE(s.aborted) << s.stop_reason;
@@ -354,7 +362,7 @@ TEST_F(GcsRig, TheSameControlProgramRunsOnTheSimulatedAndTheGcsRig) {
   const controller::PatternFile p = controller::parse_pattern_file(kSawtooth, "saw3.txt");
   const auto calibration =
       controller::load_calibration_file(kData + "/calibration/reference.calib");
-  ControlOptions o;  // 50 Hz, velocity correction on
+  ControlOptions o = wall_clock_options();  // 50 Hz, velocity correction on
   std::array<double, 2> r2{};
   std::array<std::size_t, 2> rows{};
   for (int k = 0; k < 2; ++k) {
@@ -430,7 +438,7 @@ TEST_F(GcsRig, DISABLED_AStallOfTheHostLoopIsRecoveredOnTheEmulator) {
   h.clock = &clock;
   ControlProgram program(p,
                          controller::load_calibration_file(kData + "/calibration/reference.calib"),
-                         ControlOptions{}, h);
+                         wall_clock_options(), h);
   MemoryLog log;
   const RunSummary s = program.run(log);
   ASSERT_FALSE(s.aborted) << s.stop_reason;
@@ -477,7 +485,7 @@ TEST_F(GcsRig, ADroppedConnectionStopsTheRunCleanlyWithTheLogIntact) {
       controller::load_calibration_file(kData + "/calibration/reference.calib");
   auto rig = make_rig_backend(gcs_rig_file("drop.toml", port_, "x"), 1);
   rig->prepare(true);
-  ControlProgram program(p, calibration, ControlOptions{}, rig->handles());
+  ControlProgram program(p, calibration, wall_clock_options(), rig->handles());
   MemoryLog log;
   std::thread dropper([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(600));
@@ -530,7 +538,7 @@ RunResult run_on(const std::string& rig_file, const char* patterns = kSawtoothWi
   EXPECT_TRUE(rig->readiness_problems().empty());
   ControlProgram program(p,
                          controller::load_calibration_file(kData + "/calibration/reference.calib"),
-                         ControlOptions{}, rig->handles());
+                         wall_clock_options(), rig->handles());
   MemoryLog log;
   RunResult r{program.run(log), {}};
   r.rows = log.rows;
@@ -708,7 +716,7 @@ TEST(DaqRig, ALongPreparationDoesNotSpoilTheTare) {
       "dt=300: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n", "rest.txt");
   ControlProgram program(p,
                          controller::load_calibration_file(kData + "/calibration/reference.calib"),
-                         ControlOptions{}, rig->handles());
+                         wall_clock_options(), rig->handles());
   MemoryLog log;
   const RunSummary s = program.run(log);
   ASSERT_FALSE(s.aborted) << s.stop_reason;
