@@ -31,8 +31,7 @@ namespace {
 // differently, initialised from it): one set of defaults.
 struct RunOptions {
   session::RunOptions session;
-  std::string filter =
-      controller::smoothing_kind_name(controller::ControlOptions{}.smoothing);
+  std::string filter = controller::smoothing_kind_name(controller::ControlOptions{}.smoothing);
   bool no_correction = !controller::ControlOptions{}.velocity_correction;
   std::int64_t seed = -1;
   std::string plot;
@@ -65,9 +64,11 @@ void add_shared(CLI::App& cmd, RunOptions& cli) {
   session::RunOptions& o = cli.session;
   controller::ControlOptions& c = o.control;
   cmd.add_option("PATTERNS", o.patterns_file, "Movement-pattern file (SPEC §7.1)")->required();
-  cmd.add_option("--rig", o.rig_file, "Rig description file: which rig ([rig] backend) and its model")
+  cmd.add_option("--rig", o.rig_file,
+                 "Rig description file: which rig ([rig] backend) and its model")
       ->capture_default_str();
-  cmd.add_option("--calib", o.calibration_file, "Calibration-coefficient file (SPEC §7.2), 'none' for none")
+  cmd.add_option("--calib", o.calibration_file,
+                 "Calibration-coefficient file (SPEC §7.2), 'none' for none")
       ->capture_default_str();
   cmd.add_option("--freq", c.frequency_hz, "Operation frequency [Hz] (published program: 50)")
       ->check(CLI::Range(0.1, 10000.0))

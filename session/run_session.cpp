@@ -41,9 +41,7 @@ struct RunSession::Impl {
   std::unique_ptr<controller::LogWriter> direct;
   std::unique_ptr<controller::ThreadedLogWriter> threaded;
 
-  const std::atomic<int>* stop() const {
-    return signals ? signals->flag() : control.stop_request;
-  }
+  const std::atomic<int>* stop() const { return signals ? signals->flag() : control.stop_request; }
 };
 
 namespace {
@@ -195,8 +193,8 @@ SessionResult RunSession::run(const controller::ProgressFn& progress) {
   r.backend_name = m.backend->name();
   r.real_time = m.backend->real_time();
   if (r.real_time) {
-    m.threaded = std::make_unique<controller::ThreadedLogWriter>(options_.log_file,
-                                                                 options_.log_header);
+    m.threaded =
+        std::make_unique<controller::ThreadedLogWriter>(options_.log_file, options_.log_header);
     log = m.threaded.get();
     m.rt = std::make_unique<hw::RealtimeSetup>(options_.realtime_priority);
     for (const std::string& w : m.rt->warnings()) say(options_, "warning: " + w);
@@ -231,8 +229,7 @@ CheckResult RunSession::check() {
   if (!m.backend) throw std::logic_error("RunSession: the backend factory returned no backend");
   for (const std::string& n : m.backend->notices()) say(options_, "note: " + n);
   CheckResult c;
-  c.issues = controller::check_program(*m.patterns, m.calibration, m.control,
-                                       m.backend->handles());
+  c.issues = controller::check_program(*m.patterns, m.calibration, m.control, m.backend->handles());
   c.rig_problems = m.backend->readiness_problems();
   double total_ms = 0;
   for (const auto& p : m.patterns->patterns) total_ms += p.duration_ms;

@@ -57,6 +57,15 @@ target_link_libraries(controller_thread_tests PRIVATE ipamacs::controller ipamac
 target_compile_definitions(controller_thread_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(controller_thread_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK_THREADS})
 
+# The run session (session/): on the scripted and the simulated rig, without the CLI. It
+# raises SIGINT/SIGTERM at itself (the session's handlers catch them) and starts the threaded
+# log writer.
+add_executable(session_tests session/run_session_test.cpp)
+target_link_libraries(session_tests PRIVATE ipamacs::session ipamacs::hw_rig GTest::gtest
+                      GTest::gtest_main)
+target_compile_definitions(session_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(session_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
+
 add_executable(identification_tests identification/arx_test.cpp identification/log_table_test.cpp
                identification/motor_fit_test.cpp identification/sensor_calibration_test.cpp
                identification/servo_check_test.cpp)
@@ -357,4 +366,5 @@ endforeach()
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${CMAKE_CURRENT_SOURCE_DIR}/faults/cases.txt)
 # ThreadSanitizer: the executables whose tests start threads (label tsan above).
-add_custom_target(tsan_tests DEPENDS hw_tests hw_analog_tests hw_gcs_tests controller_thread_tests)
+add_custom_target(tsan_tests DEPENDS hw_tests hw_analog_tests hw_gcs_tests controller_thread_tests
+                  session_tests)
