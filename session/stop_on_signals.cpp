@@ -11,13 +11,17 @@ namespace {
 std::atomic<int> g_stop_request{0};
 std::atomic<bool> g_installed{false};
 
-extern "C" void on_stop_signal(int sig) {
+// C linkage for sigaction, and static: an extern "C" name is global even inside an unnamed
+// namespace.
+extern "C" {
+static void on_stop_signal(int sig) {
   int expected = 0;
   if (!g_stop_request.compare_exchange_strong(expected, sig)) {
     static const char kMsg[] = "\nipamacs: stopping all axes and finishing the log...\n";
     const ssize_t ignored = write(STDERR_FILENO, kMsg, sizeof kMsg - 1);
     (void)ignored;
   }
+}
 }
 
 }  // namespace
