@@ -41,6 +41,16 @@ struct RunSession::Impl {
   std::unique_ptr<controller::LogWriter> direct;
   std::unique_ptr<controller::ThreadedLogWriter> threaded;
 
+  // The constructor checks everything against the rig (std::invalid_argument listing it).
+  void make_program() {
+    try {
+      program = std::make_unique<controller::ControlProgram>(*patterns, calibration, control,
+                                                             backend->handles());
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string(e.what()) + "\nnothing was moved");
+    }
+  }
+
   const std::atomic<int>* stop() const { return signals ? signals->flag() : control.stop_request; }
 };
 
@@ -133,12 +143,7 @@ void RunSession::prepare_backend() {
       throw std::runtime_error(text + "\nnothing was moved");
     }
   } else {
-    try {
-      m.program = std::make_unique<controller::ControlProgram>(*m.patterns, m.calibration,
-                                                               m.control, m.backend->handles());
-    } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(std::string(e.what()) + "\nnothing was moved");
-    }
+    m.make_program();
   }
   for (const std::string& n : m.backend->notices()) say(options_, "note: " + n);
   m.phase = Impl::Phase::kBackend;
@@ -169,14 +174,7 @@ void RunSession::reference() {
   if (const std::atomic<int>* stop = m.stop()) {  // during the checks or referencing: no run
     if (const int sig = stop->load()) throw Interrupted(sig);
   }
-  if (!m.program) {
-    try {
-      m.program = std::make_unique<controller::ControlProgram>(*m.patterns, m.calibration,
-                                                               m.control, m.backend->handles());
-    } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(std::string(e.what()) + "\nnothing was moved");
-    }
-  }
+  if (!m.program) m.make_program();
   m.phase = Impl::Phase::kReady;
 }
 
