@@ -30,6 +30,12 @@
 // (status 128 + signal). run() itself does not throw for a fault during the run: the
 // SessionResult's outcome() says how it ended (the CLI's 0, 3, 4 or 128 + signal).
 //
+// `ipamacs tune` and `ipamacs experiment` do not run a RunSession: they run many control
+// programs at once (threads) on simulated rigs, with in-memory log sinks and tapped axes, so
+// process-wide signal handlers, readiness and referencing (a simulated rig is always ready),
+// a log file and real-time scheduling have no place there. They share the control defaults
+// (ControlOptions) and the run summary's text (session/run_report.h: run_note).
+//
 // One session at a time per process catches signals (session/stop_on_signals.h). The
 // session owns the backend, the program, the log writer and the real-time setup; they go in
 // the reverse order (log writer, program, signal handlers, backend, real-time setup: memory
