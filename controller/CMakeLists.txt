@@ -15,4 +15,4 @@ add_library(ipamacs_controller
 )
 add_library(ipamacs::controller ALIAS ipamacs_controller)
 target_include_directories(ipamacs_controller PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ipamacs_controller PUBLIC ipamacs::hw ipamacs::core PRIVATE muparser::muparser tomlplusplus::tomlplusplus Threads::Threads)
+target_link_libraries(ipamacs_controller PUBLIC ipamacs::hw ipamacs::core PRIVATE ipamacs::core_toml muparser::muparser Threads::Threads)

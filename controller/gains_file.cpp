@@ -1,23 +1,16 @@
 #include "controller/gains_file.h"
 
-#include <toml++/toml.h>
-
 #include <cmath>
 #include <stdexcept>
 
 #include "core/input_file.h"
+#include "core/toml_reader.h"
 
 namespace ipamacs::controller {
 namespace {
 
-std::string where(const std::string& source, const toml::source_region& r) {
-  return source + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column) + ": ";
-}
-
-double number(const toml::node& node, const std::string& at) {
-  if (!(node.is_floating_point() || node.is_integer()))
-    throw std::runtime_error(at + "expected a number");
-  return *node.value<double>();
+[[noreturn]] void raise_gains_error(const std::string& message) {
+  throw std::runtime_error(message);
 }
 
 }  // namespace
@@ -27,16 +20,12 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
     throw std::runtime_error(source + ": " +
                              core::size_limit_message(text.size(), {kMaxGainsFileBytes, "gains"}));
   }
-  toml::table root;
-  try {
-    root = toml::parse(core::strip_utf8_bom(text), source);
-  } catch (const toml::parse_error& e) {
-    throw std::runtime_error(where(source, e.source()) + std::string(e.description()));
-  }
+  const core::TomlReader r(source, raise_gains_error);
+  const toml::table root = r.parse(core::strip_utf8_bom(text));
   GainsFile g;
   for (const auto& [key, node] : root) {
     const std::string k(key.str());
-    const std::string at = where(source, node.source());
+    const std::string at = r.at(node);
     if (k == "form") {
       const auto v = node.value<std::string>();
       if (v && *v == "rate-independent") {
@@ -44,60 +33,52 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
       } else if (v && *v == "published") {
         g.form = PidForm::kPublished;
       } else {
-        throw std::runtime_error(at + "form: expected \"rate-independent\" or \"published\"");
+        r.fail(at + "form: expected \"rate-independent\" or \"published\"");
       }
       continue;
     }
     const int axis = k == "x" ? 0 : k == "y" ? 1 : k == "z" ? 2 : -1;
     if (axis < 0 || !node.is_table()) {
-      throw std::runtime_error(where(source, key.source()) + "unknown key '" + k +
-                               "' (expected form, [x], [y] or [z])");
+      r.fail(r.at(key.source()) + "unknown key '" + k + "' (expected form, [x], [y] or [z])");
     }
+    ForcePidGains& gains = g.gains[axis];
     for (const auto& [gk, gv] : *node.as_table()) {
       const std::string name(gk.str());
-      const std::string gat = where(source, gv.source()) + "[" + k + "] " + name + ": ";
+      const std::string label = "[" + k + "] " + name;
+      const std::string gat = r.at(gv) + label + ": ";
       // Each value is checked where it stands (file:line:column of the value).
       if (name == "g") {
-        g.gains[axis].g = number(gv, gat);
-        if (!(g.gains[axis].g > 0.0) || !std::isfinite(g.gains[axis].g)) {
-          throw std::runtime_error(gat + "expected a finite number > 0");
-        }
+        gains.g = r.real(gv, label);
+        if (!(gains.g > 0.0) || !std::isfinite(gains.g)) r.fail(gat + "expected a finite number > 0");
       } else if (name == "ti") {
-        g.gains[axis].ti = number(gv, gat);
-        if (!(g.gains[axis].ti > 0.0)) {
-          throw std::runtime_error(gat + "expected a number > 0 (inf: no integral action)");
-        }
+        gains.ti = r.real(gv, label);  // inf: no integral action
+        if (!(gains.ti > 0.0)) r.fail(gat + "expected a number > 0 (inf: no integral action)");
       } else if (name == "td") {
-        g.gains[axis].td = number(gv, gat);
-        if (!(g.gains[axis].td >= 0.0) || !std::isfinite(g.gains[axis].td)) {
-          throw std::runtime_error(gat + "expected a finite number >= 0 [s]");
+        gains.td = r.real(gv, label);
+        if (!(gains.td >= 0.0) || !std::isfinite(gains.td)) {
+          r.fail(gat + "expected a finite number >= 0 [s]");
         }
       } else if (name == "anti_windup") {
-        if (!gv.is_boolean()) throw std::runtime_error(gat + "expected true or false");
-        g.gains[axis].anti_windup = *gv.value<bool>();
+        gains.anti_windup = r.boolean(gv, label);
       } else if (name == "schedule_factor") {
-        g.gains[axis].schedule_factor = number(gv, gat);
-        if (!(g.gains[axis].schedule_factor >= 1.0) ||
-            !std::isfinite(g.gains[axis].schedule_factor)) {
-          throw std::runtime_error(gat + "expected a finite number >= 1 (1: no schedule)");
+        gains.schedule_factor = r.real(gv, label);
+        if (!(gains.schedule_factor >= 1.0) || !std::isfinite(gains.schedule_factor)) {
+          r.fail(gat + "expected a finite number >= 1 (1: no schedule)");
         }
       } else if (name == "schedule_band_mn") {
-        g.gains[axis].schedule_band_mn = number(gv, gat);
-        if (!(g.gains[axis].schedule_band_mn > 0.0) ||
-            !std::isfinite(g.gains[axis].schedule_band_mn)) {
-          throw std::runtime_error(gat + "expected a finite number > 0 [mN]");
+        gains.schedule_band_mn = r.real(gv, label);
+        if (!(gains.schedule_band_mn > 0.0) || !std::isfinite(gains.schedule_band_mn)) {
+          r.fail(gat + "expected a finite number > 0 [mN]");
         }
       } else {
-        throw std::runtime_error(where(source, gk.source()) + "unknown key '" + name + "' in [" +
-                                 k +
-                                 "] (expected g, ti, td, anti_windup, schedule_factor, "
-                                 "schedule_band_mn)");
+        r.fail(r.at(gk.source()) + "unknown key '" + name + "' in [" + k +
+               "] (expected g, ti, td, anti_windup, schedule_factor, schedule_band_mn)");
       }
     }
     try {
-      g.gains[axis].validate();
+      gains.validate();
     } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(at + "[" + k + "]: " + e.what());
+      r.fail(at + "[" + k + "]: " + e.what());
     }
   }
   return g;

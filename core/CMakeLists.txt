@@ -3,3 +3,12 @@
 add_library(ipamacs_core INTERFACE)
 add_library(ipamacs::core ALIAS ipamacs_core)
 target_include_directories(ipamacs_core INTERFACE ${PROJECT_SOURCE_DIR})
+
+# ipamacs::core_toml — the one TOML reading layer (toml_reader.h: located syntax errors,
+# typed values, ranges, unknown-key/table errors) over toml++ (header-only), for the rig
+# file (model/), its hardware sections (hw/) and the gains file (controller/). Apart from
+# ipamacs::core so that core stays free of any dependency.
+add_library(ipamacs_core_toml STATIC toml_reader.cpp)
+add_library(ipamacs::core_toml ALIAS ipamacs_core_toml)
+target_include_directories(ipamacs_core_toml PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ipamacs_core_toml PUBLIC tomlplusplus::tomlplusplus)

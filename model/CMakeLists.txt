@@ -23,7 +23,7 @@ add_library(ipamacs_model
 add_library(ipamacs::model ALIAS ipamacs_model)
 target_include_directories(ipamacs_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ipamacs_model
-  PUBLIC tomlplusplus::tomlplusplus
+  PUBLIC ipamacs::core_toml tomlplusplus::tomlplusplus
   PRIVATE Eigen3::Eigen
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

@@ -20,78 +20,12 @@
 
 namespace ipamacs::model {
 
-// ---- ranges -------------------------------------------------------------------------------
-
-RigRange RigRange::positive(std::string what, std::string unit, std::string why) {
-  return between(std::move(what), std::move(unit), 0.0, HUGE_VAL, true, false, std::move(why));
-}
-RigRange RigRange::non_negative(std::string what, std::string unit, std::string why) {
-  return between(std::move(what), std::move(unit), 0.0, HUGE_VAL, false, false, std::move(why));
-}
-RigRange RigRange::finite(std::string what, std::string unit) {
-  return between(std::move(what), std::move(unit), -HUGE_VAL, HUGE_VAL);
-}
-RigRange RigRange::between(std::string what, std::string unit, double lo, double hi, bool lo_open,
-                           bool hi_open, std::string why) {
-  RigRange r;
-  r.what = std::move(what);
-  r.unit = std::move(unit);
-  r.lo = lo;
-  r.hi = hi;
-  r.lo_open = lo_open;
-  r.hi_open = hi_open;
-  r.why = std::move(why);
-  return r;
-}
-bool RigRange::contains(double v) const {
-  if (!std::isfinite(v)) return false;
-  if (lo_open ? !(v > lo) : !(v >= lo)) return false;
-  return hi_open ? v < hi : v <= hi;
-}
-std::string RigRange::text() const {
-  const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
-  std::string t = what;
-  if (has_lo && has_hi) {
-    t += std::string(" in ") + (lo_open ? "(" : "[") + rig_number_text(lo) + ", " +
-         rig_number_text(hi) + (hi_open ? ")" : "]");
-  } else if (has_lo) {
-    t += std::string(lo_open ? " > " : " >= ") + rig_number_text(lo);
-  } else if (has_hi) {
-    t += std::string(hi_open ? " < " : " <= ") + rig_number_text(hi);
-  } else {
-    t = "a finite number (" + what + ")";
-  }
-  if (!unit.empty()) t += (has_lo || has_hi ? " " : " in ") + unit;
-  if (!why.empty()) t += " (" + why + ")";
-  return t;
-}
-std::string rig_number_text(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[32];
-  if (v == std::floor(v) && std::fabs(v) < 1e15) {
-    std::snprintf(buf, sizeof buf, "%.0f", v);  // counts, gains, limits: all digits
-  } else {
-    std::snprintf(buf, sizeof buf, "%.6g", v);
-  }
-  return buf;
-}
-
-double rig_quantity(const toml::node& n, const std::string& prefix, const RigRange& range) {
-  if (!n.is_number()) throw RigFileError(prefix + ": expected a number");
-  const double v = *n.value<double>();
-  if (!range.contains(v)) {
-    throw RigFileError(prefix + " = " + rig_number_text(v) + ": expected " + range.text());
-  }
-  return v;
-}
+void raise_rig_file_error(const std::string& message) { throw RigFileError(message); }
 
 namespace {
 
 std::string where(const toml::source_region& region, const std::string& fallback) {
-  const std::string source = region.path && !region.path->empty() ? *region.path : fallback;
-  return source + ":" + std::to_string(region.begin.line) + ":" +
-         std::to_string(region.begin.column) + ": ";
+  return core::toml_where(region, fallback);
 }
 
 // Where each value that the file gave came from: "file:line:column: " and "[table] key = v",
@@ -344,11 +278,7 @@ const toml::table* sub_table(const toml::table& parent, const std::string& key,
 }
 
 toml::table parse_toml(const std::string& text, const std::string& source) {
-  try {
-    return toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw RigFileError(where(e.source(), source) + std::string(e.description()));
-  }
+  return core::parse_toml(text, source, raise_rig_file_error);
 }
 
 // Every top-level table and every [axes.<a>] is a known one (the contents are checked by
