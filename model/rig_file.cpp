@@ -561,8 +561,11 @@ toml::table resolve_base(toml::table root, const std::string& source, int depth)
 }  // namespace
 
 RigParams parse_rig_params(const std::string& text, const std::string& source) {
+  return rig_params_from_table(resolve_base(parse_toml(text, source), source, 0), source);
+}
+
+RigParams rig_params_from_table(const toml::table& root, const std::string& source) {
   using R = RigRange;
-  const toml::table root = resolve_base(parse_toml(text, source), source, 0);
   RigParams rig = default_rig_params();
   std::array<Origins, 3> origins;
   for (Axis a : {Axis::kX, Axis::kY, Axis::kZ}) {
@@ -677,6 +680,14 @@ RigParams load_rig_params(const std::string& path) {
 
 toml::table load_rig_toml(const std::string& path) {
   return resolve_base(parse_toml(read_file(path), path), path, 0);
+}
+
+RigFile load_rig_file(const std::string& path) {
+  RigFile file;
+  file.path = path;
+  file.table = load_rig_toml(path);
+  file.params = rig_params_from_table(file.table, path);
+  return file;
 }
 
 std::string rig_file_where(const toml::node& node, const std::string& fallback_source) {

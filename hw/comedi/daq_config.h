@@ -26,7 +26,8 @@
 // Errors (unknown key, wrong type, bad value) throw model::RigFileError whose what() starts
 // with the value's "file:line:column: " and says what was expected.
 //
-//   DaqConfig daq = parse_daq_config(model::load_rig_toml(path), path);
+//   const model::RigFile rig = model::load_rig_file(path);  // the file, read once
+//   DaqConfig daq = parse_daq_config(rig.table, rig.path);
 //   std::unique_ptr<ComediDevice> card = open_daq_device(daq.force.device);
 
 #include <toml++/toml.h>
@@ -49,10 +50,11 @@ struct DaqConfig {
   std::string where;          ///< "file:line:column: " of [daq] (empty without it)
 };
 
-/// Reads [daq] of a rig table (model::load_rig_toml); `file` names it where the table's nodes
-/// carry no source. Throws model::RigFileError.
+/// Reads [daq] of the merged rig table (model::RigFile::table, model::load_rig_toml); `file`
+/// names it where the table's nodes carry no source. Throws model::RigFileError.
 DaqConfig parse_daq_config(const toml::table& rig, const std::string& file);
-/// load_rig_toml(path) then parse_daq_config.
+/// load_rig_toml(path) then parse_daq_config: reads the file itself, for tools and tests that
+/// need only [daq] (the rig factory hands over the table it already read instead).
 DaqConfig load_daq_config(const std::string& rig_file);
 
 /// The name under which the software PCI-6035E opens.

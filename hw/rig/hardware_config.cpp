@@ -5,7 +5,6 @@
 #include <stdexcept>
 #include <utility>
 
-#include "model/rig_toml.h"
 
 namespace ipamacs::hw {
 namespace {
@@ -176,7 +175,18 @@ void check_unique_hardware(const HardwareConfig& c) {
 
 HardwareConfig load_hardware_config(const std::string& file,
                                     const std::array<double, 3>& max_velocity_mm_s) {
-  const toml::table root = model::load_rig_toml(file);
+  return hardware_config_from(model::load_rig_toml(file), file, max_velocity_mm_s);
+}
+
+HardwareConfig hardware_config_from(const model::RigFile& rig) {
+  return hardware_config_from(rig.table, rig.path,
+                              {rig.params.stages[0].max_velocity_mm_s,
+                               rig.params.stages[1].max_velocity_mm_s,
+                               rig.params.stages[2].max_velocity_mm_s});
+}
+
+HardwareConfig hardware_config_from(const toml::table& root, const std::string& file,
+                                    const std::array<double, 3>& max_velocity_mm_s) {
   const model::RigTomlReader r(file);
   HardwareConfig config;
   for (int a = 0; a < 3; ++a) {

@@ -42,7 +42,8 @@
 // until a DAQ backend is configured; a rig with any hardware runs on the wall clock.
 // Errors are `file:line:column: message` (model::RigFileError).
 //
-//   HardwareConfig hw = load_hardware_config("data/rig/gcs_emulator.toml");
+//   const model::RigFile rig = model::load_rig_file("data/rig/gcs_emulator.toml");
+//   HardwareConfig hw = hardware_config_from(rig);
 
 #include <array>
 #include <optional>
@@ -51,6 +52,7 @@
 #include "hw/comedi/comedi_servo_io.h"
 #include "hw/comedi/daq_config.h"
 #include "hw/gcs/gcs_axis.h"
+#include "model/rig_toml.h"
 
 namespace ipamacs::hw {
 
@@ -86,10 +88,16 @@ struct HardwareConfig {
   }
 };
 
-/// Reads [axes.<a>] backend, [axes.<a>.gcs], [axes.<a>.analog] and [daq] (with [rig] base
-/// merged). The stages' rated
-/// speeds come from the model part of the file (`max_velocity_mm_s`, one per axis).
-/// Throws model::RigFileError.
+/// Reads [axes.<a>] backend, [axes.<a>.gcs], [axes.<a>.analog] and [daq] of the rig file
+/// already read once (model::load_rig_file: the merged table, `rig.path` in positions the
+/// table lacks); the stages' rated speeds come from its model part. Throws model::RigFileError.
+HardwareConfig hardware_config_from(const model::RigFile& rig);
+/// The same from a merged table (model::load_rig_toml) with the speeds given
+/// (`max_velocity_mm_s`, one per axis). Throws model::RigFileError.
+HardwareConfig hardware_config_from(const toml::table& rig, const std::string& file,
+                                    const std::array<double, 3>& max_velocity_mm_s);
+/// Reads only the hardware sections of `rig_file` (load_rig_toml, then the above): for
+/// tools and tests that do not need the model part.
 HardwareConfig load_hardware_config(const std::string& rig_file,
                                     const std::array<double, 3>& max_velocity_mm_s);
 
