@@ -12,10 +12,11 @@ target_link_libraries(ipamacs_hw_sim PUBLIC ipamacs::hw ipamacs::model)
 # PI GCS stage controllers (client, axis) and their emulator.
 add_subdirectory(gcs)
 
-# ipamacs::hw_rig — the rig file's choice of backends (make_rig_backend): simulated,
-# loopback, or hardware per part (HardwareRig: GCS or analog axes, comedi DAQ, the rest
+# ipamacs::hw_rig — the rig file's choice of backends (make_rig_backend, backends registered by
+# name in rig_backend_registry.h): simulated, loopback, or hardware per part (HardwareRig: GCS or analog axes, comedi DAQ, the rest
 # simulated, wall clock).
-add_library(ipamacs_hw_rig rig/rig_factory.cpp rig/hardware_config.cpp rig/hardware_rig.cpp)
+add_library(ipamacs_hw_rig rig/rig_factory.cpp rig/rig_backend_registry.cpp rig/hardware_config.cpp
+            rig/hardware_rig.cpp)
 add_library(ipamacs::hw_rig ALIAS ipamacs_hw_rig)
 target_link_libraries(ipamacs_hw_rig PUBLIC ipamacs::hw_sim ipamacs::hw_gcs ipamacs::hw_comedi
                       ipamacs::hw_analog ipamacs::model)

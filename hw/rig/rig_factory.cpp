@@ -1,37 +1,19 @@
 #include "hw/rig/rig_factory.h"
 
-#include <stdexcept>
-
-#include "hw/loopback_rig.h"
 #include "hw/rig/hardware_config.h"
-#include "hw/rig/hardware_rig.h"
-#include "hw/sim/sim_rig.h"
-#include "model/rig_file.h"
+#include "model/rig_toml.h"
 
 namespace ipamacs::hw {
 
 std::unique_ptr<RigBackend> make_rig_backend(const std::string& rig_file,
-                                             std::optional<std::uint64_t> seed) {
-  model::RigParams params = model::load_rig_params(rig_file);  // validates the whole file
+                                             std::optional<std::uint64_t> seed,
+                                             const RigBackendRegistry& backends) {
+  // Read once: the model part is checked first, then each hardware section from the same table.
+  const model::RigFile file = model::load_rig_file(rig_file);
+  model::RigParams params = file.params;
   if (seed) params.seed = *seed;
-  const std::array<double, 3> speeds{params.stages[0].max_velocity_mm_s,
-                                     params.stages[1].max_velocity_mm_s,
-                                     params.stages[2].max_velocity_mm_s};
-  const HardwareConfig hardware = load_hardware_config(rig_file, speeds);
-  if (params.backend == "loopback") {
-    if (hardware.any()) {
-      throw std::runtime_error(rig_file + ": [rig] backend = \"loopback\" has no devices; "
-                               "remove the [axes.<a>] backend = \"gcs\" entries or the loopback");
-    }
-    return std::make_unique<LoopbackRig>();
-  }
-  if (params.backend != "sim") {
-    throw std::runtime_error(rig_file + ": [rig] backend = \"" + params.backend +
-                             "\" is not known (expected \"sim\" or \"loopback\"; hardware is "
-                             "chosen per part: [axes.<x|y|z>] backend = \"gcs\")");
-  }
-  if (hardware.any()) return std::make_unique<HardwareRig>(params, hardware);
-  return std::make_unique<SimRig>(params);
+  const HardwareConfig hardware = hardware_config_from(file);
+  return backends.make({file, params, hardware});
 }
 
 }  // namespace ipamacs::hw

@@ -18,7 +18,7 @@
 
 namespace ipamacs::hw::testing {
 
-class ScriptedRig {
+class ScriptedRig final : public RigBackend {
  public:
   struct Axis final : MotionAxis {
     double x = 0, v = 0, target = 0;
@@ -78,7 +78,10 @@ class ScriptedRig {
     }
   };
   ScriptedRig() { clock.rig = this; }
-  RigHandles handles() {
+  ScriptedRig(const ScriptedRig&) = delete;  // the clock points at its rig
+  ScriptedRig& operator=(const ScriptedRig&) = delete;
+  const char* name() const override { return "scripted rig"; }
+  RigHandles handles() override {
     RigHandles h;
     for (int a = 0; a < 3; ++a) h.axes[a] = &axes[a];
     h.force = &force;
