@@ -100,10 +100,13 @@ class StopOnSignals {
 void make_ready(hw::RigBackend& backend, bool reference, const std::atomic<int>* stop) {
   if (reference) {
     std::fprintf(stderr, "preparing %s: servo on, referencing...\n", backend.name());
-    backend.prepare(true, stop);
+    backend.activate(true, stop);
   }
   const std::vector<std::string> problems = backend.readiness_problems();
-  if (problems.empty()) return;
+  if (problems.empty()) {
+    backend.activate(false, stop);  // ready: switches nothing on (after --reference: no-op)
+    return;
+  }
   std::string text = reference ? "the rig is not ready after referencing; the run did not start:"
                                : "the rig is not ready, nothing was moved:";
   for (const std::string& p : problems) text += "\n  " + p;
@@ -341,6 +344,7 @@ void run_patterns(const RunOptions& o) {
     std::fprintf(stderr, "%s  pattern %d of %d, %.2f of %.2f s%s", tty ? "\r" : "", k + 1, n, t,
                  total_s, tty ? "   " : "\n");
   });
+  backend->deactivate();  // the lifecycle's end: halts what activate() started
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -67,8 +67,13 @@ double ShadowedAxis::position_mm() const {
 }
 
 HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& config)
-    : sim_(params), config_(config) {
+    : sim_(params), config_(config), params_(params) {
   clock_.sim = sim_.handles().clock;
+  name_ = "rig with hardware parts (not configured)";
+}
+
+void HardwareRig::on_configure() {
+  const model::RigParams& params = params_;
   std::string parts;
   for (int a = 0; a < 3; ++a) {
     const double half = 0.5 * params.stages[a].travel_mm;
@@ -274,7 +279,7 @@ std::size_t HardwareRig::LazyForce::read(VoltageSample* out, std::size_t max) {
 HardwareRig::~HardwareRig() = default;
 
 RigHandles HardwareRig::handles() {
-  sync_shadows(/*wait=*/false);  // prepare() waits for it; without it, it happens in the tare
+  sync_shadows(/*wait=*/false);  // activate(true) waits for it; else it happens in the tare
   RigHandles h = sim_.handles();
   for (int a = 0; a < 3; ++a) {
     if (framed_[a]) h.axes[a] = framed_[a].get();
@@ -332,7 +337,7 @@ std::vector<std::string> HardwareRig::readiness_problems() {
   return problems;
 }
 
-void HardwareRig::prepare(bool reference, const std::atomic<int>* stop) {
+void HardwareRig::on_activate(bool reference, const std::atomic<int>* stop) {
   for (int a : {2, 1, 0}) {
     if (!analog_[a]) continue;
     analog_[a]->clear_fault();
@@ -353,7 +358,24 @@ void HardwareRig::prepare(bool reference, const std::atomic<int>* stop) {
       g.reference(stop);
     }
   }
-  sync_shadows(/*wait=*/true);
+  // After referencing the stages stand far from the model's copies: the run starts once they
+  // are there. Without it the copies catch up during the tare, as they always did.
+  sync_shadows(/*wait=*/reference);
+}
+
+void HardwareRig::on_deactivate() noexcept {
+  // The host servo loops end as the destructor ends them: loop stopped, output safe off.
+  // GCS controllers keep their servo on and hold position (off, a vertical axis could sink,
+  // and the next run would need --reference again to switch it back on).
+  for (int a : {2, 1, 0}) {
+    if (!analog_[a]) continue;
+    try {
+      analog_[a]->stop_loop();
+      analog_io_[a]->safe_off();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: warning: %s\n", axis_label(a).c_str(), e.what());
+    }
+  }
 }
 
 void HardwareRig::sync_shadows(bool wait) {

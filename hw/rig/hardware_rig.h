@@ -25,12 +25,18 @@
 // around the origin. Out-of-range patterns are therefore refused by check_program() before
 // anything moves, against the tighter of the two.
 //
-// Nothing moves on construction: it connects, checks every axis and stage (SAI?, CST?)
-// and reads travel and state. readiness_problems() lists servo-off or unreferenced axes;
-// prepare(true) switches servos on and references (Z first, then Y, then X, so the tip is
-// lifted before the stage under it moves), which `ipamacs run --reference` asks for.
+// Lifecycle (hw/interfaces.h): nothing is opened on construction. configure() connects,
+// checks every axis and stage (SAI?, CST?) and board, and reads travel and state, moving
+// nothing. readiness_problems() lists servo-off or unreferenced axes and stopped or faulted
+// servo loops; activate(true) starts the host servo loops, switches servos on and references
+// (Z first, then Y, then X, so the tip is lifted before the stage under it moves), which
+// `ipamacs run --reference` asks for; activate(false) does the same without referencing (the
+// CLI calls it only on a ready rig, where it changes nothing). deactivate() stops the host
+// servo loops (output safe off); the GCS controllers keep their servo on, holding position.
 //
-//   HardwareRig rig(model::load_rig_params(file), load_hardware_config(file, speeds));
+//   const model::RigFile file = model::load_rig_file(path);
+//   HardwareRig rig(file.params, hardware_config_from(file));
+//   rig.configure();
 //   for (auto& p : rig.readiness_problems()) std::puts(p.c_str());
 
 #include <array>
@@ -119,17 +125,13 @@ class ShadowedAxis final : public ForwardingAxis {
 
 class HardwareRig final : public RigBackend {
  public:
-  /// Connects to every configured controller. Throws std::runtime_error naming the rig
-  /// file's section for anything that does not answer or does not match; DeviceInUseError
-  /// (hw/device_lock.h, a std::runtime_error) with the section when another ipamacs holds a
-  /// controller or board, before anything was sent to it.
+  /// Keeps the configuration; opens nothing (configure() does).
   HardwareRig(const model::RigParams& params, const HardwareConfig& config);
   ~HardwareRig() override;
   RigHandles handles() override;
   const char* name() const override { return name_.c_str(); }
   bool real_time() const override { return true; }
   std::vector<std::string> readiness_problems() override;
-  void prepare(bool reference, const std::atomic<int>* stop = nullptr) override;
   std::string describe() override;
   std::vector<std::string> notices() const override { return notices_; }
 
@@ -138,6 +140,14 @@ class HardwareRig final : public RigBackend {
   SimRig& simulated() { return sim_; }
 
  private:
+  /// Connects to every configured controller and board. Throws std::runtime_error naming the
+  /// rig file's section for anything that does not answer or does not match; DeviceInUseError
+  /// (hw/device_lock.h, a std::runtime_error) with the section when another ipamacs holds a
+  /// controller or board, before anything was sent to it.
+  void on_configure() override;
+  void on_activate(bool reference, const std::atomic<int>* stop) override;
+  void on_deactivate() noexcept override;
+
   struct WallClock final : Clock {
     Clock* sim = nullptr;
     HardwareRig* rig = nullptr;
@@ -173,6 +183,7 @@ class HardwareRig final : public RigBackend {
 
   SimRig sim_;
   HardwareConfig config_;
+  model::RigParams params_;
   std::map<std::string, std::shared_ptr<GcsClient>> controllers_;  // by address
   std::array<std::unique_ptr<GcsAxis>, 3> gcs_;
   std::array<std::unique_ptr<FramedAxis>, 3> framed_;

@@ -13,7 +13,9 @@ std::unique_ptr<RigBackend> make_rig_backend(const std::string& rig_file,
   model::RigParams params = file.params;
   if (seed) params.seed = *seed;
   const HardwareConfig hardware = hardware_config_from(file);
-  return backends.make({file, params, hardware});
+  std::unique_ptr<RigBackend> backend = backends.make({file, params, hardware});
+  backend->configure();  // opens the devices, moves nothing (hw/interfaces.h, the lifecycle)
+  return backend;
 }
 
 }  // namespace ipamacs::hw

@@ -13,6 +13,9 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "hw/interfaces.h"
 
@@ -81,6 +84,11 @@ class ScriptedRig final : public RigBackend {
   ScriptedRig(const ScriptedRig&) = delete;  // the clock points at its rig
   ScriptedRig& operator=(const ScriptedRig&) = delete;
   const char* name() const override { return "scripted rig"; }
+  /// The lifecycle steps taken, in order: "configure", "activate" / "activate reference",
+  /// "deactivate" (the lifecycle tests read it).
+  std::vector<std::string> lifecycle;
+  /// Set: the next activate() throws std::runtime_error with this text (and clears it).
+  std::string activate_error;
   RigHandles handles() override {
     RigHandles h;
     for (int a = 0; a < 3; ++a) h.axes[a] = &axes[a];
@@ -89,6 +97,20 @@ class ScriptedRig final : public RigBackend {
     h.clock = &clock;
     return h;
   }
+
+ protected:
+  void on_configure() override { lifecycle.push_back("configure"); }
+  void on_activate(bool reference, const std::atomic<int>*) override {
+    if (!activate_error.empty()) {
+      const std::string e = activate_error;
+      activate_error.clear();
+      throw std::runtime_error(e);
+    }
+    lifecycle.push_back(reference ? "activate reference" : "activate");
+  }
+  void on_deactivate() noexcept override { lifecycle.push_back("deactivate"); }
+
+ public:
   std::array<Axis, 3> axes;
   Force force;
   Camera camera;

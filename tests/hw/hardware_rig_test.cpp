@@ -233,7 +233,7 @@ TEST_F(GcsRig, ReadinessIsCheckedAndPrepareMakesTheRigReady) {
   EXPECT_NE(problems[1].find("not referenced (FRF"), std::string::npos) << problems[1];
   // Nothing was switched on by looking.
   for (int a = 0; a < 3; ++a) EXPECT_FALSE(emulator_->axis(a).servo);
-  rig->prepare(true);
+  rig->activate(true);
   EXPECT_TRUE(rig->readiness_problems().empty());
   for (int a = 0; a < 3; ++a) {
     EXPECT_TRUE(emulator_->axis(a).servo);
@@ -264,7 +264,7 @@ TEST_F(GcsRig, AnErrorLeftByAnEarlierSessionIsClearedAtConnectAndReported) {
             std::string::npos)
       << notices[0];
   EXPECT_NE(notices[0].find("read and cleared"), std::string::npos) << notices[0];
-  rig->prepare(true);  // SVO and FRF, each checked with ERR?: they must not see the old 5
+  rig->activate(true);  // SVO and FRF, each checked with ERR?: they must not see the old 5
   EXPECT_TRUE(rig->readiness_problems().empty());
   const controller::PatternFile p = controller::parse_pattern_file(
       "dt=200: fx(t)=0.5*t, fy(t)=0, fz(t)=0, videoRate=0;\n", "short.txt");
@@ -289,7 +289,7 @@ TEST_F(GcsRig, ALimitsFrameIsTheControllersTravelIntersectedWithTheRigFile) {
   // Y and Z stay simulated: the full ±12.5 mm of the model stage.
   EXPECT_DOUBLE_EQ(rig->handles().axes[1]->travel_limits().max_mm, 12.5);
   // Referenced, the stage is at controller 0 = program −20 mm: outside, and said so.
-  rig->prepare(true);
+  rig->activate(true);
   const auto problems = rig->readiness_problems();
   ASSERT_EQ(problems.size(), 1u);
   EXPECT_NE(problems[0].find("position -20.0000 mm is outside the allowed travel -12.5 … -7.5"),
@@ -361,7 +361,7 @@ TEST_F(GcsRig, TheSameControlProgramRunsOnTheSimulatedAndTheGcsRig) {
     const std::string file =
         k == 0 ? kData + "/rig/reference.toml" : gcs_rig_file("saw.toml", port_);
     auto rig = make_rig_backend(file, 1);
-    if (k == 1) rig->prepare(true);
+    if (k == 1) rig->activate(true);
     ASSERT_TRUE(rig->readiness_problems().empty());
     ControlProgram program(p, calibration, o, rig->handles());
     MemoryLog log;
@@ -423,7 +423,7 @@ class StallClock final : public Clock {
 TEST_F(GcsRig, DISABLED_AStallOfTheHostLoopIsRecoveredOnTheEmulator) {
   const controller::PatternFile p = controller::parse_pattern_file(kSawtooth, "saw3.txt");
   auto rig = make_rig_backend(gcs_rig_file("stall.toml", port_, "x"), 1);
-  rig->prepare(true);
+  rig->activate(true);
   ASSERT_TRUE(rig->readiness_problems().empty());
   RigHandles h = rig->handles();
   StallClock clock(*h.clock, h.clock->now_s() + 0.2 /*tare*/ + 1.46, 0.1);
@@ -476,7 +476,7 @@ TEST_F(GcsRig, ADroppedConnectionStopsTheRunCleanlyWithTheLogIntact) {
   const auto calibration =
       controller::load_calibration_file(kData + "/calibration/reference.calib");
   auto rig = make_rig_backend(gcs_rig_file("drop.toml", port_, "x"), 1);
-  rig->prepare(true);
+  rig->activate(true);
   ControlProgram program(p, calibration, ControlOptions{}, rig->handles());
   MemoryLog log;
   std::thread dropper([&] {
@@ -526,7 +526,7 @@ struct RunResult {
 RunResult run_on(const std::string& rig_file, const char* patterns = kSawtoothWithCamera) {
   const controller::PatternFile p = controller::parse_pattern_file(patterns, "test.txt");
   auto rig = make_rig_backend(rig_file, 1);
-  rig->prepare(true);
+  rig->activate(true);
   EXPECT_TRUE(rig->readiness_problems().empty());
   ControlProgram program(p,
                          controller::load_calibration_file(kData + "/calibration/reference.calib"),
