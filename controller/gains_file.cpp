@@ -49,7 +49,8 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
       // Each value is checked where it stands (file:line:column of the value).
       if (name == "g") {
         gains.g = r.real(gv, label);
-        if (!(gains.g > 0.0) || !std::isfinite(gains.g)) r.fail(gat + "expected a finite number > 0");
+        if (!(gains.g > 0.0) || !std::isfinite(gains.g))
+          r.fail(gat + "expected a finite number > 0");
       } else if (name == "ti") {
         gains.ti = r.real(gv, label);  // inf: no integral action
         if (!(gains.ti > 0.0)) r.fail(gat + "expected a number > 0 (inf: no integral action)");

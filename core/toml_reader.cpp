@@ -32,8 +32,8 @@ TomlRange TomlRange::non_negative(std::string what, std::string unit, std::strin
 TomlRange TomlRange::finite(std::string what, std::string unit) {
   return between(std::move(what), std::move(unit), -HUGE_VAL, HUGE_VAL);
 }
-TomlRange TomlRange::between(std::string what, std::string unit, double lo, double hi,
-                             bool lo_open, bool hi_open, std::string why) {
+TomlRange TomlRange::between(std::string what, std::string unit, double lo, double hi, bool lo_open,
+                             bool hi_open, std::string why) {
   TomlRange r;
   r.what = std::move(what);
   r.unit = std::move(unit);

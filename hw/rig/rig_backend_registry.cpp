@@ -41,8 +41,8 @@ std::unique_ptr<RigBackend> RigBackendRegistry::make(const RigBackendRequest& re
     expected += "\"" + factories_[k].first + "\"";
   }
   const toml::node* key = request.file.table.at_path("rig.backend").node();
-  const std::string at = key ? model::rig_file_where(*key, request.file.path)
-                             : request.file.path + ": ";
+  const std::string at =
+      key ? model::rig_file_where(*key, request.file.path) : request.file.path + ": ";
   throw model::RigFileError(at + "[rig] backend = \"" + name + "\" is not known (expected " +
                             expected +
                             "; hardware is chosen per part: [axes.<x|y|z>] backend = \"gcs\")");

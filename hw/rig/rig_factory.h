@@ -24,8 +24,8 @@ namespace ipamacs::hw {
 /// The backend, configured (hw/interfaces.h: its devices open, nothing moved, no servo
 /// switched on); the caller activates it before a run and deactivates it after.
 /// Throws std::runtime_error (model::RigFileError with the file location for a bad file or
-/// an unknown backend name; the backend's configure() errors for an unavailable device). `seed` overrides
-/// the file's [rig] seed when given; `backends` is where the name is looked up.
+/// an unknown backend name; the backend's configure() errors for an unavailable device). `seed`
+/// overrides the file's [rig] seed when given; `backends` is where the name is looked up.
 std::unique_ptr<RigBackend> make_rig_backend(
     const std::string& rig_file, std::optional<std::uint64_t> seed = std::nullopt,
     const RigBackendRegistry& backends = builtin_rig_backends());

@@ -50,8 +50,9 @@ TEST(TomlReader, WrongTypesNameTheValueAndWhatWasExpected) {
             "file.toml:2:5: [t] k: expected a number > 0");
   EXPECT_EQ(read("k = 1", [](const TomlReader& r, const toml::node& n) { r.boolean(n, "[t] k"); }),
             "file.toml:2:5: [t] k: expected true or false");
-  EXPECT_EQ(read("k = 256", [](const TomlReader& r, const toml::node& n) { r.index(n, "[t] k", 255); }),
-            "file.toml:2:5: [t] k: expected an integer in 0 … 255");
+  EXPECT_EQ(
+      read("k = 256", [](const TomlReader& r, const toml::node& n) { r.index(n, "[t] k", 255); }),
+      "file.toml:2:5: [t] k: expected an integer in 0 … 255");
   EXPECT_EQ(read("k = 1.5", [](const TomlReader& r, const toml::node& n) { r.index(n, "[t] k"); }),
             "file.toml:2:5: [t] k: expected an integer >= 0");
   EXPECT_EQ(read("k = 1", [](const TomlReader& r, const toml::node& n) { r.table(n, "[t.k]"); }),
@@ -72,8 +73,10 @@ TEST(TomlReader, QuantityOutsideItsRangeSaysTheRangeWithItsUnit) {
                     });
   };
   const TomlRange mass = TomlRange::non_negative("a mass", "kg");
-  EXPECT_EQ(quantity("-0.1", mass), "file.toml:2:11: [screw] mass_kg = -0.1: expected a mass >= 0 kg");
-  EXPECT_EQ(quantity("nan", mass), "file.toml:2:11: [screw] mass_kg = nan: expected a mass >= 0 kg");
+  EXPECT_EQ(quantity("-0.1", mass),
+            "file.toml:2:11: [screw] mass_kg = -0.1: expected a mass >= 0 kg");
+  EXPECT_EQ(quantity("nan", mass),
+            "file.toml:2:11: [screw] mass_kg = nan: expected a mass >= 0 kg");
   EXPECT_EQ(quantity("'x'", mass), "file.toml:2:11: [screw] mass_kg: expected a number");
   EXPECT_EQ(quantity("2", TomlRange::between("a duty cycle", "", 0.0, 1.0, true, true)),
             "file.toml:2:11: [screw] mass_kg = 2: expected a duty cycle in (0, 1)");

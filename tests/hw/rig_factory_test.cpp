@@ -25,10 +25,10 @@ std::string write_rig(const std::string& name, const std::string& text) {
 }
 
 TEST(RigFile, IsReadOnceAndEachPartTakesItsSectionFromTheTable) {
-  const std::string path = write_rig(
-      "read_once.toml", "[rig]\nbase = \"" + kData +
-                            "/rig/reference.toml\"\n[daq]\nbackend = \"comedi\"\n"
-                            "device = \"double:ni-6035e\"\n[daq.force.x]\nchannel = 3\n");
+  const std::string path =
+      write_rig("read_once.toml", "[rig]\nbase = \"" + kData +
+                                      "/rig/reference.toml\"\n[daq]\nbackend = \"comedi\"\n"
+                                      "device = \"double:ni-6035e\"\n[daq.force.x]\nchannel = 3\n");
   const model::RigFile rig = model::load_rig_file(path);
   EXPECT_EQ(rig.params.stages[0].max_velocity_mm_s,
             model::load_rig_params(path).stages[0].max_velocity_mm_s);
@@ -68,9 +68,10 @@ TEST(RigBackendRegistry, AnUnknownNameIsLocatedAndListsTheRegisteredNames) {
     FAIL() << "an unregistered [rig] backend must be refused";
   } catch (const model::RigFileError& e) {
     EXPECT_EQ(std::string(e.what()),
-              path + ":3:11: [rig] backend = \"gcs\" is not known (expected \"sim\" or "
-                     "\"loopback\"; hardware is chosen per part: [axes.<x|y|z>] backend = "
-                     "\"gcs\")");
+              path +
+                  ":3:11: [rig] backend = \"gcs\" is not known (expected \"sim\" or "
+                  "\"loopback\"; hardware is chosen per part: [axes.<x|y|z>] backend = "
+                  "\"gcs\")");
   }
   EXPECT_EQ(builtin_rig_backends().names(), (std::vector<std::string>{"sim", "loopback"}));
 }
@@ -85,8 +86,9 @@ TEST(RigBackendRegistry, ABackendRegisteredByNameIsSelectedByTheRigFile) {
   });
   EXPECT_THROW(backends.add("sim", nullptr), std::invalid_argument);
   EXPECT_THROW(backends.add("", nullptr), std::invalid_argument);
-  const std::string path = write_rig(
-      "scripted.toml", "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\nbackend = \"scripted\"\n");
+  const std::string path =
+      write_rig("scripted.toml",
+                "[rig]\nbase = \"" + kData + "/rig/reference.toml\"\nbackend = \"scripted\"\n");
   const auto rig = make_rig_backend(path, 7, backends);
   EXPECT_EQ(made, 1);
   EXPECT_STREQ(rig->name(), testing::ScriptedRig().name());

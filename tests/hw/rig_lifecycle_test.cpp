@@ -27,8 +27,7 @@ TEST(RigLifecycle, StepsRunInOrderAndEachTransitionOnce) {
   rig.deactivate();
   EXPECT_EQ(rig.lifecycle, (Steps{"configure", "activate reference", "deactivate"}));
   rig.activate(false);  // inactive again: a second run activates again, without configuring
-  EXPECT_EQ(rig.lifecycle,
-            (Steps{"configure", "activate reference", "deactivate", "activate"}));
+  EXPECT_EQ(rig.lifecycle, (Steps{"configure", "activate reference", "deactivate", "activate"}));
 }
 
 TEST(RigLifecycle, ActivateConfiguresFirstAndDeactivateNeedsAnActiveRig) {
