@@ -5,7 +5,6 @@
 #include <stdexcept>
 #include <utility>
 
-
 namespace ipamacs::hw {
 namespace {
 
@@ -179,10 +178,10 @@ HardwareConfig load_hardware_config(const std::string& file,
 }
 
 HardwareConfig hardware_config_from(const model::RigFile& rig) {
-  return hardware_config_from(rig.table, rig.path,
-                              {rig.params.stages[0].max_velocity_mm_s,
-                               rig.params.stages[1].max_velocity_mm_s,
-                               rig.params.stages[2].max_velocity_mm_s});
+  return hardware_config_from(
+      rig.table, rig.path,
+      {rig.params.stages[0].max_velocity_mm_s, rig.params.stages[1].max_velocity_mm_s,
+       rig.params.stages[2].max_velocity_mm_s});
 }
 
 HardwareConfig hardware_config_from(const toml::table& root, const std::string& file,
