@@ -158,10 +158,12 @@ void RunSession::reference() {
   // it a rig that is not ready is refused with what is wrong.
   if (options_.reference) {
     say(options_, std::string("preparing ") + m.backend->name() + ": servo on, referencing...");
-    m.backend->prepare(true, m.stop());
+    m.backend->activate(true, m.stop());
   }
   const std::vector<std::string> problems = m.backend->readiness_problems();
-  if (!problems.empty()) {
+  if (problems.empty()) {
+    m.backend->activate(false, m.stop());  // ready: switches nothing on (after referencing: no-op)
+  } else {
     std::string text = options_.reference
                            ? "the rig is not ready after referencing; the run did not start:"
                            : "the rig is not ready, nothing was moved:";
@@ -202,6 +204,7 @@ SessionResult RunSession::run(const controller::ProgressFn& progress) {
   }
   const auto start = std::chrono::steady_clock::now();
   r.summary = m.program->run(*log, progress);
+  m.backend->deactivate();  // the lifecycle's last step (hw/interfaces.h): halted, outputs off
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (m.threaded) m.threaded->finish();
   r.log_rows = m.threaded ? m.threaded->rows() : m.direct->rows();

@@ -23,8 +23,8 @@ target_link_libraries(model_tests PRIVATE ipamacs::model GTest::gtest GTest::gte
 target_compile_definitions(model_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(model_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(core_tests core/input_file_test.cpp)
-target_link_libraries(core_tests PRIVATE ipamacs::core GTest::gtest GTest::gtest_main Threads::Threads)
+add_executable(core_tests core/input_file_test.cpp core/toml_reader_test.cpp)
+target_link_libraries(core_tests PRIVATE ipamacs::core ipamacs::core_toml GTest::gtest GTest::gtest_main Threads::Threads)
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(controller_tests
@@ -104,7 +104,8 @@ target_link_libraries(hw_gcs_alloc_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs
 gtest_discover_tests(hw_gcs_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK})
 # The rig file's hardware sections and the hardware rig (GCS axes on the in-process emulator;
 # real time), the control program on both rigs.
-add_executable(hw_rig_tests hw/hardware_rig_test.cpp)
+add_executable(hw_rig_tests hw/hardware_rig_test.cpp hw/rig_factory_test.cpp
+               hw/rig_lifecycle_test.cpp)
 target_link_libraries(hw_rig_tests PRIVATE ipamacs::hw_rig ipamacs::hw_gcs_emulator
                       ipamacs::controller GTest::gtest GTest::gtest_main)
 target_compile_definitions(hw_rig_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

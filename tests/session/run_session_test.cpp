@@ -32,9 +32,13 @@ class ScriptedBackend final : public hw::RigBackend {
     ++readiness_asked;
     return prepared ? std::vector<std::string>{} : problems;
   }
-  void prepare(bool reference, const std::atomic<int>*) override {
+  // The lifecycle's activate step (hw/interfaces.h): the session activates with referencing
+  // only when asked to, and without it once the rig is found ready (which switches nothing
+  // on); only the first counts as a preparation here.
+  void on_activate(bool reference, const std::atomic<int>*) override {
+    if (!reference) return;
     ++prepare_calls;
-    prepared = reference;
+    prepared = true;
     if (raise_in_prepare != 0) raise(raise_in_prepare);
   }
   std::vector<std::string> notices() const override { return {"scripted notice"}; }
