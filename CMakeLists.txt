@@ -48,8 +48,10 @@ enable_testing()
 
 # One library per folder; the dependency arrows point as STYLE.md says:
 # model <- hw(sim) <- controller ; model <- identification ; tuning -> controller+hw
-# core (header-only, no dependency) sits below all of them.
+# core (header-only, no dependency) sits below all of them; pmd (the motion card, no
+# dependency) below model and the hardware backends that run its replicas.
 add_subdirectory(core)
+add_subdirectory(pmd)
 add_subdirectory(model)
 add_subdirectory(hw)
 add_subdirectory(controller)

@@ -16,7 +16,7 @@
 #include <unsupported/Eigen/FFT>
 
 #include "identification/log_table.h"
-#include "model/encoder.h"
+#include "pmd/encoder.h"
 #include "model/open_loop.h"
 
 namespace ipamacs::identification {
@@ -264,7 +264,7 @@ bool simulate_into(const StageParams& params, const SineLog& log, const VoltageK
   const double dt = (log.time_s.back() - t0) / static_cast<double>(log.time_s.size() - 1);
   o.sample_rate_hz = 1.0 / dt;
   o.duration_s = log.time_s.back() - t0;
-  const model::Encoder enc(static_cast<std::int32_t>(params.counts_per_rev),
+  const pmd::Encoder enc(static_cast<std::int32_t>(params.counts_per_rev),
                            params.drive.pitch_rev_per_mm);
   const double half_count = 0.5 / enc.counts_per_mm();
   KnotInterpolator u(knots);
@@ -646,7 +646,7 @@ MotorFitResult fit_motor(const std::vector<SineLog>& logs, const model::StagePar
   }
   const auto wall0 = std::chrono::steady_clock::now();
   const Parametrisation param(start, options.free);
-  const model::Encoder enc(static_cast<std::int32_t>(start.counts_per_rev),
+  const pmd::Encoder enc(static_cast<std::int32_t>(start.counts_per_rev),
                            start.drive.pitch_rev_per_mm);
   std::vector<VoltageKnots> knots;
   knots.reserve(logs.size());

@@ -23,8 +23,8 @@ ServoTrace servo_trace_from_log(const LogTable& log) {
   return t;
 }
 
-ServoReplay replay_servo(const ServoTrace& t, const model::ServoGains& gains) {
-  model::ServoFilter filter(gains);
+ServoReplay replay_servo(const ServoTrace& t, const pmd::ServoGains& gains) {
+  pmd::ServoFilter filter(gains);
   std::vector<double> replica;
   ServoReplay r;
   for (std::size_t k = 0; k < t.error_counts.size(); ++k) {

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "identification/log_table.h"
-#include "model/servo_filter.h"
+#include "pmd/servo_filter.h"
 
 namespace ipamacs::identification {
 
@@ -36,7 +36,7 @@ struct ServoReplay {
   long samples = 0;
   long identical = 0;  ///< samples where replica and log agree exactly
 };
-ServoReplay replay_servo(const ServoTrace& trace, const model::ServoGains& gains);
+ServoReplay replay_servo(const ServoTrace& trace, const pmd::ServoGains& gains);
 
 struct ServoGainEstimate {
   double kp = 0, ki = 0, kd = 0, kvff = 0, kaff = 0, bias = 0;

@@ -1,5 +1,5 @@
-# ipamacs::model — physics of the rig: drive ODE (SUNDIALS), motion-controller
-# replica (PMD integer arithmetic), rig-file parameters (toml++).
+# ipamacs::model — physics of the rig: drive ODE (SUNDIALS), the stage (the motion card of
+# ipamacs::pmd driving it), rig-file parameters (toml++).
 add_library(ipamacs_model
   adc.cpp
   backlash.cpp
@@ -16,14 +16,12 @@ add_library(ipamacs_model
   rig.cpp
   rig_file.cpp
   sensor_noise.cpp
-  servo_filter.cpp
   stage.cpp
-  trajectory_generator.cpp
 )
 add_library(ipamacs::model ALIAS ipamacs_model)
 target_include_directories(ipamacs_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ipamacs_model
-  PUBLIC tomlplusplus::tomlplusplus
+  PUBLIC ipamacs::pmd tomlplusplus::tomlplusplus
   PRIVATE Eigen3::Eigen
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "model/encoder.h"
-#include "model/servo_filter.h"
+#include "pmd/encoder.h"
+#include "pmd/servo_filter.h"
 
 namespace ipamacs::model {
 
@@ -35,7 +35,7 @@ OpenLoopSummary run_open_loop(const StageParams& params,
                               const std::function<void(const OpenLoopSample&)>& sink) {
   options.validate();
   params.validate();
-  const Encoder encoder(static_cast<std::int32_t>(params.counts_per_rev),
+  const pmd::Encoder encoder(static_cast<std::int32_t>(params.counts_per_rev),
                         params.drive.pitch_rev_per_mm);
   // Start mid-count so that the encoder reads 0 exactly at the start.
   const double start_mm = 0.5 / encoder.counts_per_mm();
@@ -46,7 +46,7 @@ OpenLoopSummary run_open_loop(const StageParams& params,
   auto register_voltage = [&](double t) {
     const double duty = std::clamp(voltage(t) / params.supply_v, -1.0, 1.0);
     if (!options.quantise_register) return duty * params.supply_v;
-    return command_to_duty(static_cast<std::int16_t>(std::lround(duty * 32767.0))) *
+    return pmd::command_to_duty(static_cast<std::int16_t>(std::lround(duty * 32767.0))) *
            params.supply_v;
   };
 

@@ -312,7 +312,7 @@ std::vector<std::pair<std::string, Binder>> bind_stage(StageParams& s, const std
       .integer("kd", &s.servo.kd, 0, kGain, "a gain")
       .integer("kvff", &s.servo.kvff, 0, kGain, "a gain")
       .integer("kaff", &s.servo.kaff, 0, kGain, "a gain")
-      .integer("kout", &s.servo.kout, 0, kFixedOne, "an output scale", "65536 = 1")
+      .integer("kout", &s.servo.kout, 0, pmd::kFixedOne, "an output scale", "65536 = 1")
       .integer("bias", &s.servo.bias, -32767, 32767, "a motor-command bias", "±32767 = ±100 % duty")
       .integer("integration_limit", &s.servo.integration_limit, 0,
                std::numeric_limits<std::int64_t>::max(), "a limit in counts·cycles",
@@ -425,8 +425,8 @@ void check_stage(const StageParams& p, const Origins& o, const std::string& sour
   }
   // The PMD registers: velocity in 16.16 counts/cycle, acceleration in 16.16 counts/cycle²,
   // the target in counts, each in 32 bits (TrajectoryGenerator::kMaxRegister).
-  const double v_unit = 1.0 / (kFixedOne * cpm * T);      // mm/s of one register unit
-  const double a_unit = 1.0 / (kFixedOne * cpm * T * T);  // mm/s² of one register unit
+  const double v_unit = 1.0 / (pmd::kFixedOne * cpm * T);      // mm/s of one register unit
+  const double a_unit = 1.0 / (pmd::kFixedOne * cpm * T * T);  // mm/s² of one register unit
   const std::string regs = " at " + num(cpm) + " counts/mm and a " + num(T) + " s servo cycle";
   const double half_travel_max = static_cast<double>(kMaxRegister) / cpm;
   if (0.5 * p.travel_mm > half_travel_max) {

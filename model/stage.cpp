@@ -5,6 +5,15 @@
 #include <string>
 
 namespace ipamacs::model {
+
+using pmd::accel_to_fixed;
+using pmd::command_to_duty;
+using pmd::fixed_to_velocity;
+using pmd::kFixedOne;
+using pmd::mm_to_counts;
+using pmd::PmdUnits;
+using pmd::velocity_to_fixed;
+
 namespace {
 
 PmdUnits units_of(const StageParams& p) {
@@ -26,40 +35,16 @@ void StageParams::validate() const {
   positive(units.cycle_s, "servo_cycle_s");
   positive(counts_per_rev, "counts_per_rev");
   positive(supply_v, "supply_v");
-  positive(travel_mm, "travel_mm");
-  positive(max_velocity_mm_s, "max_velocity_mm_s");
-  positive(acceleration_mm_s2, "acceleration_mm_s2");
+  AxisParams::validate();  // travel_mm, max_velocity_mm_s, acceleration_mm_s2 (in this order)
 }
 
-// Servo gains for the reference stage. Linearised plant from motor command M to
-// encoder counts: G(s) = K / (s·(τm·s + 1)), with K = (24 V / 32767)·(1/Ke)·(4000/2π)
-// ≈ 11.4 counts/s per command unit and τm = R·Jt/(Km² + R·µ) ≈ 10 ms.
-//  - PD with its zero on the mechanical pole, Kd·T = Kp/(100 s⁻¹) (T = servo cycle),
-//    leaves an integrator loop K·Kp/s: Kp = 60 puts the crossover near 680 rad/s
-//    (≈ 110 Hz), phase margin ≈ 65° after the 1.5-cycle computation + PWM delay.
-//  - Kvff = 4·(Ke·ω per count/cycle)/(24 V/32767) ≈ 860 supplies the back-EMF voltage
-//    of the commanded velocity; Kaff = 8·(Jt·R/Km·α per count/cycle²)/(24 V/32767)
-//    ≈ 42000 the acceleration current. With both, the following error is left to the
-//    dead zone and Coulomb friction (≈ 0.4 V ≈ 550 command units).
-//  - Ki = 400 (integral corner ≈ 60 rad/s, a decade below crossover) pulls through
-//    that dead band within tens of ms; the integration limit caps the integral term
-//    (Ki/256·ΣE) near 3.7 V.
-// Chosen from simulated 0.01–1 mm moves at 0.05–10 mm/s on X and Z (`ipamacs
-// simulate move`): overshoot ≤ 7 counts, settled within ±1 count 40–60 ms after the
-// profile ends, no limit cycle. tests/model/stage_test.cpp certifies it.
+// The servo gains are the card's reference registers (pmd/axis_params.cpp derives them from
+// this stage's linearised plant); tests/model/stage_test.cpp certifies them on the model.
 StageParams default_stage_params(bool vertical) {
   StageParams p;
   p.drive.vertical = vertical;
   p.drive.carried_mass_kg = vertical ? 0.35 : 1.0;
-  p.servo.kp = 60;
-  p.servo.kd = 1500;
-  p.servo.ki = 400;
-  p.servo.kvff = 860;
-  p.servo.kaff = 42000;
-  p.servo.kout = 65536;
-  p.servo.bias = 0;
-  p.servo.integration_limit = 3200;
-  p.servo.output_limit = 32767;
+  p.servo = pmd::reference_servo_gains();
   return p;
 }
 

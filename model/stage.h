@@ -16,24 +16,24 @@
 
 #include <cstdint>
 
-#include "model/encoder.h"
 #include "model/leadscrew_drive.h"
-#include "model/pmd_units.h"
-#include "model/servo_filter.h"
-#include "model/trajectory_generator.h"
+#include "pmd/axis_params.h"
+#include "pmd/encoder.h"
+#include "pmd/servo_filter.h"
+#include "pmd/trajectory_generator.h"
+#include "pmd/units.h"
 
 namespace ipamacs::model {
 
-struct StageParams {
+/// One stage: the card's settings of its axis (pmd::AxisParams: servo cycle, servo gains,
+/// travel and profile limits) plus what the card drives: the encoder, the PWM amplifier and
+/// the leadscrew drive. units.counts_per_mm is not read; counts_per_mm() follows from the
+/// encoder and the pitch.
+struct StageParams : pmd::AxisParams {
   DriveParams drive;
   DriveIntegratorOptions integrator;
-  PmdUnits units;  ///< cycle_s is the servo cycle; counts_per_mm follows from the two below
-  ServoGains servo;
   double counts_per_rev = 4000.0;
-  double supply_v = 24.0;   ///< PWM supply: ±100 % duty = ±supply_v
-  double travel_mm = 25.0;  ///< full travel, centred on the zero position
-  double max_velocity_mm_s = 15.0;
-  double acceleration_mm_s2 = 200.0;  ///< default for commands that give none
+  double supply_v = 24.0;  ///< PWM supply: ±100 % duty = ±supply_v
 
   double counts_per_mm() const { return counts_per_rev * drive.pitch_rev_per_mm; }
   /// Throws std::invalid_argument naming the first bad value.
@@ -92,19 +92,19 @@ class Stage {
   /// Trapezoid finished (at target, v = 0) or contouring velocity reached.
   bool motion_complete() const { return tg_.motion_complete(); }
   const LeadscrewDrive& drive() const { return drive_; }
-  const ServoFilter& servo_filter() const { return filter_; }
-  const TrajectoryGenerator& trajectory() const { return tg_; }
+  const pmd::ServoFilter& servo_filter() const { return filter_; }
+  const pmd::TrajectoryGenerator& trajectory() const { return tg_; }
   const StageParams& params() const { return params_; }
 
  private:
   std::int64_t read_encoder() const;
 
   StageParams params_;
-  PmdUnits units_;
+  pmd::PmdUnits units_;
   LeadscrewDrive drive_;
-  TrajectoryGenerator tg_;
-  ServoFilter filter_;
-  Encoder encoder_;
+  pmd::TrajectoryGenerator tg_;
+  pmd::ServoFilter filter_;
+  pmd::Encoder encoder_;
   std::int64_t cycles_ = 0;
   std::int64_t encoder_counts_ = 0;
   std::int64_t previous_counts_ = 0;

@@ -6,7 +6,6 @@ add_executable(model_tests
   model/backlash_test.cpp
   model/open_loop_test.cpp
   model/dead_zone_test.cpp
-  model/encoder_test.cpp
   model/environment_test.cpp
   model/force_sensor_test.cpp
   model/friction_test.cpp
@@ -15,13 +14,17 @@ add_executable(model_tests
   model/rig_file_test.cpp
   model/rig_test.cpp
   model/sensor_noise_test.cpp
-  model/servo_filter_test.cpp
   model/stage_test.cpp
-  model/trajectory_generator_test.cpp
 )
 target_link_libraries(model_tests PRIVATE ipamacs::model GTest::gtest GTest::gtest_main)
 target_compile_definitions(model_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(model_tests DISCOVERY_TIMEOUT 60)
+
+# The motion card alone (no model): trajectory generator, servo filter, encoder.
+add_executable(pmd_tests pmd/encoder_test.cpp pmd/servo_filter_test.cpp
+               pmd/trajectory_generator_test.cpp)
+target_link_libraries(pmd_tests PRIVATE ipamacs::pmd GTest::gtest GTest::gtest_main)
+gtest_discover_tests(pmd_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(core_tests core/input_file_test.cpp)
 target_link_libraries(core_tests PRIVATE ipamacs::core GTest::gtest GTest::gtest_main Threads::Threads)

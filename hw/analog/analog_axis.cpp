@@ -11,9 +11,9 @@
 namespace ipamacs::hw {
 namespace {
 
-using model::Fixed16;
-using model::kFixedOne;
-using model::TrajectoryGenerator;
+using pmd::Fixed16;
+using pmd::kFixedOne;
+using pmd::TrajectoryGenerator;
 
 bool finite_positive(double v) { return v > 0.0 && std::isfinite(v); }
 
@@ -77,7 +77,7 @@ std::string ServoLoopSummary::text() const {
 }
 
 AnalogAxis::AnalogAxis(ServoIo& io, const AnalogAxisOptions& options)
-    : io_(io), options_(options), filter_(model::ServoGains{}) {
+    : io_(io), options_(options), filter_(pmd::ServoGains{}) {
   options_.validate();
   const double limit_v = io_.command_limit_v();
   if (!(options_.output_limit_v <= limit_v)) {
@@ -88,8 +88,8 @@ AnalogAxis::AnalogAxis(ServoIo& io, const AnalogAxisOptions& options)
   units_.counts_per_mm = options_.counts_per_mm;
   units_.cycle_s = 1.0 / options_.servo_rate_hz;
   limit_counts_ = options_.following_error_limit_mm * options_.counts_per_mm;
-  min_counts_ = model::mm_to_counts(options_.travel.min_mm, units_);
-  max_counts_ = model::mm_to_counts(options_.travel.max_mm, units_);
+  min_counts_ = pmd::mm_to_counts(options_.travel.min_mm, units_);
+  max_counts_ = pmd::mm_to_counts(options_.travel.max_mm, units_);
   if (std::max(std::llabs(min_counts_), std::llabs(max_counts_)) >
       TrajectoryGenerator::kMaxRegister) {
     throw std::invalid_argument("analog axis: travel limits exceed the profile's register range");
@@ -131,7 +131,7 @@ void AnalogAxis::check_motion(double v_mm_s, double a_mm_s2, double d_mm_s2,
 }
 
 Fixed16 AnalogAxis::accel_fixed(double a_mm_s2, const char* what) const {
-  const Fixed16 a = model::accel_to_fixed(a_mm_s2, units_);
+  const Fixed16 a = pmd::accel_to_fixed(a_mm_s2, units_);
   if (a < 1 || a > TrajectoryGenerator::kMaxRegister) {
     throw std::invalid_argument(
         std::string("analog axis: ") + what + " " + number(a_mm_s2) +
@@ -167,8 +167,8 @@ void AnalogAxis::move_to(double target_mm, double v_mm_s, double a_mm_s2, double
   }
   Command c;
   c.kind = Kind::kMove;
-  c.target_counts = model::mm_to_counts(target_mm, units_);
-  c.velocity = std::max<Fixed16>(1, model::velocity_to_fixed(v_mm_s, units_));
+  c.target_counts = pmd::mm_to_counts(target_mm, units_);
+  c.velocity = std::max<Fixed16>(1, pmd::velocity_to_fixed(v_mm_s, units_));
   c.accel = accel_fixed(a_mm_s2, "acceleration");
   c.decel = accel_fixed(d_mm_s2, "deceleration");
   post(c);
@@ -179,7 +179,7 @@ void AnalogAxis::set_velocity(double v_mm_s, double a_mm_s2, double d_mm_s2) {
   check_motion(v_mm_s, a_mm_s2, d_mm_s2, false);
   Command c;
   c.kind = Kind::kVelocity;
-  c.velocity = model::velocity_to_fixed(v_mm_s, units_);
+  c.velocity = pmd::velocity_to_fixed(v_mm_s, units_);
   c.accel = accel_fixed(a_mm_s2, "acceleration");
   c.decel = accel_fixed(d_mm_s2, "deceleration");
   post(c);
@@ -224,7 +224,7 @@ double AnalogAxis::position_mm() const {
 }
 
 double AnalogAxis::velocity_mm_s() const {
-  return model::fixed_to_velocity(velocity_fixed_.load(), units_);
+  return pmd::fixed_to_velocity(velocity_fixed_.load(), units_);
 }
 
 double AnalogAxis::following_error_mm() const {
@@ -378,7 +378,7 @@ void AnalogAxis::tick() noexcept {
       return;
     }
     const std::int16_t m = filter_.update(error, tg_.velocity(), tg_.acceleration());
-    const double u = std::clamp(model::command_to_duty(m) * options_.full_scale_v,
+    const double u = std::clamp(pmd::command_to_duty(m) * options_.full_scale_v,
                                 -options_.output_limit_v, options_.output_limit_v);
     io_.write_command_v(u);
     motor_command_.store(m);

@@ -2,7 +2,7 @@
 // The analog stage drive: one stage axis whose servo loop runs on the host. A servo amplifier
 // takes a command voltage; the host reads the quadrature encoder and runs, every servo tick,
 // the same replicas of the PMD trajectory generator and PID servo filter the simulated rig
-// uses (model::TrajectoryGenerator, model::ServoFilter; SPEC §3), closing the loop through a
+// uses (pmd::TrajectoryGenerator, pmd::ServoFilter; SPEC §3), closing the loop through a
 // ServoIo (hw/analog/servo_io.h). One tick, in model::Stage's order:
 //
 //   c      = io.read_encoder_counts()                      [counts]
@@ -13,7 +13,7 @@
 //   io.write_command_v(U)
 //
 // All profile units follow from the servo rate: counts = mm · counts_per_mm, velocity in
-// counts/tick, acceleration in counts/tick² (model/pmd_units.h with cycle_s = 1/servo_rate_hz).
+// counts/tick, acceleration in counts/tick² (pmd/units.h with cycle_s = 1/servo_rate_hz).
 // The servo gains are per tick, so gains identified on the PMD card (409.6 µs cycle, the
 // default rate here) carry over only at that rate. full_scale_v is the command voltage of
 // ±100 % (M = ±32767); with an amplifier of gain supply_v / full_scale_v the armature sees
@@ -58,10 +58,10 @@
 #include "hw/analog/servo_io.h"
 #include "hw/interfaces.h"
 #include "hw/latency_histogram.h"
-#include "model/pmd_units.h"
-#include "model/servo_filter.h"
+#include "pmd/units.h"
+#include "pmd/servo_filter.h"
 #include "model/stage.h"
-#include "model/trajectory_generator.h"
+#include "pmd/trajectory_generator.h"
 
 namespace ipamacs::hw {
 
@@ -74,7 +74,7 @@ struct AnalogAxisOptions {
   /// Servo-filter registers (chip units, per servo tick); default: model::Stage's reference
   /// gains. Gains fitted from a trace (identification::estimate_servo_gains) go here through
   /// servo_gains_from_fit().
-  model::ServoGains gains = model::default_stage_params(false).servo;
+  pmd::ServoGains gains = model::default_stage_params(false).servo;
   /// Command voltage of the filter's full-scale output M = ±32767 [V], > 0.
   double full_scale_v = 10.0;
   /// Clip of the written command [V], in (0, io.command_limit_v()].
@@ -103,13 +103,13 @@ struct AnalogAxisOptions {
 /// `base` (the fit assumes kout = 65536). A non-finite value throws std::invalid_argument.
 ///   o.gains = servo_gains_from_fit(estimate_servo_gains(trace), o.gains);
 template <class Estimate>
-model::ServoGains servo_gains_from_fit(const Estimate& fit, model::ServoGains base = {}) {
+pmd::ServoGains servo_gains_from_fit(const Estimate& fit, pmd::ServoGains base = {}) {
   auto reg = [](double v, double lo, double hi) {
     if (!std::isfinite(v)) throw std::invalid_argument("servo_gains_from_fit: non-finite gain");
     return static_cast<std::int32_t>(std::lround(std::clamp(v, lo, hi)));
   };
   constexpr double kMax = 2147483647.0;
-  const double kBias = model::kMaxMotorCommand;
+  const double kBias = pmd::kMaxMotorCommand;
   base.kp = reg(fit.kp, 0.0, kMax);
   base.ki = reg(fit.ki, 0.0, kMax);
   base.kd = reg(fit.kd, 0.0, kMax);
@@ -198,21 +198,21 @@ class AnalogAxis final : public MotionAxis {
   long limit_stops() const { return limit_stops_.load(); }
   std::vector<std::string> realtime_warnings() const;
   const AnalogAxisOptions& options() const { return options_; }
-  const model::PmdUnits& units() const { return units_; }
+  const pmd::PmdUnits& units() const { return units_; }
 
  private:
   enum class Kind : int { kNone = 0, kMove, kVelocity, kStop };
   struct Command {
     Kind kind = Kind::kNone;
     std::int64_t target_counts = 0;
-    model::Fixed16 velocity = 0, accel = 0, decel = 0;
+    pmd::Fixed16 velocity = 0, accel = 0, decel = 0;
   };
 
   void post(const Command& c);  // caller's thread
   bool take(Command& c);        // servo thread
   void check_fault() const;
   void check_motion(double v_mm_s, double a_mm_s2, double d_mm_s2, bool positive_v) const;
-  model::Fixed16 accel_fixed(double a_mm_s2, const char* what) const;
+  pmd::Fixed16 accel_fixed(double a_mm_s2, const char* what) const;
   void tick() noexcept;
   void apply(const Command& c);
   void guard_travel();
@@ -225,15 +225,15 @@ class AnalogAxis final : public MotionAxis {
 
   ServoIo& io_;
   AnalogAxisOptions options_;
-  model::PmdUnits units_;
+  pmd::PmdUnits units_;
   double limit_counts_;
   std::int64_t min_counts_, max_counts_;
 
   // Owned by whoever ticks (the servo thread, or step()'s caller).
-  model::TrajectoryGenerator tg_;
-  model::ServoFilter filter_;
+  pmd::TrajectoryGenerator tg_;
+  pmd::ServoFilter filter_;
   std::uint64_t last_seq_ = 0;
-  model::Fixed16 contour_decel_ = 1, contour_accel_ = 1;
+  pmd::Fixed16 contour_decel_ = 1, contour_accel_ = 1;
   bool contouring_ = false;
   std::int64_t counts_ = 0;
 

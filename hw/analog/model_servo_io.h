@@ -1,7 +1,7 @@
 #pragma once
 // A ServoIo backed by the model's leadscrew drive (model::LeadscrewDrive: DC motor ODE with
 // dead zone, friction with stiction, backlash; SPEC §2) and a quantising motor-shaft encoder
-// (model::Encoder), so the analog stage drive can be run in closed loop against the very
+// (pmd::Encoder), so the analog stage drive can be run in closed loop against the very
 // model the simulated rig uses, deterministically.
 //
 //   armature voltage  U_a = amplifier_gain_v_per_v · clamp(U_cmd, ±command_limit_v)
@@ -20,7 +20,7 @@
 #include <cstdint>
 
 #include "hw/analog/servo_io.h"
-#include "model/encoder.h"
+#include "pmd/encoder.h"
 #include "model/leadscrew_drive.h"
 #include "model/stage.h"
 
@@ -78,7 +78,7 @@ class ModelServoIo final : public ServoIo {
 
   ModelServoIoOptions options_;
   model::LeadscrewDrive drive_;
-  model::Encoder encoder_;
+  pmd::Encoder encoder_;
   std::int64_t ticks_ = 0;  // output updates advanced so far
   double base_s_ = 0.0;     // time added by advance()
   double command_v_ = 0.0;

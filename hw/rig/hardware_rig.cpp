@@ -408,7 +408,7 @@ std::string HardwareRig::describe() {
                  ? std::string("model amplifier and stage (io = \"model\")\n")
                  : format("%s counter %u, AO %u channel %u\n", c.device.c_str(),
                           c.comedi.counter_subdevice, c.comedi.ao_subdevice, c.comedi.ao_channel);
-      const model::ServoGains& g = x.options().gains;
+      const pmd::ServoGains& g = x.options().gains;
       out +=
           format("  servo rate         %.6g Hz, full scale %.4g V, output limit %.4g V\n",
                  x.options().servo_rate_hz, x.options().full_scale_v, x.options().output_limit_v);

@@ -13,8 +13,8 @@
 
 #include "hw/analog/model_servo_io.h"
 #include "identification/servo_check.h"  // ServoGainEstimate only (header, no link)
-#include "model/pmd_units.h"
-#include "model/trajectory_generator.h"
+#include "pmd/units.h"
+#include "pmd/trajectory_generator.h"
 
 namespace ipamacs::hw {
 namespace {
@@ -48,7 +48,7 @@ class RecordingIo final : public ServoIo {
 
 AnalogAxisOptions kp_only(std::int32_t kp) {
   AnalogAxisOptions o;
-  o.gains = model::ServoGains{};
+  o.gains = pmd::ServoGains{};
   o.gains.kp = kp;
   o.full_scale_v = 10.0;
   o.output_limit_v = 4.0;
@@ -129,10 +129,10 @@ TEST(AnalogAxis, FollowingErrorTripLatchesUntilCleared) {
   AnalogAxis axis(io, o);
   axis.move_to(5.0, 2.0, 200.0, 200.0);
 
-  model::TrajectoryGenerator ref(0);
-  ref.move_to(40000, model::velocity_to_fixed(2.0, axis.units()),
-              model::accel_to_fixed(200.0, axis.units()),
-              model::accel_to_fixed(200.0, axis.units()));
+  pmd::TrajectoryGenerator ref(0);
+  ref.move_to(40000, pmd::velocity_to_fixed(2.0, axis.units()),
+              pmd::accel_to_fixed(200.0, axis.units()),
+              pmd::accel_to_fixed(200.0, axis.units()));
   long trip_tick = 0;
   do {
     ref.step();
@@ -305,7 +305,7 @@ TEST(AnalogAxis, ThreadedLoopTakesCommandsFromAControlThread) {
   }
   axis.set_velocity(0.75, 200.0, 200.0);
   const double v_profile =
-      model::fixed_to_velocity(model::velocity_to_fixed(0.75, axis.units()), axis.units());
+      pmd::fixed_to_velocity(pmd::velocity_to_fixed(0.75, axis.units()), axis.units());
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
   while (!(axis.motion_complete() && axis.velocity_mm_s() == v_profile) &&
          std::chrono::steady_clock::now() < give_up) {
@@ -334,9 +334,9 @@ TEST(AnalogAxis, ServoGainsFromAFitAreRoundedAndClamped) {
   fit.kvff = -0.7;  // a slightly negative fit: the register is ≥ 0
   fit.kaff = 42000.2;
   fit.bias = -40000.0;
-  model::ServoGains base;
+  pmd::ServoGains base;
   base.integration_limit = 3200;
-  const model::ServoGains g = servo_gains_from_fit(fit, base);
+  const pmd::ServoGains g = servo_gains_from_fit(fit, base);
   EXPECT_EQ(g.kp, 60);
   EXPECT_EQ(g.ki, 400);
   EXPECT_EQ(g.kd, 1500);

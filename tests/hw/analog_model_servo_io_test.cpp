@@ -11,7 +11,7 @@
 #include "hw/analog/analog_axis.h"
 #include "hw/analog/model_servo_io.h"
 #include "model/stage.h"
-#include "model/trajectory_generator.h"
+#include "pmd/trajectory_generator.h"
 
 namespace ipamacs::hw {
 namespace {
@@ -94,11 +94,11 @@ TEST(AnalogAxisOnModel, TenVoltOutputFollowsTheTrapezoidAndSettles) {
   run_both(p, 10.0, kTicks, s, a);
 
   // The profile is the trapezoid, exactly as the stage's generator computes it.
-  model::TrajectoryGenerator ref(0);
-  model::PmdUnits u = p.units;
+  pmd::TrajectoryGenerator ref(0);
+  pmd::PmdUnits u = p.units;
   u.counts_per_mm = p.counts_per_mm();
-  ref.move_to(40000, model::velocity_to_fixed(2.0, u), model::accel_to_fixed(200.0, u),
-              model::accel_to_fixed(200.0, u));
+  ref.move_to(40000, pmd::velocity_to_fixed(2.0, u), pmd::accel_to_fixed(200.0, u),
+              pmd::accel_to_fixed(200.0, u));
   long end_tick = -1;
   std::int64_t max_dev = 0, max_err = 0;
   for (std::size_t k = 0; k < a.counts.size(); ++k) {
@@ -141,12 +141,12 @@ TEST(AnalogAxisOnModel, SetVelocityHoldsTheSpeedAndStopBrakes) {
   const model::StageParams p = x_stage();
   ModelServoIo io(ModelServoIoOptions::for_stage(p));
   AnalogAxis axis(io, axis_options(p));
-  const model::PmdUnits& u = axis.units();
+  const pmd::PmdUnits& u = axis.units();
   const double v = 1.5, d = 100.0;
   axis.set_velocity(v, 200.0, d);
   run_ticks(axis, 0.1);  // the ramp takes 7.5 ms
   ASSERT_TRUE(axis.motion_complete());
-  EXPECT_EQ(axis.velocity_mm_s(), model::fixed_to_velocity(model::velocity_to_fixed(v, u), u));
+  EXPECT_EQ(axis.velocity_mm_s(), pmd::fixed_to_velocity(pmd::velocity_to_fixed(v, u), u));
 
   // Over 0.2 s of cruise the encoder travels what the profile does, up to the change of the
   // following error between the two instants (bounded by the band it stays in).
@@ -160,7 +160,7 @@ TEST(AnalogAxisOnModel, SetVelocityHoldsTheSpeedAndStopBrakes) {
   std::printf("cruise following error %lld … %lld counts\n", static_cast<long long>(*lo),
               static_cast<long long>(*hi));
   // The profile moves exactly its 16.16 velocity per tick: 488 ticks (0.2 s rounded).
-  const double v_profile = model::fixed_to_velocity(model::velocity_to_fixed(v, u), u);
+  const double v_profile = pmd::fixed_to_velocity(pmd::velocity_to_fixed(v, u), u);
   EXPECT_NEAR(p1 - p0, static_cast<double>(errors.size()) * 409.6e-6 * v_profile, 1e-9);
   EXPECT_NEAR(static_cast<double>(c1 - c0), (p1 - p0) * 8000.0,
               static_cast<double>(*hi - *lo) + 1.0);  // +1: the encoder's own quantisation

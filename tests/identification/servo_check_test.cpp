@@ -35,7 +35,7 @@ TEST(ServoCheck, ReplicaReproducesTheTraceExactly) {
   EXPECT_GT(r.r2, 0.99);  // the criterion; it is the same arithmetic, so:
   EXPECT_EQ(r.identical, r.samples);
   // Other gains do not reproduce it.
-  model::ServoGains other = p.servo;
+  pmd::ServoGains other = p.servo;
   other.kp += 20;
   EXPECT_LT(replay_servo(t, other).identical, r.samples);
 }

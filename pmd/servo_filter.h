@@ -1,13 +1,13 @@
 // Replica of the PMD chip's PID servo filter in its integer arithmetic (SPEC §3.2).
-#ifndef IPAMACS_MODEL_SERVO_FILTER_H_
-#define IPAMACS_MODEL_SERVO_FILTER_H_
+#ifndef IPAMACS_PMD_SERVO_FILTER_H_
+#define IPAMACS_PMD_SERVO_FILTER_H_
 
 #include <algorithm>
 #include <cstdint>
 
-#include "model/pmd_units.h"
+#include "pmd/units.h"
 
-namespace ipamacs::model {
+namespace ipamacs::pmd {
 
 /// Largest motor command magnitude; ±kMaxMotorCommand is ±100 % PWM duty.
 constexpr std::int32_t kMaxMotorCommand = 32767;
@@ -80,6 +80,6 @@ class ServoFilter {
   std::int64_t last_output_raw_ = 0;
 };
 
-}  // namespace ipamacs::model
+}  // namespace ipamacs::pmd
 
-#endif  // IPAMACS_MODEL_SERVO_FILTER_H_
+#endif  // IPAMACS_PMD_SERVO_FILTER_H_

@@ -1,10 +1,10 @@
-#include "model/servo_filter.h"
+#include "pmd/servo_filter.h"
 
 #include <limits>
 #include <stdexcept>
 #include <string>
 
-namespace ipamacs::model {
+namespace ipamacs::pmd {
 namespace {
 
 __extension__ typedef __int128 Int128;  // GCC/Clang extension; wide enough for every product
@@ -59,4 +59,4 @@ std::int16_t ServoFilter::update(std::int64_t error_counts, Fixed16 commanded_ve
   return static_cast<std::int16_t>(clamp_abs(m, gains_.output_limit));
 }
 
-}  // namespace ipamacs::model
+}  // namespace ipamacs::pmd

@@ -1,4 +1,4 @@
-#include "model/trajectory_generator.h"
+#include "pmd/trajectory_generator.h"
 
 #include <gtest/gtest.h>
 
@@ -8,9 +8,9 @@
 #include <random>
 #include <stdexcept>
 
-#include "model/pmd_units.h"
+#include "pmd/units.h"
 
-namespace ipamacs::model {
+namespace ipamacs::pmd {
 namespace {
 
 constexpr Fixed16 kOne = kFixedOne;  // 1 count/cycle (or /cycle²) in Fixed16
@@ -433,4 +433,4 @@ TEST(TrajectoryGeneratorTest, InvalidCommandsThrowAndKeepState) {
 }
 
 }  // namespace
-}  // namespace ipamacs::model
+}  // namespace ipamacs::pmd

@@ -1,11 +1,11 @@
-#include "model/trajectory_generator.h"
+#include "pmd/trajectory_generator.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-namespace ipamacs::model {
+namespace ipamacs::pmd {
 namespace {
 
 using Tg = TrajectoryGenerator;
@@ -140,4 +140,4 @@ bool TrajectoryGenerator::motion_complete() const {
   return velocity_ == command_velocity_;
 }
 
-}  // namespace ipamacs::model
+}  // namespace ipamacs::pmd

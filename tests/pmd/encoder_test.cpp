@@ -1,4 +1,4 @@
-#include "model/encoder.h"
+#include "pmd/encoder.h"
 
 #include <gtest/gtest.h>
 
@@ -6,9 +6,9 @@
 #include <limits>
 #include <stdexcept>
 
-#include "model/pmd_units.h"
+#include "pmd/units.h"
 
-namespace ipamacs::model {
+namespace ipamacs::pmd {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -57,4 +57,4 @@ TEST(EncoderTest, InvalidParametersThrow) {
 }
 
 }  // namespace
-}  // namespace ipamacs::model
+}  // namespace ipamacs::pmd

@@ -1,12 +1,12 @@
 // Replica of the PMD chip's trajectory generator in its integer units (SPEC §3.1).
-#ifndef IPAMACS_MODEL_TRAJECTORY_GENERATOR_H_
-#define IPAMACS_MODEL_TRAJECTORY_GENERATOR_H_
+#ifndef IPAMACS_PMD_TRAJECTORY_GENERATOR_H_
+#define IPAMACS_PMD_TRAJECTORY_GENERATOR_H_
 
 #include <cstdint>
 
-#include "model/pmd_units.h"
+#include "pmd/units.h"
 
-namespace ipamacs::model {
+namespace ipamacs::pmd {
 
 /// Profile the generator is running.
 enum class ProfileMode { kTrapezoidal, kVelocityContouring };
@@ -96,6 +96,6 @@ class TrajectoryGenerator {
   Fixed16 decel_ = 1;
 };
 
-}  // namespace ipamacs::model
+}  // namespace ipamacs::pmd
 
-#endif  // IPAMACS_MODEL_TRAJECTORY_GENERATOR_H_
+#endif  // IPAMACS_PMD_TRAJECTORY_GENERATOR_H_

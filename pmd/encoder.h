@@ -1,12 +1,12 @@
 // Incremental motor-shaft encoder of a leadscrew stage (SPEC §1, §11).
-#ifndef IPAMACS_MODEL_ENCODER_H_
-#define IPAMACS_MODEL_ENCODER_H_
+#ifndef IPAMACS_PMD_ENCODER_H_
+#define IPAMACS_PMD_ENCODER_H_
 
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
 
-namespace ipamacs::model {
+namespace ipamacs::pmd {
 
 /// Quadrature encoder on the motor shaft, counting from the angle at which it was zeroed:
 ///   counts = ⌊θ / 2π · counts_per_rev⌋   (θ: motor angle [rad], floor: a count is registered
@@ -50,6 +50,6 @@ class Encoder {
   double pitch_rev_per_mm_;
 };
 
-}  // namespace ipamacs::model
+}  // namespace ipamacs::pmd
 
-#endif  // IPAMACS_MODEL_ENCODER_H_
+#endif  // IPAMACS_PMD_ENCODER_H_

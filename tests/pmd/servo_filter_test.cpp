@@ -1,11 +1,11 @@
-#include "model/servo_filter.h"
+#include "pmd/servo_filter.h"
 
 #include <gtest/gtest.h>
 
 #include <stdexcept>
 #include <vector>
 
-namespace ipamacs::model {
+namespace ipamacs::pmd {
 namespace {
 
 struct Expected {
@@ -179,4 +179,4 @@ TEST(ServoFilterTest, CommandToDuty) {
 }
 
 }  // namespace
-}  // namespace ipamacs::model
+}  // namespace ipamacs::pmd

@@ -1,11 +1,11 @@
 // PMD motion-processor units: counts, servo cycles and 16.16 fixed point (SPEC §3.1, §11).
-#ifndef IPAMACS_MODEL_PMD_UNITS_H_
-#define IPAMACS_MODEL_PMD_UNITS_H_
+#ifndef IPAMACS_PMD_UNITS_H_
+#define IPAMACS_PMD_UNITS_H_
 
 #include <cmath>
 #include <cstdint>
 
-namespace ipamacs::model {
+namespace ipamacs::pmd {
 
 /// Scale between user units (mm, s) and the chip's integer units (counts, servo cycles).
 /// The defaults are the reference rig: 4000 counts/rev × 2 rev/mm = 8000 counts/mm, and a
@@ -54,6 +54,6 @@ inline double fixed_to_accel(Fixed16 a, const PmdUnits& u) {
   return static_cast<double>(a) / kFixedOne / (u.counts_per_mm * u.cycle_s * u.cycle_s);
 }
 
-}  // namespace ipamacs::model
+}  // namespace ipamacs::pmd
 
-#endif  // IPAMACS_MODEL_PMD_UNITS_H_
+#endif  // IPAMACS_PMD_UNITS_H_
