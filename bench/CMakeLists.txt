@@ -23,4 +23,4 @@ target_link_libraries(gcs_bench PRIVATE ipamacs::hw_gcs_emulator benchmark::benc
 target_include_directories(gcs_bench PRIVATE ${PROJECT_SOURCE_DIR})
 # The analog servo loop's real-time timing (issue 8), closed on the model stage.
 add_executable(analog_servo_bench analog_servo_bench.cpp)
-target_link_libraries(analog_servo_bench PRIVATE ipamacs::hw_analog)
+target_link_libraries(analog_servo_bench PRIVATE ipamacs::hw_analog ipamacs::hw_sim)

@@ -10,7 +10,7 @@
 #include <thread>
 
 #include "hw/analog/analog_axis.h"
-#include "hw/analog/model_servo_io.h"
+#include "hw/sim/model_servo_io.h"
 #include "model/stage.h"
 
 int main(int argc, char** argv) {
@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
   const double duration_s = argc > 1 ? std::atof(argv[1]) : 10.0;
   const model::StageParams stage = model::default_stage_params(false);
   hw::ModelServoIo io(hw::ModelServoIoOptions::for_stage(stage));
-  hw::AnalogAxis axis(io, hw::AnalogAxisOptions::for_stage(stage));
+  hw::AnalogAxis axis(io, hw::AnalogAxisOptions::for_stage(stage, stage.counts_per_mm()));
   axis.start();
   const auto t0 = std::chrono::steady_clock::now();
   int leg = 0;

@@ -5,9 +5,11 @@ target_link_libraries(ipamacs_hw PUBLIC Threads::Threads)
 add_library(ipamacs::hw ALIAS ipamacs_hw)
 target_include_directories(ipamacs_hw PUBLIC ${PROJECT_SOURCE_DIR})
 
-add_library(ipamacs_hw_sim sim/sim_rig.cpp)
+# It also holds ModelServoIo (sim/model_servo_io.h), the analog axis' ServoIo on the model's
+# drive, so that hw_analog itself never links the model.
+add_library(ipamacs_hw_sim sim/sim_rig.cpp sim/model_servo_io.cpp)
 add_library(ipamacs::hw_sim ALIAS ipamacs_hw_sim)
-target_link_libraries(ipamacs_hw_sim PUBLIC ipamacs::hw ipamacs::model)
+target_link_libraries(ipamacs_hw_sim PUBLIC ipamacs::hw ipamacs::hw_analog ipamacs::model)
 
 # PI GCS stage controllers (client, axis) and their emulator.
 add_subdirectory(gcs)
@@ -18,6 +20,6 @@ add_subdirectory(gcs)
 add_library(ipamacs_hw_rig rig/rig_factory.cpp rig/hardware_config.cpp rig/hardware_rig.cpp)
 add_library(ipamacs::hw_rig ALIAS ipamacs_hw_rig)
 target_link_libraries(ipamacs_hw_rig PUBLIC ipamacs::hw_sim ipamacs::hw_gcs ipamacs::hw_comedi
-                      ipamacs::hw_analog ipamacs::model)
+                      ipamacs::hw_comedi_config ipamacs::hw_analog ipamacs::model)
 add_subdirectory(analog)
 add_subdirectory(comedi)

@@ -54,11 +54,11 @@ void AnalogAxisOptions::validate() const {
   }
 }
 
-AnalogAxisOptions AnalogAxisOptions::for_stage(const model::StageParams& stage,
+AnalogAxisOptions AnalogAxisOptions::for_stage(const pmd::AxisParams& stage, double counts_per_mm,
                                                double full_scale_v) {
   AnalogAxisOptions o;
   o.servo_rate_hz = 1.0 / stage.units.cycle_s;
-  o.counts_per_mm = stage.counts_per_mm();
+  o.counts_per_mm = counts_per_mm;
   o.gains = stage.servo;
   o.full_scale_v = full_scale_v;
   o.output_limit_v = full_scale_v;

@@ -41,7 +41,7 @@
 // velocity contouring turns into a trapezoidal stop exactly at the limit once the braking
 // distance reaches it (and stops at decel if the stage is already beyond it).
 //
-//   AnalogAxis x(io, AnalogAxisOptions::for_stage(model::default_stage_params(false)));
+//   AnalogAxis x(io, AnalogAxisOptions{});           // the reference stage's card settings
 //   x.start();  x.move_to(5.0, 2.0, 200.0, 200.0);   // or x.step() per tick, no thread
 
 #include <algorithm>
@@ -58,10 +58,10 @@
 #include "hw/analog/servo_io.h"
 #include "hw/interfaces.h"
 #include "hw/latency_histogram.h"
-#include "pmd/units.h"
+#include "pmd/axis_params.h"
 #include "pmd/servo_filter.h"
-#include "model/stage.h"
 #include "pmd/trajectory_generator.h"
+#include "pmd/units.h"
 
 namespace ipamacs::hw {
 
@@ -71,10 +71,10 @@ struct AnalogAxisOptions {
   double servo_rate_hz = 2441.40625;
   /// Encoder counts per mm of carriage travel (4000 counts/rev × 2 rev/mm on the reference rig).
   double counts_per_mm = 8000.0;
-  /// Servo-filter registers (chip units, per servo tick); default: model::Stage's reference
-  /// gains. Gains fitted from a trace (identification::estimate_servo_gains) go here through
-  /// servo_gains_from_fit().
-  pmd::ServoGains gains = model::default_stage_params(false).servo;
+  /// Servo-filter registers (chip units, per servo tick); default: the reference stage's
+  /// (pmd::reference_servo_gains()). Gains fitted from a trace
+  /// (identification::estimate_servo_gains) go here through servo_gains_from_fit().
+  pmd::ServoGains gains = pmd::reference_servo_gains();
   /// Command voltage of the filter's full-scale output M = ±32767 [V], > 0.
   double full_scale_v = 10.0;
   /// Clip of the written command [V], in (0, io.command_limit_v()].
@@ -90,10 +90,12 @@ struct AnalogAxisOptions {
 
   /// Throws std::invalid_argument naming the first bad field.
   void validate() const;
-  /// The stage's servo cycle, encoder scale, gains, travel and limits; full_scale_v and
-  /// output_limit_v set to `full_scale_v` (the stage's gains then expect an amplifier of gain
-  /// stage.supply_v / full_scale_v).
-  static AnalogAxisOptions for_stage(const model::StageParams& stage, double full_scale_v = 10.0);
+  /// The card settings of a stage axis (servo cycle, gains, travel and limits) with its
+  /// encoder scale [counts/mm] (for a model::StageParams p: for_stage(p, p.counts_per_mm()));
+  /// full_scale_v and output_limit_v set to `full_scale_v` (the stage's gains then expect an
+  /// amplifier of gain supply_v / full_scale_v). Not validated here: the AnalogAxis is.
+  static AnalogAxisOptions for_stage(const pmd::AxisParams& stage, double counts_per_mm,
+                                     double full_scale_v = 10.0);
 };
 
 /// Servo-filter registers from a fitted estimate: identification::ServoGainEstimate (the

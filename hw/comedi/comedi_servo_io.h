@@ -12,7 +12,7 @@
 // never throws; the destructor calls it and disarms the counter.
 //
 //   ComediServoIo io(*device, ComediServoIoConfig{});   // GPCT1, AO 0, ±10 V
-//   AnalogAxis x(io, AnalogAxisOptions::for_stage(stage));
+//   AnalogAxis x(io, AnalogAxisOptions::for_stage(stage, counts_per_mm));
 
 #include <cstdint>
 

@@ -7,9 +7,9 @@
 #include <stdexcept>
 #include <thread>
 
-#include "hw/analog/model_servo_io.h"
 #include "hw/comedi/comedi_servo_io.h"
 #include "hw/comedi/daq_config.h"
+#include "hw/sim/model_servo_io.h"
 
 namespace ipamacs::hw {
 namespace {
@@ -123,7 +123,9 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
     if (!config_.analog[a]) continue;
     const AnalogAxisConfig& c = *config_.analog[a];
     const std::string table = c.where + "[axes." + std::string(1, "xyz"[a]) + ".analog]: ";
-    AnalogAxisOptions o = AnalogAxisOptions::for_stage(params.stages[a], c.full_scale_v);
+    const model::StageParams& stage = params.stages[a];
+    AnalogAxisOptions o =
+        AnalogAxisOptions::for_stage(stage, stage.counts_per_mm(), c.full_scale_v);
     if (c.servo_rate_hz > 0) o.servo_rate_hz = c.servo_rate_hz;
     o.output_limit_v = c.output_limit_v;
     o.following_error_limit_mm = c.following_error_limit_mm;

@@ -11,10 +11,10 @@
 #include <thread>
 #include <vector>
 
-#include "hw/analog/model_servo_io.h"
+#include "hw/sim/model_servo_io.h"
 #include "identification/servo_check.h"  // ServoGainEstimate only (header, no link)
-#include "pmd/units.h"
 #include "pmd/trajectory_generator.h"
+#include "pmd/units.h"
 
 namespace ipamacs::hw {
 namespace {
@@ -131,8 +131,7 @@ TEST(AnalogAxis, FollowingErrorTripLatchesUntilCleared) {
 
   pmd::TrajectoryGenerator ref(0);
   ref.move_to(40000, pmd::velocity_to_fixed(2.0, axis.units()),
-              pmd::accel_to_fixed(200.0, axis.units()),
-              pmd::accel_to_fixed(200.0, axis.units()));
+              pmd::accel_to_fixed(200.0, axis.units()), pmd::accel_to_fixed(200.0, axis.units()));
   long trip_tick = 0;
   do {
     ref.step();
@@ -266,7 +265,7 @@ TEST(AnalogAxis, DeviceErrorInTheServoThreadLatchesFault) {
 TEST(AnalogAxis, ThreadedLoopMovesTheModelStageAndStopsCleanly) {
   const model::StageParams stage = model::default_stage_params(false);
   ModelServoIo io(ModelServoIoOptions::for_stage(stage));
-  AnalogAxisOptions o = AnalogAxisOptions::for_stage(stage);
+  AnalogAxisOptions o = AnalogAxisOptions::for_stage(stage, stage.counts_per_mm());
   AnalogAxis axis(io, o);
   axis.start();
   for (const std::string& w : axis.realtime_warnings())
@@ -297,7 +296,7 @@ TEST(AnalogAxis, ThreadedLoopMovesTheModelStageAndStopsCleanly) {
 TEST(AnalogAxis, ThreadedLoopTakesCommandsFromAControlThread) {
   const model::StageParams stage = model::default_stage_params(false);
   ModelServoIo io(ModelServoIoOptions::for_stage(stage));
-  AnalogAxis axis(io, AnalogAxisOptions::for_stage(stage));
+  AnalogAxis axis(io, AnalogAxisOptions::for_stage(stage, stage.counts_per_mm()));
   axis.start();
   for (int k = 0; k < 300; ++k) {
     axis.set_velocity(k % 2 == 0 ? 1.0 : 1.25, 200.0, 200.0);

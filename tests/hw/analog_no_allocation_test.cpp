@@ -10,7 +10,6 @@
 #include "hw/comedi/comedi_servo_io.h"
 #include "hw/comedi/locked_device.h"
 #include "hw/comedi/testing/eseries_double.h"
-#include "model/stage.h"
 
 long thread_allocation_count();
 
@@ -22,7 +21,7 @@ TEST(AnalogAxisOnTheSoftwareBoard, TheServoTickAllocatesNothing) {
   ESeriesDouble& card = *owned;
   LockedComediDevice board(std::move(owned));
   ComediServoIo io(board, ComediServoIoConfig{});
-  AnalogAxis axis(io, AnalogAxisOptions::for_stage(model::default_stage_params(false)));
+  AnalogAxis axis(io, AnalogAxisOptions{});  // the reference stage's card settings
   axis.step();  // first tick outside the count
   const std::size_t log_entries = card.log().size();
   const std::size_t writes = card.data_writes(), reads = card.data_reads();

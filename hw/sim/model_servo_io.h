@@ -2,7 +2,8 @@
 // A ServoIo backed by the model's leadscrew drive (model::LeadscrewDrive: DC motor ODE with
 // dead zone, friction with stiction, backlash; SPEC §2) and a quantising motor-shaft encoder
 // (pmd::Encoder), so the analog stage drive can be run in closed loop against the very
-// model the simulated rig uses, deterministically.
+// model the simulated rig uses, deterministically. It is part of ipamacs::hw_sim, beside the
+// simulated rig, because it needs the model; the analog axis (ipamacs::hw_analog) does not.
 //
 //   armature voltage  U_a = amplifier_gain_v_per_v · clamp(U_cmd, ±command_limit_v)
 //   encoder           counts = ⌊θm / 2π · counts_per_rev⌋   (counts_per_mm = counts_per_rev · p)
@@ -14,8 +15,9 @@
 // with the held voltage without a write (e.g. when advance_per_write is off and a test keeps
 // its own time). Not thread-safe: one servo loop drives it.
 //
-//   ModelServoIo io(ModelServoIoOptions::for_stage(model::default_stage_params(false)));
-//   AnalogAxis x(io, AnalogAxisOptions::for_stage(model::default_stage_params(false)));
+//   const model::StageParams p = model::default_stage_params(false);
+//   ModelServoIo io(ModelServoIoOptions::for_stage(p));
+//   AnalogAxis x(io, AnalogAxisOptions::for_stage(p, p.counts_per_mm()));
 
 #include <cstdint>
 

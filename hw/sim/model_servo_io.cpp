@@ -1,4 +1,4 @@
-#include "hw/analog/model_servo_io.h"
+#include "hw/sim/model_servo_io.h"
 
 #include <algorithm>
 #include <cmath>

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "hw/analog/analog_axis.h"
-#include "hw/analog/model_servo_io.h"
+#include "hw/sim/model_servo_io.h"
 #include "model/stage.h"
 #include "pmd/trajectory_generator.h"
 
@@ -55,7 +55,7 @@ void run_both(const model::StageParams& p, double full_scale_v, long ticks, Trac
   model::Stage stage(p);
   stage.move_to(5.0, 2.0, 200.0, 200.0);
   ModelServoIo io(ModelServoIoOptions::for_stage(p, full_scale_v));
-  AnalogAxis axis(io, AnalogAxisOptions::for_stage(p, full_scale_v));
+  AnalogAxis axis(io, AnalogAxisOptions::for_stage(p, p.counts_per_mm(), full_scale_v));
   axis.move_to(5.0, 2.0, 200.0, 200.0);
   for (long k = 0; k < ticks; ++k) {
     stage.step();
@@ -123,7 +123,7 @@ TEST(AnalogAxisOnModel, TenVoltOutputFollowsTheTrapezoidAndSettles) {
 }
 
 AnalogAxisOptions axis_options(const model::StageParams& p) {
-  AnalogAxisOptions o = AnalogAxisOptions::for_stage(p);
+  AnalogAxisOptions o = AnalogAxisOptions::for_stage(p, p.counts_per_mm());
   o.realtime_priority = 0;
   return o;
 }
