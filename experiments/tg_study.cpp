@@ -79,15 +79,8 @@ class NullLog final : public controller::LogSink {
   void write(const controller::LogRow&) noexcept override {}
 };
 
-struct Backend {
-  std::unique_ptr<hw::RigBackend> backend;
-  hw::SimRig* sim = nullptr;
-};
-
-Backend make_sim(const std::string& rig_file) {
-  Backend b;
-  b.backend = hw::make_rig_backend(rig_file);
-  b.sim = dynamic_cast<hw::SimRig*>(b.backend.get());
+hw::OpenedRig make_sim(const std::string& rig_file) {
+  hw::OpenedRig b = hw::open_rig_backend(rig_file);
   if (!b.sim) {
     throw std::runtime_error(rig_file +
                              ": the TG study reads the trajectory generator's commanded "
@@ -150,7 +143,7 @@ TgLog record_tg_sine(const TgStudyOptions& o, double frequency_hz) {
   o.validate();
   const controller::PatternFile patterns = controller::parse_pattern_file(
       tg_sine_pattern(o, frequency_hz), "tg-study " + number(frequency_hz) + " Hz");
-  Backend b = make_sim(o.rig_file);
+  hw::OpenedRig b = make_sim(o.rig_file);
   hw::RigHandles handles = b.backend->handles();
   TgLog log;
   log.frequency_hz = frequency_hz;
@@ -237,7 +230,7 @@ TgStudySummary run_tg_study(const TgStudyOptions& o,
   s.options = o;
   s.command_period_s = 1.0 / o.command_hz;
   {
-    Backend b = make_sim(o.rig_file);  // fails early on a bad or non-simulated rig file
+    hw::OpenedRig b = make_sim(o.rig_file);  // fails early on a bad or non-simulated rig file
     const model::Stage& stage = b.sim->rig().stage(static_cast<model::Axis>(o.axis));
     s.servo_cycle_s = stage.params().units.cycle_s;
     s.acceleration_mm_s2 = b.backend->handles().axes[o.axis]->acceleration_mm_s2();

@@ -134,12 +134,11 @@ WedgeRun run_case(const WedgeGridOptions& o, const controller::CalibrationFile& 
   const controller::ControlOptions control = control_for(o, gains_index);
   // Parsed and built per run: muparser objects and rigs are never shared between threads.
   controller::PatternFile patterns = controller::parse_pattern_file(run.pattern, run.name + ".txt");
-  std::unique_ptr<hw::RigBackend> backend = hw::make_rig_backend(o.rig_file, o.seed);
-  hw::RigHandles handles = backend->handles();
+  const hw::OpenedRig rig = hw::open_rig_backend(o.rig_file, o.seed);
+  hw::RigHandles handles = rig.backend->handles();
   const auto rows = static_cast<std::size_t>(total_s(o) * control.frequency_hz) + 4;
   std::vector<double> true_pressing;
-  ZTap tap(*handles.axes[2], dynamic_cast<const hw::SimRig*>(backend.get()),
-           control.force_velocity_limit_mm_s, run, true_pressing, rows);
+  ZTap tap(*handles.axes[2], rig.sim, control.force_velocity_limit_mm_s, run, true_pressing, rows);
   handles.axes[2] = &tap;
   controller::ControlProgram program(std::move(patterns), calibration, control, handles);
   MemorySink sink(run.log, rows);

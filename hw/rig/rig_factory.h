@@ -18,9 +18,24 @@
 
 namespace ipamacs::hw {
 
+class SimRig;
+
 /// Throws std::runtime_error (with the file location) for a bad file or an unknown or
 /// unavailable backend. `seed` overrides the file's [rig] seed when given.
 std::unique_ptr<RigBackend> make_rig_backend(const std::string& rig_file,
                                              std::optional<std::uint64_t> seed = std::nullopt);
+
+/// What make_rig_backend builds, with the simulated rig's type kept where the file asks for
+/// it: for the experiments, which read the simulation's ground truth (the trajectory
+/// generator's commanded position, the noise-free force) that no other backend has.
+///   OpenedRig rig = open_rig_backend("data/rig/wedge.toml", 1);
+///   if (rig.sim) f_mn = rig.sim->rig().true_force_z_mn();   // hw/sim/sim_rig.h
+struct OpenedRig {
+  std::unique_ptr<RigBackend> backend;
+  SimRig* sim = nullptr;  ///< backend itself when it is the simulated rig, else null
+};
+/// As make_rig_backend (same checks, same errors).
+OpenedRig open_rig_backend(const std::string& rig_file,
+                           std::optional<std::uint64_t> seed = std::nullopt);
 
 }  // namespace ipamacs::hw
