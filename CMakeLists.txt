@@ -49,8 +49,10 @@ enable_testing()
 # One library per folder; the dependency arrows point as STYLE.md says:
 # model <- hw(sim) <- controller ; model <- identification ; tuning -> controller+hw
 # session -> controller+hw (the run session; app and experiments use it)
-# core (header-only, no dependency) sits below all of them.
+# core (header-only, no dependency) sits below all of them; pmd (the motion card, no
+# dependency) below model and the hardware backends that run its replicas.
 add_subdirectory(core)
+add_subdirectory(pmd)
 add_subdirectory(model)
 add_subdirectory(hw)
 add_subdirectory(controller)
@@ -64,3 +66,10 @@ add_subdirectory(tests)
 if(IPAMACS_FUZZ OR IPAMACS_FUZZ_REPLAY)
   add_subdirectory(fuzz)
 endif()
+
+# The motion card and the hardware backends never pull in the ODE model (and so SUNDIALS):
+# a link that adds it fails the configuration (cmake/link_rules.cmake).
+include(cmake/link_rules.cmake)
+foreach(target ipamacs_pmd ipamacs_hw ipamacs_hw_analog ipamacs_hw_comedi ipamacs_hw_gcs)
+  ipamacs_forbid_links(${target} "^ipamacs_model$" "^SUNDIALS::")
+endforeach()

@@ -7,9 +7,9 @@
 #include <stdexcept>
 #include <thread>
 
-#include "hw/analog/model_servo_io.h"
 #include "hw/comedi/comedi_servo_io.h"
 #include "hw/comedi/daq_config.h"
+#include "hw/sim/model_servo_io.h"
 
 namespace ipamacs::hw {
 namespace {
@@ -128,7 +128,9 @@ void HardwareRig::on_configure() {
     if (!config_.analog[a]) continue;
     const AnalogAxisConfig& c = *config_.analog[a];
     const std::string table = c.where + "[axes." + std::string(1, "xyz"[a]) + ".analog]: ";
-    AnalogAxisOptions o = AnalogAxisOptions::for_stage(params.stages[a], c.full_scale_v);
+    const model::StageParams& stage = params.stages[a];
+    AnalogAxisOptions o =
+        AnalogAxisOptions::for_stage(stage, stage.counts_per_mm(), c.full_scale_v);
     if (c.servo_rate_hz > 0) o.servo_rate_hz = c.servo_rate_hz;
     o.output_limit_v = c.output_limit_v;
     o.following_error_limit_mm = c.following_error_limit_mm;
@@ -430,7 +432,7 @@ std::string HardwareRig::describe() {
                  ? std::string("model amplifier and stage (io = \"model\")\n")
                  : format("%s counter %u, AO %u channel %u\n", c.device.c_str(),
                           c.comedi.counter_subdevice, c.comedi.ao_subdevice, c.comedi.ao_channel);
-      const model::ServoGains& g = x.options().gains;
+      const pmd::ServoGains& g = x.options().gains;
       out +=
           format("  servo rate         %.6g Hz, full scale %.4g V, output limit %.4g V\n",
                  x.options().servo_rate_hz, x.options().full_scale_v, x.options().output_limit_v);

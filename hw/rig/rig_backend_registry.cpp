@@ -51,7 +51,9 @@ std::unique_ptr<RigBackend> RigBackendRegistry::make(const RigBackendRequest& re
 void register_builtin_backends(RigBackendRegistry& registry) {
   registry.add("sim", [](const RigBackendRequest& r) -> std::unique_ptr<RigBackend> {
     if (r.hardware.any()) return std::make_unique<HardwareRig>(r.params, r.hardware);
-    return std::make_unique<SimRig>(r.params);
+    auto sim = std::make_unique<SimRig>(r.params);
+    if (r.sim_out) *r.sim_out = sim.get();
+    return sim;
   });
   registry.add("loopback", [](const RigBackendRequest& r) -> std::unique_ptr<RigBackend> {
     if (r.hardware.any()) {

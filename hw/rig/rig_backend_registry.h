@@ -35,6 +35,8 @@ struct RigParams;
 
 namespace ipamacs::hw {
 
+class SimRig;
+
 struct HardwareConfig;
 
 /// What a backend factory is built from; every reference outlives the call only.
@@ -42,6 +44,9 @@ struct RigBackendRequest {
   const model::RigFile& file;      ///< the rig file, read once (table and model part)
   const model::RigParams& params;  ///< file.params with the caller's seed applied
   const HardwareConfig& hardware;  ///< its hardware sections ([axes.<a>] backend, [daq])
+  /// Where a factory that builds the plain simulated rig leaves its typed pointer (may be
+  /// null): open_rig_backend's OpenedRig::sim, for the experiments' ground truth.
+  SimRig** sim_out = nullptr;
 };
 
 /// Builds an unconfigured backend; throws std::runtime_error (with the rig file's location

@@ -8,14 +8,20 @@ namespace ipamacs::hw {
 std::unique_ptr<RigBackend> make_rig_backend(const std::string& rig_file,
                                              std::optional<std::uint64_t> seed,
                                              const RigBackendRegistry& backends) {
+  return open_rig_backend(rig_file, seed, backends).backend;
+}
+
+OpenedRig open_rig_backend(const std::string& rig_file, std::optional<std::uint64_t> seed,
+                           const RigBackendRegistry& backends) {
   // Read once: the model part is checked first, then each hardware section from the same table.
   const model::RigFile file = model::load_rig_file(rig_file);
   model::RigParams params = file.params;
   if (seed) params.seed = *seed;
   const HardwareConfig hardware = hardware_config_from(file);
-  std::unique_ptr<RigBackend> backend = backends.make({file, params, hardware});
-  backend->configure();  // opens the devices, moves nothing (hw/interfaces.h, the lifecycle)
-  return backend;
+  OpenedRig opened;
+  opened.backend = backends.make({file, params, hardware, &opened.sim});
+  opened.backend->configure();  // opens the devices, moves nothing (hw/interfaces.h)
+  return opened;
 }
 
 }  // namespace ipamacs::hw

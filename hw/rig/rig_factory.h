@@ -21,6 +21,8 @@
 
 namespace ipamacs::hw {
 
+class SimRig;
+
 /// The backend, configured (hw/interfaces.h: its devices open, nothing moved, no servo
 /// switched on); the caller activates it before a run and deactivates it after.
 /// Throws std::runtime_error (model::RigFileError with the file location for a bad file or
@@ -29,5 +31,19 @@ namespace ipamacs::hw {
 std::unique_ptr<RigBackend> make_rig_backend(
     const std::string& rig_file, std::optional<std::uint64_t> seed = std::nullopt,
     const RigBackendRegistry& backends = builtin_rig_backends());
+
+/// What make_rig_backend builds, with the simulated rig's type kept where the file asks for
+/// it: for the experiments, which read the simulation's ground truth (the trajectory
+/// generator's commanded position, the noise-free force) that no other backend has.
+///   OpenedRig rig = open_rig_backend("data/rig/wedge.toml", 1);
+///   if (rig.sim) f_mn = rig.sim->rig().true_force_z_mn();   // hw/sim/sim_rig.h
+struct OpenedRig {
+  std::unique_ptr<RigBackend> backend;
+  SimRig* sim = nullptr;  ///< backend itself when it is the simulated rig, else null
+};
+/// As make_rig_backend (same checks, same errors, configured).
+OpenedRig open_rig_backend(const std::string& rig_file,
+                           std::optional<std::uint64_t> seed = std::nullopt,
+                           const RigBackendRegistry& backends = builtin_rig_backends());
 
 }  // namespace ipamacs::hw

@@ -1,8 +1,9 @@
 #pragma once
 // A ServoIo backed by the model's leadscrew drive (model::LeadscrewDrive: DC motor ODE with
 // dead zone, friction with stiction, backlash; SPEC §2) and a quantising motor-shaft encoder
-// (model::Encoder), so the analog stage drive can be run in closed loop against the very
-// model the simulated rig uses, deterministically.
+// (pmd::Encoder), so the analog stage drive can be run in closed loop against the very
+// model the simulated rig uses, deterministically. It is part of ipamacs::hw_sim, beside the
+// simulated rig, because it needs the model; the analog axis (ipamacs::hw_analog) does not.
 //
 //   armature voltage  U_a = amplifier_gain_v_per_v · clamp(U_cmd, ±command_limit_v)
 //   encoder           counts = ⌊θm / 2π · counts_per_rev⌋   (counts_per_mm = counts_per_rev · p)
@@ -14,13 +15,14 @@
 // with the held voltage without a write (e.g. when advance_per_write is off and a test keeps
 // its own time). Not thread-safe: one servo loop drives it.
 //
-//   ModelServoIo io(ModelServoIoOptions::for_stage(model::default_stage_params(false)));
-//   AnalogAxis x(io, AnalogAxisOptions::for_stage(model::default_stage_params(false)));
+//   const model::StageParams p = model::default_stage_params(false);
+//   ModelServoIo io(ModelServoIoOptions::for_stage(p));
+//   AnalogAxis x(io, AnalogAxisOptions::for_stage(p, p.counts_per_mm()));
 
 #include <cstdint>
 
 #include "hw/analog/servo_io.h"
-#include "model/encoder.h"
+#include "pmd/encoder.h"
 #include "model/leadscrew_drive.h"
 #include "model/stage.h"
 
@@ -78,7 +80,7 @@ class ModelServoIo final : public ServoIo {
 
   ModelServoIoOptions options_;
   model::LeadscrewDrive drive_;
-  model::Encoder encoder_;
+  pmd::Encoder encoder_;
   std::int64_t ticks_ = 0;  // output updates advanced so far
   double base_s_ = 0.0;     // time added by advance()
   double command_v_ = 0.0;
