@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "controller/source_text.h"
 #include "core/input_file.h"
 
 namespace ipamacs::controller {

@@ -8,6 +8,7 @@
 #include <unordered_set>
 
 #include "controller/expression.h"
+#include "controller/source_text.h"
 #include "core/input_file.h"
 
 namespace ipamacs::controller {

@@ -38,6 +38,7 @@ add_executable(controller_tests
   controller/position_tracking_run_test.cpp
   controller/run_faults_test.cpp
   controller/smoothing_test.cpp
+  controller/source_text_test.cpp
   controller/velocity_correction_test.cpp
 )
 target_link_libraries(controller_tests PRIVATE ipamacs::controller ipamacs::hw_rig GTest::gtest GTest::gtest_main)
