@@ -6,22 +6,9 @@
 // the columns are found by name, without it by number: time 1, Y 4, Z 5, voltage X 8 /
 // Z 9). Only time, the Y and Z stage positions and the channel's raw voltage are used.
 //
-// Segmentation. A *hold* is a maximal run of rows over which Z (and, where said, Y)
-// stays within position_tolerance_mm, lasting at least min_hold_s. Inside a hold the
-// averaged window starts after a fixed settle time and after the ringing has died out:
-// the hold's first half is cut into blocks of kSettleBlockS, and the window starts after
-// the last block whose voltage standard deviation exceeds settle_std_factor × that of the
-// hold's second half (floor kRingingFloorV); it ends end_margin_s before the hold does.
-//  - Weight logs (one known mass each): holds at the upper Z level (above the midpoint
-//    of the lowest and highest hold) carry the weight; Y must be constant over them.
-//    Holds at the lower level are unloaded. Each loaded window is tared with the
-//    unloaded windows just before and after it, interpolated linearly in time to its
-//    middle (one side if only one exists), as a lab zeroes against a bracketing reading.
-//    The unloaded reading does not depend on Y (moving Y moves the whole transducer, not
-//    the load on it), so unloaded holds may span a Y move.
-//  - Spring log: holds with Y and Z constant, grouped into series of consecutive holds
-//    at one Y. The first hold of a series is d₀ = 0 (the plate just touching the rigid
-//    probe); d_j = Z_j − Z₀ from the logged Z positions.
+// Segmentation (identification/calibration_segmentation.h) finds the holds of each log and
+// the window averaged in each: weight logs give loaded windows, each tared with the unloaded
+// windows around it; the spring log gives series of deflection holds at one Y.
 //
 // Part 1 (voltage per force): with F_j = m_j·g and the tared voltage U_ij of weight j at
 // lever arm y_i = |l_ofs| + Y_i (SPEC §4), least squares (QR) over all weights and arms:
@@ -62,6 +49,7 @@
 #include <vector>
 
 #include "identification/log_table.h"
+#include "identification/polynomial_fit.h"
 #include "model/force_calibration.h"
 
 namespace ipamacs::identification {
@@ -143,25 +131,6 @@ struct WeightEvaluation {
   std::vector<double> y_stage_mm, force_mn;  ///< the reading at each lever arm
   double mean_mn = 0, relative_error = 0, sd_mn = 0;
 };
-
-/// Least squares y ≈ Σ c_k·x^k (k = 0…order) by QR on a centred, scaled abscissa;
-/// coefficients ascending, with standard errors σ̂·√diag((VᵀV)⁻¹), σ̂² = RSS/(n − order − 1)
-/// (0 when n = order + 1). Throws LogError if there are fewer distinct x than order + 1.
-struct PolynomialFit {
-  std::vector<double> coefficients, standard_errors;
-  double r_squared = 0;  ///< 1 − RSS/Σ(y − ȳ)² (1 when all y are equal and fitted)
-  std::size_t points = 0;
-  double operator()(double x) const;
-};
-PolynomialFit fit_polynomial(const std::vector<double>& x, const std::vector<double>& y, int order);
-
-/// Rows [begin, end) of each hold: Z (and Y when `y` is non-null) within `tolerance_mm`
-/// of each other, lasting ≥ min_hold_s. Greedy, in time order, non-overlapping.
-struct Hold {
-  std::size_t begin = 0, end = 0;
-};
-std::vector<Hold> find_holds(const std::vector<double>& t, const std::vector<double>& z,
-                             const std::vector<double>* y, double tolerance_mm, double min_hold_s);
 
 struct SensorCalibrationResult {
   ForceChannel channel = ForceChannel::kZ;

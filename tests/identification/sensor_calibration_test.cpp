@@ -1,6 +1,8 @@
 // Force-sensor calibration (SPEC §8.3): hand-computed fits on hand-made tables, clear
 // errors on bad logs, and recovery of the simulated sensor's truth (SPEC §11, the values
 // of data/rig/reference.toml) from logs of the real control program on the simulated rig.
+// Its building blocks have their own tests: polynomial_fit_test.cpp and
+// calibration_segmentation_test.cpp.
 #include "identification/sensor_calibration.h"
 
 #include <gtest/gtest.h>
@@ -119,57 +121,6 @@ std::string error_of(const std::vector<WeightRun>& w, const LogTable& spring,
 
 bool contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
-}
-
-// ---- building blocks ------------------------------------------------------------------
-
-TEST(FitPolynomial, HandComputedLineWithStandardErrors) {
-  // (1, 2), (2, 3), (3, 5): x̄ = 2, Sxx = 2, Sxy = 3 → slope 1.5, intercept 10/3 − 3 = 1/3;
-  // residuals (1/6, −1/3, 1/6), RSS = 1/6 = σ̂² (one dof): SE(slope) = √(σ̂²/Sxx) = √(1/12),
-  // SE(intercept) = √(σ̂²·(1/n + x̄²/Sxx)) = √(7/18).
-  const PolynomialFit f = fit_polynomial({1, 2, 3}, {2, 3, 5}, 1);
-  ASSERT_EQ(f.coefficients.size(), 2u);
-  EXPECT_NEAR(f.coefficients[1], 1.5, 1e-12);
-  EXPECT_NEAR(f.coefficients[0], 1.0 / 3.0, 1e-12);
-  EXPECT_NEAR(f.standard_errors[1], std::sqrt(1.0 / 12.0), 1e-12);
-  EXPECT_NEAR(f.standard_errors[0], std::sqrt(7.0 / 18.0), 1e-12);
-  EXPECT_NEAR(f.r_squared, 1.0 - (1.0 / 6.0) / (14.0 / 3.0), 1e-12);
-  EXPECT_NEAR(f(4.0), 1.5 * 4 + 1.0 / 3.0, 1e-12);
-}
-
-TEST(FitPolynomial, QuadraticFarFromTheOriginIsRecoveredToRoundOff) {
-  // The reference k_U (SPEC §11) sampled at the protocol's lever arms 21…27 mm, 24 mm from
-  // y = 0: the centred, scaled abscissa keeps the monomial coefficients exact to ~1e-10.
-  const model::ChannelCalibration z = model::reference_calibration_z();
-  std::vector<double> y = {21, 23, 25, 27}, k;
-  for (double v : y) k.push_back(z.volts_per_mm(v));
-  const PolynomialFit f = fit_polynomial(y, k, 2);
-  EXPECT_NEAR(f.coefficients[2], z.a2, 1e-10 * std::fabs(z.a2));
-  EXPECT_NEAR(f.coefficients[1], z.a1, 1e-10 * std::fabs(z.a1));
-  EXPECT_NEAR(f.coefficients[0], z.a0, 1e-10 * std::fabs(z.a0));
-  EXPECT_THROW(fit_polynomial({21, 21, 23}, {1, 2, 3}, 2), LogError);  // 2 distinct < 3
-}
-
-TEST(FindHolds, RunsOfStillRowsLongEnough) {
-  // t every 0.1 s: still for 1.0 s, a 3-row move, still for 0.3 s (too short), still 0.6 s.
-  std::vector<double> t, z;
-  auto add = [&](double v, int n) {
-    for (int k = 0; k < n; ++k) {
-      t.push_back(0.1 * static_cast<double>(t.size()));
-      z.push_back(v);
-    }
-  };
-  add(0.0, 11);
-  z.push_back(0.1), z.push_back(0.2), z.push_back(0.3);
-  for (int k = 0; k < 3; ++k) t.push_back(0.1 * static_cast<double>(t.size()));
-  add(0.4, 4);
-  add(0.5, 7);
-  const std::vector<Hold> h = find_holds(t, z, nullptr, 0.002, 0.5);
-  ASSERT_EQ(h.size(), 2u);
-  EXPECT_EQ(h[0].begin, 0u);
-  EXPECT_EQ(h[0].end, 11u);
-  EXPECT_EQ(h[1].begin, 18u);
-  EXPECT_EQ(h[1].end, 25u);
 }
 
 // ---- the hand-made example ------------------------------------------------------------
