@@ -69,7 +69,7 @@ struct SineLog {
   /// else "name: sample k+1".
   std::string where(std::size_t k) const;
   /// Dominant frequency of the voltage [Hz]: the periodogram's peak, refined by a
-  /// least-squares sine fit (0 if there is none).
+  /// least-squares sine fit (0 if there is none); identification/periodogram.h.
   double frequency_hz() const;
 };
 
@@ -147,7 +147,8 @@ struct MotorFitResult {
   double correlation_factor = 1.0;  ///< σ̂² inflation for correlated residuals (≥ 1)
   std::string report() const;
   /// A rig file that inherits `base_rig` (as `[rig] base = "…"`, written as given)
-  /// and overrides the fitted values of `axis`; `--rig` accepts it everywhere.
+  /// and overrides the fitted values of `axis`; `--rig` accepts it everywhere
+  /// (motor_rig_file() of identification/motor_rig_file.h).
   std::string rig_file(const std::string& base_rig, model::Axis axis,
                        const std::vector<std::string>& sources) const;
 };

@@ -59,7 +59,8 @@ target_compile_definitions(controller_thread_tests PRIVATE IPAMACS_SOURCE_DIR="$
 gtest_discover_tests(controller_thread_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK_THREADS})
 
 add_executable(identification_tests identification/arx_test.cpp identification/log_table_test.cpp
-               identification/motor_fit_test.cpp identification/sensor_calibration_test.cpp
+               identification/motor_fit_test.cpp identification/motor_rig_file_test.cpp
+               identification/periodogram_test.cpp identification/sensor_calibration_test.cpp
                identification/calibration_segmentation_test.cpp
                identification/polynomial_fit_test.cpp identification/servo_check_test.cpp)
 target_link_libraries(identification_tests PRIVATE ipamacs::identification Eigen3::Eigen GTest::gtest GTest::gtest_main)

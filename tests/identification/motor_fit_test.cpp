@@ -153,40 +153,6 @@ TEST(MotorFit, VoltageReconstructionErrorIsBelowTheEncoderResolution) {
   }
 }
 
-TEST(MotorFit, FrequencyOfOnePeriodAndOfManyIsTheSine) {
-  SineLog log;
-  for (int n = 0; n <= 10000; ++n) {
-    log.time_s.push_back(n * 1e-3);
-    log.voltage_v.push_back(2.0 * std::sin(2 * M_PI * 0.1 * n * 1e-3) + 0.3);
-    log.position_mm.push_back(0.0);
-  }
-  EXPECT_NEAR(log.frequency_hz(), 0.1, 1e-5);
-  for (int n = 0; n <= 10000; ++n) log.voltage_v[n] = std::cos(2 * M_PI * 7.3 * n * 1e-3);
-  EXPECT_NEAR(log.frequency_hz(), 7.3, 1e-4);
-}
-
-TEST(MotorFit, FittedRigFileIsARigFile) {
-  const model::StageParams truth = truth_params();
-  MotorFitResult r;
-  r.fitted = truth;
-  r.fitted.drive.friction.coulomb_nm = 0.7e-3;
-  r.fitted.drive.dead_zone.upper_v = 0.41;
-  r.fitted.drive.velocity_backlash_rad_s = 1.5;
-  const std::string path = testing::TempDir() + "fitted_rig.toml";
-  {
-    std::ofstream f(path);
-    f << r.rig_file(IPAMACS_SOURCE_DIR "/data/rig/reference.toml", model::Axis::kY, {"a.tsv"});
-  }
-  const model::StageParams y = model::load_stage_params(path, model::Axis::kY);
-  EXPECT_EQ(y.drive.friction.coulomb_nm, 0.7e-3);
-  EXPECT_EQ(y.drive.dead_zone.upper_v, 0.41);
-  EXPECT_EQ(y.drive.velocity_backlash_rad_s, 1.5);
-  // Other axes keep the base's values.
-  const model::StageParams x = model::load_stage_params(path, model::Axis::kX);
-  EXPECT_EQ(x.drive.friction.coulomb_nm, 0.8e-3);
-  std::filesystem::remove(path);
-}
-
 TEST(MotorFit, FreeParameterList) {
   const auto p = parse_free_parameters("viscous, deadzone,backlash");
   ASSERT_EQ(p.size(), 4u);
