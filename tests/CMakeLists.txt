@@ -92,6 +92,11 @@ add_executable(hw_gcs_tests hw/gcs_client_test.cpp hw/gcs_emulator_test.cpp hw/g
 target_link_libraries(hw_gcs_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs_emulator
                       GTest::gtest GTest::gtest_main)
 gtest_discover_tests(hw_gcs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK_THREADS})
+# The GCS command interpreter alone: no sockets, no threads, no clock (so no wall-clock lock).
+add_executable(hw_gcs_interpreter_tests hw/gcs_interpreter_test.cpp)
+target_link_libraries(hw_gcs_interpreter_tests PRIVATE ipamacs::hw_gcs_emulator
+                      GTest::gtest GTest::gtest_main)
+gtest_discover_tests(hw_gcs_interpreter_tests DISCOVERY_TIMEOUT 60)
 # Its own executable: it replaces the global operator new to count one thread's allocations.
 add_executable(hw_gcs_alloc_tests hw/gcs_no_allocation_test.cpp hw/thread_counting_allocator.cpp)
 target_link_libraries(hw_gcs_alloc_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs_emulator
