@@ -8,6 +8,7 @@ add_library(ipamacs_controller
   gains_file.cpp
   log_writer.cpp
   pattern_file.cpp
+  period_safety.cpp
   smoothing.cpp
   threaded_log_writer.cpp
   position_tracking.cpp

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "controller/period_safety.h"
 #include "controller/position_tracking.h"
 #include "controller/velocity_correction.h"
 
@@ -462,6 +463,33 @@ struct ControlProgram::Impl {
           std::string(s.stop_failures.empty() ? "" : "; ") + "camera trigger: " + e.what();
     }
   }
+  // The steps of one period (run_loop: read → safety → command → log). Period says where in
+  // the run it stands, Reading what the read step measured; the safety step is
+  // check_period_safety() (controller/period_safety.h).
+  struct Period {
+    int pi;                             // pattern index
+    const Pattern& p;                   // that pattern
+    long k;                             // period within the pattern
+    long n;                             // period within the run (its log row)
+    double t_local;                     // k·T
+    double t_exc;                       // the pattern's execution time
+    double t_start;                     // clock time of the run's first period
+    double t_pattern;                   // clock time of the pattern's first period
+    const std::array<double, 3>& zero;  // the zero position
+  };
+  struct Reading {
+    double read_time = 0.0;  // when the encoders were read, s after t_start
+    std::array<double, 3> pos{};
+    double now_local = 0.0;                       // clock time after the reading, s after t_pattern
+    bool late = false;                            // the period started a whole period late
+    std::array<double, 3> dev{kNaN, kNaN, kNaN};  // tracking error (NaN: no reference)
+    std::array<double, 2> volts{kNaN, kNaN}, force{kNaN, kNaN};
+    bool saturated = false;  // a force sample at the ADC's full scale
+  };
+  Reading read_period(const Period& when, RunSummary& s);
+  void command_period(const Period& when, const Reading& reading, RunSummary& s);
+  void log_period(const Period& when, const Reading& reading, LogSink& log, LogRow& pending,
+                  bool& has_pending, bool& first_row, RunSummary& s);
   void run_loop(LogSink& log, const ProgressFn& progress, RunSummary& s, LogRow& pending,
                 bool& has_pending, long& n);
   void finish_tracking(RunSummary& s) const;
@@ -602,6 +630,229 @@ void ControlProgram::Impl::finish_tracking(RunSummary& s) const {
   }
 }
 
+// 1.–2. The read step: encoders (and, in a pattern's first period, its ideal trajectories),
+// lateness and tracking error, then the period's force samples smoothed into forces.
+ControlProgram::Impl::Reading ControlProgram::Impl::read_period(const Period& when, RunSummary& s) {
+  Impl& m = *this;
+  hw::Clock& clock = *m.rig.clock;
+  const double T = m.period;
+  const int pi = when.pi;
+  const Pattern& p = when.p;
+  const long k = when.k;
+  const double t_local = when.t_local, t_exc = when.t_exc, t_start = when.t_start;
+  const double t_pattern = when.t_pattern;
+  const std::array<double, 3>& zero = when.zero;
+  Reading out;
+  // 1. Encoder positions, and when they were read (the latch they belong to, LogRow).
+  const double read_time = clock.now_s() - t_start;
+  std::array<double, 3>& pos = out.pos;
+  for (int a = 0; a < 3; ++a) pos[a] = m.rig.axes[a]->position_mm();
+  if (k == 0) {  // the pattern's ideal trajectories (no extra encoder reading)
+    for (int a = 0; a < 3; ++a) {
+      Reference& r = m.ref[a];
+      const AxisMode& mode = p.axes[a];
+      r.kind = mode.kind;
+      // After force feedback the ideal end is unknown: start from where the axis is.
+      const double from = std::isfinite(m.chain[a]) ? m.chain[a] : m.profile_position(a, pos[a]);
+      if (mode.kind == ModeKind::kFormula) {
+        r.x0 = from;
+        r.f0 = (*m.expressions[static_cast<std::size_t>(pi)][a])(0.0);
+      } else if (mode.kind == ModeKind::kAbsolute) {
+        r.start = from;
+        r.target = zero[a] + mode.absolute_mm;
+      }
+    }
+  }
+  // A period that starts a whole period late (a stall of the host) aims at the target of
+  // the time it really runs at, and its reading is compared with the ideal of that time.
+  const double now_local = clock.now_s() - t_pattern;
+  const bool late = now_local >= t_local + T;
+  const double t_read = late ? std::min(now_local, t_exc) : t_local;
+  const long overruns_now = clock.overruns();
+  const bool late_event = late || overruns_now > m.overruns_seen;
+  m.overruns_seen = overruns_now;
+  if (late_event) {
+    if (m.late_until < m.now_s) m.dev_before = m.last_dev;
+    m.late_until = m.now_s + 0.5;
+  }
+  std::array<double, 3>& dev = out.dev;  // NaN: no reference
+  for (int a = 0; a < 3; ++a) {
+    const int idx =
+        m.tracking_index[static_cast<std::size_t>(pi) * 3 + static_cast<std::size_t>(a)];
+    if (idx < 0) continue;
+    dev[a] = pos[a] - m.ideal(pi, a, t_read, t_exc);
+    const double d = std::fabs(dev[a]);
+    TrackingError& te = m.tracking[static_cast<std::size_t>(idx)];
+    ++te.rows;
+    te.sum_sq_mm2 += dev[a] * dev[a];
+    if (d > te.max_mm || te.rows == 1) {
+      te.max_mm = d;
+      te.max_at_s = m.now_s;
+    }
+    if (m.now_s <= m.late_until && d - m.dev_before[a] > s.late_cost_mm) {
+      s.late_cost_mm = d - m.dev_before[a];
+      s.late_cost_axis = a;
+    }
+    m.last_dev[a] = d;
+  }
+  // 2. Force voltages of this period → smoothed → forces.
+  std::array<double, 2>& volts = out.volts;
+  std::array<double, 2>& force = out.force;
+  bool& saturated = out.saturated;
+  if (m.rig.force) {
+    m.channel[0].clear();
+    m.channel[1].clear();
+    std::size_t got;
+    while ((got = m.rig.force->read(m.samples.data(), m.samples.size())) > 0) {
+      for (std::size_t j = 0; j < got; ++j) {
+        for (int c = 0; c < 2; ++c) {
+          if (m.channel[c].size() < m.channel[c].capacity()) {
+            m.channel[c].push_back(m.samples[j].volts[c]);
+          }
+          saturated = saturated || m.samples[j].saturated[c];
+        }
+      }
+    }
+    for (int c = 0; c < 2; ++c) {
+      volts[c] = m.smoothers[c].update(m.channel[c].data(), m.channel[c].size());
+      const auto& coef = coefficients(m.calibration, c);
+      if (coef) force[c] = (volts[c] - m.tare[c]) / volts_per_mn(*coef, pos[1]);
+    }
+  }
+  out.read_time = read_time;
+  out.now_local = now_local;
+  out.late = late;
+  return out;
+}
+
+// 4. The command step: each axis' command from its mode, corrected and clipped to the limits.
+void ControlProgram::Impl::command_period(const Period& when, const Reading& reading,
+                                          RunSummary& s) {
+  Impl& m = *this;
+  const double T = m.period;
+  const int pi = when.pi;
+  const Pattern& p = when.p;
+  const long k = when.k;
+  const double t_local = when.t_local, t_exc = when.t_exc;
+  const std::array<double, 3>& zero = when.zero;
+  const std::array<double, 3>& pos = reading.pos;
+  const std::array<double, 2>& force = reading.force;
+  const bool late = reading.late;
+  const double now_local = reading.now_local;
+  for (int a = 0; a < 3; ++a) {
+    hw::MotionAxis& axis = *m.rig.axes[a];
+    const AxisMode& mode = p.axes[a];
+    const double acc = axis.acceleration_mm_s2();
+    const double v_act = axis.velocity_mm_s();
+    if (mode.kind == ModeKind::kAbsolute) {
+      if (k != 0) continue;
+      const double target = zero[a] + mode.absolute_mm;
+      if (std::fabs(target - pos[a]) < 1e-9 || t_exc <= 0) continue;
+      const double v_ref = (target - pos[a]) / t_exc;
+      double v = v_ref;
+      if (m.options.velocity_correction) {
+        const CorrectionResult r = correct_type1(v_ref, v_act, acc, t_exc);
+        v = r.v_new_mm_s;
+        if (!r.exact) ++s.uncorrectable;
+      }
+      double speed = std::fabs(v);
+      if (speed > axis.max_velocity_mm_s()) {
+        speed = axis.max_velocity_mm_s();
+        m.note_limit(a, "velocity limit", s);
+      }
+      if (speed > 0) axis.move_to(target, speed, acc, acc);
+      continue;
+    }
+    const Expression& e = *m.expressions[static_cast<std::size_t>(pi)][a];
+    double v_ref;
+    if (mode.kind == ModeKind::kFormula && !m.options.published_formula) {
+      // Position tracking: from the profile's state to the target of the period's end.
+      const double tau = late ? now_local : t_local;
+      const double x1 = m.target_at(pi, a, tau + T, t_exc, zero);
+      const double x2 = m.target_at(pi, a, tau + 2 * T, t_exc, zero);
+      const double x0 = m.target_at(pi, a, tau, t_exc, zero);
+      const double p_now = m.profile_position(a, pos[a]);
+      // Without correction the law still plans under the acceleration limit; only the
+      // type-II distance correction of the exact root is off (position_tracking.h).
+      TrackingLimits lim{acc, T, axis.max_velocity_mm_s()};
+      lim.distance_correction = m.options.velocity_correction;
+      const TrackingCommand c =
+          track_position({p_now, v_act, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)}, lim);
+      double v = c.v_new_mm_s;
+      if (m.options.velocity_correction && !c.exact) ++s.uncorrectable;
+      v = m.clip_to_limits(a, v, pos[a], s);
+      axis.set_velocity(v, acc, acc);
+      continue;
+    }
+    if (mode.kind == ModeKind::kFormula) {
+      v_ref = (e(t_local + T) - e(t_local)) / T;
+    } else {
+      const int c = kChannelOfAxis[a];
+      const ChannelCoefficients& coef = *coefficients(m.calibration, c);
+      const double lim = m.options.force_velocity_limit_mm_s;
+      v_ref = m.pids[a].update(e(t_local), force[c], stiffness(coef, pos[1]), lim);
+      v_ref = std::clamp(v_ref, -lim, lim);
+    }
+    double v = v_ref;
+    if (m.options.velocity_correction) {
+      const CorrectionResult r = correct_type2(v_ref, v_act, acc, T);
+      // The published program commanded v_ref where the correction had no root.
+      const bool published = mode.kind == ModeKind::kFormula;
+      v = r.exact || !published ? r.v_new_mm_s : v_ref;
+      if (!r.exact) ++s.uncorrectable;
+    }
+    v = m.clip_to_limits(a, v, pos[a], s);
+    axis.set_velocity(v, acc, acc);
+  }
+  if (k == 0 && m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
+}
+
+// 5. The log step: the previous period's row, now that its trigger edges are known, and
+// this period's row held back; the force range of the run.
+void ControlProgram::Impl::log_period(const Period& when, const Reading& reading, LogSink& log,
+                                      LogRow& pending, bool& has_pending, bool& first_row,
+                                      RunSummary& s) {
+  Impl& m = *this;
+  const double T = m.period;
+  const long n = when.n;
+  const double t_start = when.t_start;
+  const std::array<double, 3>& zero = when.zero;
+  const double read_time = reading.read_time;
+  const std::array<double, 3>& pos = reading.pos;
+  const std::array<double, 2>& volts = reading.volts;
+  const std::array<double, 2>& force = reading.force;
+  // 5. The log row. Its camera flag covers the trigger edges whose time falls in
+  // this period, [n·T, (n+1)·T), so the row is written one period later, when
+  // they are all known (or at the stop).
+  m.attribute_edges(t_start, T, n, s);
+  if (has_pending) {
+    pending.camera = pending.camera || m.pending_flag;
+    log.write(pending);
+    if (const char* lost = log.failure(); lost && !s.aborted) {
+      // Data would be lost from here on: a fault like any other.
+      m.stop_all(s);
+      s.aborted = true;
+      s.log_failed = true;
+      s.stop_reason = lost;
+    }
+  }
+  m.pending_flag = false;
+  pending.time_s = n * T;
+  pending.read_time_s = read_time;
+  pending.camera = m.carry_edges > 0 ? 1 : 0;
+  m.carry_edges = 0;
+  for (int a = 0; a < 3; ++a) pending.position_mm[a] = pos[a] - zero[a];
+  pending.force_mn = force;
+  pending.volts = volts;
+  has_pending = true;
+  for (int c = 0; c < 2; ++c) {
+    if (!std::isfinite(force[c])) continue;
+    if (first_row || force[c] < s.force_min_mn[c]) s.force_min_mn[c] = force[c];
+    if (first_row || force[c] > s.force_max_mn[c]) s.force_max_mn[c] = force[c];
+  }
+  first_row = false;
+}
+
 void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, RunSummary& s,
                                     LogRow& pending, bool& has_pending, long& n) {
   Impl& m = *this;
@@ -704,232 +955,34 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
     for (long k = 0; k < periods; ++k) {
       const double t_local = k * T;
       m.now_s = n * T;
-      // 1. Encoder positions, and when they were read (the latch they belong to, LogRow).
-      const double read_time = clock.now_s() - t_start;
-      std::array<double, 3> pos{};
-      for (int a = 0; a < 3; ++a) pos[a] = m.rig.axes[a]->position_mm();
-      if (k == 0) {  // the pattern's ideal trajectories (no extra encoder reading)
-        for (int a = 0; a < 3; ++a) {
-          Reference& r = m.ref[a];
-          const AxisMode& mode = p.axes[a];
-          r.kind = mode.kind;
-          // After force feedback the ideal end is unknown: start from where the axis is.
-          const double from =
-              std::isfinite(m.chain[a]) ? m.chain[a] : m.profile_position(a, pos[a]);
-          if (mode.kind == ModeKind::kFormula) {
-            r.x0 = from;
-            r.f0 = (*m.expressions[static_cast<std::size_t>(pi)][a])(0.0);
-          } else if (mode.kind == ModeKind::kAbsolute) {
-            r.start = from;
-            r.target = zero[a] + mode.absolute_mm;
-          }
-        }
-      }
-      // A period that starts a whole period late (a stall of the host) aims at the target of
-      // the time it really runs at, and its reading is compared with the ideal of that time.
-      const double now_local = clock.now_s() - t_pattern;
-      const bool late = now_local >= t_local + T;
-      const double t_read = late ? std::min(now_local, t_exc) : t_local;
-      const long overruns_now = clock.overruns();
-      const bool late_event = late || overruns_now > m.overruns_seen;
-      m.overruns_seen = overruns_now;
-      if (late_event) {
-        if (m.late_until < m.now_s) m.dev_before = m.last_dev;
-        m.late_until = m.now_s + 0.5;
-      }
-      std::array<double, 3> dev{kNaN, kNaN, kNaN};
-      for (int a = 0; a < 3; ++a) {
-        const int idx =
-            m.tracking_index[static_cast<std::size_t>(pi) * 3 + static_cast<std::size_t>(a)];
-        if (idx < 0) continue;
-        dev[a] = pos[a] - m.ideal(pi, a, t_read, t_exc);
-        const double d = std::fabs(dev[a]);
-        TrackingError& te = m.tracking[static_cast<std::size_t>(idx)];
-        ++te.rows;
-        te.sum_sq_mm2 += dev[a] * dev[a];
-        if (d > te.max_mm || te.rows == 1) {
-          te.max_mm = d;
-          te.max_at_s = m.now_s;
-        }
-        if (m.now_s <= m.late_until && d - m.dev_before[a] > s.late_cost_mm) {
-          s.late_cost_mm = d - m.dev_before[a];
-          s.late_cost_axis = a;
-        }
-        m.last_dev[a] = d;
-      }
-      // 2. Force voltages of this period → smoothed → forces.
-      std::array<double, 2> volts{kNaN, kNaN}, force{kNaN, kNaN};
-      bool saturated = false;
-      if (m.rig.force) {
-        m.channel[0].clear();
-        m.channel[1].clear();
-        std::size_t got;
-        while ((got = m.rig.force->read(m.samples.data(), m.samples.size())) > 0) {
-          for (std::size_t j = 0; j < got; ++j) {
-            for (int c = 0; c < 2; ++c) {
-              if (m.channel[c].size() < m.channel[c].capacity()) {
-                m.channel[c].push_back(m.samples[j].volts[c]);
-              }
-              saturated = saturated || m.samples[j].saturated[c];
-            }
-          }
-        }
-        for (int c = 0; c < 2; ++c) {
-          volts[c] = m.smoothers[c].update(m.channel[c].data(), m.channel[c].size());
-          const auto& coef = coefficients(m.calibration, c);
-          if (coef) force[c] = (volts[c] - m.tare[c]) / volts_per_mn(*coef, pos[1]);
-        }
-      }
+      const Period when{pi, p, k, n, t_local, t_exc, t_start, t_pattern, zero};
+      const Reading r = m.read_period(when, s);
       // 3. Safety on the readings.
-      const char* stop = nullptr;
-      if (saturated) stop = "force sensor saturated (ADC at full scale)";
-      if (const int sig = m.stop_requested()) {
-        s.stop_signal = sig;
-        stop = sig == SIGINT    ? "interrupted (SIGINT)"
-               : sig == SIGTERM ? "terminated (SIGTERM)"
-                                : "stop requested";
+      PeriodSafetyInput safety;
+      safety.saturated = r.saturated;
+      safety.stop_signal = m.stop_requested();
+      if (safety.stop_signal) s.stop_signal = safety.stop_signal;
+      safety.log_failure = log.failure();
+      safety.tracking_error_mm = r.dev;
+      if (m.options.max_missed_deadlines > 0) safety.missed_streak = clock.missed_streak();
+      safety.force_mn = r.force;
+      for (int ch = 0; ch < 2; ++ch) {
+        safety.force_required[ch] = m.rig.force && coefficients(m.calibration, ch);
       }
-      if (m.options.following_error_limit_mm > 0 && !stop) {
-        for (int a = 0; a < 3; ++a) {
-          if (std::fabs(m.rig.axes[a]->following_error_mm()) > m.options.following_error_limit_mm) {
-            static constexpr const char* kWhat[3] = {"X axis: following error above its limit",
-                                                     "Y axis: following error above its limit",
-                                                     "Z axis: following error above its limit"};
-            stop = kWhat[a];
-            break;
-          }
-        }
+      const SafetyVerdict verdict = check_period_safety(m.options, safety, m.rig.axes);
+      if (verdict.log_failed) s.log_failed = true;
+      if (verdict.tracking_axis >= 0) {
+        m.tracking_stop_axis = verdict.tracking_axis;
+        m.tracking_stop_dev = verdict.tracking_error_mm;
       }
-      if (const char* lost = log.failure(); lost && !stop) {  // a threaded sink reports late
-        stop = lost;
-        s.log_failed = true;
-      }
-      for (int a = 0; a < 3 && !stop && m.options.max_tracking_error_mm > 0; ++a) {
-        if (std::fabs(dev[a]) > m.options.max_tracking_error_mm) {  // NaN: no reference
-          static constexpr const char* kWhat[3] = {
-              "X axis: tracking error above the limit (--max-tracking-error)",
-              "Y axis: tracking error above the limit (--max-tracking-error)",
-              "Z axis: tracking error above the limit (--max-tracking-error)"};
-          stop = kWhat[a];
-          m.tracking_stop_axis = a;
-          m.tracking_stop_dev = dev[a];
-        }
-      }
-      if (m.options.max_missed_deadlines > 0 &&
-          clock.missed_streak() >= m.options.max_missed_deadlines) {
-        stop = "too many consecutive missed deadlines (the machine cannot keep the period)";
-      }
-      for (int c = 0; c < 2 && !stop; ++c) {
-        if (m.rig.force && coefficients(m.calibration, c) && !std::isfinite(force[c])) {
-          stop = "force reading is not a number";
-        } else if (std::isfinite(force[c]) && std::fabs(force[c]) > m.options.force_limit_mn) {
-          stop =
-              c == 0 ? "lateral force above the force limit" : "normal force above the force limit";
-        }
-      }
-      if (stop) {
+      if (verdict.stop) {
         m.stop_all(s);
         s.aborted = true;
-        s.stop_reason = stop;
+        s.stop_reason = verdict.stop;
       } else {
-        // 4. Commands.
-        for (int a = 0; a < 3; ++a) {
-          hw::MotionAxis& axis = *m.rig.axes[a];
-          const AxisMode& mode = p.axes[a];
-          const double acc = axis.acceleration_mm_s2();
-          const double v_act = axis.velocity_mm_s();
-          if (mode.kind == ModeKind::kAbsolute) {
-            if (k != 0) continue;
-            const double target = zero[a] + mode.absolute_mm;
-            if (std::fabs(target - pos[a]) < 1e-9 || t_exc <= 0) continue;
-            const double v_ref = (target - pos[a]) / t_exc;
-            double v = v_ref;
-            if (m.options.velocity_correction) {
-              const CorrectionResult r = correct_type1(v_ref, v_act, acc, t_exc);
-              v = r.v_new_mm_s;
-              if (!r.exact) ++s.uncorrectable;
-            }
-            double speed = std::fabs(v);
-            if (speed > axis.max_velocity_mm_s()) {
-              speed = axis.max_velocity_mm_s();
-              m.note_limit(a, "velocity limit", s);
-            }
-            if (speed > 0) axis.move_to(target, speed, acc, acc);
-            continue;
-          }
-          const Expression& e = *m.expressions[static_cast<std::size_t>(pi)][a];
-          double v_ref;
-          if (mode.kind == ModeKind::kFormula && !m.options.published_formula) {
-            // Position tracking: from the profile's state to the target of the period's end.
-            const double tau = late ? now_local : t_local;
-            const double x1 = m.target_at(pi, a, tau + T, t_exc, zero);
-            const double x2 = m.target_at(pi, a, tau + 2 * T, t_exc, zero);
-            const double x0 = m.target_at(pi, a, tau, t_exc, zero);
-            const double p_now = m.profile_position(a, pos[a]);
-            // Without correction the law still plans under the acceleration limit; only the
-            // type-II distance correction of the exact root is off (position_tracking.h).
-            TrackingLimits lim{acc, T, axis.max_velocity_mm_s()};
-            lim.distance_correction = m.options.velocity_correction;
-            const TrackingCommand c = track_position(
-                {p_now, v_act, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)}, lim);
-            double v = c.v_new_mm_s;
-            if (m.options.velocity_correction && !c.exact) ++s.uncorrectable;
-            v = m.clip_to_limits(a, v, pos[a], s);
-            axis.set_velocity(v, acc, acc);
-            continue;
-          }
-          if (mode.kind == ModeKind::kFormula) {
-            v_ref = (e(t_local + T) - e(t_local)) / T;
-          } else {
-            const int c = kChannelOfAxis[a];
-            const ChannelCoefficients& coef = *coefficients(m.calibration, c);
-            const double lim = m.options.force_velocity_limit_mm_s;
-            v_ref = m.pids[a].update(e(t_local), force[c], stiffness(coef, pos[1]), lim);
-            v_ref = std::clamp(v_ref, -lim, lim);
-          }
-          double v = v_ref;
-          if (m.options.velocity_correction) {
-            const CorrectionResult r = correct_type2(v_ref, v_act, acc, T);
-            // The published program commanded v_ref where the correction had no root.
-            const bool published = mode.kind == ModeKind::kFormula;
-            v = r.exact || !published ? r.v_new_mm_s : v_ref;
-            if (!r.exact) ++s.uncorrectable;
-          }
-          v = m.clip_to_limits(a, v, pos[a], s);
-          axis.set_velocity(v, acc, acc);
-        }
-        if (k == 0 && m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
+        m.command_period(when, r, s);
       }
-      // 5. The log row. Its camera flag covers the trigger edges whose time falls in
-      // this period, [n·T, (n+1)·T), so the row is written one period later, when
-      // they are all known (or at the stop).
-      m.attribute_edges(t_start, T, n, s);
-      if (has_pending) {
-        pending.camera = pending.camera || m.pending_flag;
-        log.write(pending);
-        if (const char* lost = log.failure(); lost && !s.aborted) {
-          // Data would be lost from here on: a fault like any other.
-          m.stop_all(s);
-          s.aborted = true;
-          s.log_failed = true;
-          s.stop_reason = lost;
-        }
-      }
-      m.pending_flag = false;
-      pending.time_s = n * T;
-      pending.read_time_s = read_time;
-      pending.camera = m.carry_edges > 0 ? 1 : 0;
-      m.carry_edges = 0;
-      for (int a = 0; a < 3; ++a) pending.position_mm[a] = pos[a] - zero[a];
-      pending.force_mn = force;
-      pending.volts = volts;
-      has_pending = true;
-      for (int c = 0; c < 2; ++c) {
-        if (!std::isfinite(force[c])) continue;
-        if (first_row || force[c] < s.force_min_mn[c]) s.force_min_mn[c] = force[c];
-        if (first_row || force[c] > s.force_max_mn[c]) s.force_max_mn[c] = force[c];
-      }
-      first_row = false;
+      m.log_period(when, r, log, pending, has_pending, first_row, s);
       ++n;
       ++s.periods;
       if (s.aborted) break;

@@ -34,6 +34,7 @@ add_executable(controller_tests
   controller/force_pid_test.cpp
   controller/gains_file_test.cpp
   controller/pattern_file_test.cpp
+  controller/period_safety_test.cpp
   controller/position_tracking_test.cpp
   controller/position_tracking_run_test.cpp
   controller/run_faults_test.cpp
