@@ -37,10 +37,12 @@ add_executable(controller_tests
   controller/force_pid_test.cpp
   controller/gains_file_test.cpp
   controller/pattern_file_test.cpp
+  controller/period_safety_test.cpp
   controller/position_tracking_test.cpp
   controller/position_tracking_run_test.cpp
   controller/run_faults_test.cpp
   controller/smoothing_test.cpp
+  controller/source_text_test.cpp
   controller/velocity_correction_test.cpp
 )
 target_link_libraries(controller_tests PRIVATE ipamacs::controller ipamacs::hw_rig GTest::gtest GTest::gtest_main)
@@ -70,8 +72,10 @@ target_compile_definitions(session_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_S
 gtest_discover_tests(session_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
 
 add_executable(identification_tests identification/arx_test.cpp identification/log_table_test.cpp
-               identification/motor_fit_test.cpp identification/sensor_calibration_test.cpp
-               identification/servo_check_test.cpp)
+               identification/motor_fit_test.cpp identification/motor_rig_file_test.cpp
+               identification/periodogram_test.cpp identification/sensor_calibration_test.cpp
+               identification/calibration_segmentation_test.cpp
+               identification/polynomial_fit_test.cpp identification/servo_check_test.cpp)
 target_link_libraries(identification_tests PRIVATE ipamacs::identification Eigen3::Eigen GTest::gtest GTest::gtest_main)
 # The sensor-calibration tests log the control program on the simulated rig (the
 # published way to produce calibration logs), so they link those two as well.
@@ -85,7 +89,8 @@ target_link_libraries(experiments_tests PRIVATE ipamacs::experiments GTest::gtes
 target_compile_definitions(experiments_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(experiments_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(tuning_tests tuning/step_metrics_test.cpp tuning/tuner_test.cpp)
+add_executable(tuning_tests tuning/loop_analysis_test.cpp tuning/step_metrics_test.cpp
+               tuning/tuner_test.cpp)
 target_link_libraries(tuning_tests PRIVATE ipamacs::tuning GTest::gtest GTest::gtest_main)
 target_compile_definitions(tuning_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(tuning_tests DISCOVERY_TIMEOUT 60)
@@ -100,6 +105,11 @@ add_executable(hw_gcs_tests hw/gcs_client_test.cpp hw/gcs_emulator_test.cpp hw/g
 target_link_libraries(hw_gcs_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs_emulator
                       GTest::gtest GTest::gtest_main)
 gtest_discover_tests(hw_gcs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK_THREADS})
+# The GCS command interpreter alone: no sockets, no threads, no clock (so no wall-clock lock).
+add_executable(hw_gcs_interpreter_tests hw/gcs_interpreter_test.cpp)
+target_link_libraries(hw_gcs_interpreter_tests PRIVATE ipamacs::hw_gcs_emulator
+                      GTest::gtest GTest::gtest_main)
+gtest_discover_tests(hw_gcs_interpreter_tests DISCOVERY_TIMEOUT 60)
 # Its own executable: it replaces the global operator new to count one thread's allocations.
 add_executable(hw_gcs_alloc_tests hw/gcs_no_allocation_test.cpp hw/thread_counting_allocator.cpp)
 target_link_libraries(hw_gcs_alloc_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs_emulator
