@@ -16,7 +16,7 @@ namespace ipamacs::hw {
 
 class LoopbackRig final : public RigBackend {
  public:
-  LoopbackRig() { clock_.rig = &scripted_; }
+  LoopbackRig() { clock_.set_follower(&scripted_.clock); }  // ideal devices follow wall time
   RigHandles handles() override {
     RigHandles h = scripted_.handles();
     h.clock = &clock_;
@@ -26,18 +26,6 @@ class LoopbackRig final : public RigBackend {
   bool real_time() const override { return true; }
 
  private:
-  struct WallClock final : Clock {
-    testing::ScriptedRig* rig = nullptr;
-    RealTimeClock rt;
-    double now_s() override { return rt.now_s(); }
-    void wait_until(double t_s) override {
-      rt.wait_until(t_s);
-      rig->clock.wait_until(t_s);  // the ideal devices catch up with wall time
-    }
-    long overruns() const override { return rt.overruns(); }
-    LatencyStats latency() const override { return rt.latency(); }
-    long missed_streak() const override { return rt.missed_streak(); }
-  };
   testing::ScriptedRig scripted_;
   WallClock clock_;
 };

@@ -68,7 +68,7 @@ double ShadowedAxis::position_mm() const {
 
 HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& config)
     : sim_(params), config_(config) {
-  clock_.sim = sim_.handles().clock;
+  clock_.set_follower(sim_.handles().clock);  // the simulated parts catch up with wall time
   std::string parts;
   for (int a = 0; a < 3; ++a) {
     const double half = 0.5 * params.stages[a].travel_mm;
@@ -161,7 +161,7 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
       throw std::runtime_error(config_.daq.where + "[daq]: " + e.what());
     }
   }
-  clock_.rig = this;
+  clock_.set_after_wait([this] { after_wait(); });
   // The model's sensor is in use (simulated, or feeding the software board): its contact
   // environment must see the hardware axes move, so their commands go to the model too.
   feeding_ = force_ && double_ && boards_.at(config_.daq.force.device).get() == double_locked_;
@@ -172,7 +172,7 @@ HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& c
                                         : static_cast<MotionAxis*>(analog_[a].get());
       if (hardware) {
         shadowed_[a] =
-            std::make_unique<ShadowedAxis>(*hardware, *sim.axes[a], *sim.clock, clock_.rt);
+            std::make_unique<ShadowedAxis>(*hardware, *sim.axes[a], *sim.clock, clock_.real_time());
       }
     }
   }
@@ -232,7 +232,7 @@ void HardwareRig::after_wait() {
     if (n > 0) advance_board_to(batch[n - 1].time_s);
     if (n < 64) break;
   }
-  advance_board_to(clock_.rt.now_s());
+  advance_board_to(clock_.real_time().now_s());
 }
 
 void HardwareRig::advance_board_to(double t_s) {
@@ -242,8 +242,8 @@ void HardwareRig::advance_board_to(double t_s) {
 }
 
 void HardwareRig::catch_up() {
-  const double now = clock_.rt.now_s();
-  clock_.sim->wait_until(now);
+  const double now = clock_.real_time().now_s();
+  clock_.follower()->wait_until(now);
   after_wait();
 }
 

@@ -138,20 +138,6 @@ class HardwareRig final : public RigBackend {
   SimRig& simulated() { return sim_; }
 
  private:
-  struct WallClock final : Clock {
-    Clock* sim = nullptr;
-    HardwareRig* rig = nullptr;
-    RealTimeClock rt;
-    double now_s() override { return rt.now_s(); }
-    void wait_until(double t_s) override {
-      rt.wait_until(t_s);
-      sim->wait_until(t_s);  // the simulated parts catch up with wall time
-      rig->after_wait();
-    }
-    long overruns() const override { return rt.overruns(); }
-    LatencyStats latency() const override { return rt.latency(); }
-    long missed_streak() const override { return rt.missed_streak(); }
-  };
   // Starts the comedi force acquisition at its first read (see the header comment).
   struct LazyForce final : ForceChannels {
     ComediForceChannels* force = nullptr;

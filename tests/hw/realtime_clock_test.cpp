@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <vector>
+
 namespace ipamacs::hw {
 namespace {
 
@@ -32,6 +34,47 @@ TEST(RealTimeClock, CountsDeadlinesAlreadyPassedAsOverruns) {
   clock.wait_until(0.0);  // in the past
   clock.wait_until(0.005);
   EXPECT_EQ(clock.overruns(), 2);
+}
+
+// A follower that records where it was sent.
+struct RecordingClock final : Clock {
+  double t = -1;
+  int waits = 0;
+  double now_s() override { return t; }
+  void wait_until(double t_s) override {
+    t = t_s;
+    ++waits;
+  }
+};
+
+TEST(WallClock, AdvancesTheFollowerAndThenCallsTheHookAfterEachWallWait) {
+  WallClock clock;
+  RecordingClock sim;
+  std::vector<double> seen;  // the follower's time when the hook ran
+  clock.set_follower(&sim);
+  clock.set_after_wait([&] { seen.push_back(sim.t); });
+  EXPECT_EQ(clock.follower(), &sim);
+  const double start = clock.now_s();
+  clock.wait_until(start + 0.002);
+  clock.wait_until(start + 0.004);
+  EXPECT_EQ(sim.waits, 2);
+  EXPECT_EQ(sim.t, start + 0.004);  // exactly the deadline passed, not the wall time of waking
+  EXPECT_EQ(seen, (std::vector<double>{start + 0.002, start + 0.004}));
+  EXPECT_GE(clock.now_s(), start + 0.004);  // the wall clock really slept
+  const long before = clock.overruns();
+  clock.wait_until(0.0);  // in the past: an overrun of the wall clock
+  EXPECT_EQ(clock.overruns(), before + 1);
+  EXPECT_EQ(clock.overruns(), clock.real_time().overruns());
+  EXPECT_EQ(sim.waits, 3);  // the follower is still told
+}
+
+TEST(WallClock, WithoutFollowerOrHookIsTheRealTimeClock) {
+  WallClock clock;
+  EXPECT_EQ(clock.follower(), nullptr);
+  const double start = clock.now_s();
+  clock.wait_until(start + 0.002);
+  EXPECT_GE(clock.now_s(), start + 0.002);
+  EXPECT_EQ(clock.overruns(), clock.real_time().overruns());
 }
 
 }  // namespace
