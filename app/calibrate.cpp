@@ -196,12 +196,9 @@ void run_calibrate(const CalibrateOptions& o) {
   controller::CalibrationFile file;
   file.source = o.out;
   controller::ChannelCoefficients fitted = base_same.value_or(controller::ChannelCoefficients{});
-  fitted.a = c.a2;
-  fitted.b = c.a1;
-  fitted.c = c.a0;
-  fitted.l_ofs_mm = c.l_ofs_mm;
-  fitted.slope = c.slope_v_per_mn_mm;
-  fitted.offset = c.offset_v_per_mn;
+  const double base_crosstalk = fitted.crosstalk;  // not measured here: kept from the base
+  static_cast<core::ChannelCalibration&>(fitted) = c;
+  fitted.crosstalk = base_crosstalk;
   fitted.line = fitted.column = 0;
   (channel == ForceChannel::kX ? file.x : file.z) = fitted;
   (channel == ForceChannel::kX ? file.z : file.x) = base_other;
@@ -261,12 +258,12 @@ void run_calibrate(const CalibrateOptions& o) {
     if (!base_same) return std::nullopt;
     return (*base_same).*m;
   };
-  row("a (a2)", c.a2, base_value(&controller::ChannelCoefficients::a));
-  row("b (a1)", c.a1, base_value(&controller::ChannelCoefficients::b));
-  row("c (a0)", c.a0, base_value(&controller::ChannelCoefficients::c));
-  row("l_ofs", c.l_ofs_mm, base_value(&controller::ChannelCoefficients::l_ofs_mm));
-  row("slope", c.slope_v_per_mn_mm, base_value(&controller::ChannelCoefficients::slope));
-  row("offset", c.offset_v_per_mn, base_value(&controller::ChannelCoefficients::offset));
+  row("a (a2)", c.a2, base_value(&core::ChannelCalibration::a2));
+  row("b (a1)", c.a1, base_value(&core::ChannelCalibration::a1));
+  row("c (a0)", c.a0, base_value(&core::ChannelCalibration::a0));
+  row("l_ofs", c.l_ofs_mm, base_value(&core::ChannelCalibration::l_ofs_mm));
+  row("slope", c.slope_v_per_mn_mm, base_value(&core::ChannelCalibration::slope_v_per_mn_mm));
+  row("offset", c.offset_v_per_mn, base_value(&core::ChannelCalibration::offset_v_per_mn));
   std::printf("  k_F at the lever arms [mN/mm]:");
   for (const auto& s : r.spring) {
     std::printf(" %.4g (Y %.3g)", c.stiffness_mn_per_mm(s.lever_arm_mm), s.y_stage_mm);

@@ -20,16 +20,16 @@ struct Key {
 };
 
 constexpr Key kKeys[] = {
-    {"a", &ChannelCoefficients::a, false},
-    {"b", &ChannelCoefficients::b, false},
-    {"c", &ChannelCoefficients::c, false},
+    {"a", &ChannelCoefficients::a2, false},
+    {"b", &ChannelCoefficients::a1, false},
+    {"c", &ChannelCoefficients::a0, false},
     {"j", &ChannelCoefficients::j, true},
     {"v_correct", &ChannelCoefficients::v_correct, true},
     {"v_max", &ChannelCoefficients::v_max, true},
     {"l_ofs", &ChannelCoefficients::l_ofs_mm, false},
     {"crosstalk", &ChannelCoefficients::crosstalk, false},
-    {"slope", &ChannelCoefficients::slope, false},
-    {"offset", &ChannelCoefficients::offset, false},
+    {"slope", &ChannelCoefficients::slope_v_per_mn_mm, false},
+    {"offset", &ChannelCoefficients::offset_v_per_mn, false},
 };
 
 class CalibrationParser {
@@ -102,13 +102,13 @@ class CalibrationParser {
 
   // The sense checks that need no rig: k_U and U/F must not vanish at every lever arm.
   void check_not_identically_zero(const std::string& channel, const ChannelCoefficients& c) const {
-    if (c.slope == 0 && c.offset == 0) {
+    if (c.slope_v_per_mn_mm == 0 && c.offset_v_per_mn == 0) {
       throw src_.error(value_pos_[static_cast<std::size_t>(CalibrationKey::kSlope)],
                        channel +
                            ": slope and offset are both 0: U/F = slope·l + offset is 0 V/mN at "
                            "every lever arm (the force U / (U/F) would be infinite)");
     }
-    if (c.a == 0 && c.b == 0 && c.c == 0) {
+    if (c.a2 == 0 && c.a1 == 0 && c.a0 == 0) {
       throw src_.error(value_pos_[static_cast<std::size_t>(CalibrationKey::kA)],
                        channel +
                            ": a, b and c are all 0: k_U = a·l² + b·l + c is 0 V/mm at every "
@@ -192,7 +192,7 @@ void append_channel(std::string& out, const char* name, const ChannelCoefficient
     out += key.name;
     out += "=";
     out += value;
-    out += key.field == &ChannelCoefficients::offset ? ";" : ",";
+    out += key.field == &ChannelCoefficients::offset_v_per_mn ? ";" : ",";
   }
   out += "\n";
 }
@@ -271,8 +271,8 @@ std::vector<CalibrationProblem> calibration_sense_problems(const CalibrationFile
         {"z-koef", &file.z}}) {
     if (!*channel) continue;
     const ChannelCoefficients& c = **channel;
-    const double l_lo = std::fabs(c.l_ofs_mm) + y_min_mm;
-    const double l_hi = std::fabs(c.l_ofs_mm) + y_max_mm;
+    const double l_lo = c.lever_arm_mm(y_min_mm);
+    const double l_hi = c.lever_arm_mm(y_max_mm);
     const std::string range = " (lever arms l = |l_ofs| + Y = " + number(l_lo) + " … " +
                               number(l_hi) + " mm for the Y travel " + number(y_min_mm) + " … " +
                               number(y_max_mm) + " mm)";
@@ -280,11 +280,12 @@ std::vector<CalibrationProblem> calibration_sense_problems(const CalibrationFile
       return "at l = " + number(l) + " mm (Y = " + number(l - std::fabs(c.l_ofs_mm)) + " mm)";
     };
 
-    const auto u_per_f = [&](double l) { return c.slope * l + c.offset; };
+    const auto u_per_f = [&](double l) { return c.volts_per_mn(l); };
     const Worst s = minimum_over(u_per_f, {l_lo, l_hi});
     if (!(s.value > 0) || !std::isfinite(s.value)) {
       const CalibrationKey key = most_negative(
-          {{CalibrationKey::kSlope, c.slope * s.lever_mm}, {CalibrationKey::kOffset, c.offset}});
+          {{CalibrationKey::kSlope, c.slope_v_per_mn_mm * s.lever_mm},
+           {CalibrationKey::kOffset, c.offset_v_per_mn}});
       problems.push_back({where_of(file, c, key),
                           std::string(name) + ": the sensitivity U/F = slope·l + offset is " +
                               number(s.value) + " V/mN " + at_lever(s.lever_mm) +
@@ -292,15 +293,15 @@ std::vector<CalibrationProblem> calibration_sense_problems(const CalibrationFile
                               ": the force U / (U/F) would be infinite or of the wrong sign"});
     }
 
-    const auto k_u = [&](double l) { return (c.a * l + c.b) * l + c.c; };
+    const auto k_u = [&](double l) { return c.volts_per_mm(l); };
     double vertex = l_lo;
-    if (c.a != 0) vertex = std::clamp(-c.b / (2 * c.a), l_lo, l_hi);
+    if (c.a2 != 0) vertex = std::clamp(-c.a1 / (2 * c.a2), l_lo, l_hi);
     const Worst k = minimum_over(k_u, {l_lo, l_hi, vertex});
     if (!(k.value > 0) || !std::isfinite(k.value)) {
       const double l = k.lever_mm;
-      const CalibrationKey key = most_negative({{CalibrationKey::kA, c.a * l * l},
-                                                {CalibrationKey::kB, c.b * l},
-                                                {CalibrationKey::kC, c.c}});
+      const CalibrationKey key = most_negative({{CalibrationKey::kA, c.a2 * l * l},
+                                                {CalibrationKey::kB, c.a1 * l},
+                                                {CalibrationKey::kC, c.a0}});
       problems.push_back({where_of(file, c, key),
                           std::string(name) + ": the spring constant k_U = a·l² + b·l + c is " +
                               number(k.value) + " V/mm " + at_lever(l) +

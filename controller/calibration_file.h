@@ -29,7 +29,8 @@
 // force would be 0/0 or infinite). What needs the rig's Y travel — k_F > 0 and U/F > 0 over
 // every lever arm the travel allows — is checked by calibration_sense_problems().
 //
-// The spring constant of the beam at lever arm dist = |l_ofs| + pos_Y [mm] (SPEC §4, §6.4):
+// The spring constant of the beam at lever arm dist = |l_ofs| + pos_Y [mm] (SPEC §4, §6.4;
+// the law of core/force_calibration.h):
 //   k_U(dist) = a·dist² + b·dist + c                 [V/mm]   (a = a₂, b = a₁, c = a₀)
 //   k_F(dist) = k_U(dist) / (slope·dist + offset)    [mN/mm]
 // with slope [V/(mN·mm)] and offset [V/mN].
@@ -54,7 +55,7 @@
 //   no calibration entry in file (expected 'x-koef: …;' or 'z-koef: …;')
 //
 //   CalibrationFile cal = load_calibration_file("data/calibration/reference.calib");
-//   double k_u = cal.z->a * d * d + cal.z->b * d + cal.z->c;
+//   double k_f = cal.z->stiffness_mn_per_mm(cal.z->lever_arm_mm(pos_y_mm));
 
 #include <array>
 #include <cstdint>
@@ -63,6 +64,7 @@
 #include <vector>
 
 #include "controller/parse_error.h"
+#include "core/force_calibration.h"
 
 namespace ipamacs::controller {
 
@@ -80,18 +82,14 @@ struct ValuePosition {
   int column = 0;
 };
 
-/// The coefficients of one force channel, as in the file.
-struct ChannelCoefficients {
-  double a = 0;          ///< a₂ of k_U [V/mm³]
-  double b = 0;          ///< a₁ of k_U [V/mm²]
-  double c = 0;          ///< a₀ of k_U [V/mm]
+/// One force channel's entry, as in the file: the channel's calibration (the one type and
+/// law, core/force_calibration.h; a, b, c are a2, a1, a0, slope and offset are
+/// slope_v_per_mn_mm and offset_v_per_mn) plus what only the file holds: the reserved terms
+/// and where each value was read.
+struct ChannelCoefficients : core::ChannelCalibration {
   double j = 1;          ///< reserved (compatibility only)
   double v_correct = 1;  ///< reserved
   double v_max = 10;     ///< reserved
-  double l_ofs_mm = 0;   ///< support offset of the beam [mm]
-  double crosstalk = 0;  ///< coupling between the channels (0 on the reference rig)
-  double slope = 0;      ///< voltage/force–lever-arm slope [V/(mN·mm)]
-  double offset = 0;     ///< voltage/force–lever-arm offset [V/mN]
   int line = 0;          ///< of the channel name (0 if not read from a file)
   int column = 0;
   std::array<ValuePosition, 10> value_at{};  ///< of each value, by CalibrationKey

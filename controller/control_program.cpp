@@ -26,14 +26,6 @@ const std::optional<ChannelCoefficients>& coefficients(const std::optional<Calib
   return channel == 0 ? c->x : c->z;
 }
 
-double lever_arm(const ChannelCoefficients& c, double y_mm) { return std::fabs(c.l_ofs_mm) + y_mm; }
-double volts_per_mn(const ChannelCoefficients& c, double y_mm) {
-  return c.slope * lever_arm(c, y_mm) + c.offset;
-}
-double stiffness(const ChannelCoefficients& c, double y_mm) {
-  return lever_arm_stiffness_mn_per_mm(c.a, c.b, c.c, c.slope, c.offset, c.l_ofs_mm, y_mm);
-}
-
 std::string at(const PatternFile& f, int line, int column) {
   return f.source + ":" + std::to_string(line) + ":" + std::to_string(column);
 }
@@ -777,7 +769,9 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
         for (int c = 0; c < 2; ++c) {
           volts[c] = m.smoothers[c].update(m.channel[c].data(), m.channel[c].size());
           const auto& coef = coefficients(m.calibration, c);
-          if (coef) force[c] = (volts[c] - m.tare[c]) / volts_per_mn(*coef, pos[1]);
+          if (coef) {
+            force[c] = coef->force_mn(volts[c] - m.tare[c], coef->lever_arm_mm(pos[1]));
+          }
         }
       }
       // 3. Safety on the readings.
@@ -884,7 +878,8 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
             const int c = kChannelOfAxis[a];
             const ChannelCoefficients& coef = *coefficients(m.calibration, c);
             const double lim = m.options.force_velocity_limit_mm_s;
-            v_ref = m.pids[a].update(e(t_local), force[c], stiffness(coef, pos[1]), lim);
+            const double k = coef.stiffness_mn_per_mm(coef.lever_arm_mm(pos[1]));
+            v_ref = m.pids[a].update(e(t_local), force[c], k, lim);
             v_ref = std::clamp(v_ref, -lim, lim);
           }
           double v = v_ref;

@@ -76,10 +76,4 @@ void ForcePid::reset() {
   first_ = true;
 }
 
-double lever_arm_stiffness_mn_per_mm(double a2, double a1, double a0, double slope, double offset,
-                                     double l_ofs_mm, double y_stage_mm) {
-  const double d = std::abs(l_ofs_mm) + y_stage_mm;
-  return (a2 * d * d + a1 * d + a0) / (slope * d + offset);
-}
-
 }  // namespace ipamacs::controller

@@ -44,7 +44,8 @@
 //
 // Example:
 //   ForcePid pid(ForcePidGains{}, PidForm::kRateIndependent, /*period_s*/ 0.001);
-//   double v = pid.update(-1.0, f_sense, lever_arm_stiffness_mn_per_mm(...));   // mm/s
+//   double v = pid.update(-1.0, f_sense, cal.stiffness_mn_per_mm(cal.lever_arm_mm(y)));  // mm/s
+// (k from the channel's calibration, core/force_calibration.h).
 
 #include <cmath>
 
@@ -108,13 +109,5 @@ class ForcePid {
   double error_prev_ = 0;
   bool first_ = true;
 };
-
-/// Sensor stiffness at the current lever arm [mN/mm] (SPEC §6.4, calibration of SPEC §7.2):
-///   d = |l_ofs| + y_stage,   k = (a₂·d² + a₁·d + a₀) / (slope·d + offset)
-/// with a₂ [V/mm³], a₁ [V/mm²], a₀ [V/mm], slope [V/(mN·mm)], offset [V/mN], l_ofs and y_stage
-/// [mm]. Reference Z channel: k(27 mm) ≈ 3.30 mN/mm. Pure; the caller checks slope·d + offset ≠ 0
-/// over the travel range before the loop (otherwise the IEEE result, ±inf or NaN, is returned).
-double lever_arm_stiffness_mn_per_mm(double a2, double a1, double a0, double slope, double offset,
-                                     double l_ofs_mm, double y_stage_mm);
 
 }  // namespace ipamacs::controller

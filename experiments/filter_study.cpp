@@ -396,7 +396,7 @@ FilterStudySummary run_filter_study(const FilterStudyOptions& o) {
   const controller::ChannelCoefficients& z = *calibration.z;
   // The force-feedback velocity limit bounds the force rate the linear model may ask for.
   const double max_rate_mn_s =
-      controller::lever_arm_stiffness_mn_per_mm(z.a, z.b, z.c, z.slope, z.offset, z.l_ofs_mm, 0.0) *
+      z.stiffness_mn_per_mm(z.lever_arm_mm(0.0)) *
       base.control.force_velocity_limit_mm_s;
   for (std::size_t ci = 0; ci < s.results.size(); ++ci) {
     FilterCaseResult& r = s.results[ci];

@@ -5,7 +5,6 @@ add_library(ipamacs_model
   backlash.cpp
   dead_zone.cpp
   environment.cpp
-  force_calibration.cpp
   force_sensor.cpp
   damped_oscillator.cpp
   friction.cpp
@@ -23,7 +22,7 @@ add_library(ipamacs_model
 add_library(ipamacs::model ALIAS ipamacs_model)
 target_include_directories(ipamacs_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ipamacs_model
-  PUBLIC tomlplusplus::tomlplusplus
+  PUBLIC ipamacs::core tomlplusplus::tomlplusplus
   PRIVATE Eigen3::Eigen
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

@@ -9,8 +9,10 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "core/force_calibration.h"
 namespace ipamacs::controller {
 namespace {
 
@@ -28,40 +30,40 @@ std::string source_dir() {
 // SPEC §11, reference calibration of the thesis rig.
 ChannelCoefficients spec_x() {
   ChannelCoefficients c;
-  c.a = 4.3248e-5;
-  c.b = -0.016406;
-  c.c = 0.74106;
+  c.a2 = 4.3248e-5;
+  c.a1 = -0.016406;
+  c.a0 = 0.74106;
   c.l_ofs_mm = 9;
   c.crosstalk = 0;
-  c.slope = 0.0027836;
-  c.offset = 0.041505;
+  c.slope_v_per_mn_mm = 0.0027836;
+  c.offset_v_per_mn = 0.041505;
   return c;
 }
 
 ChannelCoefficients spec_z() {
   ChannelCoefficients c;
-  c.a = 0.0013044;
-  c.b = -0.099907;
-  c.c = 2.5497;
+  c.a2 = 0.0013044;
+  c.a1 = -0.099907;
+  c.a0 = 2.5497;
   c.l_ofs_mm = 27;
   c.crosstalk = 0;
-  c.slope = 0.0052878;
-  c.offset = 0.10033;
+  c.slope_v_per_mn_mm = 0.0052878;
+  c.offset_v_per_mn = 0.10033;
   return c;
 }
 
 // Exact equality: the file's decimal text and the literal above round to the same double.
 void expect_same_values(const ChannelCoefficients& got, const ChannelCoefficients& want) {
-  EXPECT_EQ(got.a, want.a);
-  EXPECT_EQ(got.b, want.b);
-  EXPECT_EQ(got.c, want.c);
+  EXPECT_EQ(got.a2, want.a2);
+  EXPECT_EQ(got.a1, want.a1);
+  EXPECT_EQ(got.a0, want.a0);
   EXPECT_EQ(got.j, want.j);
   EXPECT_EQ(got.v_correct, want.v_correct);
   EXPECT_EQ(got.v_max, want.v_max);
   EXPECT_EQ(got.l_ofs_mm, want.l_ofs_mm);
   EXPECT_EQ(got.crosstalk, want.crosstalk);
-  EXPECT_EQ(got.slope, want.slope);
-  EXPECT_EQ(got.offset, want.offset);
+  EXPECT_EQ(got.slope_v_per_mn_mm, want.slope_v_per_mn_mm);
+  EXPECT_EQ(got.offset_v_per_mn, want.offset_v_per_mn);
 }
 
 TEST(CalibrationFile, ReferenceFileHoldsTheSpecValues) {
@@ -78,10 +80,29 @@ TEST(CalibrationFile, ReferenceFileHoldsTheSpecValues) {
   // SPEC §11: k_F(9 mm) ≈ 9.0 mN/mm and k_F(27 mm) ≈ 3.3 mN/mm (two significant digits).
   const auto k_f = [](const ChannelCoefficients& c) {
     const double d = std::fabs(c.l_ofs_mm);
-    return (c.a * d * d + c.b * d + c.c) / (c.slope * d + c.offset);
+    return (c.a2 * d * d + c.a1 * d + c.a0) / (c.slope_v_per_mn_mm * d + c.offset_v_per_mn);
   };
   EXPECT_NEAR(k_f(*cal.x), 9.0, 0.05);
   EXPECT_NEAR(k_f(*cal.z), 3.3, 0.05);
+}
+
+// The reference numbers are written in code once (core::reference_calibration_x/z); the
+// user's reference file must carry exactly those values.
+TEST(CalibrationFile, ReferenceFileAgreesWithTheOneReferenceInCode) {
+  const CalibrationFile cal =
+      load_calibration_file(source_dir() + "/data/calibration/reference.calib");
+  ASSERT_TRUE(cal.x && cal.z);
+  for (const auto& [got, want] :
+       {std::pair{*cal.x, core::reference_calibration_x()},
+        std::pair{*cal.z, core::reference_calibration_z()}}) {
+    EXPECT_EQ(got.a2, want.a2);
+    EXPECT_EQ(got.a1, want.a1);
+    EXPECT_EQ(got.a0, want.a0);
+    EXPECT_EQ(got.l_ofs_mm, want.l_ofs_mm);
+    EXPECT_EQ(got.slope_v_per_mn_mm, want.slope_v_per_mn_mm);
+    EXPECT_EQ(got.offset_v_per_mn, want.offset_v_per_mn);
+    EXPECT_EQ(got.crosstalk, want.crosstalk);
+  }
 }
 
 TEST(CalibrationFile, ParsesOneLineEntriesInAnyChannelOrder) {
@@ -111,13 +132,13 @@ TEST(CalibrationFile, AcceptsBlanksAroundEveryTokenWrappingAndComments) {
   const CalibrationFile cal = parse_calibration_file(text, "spaced");
   EXPECT_FALSE(cal.x.has_value());
   ASSERT_TRUE(cal.z.has_value());
-  EXPECT_EQ(cal.z->a, 1.5);
-  EXPECT_EQ(cal.z->b, -2.0);
-  EXPECT_EQ(cal.z->c, 0.3);
+  EXPECT_EQ(cal.z->a2, 1.5);
+  EXPECT_EQ(cal.z->a1, -2.0);
+  EXPECT_EQ(cal.z->a0, 0.3);
   EXPECT_EQ(cal.z->l_ofs_mm, -27.5);
   EXPECT_EQ(cal.z->crosstalk, 0.01);
-  EXPECT_EQ(cal.z->slope, 0.5);
-  EXPECT_EQ(cal.z->offset, 5.0);
+  EXPECT_EQ(cal.z->slope_v_per_mn_mm, 0.5);
+  EXPECT_EQ(cal.z->offset_v_per_mn, 5.0);
   EXPECT_EQ(cal.z->line, 2);
   EXPECT_EQ(cal.z->column, 4);
 }
@@ -165,8 +186,8 @@ TEST(CalibrationFile, RoundTripsExactly) {
   for (int trial = 0; trial < 200; ++trial) {
     CalibrationFile r;
     ChannelCoefficients c;
-    for (double* v : {&c.a, &c.b, &c.c, &c.j, &c.v_correct, &c.v_max, &c.l_ofs_mm, &c.crosstalk,
-                      &c.slope, &c.offset}) {
+    for (double* v : {&c.a2, &c.a1, &c.a0, &c.j, &c.v_correct, &c.v_max, &c.l_ofs_mm, &c.crosstalk,
+                      &c.slope_v_per_mn_mm, &c.offset_v_per_mn}) {
       *v = draw();
     }
     if (trial % 3 == 0) c.crosstalk = std::ldexp(1.0, -1070);  // subnormal
@@ -187,9 +208,9 @@ TEST(CalibrationFile, FormatRejectsWhatCannotBeReadBack) {
   EXPECT_THROW(format_calibration_file(CalibrationFile{}), std::invalid_argument);
   CalibrationFile cal;
   cal.z = spec_z();
-  cal.z->slope = std::nan("");
+  cal.z->slope_v_per_mn_mm = std::nan("");
   EXPECT_THROW(format_calibration_file(cal), std::invalid_argument);
-  cal.z->slope = INFINITY;
+  cal.z->slope_v_per_mn_mm = INFINITY;
   EXPECT_THROW(format_calibration_file(cal), std::invalid_argument);
 }
 
@@ -371,9 +392,9 @@ TEST(CalibrationSense, NonFiniteValuesBuiltInCodeAreProblemsWithoutALocation) {
   CalibrationFile cal;
   cal.source = "built";
   cal.x = spec_x();
-  cal.x->slope = std::nan("");
+  cal.x->slope_v_per_mn_mm = std::nan("");
   cal.z = spec_z();
-  cal.z->c = INFINITY;  // k_U infinite
+  cal.z->a0 = INFINITY;  // k_U infinite
   const auto p = calibration_sense_problems(cal, -12.5, 12.5);
   ASSERT_EQ(p.size(), 2u);
   EXPECT_EQ(p[0].where, "built");

@@ -1,5 +1,7 @@
 #include "controller/force_pid.h"
 
+#include "core/force_calibration.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -197,35 +199,12 @@ TEST(ForcePid, InvalidGainsAndPeriodsThrowNamingTheField) {
   EXPECT_NO_THROW((ForcePidGains{0.3, INFINITY, 0}.validate()));  // integral off
 }
 
-// Reference Z channel (SPEC §11): a₂ = 0.0013044, a₁ = −0.099907, a₀ = 2.5497, slope = 0.0052878,
-// offset = 0.10033, l_ofs = 27 mm.
-constexpr double kZa2 = 0.0013044, kZa1 = -0.099907, kZa0 = 2.5497;
-constexpr double kZslope = 0.0052878, kZoffset = 0.10033, kZlofs = 27;
-
-TEST(ForcePid, LeverArmStiffnessOfTheReferenceZChannel) {
-  // Y = 0, d = 27: (0.9509076 − 2.697489 + 2.5497)/(0.1427706 + 0.10033)
-  //              = 0.8031186/0.2431006 = 3.3036471 mN/mm (SPEC: ≈ 3.3).
-  const double k0 = lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, kZlofs, 0);
-  EXPECT_NEAR(k0, 0.8031186 / 0.2431006, 1e-12);
-  EXPECT_NEAR(k0, 3.3, 0.01);
-  // Y = +5, d = 32: (1.3357056 − 3.197024 + 2.5497)/(0.1692096 + 0.10033) = 0.6883816/0.2695396
-  //              = 2.5539164: a longer lever arm is a softer sensor.
-  const double k5 = lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, kZlofs, 5.0);
-  EXPECT_NEAR(k5, 0.6883816 / 0.2695396, 1e-12);
-  // Y = −5, d = 22: (0.6313296 − 2.197954 + 2.5497)/(0.1163316 + 0.10033) = 0.9830756/0.2166616
-  //              = 4.5373781.
-  const double km5 =
-      lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, kZlofs, -5.0);
-  EXPECT_NEAR(km5, 0.9830756 / 0.2166616, 1e-12);
-  EXPECT_GT(km5, k0);
-  EXPECT_GT(k0, k5);
-  // The sign of l_ofs does not matter (|l_ofs|).
-  EXPECT_EQ(lever_arm_stiffness_mn_per_mm(kZa2, kZa1, kZa0, kZslope, kZoffset, -kZlofs, 5.0), k5);
-  // Reference X channel, d = 9: 0.596909088/0.0665574 = 8.9683354 (SPEC: ≈ 9.0).
-  EXPECT_NEAR(
-      lever_arm_stiffness_mn_per_mm(4.3248e-5, -0.016406, 0.74106, 0.0027836, 0.041505, 9, 0),
-      0.596909088 / 0.0665574, 1e-12);
-  // The PID's velocity follows: the same error asks 3.3036/2.5539 = 1.29× faster at Y = +5.
+TEST(ForcePid, VelocityScalesWithTheInverseStiffnessAtTheLeverArm) {
+  // The PID's velocity follows: the same error asks 3.3036/2.5539 = 1.29× faster at Y = +5
+  // (k of the reference Z channel, core/force_calibration.h; tests/core/force_calibration_test).
+  const core::ChannelCalibration z = core::reference_calibration_z();
+  const double k0 = z.stiffness_mn_per_mm(z.lever_arm_mm(0.0));
+  const double k5 = z.stiffness_mn_per_mm(z.lever_arm_mm(5.0));
   ForcePid at0(ForcePidGains{}, PidForm::kRateIndependent, 0.02);
   ForcePid at5(ForcePidGains{}, PidForm::kRateIndependent, 0.02);
   EXPECT_NEAR(at5.update(-1.0, 0.0, k5) / at0.update(-1.0, 0.0, k0), k0 / k5, 1e-12);

@@ -132,8 +132,7 @@ double closed_form_offset_pct(double g, double ti, double force_mn, double v_mm_
       *controller::load_calibration_file(std::string(IPAMACS_SOURCE_DIR) +
                                          "/data/calibration/reference.calib")
            .z;
-  const double T0 = 0.02, k = controller::lever_arm_stiffness_mn_per_mm(z.a, z.b, z.c, z.slope,
-                                                                        z.offset, z.l_ofs_mm, 0.0);
+  const double T0 = 0.02, k = z.stiffness_mn_per_mm(z.lever_arm_mm(0.0));
   const double a = g / T0, b = a / (ti * T0);
   const double root = std::sqrt(a * a - 4.0 * b);
   const double p1 = 0.5 * (a - root), p2 = 0.5 * (a + root);

@@ -659,8 +659,7 @@ TEST_F(GcsRig, ForceFeedbackOnTheWedgeWorksWithTheAxesOnTheEmulatorAndTheDaqOnTh
   const controller::CalibrationFile cal =
       controller::load_calibration_file(kData + "/calibration/reference.calib");
   const controller::ChannelCoefficients& zc = *cal.z;
-  const double k_f = controller::lever_arm_stiffness_mn_per_mm(zc.a, zc.b, zc.c, zc.slope,
-                                                               zc.offset, zc.l_ofs_mm, 0.0);
+  const double k_f = zc.stiffness_mn_per_mm(zc.lever_arm_mm(0.0));
   const auto surface = [k_f](const LogRow& r) {
     return r.position_mm[2] - r.force_mn[1] / k_f - r.position_mm[0] * std::tan(5.0 * M_PI / 180);
   };

@@ -7,8 +7,10 @@
 #include <cmath>
 #include <numeric>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "core/force_calibration.h"
 #include "model/rig_file.h"
 
 namespace ipamacs::model {
@@ -34,6 +36,23 @@ double stddev(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += (x - mean) * (x - mean);
   return std::sqrt(s / (v.size() - 1));
+}
+
+// The reference numbers are written in code once (core::reference_calibration_x/z, which the
+// built-in sensor defaults use); data/rig/reference.toml must carry exactly those values.
+TEST(Rig, ReferenceFileSensorAgreesWithTheOneReferenceInCode) {
+  const RigParams p = load_rig_params(kReference);
+  for (const auto& [got, want] :
+       {std::pair{p.sensor.x.calibration, core::reference_calibration_x()},
+        std::pair{p.sensor.z.calibration, core::reference_calibration_z()}}) {
+    EXPECT_EQ(got.a2, want.a2);
+    EXPECT_EQ(got.a1, want.a1);
+    EXPECT_EQ(got.a0, want.a0);
+    EXPECT_EQ(got.l_ofs_mm, want.l_ofs_mm);
+    EXPECT_EQ(got.slope_v_per_mn_mm, want.slope_v_per_mn_mm);
+    EXPECT_EQ(got.offset_v_per_mn, want.offset_v_per_mn);
+    EXPECT_EQ(got.crosstalk, want.crosstalk);
+  }
 }
 
 TEST(Rig, ReferenceFileDescribesTheWholeRig) {
