@@ -17,6 +17,7 @@
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/calibration_file.h"
+#include "core/number_format.h"
 #include "identification/log_table.h"
 #include "identification/sensor_calibration.h"
 
@@ -65,9 +66,7 @@ identification::WeightRun parse_weight(const std::string& arg) {
 
 std::string percent_change(double value, double base) {
   if (base == 0) return "";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%+.2f %%", 100.0 * (value / base - 1.0));
-  return buf;
+  return core::format("%+.2f %%", 100.0 * (value / base - 1.0));
 }
 
 void write_plot(const CalibrateOptions& o, const SensorCalibrationResult& r) {
@@ -204,17 +203,13 @@ void run_calibrate(const CalibrateOptions& o) {
   (channel == ForceChannel::kX ? file.z : file.x) = base_other;
   std::string masses;
   for (const auto& w : weights) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%s%g mg", masses.empty() ? "" : ", ", w.mass_mg);
-    masses += buf;
+    masses += core::format("%s%g mg", masses.empty() ? "" : ", ", w.mass_mg);
   }
-  char eval[96];
-  std::snprintf(eval, sizeof eval, "largest evaluation error %.3f %%",
-                100.0 * r.max_relative_error());
+  const std::string eval =
+      core::format("largest evaluation error %.3f %%", 100.0 * r.max_relative_error());
   std::string comment = "Force-transducer calibration written by 'ipamacs calibrate' (SPEC 8.3).\n";
-  char gravity[32];
-  std::snprintf(gravity, sizeof gravity, "%g", o.gravity_m_s2);
-  comment += o.channel + "-koef fitted from the weights " + masses + " (F = m*g, g = " + gravity +
+  comment += o.channel + "-koef fitted from the weights " + masses +
+             " (F = m*g, g = " + core::format("%g", o.gravity_m_s2) +
              " m/s^2) and the spring log " + o.spring + "; " + eval + ".\n";
   comment += "l_ofs " + l_ofs_source + "; crosstalk and the reserved terms kept from the base.\n";
   if (base_other) {
@@ -249,12 +244,11 @@ void run_calibrate(const CalibrateOptions& o) {
               l_ofs_source.c_str());
   std::printf("  %-12s %14s %14s %10s\n", "coefficient", "fitted", "base", "change");
   auto row = [&](const char* name, double v, std::optional<double> b) {
-    char base_text[32] = "–";
-    if (b) std::snprintf(base_text, sizeof base_text, "%.6g", *b);
-    std::printf("  %-12s %14.6g %14s %10s\n", name, v, base_text,
+    const std::string base_text = b ? core::format("%.6g", *b) : "–";
+    std::printf("  %-12s %14.6g %14s %10s\n", name, v, base_text.c_str(),
                 b ? percent_change(v, *b).c_str() : "");
   };
-  auto base_value = [&](double controller::ChannelCoefficients::*m) -> std::optional<double> {
+  auto base_value = [&](double core::ChannelCalibration::*m) -> std::optional<double> {
     if (!base_same) return std::nullopt;
     return (*base_same).*m;
   };

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "core/input_file.h"
+#include "core/number_format.h"
 
 namespace ipamacs::controller {
 namespace {
@@ -213,10 +214,7 @@ CalibrationFile load_calibration_file(const std::string& path) {
 namespace {
 
 std::string number(double v) {
-  if (std::isnan(v)) return "nan";  // not "-nan"
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
+  return std::isnan(v) ? "nan" : core::format("%.6g", v);  // "nan", not "-nan"
 }
 
 std::string where_of(const CalibrationFile& file, const ChannelCoefficients& c,

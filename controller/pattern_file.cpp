@@ -9,6 +9,7 @@
 
 #include "controller/expression.h"
 #include "core/input_file.h"
+#include "core/number_format.h"
 
 namespace ipamacs::controller {
 namespace {
@@ -26,10 +27,7 @@ constexpr std::size_t kMaxChecked = 4096;
 constexpr char kOperatorChars[] = ".+-*/^<>=!&|?:(),";
 
 std::string format_number(double v) {
-  if (std::isnan(v)) return "nan";  // not "-nan"
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
+  return std::isnan(v) ? "nan" : core::format("%g", v);  // "nan", not "-nan"
 }
 
 // muparser's messages carry positions within the expression text; ours are file positions.

@@ -22,6 +22,7 @@
 
 #include "controller/calibration_file.h"
 #include "controller/force_pid.h"
+#include "core/number_format.h"
 #include "hw/forwarding_axis.h"
 #include "tuning/force_step.h"
 
@@ -87,18 +88,11 @@ LoopPolys loop_polys(const controller::ForcePidGains& g, const SmoothingCase& c,
   return L;
 }
 
-std::string number(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+std::string number(double v) { return core::format("%g", v); }
 
+// An infinite margin reads "inf" (no crossover), a missing figure "n/a".
 std::string fixed(const char* fmt, double v) {
-  if (std::isinf(v)) return "inf";
-  if (!std::isfinite(v)) return "n/a";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
+  return std::isinf(v) ? "inf" : core::format_finite(fmt, v);
 }
 
 // Crossings between r + h and r − h after the step (hysteresis h), starting below.

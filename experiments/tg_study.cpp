@@ -16,6 +16,7 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
+#include "core/number_format.h"
 #include "hw/forwarding_axis.h"
 #include "hw/rig/rig_factory.h"
 #include "hw/sim/sim_rig.h"
@@ -29,16 +30,8 @@ constexpr const char* kAxisNames = "xyz";
 
 // Shortest text that reads back as the same double, so the pattern says what was run
 // (at least the integer digits, so 30 is "30", not "3e+01").
-std::string number(double v) {
-  char buf[40];
-  const int integer_digits =
-      v != 0.0 && std::isfinite(v) ? static_cast<int>(std::floor(std::log10(std::fabs(v)))) + 1 : 1;
-  for (int digits = std::clamp(integer_digits, 1, 17); digits <= 17; ++digits) {
-    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  return buf;
-}
+// Numbers that must read back exactly (pattern files, logs' parameters).
+std::string number(double v) { return core::round_trip(v); }
 
 // The study's instrument: forwards every command to the rig's axis and, at each velocity
 // command, first reads what the card's trajectory generator holds at that instant (the
@@ -276,9 +269,7 @@ std::string coefficients(const identification::ArxModel& m, const char* sep, con
 }  // namespace
 
 std::string r2_text(double r2) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, std::fabs(r2) < 1000.0 ? "%.6f" : "%.3g", r2);
-  return buf;
+  return std::fabs(r2) < 1000.0 ? core::format("%.6f", r2) : core::format("%.3g", r2);
 }
 
 std::string TgStudySummary::table_markdown() const {

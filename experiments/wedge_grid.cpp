@@ -19,6 +19,7 @@
 #include "controller/calibration_file.h"
 #include "controller/log_writer.h"
 #include "controller/pattern_file.h"
+#include "core/number_format.h"
 #include "hw/forwarding_axis.h"
 #include "hw/rig/rig_factory.h"
 #include "hw/sim/sim_rig.h"
@@ -33,23 +34,10 @@ constexpr double kTimeSlackS = 1e-9;
 
 // Shortest text that reads back as the same double ("0.25", "10", "0.01"), with at least
 // the integer digits so that 10 is "10", not "1e+01".
-std::string number(double v) {
-  char buf[40];
-  const int integer_digits =
-      v != 0.0 && std::isfinite(v) ? static_cast<int>(std::floor(std::log10(std::fabs(v)))) + 1 : 1;
-  for (int digits = std::clamp(integer_digits, 1, 17); digits <= 17; ++digits) {
-    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  return buf;
-}
+// Numbers that must read back exactly (pattern files, logs' parameters).
+std::string number(double v) { return core::round_trip(v); }
 
-std::string fixed(const char* fmt, double v) {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
-}
+std::string fixed(const char* fmt, double v) { return core::format_finite(fmt, v); }
 
 long whole_ms(double s) { return std::lround(s * 1e3); }
 

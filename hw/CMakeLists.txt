@@ -1,7 +1,7 @@
 # ipamacs::hw — the hardware boundary (interfaces) and the real-time clock. Knows
 # nothing of the model. ipamacs::hw_sim binds the interfaces to the simulated rig.
 add_library(ipamacs_hw device_lock.cpp latency_histogram.cpp realtime_clock.cpp realtime_setup.cpp)
-target_link_libraries(ipamacs_hw PUBLIC Threads::Threads)
+target_link_libraries(ipamacs_hw PUBLIC ipamacs::core Threads::Threads)
 add_library(ipamacs::hw ALIAS ipamacs_hw)
 target_include_directories(ipamacs_hw PUBLIC ${PROJECT_SOURCE_DIR})
 

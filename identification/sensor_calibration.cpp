@@ -9,17 +9,15 @@
 #include <optional>
 #include <stdexcept>
 
+#include "core/number_format.h"
+
 namespace ipamacs::identification {
 namespace {
 
 // 1 mg · 1 m/s² = 1e-6 N = 1e-3 mN.
 constexpr double kMnPerMgMs2 = 1e-3;
 
-std::string fmt(const char* format, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
+std::string fmt(const char* format, double v) { return core::format(format, v); }
 
 std::string num(double v) { return fmt("%.6g", v); }
 

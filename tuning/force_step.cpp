@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "controller/pattern_file.h"
+#include "core/number_format.h"
 #include "hw/sim/sim_rig.h"
 #include "model/rig_file.h"
 
@@ -30,11 +31,7 @@ class ResponseSink final : public controller::LogSink {
   ForceStepResponse& r_;
 };
 
-std::string number(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
-}
+std::string number(double v) { return core::format("%.10g", v); }
 
 }  // namespace
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "core/number_format.h"
 #include "hw/realtime_clock.h"
 #include "hw/realtime_setup.h"
 
@@ -17,11 +18,7 @@ using model::TrajectoryGenerator;
 
 bool finite_positive(double v) { return v > 0.0 && std::isfinite(v); }
 
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
+std::string number(double v) { return core::format("%.6g", v); }
 
 }  // namespace
 

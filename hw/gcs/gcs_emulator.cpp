@@ -30,6 +30,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/number_format.h"
 #include "hw/gcs/gcs_client.h"
 
 namespace ipamacs::hw {
@@ -68,11 +69,8 @@ bool parse_number(std::string_view text, double& x) {
   return end == buf + text.size() && std::isfinite(x);
 }
 
-std::string number(double x) {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.6f", x);
-  return buf;
-}
+// GCS answers carry six decimals.
+std::string number(double x) { return core::format("%.6f", x); }
 
 // GCS answer framing: lines joined with " \n", the final one with "\n".
 std::string frame(const std::vector<std::string>& lines) {

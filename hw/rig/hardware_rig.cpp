@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "core/number_format.h"
 #include "hw/analog/model_servo_io.h"
 #include "hw/comedi/comedi_servo_io.h"
 #include "hw/comedi/daq_config.h"
@@ -16,12 +17,7 @@ namespace {
 
 const char kAxisLetter[] = "XYZ";
 
-template <typename... Args>
-std::string format(const char* fmt, Args... args) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, fmt, args...);
-  return buf;
-}
+using core::format;
 
 }  // namespace
 
