@@ -12,6 +12,7 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
+#include "core/r_squared.h"
 #include "hw/sim/sim_rig.h"
 #include "model/rig_file.h"
 
@@ -86,8 +87,8 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
   if (s.aborted) throw std::runtime_error(name + ": the run stopped: " + s.stop_reason);
   c.uncorrectable = s.uncorrectable;
   const double x0 = log.rows.empty() ? 0.0 : log.rows.front().position_mm[0];
-  double sum = 0, lo = 1e300, hi = -1e300;
-  std::vector<double> ideal(log.rows.size());
+  double lo = 1e300, hi = -1e300;
+  std::vector<double> ideal(log.rows.size()), position(log.rows.size());
   for (std::size_t k = 0; k < log.rows.size(); ++k) {
     // The ideal at the instant the position belongs to (the encoder latch at the servo cycle
     // at or after n·T, LogRow::read_time_s), not at n·T: comparing a position latched up to
@@ -104,18 +105,10 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
       base += g.f(g.duration_s) - g.f(0);
       t0 += g.duration_s;
     }
-    const double x = log.rows[k].position_mm[0];
-    sum += x;
+    const double x = position[k] = log.rows[k].position_mm[0];
     if (log.rows[k].time_s >= 1.0) lo = std::min(lo, x), hi = std::max(hi, x);
   }
-  const double mean = sum / static_cast<double>(log.rows.size());
-  double sse = 0, sst = 0;
-  for (std::size_t k = 0; k < log.rows.size(); ++k) {
-    const double x = log.rows[k].position_mm[0];
-    sse += (x - ideal[k]) * (x - ideal[k]);
-    sst += (x - mean) * (x - mean);
-  }
-  c.r2 = 1.0 - sse / sst;
+  c.r2 = core::r_squared(position, ideal);
   c.amplitude_mm = 0.5 * (hi - lo);
   return c;
 }

@@ -195,18 +195,6 @@ double correlation(const std::vector<double>& x, const std::vector<double>& y, i
 std::vector<double> predict(const ArxModel& m, const Experiment& e) { return run(m, e, false); }
 std::vector<double> simulate(const ArxModel& m, const Experiment& e) { return run(m, e, true); }
 
-double r_squared(const std::vector<double>& y, const std::vector<double>& y_hat, std::size_t from) {
-  double e2 = 0, y2 = 0, sum = 0;
-  const std::size_t n = y.size() - from;
-  for (std::size_t t = from; t < y.size(); ++t) {
-    e2 += (y[t] - y_hat[t]) * (y[t] - y_hat[t]);
-    y2 += y[t] * y[t];
-    sum += y[t];
-  }
-  const double mean = sum / n;
-  return 1.0 - (e2 / n) / (y2 / n - mean * mean);
-}
-
 std::string ResidualAnalysis::verdict() const {
   std::ostringstream s;
   s << (white() ? "residuals look white" : "residuals are correlated (model misses dynamics)")

@@ -28,6 +28,8 @@
 #include <string>
 #include <vector>
 
+#include "core/r_squared.h"
+
 namespace ipamacs::identification {
 
 struct ArxOrders {
@@ -76,9 +78,9 @@ std::vector<double> predict(const ArxModel& model, const Experiment& e);
 /// ŷ(t) from past simulated ŷ and measured u (free run); initial samples from y.
 std::vector<double> simulate(const ArxModel& model, const Experiment& e);
 
-/// R² = 1 − ((1/n)·eᵀe) / ((1/n)·yᵀy − ȳ²) over samples [from, end) (SPEC §8.1).
-double r_squared(const std::vector<double>& y, const std::vector<double>& y_hat,
-                 std::size_t from = 0);
+/// R² = 1 − eᵀe / Σ(y − ȳ)² over samples [from, end) (SPEC §8.1): the one R² of
+/// core/r_squared.h (NaN without samples; 1 or 0 for a constant y).
+using core::r_squared;
 
 /// Residual analysis: autocorrelation ρ_k of ε (lags 1…L) and cross-correlation r_k of
 /// ε with u (lags 0…L). Each is shown against the 95 % band ±1.96/√N of a white,

@@ -15,6 +15,7 @@
 #include <thread>
 #include <unsupported/Eigen/FFT>
 
+#include "core/r_squared.h"
 #include "identification/log_table.h"
 #include "model/encoder.h"
 #include "model/open_loop.h"
@@ -364,17 +365,7 @@ struct LogResidual {
 
 double r_squared_of(const std::vector<double>& y, const std::vector<double>& y_hat,
                     const std::vector<char>& use) {
-  double n = 0, sy = 0, syy = 0, see = 0;
-  for (std::size_t k = 0; k < y.size(); ++k) {
-    if (!use[k]) continue;
-    n += 1;
-    sy += y[k];
-    syy += y[k] * y[k];
-    const double e = y[k] - y_hat[k];
-    see += e * e;
-  }
-  const double var = syy / n - (sy / n) * (sy / n);
-  return var > 0.0 ? 1.0 - (see / n) / var : 0.0;
+  return core::r_squared_where(y, y_hat, [&use](std::size_t k) { return use[k] != 0; });
 }
 
 std::vector<double> central_velocity(const std::vector<double>& x, const std::vector<double>& t,

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "core/number_format.h"
+#include "core/r_squared.h"
 
 namespace ipamacs::identification {
 namespace {
@@ -470,9 +471,9 @@ PolynomialFit fit_polynomial(const std::vector<double>& x, const std::vector<dou
     f.coefficients.push_back(coef(k));
     f.standard_errors.push_back(std::sqrt(std::max(cov(k, k), 0.0)));
   }
-  const double ybar = Y.mean();
-  const double sst = (Y.array() - ybar).square().sum();
-  f.r_squared = sst > 0 ? 1.0 - rss / sst : (rss == 0 ? 1.0 : 0.0);
+  const Eigen::VectorXd fitted = V * q;
+  f.r_squared = core::r_squared(std::vector<double>(Y.data(), Y.data() + Y.size()),
+                                std::vector<double>(fitted.data(), fitted.data() + fitted.size()));
   return f;
 }
 

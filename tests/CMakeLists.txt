@@ -24,7 +24,7 @@ target_compile_definitions(model_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOU
 gtest_discover_tests(model_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(core_tests core/input_file_test.cpp core/force_calibration_test.cpp
-  core/number_format_test.cpp)
+  core/number_format_test.cpp core/r_squared_test.cpp)
 target_link_libraries(core_tests PRIVATE ipamacs::core GTest::gtest GTest::gtest_main Threads::Threads)
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 
