@@ -1,7 +1,8 @@
 #pragma once
 // The calibration of one cantilever channel of the 2-D force transducer, and its law: the one
 // type the simulated sensor (model/), the control program (controller/), the calibration fit
-// (identification/) and the CLI share (SPEC §4, §6.4, §7.2, §11):
+// (identification/) and the CLI share (docs/model.md, "Force transducer";
+// docs/file_formats.md, "Calibration-coefficient files"):
 //
 //   lever arm          l      = |l_ofs| + Y                         [mm]   (Y: the Y stage)
 //   volts/deflection   k_U(l) = a₂·l² + a₁·l + a₀                   [V/mm]
@@ -28,9 +29,9 @@
 namespace ipamacs::core {
 
 struct ChannelCalibration {
-  double a2 = 0.0;  ///< [V/mm³]
-  double a1 = 0.0;  ///< [V/mm²]
-  double a0 = 0.0;  ///< [V/mm]
+  double a2 = 0.0;                 ///< [V/mm³]
+  double a1 = 0.0;                 ///< [V/mm²]
+  double a0 = 0.0;                 ///< [V/mm]
   double l_ofs_mm = 0.0;           ///< support offset of the beam; its sign does not matter
   double slope_v_per_mn_mm = 0.0;  ///< U/F per lever arm [V/(mN·mm)]
   double offset_v_per_mn = 0.0;    ///< U/F at lever arm 0 [V/mN]
@@ -56,7 +57,7 @@ struct ChannelCalibration {
   }
 
   /// Throws std::invalid_argument unless the lever arm, k_U and U/F are positive over
-  /// the calibrated range of the published protocol, Y = −6 … +6 mm (SPEC §10.3), and
+  /// the calibrated range of the published protocol, Y = −6 … +6 mm, and
   /// |crosstalk| < 1.
   void validate() const {
     for (double y : {-6.0, 0.0, 6.0}) {
@@ -73,7 +74,7 @@ struct ChannelCalibration {
   }
 };
 
-/// The reference (thesis) rig's calibration, SPEC §11: the one place these numbers are
+/// The reference (thesis) rig's calibration: the one place these numbers are
 /// written in code. data/calibration/reference.calib and data/rig/reference.toml carry the
 /// same values for users (tests/controller/calibration_file_test.cpp and
 /// tests/model/rig_file_test.cpp check that they agree).

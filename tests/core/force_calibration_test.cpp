@@ -1,5 +1,5 @@
 // The one calibration type and law of the force sensor (core/force_calibration.h), against
-// hand-computed values of the reference channels (SPEC §11).
+// hand-computed values of the reference channels.
 #include "core/force_calibration.h"
 
 #include <gtest/gtest.h>
@@ -22,7 +22,7 @@ ChannelCalibration channel(double a2, double a1, double a0, double slope, double
   return c;
 }
 
-// Reference Z channel (SPEC §11): a₂ = 0.0013044, a₁ = −0.099907, a₀ = 2.5497, slope = 0.0052878,
+// Reference Z channel: a₂ = 0.0013044, a₁ = −0.099907, a₀ = 2.5497, slope = 0.0052878,
 // offset = 0.10033, l_ofs = 27 mm (moved here from tests/controller/force_pid_test.cpp with the
 // law it tests).
 constexpr double kZa2 = 0.0013044, kZa1 = -0.099907, kZa0 = 2.5497;
@@ -35,7 +35,7 @@ double stiffness(const ChannelCalibration& c, double y_stage_mm) {
 TEST(ChannelCalibration, LeverArmStiffnessOfTheReferenceZChannel) {
   const ChannelCalibration z = channel(kZa2, kZa1, kZa0, kZslope, kZoffset, kZlofs);
   // Y = 0, d = 27: (0.9509076 − 2.697489 + 2.5497)/(0.1427706 + 0.10033)
-  //              = 0.8031186/0.2431006 = 3.3036471 mN/mm (SPEC: ≈ 3.3).
+  //              = 0.8031186/0.2431006 = 3.3036471 mN/mm (published: ≈ 3.3).
   const double k0 = stiffness(z, 0);
   EXPECT_NEAR(k0, 0.8031186 / 0.2431006, 1e-12);
   EXPECT_NEAR(k0, 3.3, 0.01);
@@ -51,7 +51,7 @@ TEST(ChannelCalibration, LeverArmStiffnessOfTheReferenceZChannel) {
   EXPECT_GT(k0, k5);
   // The sign of l_ofs does not matter (|l_ofs|).
   EXPECT_EQ(stiffness(channel(kZa2, kZa1, kZa0, kZslope, kZoffset, -kZlofs), 5.0), k5);
-  // Reference X channel, d = 9: 0.596909088/0.0665574 = 8.9683354 (SPEC: ≈ 9.0).
+  // Reference X channel, d = 9: 0.596909088/0.0665574 = 8.9683354 (published: ≈ 9.0).
   EXPECT_NEAR(stiffness(channel(4.3248e-5, -0.016406, 0.74106, 0.0027836, 0.041505, 9), 0),
               0.596909088 / 0.0665574, 1e-12);
 }
