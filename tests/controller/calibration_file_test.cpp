@@ -9,10 +9,10 @@
 #include <random>
 #include <stdexcept>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "core/force_calibration.h"
+#include "tests/core/same_calibration.h"
 namespace ipamacs::controller {
 namespace {
 
@@ -92,17 +92,8 @@ TEST(CalibrationFile, ReferenceFileAgreesWithTheOneReferenceInCode) {
   const CalibrationFile cal =
       load_calibration_file(source_dir() + "/data/calibration/reference.calib");
   ASSERT_TRUE(cal.x && cal.z);
-  for (const auto& [got, want] :
-       {std::pair{*cal.x, core::reference_calibration_x()},
-        std::pair{*cal.z, core::reference_calibration_z()}}) {
-    EXPECT_EQ(got.a2, want.a2);
-    EXPECT_EQ(got.a1, want.a1);
-    EXPECT_EQ(got.a0, want.a0);
-    EXPECT_EQ(got.l_ofs_mm, want.l_ofs_mm);
-    EXPECT_EQ(got.slope_v_per_mn_mm, want.slope_v_per_mn_mm);
-    EXPECT_EQ(got.offset_v_per_mn, want.offset_v_per_mn);
-    EXPECT_EQ(got.crosstalk, want.crosstalk);
-  }
+  core::expect_same_calibration(*cal.x, core::reference_calibration_x());
+  core::expect_same_calibration(*cal.z, core::reference_calibration_z());
 }
 
 TEST(CalibrationFile, ParsesOneLineEntriesInAnyChannelOrder) {

@@ -7,11 +7,11 @@
 #include <cmath>
 #include <numeric>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "core/force_calibration.h"
 #include "model/rig_file.h"
+#include "tests/core/same_calibration.h"
 
 namespace ipamacs::model {
 namespace {
@@ -42,17 +42,8 @@ double stddev(const std::vector<double>& v) {
 // built-in sensor defaults use); data/rig/reference.toml must carry exactly those values.
 TEST(Rig, ReferenceFileSensorAgreesWithTheOneReferenceInCode) {
   const RigParams p = load_rig_params(kReference);
-  for (const auto& [got, want] :
-       {std::pair{p.sensor.x.calibration, core::reference_calibration_x()},
-        std::pair{p.sensor.z.calibration, core::reference_calibration_z()}}) {
-    EXPECT_EQ(got.a2, want.a2);
-    EXPECT_EQ(got.a1, want.a1);
-    EXPECT_EQ(got.a0, want.a0);
-    EXPECT_EQ(got.l_ofs_mm, want.l_ofs_mm);
-    EXPECT_EQ(got.slope_v_per_mn_mm, want.slope_v_per_mn_mm);
-    EXPECT_EQ(got.offset_v_per_mn, want.offset_v_per_mn);
-    EXPECT_EQ(got.crosstalk, want.crosstalk);
-  }
+  core::expect_same_calibration(p.sensor.x.calibration, core::reference_calibration_x());
+  core::expect_same_calibration(p.sensor.z.calibration, core::reference_calibration_z());
 }
 
 TEST(Rig, ReferenceFileDescribesTheWholeRig) {
