@@ -17,6 +17,7 @@
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/calibration_file.h"
+#include "core/number_format.h"
 #include "identification/log_table.h"
 #include "identification/sensor_calibration.h"
 
@@ -65,9 +66,7 @@ identification::WeightRun parse_weight(const std::string& arg) {
 
 std::string percent_change(double value, double base) {
   if (base == 0) return "";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%+.2f %%", 100.0 * (value / base - 1.0));
-  return buf;
+  return core::format("%+.2f %%", 100.0 * (value / base - 1.0));
 }
 
 void write_plot(const CalibrateOptions& o, const SensorCalibrationResult& r) {
@@ -196,28 +195,21 @@ void run_calibrate(const CalibrateOptions& o) {
   controller::CalibrationFile file;
   file.source = o.out;
   controller::ChannelCoefficients fitted = base_same.value_or(controller::ChannelCoefficients{});
-  fitted.a = c.a2;
-  fitted.b = c.a1;
-  fitted.c = c.a0;
-  fitted.l_ofs_mm = c.l_ofs_mm;
-  fitted.slope = c.slope_v_per_mn_mm;
-  fitted.offset = c.offset_v_per_mn;
+  const double base_crosstalk = fitted.crosstalk;  // not measured here: kept from the base
+  static_cast<core::ChannelCalibration&>(fitted) = c;
+  fitted.crosstalk = base_crosstalk;
   fitted.line = fitted.column = 0;
   (channel == ForceChannel::kX ? file.x : file.z) = fitted;
   (channel == ForceChannel::kX ? file.z : file.x) = base_other;
   std::string masses;
   for (const auto& w : weights) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%s%g mg", masses.empty() ? "" : ", ", w.mass_mg);
-    masses += buf;
+    masses += core::format("%s%g mg", masses.empty() ? "" : ", ", w.mass_mg);
   }
-  char eval[96];
-  std::snprintf(eval, sizeof eval, "largest evaluation error %.3f %%",
-                100.0 * r.max_relative_error());
+  const std::string eval =
+      core::format("largest evaluation error %.3f %%", 100.0 * r.max_relative_error());
   std::string comment = "Force-transducer calibration written by 'ipamacs calibrate' (SPEC 8.3).\n";
-  char gravity[32];
-  std::snprintf(gravity, sizeof gravity, "%g", o.gravity_m_s2);
-  comment += o.channel + "-koef fitted from the weights " + masses + " (F = m*g, g = " + gravity +
+  comment += o.channel + "-koef fitted from the weights " + masses +
+             " (F = m*g, g = " + core::format("%g", o.gravity_m_s2) +
              " m/s^2) and the spring log " + o.spring + "; " + eval + ".\n";
   comment += "l_ofs " + l_ofs_source + "; crosstalk and the reserved terms kept from the base.\n";
   if (base_other) {
@@ -252,21 +244,20 @@ void run_calibrate(const CalibrateOptions& o) {
               l_ofs_source.c_str());
   std::printf("  %-12s %14s %14s %10s\n", "coefficient", "fitted", "base", "change");
   auto row = [&](const char* name, double v, std::optional<double> b) {
-    char base_text[32] = "–";
-    if (b) std::snprintf(base_text, sizeof base_text, "%.6g", *b);
-    std::printf("  %-12s %14.6g %14s %10s\n", name, v, base_text,
+    const std::string base_text = b ? core::format("%.6g", *b) : "–";
+    std::printf("  %-12s %14.6g %14s %10s\n", name, v, base_text.c_str(),
                 b ? percent_change(v, *b).c_str() : "");
   };
-  auto base_value = [&](double controller::ChannelCoefficients::*m) -> std::optional<double> {
+  auto base_value = [&](double core::ChannelCalibration::*m) -> std::optional<double> {
     if (!base_same) return std::nullopt;
     return (*base_same).*m;
   };
-  row("a (a2)", c.a2, base_value(&controller::ChannelCoefficients::a));
-  row("b (a1)", c.a1, base_value(&controller::ChannelCoefficients::b));
-  row("c (a0)", c.a0, base_value(&controller::ChannelCoefficients::c));
-  row("l_ofs", c.l_ofs_mm, base_value(&controller::ChannelCoefficients::l_ofs_mm));
-  row("slope", c.slope_v_per_mn_mm, base_value(&controller::ChannelCoefficients::slope));
-  row("offset", c.offset_v_per_mn, base_value(&controller::ChannelCoefficients::offset));
+  row("a (a2)", c.a2, base_value(&core::ChannelCalibration::a2));
+  row("b (a1)", c.a1, base_value(&core::ChannelCalibration::a1));
+  row("c (a0)", c.a0, base_value(&core::ChannelCalibration::a0));
+  row("l_ofs", c.l_ofs_mm, base_value(&core::ChannelCalibration::l_ofs_mm));
+  row("slope", c.slope_v_per_mn_mm, base_value(&core::ChannelCalibration::slope_v_per_mn_mm));
+  row("offset", c.offset_v_per_mn, base_value(&core::ChannelCalibration::offset_v_per_mn));
   std::printf("  k_F at the lever arms [mN/mm]:");
   for (const auto& s : r.spring) {
     std::printf(" %.4g (Y %.3g)", c.stiffness_mn_per_mm(s.lever_arm_mm), s.y_stage_mm);

@@ -20,6 +20,7 @@
 
 #include "controller/calibration_file.h"
 #include "controller/force_pid.h"
+#include "core/number_format.h"
 #include "hw/forwarding_axis.h"
 #include "tuning/force_step.h"
 
@@ -28,12 +29,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// An infinite margin reads "inf" (no crossover), a missing figure "n/a".
 std::string fixed(const char* fmt, double v) {
-  if (std::isinf(v)) return "inf";
-  if (!std::isfinite(v)) return "n/a";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
+  return std::isinf(v) ? "inf" : core::format_finite(fmt, v);
 }
 
 // Crossings between r + h and r − h after the step (hysteresis h), starting below.
@@ -217,7 +215,7 @@ FilterStudySummary run_filter_study(const FilterStudyOptions& o) {
   const controller::ChannelCoefficients& z = *calibration.z;
   // The force-feedback velocity limit bounds the force rate the linear model may ask for.
   const double max_rate_mn_s =
-      controller::lever_arm_stiffness_mn_per_mm(z.a, z.b, z.c, z.slope, z.offset, z.l_ofs_mm, 0.0) *
+      z.stiffness_mn_per_mm(z.lever_arm_mm(0.0)) *
       base.control.force_velocity_limit_mm_s;
   for (std::size_t ci = 0; ci < s.results.size(); ++ci) {
     FilterCaseResult& r = s.results[ci];

@@ -13,6 +13,7 @@
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
 #include "hw/forwarding_axis.h"
+#include "core/r_squared.h"
 #include "hw/sim/sim_rig.h"
 #include "model/rig_file.h"
 
@@ -103,8 +104,8 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
   if (s.aborted) throw std::runtime_error(name + ": the run stopped: " + s.stop_reason);
   c.uncorrectable = s.uncorrectable;
   const double x0 = log.rows.empty() ? 0.0 : log.rows.front().position_mm[0];
-  double sum = 0, lo = 1e300, hi = -1e300;
-  std::vector<double> ideal(log.rows.size());
+  double lo = 1e300, hi = -1e300;
+  std::vector<double> ideal(log.rows.size()), position(log.rows.size());
   for (std::size_t k = 0; k < log.rows.size(); ++k) {
     // The ideal at the instant the position belongs to (the encoder latch at the servo cycle
     // at or after n·T, LogRow::read_time_s), not at n·T: comparing a position latched up to
@@ -121,11 +122,9 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
       base += g.f(g.duration_s) - g.f(0);
       t0 += g.duration_s;
     }
-    const double x = log.rows[k].position_mm[0];
-    sum += x;
+    const double x = position[k] = log.rows[k].position_mm[0];
     if (log.rows[k].time_s >= 1.0) lo = std::min(lo, x), hi = std::max(hi, x);
   }
-  const double mean = sum / static_cast<double>(log.rows.size());
   // The profile at each row's reading: the rows are the period readings, in order, among all
   // the readings of X (a row's position is the one read at its period's start).
   std::vector<double> profile(log.rows.size(), std::nan(""));
@@ -133,16 +132,12 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
     while (j < tap.readings.size() && tap.readings[j].first != log.rows[k].position_mm[0]) ++j;
     if (j < tap.readings.size()) profile[k] = tap.readings[j++].second;
   }
-  double sse = 0, sst = 0, sse_p = 0, sse_f = 0;
+  double sse_f = 0;
   for (std::size_t k = 0; k < log.rows.size(); ++k) {
-    const double x = log.rows[k].position_mm[0];
-    sse += (x - ideal[k]) * (x - ideal[k]);
-    sst += (x - mean) * (x - mean);
-    sse_p += (profile[k] - ideal[k]) * (profile[k] - ideal[k]);
-    sse_f += (profile[k] - x) * (profile[k] - x);
+    sse_f += (profile[k] - position[k]) * (profile[k] - position[k]);
   }
-  c.r2 = 1.0 - sse / sst;
-  c.r2_profile = 1.0 - sse_p / sst;  // NaN if a row's profile was not found
+  c.r2 = core::r_squared(position, ideal);
+  c.r2_profile = core::r_squared(profile, ideal);  // NaN if a row's profile was not found
   c.following_rms_mm = std::sqrt(sse_f / static_cast<double>(log.rows.size()));
   c.amplitude_mm = 0.5 * (hi - lo);
   return c;

@@ -9,6 +9,9 @@
 #include "identification/calibration_format.h"
 #include "identification/calibration_segmentation.h"
 
+#include "core/number_format.h"
+#include "core/r_squared.h"
+
 namespace ipamacs::identification {
 namespace {
 

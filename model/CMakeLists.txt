@@ -5,7 +5,6 @@ add_library(ipamacs_model
   backlash.cpp
   dead_zone.cpp
   environment.cpp
-  force_calibration.cpp
   force_sensor.cpp
   damped_oscillator.cpp
   friction.cpp
@@ -21,7 +20,7 @@ add_library(ipamacs_model
 add_library(ipamacs::model ALIAS ipamacs_model)
 target_include_directories(ipamacs_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ipamacs_model
-  PUBLIC ipamacs::pmd ipamacs::core_toml tomlplusplus::tomlplusplus
+  PUBLIC ipamacs::pmd ipamacs::core ipamacs::core_toml tomlplusplus::tomlplusplus
   PRIVATE Eigen3::Eigen
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "core/number_format.h"
+
 namespace ipamacs::tuning {
 namespace {
 
@@ -69,11 +71,7 @@ LoopPolys loop_polys(const controller::ForcePidGains& g, const SmoothingCase& c,
   return L;
 }
 
-std::string number(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+std::string number(double v) { return core::format("%g", v); }
 
 }  // namespace
 

@@ -30,6 +30,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/number_format.h"
 #include "hw/gcs/gcs_client.h"
 #include "hw/gcs/gcs_interpreter.h"
 

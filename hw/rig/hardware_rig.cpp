@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "core/number_format.h"
 #include "hw/comedi/comedi_servo_io.h"
 #include "hw/comedi/daq_config.h"
 #include "hw/sim/model_servo_io.h"
@@ -16,12 +17,7 @@ namespace {
 
 const char kAxisLetter[] = "XYZ";
 
-template <typename... Args>
-std::string format(const char* fmt, Args... args) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, fmt, args...);
-  return buf;
-}
+using core::format;
 
 }  // namespace
 
@@ -68,7 +64,7 @@ double ShadowedAxis::position_mm() const {
 
 HardwareRig::HardwareRig(const model::RigParams& params, const HardwareConfig& config)
     : sim_(params), config_(config), params_(params) {
-  clock_.sim = sim_.handles().clock;
+  clock_.set_follower(sim_.handles().clock);  // the simulated parts catch up with wall time
   name_ = "rig with hardware parts (not configured)";
 }
 
@@ -168,7 +164,7 @@ void HardwareRig::on_configure() {
       throw std::runtime_error(config_.daq.where + "[daq]: " + e.what());
     }
   }
-  clock_.rig = this;
+  clock_.set_after_wait([this] { after_wait(); });
   // The model's sensor is in use (simulated, or feeding the software board): its contact
   // environment must see the hardware axes move, so their commands go to the model too.
   feeding_ = force_ && double_ && boards_.at(config_.daq.force.device).get() == double_locked_;
@@ -179,7 +175,7 @@ void HardwareRig::on_configure() {
                                         : static_cast<MotionAxis*>(analog_[a].get());
       if (hardware) {
         shadowed_[a] =
-            std::make_unique<ShadowedAxis>(*hardware, *sim.axes[a], *sim.clock, clock_.rt);
+            std::make_unique<ShadowedAxis>(*hardware, *sim.axes[a], *sim.clock, clock_.real_time());
       }
     }
   }
@@ -239,7 +235,7 @@ void HardwareRig::after_wait() {
     if (n > 0) advance_board_to(batch[n - 1].time_s);
     if (n < 64) break;
   }
-  advance_board_to(clock_.rt.now_s());
+  advance_board_to(clock_.real_time().now_s());
 }
 
 void HardwareRig::advance_board_to(double t_s) {
@@ -249,8 +245,8 @@ void HardwareRig::advance_board_to(double t_s) {
 }
 
 void HardwareRig::catch_up() {
-  const double now = clock_.rt.now_s();
-  clock_.sim->wait_until(now);
+  const double now = clock_.real_time().now_s();
+  clock_.follower()->wait_until(now);
   after_wait();
 }
 

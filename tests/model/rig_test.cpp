@@ -9,7 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "core/force_calibration.h"
 #include "model/rig_file.h"
+#include "tests/core/same_calibration.h"
 
 namespace ipamacs::model {
 namespace {
@@ -34,6 +36,14 @@ double stddev(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += (x - mean) * (x - mean);
   return std::sqrt(s / (v.size() - 1));
+}
+
+// The reference numbers are written in code once (core::reference_calibration_x/z, which the
+// built-in sensor defaults use); data/rig/reference.toml must carry exactly those values.
+TEST(Rig, ReferenceFileSensorAgreesWithTheOneReferenceInCode) {
+  const RigParams p = load_rig_params(kReference);
+  core::expect_same_calibration(p.sensor.x.calibration, core::reference_calibration_x());
+  core::expect_same_calibration(p.sensor.z.calibration, core::reference_calibration_z());
 }
 
 TEST(Rig, ReferenceFileDescribesTheWholeRig) {
