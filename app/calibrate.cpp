@@ -1,6 +1,6 @@
-// ipamacs calibrate: the force-transducer calibration (SPEC §8.3) from weight and spring
-// logs, written as a calibration-coefficient file (SPEC §7.2) that `ipamacs run --calib`
-// reads.
+// ipamacs calibrate: the force-transducer calibration (docs/protocols.md#sensor-calibration) from
+// weight and spring logs, written as a calibration-coefficient file
+// (docs/file_formats.md#calibration) that `ipamacs run --calib` reads.
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -149,7 +149,7 @@ void run_calibrate(const CalibrateOptions& o) {
   }
   if (o.order < 0 || o.order > 2) {
     throw std::invalid_argument(
-        "--order must be 0, 1 or 2: the calibration file (SPEC §7.2) "
+        "--order must be 0, 1 or 2: the calibration file (docs/file_formats.md#calibration) "
         "holds a spring-constant polynomial of order 2 at most");
   }
   const ForceChannel channel = o.channel == "x" ? ForceChannel::kX : ForceChannel::kZ;
@@ -207,7 +207,9 @@ void run_calibrate(const CalibrateOptions& o) {
   }
   const std::string eval =
       core::format("largest evaluation error %.3f %%", 100.0 * r.max_relative_error());
-  std::string comment = "Force-transducer calibration written by 'ipamacs calibrate' (SPEC 8.3).\n";
+  std::string comment =
+      "Force-transducer calibration written by 'ipamacs calibrate' "
+      "(docs/protocols.md#sensor-calibration).\n";
   comment += o.channel + "-koef fitted from the weights " + masses +
              " (F = m*g, g = " + core::format("%g", o.gravity_m_s2) +
              " m/s^2) and the spring log " + o.spring + "; " + eval + ".\n";
@@ -290,12 +292,15 @@ void add_calibrate(CLI::App& app) {
   auto o = std::make_shared<CalibrateOptions>();
   auto* cmd = app.add_subcommand(
       "calibrate",
-      "Calibrate a force-sensor channel (SPEC §8.3) from logged runs and write the\n"
-      "calibration-coefficient file (SPEC §7.2) that 'ipamacs run --calib' reads.\n"
+      "Calibrate a force-sensor channel (docs/protocols.md#sensor-calibration) from logged runs "
+      "and write the\n"
+      "calibration-coefficient file (docs/file_formats.md#calibration) that 'ipamacs run --calib' "
+      "reads.\n"
       "\n"
-      "Logs are 9-column 'ipamacs run' logs (SPEC §7.3; best with --log-header):\n"
+      "Logs are 9-column 'ipamacs run' logs (docs/file_formats.md#log; best with --log-header):\n"
       "  weight logs: the Z stage lifts a known weight on a wire and holds it at each\n"
-      "    lever arm (Y), putting it down in between (SPEC §10.3), one log per weight:\n"
+      "    lever arm (Y), putting it down in between (docs/protocols.md#calibration-runs), one log "
+      "per weight:\n"
       "      ipamacs run data/patterns/calibration_weight.txt --rig W43.toml --log w43.tsv "
       "--log-header\n"
       "    where W43.toml is '[rig] base = \"<repo>/data/rig/weight.toml\"' plus\n"
@@ -318,7 +323,8 @@ void add_calibrate(CLI::App& app) {
       ->required();
   cmd->add_option("--spring", o->spring, "Spring-constant log (deflection holds on the probe)")
       ->required();
-  cmd->add_option("--out", o->out, "Calibration file to write (SPEC §7.2)")->required();
+  cmd->add_option("--out", o->out, "Calibration file to write (docs/file_formats.md#calibration)")
+      ->required();
   cmd->add_option("--channel", o->channel, "Force channel calibrated: z (normal) or x (lateral)")
       ->check(CLI::IsMember({"x", "z"}))
       ->capture_default_str();
@@ -328,7 +334,8 @@ void add_calibrate(CLI::App& app) {
                   "Calibration file the other channel (and l_ofs, crosstalk) are taken from")
       ->capture_default_str();
   cmd->add_option("--l-ofs", o->l_ofs,
-                  "Support offset l_ofs [mm] of y = |l_ofs| + Y, or 'fit' for SPEC §8.3's zero "
+                  "Support offset l_ofs [mm] of y = |l_ofs| + Y, or 'fit' for "
+                  "docs/protocols.md#sensor-calibration's zero "
                   "of U/F (then offset = 0); default: the base file's (l_ofs cannot be told "
                   "apart from the offsets by the logs)");
   cmd->add_option("--probe-stiffness", o->probe_stiffness_mn_per_mm,
@@ -336,7 +343,8 @@ void add_calibrate(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--settle", o->settle_s,
-                  "Seconds skipped after each pick-up before averaging (SPEC §10.3 waits 3 s)")
+                  "Seconds skipped after each pick-up before averaging "
+                  "(docs/protocols.md#calibration-runs waits 3 s)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--gravity", o->gravity_m_s2, "g [m/s²] for the weights' force m·g")

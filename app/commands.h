@@ -15,11 +15,11 @@ void add_run(CLI::App& app);
 void add_fit(CLI::App& app);
 /// `fit motor`, registered on the `fit` subcommand.
 void add_fit_motor(CLI::App& fit);
-/// `calibrate`: the force-sensor calibration (SPEC §8.3).
+/// `calibrate`: the force-sensor calibration (docs/protocols.md#sensor-calibration).
 void add_calibrate(CLI::App& app);
-/// `experiment` and its subcommands (`experiment tg-study`, SPEC §8.1).
+/// `experiment` and its subcommands (`experiment tg-study`, docs/protocols.md#arx).
 void add_experiment(CLI::App& app);
-/// `tune`: force-PID gains from simulated step responses (SPEC §9).
+/// `tune`: force-PID gains from simulated step responses (docs/protocols.md#tuning).
 void add_tune(CLI::App& app);
 /// `rt-check`: the control loop's wake-up latency on this machine.
 void add_rt_check(CLI::App& app);

@@ -1,7 +1,8 @@
-// ipamacs experiment …: the published experiments on the simulated rig (SPEC §8.1, §10).
-//   experiment tg-study   the trajectory-generator ARX study of SPEC §8.1
-//   experiment wedge-grid the force-feedback robustness grid of SPEC §10.4
-//   experiment filter-study force smoothing and loop stability (SPEC §6.3)
+// ipamacs experiment …: the published experiments on the simulated rig (docs/protocols.md#arx,
+// docs/protocols.md#experiments).
+//   experiment tg-study   the trajectory-generator ARX study of docs/protocols.md#arx
+//   experiment wedge-grid the force-feedback robustness grid of docs/protocols.md#wedge
+//   experiment filter-study force smoothing and loop stability (docs/control_laws.md#smoothing)
 //   experiment tracking   R² of position formulas per law, rate and correction (issue 14)
 #include <algorithm>
 #include <cmath>
@@ -54,7 +55,7 @@ void run_tg_study(TgStudyCliOptions o) {
   const std::filesystem::path dir(o.out_dir);
   const identification::ArxOrders& orders = o.study.orders;
   std::printf(
-      "TG study (SPEC §8.1): velocity sines A·sin(2πft), A = %g mm/s, %g s each, on "
+      "TG study (docs/protocols.md#arx): velocity sines A·sin(2πft), A = %g mm/s, %g s each, on "
       "axis %s, commands at %g Hz; ARX %s from commanded velocity to TG commanded "
       "position\n",
       o.study.amplitude_mm_s, o.study.duration_s, o.axis.c_str(), o.study.command_hz,
@@ -181,7 +182,8 @@ void run_wedge_grid_cli(WedgeGridCliOptions o) {
   grid.validate();
   const std::filesystem::path dir(o.out_dir);
   std::printf(
-      "Wedge grid (SPEC §10.4): %zu forces × %zu velocities on %s, control program at %g Hz "
+      "Wedge grid (docs/protocols.md#wedge): %zu forces × %zu velocities on %s, control program at "
+      "%g Hz "
       "(%s, %zu samples), %zu gains set(s):\n",
       grid.forces_mn.size(), grid.velocities_mm_s.size(), grid.rig_file.c_str(),
       grid.control.frequency_hz, o.filter.c_str(), grid.control.samples, grid.gains_sets.size());
@@ -280,7 +282,8 @@ void run_filter_study_cli(FilterStudyCliOptions o) {
   }
   study.validate();
   std::printf(
-      "Filter study (SPEC §6.3): force step %g -> %g mN at %g s on the simulated 5° wedge, %g Hz, "
+      "Filter study (docs/control_laws.md#smoothing): force step %g -> %g mN at %g s on the "
+      "simulated 5° wedge, %g Hz, "
       "%zu gains set(s) × %zu smoothing case(s), 1 noise-free run + %d noise seeds each\n",
       study.preload_mn, study.reference_mn, study.approach_s, study.frequency_hz,
       study.gains_sets.size(), study.cases.size(), study.seeds);
@@ -316,7 +319,8 @@ void run_filter_study_cli(FilterStudyCliOptions o) {
     const int ref = s.trace_column(s.results.size(), 0);
     clean.series.push_back({ref, "reference", false});
     noisy.series.push_back({ref, "reference", false});
-    plot_panels(o.plot, "Force step with the force smoothing of SPEC §6.3", {clean, noisy});
+    plot_panels(o.plot, "Force step with the force smoothing of docs/control_laws.md#smoothing",
+                {clean, noisy});
     std::printf("  plot:      %s\n", o.plot.c_str());
   }
 }
@@ -326,8 +330,10 @@ void run_filter_study_cli(FilterStudyCliOptions o) {
 void run_tracking_cli(const experiments::TrackingStudyOptions& o) {
   const experiments::TrackingStudyResult r = experiments::run_tracking_study(o);
   std::printf(
-      "R² of X against the ideal trajectory (SPEC §8.1; the ideal at each reading's encoder "
-      "latch, LogRow::read_time_s), %s%s\n", o.rig_file.c_str(),
+      "R² of X against the ideal trajectory (docs/protocols.md#r2; the ideal at each reading's "
+      "encoder "
+      "latch, LogRow::read_time_s), %s%s\n",
+      o.rig_file.c_str(),
       o.acceleration_mm_s2 > 0
           ? (", [stage] acceleration_mm_s2 = " + std::to_string(o.acceleration_mm_s2)).c_str()
           : "");
@@ -345,15 +351,17 @@ void add_experiment(CLI::App& app) {
   o->study.calibration_file = IPAMACS_DEFAULT_CALIB;
   auto* tg = exp->add_subcommand(
       "tg-study",
-      "Trajectory-generator study (SPEC §8.1): the control program commands velocity sines\n"
+      "Trajectory-generator study (docs/protocols.md#arx): the control program commands velocity "
+      "sines\n"
       "to the motion card; per frequency the commanded velocity and the TG's commanded\n"
       "position are logged at every command instant, an ARX model is fitted, and R² of the\n"
       "one-step prediction and of the free-run simulation is reported (table, plot).\n"
       "Example: ipamacs experiment tg-study --out-dir out/tg --plot out/tg/r2.png");
   tg->add_option("--rig", o->study.rig_file, "Rig description file (simulated backend)")
       ->capture_default_str();
-  tg->add_option("--calib", o->study.calibration_file,
-                 "Calibration-coefficient file of the force channels (SPEC §7.2)")
+  tg->add_option(
+        "--calib", o->study.calibration_file,
+        "Calibration-coefficient file of the force channels (docs/file_formats.md#calibration)")
       ->capture_default_str();
   tg->add_option("--freqs", o->study.frequencies_hz, "Velocity-sine frequencies [Hz]")
       ->delimiter(',')
@@ -369,7 +377,8 @@ void add_experiment(CLI::App& app) {
       ->check(CLI::IsMember({"x", "y", "z"}))
       ->capture_default_str();
   tg->add_flag("--velocity-correction", o->study.velocity_correction,
-               "Command type-II corrected velocities (SPEC §6.5) instead of the sine itself");
+               "Command type-II corrected velocities (docs/control_laws.md#velocity-correction) "
+               "instead of the sine itself");
   tg->add_option("--na", o->study.orders.na, "Order of A")->capture_default_str();
   tg->add_option("--nb", o->study.orders.nb, "Order of B")->capture_default_str();
   tg->add_option("--nk", o->study.orders.nk, "Input delay [samples]")->capture_default_str();
@@ -384,7 +393,8 @@ void add_experiment(CLI::App& app) {
   w->grid.calibration_file = IPAMACS_DEFAULT_CALIB;
   auto* wg = exp->add_subcommand(
       "wedge-grid",
-      "Force-feedback robustness grid (SPEC §10.4): reference forces × sliding velocities on\n"
+      "Force-feedback robustness grid (docs/protocols.md#wedge): reference forces × sliding "
+      "velocities on\n"
       "the simulated 5° wedge, each run a pattern file (written to --out) run by the control\n"
       "program as `ipamacs run` does; per run the time to reach the reference, the overshoot\n"
       "and the offsets while sliding up and down (table, CSV, figure), per gains set.\n"
@@ -395,8 +405,9 @@ void add_experiment(CLI::App& app) {
   wg->add_flag("--no-published", w->no_published, "Leave out the published gains");
   wg->add_option("--rig", w->grid.rig_file, "Rig description file (the wedge)")
       ->capture_default_str();
-  wg->add_option("--calib", w->grid.calibration_file,
-                 "Calibration-coefficient file of the force channels (SPEC §7.2)")
+  wg->add_option(
+        "--calib", w->grid.calibration_file,
+        "Calibration-coefficient file of the force channels (docs/file_formats.md#calibration)")
       ->capture_default_str();
   wg->add_option("--freq", w->grid.control.frequency_hz, "Operation frequency [Hz] (published: 50)")
       ->check(CLI::Range(0.1, 10000.0))
@@ -410,8 +421,9 @@ void add_experiment(CLI::App& app) {
   wg->add_option("--cutoff", w->grid.control.cutoff_hz, "Low-pass cut-off [Hz]")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  wg->add_flag("--no-velocity-correction", w->no_correction,
-               "Send the intended velocities uncorrected (SPEC §6.5)");
+  wg->add_flag(
+      "--no-velocity-correction", w->no_correction,
+      "Send the intended velocities uncorrected (docs/control_laws.md#velocity-correction)");
   wg->add_option("--forces", w->grid.forces_mn, "Reference forces [mN, pressing]")
       ->delimiter(',')
       ->capture_default_str();
@@ -439,14 +451,16 @@ void add_experiment(CLI::App& app) {
   ts->calibration_file = IPAMACS_DEFAULT_CALIB;
   auto* tr = exp->add_subcommand(
       "tracking",
-      "Position formulas (SPEC §6.2, §10.1, §10.2): R² of X against the ideal trajectory for\n"
+      "Position formulas (docs/control_laws.md#modes, docs/protocols.md#interface-timing, "
+      "docs/protocols.md#tracking): R² of X against the ideal trajectory for\n"
       "sine1 = 0.5·sin(3t), sine2 = 0.25·sin(10t), sine3 = 0.1·sin(30t) (10 s each) and the\n"
       "±0.5 mm/s sawtooth (9 s) at each rate, with the default law (absolute trajectory) and\n"
       "the published one (--published-formula), with and without velocity correction; then\n"
       "the issue's targets, met or not.\n"
       "Example: ipamacs experiment tracking --rates 50,200,1000");
   tr->add_option("--rig", ts->rig_file, "Rig description file")->capture_default_str();
-  tr->add_option("--calib", ts->calibration_file, "Calibration-coefficient file (SPEC §7.2)")
+  tr->add_option("--calib", ts->calibration_file,
+                 "Calibration-coefficient file (docs/file_formats.md#calibration)")
       ->capture_default_str();
   tr->add_option("--acceleration", ts->acceleration_mm_s2,
                  "Override [stage] acceleration_mm_s2 [mm/s²] (0: the rig file's)")
@@ -467,7 +481,8 @@ void add_experiment(CLI::App& app) {
   fs->study.calibration_file = IPAMACS_DEFAULT_CALIB;
   auto* fc = exp->add_subcommand(
       "filter-study",
-      "Force smoothing and loop stability (SPEC §6.3): the tuner's force step on the simulated\n"
+      "Force smoothing and loop stability (docs/control_laws.md#smoothing): the tuner's force step "
+      "on the simulated\n"
       "5° wedge with the same gains and each smoothing (default: the published 10-sample mean\n"
       "and the 10 Hz low-pass), noise-free and noisy; step metrics, oscillation measures and\n"
       "the linearised sampled loop's margins and closed-loop damping per case.\n"
@@ -485,7 +500,8 @@ void add_experiment(CLI::App& app) {
       ->capture_default_str();
   fc->add_option("--rig", fs->study.rig_file, "Rig description file (stages, sensor, noise)")
       ->capture_default_str();
-  fc->add_option("--calib", fs->study.calibration_file, "Calibration-coefficient file (SPEC §7.2)")
+  fc->add_option("--calib", fs->study.calibration_file,
+                 "Calibration-coefficient file (docs/file_formats.md#calibration)")
       ->capture_default_str();
   fc->add_option("--freq", fs->study.frequency_hz, "Operation frequency [Hz]")
       ->check(CLI::Range(0.1, 10000.0))
@@ -506,8 +522,9 @@ void add_experiment(CLI::App& app) {
                  "Investigation: Z commands reach the stage N periods late (0: the rig as "
                  "modelled)")
       ->capture_default_str();
-  fc->add_flag("--no-velocity-correction", fs->no_correction,
-               "Send the intended velocities uncorrected (SPEC §6.5)");
+  fc->add_flag(
+      "--no-velocity-correction", fs->no_correction,
+      "Send the intended velocities uncorrected (docs/control_laws.md#velocity-correction)");
   fc->add_option("--out,--out-dir", fs->out_dir, "Directory for the tables and traces")
       ->capture_default_str();
   fc->add_option("--plot", fs->plot, "Step responses per case, noise-free and noisy (PNG)");

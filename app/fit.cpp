@@ -1,4 +1,4 @@
-// ipamacs fit arx: ARX models from logged input/output columns (SPEC §8.1).
+// ipamacs fit arx: ARX models from logged input/output columns (docs/protocols.md#arx).
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -161,7 +161,8 @@ void run_fit_servo(const std::string& trace_path, const std::string& rig, const 
   std::printf("servo replica on %s (%ld servo cycles), gains of axis %s in %s\n",
               trace_path.c_str(), r.samples, axis.c_str(), rig.c_str());
   std::printf(
-      "  R² of the replica's motor command vs the logged one: %.6f (SPEC §3.2 expects "
+      "  R² of the replica's motor command vs the logged one: %.6f (docs/model.md#servo-filter "
+      "expects "
       "> 0.97); identical in %ld of %ld cycles\n",
       r.r2, r.identical, r.samples);
   const identification::ServoGainEstimate g =
@@ -185,7 +186,8 @@ void add_fit(CLI::App& app) {
   auto o = std::make_shared<FitArxOptions>();
   auto* arx = fit->add_subcommand(
       "arx",
-      "Least-squares ARX model A(q)y = q^-nk B(q)u + e from logged columns (SPEC §8.1),\n"
+      "Least-squares ARX model A(q)y = q^-nk B(q)u + e from logged columns "
+      "(docs/protocols.md#arx),\n"
       "with standard errors, R² of the one-step prediction and of the free-run\n"
       "simulation, and a residual analysis.\n"
       "Example: ipamacs fit arx tg.tsv --input velocity --output position --na 1 --nb 1 --nk 1");

@@ -1,4 +1,4 @@
-// ipamacs fit motor: motor parameters from open-loop sine responses (SPEC §8.2).
+// ipamacs fit motor: motor parameters from open-loop sine responses (docs/protocols.md#motor-fit).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -140,7 +140,8 @@ void add_fit_motor(CLI::App& fit) {
       "motor",
       "Fit the drive model's nonlinear parameters (viscous and Coulomb friction, dead zone,\n"
       "velocity backlash; optionally R, L, Ke, inertia) to open-loop voltage sine\n"
-      "responses (SPEC §8.2) by nonlinear least squares (Ceres). Each log needs time,\n"
+      "responses (docs/protocols.md#motor-fit) by nonlinear least squares (Ceres). Each log needs "
+      "time,\n"
       "commanded voltage and encoder position columns, and starts at rest, e.g. from\n"
       "  ipamacs simulate open-loop --axis x --voltage '6*sin(2*_pi*1*t)' --duration 10\n"
       "or a host program on the rig (data/motor/generate.sh makes a test set with known\n"

@@ -63,12 +63,14 @@ struct RunOptions {
 void add_shared(CLI::App& cmd, RunOptions& cli) {
   session::RunOptions& o = cli.session;
   controller::ControlOptions& c = o.control;
-  cmd.add_option("PATTERNS", o.patterns_file, "Movement-pattern file (SPEC §7.1)")->required();
+  cmd.add_option("PATTERNS", o.patterns_file,
+                 "Movement-pattern file (docs/file_formats.md#patterns)")
+      ->required();
   cmd.add_option("--rig", o.rig_file,
                  "Rig description file: which rig ([rig] backend) and its model")
       ->capture_default_str();
   cmd.add_option("--calib", o.calibration_file,
-                 "Calibration-coefficient file (SPEC §7.2), 'none' for none")
+                 "Calibration-coefficient file (docs/file_formats.md#calibration), 'none' for none")
       ->capture_default_str();
   cmd.add_option("--freq", c.frequency_hz, "Operation frequency [Hz] (published program: 50)")
       ->check(CLI::Range(0.1, 10000.0))
@@ -87,8 +89,9 @@ void add_shared(CLI::App& cmd, RunOptions& cli) {
   cmd.add_option("--cutoff", c.cutoff_hz, "Low-pass cut-off [Hz]")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd.add_flag("--no-velocity-correction", cli.no_correction,
-               "Send the intended velocities uncorrected (SPEC §6.5)");
+  cmd.add_flag(
+      "--no-velocity-correction", cli.no_correction,
+      "Send the intended velocities uncorrected (docs/control_laws.md#velocity-correction)");
   cmd.add_option("--force-limit", c.force_limit_mn,
                  "|F| above this stops all axes [mN]; force references must stay inside it")
       ->check(CLI::PositiveNumber)
@@ -115,9 +118,10 @@ void add_shared(CLI::App& cmd, RunOptions& cli) {
                  "more than this [mm] (0: never)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd.add_flag("--published-pid", o.published_pid,
-               "Use the literal period-bound force law of SPEC §6.4 instead of the "
-               "rate-independent form");
+  cmd.add_flag(
+      "--published-pid", o.published_pid,
+      "Use the literal period-bound force law of docs/control_laws.md#force-pid instead of the "
+      "rate-independent form");
 }
 
 int run_check(const RunOptions& cli) {
@@ -216,7 +220,8 @@ void add_run(CLI::App& app) {
       "every axis, 130/143 Ctrl-C/SIGTERM.");
   run->add_option("--seed", o->seed, "Noise seed of the simulated rig (default: rig file)")
       ->check(CLI::NonNegativeNumber);
-  run->add_option("--log", o->session.log_file, "Log file (9 TAB-separated columns, SPEC §7.3)")
+  run->add_option("--log", o->session.log_file,
+                  "Log file (9 TAB-separated columns, docs/file_formats.md#log)")
       ->capture_default_str();
   run->add_flag("--log-header", o->session.log_header, "Start the log with a '#' header line");
   run->add_option("--plot", o->plot, "Draw positions and forces as a PNG (gnuplot)");

@@ -1,4 +1,5 @@
-// ipamacs tune: G, Ti, Td of the force PID from simulated step responses (SPEC §9).
+// ipamacs tune: G, Ti, Td of the force PID from simulated step responses
+// (docs/protocols.md#tuning).
 #include <unistd.h>
 
 #include <cmath>
@@ -143,8 +144,10 @@ void add_tune(CLI::App& app) {
   auto o = std::make_shared<TuneCliOptions>();
   auto* cmd = app.add_subcommand(
       "tune",
-      "Find the force controller's G, Ti, Td (SPEC §6.4) from simulated step responses\n"
-      "(SPEC §9): every evaluation runs the real control program on the simulated rig —\n"
+      "Find the force controller's G, Ti, Td (docs/control_laws.md#force-pid) from simulated step "
+      "responses\n"
+      "(docs/protocols.md#tuning): every evaluation runs the real control program on the simulated "
+      "rig —\n"
       "the sensor pressing on the environment with a preload, then a step of the\n"
       "reference force — for each noise seed, and NLopt minimises the average objective\n"
       "(a global stage, then a local polish). The result is a gains file for\n"
@@ -152,7 +155,8 @@ void add_tune(CLI::App& app) {
       "Example: ipamacs tune --step 1 --seeds 4 --out gains.toml --plot tune.png");
   cmd->add_option("--rig", o->rig, "Rig description file (stages, sensor, noise)")
       ->capture_default_str();
-  cmd->add_option("--calib", o->calib, "Calibration-coefficient file (SPEC §7.2)")
+  cmd->add_option("--calib", o->calib,
+                  "Calibration-coefficient file (docs/file_formats.md#calibration)")
       ->capture_default_str();
   cmd->add_option("--axis", o->axis, "Axis of the force loop (z: normal force)")
       ->capture_default_str();
@@ -168,7 +172,8 @@ void add_tune(CLI::App& app) {
   cmd->add_option("--approach", o->approach_s, "Approach and preload time before the step [s]")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--env", o->env, "Surface under the sensor: wedge (5°, SPEC §10.4) or plane")
+  cmd->add_option("--env", o->env,
+                  "Surface under the sensor: wedge (5°, docs/protocols.md#wedge) or plane")
       ->check(CLI::IsMember({"wedge", "plane"}))
       ->capture_default_str();
   cmd->add_option("--freq", o->freq_hz, "Operation frequency [Hz]")

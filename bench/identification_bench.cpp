@@ -1,5 +1,5 @@
 // ARX fit time for 10⁶ samples with na = nb = 4 (issue target ≤ 0.2 s); sensor calibration
-// time for the SPEC §10.3 logs (target ≤ 1 s).
+// time for the docs/protocols.md#calibration-runs logs (target ≤ 1 s).
 // Run: build/release/bench/identification_bench
 #include <benchmark/benchmark.h>
 #include <unistd.h>
@@ -48,10 +48,10 @@ void BM_ArxFit1e6(benchmark::State& state) {
 }
 BENCHMARK(BM_ArxFit1e6)->Unit(benchmark::kMillisecond);
 
-// Force-sensor calibration (SPEC §8.3) from five weight logs and one spring log as long
-// as the protocol's (SPEC §10.3: 74 s and 114 s at 50 Hz, 3 700 and 5 700 rows), timed
-// from the files on: reading and parsing them, segmentation, both fits and the
-// evaluation — what `ipamacs calibrate` does (issue target ≤ 1 s). The logs follow the
+// Force-sensor calibration (docs/protocols.md#sensor-calibration) from five weight logs and one
+// spring log as long as the protocol's (docs/protocols.md#calibration-runs: 74 s and 114 s at 50
+// Hz, 3 700 and 5 700 rows), timed from the files on: reading and parsing them, segmentation, both
+// fits and the evaluation — what `ipamacs calibrate` does (issue target ≤ 1 s). The logs follow the
 // reference sensor law with Gaussian noise of the simulated rig's logged 3.3 mV, so the
 // bench needs no simulator; the cost depends on the rows, not on where they came from.
 struct LogSegment {
@@ -110,8 +110,8 @@ void BM_SensorCalibration(benchmark::State& state) {
     }
     spring.push_back({2, y, y, -1.1, -0.4});
   }
-  // The reference z channel (SPEC §11): the weight hangs on the plate above Z ≈ 0.8 mm;
-  // the probe is 0.5 mm below the tip.
+  // The reference z channel (docs/model.md#reference-values): the weight hangs on the plate above Z
+  // ≈ 0.8 mm; the probe is 0.5 mm below the tip.
   auto weight_volts = [](double y, double z, double mass_mg) {
     const double arm = 27.0 + y;
     return z > 0.8 ? (0.0052878 * arm + 0.10033) * mass_mg * 9.81e-3 : 0.0;

@@ -1,6 +1,6 @@
 #pragma once
-// Calibration-coefficient files (SPEC §7.2, compatible with the published program): one entry
-// per force channel, each at most once, in any order.
+// Calibration-coefficient files (docs/file_formats.md#calibration, compatible with the published
+// program): one entry per force channel, each at most once, in any order.
 //
 //   <parameters>      ::= <channel> ":" <spring constant> <reserved> <offset> <crosstalk>
 //                         <conversion> ";"
@@ -29,8 +29,9 @@
 // force would be 0/0 or infinite). What needs the rig's Y travel — k_F > 0 and U/F > 0 over
 // every lever arm the travel allows — is checked by calibration_sense_problems().
 //
-// The spring constant of the beam at lever arm dist = |l_ofs| + pos_Y [mm] (SPEC §4, §6.4;
-// the law of core/force_calibration.h):
+// The spring constant of the beam at lever arm dist = |l_ofs| + pos_Y [mm]
+// (docs/model.md#force-sensor, docs/control_laws.md#force-pid; the law of
+// core/force_calibration.h):
 //   k_U(dist) = a·dist² + b·dist + c                 [V/mm]   (a = a₂, b = a₁, c = a₀)
 //   k_F(dist) = k_U(dist) / (slope·dist + offset)    [mN/mm]
 // with slope [V/(mN·mm)] and offset [V/mN].
@@ -123,7 +124,8 @@ struct CalibrationProblem {
 /// The physical-sense problems of `file` on a rig whose Y stage travels y_min_mm … y_max_mm
 /// (the positions the controller passes as pos_Y, i.e. the Y axis' travel limits; a rig
 /// without a Y axis passes its fixed Y twice). For each present channel, over every lever
-/// arm l ∈ [|l_ofs| + y_min, |l_ofs| + y_max] [mm] (SPEC §4, §6.4):
+/// arm l ∈ [|l_ofs| + y_min, |l_ofs| + y_max] [mm] (docs/model.md#force-sensor,
+/// docs/control_laws.md#force-pid):
 ///   U/F(l) = slope·l + offset   must be finite and > 0 [V/mN]   (the force is U / (U/F))
 ///   k_U(l) = a·l² + b·l + c     must be finite and > 0 [V/mm]
 /// so that k_F(l) = k_U(l) / U/F(l) > 0 [mN/mm] (the force PID divides by it). U/F is linear

@@ -155,7 +155,7 @@ std::vector<CheckIssue> check_program(const PatternFile& f,
       issues.push_back({at(f, p.line, p.column), m.str()});
       continue;
     }
-    // Camera buffer (SPEC §6.6).
+    // Camera buffer (docs/control_laws.md#camera-trigger).
     if (p.video_rate_hz > 0) {
       const double frames = p.video_rate_hz * t_exc;
       const std::size_t buffer = camera_buffer_samples(p.video_rate_hz);

@@ -1,13 +1,13 @@
 #pragma once
-// The control program (SPEC §6): runs movement patterns one after another on any
-// rig behind the hardware boundary (hw/interfaces.h), at operation frequency f.
+// The control program (docs/control_laws.md#control-program): runs movement patterns one after
+// another on any rig behind the hardware boundary (hw/interfaces.h), at operation frequency f.
 //
 // Each period n (t = n·T): read the encoder positions, read the force voltages
 // sampled since the last period, smooth them (mean / median / low-pass of the last N
 // samples), convert to forces with the calibration at the current lever arm
 // (F = (U − U_tare)/(slope·y + offset)), compute each axis' command from its mode —
 //   abs(P)   once per pattern: trapezoidal move to P at v = (P − p)/t_exc, type-I
-//            corrected (SPEC §6.5);
+//            corrected (docs/control_laws.md#velocity-correction);
 //   f(t)     every period, by default: follow the absolute trajectory
 //            x*(t) = x₀ + f(t) − f(0), x₀ the ideal end of the previous pattern (for the
 //            first, where the axis stood when the run began): the command that brings the
@@ -17,11 +17,12 @@
 //            planning with v_ref = e/T in place of the type-II root;
 //            with published_formula: v = (f(t+T) − f(t))/T, type-II corrected, v_ref
 //            uncorrected where the correction has no root (the published program);
-//   F(g(t))  every period: v from the force PID (SPEC §6.4), limited, type-II corrected —
+//   F(g(t))  every period: v from the force PID (docs/control_laws.md#force-pid), limited,
+//            type-II corrected —
 // clip every velocity to the axis limit and so that the soft travel limits are never
 // crossed (counted as limit events), issue the commands, and stream one 9-column log
-// row (SPEC §7.3). Safety: a force above the force limit, a NaN or saturated reading, a
-// following error beyond its limit, too many missed deadlines in a row, an external stop
+// row (docs/file_formats.md#log). Safety: a force above the force limit, a NaN or saturated
+// reading, a following error beyond its limit, too many missed deadlines in a row, an external stop
 // request (SIGINT/SIGTERM in `ipamacs run`) or any device error (an exception from a device
 // call) stops all axes (each one, even if another fails), stops the camera trigger and
 // ends the run; the log is complete up to that period and RunSummary says why. So does a
@@ -121,20 +122,21 @@ struct CheckIssue {
 /// single period (dt < T/2: an error, never silently skipped); position formulas finite
 /// and force references finite and inside ±force_limit_mn over the whole pattern (at every
 /// period the run evaluates and on a ≤ 1 ms grid between); travel range (intended positions
-/// simulated pattern by pattern); velocity limit; camera buffer (SPEC §6.6).
-/// `start_positions_known` false (a hardware rig that is referenced only later): the travel
-/// range of relative formulas is checked only once a zero position or an abs() move fixes
-/// where an axis stands; everything else is checked as usual.
+/// simulated pattern by pattern); velocity limit; camera buffer
+/// (docs/control_laws.md#camera-trigger). `start_positions_known` false (a hardware rig that is
+/// referenced only later): the travel range of relative formulas is checked only once a zero
+/// position or an abs() move fixes where an axis stands; everything else is checked as usual.
 std::vector<CheckIssue> check_program(const PatternFile& patterns,
                                       const std::optional<CalibrationFile>& calibration,
                                       const ControlOptions& options, const hw::RigHandles& rig,
                                       bool start_positions_known = true);
 
-/// Camera buffer of SPEC §6.6 for a rate [Hz] (samples).
+/// Camera buffer of docs/control_laws.md#camera-trigger for a rate [Hz] (samples).
 std::size_t camera_buffer_samples(double rate_hz);
 
 struct LogRow {
-  double time_s = 0.0;  ///< n·T, the log's column 1 (SPEC §7.3: a multiple of the period)
+  double time_s = 0.0;  ///< n·T, the log's column 1 (docs/file_formats.md#log: a multiple of the
+                        ///< period)
   /// When the positions were read [s since the first period's start]: the clock's time at the
   /// encoder reads. A motion card latches its encoders at its servo cycle, so the reading
   /// belongs to a servo-cycle instant, not to n·T: on the simulated rig wait_until(n·T) ends

@@ -1,7 +1,7 @@
 #pragma once
-// A math expression in the time variable t [s], evaluated with muparser (SPEC §7.1):
-// the C <math.h> functions (sin … atan2, exp, log, log10, sqrt, pow, fabs, floor,
-// ceil, fmod, hypot, …), the operators + − * / ^, and the constants pi and e
+// A math expression in the time variable t [s], evaluated with muparser
+// (docs/file_formats.md#patterns): the C <math.h> functions (sin … atan2, exp, log, log10, sqrt,
+// pow, fabs, floor, ceil, fmod, hypot, …), the operators + − * / ^, and the constants pi and e
 // (also muparser's _pi and _e). Unknown functions or variables are errors that
 // name the token and its column.
 //

@@ -1,6 +1,6 @@
 #pragma once
-// Force PID of the force-feedback operation mode (SPEC §6.4): turns the force error of one axis
-// into a stage velocity, one update() per operation period T.
+// Force PID of the force-feedback operation mode (docs/control_laws.md#force-pid): turns the force
+// error of one axis into a stage velocity, one update() per operation period T.
 //
 // Published law (PidForm::kPublished), literally:
 //   err      = F_ref − F_sense                     [mN]
@@ -51,7 +51,8 @@
 
 namespace ipamacs::controller {
 
-/// Gains of the published law (reference Z axis, SPEC §6.4/§11), referred to T₀ = 20 ms.
+/// Gains of the published law (reference Z axis, docs/control_laws.md#force-pid,
+/// docs/model.md#reference-values), referred to T₀ = 20 ms.
 struct ForcePidGains {
   double g = 0.3555;    ///< loop gain G (dimensionless fraction of err/k per period), > 0
   double ti = 107;      ///< integral time Ti in reference periods, > 0 (+inf: no integral)
@@ -66,7 +67,7 @@ struct ForcePidGains {
 
 enum class PidForm {
   kRateIndependent,  ///< one continuous controller at any T (default)
-  kPublished,        ///< the literal law of SPEC §6.4, tied to its period
+  kPublished,        ///< the literal law of docs/control_laws.md#force-pid, tied to its period
 };
 
 /// What err_prev is on the first period after construction or reset().

@@ -2,7 +2,7 @@
 // Force-controller gains file (TOML), read by `ipamacs run --gains` and written by
 // `ipamacs tune`:
 //
-//   form = "rate-independent"      # or "published" (the literal law of SPEC §6.4)
+//   form = "rate-independent"      # or "published": docs/control_laws.md#force-pid
 //   [z]
 //   g = 0.3555
 //   ti = 107

@@ -1,6 +1,6 @@
 #pragma once
-// The 9-column log of SPEC §7.3, streamed to disk: every row goes to the kernel with one
-// write(2) as its period ends, so a crash or Ctrl-C leaves every completed row on disk.
+// The 9-column log of docs/file_formats.md#log, streamed to disk: every row goes to the kernel with
+// one write(2) as its period ends, so a crash or Ctrl-C leaves every completed row on disk.
 // Columns (TAB-separated): time [s], camera (1/0), X, Y, Z position [mm], lateral and normal
 // force [mN], X and Z voltage [V]. An optional '#' header line names them (older tools wrote
 // none; readers accept both).

@@ -1,6 +1,6 @@
 #pragma once
-// Movement-pattern files (SPEC §7.1, compatible with the published program): one pattern per
-// entry, run in file order.
+// Movement-pattern files (docs/file_formats.md#patterns, compatible with the published program):
+// one pattern per entry, run in file order.
 //
 //   <pattern>    ::= <time> ":" <axes> <video rate> ";"
 //   <time>       ::= "dt=" <NONNEGATIVE INTEGER>                  duration [ms]
@@ -14,7 +14,7 @@
 // is a comment, also inside a wrapped entry; '#' anywhere else is an error. A file holds one
 // or more entries; a file without any is an error.
 //
-// Modes (SPEC §6.2):
+// Modes (docs/control_laws.md#modes):
 //  - `abs(<FLOAT>)`, a bare number with optional sign (blanks allowed inside the
 //    parentheses): absolute positioning to that position [mm] from the zero position. The
 //    number must be finite. `abs(t-1)`, `abs(sin(t))`, even `abs(pi)` or `abs(-(2))` are
@@ -84,7 +84,7 @@
 
 namespace ipamacs::controller {
 
-/// How one axis moves during a pattern (SPEC §6.2).
+/// How one axis moves during a pattern (docs/control_laws.md#modes).
 enum class ModeKind {
   kAbsolute,  ///< `abs(P)`: move to P [mm] over the pattern's duration
   kFormula,   ///< position formula f(t) [mm], relative to the pattern's start

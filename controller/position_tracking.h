@@ -1,15 +1,16 @@
 #pragma once
-// Position tracking (the default law of position formulas, SPEC §6.2): each period, the velocity
-// to command so that the stage follows an absolute target trajectory x*(t) and makes up anything
-// an earlier period could not do (the start from rest, a clipped velocity, a late or missed
-// period, a dropped command), without overshooting.
+// Position tracking (the default law of position formulas, docs/control_laws.md#modes): each
+// period, the velocity to command so that the stage follows an absolute target trajectory x*(t) and
+// makes up anything an earlier period could not do (the start from rest, a clipped velocity, a late
+// or missed period, a dropped command), without overshooting.
 //
 // Units: mm, mm/s, mm/s² (> 0), s (> 0). All velocities are signed.
 //
-// The stage is velocity contouring (SPEC §6.5 type II): from the profile state (p, u) a command
-// v ramps the profile velocity at ±a towards v and holds it, so after one period T the profile
-// has moved d₂(v) = type2_distance(v, u, a, T) (velocity_correction.h), a continuous,
-// non-decreasing function of v. Inputs, at the instant the command takes effect:
+// The stage is velocity contouring (docs/control_laws.md#velocity-correction type II): from the
+// profile state (p, u) a command v ramps the profile velocity at ±a towards v and holds it, so
+// after one period T the profile has moved d₂(v) = type2_distance(v, u, a, T)
+// (velocity_correction.h), a continuous, non-decreasing function of v. Inputs, at the instant the
+// command takes effect:
 //   p   the profile (commanded) position of the trajectory generator; the encoder only where
 //       the axis cannot tell (see MotionAxis::profile_position_mm) — the profile is what the
 //       command acts on and what d₂ predicts exactly, while the encoder adds the servo's

@@ -1,6 +1,6 @@
 #pragma once
-// Force smoothing (SPEC §6.3): one value per channel per operation period from the voltage (or
-// force) samples read in that period.
+// Force smoothing (docs/control_laws.md#smoothing): one value per channel per operation period from
+// the voltage (or force) samples read in that period.
 //
 // Window: each update() uses the latest m = min(n, use_last_n (0: all), max_samples) of its n
 // samples, for every kind. use_last_n = 10 is the published program's 10-sample mean; max_samples

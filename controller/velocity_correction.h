@@ -1,8 +1,9 @@
 #pragma once
-// Velocity correction (SPEC §6.5): the stage moves at v_act when a new velocity is commanded and
-// changes velocity only at the fixed acceleration ±a, so commanding the intended v_ref would fall
-// short of (or overshoot) the intended distance. These functions return the v_new to command
-// instead, so that the distance really travelled within the frame equals v_ref·frame.
+// Velocity correction (docs/control_laws.md#velocity-correction): the stage moves at v_act when a
+// new velocity is commanded and changes velocity only at the fixed acceleration ±a, so commanding
+// the intended v_ref would fall short of (or overshoot) the intended distance. These functions
+// return the v_new to command instead, so that the distance really travelled within the frame
+// equals v_ref·frame.
 //
 // Units: velocities mm/s, a mm/s² (> 0), times s, distances mm. All velocities are signed.
 //
@@ -34,16 +35,17 @@
 //     v_act < 0:  v_new < v_act      (speed up)       Δ<0, v<0:  v·t + Δ²/(2a) + v²/(2a)  [P2]
 //                 v_act ≤ v_new < 0  (slow down)      Δ≥0, v<0:  v·t − Δ²/(2a) + v²/(2a)  [P3']
 //                 v_new ≥ 0          (reverse at 0)   Δ≥0, v≥0:  v·t − Δ²/(2a) − v²/(2a)  [P1]
-//   P1, P2, P3 are SPEC §6.5's three published equations. P3' is P3 mirrored (v → −v: the published
-//   equations cover negative v_act when applied to mirrored velocities); applied literally to
-//   signed velocities, P3 would have both quadratic terms of the wrong sign there. P3 and P3'
-//   are linear in v_new (the squares cancel): d₁ = v_new·(t_exc − |v_act|/a) + v_act·|v_act|/(2a).
-//   d₁ is non-decreasing on [v_lo, v_hi] (d₁' = t_exc − (|Δ| + |v_new|)/a ≥ 0), so the case is
-//   chosen by comparing v_ref·t_exc with d₁ at the breakpoints v_new = 0 and v_new = v_act (not by
-//   the sign of v_ref − v_act: reaching v_act·t_exc from v_act needs v_new > v_act, to make up for
-//   the final stop). Of the case's two roots we take the one closer to v_ref (SPEC); it is the one
-//   in the case's interval, because v_ref = d₁/t_exc lies on the feasible side of the vertex
-//   (v_hi for P1, v_lo for P2).
+//   P1, P2, P3 are docs/control_laws.md#velocity-correction's three published equations. P3' is P3
+//   mirrored (v → −v: the published equations cover negative v_act when applied to mirrored
+//   velocities); applied literally to signed velocities, P3 would have both quadratic terms of the
+//   wrong sign there. P3 and P3' are linear in v_new (the squares cancel): d₁ = v_new·(t_exc −
+//   |v_act|/a) + v_act·|v_act|/(2a). d₁ is non-decreasing on [v_lo, v_hi] (d₁' = t_exc − (|Δ| +
+//   |v_new|)/a ≥ 0), so the case is chosen by comparing v_ref·t_exc with d₁ at the breakpoints
+//   v_new = 0 and v_new = v_act (not by the sign of v_ref − v_act: reaching v_act·t_exc from v_act
+//   needs v_new > v_act, to make up for the final stop). Of the case's two roots we take the one
+//   closer to v_ref (docs/control_laws.md#velocity-correction); it is the one in the case's
+//   interval, because v_ref = d₁/t_exc lies on the feasible side of the vertex (v_hi for P1, v_lo
+//   for P2).
 //
 // ---- No real root: the target is not reachable within the frame --------------------------------
 //   The quadratics lose their real roots exactly when v_ref·frame lies outside the distances the

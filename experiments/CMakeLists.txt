@@ -1,5 +1,6 @@
-# ipamacs::experiments — the published experiments (SPEC §8.1, §10) as programs on the
-# simulated rig: the control program (controller) drives hw/sim, identification fits.
+# ipamacs::experiments — the published experiments (docs/protocols.md#arx,
+# docs/protocols.md#experiments) as programs on the simulated rig: the control program (controller)
+# drives hw/sim, identification fits.
 add_library(ipamacs_experiments tg_study.cpp wedge_grid.cpp filter_study.cpp tracking_study.cpp)
 add_library(ipamacs::experiments ALIAS ipamacs_experiments)
 target_include_directories(ipamacs_experiments PUBLIC ${PROJECT_SOURCE_DIR})

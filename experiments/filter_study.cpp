@@ -360,7 +360,8 @@ std::string FilterStudySummary::report() const {
   std::ostringstream p;
   char buf[1024];
   std::snprintf(buf, sizeof buf,
-                "Filter study (SPEC 6.3): force step %g -> %g mN at t = %g s on the 5 degree "
+                "Filter study (docs/control_laws.md#smoothing): force step %g -> %g mN at t = %g s "
+                "on the 5 degree "
                 "wedge (the tuner's step, tuning/force_step.h), control program at %g Hz; per "
                 "case one noise-free run and %d noisy seeds; %zu runs in %.2f s wall. Band "
                 "crossings: passages between reference +2 %% and -2 %% of the step after the "

@@ -1,7 +1,7 @@
 #pragma once
-// The smoothing study of SPEC §6.3 (issue 6, part 3): does low-pass smoothing of the measured
-// force (f_c = 10 Hz) make the force loop oscillate where the published 10-sample mean does
-// not, with the same gains? Two views of the same loop:
+// The smoothing study of docs/control_laws.md#smoothing (issue 6, part 3): does low-pass smoothing
+// of the measured force (f_c = 10 Hz) make the force loop oscillate where the published 10-sample
+// mean does not, with the same gains? Two views of the same loop:
 //
 // 1. Simulation, nothing re-implemented: per case (gains set × smoothing) the force step the
 //    tuner evaluates (tuning/force_step.h: the control program on the simulated rig, 5° wedge,
@@ -60,7 +60,8 @@ struct FilterStudyOptions {
   /// (a delaying hw::MotionAxis between the two; model and controller unchanged), and the
   /// linear analysis gets the same z⁻ᵈ. 0 (default): the rig as modelled. At most 8.
   int command_delay_periods = 0;
-  bool velocity_correction = true;  ///< type-II correction of the commands (SPEC §6.5)
+  bool velocity_correction = true;  ///< type-II correction of the commands
+                                    ///< (docs/control_laws.md#velocity-correction)
   int threads = 0;
   /// Throws std::invalid_argument naming the option.
   void validate() const;

@@ -371,7 +371,8 @@ std::string TgStudySummary::report() const {
                 " The ideal sampled integrator (a1 = -1, b1 = T = %g s, nothing fitted) runs "
                 "free with R2 %s at %g Hz and %s at %g Hz: the TG ramps to each new velocity at "
                 "the profile acceleration a, so a period moves u*T - D*|D|/(2a) with D the "
-                "velocity step (SPEC 6.5), and it ramps for up to %.1f %% of a period at %g Hz "
+                "velocity step (docs/control_laws.md#velocity-correction), and it ramps for up to "
+                "%.1f %% of a period at %g Hz "
                 "(%.1f %% at %g Hz). D grows as A*2*pi*f*T while the position amplitude "
                 "A/(2*pi*f) shrinks, and for a sine the lost distance is in phase with the "
                 "position, so a one-step fit reads it as position feedback: a1 below -1.",

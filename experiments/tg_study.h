@@ -1,9 +1,9 @@
 #pragma once
-// The trajectory-generator study of SPEC §8.1 (and §3.1's ARX replica), as the published
-// work ran it: the control program commands a velocity sine to one axis of the motion card
-// at its operation rate (50 Hz), the commanded position of the card's trajectory generator
-// (TG) is logged at every command instant, and an ARX model from commanded velocity u to
-// commanded position y is fitted per frequency; R² per frequency tells how far the
+// The trajectory-generator study of docs/protocols.md#arx (and the ARX replica of
+// docs/model.md#tg), as the published work ran it: the control program commands a velocity sine to
+// one axis of the motion card at its operation rate (50 Hz), the commanded position of the card's
+// trajectory generator (TG) is logged at every command instant, and an ARX model from commanded
+// velocity u to commanded position y is fitted per frequency; R² per frequency tells how far the
 // integrator y(n) = y(n−1) + b·u(n−1) (na = nb = nk = 1) describes the TG.
 //
 // Per frequency f, on a fresh rig built from the rig file (the simulated backend):
@@ -18,14 +18,14 @@
 //             card's frame (0 = middle of travel), so y = −A/(2πf)·cos 2πft; also the TG's
 //             profile velocity and the encoder. (ARX has no intercept: an offset in y, e.g.
 //             y measured from the pattern start, with mean A/(2πf), biases a₁ away from −1.)
-//   fit       ARX(na, nb, nk) on (u, y); R² (SPEC §8.1) of the one-step prediction (past
+//   fit       ARX(na, nb, nk) on (u, y); R² (docs/protocols.md#r2) of the one-step prediction (past
 //             measured y) and of the free-run simulation (only u), both over n ≥ first_row.
 //
 // What the TG does to the pair (why R² falls with f; none of it is added here, it is the
 // replica's own behaviour): the TG ramps to each new velocity at a, one step per servo
 // cycle, so the N cycles of period n move N·cycle·u(n) − D|D|/(2a) + D·cycle/2 with
-// D = u(n) − v_profile (SPEC §6.5 type II, plus the staircase's half step) instead of
-// T·u(n). D grows as A·2πf·T, so the lost distance grows as f² while the position
+// D = u(n) − v_profile (docs/control_laws.md#velocity-correction type II, plus the staircase's half
+// step) instead of T·u(n). D grows as A·2πf·T, so the lost distance grows as f² while the position
 // amplitude A/(2πf) falls as 1/f. For a sine the loss is in phase with y, so least squares
 // reads it as feedback, a₁ ≈ −(1 + κ) with κ ∝ A·(2πf)³·T²/a, and the fitted pole leaves
 // the unit circle (the free run diverges) while the one-step prediction stays excellent.
@@ -52,13 +52,15 @@ namespace ipamacs::experiments {
 
 struct TgStudyOptions {
   std::string rig_file;  ///< rig description (TOML)
-  /// Calibration coefficients (SPEC §7.2) of the rig's force channels: the control program
-  /// reads the forces every period (its force limit stops a run) even when no axis uses them.
+  /// Calibration coefficients (docs/file_formats.md#calibration) of the rig's force channels: the
+  /// control program reads the forces every period (its force limit stops a run) even when no axis
+  /// uses them.
   std::string calibration_file;
   std::vector<double> frequencies_hz = {0.1, 0.2, 0.5, 1, 2, 5};  ///< velocity sines
   double amplitude_mm_s = 1.0;                                    ///< A of the velocity sine
   double duration_s = 20.0;  ///< per frequency; duration·f ≥ 1 (whole periods end at rest)
-  double command_hz = 50.0;  ///< the control program's operation frequency (SPEC §10)
+  double command_hz = 50.0;  ///< the control program's operation frequency
+                             ///< (docs/protocols.md#experiments)
   int axis = 0;              ///< 0 X, 1 Y, 2 Z
   bool velocity_correction = false;  ///< type-II correction of the commanded velocities
   identification::ArxOrders orders{1, 1, 1};
@@ -115,8 +117,8 @@ struct TgStudySummary {
 /// R² as text: %.6f, or %.3g beyond ±1000 (a diverging free run gives values like −1e13).
 std::string r2_text(double r2);
 
-/// The pattern-file text (SPEC §7.1) of one study run: one entry, X (or the study axis)
-/// following the velocity sine, the other axes still, no camera.
+/// The pattern-file text (docs/file_formats.md#patterns) of one study run: one entry, X (or the
+/// study axis) following the velocity sine, the other axes still, no camera.
 std::string tg_sine_pattern(const TgStudyOptions& options, double frequency_hz);
 
 /// Runs the control program for one frequency on a fresh rig and returns the log.

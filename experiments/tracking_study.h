@@ -1,10 +1,10 @@
 #pragma once
-// Tracking study (issue 14, SPEC §10.1/§10.2): R² of the logged position against the ideal
-// trajectory for the published sines and the sawtooth, per command rate, formula law
+// Tracking study (issue 14, docs/protocols.md#tracking): R² of the logged position against the
+// ideal trajectory for the published sines and the sawtooth, per command rate, formula law
 // (default absolute trajectory or --published-formula) and with/without velocity correction,
 // on the simulated rig, with the issue's targets checked.
 //
-// R² is SPEC §8.1's: 1 − Σ(x − x_ideal)² / Σ(x − x̄)² over the logged rows of X, x_ideal
+// R² is docs/protocols.md#r2's: 1 − Σ(x − x_ideal)² / Σ(x − x̄)² over the logged rows of X, x_ideal
 // = x₀ + f(t) − f(0) chained pattern by pattern (the sawtooth's nine 1 s ramps), evaluated at
 // each row's logged time.
 //
@@ -33,7 +33,8 @@ struct TrackingCase {
 
 struct TrackingStudyOptions {
   std::string rig_file;
-  std::string calibration_file;   ///< SPEC §7.2 (the rig's force channels need one)
+  std::string calibration_file;   ///< docs/file_formats.md#calibration (the rig's force channels
+                                  ///< need one)
   double acceleration_mm_s2 = 0;  ///< > 0: overrides [stage] acceleration_mm_s2
   std::vector<std::string> cases{"sine1", "sine2", "sine3", "sawtooth"};
   std::vector<double> rates_hz{50, 200, 1000};

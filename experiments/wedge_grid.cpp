@@ -289,7 +289,8 @@ std::string wedge_pattern(const WedgeGridOptions& o, double force_mn, double vel
            ", videoRate=" + rate + ";\n";
   };
   std::string text =
-      "# Force feedback on the 5 degree wedge (SPEC 10.4), one run of `ipamacs experiment "
+      "# Force feedback on the 5 degree wedge (docs/protocols.md#wedge), one run of `ipamacs "
+      "experiment "
       "wedge-grid`:\n# press with " +
       number(force_mn) + " mN, after " + number(o.hold_s) + " s slide up the wedge in X at +" + v +
       " mm/s for " + number(o.slide_s) + " s, then down.\n# Rig: " + o.rig_file +
@@ -523,7 +524,8 @@ std::string WedgeGridSummary::report() const {
   char buf[1024];
   std::snprintf(
       buf, sizeof buf,
-      "Wedge grid (SPEC 10.4): %zu reference force(s) x %zu sliding velocit%s per gains set, "
+      "Wedge grid (docs/protocols.md#wedge): %zu reference force(s) x %zu sliding velocit%s per "
+      "gains set, "
       "control program at %g Hz (%s smoothing, %zu samples%s), on %s. Time to reach: from the "
       "start of the pattern (tip 7 mm above the wedge) to the first period whose smoothed "
       "force is within %g %% of the reference; overshoot: the largest excess over the "

@@ -1,6 +1,6 @@
 #pragma once
-// The force-feedback robustness grid of SPEC §10.4 on the simulated 5° wedge: for every
-// gains set, reference force F_ref and sliding velocity v, one movement-pattern file
+// The force-feedback robustness grid of docs/protocols.md#wedge on the simulated 5° wedge: for
+// every gains set, reference force F_ref and sliding velocity v, one movement-pattern file
 //
 //   dt = hold_s:   fx(t) = 0,     fy(t) = 0, fz(t) = F(−F_ref), videoRate = 0;   approach, hold
 //   dt = slide_s:  fx(t) = v*t,   fy(t) = 0, fz(t) = F(−F_ref), videoRate = 50;  slide up
@@ -68,7 +68,7 @@ struct WedgeGainsSet {
   std::string text() const;
 };
 
-/// The published gains (SPEC §6.4), label "published".
+/// The published gains (docs/control_laws.md#force-pid), label "published".
 WedgeGainsSet published_gains_set();
 /// `FILE` or `LABEL=FILE`: the gains file read by controller::load_gains_file (throws its
 /// located std::runtime_error); the label defaults to the file's stem.
@@ -76,7 +76,8 @@ WedgeGainsSet load_gains_set(const std::string& spec);
 
 struct WedgeGridOptions {
   std::string rig_file;          ///< the wedge rig (data/rig/wedge.toml)
-  std::string calibration_file;  ///< calibration coefficients (SPEC §7.2), Z entry needed
+  std::string calibration_file;  ///< calibration coefficients (docs/file_formats.md#calibration), Z
+                                 ///< entry needed
   /// Operation frequency, smoothing, velocity correction, limits; the gains and PID form are
   /// replaced by each gains set's.
   controller::ControlOptions control;
@@ -162,7 +163,8 @@ struct WedgeGridSummary {
 
 /// "wedge_<F>mN_<v>mm_s".
 std::string wedge_run_name(double force_mn, double velocity_mm_s);
-/// The pattern-file text (SPEC §7.1) of one run (with comment lines naming the rig).
+/// The pattern-file text (docs/file_formats.md#patterns) of one run (with comment lines naming the
+/// rig).
 std::string wedge_pattern(const WedgeGridOptions& options, double force_mn, double velocity_mm_s);
 
 /// One run on a fresh rig.

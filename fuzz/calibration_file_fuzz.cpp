@@ -1,8 +1,9 @@
-// libFuzzer target: the calibration-file parser (controller/calibration_file.h, SPEC §7.2).
-// Any input must end in a CalibrationFile or a ParseError; another exception, a crash, a
-// hang or a sanitizer report is a bug. A successful parse must also survive the round trip
-// through format_calibration_file bit for bit, and calibration_sense_problems must neither
-// throw nor point outside the file. Build and run: fuzz/README.md.
+// libFuzzer target: the calibration-file parser (controller/calibration_file.h,
+// docs/file_formats.md#calibration). Any input must end in a CalibrationFile or a ParseError;
+// another exception, a crash, a hang or a sanitizer report is a bug. A successful parse must also
+// survive the round trip through format_calibration_file bit for bit, and
+// calibration_sense_problems must neither throw nor point outside the file. Build and run:
+// fuzz/README.md.
 
 #include <cstddef>
 #include <cstdint>

@@ -1,7 +1,7 @@
-// libFuzzer target: the movement-pattern parser (controller/pattern_file.h, SPEC §7.1).
-// Any input must end in a PatternFile or a ParseError; another exception, a crash, a hang
-// or a sanitizer report is a bug. A successful parse must also hold what the header
-// promises, which the controller relies on. Build and run: fuzz/README.md.
+// libFuzzer target: the movement-pattern parser (controller/pattern_file.h,
+// docs/file_formats.md#patterns). Any input must end in a PatternFile or a ParseError; another
+// exception, a crash, a hang or a sanitizer report is a bug. A successful parse must also hold what
+// the header promises, which the controller relies on. Build and run: fuzz/README.md.
 
 #include <cmath>
 #include <cstddef>

@@ -1,5 +1,5 @@
 #pragma once
-// ARX identification (SPEC §8.1):
+// ARX identification (docs/protocols.md#arx):
 //
 //   A(q)·y(t) = q^(−nk)·B(q)·u(t) + e(t)
 //   A = 1 + a₁q⁻¹ + … + a_na q^(−na),   B = b₁ + b₂q⁻¹ + … + b_nb q^(−nb+1)
@@ -78,7 +78,7 @@ std::vector<double> predict(const ArxModel& model, const Experiment& e);
 /// ŷ(t) from past simulated ŷ and measured u (free run); initial samples from y.
 std::vector<double> simulate(const ArxModel& model, const Experiment& e);
 
-/// R² = 1 − eᵀe / Σ(y − ȳ)² over samples [from, end) (SPEC §8.1): the one R² of
+/// R² = 1 − eᵀe / Σ(y − ȳ)² over samples [from, end) (docs/protocols.md#r2): the one R² of
 /// core/r_squared.h (NaN without samples; 1 or 0 for a constant y).
 using core::r_squared;
 

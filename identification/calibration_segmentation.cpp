@@ -14,7 +14,8 @@ namespace {
 using calibration_format::fmt;
 using calibration_format::num;
 
-// The columns a calibration uses, by header name or (headerless logs) SPEC §7.3 number.
+// The columns a calibration uses, by header name or (headerless logs) docs/file_formats.md#log
+// number.
 struct Columns {
   const std::vector<double>* t = nullptr;
   const std::vector<double>* y = nullptr;

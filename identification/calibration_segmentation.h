@@ -1,6 +1,7 @@
 #pragma once
-// Segmentation of the sensor-calibration logs (identification/sensor_calibration.h, SPEC §8.3,
-// protocol §10.3): the holds of a log and the window averaged in each.
+// Segmentation of the sensor-calibration logs (identification/sensor_calibration.h,
+// docs/protocols.md#sensor-calibration, docs/protocols.md#calibration-runs): the holds of a log
+// and the window averaged in each.
 //
 // A *hold* is a maximal run of rows over which Z (and, where said, Y)
 // stays within position_tolerance_mm, lasting at least min_hold_s. Inside a hold the

@@ -1,7 +1,7 @@
 #pragma once
 // Logged data as columns: TAB/whitespace-separated numbers, with or without a '#'
 // header line naming the columns (the toolkit's logs have one; older tools' logs,
-// like the 9-column log of SPEC §7.3, may not). Columns are chosen by name or by
+// like the 9-column log of docs/file_formats.md#log, may not). Columns are chosen by name or by
 // 1-based number. Lines that are blank or start with '#' are skipped; the first '#' line
 // before any data names the columns if it has as many words as the first data row.
 // A UTF-8 byte-order mark at the start of the file is skipped.

@@ -717,7 +717,9 @@ std::string MotorFitResult::report() const {
                   correlation_factor);
     out += line;
   }
-  out += "  fit per log (R² of SPEC §8.1: simulated encoder position, and its 10 ms velocity):\n";
+  out +=
+      "  fit per log (R² of docs/protocols.md#r2: simulated encoder position, and its 10 ms "
+      "velocity):\n";
   std::snprintf(line, sizeof line, "  %-34s %8s %10s %10s %10s %10s %8s\n", "log", "f [Hz]",
                 "R² start", "R² pos", "R² vel", "RMS [cnt]", "outliers");
   out += line;

@@ -1,5 +1,5 @@
 #pragma once
-// Motor parameters from open-loop sine responses (SPEC §8.2), by nonlinear least
+// Motor parameters from open-loop sine responses (docs/protocols.md#motor-fit), by nonlinear least
 // squares with Ceres.
 //
 // Each log is an open-loop run: time t_n [s], the commanded armature voltage U_n [V]
@@ -126,7 +126,7 @@ struct LogFitQuality {
   long samples = 0;
   long outliers = 0;         ///< samples with |r| > max(20 counts, 8·MAD), left out of R²
   double rms_counts = 0.0;   ///< RMS residual without the outliers
-  double r2_position = 0.0;  ///< SPEC §8.1 R² of the simulated encoder position
+  double r2_position = 0.0;  ///< docs/protocols.md#r2 R² of the simulated encoder position
   double r2_velocity = 0.0;  ///< R² of the velocity (10 ms central differences)
   double r2_start = 0.0;     ///< position R² with the start values
 };

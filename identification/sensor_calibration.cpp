@@ -39,7 +39,8 @@ void SensorCalibrationOptions::validate() const {
     }
   };
   if (order < 0 || order > 6) {
-    throw std::invalid_argument("calibration option order must be 0 … 6 (SPEC: 2)");
+    throw std::invalid_argument(
+        "calibration option order must be 0 … 6 (docs/protocols.md#sensor-calibration: 2)");
   }
   if (l_ofs_mm && !std::isfinite(*l_ofs_mm)) {
     throw std::invalid_argument("calibration option l_ofs_mm must be finite");
@@ -101,7 +102,8 @@ SensorCalibrationResult calibrate_sensor(const std::vector<WeightRun>& weights,
     }
   }
 
-  // Fit in Y first (y = Y): the zero of U/F gives SPEC §8.3's support offset.
+  // Fit in Y first (y = Y): the zero of U/F gives docs/protocols.md#sensor-calibration's support
+  // offset.
   std::vector<double> ys, ufs;
   for (const ForcePoint& p : r.points) {
     ys.push_back(p.y_stage_mm);
@@ -185,7 +187,8 @@ SensorCalibrationResult calibrate_sensor(const std::vector<WeightRun>& weights,
   cal.crosstalk = 0.0;
   if (o.order > 2) {
     r.notes.push_back("order " + std::to_string(o.order) +
-                      ": the calibration file (SPEC §7.2) holds a₂, a₁, a₀ only; the higher "
+                      ": the calibration file (docs/file_formats.md#calibration) holds a₂, a₁, a₀ "
+                      "only; the higher "
                       "coefficients are in the report but not in `calibration`");
   }
   try {

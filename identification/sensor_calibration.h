@@ -1,25 +1,27 @@
 #pragma once
-// Force-transducer calibration from logged runs (SPEC §8.3, protocol §10.3), for one
-// channel of the 2-D sensor (normal Z by default, or lateral X).
+// Force-transducer calibration from logged runs (docs/protocols.md#sensor-calibration,
+// docs/protocols.md#calibration-runs), for one channel of the 2-D sensor (normal Z by default, or
+// lateral X).
 //
-// Inputs are 9-column logs (SPEC §7.3; with the '#' header of `ipamacs run --log-header`
-// the columns are found by name, without it by number: time 1, Y 4, Z 5, voltage X 8 /
-// Z 9). Only time, the Y and Z stage positions and the channel's raw voltage are used.
+// Inputs are 9-column logs (docs/file_formats.md#log; with the '#' header of `ipamacs run
+// --log-header` the columns are found by name, without it by number: time 1, Y 4, Z 5, voltage X 8
+// / Z 9). Only time, the Y and Z stage positions and the channel's raw voltage are used.
 //
 // Segmentation (identification/calibration_segmentation.h) finds the holds of each log and
 // the window averaged in each: weight logs give loaded windows, each tared with the unloaded
 // windows around it; the spring log gives series of deflection holds at one Y.
 //
 // Part 1 (voltage per force): with F_j = m_j·g and the tared voltage U_ij of weight j at
-// lever arm y_i = |l_ofs| + Y_i (SPEC §4), least squares (QR) over all weights and arms:
+// lever arm y_i = |l_ofs| + Y_i (docs/model.md#force-sensor), least squares (QR) over all weights
+// and arms:
 //
 //   U_ij / F_j = slope·y_i + offset,     L_offset = −offset/slope  (U/F = 0 there)
 //
 // Only |l_ofs| + Y enters the sensor law, so l_ofs is not identifiable from the logs: a
 // shift of l_ofs is absorbed exactly by re-expressing both polynomials. It is therefore
 // given (a geometric value, e.g. the base calibration's), or, with l_ofs_mm unset, taken
-// from part 1 as SPEC §8.3's support offset: l_ofs = −Y where U/F = 0, so offset = 0.
-// Both give the same k_F and U/F at every Y; the result reports both readings.
+// from part 1 as docs/protocols.md#sensor-calibration's support offset: l_ofs = −Y where U/F = 0,
+// so offset = 0. Both give the same k_F and U/F at every Y; the result reports both readings.
 //
 // Part 2 (spring constant): per series i, k_i = mean over steps of
 // (U_ij − U_ij−1)/(d_j − d_j−1) [V/mm]. A probe of finite stiffness K (option) takes up
@@ -64,14 +66,16 @@ constexpr double kRingingFloorV = 1e-4;
 
 struct SensorCalibrationOptions {
   ForceChannel channel = ForceChannel::kZ;
-  int order = 2;  ///< of the spring-constant polynomial (SPEC: 2; higher orders oscillate)
-  /// Support offset [mm] of y = |l_ofs| + Y (default: the reference Z channel's, SPEC §11;
-  /// 9 mm for X); unset: from part 1 (U/F = 0 at y = 0).
+  int order = 2;  ///< of the spring-constant polynomial (docs/protocols.md#sensor-calibration: 2;
+                  ///< higher orders oscillate)
+  /// Support offset [mm] of y = |l_ofs| + Y (default: the reference Z channel's,
+  /// docs/model.md#reference-values; 9 mm for X); unset: from part 1 (U/F = 0 at y = 0).
   std::optional<double> l_ofs_mm = 27.0;
   double gravity_m_s2 = 9.81;
   double position_tolerance_mm = 0.002;  ///< a hold: Z (and Y) within this
   double min_hold_s = 1.0;               ///< shorter still periods are not holds
-  double settle_s = 3.0;             ///< skipped after a weight is picked up (SPEC §10.3's wait)
+  double settle_s = 3.0;                 ///< skipped after a weight is picked up
+                                         ///< (docs/protocols.md#calibration-runs's wait)
   double tare_settle_s = 0.5;        ///< skipped at the start of an unloaded hold
   double deflection_settle_s = 1.0;  ///< skipped at the start of a deflection hold
   double end_margin_s = 0.1;         ///< dropped before the end of every hold
@@ -143,7 +147,8 @@ struct SensorCalibrationResult {
   PolynomialFit voltage_per_force;  ///< in y (coefficients offset, slope)
   bool l_ofs_from_fit = false;      ///< l_ofs taken from part 1 (else given)
   double l_offset_mm = 0;           ///< −offset/slope in y: where U/F would vanish
-  double l_ofs_fit_mm = 0;          ///< −Y at U/F = 0: SPEC §8.3's support offset
+  double l_ofs_fit_mm = 0;          ///< −Y at U/F = 0: docs/protocols.md#sensor-calibration's
+                                    ///< support offset
 
   // Part 2
   std::vector<SpringSeries> spring;

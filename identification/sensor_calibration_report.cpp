@@ -56,7 +56,8 @@ std::string SensorCalibrationResult::report() const {
        std::to_string(order) + "), y = |l_ofs| + Y. l_ofs = " + num(c.l_ofs_mm) + " mm" +
        (l_ofs_from_fit ? " from part 1" : " (given)") +
        "; part 1 puts U/F = 0 at Y = " + fmt("%.4g", -l_ofs_fit_mm) +
-       " mm (SPEC §8.3 support offset: l_ofs = " + fmt("%.4g", l_ofs_fit_mm) +
+       " mm (docs/protocols.md#sensor-calibration support offset: l_ofs = " +
+       fmt("%.4g", l_ofs_fit_mm) +
        " mm with offset 0; L_offset = −offset/slope = " + fmt("%.4g", l_offset_mm) +
        " mm in y). Both forms give the same U/F and k_F at every Y. Largest evaluation "
        "error " +

@@ -1,7 +1,7 @@
 #pragma once
-// Servo-filter replica check (SPEC §3.2): feed a logged position-error sequence (with
-// the commanded velocity and acceleration, as a motion card's trace provides) through
-// the replica and compare its motor command with the logged one (R², SPEC expects
+// Servo-filter replica check (docs/model.md#servo-filter): feed a logged position-error sequence
+// (with the commanded velocity and acceleration, as a motion card's trace provides) through
+// the replica and compare its motor command with the logged one (R², docs/model.md#servo-filter:
 // > 0.97); and estimate the gains from the trace by linear least squares,
 //
 //   M ≈ Kp·E + Kd·ΔE + (Ki/256)·ΣE + (Kvff/4)·V + (Kaff/8)·A + Bias     (Kout = 65536)

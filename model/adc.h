@@ -1,6 +1,6 @@
 #pragma once
-// Bipolar ADC of the DAQ card (SPEC §4 voltage path): mid-tread quantisation of ±range_v to
-// 2^bits codes and saturation at the ends.
+// Bipolar ADC of the DAQ card (docs/model.md#force-sensor voltage path): mid-tread quantisation of
+// ±range_v to 2^bits codes and saturation at the ends.
 //
 //   LSB  = 2·range / 2^bits                     (16 bit, ±10 V: 305.17578125 µV)
 //   code = clamp(⌊U/LSB + ½⌋, −2^(bits−1), 2^(bits−1) − 1),   volts = code·LSB

@@ -9,7 +9,7 @@
 // callers that integrate continuous signals must call it at every extremum of the
 // input (LeadscrewDrive stops its integrator there). D = 0 makes y ≡ u.
 //
-// The drive uses it twice (SPEC §2): on the motor angular-velocity signal (the
+// The drive uses it twice (docs/model.md#drive): on the motor angular-velocity signal (the
 // published Simulink element, D in rad/s) and on carriage position (physical lost
 // motion between motor shaft and carriage, D in mm).
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Input dead zone of the armature voltage (SPEC §2):
+// Input dead zone of the armature voltage (docs/model.md#drive):
 //
 //   dz(U) = U − U₊  for U ≥ U₊
 //           U − U₋  for U ≤ U₋        (U₋ ≤ 0 ≤ U₊)

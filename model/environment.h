@@ -1,5 +1,6 @@
 #pragma once
-// Contact environments under the force-sensor tip (SPEC §4, §4.1).
+// Contact environments under the force-sensor tip (docs/model.md#force-sensor,
+// docs/model.md#environments).
 //
 // Frames and signs. Positions are in the stage frame [mm]: the tip sits at
 // (x_stage + w_x, y_stage, z_stage + w_z) where w are the beam deflections of the
@@ -15,7 +16,7 @@
 //   F = constant_mn                                                          (stiffness = 0)
 //
 // and integrates the beam with that law held (exactly, so a stiff contact is
-// stable). The SPEC §4 dead-zone law F = k_F·(d − dist₊) is the limit of a rigid
+// stable). The docs/model.md#force-sensor dead-zone law F = k_F·(d − dist₊) is the limit of a rigid
 // contact (stiffness ≫ k_F): the beam then deflects by the imposed displacement.
 // Environments may keep state (weight picked up, contact time of a pad); update()
 // advances it with the actual tip motion after each interval.

@@ -12,11 +12,11 @@
 namespace ipamacs::model {
 
 using core::ChannelCalibration;
-using core::reference_calibration_x;  ///< SPEC §11, lateral channel
-using core::reference_calibration_z;  ///< SPEC §11, normal channel
+using core::reference_calibration_x;  ///< docs/model.md#reference-values, lateral channel
+using core::reference_calibration_z;  ///< docs/model.md#reference-values, normal channel
 
-/// The contact law of SPEC §4 (dead-zone dynamics): with d the sensor displacement
-/// in the feedback direction and gaps dist₊ > 0 > dist₋ to the objects on either side,
+/// The contact law of docs/model.md#force-sensor (dead-zone dynamics): with d the sensor
+/// displacement in the feedback direction and gaps dist₊ > 0 > dist₋ to the objects on either side,
 ///   F = k_F·(d − dist₊) for d ≥ dist₊;  k_F·(d − dist₋) for d ≤ dist₋;  0 otherwise.
 /// The simulated rig reaches it as the quasi-static limit of a stiff contact.
 inline double dead_zone_contact_force_mn(double d_mm, double dist_pos_mm, double dist_neg_mm,

@@ -1,6 +1,6 @@
 #pragma once
-// The 2-D strain-gauge force transducer on the Z carriage (SPEC §4): two cantilever
-// channels (lateral X, normal Z), each a damped second-order beam whose tip meets
+// The 2-D strain-gauge force transducer on the Z carriage (docs/model.md#force-sensor): two
+// cantilever channels (lateral X, normal Z), each a damped second-order beam whose tip meets
 // the environment, and the signal chain bridge → amplifier → DAQ.
 //
 // Beam, per channel, tip deflection w relative to the carriage (mm), in contact with
@@ -16,8 +16,8 @@
 // Sign convention of the readings (as the published rig and its pattern files use
 // it): the sensor reports the force it exerts ON the object along +axis, F = −k_F(y)·w,
 // and its bridge voltage is U = −k_U(y)·w. Pressing down onto a surface therefore reads
-// negative (the SPEC example's F(−1) presses with 1 mN); carrying a hanging weight
-// reads +m·g, so U/F = slope·y + offset > 0 as in the calibration. The beam pushes back
+// negative (the F(−1) of docs/file_formats.md#patterns presses with 1 mN); carrying a hanging
+// weight reads +m·g, so U/F = slope·y + offset > 0 as in the calibration. The beam pushes back
 // on its carriage with +k_F·w = −F along +axis.
 //
 // Signal chain per sample: U = −k_U(y)·w + crosstalk·U_other + amplifier offset
@@ -62,7 +62,8 @@ struct ForceSensorParams {
   void validate() const;
 };
 
-/// The reference transducer (SPEC §11 calibration, reference noise, drift off).
+/// The reference transducer (docs/model.md#reference-values calibration, reference noise, drift
+/// off).
 ForceSensorParams reference_force_sensor();
 
 /// Carriage motion over one interval (midpoint position and velocity).

@@ -1,5 +1,5 @@
 #pragma once
-// Bearing and brush friction of the drive, referred to the motor shaft (SPEC §2):
+// Bearing and brush friction of the drive, referred to the motor shaft (docs/model.md#drive):
 //
 //   Mf(ω) = µ·ω + Mc·sign(ω)          while slipping (ω ≠ 0)
 //   |Mf|  ≤ Ms                          while stuck (ω = 0)

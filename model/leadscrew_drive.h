@@ -1,5 +1,5 @@
 #pragma once
-// Leadscrew DC-motor drive (SPEC §2): armature circuit, rotor + screw + load,
+// Leadscrew DC-motor drive (docs/model.md#drive): armature circuit, rotor + screw + load,
 // input dead zone, viscous/Coulomb friction with stiction, load torque through the
 // screw, and the two backlash elements. Integrated with CVODE (OdeSolver).
 //

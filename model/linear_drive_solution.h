@@ -1,6 +1,6 @@
 #pragma once
 // Exact solution of the drive ODE over an interval where it is linear: held
-// armature voltage, fixed friction mode (SPEC §2). The published velocity-backlash
+// armature voltage, fixed friction mode (docs/model.md#drive). The published velocity-backlash
 // element does not feed back into the dynamics, so the angle it passes to the
 // encoder, ∫ play_D(ω) dt, is a closed form too (played_angle()).
 //

@@ -1,6 +1,6 @@
 #pragma once
 // Open-loop voltage run of one stage, as recorded for motor identification
-// (SPEC §8.2): an armature-voltage signal U(t) drives the motor with the servo
+// (docs/protocols.md#motor-fit): an armature-voltage signal U(t) drives the motor with the servo
 // filter bypassed, and the encoder and motor speed are sampled at a fixed rate.
 //
 // Two ways to apply U(t):

@@ -1,7 +1,7 @@
 #pragma once
-// The whole simulated rig (SPEC §1, §5): X, Y, Z stages stacked left-handed (each
-// the foundation's Stage), the 2-D force transducer on the Z carriage, one contact
-// environment, the DAQ sampling clock and the camera trigger.
+// The whole simulated rig (docs/model.md#rig, docs/model.md#rig-model): X, Y, Z stages stacked
+// left-handed (each the foundation's Stage), the 2-D force transducer on the Z carriage, one
+// contact environment, the DAQ sampling clock and the camera trigger.
 //
 // Frame: the stage positions themselves (X at the bottom carries Y, which carries Z;
 // a positive command moves the tip along +axis; +Z is up, so with +X and +Y the axes

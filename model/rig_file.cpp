@@ -51,7 +51,7 @@ std::string table_chain(std::string key, const toml::node& node) {
 
 constexpr double kTwoPi = 6.283185307179586;
 constexpr std::int64_t kMaxRegister = 0x7fffffff;  // TrajectoryGenerator::kMaxRegister
-// The PMD processor needs 102.4 µs per enabled axis (SPEC §1: 409.6 µs with 4 axes).
+// The PMD processor needs 102.4 µs per enabled axis (docs/model.md#rig: 409.6 µs with 4 axes).
 constexpr double kMinServoCycleS = 102.4e-6;
 // The sampled servo loop needs this many cycles per mechanical time constant (see
 // check_stage): the reference gains lose stability at ≈ 1.2 ms in the linearised loop,
@@ -202,7 +202,7 @@ std::vector<std::pair<std::string, Binder>> bind_stage(StageParams& s, const std
       .number("servo_cycle_s", &s.units.cycle_s,
               R::between("a servo cycle", "s", kMinServoCycleS, HUGE_VAL, false, false,
                          "the PMD processor needs 102.4 µs per enabled axis: 409.6 µs with 4 "
-                         "axes, SPEC §1"))
+                         "axes, docs/model.md#rig"))
       .number("supply_v", &s.supply_v, R::positive("a supply voltage", "V"))
       .whole("counts_per_rev", &s.counts_per_rev,
              R::between("a whole number of encoder counts", "counts/rev", 1,

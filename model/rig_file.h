@@ -4,8 +4,8 @@
 // [friction], [dead_zone], [backlash], [servo], [integrator], each overridable per
 // axis under [axes.<x|y|z>.<table>], plus per-axis keys in [axes.<x|y|z>]
 // (carried_mass_kg, vertical). Keys not set keep the built-in defaults (the values
-// of SPEC §11). Errors are `file:line:column: message` (the file is the base file for a
-// value that a `[rig] base = …` file gave):
+// of docs/model.md#reference-values). Errors are `file:line:column: message` (the file is the base
+// file for a value that a `[rig] base = …` file gave):
 //  - an unknown key, or an unknown table at any depth ([stagee], [axis.x.stage],
 //    [axes.w], [motor.extra]); the contents of [daq] and [axes.<a>.gcs|analog] belong to
 //    hw/ (hw/rig/hardware_config.h), and load_stage_params() leaves the contents of the

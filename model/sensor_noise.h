@@ -1,6 +1,6 @@
 #pragma once
-// Seedable coloured noise, spikes and warm-up drift of one force channel, in mN (SPEC §4).
-// The sensor converts the sum to volts with the channel's U/F.
+// Seedable coloured noise, spikes and warm-up drift of one force channel, in mN
+// (docs/model.md#force-sensor). The sensor converts the sum to volts with the channel's U/F.
 //
 // Noise, per sample n (one call of ChannelNoise::next()):
 //
@@ -8,7 +8,7 @@
 //
 // Stationary AR variance σ_a² = σ_e²/(1 − φ²); raw variance σ² = σ_a² + σ_w²; autocorrelation
 // ρ_k = f·φ^k (k ≥ 1) with the AR fraction f = σ_a²/σ². The variance of a mean of N = 10
-// consecutive samples (the controller's smoothing, SPEC §6.3) is
+// consecutive samples (the controller's smoothing, docs/control_laws.md#smoothing) is
 //
 //   Var(x̄_N) = (1/N²)·Σ_i Σ_j Cov(x_i, x_j) = (1/N²)·[N·σ² + 2·Σ_{k=1}^{N−1} (N − k)·σ_a²·φ^k]
 //            = σ_w²/N + σ_a²·h_N(φ)
@@ -56,7 +56,8 @@
 
 namespace ipamacs::model {
 
-/// Samples per mean of the smoothing the noise figures refer to (SPEC §11: mean over 10).
+/// Samples per mean of the smoothing the noise figures refer to (docs/model.md#reference-values:
+/// mean over 10).
 inline constexpr int kMeanWindowSamples = 10;
 /// √10, the σ reduction of a 10-sample mean of white noise (the largest allowed reduction).
 inline constexpr double kWhiteMean10Reduction = 3.1622776601683795;
@@ -94,10 +95,11 @@ double ar_mean_variance_factor(double phi, int n);
 /// Solves the split for p. Throws std::invalid_argument if p.validate() does.
 NoiseSplit solve_noise_split(const NoiseParams& p);
 
-/// X (lateral) channel, SPEC §4: σ = 0.043 mN at 1 kHz, 10-sample mean reduces σ 2.6×.
+/// X (lateral) channel, docs/model.md#force-sensor: σ = 0.043 mN at 1 kHz, 10-sample mean reduces σ
+/// 2.6×.
 NoiseParams reference_noise_x();
-/// Z (normal) channel, SPEC §4: σ = 0.025 mN at 1 kHz, reduction 1.7. Spikes are off
-/// (rate 0) but have a typical shape (0.2 mN, 10 ms); set spike_rate_hz (e.g. 0.1) to enable.
+/// Z (normal) channel, docs/model.md#force-sensor: σ = 0.025 mN at 1 kHz, reduction 1.7. Spikes are
+/// off (rate 0) but have a typical shape (0.2 mN, 10 ms); set spike_rate_hz (e.g. 0.1) to enable.
 NoiseParams reference_noise_z();
 
 /// Warm-up drift after switch-on (t = 0). Off by default.

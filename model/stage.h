@@ -1,6 +1,6 @@
 #pragma once
-// One positioning stage as the motion card sees it (SPEC §1, §3): the PMD
-// trajectory generator and PID servo filter replicas, the PWM amplifier
+// One positioning stage as the motion card sees it (docs/model.md#rig, docs/model.md#motion-card):
+// the PMD trajectory generator and PID servo filter replicas, the PWM amplifier
 // (motor command → duty → armature voltage), the leadscrew drive ODE and the
 // quadrature encoder, stepped once per servo cycle.
 //
@@ -40,8 +40,9 @@ struct StageParams : pmd::AxisParams {
   void validate() const;
 };
 
-/// The reference stage of SPEC §11 with the servo gains chosen in README/CONTRIBUTING
-/// (see stage.cpp for how they were derived). `vertical` selects the Z-axis load.
+/// The reference stage of docs/model.md#reference-values with the servo gains chosen in
+/// README/CONTRIBUTING (see stage.cpp for how they were derived). `vertical` selects the Z-axis
+/// load.
 StageParams default_stage_params(bool vertical);
 
 class Stage {

@@ -1,4 +1,5 @@
-// Incremental motor-shaft encoder of a leadscrew stage (SPEC §1, §11).
+// Incremental motor-shaft encoder of a leadscrew stage (docs/model.md#rig,
+// docs/model.md#reference-values).
 #ifndef IPAMACS_PMD_ENCODER_H_
 #define IPAMACS_PMD_ENCODER_H_
 

@@ -1,4 +1,5 @@
-// Replica of the PMD chip's PID servo filter in its integer arithmetic (SPEC §3.2).
+// Replica of the PMD chip's PID servo filter in its integer arithmetic
+// (docs/model.md#servo-filter).
 #ifndef IPAMACS_PMD_SERVO_FILTER_H_
 #define IPAMACS_PMD_SERVO_FILTER_H_
 

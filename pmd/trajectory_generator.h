@@ -1,4 +1,4 @@
-// Replica of the PMD chip's trajectory generator in its integer units (SPEC §3.1).
+// Replica of the PMD chip's trajectory generator in its integer units (docs/model.md#tg).
 #ifndef IPAMACS_PMD_TRAJECTORY_GENERATOR_H_
 #define IPAMACS_PMD_TRAJECTORY_GENERATOR_H_
 

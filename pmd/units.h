@@ -1,4 +1,5 @@
-// PMD motion-processor units: counts, servo cycles and 16.16 fixed point (SPEC §3.1, §11).
+// PMD motion-processor units: counts, servo cycles and 16.16 fixed point (docs/model.md#tg,
+// docs/model.md#reference-values).
 #ifndef IPAMACS_PMD_UNITS_H_
 #define IPAMACS_PMD_UNITS_H_
 

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The force-sensor calibration chain on the simulated rig, end to end (SPEC §10.3, §8.3):
+# The force-sensor calibration chain on the simulated rig, end to end
+# (docs/protocols.md#calibration-runs, docs/protocols.md#sensor-calibration):
 #   1. data/patterns/calibration_weight.txt on the weight rig, once per weight (default
 #      43 51 66 100 168 mg): a 3-line rig file per mass on top of data/rig/weight.toml,
 #      noise seed = the mass in mg so the runs' noise is independent;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Quick start, command 1: installs, builds, and runs the main job on the simulated
-# rig: the published force-feedback test on a 5° wedge (SPEC §10.4) through the
+# rig: the published force-feedback test on a 5° wedge (docs/protocols.md#wedge) through the
 # control program at 50 Hz; writes the 9-column log and a plot under out/.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -212,8 +212,8 @@ add_test(NAME cli_fit_arx_missing_column
 set_tests_properties(cli_fit_arx_missing_column PROPERTIES DEPENDS cli_simulate_move
   PASS_REGULAR_EXPRESSION "no column 'nope'")
 
-# Tuning (SPEC §9) end to end: tune with a small budget, then the gains file drives the
-# published wedge run through `ipamacs run --gains`; a bad gains file stops `run` before
+# Tuning (docs/protocols.md#tuning) end to end: tune with a small budget, then the gains file drives
+# the published wedge run through `ipamacs run --gains`; a bad gains file stops `run` before
 # anything moves, with the value's location.
 add_test(NAME cli_tune_then_run
   COMMAND ${CMAKE_COMMAND} -E env sh -c
@@ -240,8 +240,8 @@ add_test(NAME cli_run_loopback
 set_tests_properties(cli_run_loopback PROPERTIES ${WALLCLOCK} PASS_REGULAR_EXPRESSION
   "9 of 9 run, 450 periods.*450 rows.*timing: +4[0-9][0-9] wake-ups: median")
 
-# Motor fit (SPEC §8.2): the committed 1 s sample (truth: Mc = 0.8e-3 N·m, U± = ±0.3 V,
-# D = 2 rad/s, see data/motor/truth.toml) from the reference rig's start (D = 0); the
+# Motor fit (docs/protocols.md#motor-fit): the committed 1 s sample (truth: Mc = 0.8e-3 N·m, U± =
+# ±0.3 V, D = 2 rad/s, see data/motor/truth.toml) from the reference rig's start (D = 0); the
 # fitted rig file drives a move. Then the full data set from its generator.
 add_test(NAME cli_fit_motor_sample
   COMMAND ${CMAKE_COMMAND} -E env sh -c
@@ -258,8 +258,8 @@ add_test(NAME cli_fit_motor_missing_column
 set_tests_properties(cli_fit_motor_missing_column PROPERTIES
   PASS_REGULAR_EXPRESSION "no column 'encoder'")
 
-# The TG study (SPEC §8.1) end to end: at 0.1 Hz the integrator is the sampled integral of
-# the commanded velocity (a1 = −1, b1 = T = 0.02 s); at 5 Hz the TG's ramp pulls the fitted
+# The TG study (docs/protocols.md#arx) end to end: at 0.1 Hz the integrator is the sampled integral
+# of the commanded velocity (a1 = −1, b1 = T = 0.02 s); at 5 Hz the TG's ramp pulls the fitted
 # pole past 1 (a1 < −1.01, see tests/experiments/tg_study_test.cpp). The 0.1 Hz log it
 # writes re-fits to the same model with `fit arx`.
 add_test(NAME cli_experiment_tg_study
@@ -273,7 +273,7 @@ add_test(NAME cli_fit_arx_tg_log
 set_tests_properties(cli_fit_arx_tg_log PROPERTIES DEPENDS cli_experiment_tg_study
   PASS_REGULAR_EXPRESSION "a1  = -(1|0\\.99999[0-9]*|1\\.00000[0-9]*) .*b1  = \\+0\\.0(19999|20000)")
 
-# The force-feedback grid (SPEC §10.4) end to end: 25 runs of the published gains, all
+# The force-feedback grid (docs/protocols.md#wedge) end to end: 25 runs of the published gains, all
 # finite, nothing clipped or aborted (about 0.2 s in Release, a few s under Sanitize); the
 # pattern it wrote re-runs through `ipamacs run` to the very same log.
 add_test(NAME cli_experiment_wedge_grid
@@ -295,17 +295,18 @@ add_test(NAME cli_wedge_grid_unknown_filter
   COMMAND ipamacs experiment wedge-grid --filter butterworth --out ${CMAKE_CURRENT_BINARY_DIR}/never_grid)
 set_tests_properties(cli_wedge_grid_unknown_filter PROPERTIES
   PASS_REGULAR_EXPRESSION "--filter: butterworth not in")
-# Smoothing and stability (SPEC §6.3): the published gains with the 10-sample mean and the
-# 10 Hz low-pass, step metrics and the linearised loop's margins per case.
+# Smoothing and stability (docs/control_laws.md#smoothing): the published gains with the 10-sample
+# mean and the 10 Hz low-pass, step metrics and the linearised loop's margins per case.
 add_test(NAME cli_experiment_filter_study
   COMMAND ipamacs experiment filter-study --seeds 2 --out ${CMAKE_CURRENT_BINARY_DIR}/filter_study
           --plot ${CMAKE_CURRENT_BINARY_DIR}/filter_study/fs.png)
 set_tests_properties(cli_experiment_filter_study PROPERTIES PASS_REGULAR_EXPRESSION
   "published, mean 10: noise-free overshoot [0-9.]+ %.*phase margin [0-9.]+ deg.*published, lowpass 10 Hz \\(on the mean 10\\): noise-free overshoot.*plot: +[^\n]*fs.png")
 
-# The force-sensor calibration chain (SPEC §10.3, §8.3) on the simulated rig: five weight
-# runs and the spring run, ipamacs calibrate, then force feedback on the wedge with the
-# new file (scripts/calibration_chain.sh; about 1.5 s in Release, 8 s under Sanitize).
+# The force-sensor calibration chain (docs/protocols.md#calibration-runs,
+# docs/protocols.md#sensor-calibration) on the simulated rig: five weight runs and the spring run,
+# ipamacs calibrate, then force feedback on the wedge with the new file
+# (scripts/calibration_chain.sh; about 1.5 s in Release, 8 s under Sanitize).
 add_test(NAME cli_calibration_chain
   COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/calibration_chain.sh ${CMAKE_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/calibration_chain)

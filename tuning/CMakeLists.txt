@@ -1,5 +1,5 @@
-# ipamacs::tuning — force-controller gains from closed-loop simulation (SPEC §9): the
-# real control program on the simulated rig, optimised with NLopt.
+# ipamacs::tuning — force-controller gains from closed-loop simulation (docs/protocols.md#tuning):
+# the real control program on the simulated rig, optimised with NLopt.
 add_library(ipamacs_tuning force_step.cpp loop_analysis.cpp step_metrics.cpp tuner.cpp)
 add_library(ipamacs::tuning ALIAS ipamacs_tuning)
 target_include_directories(ipamacs_tuning PUBLIC ${PROJECT_SOURCE_DIR})

@@ -1,8 +1,8 @@
 #pragma once
-// The closed-loop force step that the tuner evaluates (SPEC §9): the real control
+// The closed-loop force step that the tuner evaluates (docs/protocols.md#tuning): the real control
 // program (controller/ControlProgram) on the simulated rig (hw/sim/SimRig), nothing
 // re-implemented. The sensor starts `gap_mm` above the environment's surface (a
-// plane, or the 5° wedge of SPEC §10.4); the movement pattern is
+// plane, or the 5° wedge of docs/protocols.md#wedge); the movement pattern is
 //
 //   dt = approach_s: fz(t) = F(−preload)     approach and press with the preload
 //   dt = step_s:     fz(t) = F(−reference)   the step

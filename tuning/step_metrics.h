@@ -1,6 +1,6 @@
 #pragma once
-// Step-response metrics (step_info style) and the tuning objectives of SPEC §9 on a
-// sampled response y(t) to a reference step y₀ → r at t₀ (any sign; "towards r" is
+// Step-response metrics (step_info style) and the tuning objectives of docs/protocols.md#tuning on
+// a sampled response y(t) to a reference step y₀ → r at t₀ (any sign; "towards r" is
 // the step's direction s = sign(r − y₀)):
 //
 //   rise time       t(90 %) − t(10 %): first crossings of y₀ + 0.1·(r − y₀) and

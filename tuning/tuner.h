@@ -1,7 +1,7 @@
 #pragma once
-// Gains G, Ti, Td of the force PID (SPEC §6.4) from simulated step responses (SPEC §9),
-// with NLopt. Each evaluation runs the force step of force_step.h — the real control
-// program on the simulated rig — for every noise seed 1…N (common random numbers: all
+// Gains G, Ti, Td of the force PID (docs/control_laws.md#force-pid) from simulated step responses
+// (docs/protocols.md#tuning), with NLopt. Each evaluation runs the force step of force_step.h — the
+// real control program on the simulated rig — for every noise seed 1…N (common random numbers: all
 // candidates see the same noise, so the landscape the optimiser sees is smooth) and
 // averages the objective over the seeds; the seeds' runs go in parallel on the cores.
 //

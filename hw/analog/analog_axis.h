@@ -2,8 +2,8 @@
 // The analog stage drive: one stage axis whose servo loop runs on the host. A servo amplifier
 // takes a command voltage; the host reads the quadrature encoder and runs, every servo tick,
 // the same replicas of the PMD trajectory generator and PID servo filter the simulated rig
-// uses (pmd::TrajectoryGenerator, pmd::ServoFilter; SPEC §3), closing the loop through a
-// ServoIo (hw/analog/servo_io.h). One tick, in model::Stage's order:
+// uses (pmd::TrajectoryGenerator, pmd::ServoFilter; docs/model.md#motion-card), closing the loop
+// through a ServoIo (hw/analog/servo_io.h). One tick, in model::Stage's order:
 //
 //   c      = io.read_encoder_counts()                      [counts]
 //   TG.step()                                              → p (counts), V, A (16.16 per cycle)

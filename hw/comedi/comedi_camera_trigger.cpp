@@ -94,7 +94,8 @@ void ComediCameraTrigger::start(double rate_hz, double duration_s) {
     if (frames > static_cast<double>(limit)) {
       std::ostringstream m;
       m << "camera trigger: " << rate_hz << " Hz for " << duration_s << " s needs " << frames
-        << " frames but the buffer at this rate holds " << limit << " (SPEC §6.6)";
+        << " frames but the buffer at this rate holds " << limit
+        << " (docs/control_laws.md#camera-trigger)";
       throw std::invalid_argument(m.str());
     }
   }

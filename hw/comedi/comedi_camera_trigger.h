@@ -1,7 +1,7 @@
 #pragma once
-// The camera trigger (SPEC §1, §6.6) on an NI general-purpose counter: hw::CameraTrigger as a
-// hardware pulse train on the card's 20 MHz timebase (50 ns ticks), so the frames are timed
-// by the card, not by the host.
+// The camera trigger (docs/model.md#rig, docs/control_laws.md#camera-trigger) on an NI
+// general-purpose counter: hw::CameraTrigger as a hardware pulse train on the card's 20 MHz
+// timebase (50 ns ticks), so the frames are timed by the card, not by the host.
 //
 //   period_ticks = round(20e6 / rate_hz),  high_ticks = round(period_ticks · duty),
 //   low_ticks = period_ticks − high_ticks   (both in 1 … 2²⁴ − 1: the 24-bit load registers)
@@ -16,11 +16,11 @@
 // stop() does. A rate too low or too high for the registers throws std::invalid_argument
 // naming the range of rates; rate 0 starts nothing (and stops a running train).
 //
-// The camera's frame buffer (SPEC §6.6: rate × duration must fit the buffer reserved for the
-// rate) is validated for every backend by controller::check_program() before a run starts,
-// with controller::camera_buffer_samples(); hw/ may not depend on controller/, so this class
-// takes the rule as an optional function (frame_limit) and, when given it, checks start()
-// against it too.
+// The camera's frame buffer (docs/control_laws.md#camera-trigger: rate × duration must fit the
+// buffer reserved for the rate) is validated for every backend by controller::check_program()
+// before a run starts, with controller::camera_buffer_samples(); hw/ may not depend on controller/,
+// so this class takes the rule as an optional function (frame_limit) and, when given it, checks
+// start() against it too.
 //
 // read_edges() never throws: a failure to stop the counter there is kept and thrown by the
 // next stop() (the control program calls stop() after each pattern and reports its errors).
@@ -43,7 +43,8 @@ struct ComediCameraConfig {
   double duty = 0.5;                   ///< high fraction of the period, in (0, 1)
   double timebase_hz = 20e6;           ///< NI timebase 1
   std::uint32_t max_ticks = 0xFFFFFF;  ///< largest load-register value (24-bit counters)
-  /// Frames the camera can take at a rate (SPEC §6.6); empty: not checked here.
+  /// Frames the camera can take at a rate (docs/control_laws.md#camera-trigger); empty: not checked
+  /// here.
   std::function<std::size_t(double rate_hz)> frame_limit;
   /// Throws std::invalid_argument naming the field.
   void validate() const;

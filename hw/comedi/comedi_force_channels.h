@@ -21,10 +21,11 @@
 // Tare: the force zero of a run is the controller's (ControlOptions::tare_s subtracts the
 // mean voltage at rest, as on the simulated rig whose volts include the amplifier offset), so
 // read() reports the channels' volts as measured. tare() serves the set-up before a run
-// (SPEC §6.1: amplifier reset, then the offsets): it pulses the amplifier-reset line if one is
-// configured, drops the samples taken until then, averages the next n samples per channel and
-// returns the offsets; with subtract_tare they are also subtracted from later read() volts
-// (for uses outside the controller; saturation flags stay those of the raw codes).
+// (docs/control_laws.md#execution-loop: amplifier reset, then the offsets): it pulses the
+// amplifier-reset line if one is configured, drops the samples taken until then, averages the next
+// n samples per channel and returns the offsets; with subtract_tare they are also subtracted from
+// later read() volts (for uses outside the controller; saturation flags stay those of the raw
+// codes).
 //
 // Errors: configuration against the board (channel, range not offered, aref not supported,
 // not an AI subdevice) throws std::invalid_argument from start(); device failures ComediError.

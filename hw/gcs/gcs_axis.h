@@ -18,13 +18,13 @@
 //           target is |v|·deadman_s + v²/(2d) ahead of the profile (0.25 s by default),
 //           clipped to the travel limit; deadman_s = 0 puts it at the travel limit. The controller
 //           ramps from its current speed to |v| at ACC (speeding up) or DEC (slowing down) and
-//           holds it — SPEC §6.5's type-II assumption. |v| below 1e-6 mm/s (VEL's printed
-//           resolution) counts as v = 0.
+//           holds it — docs/control_laws.md#velocity-correction's type-II assumption. |v| below
+//           1e-6 mm/s (VEL's printed resolution) counts as v = 0.
 //   v = 0:  MOV to the stopping point p̂ + v̂·|v̂|/(2d) of the replica's state (below) with
 //           VEL = |v̂|: a pure ramp-down at d, as velocity contouring to 0 does. Not HLT: HLT
 //           sets error 10 (PI_CNTR_STOP) on the controller, and its deceleration is the
 //           controller's, not the commanded d.
-// Consequences for velocity correction (SPEC §6.5):
+// Consequences for velocity correction (docs/control_laws.md#velocity-correction):
 //   - Near the travel limit the stage does not keep v: within v²/(2d) of the limit the
 //     controller brakes by itself to stop at it. The control program's own limit clipping
 //     brakes earlier at the same rate, so in practice the far target is never reached.

@@ -1,9 +1,10 @@
 #pragma once
 // The host's replica of a motion controller's point-to-point profile, in continuous time.
 // GCS has no query for the profile's *current* velocity (VEL? returns the velocity setting),
-// yet velocity correction (SPEC §6.5) needs the velocity the controller's profile is at when
-// a new command arrives. The host sent every VEL/ACC/DEC/MOV itself, so it can run the same
-// profile: this class (see gcs_axis.h for why it beats differentiating POS?).
+// yet velocity correction (docs/control_laws.md#velocity-correction) needs the velocity the
+// controller's profile is at when a new command arrives. The host sent every VEL/ACC/DEC/MOV
+// itself, so it can run the same profile: this class (see gcs_axis.h for why it beats
+// differentiating POS?).
 //
 // Profile (the trapezoid every GCS DC-servo controller runs for MOV), with r = target − p,
 // s = sign(r), w = s·v the speed towards the target, R = |r|:

@@ -1,7 +1,7 @@
 #pragma once
 // A ServoIo backed by the model's leadscrew drive (model::LeadscrewDrive: DC motor ODE with
-// dead zone, friction with stiction, backlash; SPEC §2) and a quantising motor-shaft encoder
-// (pmd::Encoder), so the analog stage drive can be run in closed loop against the very
+// dead zone, friction with stiction, backlash; docs/model.md#drive) and a quantising motor-shaft
+// encoder (pmd::Encoder), so the analog stage drive can be run in closed loop against the very
 // model the simulated rig uses, deterministically. It is part of ipamacs::hw_sim, beside the
 // simulated rig, because it needs the model; the analog axis (ipamacs::hw_analog) does not.
 //

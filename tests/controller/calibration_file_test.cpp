@@ -27,7 +27,7 @@ std::string source_dir() {
 #endif
 }
 
-// SPEC §11, reference calibration of the thesis rig.
+// docs/model.md#reference-values, reference calibration of the thesis rig.
 ChannelCoefficients spec_x() {
   ChannelCoefficients c;
   c.a2 = 4.3248e-5;
@@ -77,7 +77,8 @@ TEST(CalibrationFile, ReferenceFileHoldsTheSpecValues) {
   EXPECT_EQ(cal.x->j, 1.0);
   EXPECT_EQ(cal.x->v_correct, 1.0);
   EXPECT_EQ(cal.x->v_max, 10.0);
-  // SPEC §11: k_F(9 mm) ≈ 9.0 mN/mm and k_F(27 mm) ≈ 3.3 mN/mm (two significant digits).
+  // docs/model.md#reference-values: k_F(9 mm) ≈ 9.0 mN/mm and k_F(27 mm) ≈ 3.3 mN/mm (two
+  // significant digits).
   const auto k_f = [](const ChannelCoefficients& c) {
     const double d = std::fabs(c.l_ofs_mm);
     return (c.a2 * d * d + c.a1 * d + c.a0) / (c.slope_v_per_mn_mm * d + c.offset_v_per_mn);

@@ -44,7 +44,7 @@ double r_squared(const std::vector<double>& y, const std::vector<double>& y_hat)
     y2 += y[k] * y[k];
   }
   const double n = static_cast<double>(y.size());
-  return 1.0 - (e2 / n) / (y2 / n - mean * mean);  // SPEC §8.1
+  return 1.0 - (e2 / n) / (y2 / n - mean * mean);  // docs/protocols.md#r2
 }
 
 TEST(ControlProgram, SawtoothAt50HzTracksTheIdeal) {

@@ -19,7 +19,7 @@ const char kSpecExample[] =
     "# Comment\n"
     "dt=5000: fx(t)=0.5*sin(5*t), fy(t)=0, fz(t)=F(-1), videoRate=10;\n";
 
-// The SPEC §7.1 example spread over five lines, with blanks around every token.
+// The docs/file_formats.md#patterns example spread over five lines, with blanks around every token.
 const char kSpecExampleSpread[] =
     "dt = 5000 :\n"
     "  fx ( t ) = 0.5 * sin ( 5 * t ) ,\n"

@@ -277,12 +277,12 @@ TEST(PositionTracking, SlowProfileNeverWorseThanThePublishedUncorrectedLaw) {
 
 // --published-formula with correction is worse than without at 60 mm/s² (0.5793 against
 // 0.6062 on the rig, sine3 at 50 Hz), and that is the published law itself, not a fault of its
-// no-root rule: the rule is applied as SPEC §6.5 says (v_ref uncorrected in the 444 periods
-// without a root), and the same law on an exact velocity-contouring profile (no servo, no
-// encoder) gives 0.5668 corrected against 0.5726 uncorrected (444 periods without a root).
-// Why: in a period with a root the correction lands the period's distance but ends up to a·T
-// beyond v_ref (Δ = 2u/(1 + √(1 − 2u/(aT))), twice v_ref − v_act at the edge), so the next
-// period starts further from its v_ref and has no root; there v_ref is commanded and the
+// no-root rule: the rule is applied as docs/control_laws.md#velocity-correction says (v_ref
+// uncorrected in the 444 periods without a root), and the same law on an exact velocity-contouring
+// profile (no servo, no encoder) gives 0.5668 corrected against 0.5726 uncorrected (444 periods
+// without a root). Why: in a period with a root the correction lands the period's distance but ends
+// up to a·T beyond v_ref (Δ = 2u/(1 + √(1 − 2u/(aT))), twice v_ref − v_act at the edge), so the
+// next period starts further from its v_ref and has no root; there v_ref is commanded and the
 // distance the ramp does not travel is lost for good (the law never makes it up). Without
 // correction the profile lags v_ref but no period starts off that far.
 TEST(PublishedFormula, WithCorrectionWorseThanWithoutOnASlowProfileIsTheLawItself) {

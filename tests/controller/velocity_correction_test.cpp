@@ -61,7 +61,8 @@ double type1_tolerance(double v_new, double v_act, double a, double dt) {
   return (std::max(std::abs(v_new), std::abs(v_act)) * dt) + a * dt * dt / 4 + kRoundingMm;
 }
 
-// The published case equations of SPEC §6.5, f(v_new) = distance (they equal v_ref·t at the root).
+// The published case equations of docs/control_laws.md#velocity-correction, f(v_new) = distance
+// (they equal v_ref·t at the root).
 double published_type1_p1(double v, double v_act, double a, double t) {
   return v * t - (v - v_act) * (v - v_act) / (2 * a) - v * v / (2 * a);
 }
@@ -79,7 +80,8 @@ double published_type2_down(double v, double v_act, double a, double T) {
 }
 
 // Solves c2·v² + c1·v + c0 = 0 and returns the real root closer to v_ref, as the published
-// program did (the SPEC's rule), independent of the implementation under test.
+// program did (the rule of docs/control_laws.md#velocity-correction), independent of the
+// implementation under test.
 double published_root(double c2, double c1, double c0, double v_ref) {
   if (c2 == 0) return -c0 / c1;
   const double disc = c1 * c1 - 4 * c2 * c0;

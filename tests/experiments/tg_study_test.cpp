@@ -1,6 +1,7 @@
 // The TG study against what the trajectory generator must do: the sampled integral at low
-// frequency, the per-period distance of a velocity-contouring ramp (SPEC §6.5), and the
-// least-squares bias that ramp puts into the integrator fit.
+// frequency, the per-period distance of a velocity-contouring ramp
+// (docs/control_laws.md#velocity-correction), and the least-squares bias that ramp puts into the
+// integrator fit.
 #include "experiments/tg_study.h"
 
 #include <gtest/gtest.h>
@@ -77,7 +78,8 @@ TEST(TgStudy, LowFrequencyIsTheSampledIntegral) {
 TEST(TgStudy, LoggedIncrementsFollowTheVelocityContouringRamp) {
   // Each period the TG ramps from its profile velocity v to the new command u at a, one
   // step of a·cycle per servo cycle, then holds u. Over the N cycles between two command
-  // instants that moves (SPEC §6.5, type II, plus the staircase's half step per ramp cycle)
+  // instants that moves (docs/control_laws.md#velocity-correction, type II, plus the staircase's
+  // half step per ramp cycle)
   //   Δy = N·cycle·u − D|D|/(2a) + D·cycle/2,   D = u − v,
   // to within one count of rounding of the logged position plus one velocity step's
   // distance a·cycle² (the last, partial ramp cycle).

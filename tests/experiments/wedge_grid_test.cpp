@@ -1,5 +1,5 @@
-// The wedge grid (SPEC §10.4) against what it must be: the committed one-run pattern, all 25
-// runs finite, metrics recomputed by hand from a written log, the sliding offset of the
+// The wedge grid (docs/protocols.md#wedge) against what it must be: the committed one-run pattern,
+// all 25 runs finite, metrics recomputed by hand from a written log, the sliding offset of the
 // PI force loop in closed form, and clear errors for bad input.
 #include "experiments/wedge_grid.h"
 

@@ -134,7 +134,8 @@ TEST(ComediCameraTrigger, StopDisarmsEarlyAndRateZeroStartsNothing) {
 TEST(ComediCameraTrigger, FrameLimitIsCheckedUpFront) {
   ESeriesDouble card;
   ComediCameraConfig c;
-  // SPEC §6.6 as controller::camera_buffer_samples gives it (0–100 Hz: 1 kS).
+  // docs/control_laws.md#camera-trigger as controller::camera_buffer_samples gives it (0–100 Hz: 1
+  // kS).
   c.frame_limit = [](double rate_hz) -> std::size_t { return rate_hz <= 100 ? 1000 : 10000; };
   ComediCameraTrigger trigger(card, c, &card.clock());
   try {
@@ -143,7 +144,7 @@ TEST(ComediCameraTrigger, FrameLimitIsCheckedUpFront) {
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
                  "camera trigger: 50 Hz for 25 s needs 1250 frames but the buffer at this rate "
-                 "holds 1000 (SPEC §6.6)");
+                 "holds 1000 (docs/control_laws.md#camera-trigger)");
   }
   EXPECT_FALSE(card.counter(11).pulse_train.has_value());
   EXPECT_NO_THROW(trigger.start(50.0, 20.0));  // 1000 frames fit

@@ -12,8 +12,8 @@
 namespace ipamacs::identification {
 namespace {
 
-// A 9-column log (SPEC §7.3 names) with rows every 0.1 s; only time, Y, Z and the voltages
-// are filled (voltage X = −U, voltage Z = U).
+// A 9-column log (docs/file_formats.md#log names) with rows every 0.1 s; only time, Y, Z and the
+// voltages are filled (voltage X = −U, voltage Z = U).
 class RowLog {
  public:
   explicit RowLog(std::string source) {

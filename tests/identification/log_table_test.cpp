@@ -37,7 +37,7 @@ std::string temp_dir() {
   return dir;
 }
 
-// A 9-column log like SPEC §7.3's, without a header: row k on line k + 1.
+// A 9-column log like docs/file_formats.md#log's, without a header: row k on line k + 1.
 std::string nine_columns(int rows) {
   std::string text;
   for (int k = 0; k < rows; ++k) {

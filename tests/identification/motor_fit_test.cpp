@@ -1,5 +1,5 @@
-// Motor fit (SPEC §8.2): parameters recovered from seeded synthetic sine responses
-// of the drive model — encoder quantisation, amplifier noise, read-out glitches —
+// Motor fit (docs/protocols.md#motor-fit): parameters recovered from seeded synthetic sine
+// responses of the drive model — encoder quantisation, amplifier noise, read-out glitches —
 // from a start 50 % off; the voltage reconstruction, the result file and bad input.
 #include "identification/motor_fit.h"
 

@@ -28,8 +28,9 @@ TEST(FitPolynomial, HandComputedLineWithStandardErrors) {
 }
 
 TEST(FitPolynomial, QuadraticFarFromTheOriginIsRecoveredToRoundOff) {
-  // The reference k_U (SPEC §11) sampled at the protocol's lever arms 21…27 mm, 24 mm from
-  // y = 0: the centred, scaled abscissa keeps the monomial coefficients exact to ~1e-10.
+  // The reference k_U (docs/model.md#reference-values) sampled at the protocol's lever arms 21…27
+  // mm, 24 mm from y = 0: the centred, scaled abscissa keeps the monomial coefficients exact to
+  // ~1e-10.
   const model::ChannelCalibration z = model::reference_calibration_z();
   std::vector<double> y = {21, 23, 25, 27}, k;
   for (double v : y) k.push_back(z.volts_per_mm(v));

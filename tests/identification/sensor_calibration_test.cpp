@@ -1,8 +1,8 @@
-// Force-sensor calibration (SPEC §8.3): hand-computed fits on hand-made tables, clear
-// errors on bad logs, and recovery of the simulated sensor's truth (SPEC §11, the values
-// of data/rig/reference.toml) from logs of the real control program on the simulated rig.
-// Its building blocks have their own tests: polynomial_fit_test.cpp and
-// calibration_segmentation_test.cpp.
+// Force-sensor calibration (docs/protocols.md#sensor-calibration): hand-computed fits on hand-made
+// tables, clear errors on bad logs, and recovery of the simulated sensor's truth
+// (docs/model.md#reference-values, the values of data/rig/reference.toml) from logs of the real
+// control program on the simulated rig. Its building blocks have their own tests:
+// polynomial_fit_test.cpp and calibration_segmentation_test.cpp.
 #include "identification/sensor_calibration.h"
 
 #include <gtest/gtest.h>
@@ -139,7 +139,8 @@ TEST(SensorCalibration, HandMadeTablesGiveTheHandComputedFits) {
   EXPECT_NEAR(r.l_offset_mm, -2.4, 1e-10);
   EXPECT_NEAR(r.l_ofs_fit_mm, 12.4, 1e-10);
   EXPECT_DOUBLE_EQ(r.calibration.l_ofs_mm, 10.0);
-  // Part 2: mean of the step quotients (SPEC), not the end-to-end quotient (1.00667).
+  // Part 2: mean of the step quotients (docs/protocols.md#sensor-calibration), not the end-to-end
+  // quotient (1.00667).
   ASSERT_EQ(r.spring.size(), 3u);
   EXPECT_NEAR(r.spring[0].k_v_per_mm, 1.0, 1e-12);
   EXPECT_NEAR(r.spring[1].k_v_per_mm, 1.2, 1e-12);
@@ -168,7 +169,7 @@ TEST(SensorCalibration, HandMadeTablesGiveTheHandComputedFits) {
 
 TEST(SensorCalibration, LOfsFromPartOneMovesTheOriginButKeepsTheSensorLaw) {
   SensorCalibrationOptions o = hand_options();
-  o.l_ofs_mm.reset();  // SPEC §8.3: the support is where U/F = 0
+  o.l_ofs_mm.reset();  // docs/protocols.md#sensor-calibration: the support is where U/F = 0
   const SensorCalibrationResult r = calibrate_sensor(hand_weights(), hand_spring_log(), o);
   const SensorCalibrationResult g =
       calibrate_sensor(hand_weights(), hand_spring_log(), hand_options());
@@ -349,9 +350,10 @@ struct SimLogs {
   double probe_stiffness_mn_per_mm = 0;
 };
 
-// SPEC §10.3 on the simulated reference rig: data/patterns/calibration_weight.txt with
-// each weight (seed = mass in mg, so the runs' noise is independent), and the spring
-// protocol with holds (data/patterns/calibration_spring.txt) on the probe.
+// docs/protocols.md#calibration-runs on the simulated reference rig:
+// data/patterns/calibration_weight.txt with each weight (seed = mass in mg, so the runs' noise is
+// independent), and the spring protocol with holds (data/patterns/calibration_spring.txt) on the
+// probe.
 SimLogs simulate_protocol(const std::vector<double>& masses_mg, bool noise) {
   SimLogs logs;
   for (double m : masses_mg) {
@@ -380,10 +382,11 @@ double rel(double value, double truth) { return std::fabs(value / truth - 1.0); 
 
 TEST(SensorCalibrationOnSimRig, NoiseFreeRecoversEveryTrueCoefficient) {
   // Model fidelity: without noise (and with a 24-bit ADC) the simulated sensor follows
-  // SPEC §4 exactly, so the calibration returns SPEC §11's z channel. What remains is the
-  // encoder's 0.125 µm in the logged deflections (≤ 0.05 % on a 0.2 mm step), which the
-  // ill-conditioned polynomial (4 lever arms 21…27 mm, 24 mm from y = 0) amplifies ~100×
-  // in a₂: the 2 % holds for a₂, a₁, a₀; 0.05 % for what is measured directly.
+  // docs/model.md#force-sensor exactly, so the calibration returns docs/model.md#reference-values's
+  // z channel. What remains is the encoder's 0.125 µm in the logged deflections (≤ 0.05 % on a 0.2
+  // mm step), which the ill-conditioned polynomial (4 lever arms 21…27 mm, 24 mm from y = 0)
+  // amplifies ~100× in a₂: the 2 % holds for a₂, a₁, a₀; 0.05 % for what is measured
+  // directly.
   const SimLogs logs = simulate_protocol({43, 100, 168}, false);
   SensorCalibrationOptions o;  // l_ofs = 27 mm, the truth's (not identifiable: see header)
   o.probe_stiffness_mn_per_mm = logs.probe_stiffness_mn_per_mm;
@@ -418,12 +421,12 @@ TEST(SensorCalibrationOnSimRig, UncorrectedProbeComplianceLowersKByTheSeriesSpri
 }
 
 TEST(SensorCalibrationOnSimRig, ReferenceNoiseFiveWeights) {
-  // SPEC §10.3 at reference noise (σ ≈ 0.025 mN raw on Z, coloured). What the protocol
-  // determines to 2 % (the tolerance): slope and offset (their standard errors
+  // docs/protocols.md#calibration-runs at reference noise (σ ≈ 0.025 mN raw on Z, coloured). What
+  // the protocol determines to 2 % (the tolerance): slope and offset (their standard errors
   // here are ≈ 1.1 % and 1.4 %), k_U and k_F at each calibrated lever arm (≈ 0.2 %), and
-  // SPEC §8.3's support offset. The polynomial's coefficients are not determined that
-  // well by 4 lever arms over 6 mm: over 12 spring-log seeds a₂ scattered by ≈ 7 % (1 SD),
-  // a₁ ≈ 4.5 %, a₀ ≈ 2 % while k_U at the lever arms stayed within 0.2 % — so they are
+  // docs/protocols.md#sensor-calibration's support offset. The polynomial's coefficients are not
+  // determined that well by 4 lever arms over 6 mm: over 12 spring-log seeds a₂ scattered by ≈ 7 %
+  // (1 SD), a₁ ≈ 4.5 %, a₀ ≈ 2 % while k_U at the lever arms stayed within 0.2 % — so they are
   // checked against the function they describe, not one by one. Evaluation: ≤ 5 %.
   const SimLogs logs = simulate_protocol({43, 51, 66, 100, 168}, true);
   SensorCalibrationOptions o;

@@ -52,7 +52,8 @@ TEST(ForceSensor, ImposedDeflectionGivesCalibratedForceAndVoltage) {
 
 TEST(ForceSensor, ReferenceStiffnessesMatchSpec) {
   const ChannelCalibration x = reference_calibration_x(), z = reference_calibration_z();
-  EXPECT_NEAR(x.stiffness_mn_per_mm(x.lever_arm_mm(0.0)), 9.0, 0.05);  // SPEC §11
+  // docs/model.md#reference-values
+  EXPECT_NEAR(x.stiffness_mn_per_mm(x.lever_arm_mm(0.0)), 9.0, 0.05);
   EXPECT_NEAR(z.stiffness_mn_per_mm(z.lever_arm_mm(0.0)), 3.3, 0.02);
   // Lever arm follows Y: shorter arm, stiffer beam (k ∝ L⁻³ in the ideal case).
   EXPECT_GT(z.stiffness_mn_per_mm(z.lever_arm_mm(-6.0)),
