@@ -77,9 +77,9 @@ void BM_ModelRunOfATenSecondLog(benchmark::State& state) {
     const std::vector<double> x = identification::simulate_log(t, logs[1]);
     benchmark::DoNotOptimize(x.back());
   }
-  state.counters["ms_per_run"] = benchmark::Counter(
-      1e-3 * static_cast<double>(state.iterations()),
-      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ms_per_run"] =
+      benchmark::Counter(1e-3 * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_ModelRunOfATenSecondLog)->Unit(benchmark::kMillisecond);
 

@@ -40,9 +40,9 @@ void BM_OneEvaluation(benchmark::State& state) {
   for (auto _ : state) {
     benchmark::DoNotOptimize(tuning::evaluate_gains(p, controller::ForcePidGains{}, o).cost);
   }
-  state.counters["ms_per_evaluation"] = benchmark::Counter(
-      1e-3 * static_cast<double>(state.iterations()),
-      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ms_per_evaluation"] =
+      benchmark::Counter(1e-3 * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_OneEvaluation)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -53,6 +53,5 @@ int main(int argc, char** argv) {
       argc, argv,
       {{"BM_TuneDefaultProblem", "tune: 3 gains, 10 s step, 4 seeds, 2 cores", 20.0, "s_per_tune",
         true},
-       {"BM_OneEvaluation", "one evaluation (4 runs of 13 s, 2 cores)", 0.0,
-        "ms_per_evaluation"}});
+       {"BM_OneEvaluation", "one evaluation (4 runs of 13 s, 2 cores)", 0.0, "ms_per_evaluation"}});
 }

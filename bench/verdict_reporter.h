@@ -43,8 +43,8 @@ class VerdictReporter : public benchmark::ConsoleReporter {
       if (t.limit <= 0.0 && t.counter == "sim_s_per_wall_s") {  // a baseline
         std::printf("  %-52s %9.0fx  (no target; for comparison)\n", t.label.c_str(), it->second);
       } else if (t.limit <= 0.0) {  // a figure without a target
-        std::printf("  %-52s %9.3f %s  (no target; for comparison)\n", t.label.c_str(),
-                    it->second, t.counter.c_str());
+        std::printf("  %-52s %9.3f %s  (no target; for comparison)\n", t.label.c_str(), it->second,
+                    t.counter.c_str());
       } else if (t.counter == "sim_s_per_wall_s") {
         std::printf("  %-52s %9.0fx  target >= %.0fx: %s\n", t.label.c_str(), it->second, t.limit,
                     met ? "MET" : "MISSED");

@@ -282,9 +282,9 @@ std::vector<CalibrationProblem> calibration_sense_problems(const CalibrationFile
     const auto u_per_f = [&](double l) { return c.volts_per_mn(l); };
     const Worst s = minimum_over(u_per_f, {l_lo, l_hi});
     if (!(s.value > 0) || !std::isfinite(s.value)) {
-      const CalibrationKey key = most_negative(
-          {{CalibrationKey::kSlope, c.slope_v_per_mn_mm * s.lever_mm},
-           {CalibrationKey::kOffset, c.offset_v_per_mn}});
+      const CalibrationKey key =
+          most_negative({{CalibrationKey::kSlope, c.slope_v_per_mn_mm * s.lever_mm},
+                         {CalibrationKey::kOffset, c.offset_v_per_mn}});
       problems.push_back({where_of(file, c, key),
                           std::string(name) + ": the sensitivity U/F = slope·l + offset is " +
                               number(s.value) + " V/mN " + at_lever(s.lever_mm) +

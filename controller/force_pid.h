@@ -54,11 +54,11 @@ namespace ipamacs::controller {
 /// Gains of the published law (reference Z axis, docs/control_laws.md#force-pid,
 /// docs/model.md#reference-values), referred to T₀ = 20 ms.
 struct ForcePidGains {
-  double g = 0.3555;    ///< loop gain G (dimensionless fraction of err/k per period), > 0
-  double ti = 107;      ///< integral time Ti in reference periods, > 0 (+inf: no integral)
-  double td = 0.01983;  ///< derivative time Td [s], ≥ 0
-  bool anti_windup = false;       ///< conditional integration at the velocity limit
-  double schedule_factor = 1.0;   ///< gain far from the reference, × G (≥ 1; 1: off)
+  double g = 0.3555;             ///< loop gain G (dimensionless fraction of err/k per period), > 0
+  double ti = 107;               ///< integral time Ti in reference periods, > 0 (+inf: no integral)
+  double td = 0.01983;           ///< derivative time Td [s], ≥ 0
+  bool anti_windup = false;      ///< conditional integration at the velocity limit
+  double schedule_factor = 1.0;  ///< gain far from the reference, × G (≥ 1; 1: off)
   double schedule_band_mn = 1.0;  ///< |err| at which the full factor applies [mN], > 0
 
   /// Throws std::invalid_argument naming the first field out of range.

@@ -215,15 +215,13 @@ FilterStudySummary run_filter_study(const FilterStudyOptions& o) {
   const controller::ChannelCoefficients& z = *calibration.z;
   // The force-feedback velocity limit bounds the force rate the linear model may ask for.
   const double max_rate_mn_s =
-      z.stiffness_mn_per_mm(z.lever_arm_mm(0.0)) *
-      base.control.force_velocity_limit_mm_s;
+      z.stiffness_mn_per_mm(z.lever_arm_mm(0.0)) * base.control.force_velocity_limit_mm_s;
   for (std::size_t ci = 0; ci < s.results.size(); ++ci) {
     FilterCaseResult& r = s.results[ci];
     const controller::GainsFile& gains = o.gains_sets[r.gains_index].gains;
     const bool published_form = gains.form == controller::PidForm::kPublished;
-    r.linear = tuning::analyse_linear_loop(gains.gains[2], r.smoothing, T,
-                                           published_form ? T : T0, spacing,
-                                           o.command_delay_periods);
+    r.linear = tuning::analyse_linear_loop(gains.gains[2], r.smoothing, T, published_form ? T : T0,
+                                           spacing, o.command_delay_periods);
     tuning::StepMetrics sum;
     int used = 0;
     double rms_sum = 0.0;
@@ -285,11 +283,10 @@ FilterStudySummary run_filter_study(const FilterStudyOptions& o) {
     // The linear model from the step on, against the noise-free simulation.
     std::size_t first = 0;
     while (first < r.t_s.size() && r.t_s[first] < t0 - 1e-9) ++first;
-    const std::vector<double> lin =
-        tuning::linear_step_response(gains.gains[2], r.smoothing, T, published_form ? T : T0,
-                                     spacing, o.preload_mn, o.reference_mn,
-                                     static_cast<long>(r.t_s.size() - first), max_rate_mn_s,
-                                     o.command_delay_periods);
+    const std::vector<double> lin = tuning::linear_step_response(
+        gains.gains[2], r.smoothing, T, published_form ? T : T0, spacing, o.preload_mn,
+        o.reference_mn, static_cast<long>(r.t_s.size() - first), max_rate_mn_s,
+        o.command_delay_periods);
     r.linear_mn.assign(r.t_s.size(), kNaN);
     double sq = 0.0;
     for (std::size_t i = 0; i < lin.size(); ++i) {

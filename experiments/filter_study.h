@@ -35,8 +35,8 @@
 
 namespace ipamacs::experiments {
 
-using tuning::SmoothingCase;
 using tuning::LinearLoop;
+using tuning::SmoothingCase;
 
 /// "mean", "median", "lowpass" (f_c = default_cutoff_hz) or "lowpass:F" (f_c = F Hz); the
 /// sample count is `samples`. Throws std::invalid_argument naming the text otherwise.

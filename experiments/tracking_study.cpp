@@ -12,8 +12,8 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/pattern_file.h"
-#include "hw/forwarding_axis.h"
 #include "core/r_squared.h"
+#include "hw/forwarding_axis.h"
 #include "hw/sim/sim_rig.h"
 #include "model/rig_file.h"
 

@@ -21,10 +21,12 @@ using ipamacs::controller::ChannelCoefficients;
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 bool same(const ChannelCoefficients& a, const ChannelCoefficients& b) {
-  return same_bits(a.a2, b.a2) && same_bits(a.a1, b.a1) && same_bits(a.a0, b.a0) && same_bits(a.j, b.j) &&
-         same_bits(a.v_correct, b.v_correct) && same_bits(a.v_max, b.v_max) &&
-         same_bits(a.l_ofs_mm, b.l_ofs_mm) && same_bits(a.crosstalk, b.crosstalk) &&
-         same_bits(a.slope_v_per_mn_mm, b.slope_v_per_mn_mm) && same_bits(a.offset_v_per_mn, b.offset_v_per_mn);
+  return same_bits(a.a2, b.a2) && same_bits(a.a1, b.a1) && same_bits(a.a0, b.a0) &&
+         same_bits(a.j, b.j) && same_bits(a.v_correct, b.v_correct) &&
+         same_bits(a.v_max, b.v_max) && same_bits(a.l_ofs_mm, b.l_ofs_mm) &&
+         same_bits(a.crosstalk, b.crosstalk) &&
+         same_bits(a.slope_v_per_mn_mm, b.slope_v_per_mn_mm) &&
+         same_bits(a.offset_v_per_mn, b.offset_v_per_mn);
 }
 
 }  // namespace

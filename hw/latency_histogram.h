@@ -17,8 +17,8 @@ namespace ipamacs::hw {
 struct LatencyStats {
   long samples = 0;
   double median_s = 0.0, p99_s = 0.0, p999_s = 0.0, max_s = 0.0, mean_s = 0.0;
-  long missed = 0;          ///< deadlines already passed when the loop asked to sleep
-  long longest_streak = 0;  ///< most consecutive missed deadlines
+  long missed = 0;           ///< deadlines already passed when the loop asked to sleep
+  long longest_streak = 0;   ///< most consecutive missed deadlines
   std::string text() const;  ///< "median 52 µs, p99 …, max …; 0 missed"
 };
 

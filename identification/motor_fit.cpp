@@ -16,8 +16,8 @@
 #include "identification/log_table.h"
 #include "identification/motor_rig_file.h"
 #include "identification/periodogram.h"
-#include "pmd/encoder.h"
 #include "model/open_loop.h"
+#include "pmd/encoder.h"
 
 namespace ipamacs::identification {
 
@@ -265,7 +265,7 @@ bool simulate_into(const StageParams& params, const SineLog& log, const VoltageK
   o.sample_rate_hz = 1.0 / dt;
   o.duration_s = log.time_s.back() - t0;
   const pmd::Encoder enc(static_cast<std::int32_t>(params.counts_per_rev),
-                           params.drive.pitch_rev_per_mm);
+                         params.drive.pitch_rev_per_mm);
   const double half_count = 0.5 / enc.counts_per_mm();
   KnotInterpolator u(knots);
   out->assign(log.time_s.size(), 0.0);
@@ -468,9 +468,7 @@ void SineLog::validate() const {
   }
 }
 
-double SineLog::frequency_hz() const {
-  return dominant_frequency_hz(time_s, voltage_v);
-}
+double SineLog::frequency_hz() const { return dominant_frequency_hz(time_s, voltage_v); }
 
 SineLog load_sine_log(const std::string& path, const std::string& time_column,
                       const std::string& voltage_column, const std::string& position_column) {
@@ -567,7 +565,7 @@ MotorFitResult fit_motor(const std::vector<SineLog>& logs, const model::StagePar
   const auto wall0 = std::chrono::steady_clock::now();
   const Parametrisation param(start, options.free);
   const pmd::Encoder enc(static_cast<std::int32_t>(start.counts_per_rev),
-                           start.drive.pitch_rev_per_mm);
+                         start.drive.pitch_rev_per_mm);
   std::vector<VoltageKnots> knots;
   knots.reserve(logs.size());
   for (const SineLog& log : logs) knots.emplace_back(log, start.units.cycle_s);

@@ -6,11 +6,10 @@
 #include <stdexcept>
 #include <string>
 
-#include "identification/calibration_format.h"
-#include "identification/calibration_segmentation.h"
-
 #include "core/number_format.h"
 #include "core/r_squared.h"
+#include "identification/calibration_format.h"
+#include "identification/calibration_segmentation.h"
 
 namespace ipamacs::identification {
 namespace {

@@ -72,15 +72,15 @@ struct SensorCalibrationOptions {
   /// docs/model.md#reference-values; 9 mm for X); unset: from part 1 (U/F = 0 at y = 0).
   std::optional<double> l_ofs_mm = 27.0;
   double gravity_m_s2 = 9.81;
-  double position_tolerance_mm = 0.002;  ///< a hold: Z (and Y) within this
-  double min_hold_s = 1.0;               ///< shorter still periods are not holds
-  double settle_s = 3.0;                 ///< skipped after a weight is picked up
-                                         ///< (docs/protocols.md#calibration-runs's wait)
-  double tare_settle_s = 0.5;        ///< skipped at the start of an unloaded hold
-  double deflection_settle_s = 1.0;  ///< skipped at the start of a deflection hold
-  double end_margin_s = 0.1;         ///< dropped before the end of every hold
-  double min_window_s = 1.0;         ///< shortest averaged window
-  double settle_std_factor = 2.0;    ///< ringing: block SD above this × the settled SD
+  double position_tolerance_mm = 0.002;    ///< a hold: Z (and Y) within this
+  double min_hold_s = 1.0;                 ///< shorter still periods are not holds
+  double settle_s = 3.0;                   ///< skipped after a weight is picked up
+                                           ///< (docs/protocols.md#calibration-runs's wait)
+  double tare_settle_s = 0.5;              ///< skipped at the start of an unloaded hold
+  double deflection_settle_s = 1.0;        ///< skipped at the start of a deflection hold
+  double end_margin_s = 0.1;               ///< dropped before the end of every hold
+  double min_window_s = 1.0;               ///< shortest averaged window
+  double settle_std_factor = 2.0;          ///< ringing: block SD above this × the settled SD
   double lever_arm_tolerance_mm = 0.01;    ///< holds at the same Y belong to one lever arm
   double probe_stiffness_mn_per_mm = 0.0;  ///< 0: the probe is rigid (no correction)
   double max_step_spread = 0.25;  ///< a step's k may differ from the median by this fraction

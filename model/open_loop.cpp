@@ -36,7 +36,7 @@ OpenLoopSummary run_open_loop(const StageParams& params,
   options.validate();
   params.validate();
   const pmd::Encoder encoder(static_cast<std::int32_t>(params.counts_per_rev),
-                        params.drive.pitch_rev_per_mm);
+                             params.drive.pitch_rev_per_mm);
   // Start mid-count so that the encoder reads 0 exactly at the start.
   const double start_mm = 0.5 / encoder.counts_per_mm();
   LeadscrewDrive drive(params.drive, params.integrator, start_mm);

@@ -96,8 +96,8 @@ ForceStepResponse run_force_step(const ForceStepProblem& problem,
   controller::ControlProgram program(std::move(patterns), problem.calibration, control, handles);
   ForceStepResponse r;
   r.step_time_s = problem.approach_s;
-  const auto rows = static_cast<std::size_t>(
-      (problem.approach_s + problem.step_s) * control.frequency_hz + 2.0);
+  const auto rows =
+      static_cast<std::size_t>((problem.approach_s + problem.step_s) * control.frequency_hz + 2.0);
   ResponseSink sink(r, rows);
   r.summary = program.run(sink);
   return r;

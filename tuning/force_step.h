@@ -56,8 +56,8 @@ ForceStepProblem make_force_step_problem(const std::string& rig_file,
 
 struct ForceStepResponse {
   std::vector<double> t_s;
-  std::vector<double> force_mn;       ///< pressing magnitude the controller saw
-  std::vector<double> z_mm;           ///< Z-stage position
+  std::vector<double> force_mn;  ///< pressing magnitude the controller saw
+  std::vector<double> z_mm;      ///< Z-stage position
   double step_time_s = 0.0;
   controller::RunSummary summary;
   bool completed() const { return !summary.aborted; }

@@ -18,8 +18,8 @@ std::string StepMetrics::text() const {
   return line;
 }
 
-StepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>& y,
-                         double t0, double y0, double r, double band, double mean_s) {
+StepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>& y, double t0,
+                         double y0, double r, double band, double mean_s) {
   if (t.size() != y.size()) throw std::invalid_argument("step metrics: t and y differ in size");
   if (!(r != y0)) throw std::invalid_argument("step metrics: the step has no height");
   std::size_t first = 0;

@@ -1,7 +1,5 @@
 #include "tuning/tuner.h"
 
-#include <nlopt.hpp>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -9,6 +7,7 @@
 #include <cstdio>
 #include <limits>
 #include <mutex>
+#include <nlopt.hpp>
 #include <stdexcept>
 #include <thread>
 
@@ -52,24 +51,27 @@ double seed_cost(const ForceStepProblem& p, const ForceStepResponse& r, const Tu
     bad.steady_state_error = h;
     *metrics = bad;
     switch (o.objective) {
-      case Objective::kMse: return bad.mse;
-      case Objective::kItae: return bad.itae;
-      case Objective::kSpec: return 10.0 * 2.0 * p.step_s;
+      case Objective::kMse:
+        return bad.mse;
+      case Objective::kItae:
+        return bad.itae;
+      case Objective::kSpec:
+        return 10.0 * 2.0 * p.step_s;
     }
   }
   m = finite(m, p.step_s);
   *metrics = m;
-  const double max_os = o.max_overshoot_pct > 0.0
-                            ? o.max_overshoot_pct
-                            : (o.objective == Objective::kSpec ? 10.0 : 0.0);
+  const double max_os = o.max_overshoot_pct > 0.0 ? o.max_overshoot_pct
+                                                  : (o.objective == Objective::kSpec ? 10.0 : 0.0);
   const double excess = max_os > 0.0 ? std::max(0.0, m.overshoot_pct - max_os) : 0.0;
   switch (o.objective) {
-    case Objective::kMse: return m.mse * (1.0 + 0.1 * excess);
-    case Objective::kItae: return m.itae * (1.0 + 0.1 * excess);
+    case Objective::kMse:
+      return m.mse * (1.0 + 0.1 * excess);
+    case Objective::kItae:
+      return m.itae * (1.0 + 0.1 * excess);
     case Objective::kSpec: {
       const double ss = std::fabs(m.steady_state_error) / std::fabs(h);
-      return m.settling_time_s + m.rise_time_s + 0.1 * excess +
-             10.0 * std::max(0.0, ss - 0.02);
+      return m.settling_time_s + m.rise_time_s + 0.1 * excess + 10.0 * std::max(0.0, ss - 0.02);
     }
   }
   return 0.0;
@@ -170,9 +172,12 @@ Objective parse_objective(const std::string& name) {
 
 const char* objective_name(Objective o) {
   switch (o) {
-    case Objective::kMse: return "mse";
-    case Objective::kItae: return "itae";
-    case Objective::kSpec: return "spec";
+    case Objective::kMse:
+      return "mse";
+    case Objective::kItae:
+      return "itae";
+    case Objective::kSpec:
+      return "spec";
   }
   return "?";
 }
@@ -326,16 +331,16 @@ std::string TuneResult::report() const {
                 "(%.1f ms per evaluation of %d runs)\n",
                 objective_name(objective), seeds, seeds == 1 ? "" : "s", algorithm.c_str(),
                 evaluations, global_evaluations, wall_s,
-                evaluations > 0 ? 1e3 * wall_s / static_cast<double>(evaluations + 1) : 0.0,
-                seeds);
+                evaluations > 0 ? 1e3 * wall_s / static_cast<double>(evaluations + 1) : 0.0, seeds);
   out += line;
   auto row = [&](const char* name, const Evaluation& e) {
     std::snprintf(line, sizeof line, "  %-9s G %-9.5g Ti %-9.5g Td %-9.5g cost %-11.5g", name,
                   e.gains.g, e.gains.ti, e.gains.td, e.cost);
     out += line;
     if (e.gains.schedule_factor > 1.0 || e.gains.anti_windup) {
-      std::snprintf(line, sizeof line, " [schedule ×%.3g within %.3g mN%s]", e.gains.schedule_factor,
-                    e.gains.schedule_band_mn, e.gains.anti_windup ? ", anti-windup" : "");
+      std::snprintf(line, sizeof line, " [schedule ×%.3g within %.3g mN%s]",
+                    e.gains.schedule_factor, e.gains.schedule_band_mn,
+                    e.gains.anti_windup ? ", anti-windup" : "");
       out += line;
     }
     std::snprintf(line, sizeof line,

@@ -42,8 +42,8 @@ const char* objective_name(Objective o);
 
 struct GainBounds {
   double g_min = 0.02, g_max = 3.0;
-  double ti_min = 2.0, ti_max = 5000.0;  ///< reference periods
-  double td_min = 0.0, td_max = 0.1;     ///< s
+  double ti_min = 2.0, ti_max = 5000.0;        ///< reference periods
+  double td_min = 0.0, td_max = 0.1;           ///< s
   double factor_min = 1.0, factor_max = 10.0;  ///< gain schedule factor s
   double band_min_mn = 0.05, band_max_mn = 20.0;
   void validate() const;
@@ -69,7 +69,7 @@ struct TuneOptions {
   GainBounds bounds;
   bool anti_windup = false;  ///< conditional integration for every candidate
   bool schedule = false;     ///< also search the gain schedule (5 dimensions)
-  int threads = 0;  ///< 0: one per core
+  int threads = 0;           ///< 0: one per core
   std::function<void(const TuneProgress&)> progress;
   /// Throws std::invalid_argument naming the option.
   void validate() const;
@@ -78,7 +78,8 @@ struct TuneOptions {
 struct Evaluation {
   controller::ForcePidGains gains;
   double cost = 0.0;
-  StepMetrics metrics;  ///< averaged over the seeds (NaN-free: unreached values count as the window)
+  StepMetrics
+      metrics;  ///< averaged over the seeds (NaN-free: unreached values count as the window)
   int unstable_runs = 0;
 };
 

@@ -66,8 +66,8 @@ struct GcsAxisConfig {
 };
 
 struct AnalogAxisConfig {
-  bool model_io = false;    ///< io = "model": ModelServoIo instead of a comedi board
-  std::string device;       ///< comedi device (empty: the [daq] device)
+  bool model_io = false;  ///< io = "model": ModelServoIo instead of a comedi board
+  std::string device;     ///< comedi device (empty: the [daq] device)
   ComediServoIoConfig comedi;
   double servo_rate_hz = 0.0;  ///< 0: the stage's servo cycle
   double full_scale_v = 10.0;

@@ -22,9 +22,9 @@
 #include <cstdint>
 
 #include "hw/analog/servo_io.h"
-#include "pmd/encoder.h"
 #include "model/leadscrew_drive.h"
 #include "model/stage.h"
+#include "pmd/encoder.h"
 
 namespace ipamacs::hw {
 

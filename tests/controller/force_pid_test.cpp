@@ -1,7 +1,5 @@
 #include "controller/force_pid.h"
 
-#include "core/force_calibration.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "core/force_calibration.h"
 
 namespace ipamacs::controller {
 namespace {

@@ -106,9 +106,9 @@ TEST(ControlProgramSafety, ConsecutiveMissedDeadlinesStopTheRun) {
   ControlOptions o;
   o.max_missed_deadlines = 5;
   o.tare_s = 0.0;
-  ControlProgram program(patterns,
-                         load_calibration_file(IPAMACS_SOURCE_DIR "/data/calibration/reference.calib"),
-                         o, h);
+  ControlProgram program(
+      patterns, load_calibration_file(IPAMACS_SOURCE_DIR "/data/calibration/reference.calib"), o,
+      h);
   struct Null final : LogSink {
     void write(const LogRow&) noexcept override {}
   } null;

@@ -22,7 +22,7 @@ TEST(AnalogAxisOnTheSoftwareBoard, TheServoTickAllocatesNothing) {
   LockedComediDevice board(std::move(owned));
   ComediServoIo io(board, ComediServoIoConfig{});
   AnalogAxis axis(io, AnalogAxisOptions{});  // the reference stage's card settings
-  axis.step();  // first tick outside the count
+  axis.step();                               // first tick outside the count
   const std::size_t log_entries = card.log().size();
   const std::size_t writes = card.data_writes(), reads = card.data_reads();
   const long probe = thread_allocation_count();

@@ -1,11 +1,12 @@
 // The analog servo axis' I/O on the software PCI-6035E: encoder counts continuous across the
 // 24-bit register's wrap-around, command volts to 12-bit AO codes (hand-computed), clipping,
 // configuration errors.
+#include "hw/comedi/comedi_servo_io.h"
+
 #include <gtest/gtest.h>
 
 #include <stdexcept>
 
-#include "hw/comedi/comedi_servo_io.h"
 #include "hw/comedi/testing/eseries_double.h"
 
 namespace ipamacs::hw {

@@ -395,13 +395,13 @@ TEST_F(GcsRig, TheSameControlProgramRunsOnTheSimulatedAndTheGcsRig) {
 // 1.04 s. Mechanism and what the 10 µm / 0.5 s target allows for: during the stall the
 // axis keeps its last command (GcsAxis's dead-man target is 0.25 s ahead, so the stage runs on
 // at +0.5 mm/s past the reversal, about 2·0.5 mm/s·0.04 s = 40 µm off the falling ideal when
-// the host wakes at 1.04 s: the stall must cost > 20 µm, or the test proves nothing); afterwards the law brakes onto the
-// trajectory at ≥ a/10, a 100 µm error takes √(2·0.1 mm / 20 mm/s²) = 0.1 s at worst, so 0.5 s
-// leaves 0.4 s for the host's own lateness on this shared machine: a period woken L late costs
-// ≤ 0.5 mm/s·L of deviation, so 10 µm allows 20 ms of lateness in a period. The run's reported
-// wake-up lateness is checked against that and recorded; beyond it the test is skipped (says
-// why) rather than widened. A stall in the middle of a ramp costs nothing on this axis (the
-// dead-man target carries the stage on at the right speed), which is why it straddles the
+// the host wakes at 1.04 s: the stall must cost > 20 µm, or the test proves nothing); afterwards
+// the law brakes onto the trajectory at ≥ a/10, a 100 µm error takes √(2·0.1 mm / 20 mm/s²) = 0.1 s
+// at worst, so 0.5 s leaves 0.4 s for the host's own lateness on this shared machine: a period
+// woken L late costs ≤ 0.5 mm/s·L of deviation, so 10 µm allows 20 ms of lateness in a period. The
+// run's reported wake-up lateness is checked against that and recorded; beyond it the test is
+// skipped (says why) rather than widened. A stall in the middle of a ramp costs nothing on this
+// axis (the dead-man target carries the stage on at the right speed), which is why it straddles the
 // reversal.
 class StallClock final : public Clock {
  public:

@@ -1,5 +1,7 @@
 // ModelServoIo, and AnalogAxis in closed loop on it: the same trajectory generator, servo
 // filter and drive code as model::Stage (hw/sim's stage), so the traces agree with it.
+#include "hw/sim/model_servo_io.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 #include <vector>
 
 #include "hw/analog/analog_axis.h"
-#include "hw/sim/model_servo_io.h"
 #include "model/stage.h"
 #include "pmd/trajectory_generator.h"
 

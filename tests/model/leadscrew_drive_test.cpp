@@ -317,7 +317,8 @@ TEST(LeadscrewDrive, VelocityBacklashInClosedFormAgreesWithTightReference) {
     ref.advance_to(t + cycle);
     max_encoder =
         std::max(max_encoder, std::fabs(fast.encoder_angle_rad() - ref.encoder_angle_rad()));
-    max_play = std::max(max_play, std::fabs(fast.encoder_omega_rad_s() - ref.encoder_omega_rad_s()));
+    max_play =
+        std::max(max_play, std::fabs(fast.encoder_omega_rad_s() - ref.encoder_omega_rad_s()));
     travel = std::max(travel, std::fabs(ref.encoder_angle_rad() - ref.motor_angle_rad()));
   }
   const double count_rad = 2 * M_PI / 4000;
@@ -325,8 +326,9 @@ TEST(LeadscrewDrive, VelocityBacklashInClosedFormAgreesWithTightReference) {
   EXPECT_LT(max_encoder, 0.1 * count_rad);
   EXPECT_LT(max_play, 0.05);  // rad/s, of a 3 rad/s band
   EXPECT_GT(fast.exact_segments(), 4000);
-  std::printf("velocity backlash, closed form vs tight CVODE: encoder %.2e counts, play %.2e rad/s\n",
-              max_encoder / count_rad, max_play);
+  std::printf(
+      "velocity backlash, closed form vs tight CVODE: encoder %.2e counts, play %.2e rad/s\n",
+      max_encoder / count_rad, max_play);
 }
 
 TEST(LeadscrewDrive, RejectsInvalidParameters) {

@@ -62,9 +62,10 @@ TEST(Tuner, MatchesABruteForceGridOnALinearPlant) {
   o.global_evaluations = 60;
   o.local_evaluations = 40;
   const TuneResult r = tune(p, o);
-  std::printf("grid optimum %.6g at G %.4g Ti %.4g; tuner %.6g at G %.4g Ti %.4g (%ld evaluations)\n",
-              grid_best, grid_gains.g, grid_gains.ti, r.best.cost, r.best.gains.g, r.best.gains.ti,
-              r.evaluations);
+  std::printf(
+      "grid optimum %.6g at G %.4g Ti %.4g; tuner %.6g at G %.4g Ti %.4g (%ld evaluations)\n",
+      grid_best, grid_gains.g, grid_gains.ti, r.best.cost, r.best.gains.g, r.best.gains.ti,
+      r.evaluations);
   EXPECT_LE(r.best.cost, 1.01 * grid_best);
   EXPECT_LE(r.evaluations, 100);
   EXPECT_EQ(r.best.gains.td, 0.0);
