@@ -3,6 +3,7 @@
 // (a 30-minute protocol in <= 6 s). Run: build/release/bench/rig_bench
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstdio>
 #include <vector>
 
@@ -33,7 +34,7 @@ void BM_WholeRigWedge(benchmark::State& state) {
     rig.move_to(Axis::kZ, -0.6, 0.5, 100.0, 100.0);
     double v = 1.0;
     for (double t = 0.02; t <= duration_s; t += 0.02) {
-      if (t >= 2.0 && static_cast<int>(t * 50.0 + 0.5) % 100 == 0) {
+      if (t >= 2.0 && std::lround(t * 50.0) % 100 == 0) {
         rig.set_velocity(Axis::kX, v, 100.0, 100.0);
         v = -v;
       }

@@ -17,6 +17,7 @@ PACKAGES=(
   libcli11-dev                          # command line
   gnuplot-nox                           # plots (PNG)
   clang libclang-rt-14-dev              # libFuzzer builds of the parsers (fuzz/README.md)
+  clang-format clang-tidy               # scripts/format.sh, scripts/tidy.sh (run by test.sh)
   rt-tests                              # cyclictest: the baseline of bench/rt_check_vs_cyclictest.sh
 )
 

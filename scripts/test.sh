@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Quick start, command 2: installs, builds, and runs the whole test suite, first in
 # the Release build, then under AddressSanitizer + UndefinedBehaviorSanitizer; then the
-# threaded tests (label tsan) under ThreadSanitizer.
+# threaded tests (label tsan) under ThreadSanitizer. After the Release build it checks the
+# formatting (scripts/format.sh) and runs clang-tidy (scripts/tidy.sh, the
+# check set of .clang-tidy): a finding of either fails the run.
 #   scripts/test.sh [--no-sanitize]   (--no-sanitize: the Release pass only)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -11,6 +13,12 @@ if [ "${1:-}" = "--no-sanitize" ]; then TYPES=(Release); fi
 for type in "${TYPES[@]}"; do
   echo "== $type: build"
   bash "$ROOT/scripts/build.sh" "$type"
+  if [ "$type" = "Release" ]; then
+    echo "== format"
+    bash "$ROOT/scripts/format.sh"
+    echo "== clang-tidy"
+    bash "$ROOT/scripts/tidy.sh" "$ROOT/build/release"
+  fi
   echo "== $type: test"
   dir="$ROOT/build/$(echo "$type" | tr '[:upper:]' '[:lower:]')"
   if [ "$type" = "Tsan" ]; then

@@ -221,7 +221,7 @@ Evaluation evaluate_gains(const ForceStepProblem& problem, const ForcePidGains& 
   std::vector<StepMetrics> metrics(static_cast<std::size_t>(n));
   std::vector<char> unstable(static_cast<std::size_t>(n));
   auto run_seed = [&](int k) {
-    const ForceStepResponse r = run_force_step(problem, gains, static_cast<std::uint64_t>(k + 1));
+    const ForceStepResponse r = run_force_step(problem, gains, static_cast<std::uint64_t>(k) + 1);
     bool u = false;
     costs[static_cast<std::size_t>(k)] = seed_cost(problem, r, options, &metrics[k], &u);
     unstable[static_cast<std::size_t>(k)] = u;

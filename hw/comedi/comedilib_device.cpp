@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <climits>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <utility>
@@ -234,7 +235,7 @@ class ComedilibDevice final : public ComediDevice {
     data_write(s, 0, 0, Aref::kGround, t.initial_ticks);
     data_write(s, 1, 0, Aref::kGround, t.low_ticks);
     data_write(s, 2, 0, Aref::kGround, t.high_ticks);
-    const unsigned period_ns = static_cast<unsigned>(t.timebase_ns + 0.5);
+    const unsigned period_ns = static_cast<unsigned>(std::lround(t.timebase_ns));
     if (comedi_set_clock_source(dev_, s, 0, NI_GPCT_TIMEBASE_1_CLOCK_SRC_BITS, period_ns) < 0) {
       fail(sub_call("comedi_set_clock_source", s));
     }

@@ -79,7 +79,7 @@ TEST(ControlProgram, AbsoluteMovesReachTheirTargetsWithinOneMicrometre) {
   program.run(log);
   // The first row of each pattern shows where the previous one ended.
   for (int leg = 1; leg < 9; ++leg) {
-    const LogRow& r = log.rows[static_cast<size_t>(leg * 50)];
+    const LogRow& r = log.rows[static_cast<size_t>(leg) * 50];
     const double target = leg % 2 == 1 ? 0.5 : 0.0;
     EXPECT_NEAR(r.position_mm[0], target, 0.001) << "end of leg " << leg;
   }
