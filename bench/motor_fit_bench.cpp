@@ -30,7 +30,7 @@ std::vector<SineLog> data_set(const model::StageParams& p) {
     o.duration_s = 10.0;
     o.voltage_noise_v = 0.01;
     o.encoder_glitches = 3;
-    o.seed = static_cast<std::uint64_t>(i + 1);
+    o.seed = static_cast<std::uint64_t>(i) + 1;
     SineLog log;
     log.name = std::to_string(sines[i][0]) + " Hz";
     model::run_open_loop(

@@ -30,7 +30,7 @@ PulseTrain camera_pulse_train(const ComediCameraConfig& config, double rate_hz) 
     std::ostringstream m;
     m.precision(6);
     m << "camera trigger rate " << rate_hz << " Hz " << why << ": the counter's "
-      << static_cast<int>(std::log2(max_ticks + 1.0) + 0.5) << "-bit registers at "
+      << static_cast<int>(std::lround(std::log2(max_ticks + 1.0))) << "-bit registers at "
       << config.timebase_hz / 1e6 << " MHz (duty " << config.duty << ") give " << lowest_hz
       << " Hz … " << highest_hz << " Hz (lowest rate " << lowest_hz << " Hz)";
     throw std::invalid_argument(m.str());
