@@ -2,7 +2,7 @@
 // SIGINT/SIGTERM as a safe stop: while a StopOnSignals exists, the first of them sets its
 // flag() to the signal number, which the control program reads at its next period
 // (ControlOptions::stop_request: it halts every axis, stops the trigger and finishes the
-// log) and which interrupts referencing (RigBackend::prepare); later ones only write
+// log) and which interrupts referencing (RigBackend::activate); later ones only write
 // "stopping all axes and finishing the log..." to stderr, so a second Ctrl-C never cuts the
 // stop short and never leaves a stage moving. The destructor puts the previous handlers back.
 //
