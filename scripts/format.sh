@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # clang-format on every tracked C/C++ source: checks (default, exit 1 and the files that differ)
-# or rewrites them (--fix). scripts/test.sh runs the check before building.
+# or rewrites them (--fix). scripts/test.sh runs the check after the Release build.
 #   scripts/format.sh [--fix]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
