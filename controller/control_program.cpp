@@ -927,10 +927,9 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
       for (int c = 0; c < 2; ++c) m.smoothers[c].seed(m.tare[c]);
     }
   }
-  if (m.rig.camera) {  // drop edges from before the run
-    m.held_count = 0;
-    while (m.rig.camera->read_edges(m.edges.data(), m.edges.size()) > 0) {
-    }
+  // Drop edges from before the run (the constructor requires a trigger).
+  m.held_count = 0;
+  while (m.rig.camera->read_edges(m.edges.data(), m.edges.size()) > 0) {
   }
 
   const double t_start = clock.now_s();
