@@ -3,6 +3,7 @@
 add_library(ipamacs_model
   adc.cpp
   backlash.cpp
+  command_path.cpp
   dead_zone.cpp
   environment.cpp
   force_calibration.cpp
@@ -10,6 +11,7 @@ add_library(ipamacs_model
   damped_oscillator.cpp
   friction.cpp
   leadscrew_drive.cpp
+  low_pass_filter.cpp
   linear_drive_solution.cpp
   open_loop.cpp
   ode_solver.cpp

@@ -4,6 +4,7 @@ include(GoogleTest)
 add_executable(model_tests
   model/adc_test.cpp
   model/backlash_test.cpp
+  model/command_path_test.cpp
   model/open_loop_test.cpp
   model/dead_zone_test.cpp
   model/encoder_test.cpp
@@ -12,6 +13,7 @@ add_executable(model_tests
   model/friction_test.cpp
   model/leadscrew_drive_test.cpp
   model/linear_drive_solution_test.cpp
+  model/low_pass_filter_test.cpp
   model/rig_file_test.cpp
   model/rig_test.cpp
   model/sensor_noise_test.cpp

@@ -1,0 +1,86 @@
+#include "model/low_pass_filter.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace ipamacs::model {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// First order: the step response is 1 − e^{−ω_c·t} at every sample, exactly (ZOH of a
+// constant input is no approximation); 1e-12 is rounding of the 2×2 matrix exponential.
+TEST(LowPassFilter, FirstOrderStepIsTheClosedForm) {
+  LowPassFilter f(10.0, 1);
+  f.reset(0.0);
+  const double w = 2 * kPi * 10.0;
+  for (int k = 1; k <= 200; ++k) {
+    const double y = f.step(1.0, 1e-3);
+    EXPECT_NEAR(y, 1.0 - std::exp(-w * k * 1e-3), 1e-12) << k;
+  }
+}
+
+// Second order (ζ = sin(π/4) = 1/√2): the closed-form step response of
+// ω²/(s² + 2ζωs + ω²), e(t) = 1 − e^{−ζωt}(cos ω_d t + ζ/√(1−ζ²)·sin ω_d t).
+TEST(LowPassFilter, SecondOrderStepIsTheClosedForm) {
+  LowPassFilter f(50.0, 2);
+  f.reset(0.0);
+  const double w = 2 * kPi * 50.0, z = std::sqrt(0.5), wd = w * std::sqrt(1 - z * z);
+  for (int k = 1; k <= 100; ++k) {
+    const double t = k * 409.6e-6;
+    const double y = f.step(1.0, 409.6e-6);
+    const double truth =
+        1 - std::exp(-z * w * t) * (std::cos(wd * t) + z / std::sqrt(1 - z * z) * std::sin(wd * t));
+    EXPECT_NEAR(y, truth, 1e-12) << t;
+  }
+}
+
+// Butterworth: |H| = 1/√2 and arg H = −n·45° at the cutoff for every order; DC gain 1.
+TEST(LowPassFilter, ButterworthGainAndPhaseAtTheCutoff) {
+  for (int n = 1; n <= 8; ++n) {
+    LowPassFilter f(30.0, n);
+    EXPECT_NEAR(f.gain(30.0), 1 / std::sqrt(2.0), 1e-15) << n;
+    EXPECT_NEAR(f.phase_rad(30.0), -n * kPi / 4, 1e-12) << n;
+    EXPECT_DOUBLE_EQ(f.gain(0.0), 1.0);
+  }
+}
+
+// The stepped filter driven by a sine settles to the closed-form gain and phase. The input is
+// held per step (ZOH), which adds a delay of h/2 and a gain sinc(ωh/2): at f = 20 Hz, h = 10 µs
+// these are 0.036° and 1 − 2e-7, so the fitted gain is within 1e-4 and the phase within 0.1°
+// (a tolerance of the fit over whole periods, not of the filter).
+TEST(LowPassFilter, SineResponseMatchesGainAndPhase) {
+  for (int n : {1, 2, 3, 4, 5}) {
+    LowPassFilter f(25.0, n);
+    f.reset(0.0);
+    const double fs = 20.0, h = 1e-5, w = 2 * kPi * fs;
+    double t = 0, sc = 0, ss = 0;
+    const int settle = static_cast<int>(1.0 / h), periods = 10;
+    const int fit = static_cast<int>(periods / fs / h);
+    for (int k = 0; k < settle + fit; ++k) {
+      const double u = std::sin(w * (t + 0.5 * h));  // the held value: the step's midpoint
+      const double y = f.step(u, h);
+      t += h;
+      if (k >= settle) sc += y * std::cos(w * t), ss += y * std::sin(w * t);
+    }
+    const double a = 2 * ss / fit, b = 2 * sc / fit;  // y ≈ a·sin + b·cos
+    EXPECT_NEAR(std::hypot(a, b), f.gain(fs), 1e-4) << n;
+    EXPECT_NEAR(std::atan2(b, a), f.phase_rad(fs), 0.1 * kPi / 180) << n;
+  }
+}
+
+TEST(LowPassFilter, ResetIsTheSteadyStateAndBadInputIsRefused) {
+  LowPassFilter f(100.0, 4);
+  f.reset(2.5);
+  for (int k = 0; k < 10; ++k) EXPECT_NEAR(f.step(2.5, 1e-3), 2.5, 1e-12);
+  EXPECT_THROW(LowPassFilter(100.0, 0), std::invalid_argument);
+  EXPECT_THROW(LowPassFilter(100.0, 9), std::invalid_argument);
+  EXPECT_THROW(LowPassFilter(0.0, 2), std::invalid_argument);
+  EXPECT_THROW(LowPassFilter(NAN, 2), std::invalid_argument);
+  EXPECT_THROW(f.step(1.0, 0.0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ipamacs::model
