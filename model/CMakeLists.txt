@@ -3,12 +3,14 @@
 add_library(ipamacs_model
   adc.cpp
   backlash.cpp
+  command_path.cpp
   dead_zone.cpp
   environment.cpp
   force_sensor.cpp
   damped_oscillator.cpp
   friction.cpp
   leadscrew_drive.cpp
+  low_pass_filter.cpp
   linear_drive_solution.cpp
   open_loop.cpp
   ode_solver.cpp
