@@ -70,6 +70,7 @@ endif()
 # The motion card and the hardware backends never pull in the ODE model (and so SUNDIALS):
 # a link that adds it fails the configuration (cmake/link_rules.cmake).
 include(cmake/link_rules.cmake)
-foreach(target ipamacs_pmd ipamacs_hw ipamacs_hw_analog ipamacs_hw_comedi ipamacs_hw_gcs)
+foreach(target ipamacs_pmd ipamacs_hw ipamacs_hw_analog ipamacs_hw_comedi ipamacs_hw_comedi_config
+               ipamacs_rig_table ipamacs_hw_gcs)
   ipamacs_forbid_links(${target} "^ipamacs_model$" "^SUNDIALS::")
 endforeach()

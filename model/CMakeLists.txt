@@ -1,5 +1,12 @@
 # ipamacs::model — physics of the rig: drive ODE (SUNDIALS), the stage (the motion card of
 # ipamacs::pmd driving it), rig-file parameters (toml++).
+# ipamacs::rig_table — the rig file as a merged TOML table (model/rig_table.h), without the
+# model: what the hardware sections' readers (hw/comedi's [daq], hw/rig) need.
+add_library(ipamacs_rig_table rig_table.cpp)
+add_library(ipamacs::rig_table ALIAS ipamacs_rig_table)
+target_include_directories(ipamacs_rig_table PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ipamacs_rig_table PUBLIC ipamacs::core_toml tomlplusplus::tomlplusplus)
+
 add_library(ipamacs_model
   adc.cpp
   backlash.cpp
@@ -22,7 +29,7 @@ add_library(ipamacs_model
 add_library(ipamacs::model ALIAS ipamacs_model)
 target_include_directories(ipamacs_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ipamacs_model
-  PUBLIC ipamacs::pmd ipamacs::core ipamacs::core_toml tomlplusplus::tomlplusplus
+  PUBLIC ipamacs::pmd ipamacs::core ipamacs::core_toml ipamacs::rig_table tomlplusplus::tomlplusplus
   PRIVATE Eigen3::Eigen
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

@@ -58,11 +58,14 @@ void LowPassFilter::prepare(double h) {
     m(row, in) += w;
   }
   const Eigen::MatrixXd e = (m * h).exp();
-  phi_.resize(static_cast<std::size_t>(n * n));
-  gamma_.resize(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) phi_[static_cast<std::size_t>(i * n + j)] = e(i, j);
-    gamma_[static_cast<std::size_t>(i)] = e(i, n);
+  const std::size_t un = x_.size();  // n
+  phi_.resize(un * un);
+  gamma_.resize(un);
+  for (std::size_t i = 0; i < un; ++i) {
+    for (std::size_t j = 0; j < un; ++j) {
+      phi_[i * un + j] = e(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+    }
+    gamma_[i] = e(static_cast<Eigen::Index>(i), n);
   }
   h_ = h;
 }

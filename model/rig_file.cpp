@@ -20,8 +20,6 @@
 
 namespace ipamacs::model {
 
-void raise_rig_file_error(const std::string& message) { throw RigFileError(message); }
-
 namespace {
 
 std::string where(const toml::source_region& region, const std::string& fallback) {
@@ -278,7 +276,7 @@ const toml::table* sub_table(const toml::table& parent, const std::string& key,
 }
 
 toml::table parse_toml(const std::string& text, const std::string& source) {
-  return core::parse_toml(text, source, raise_rig_file_error);
+  return parse_rig_toml(text, source);
 }
 
 // Every top-level table and every [axes.<a>] is a known one (the contents are checked by
@@ -517,51 +515,8 @@ StageParams parse_stage_params(const std::string& text, const std::string& sourc
   return stage_from_table(parse_toml(text, source), source, axis);
 }
 
-namespace {
-
-std::string read_file(const std::string& path);
-
-// Child tables override the base's key by key (recursively); other values replace.
-// Moves, not copies: a copied toml++ node forgets where it came from, and every error
-// message needs file:line:column, also for a table that a base file merged underneath.
-void merge_into(toml::table& base, toml::table&& child) {
-  for (auto&& [key, node] : child) {
-    toml::node* existing = base.get(key);
-    if (existing && existing->is_table() && node.is_table()) {
-      merge_into(*existing->as_table(), std::move(*node.as_table()));
-    } else if (node.is_table()) {
-      base.insert_or_assign(key, std::move(*node.as_table()));
-    } else if (node.is_array()) {
-      base.insert_or_assign(key, std::move(*node.as_array()));
-    } else {
-      const toml::key& k = key;  // C++17 lambdas cannot capture a structured binding (clang)
-      node.visit([&](auto&& value) { base.insert_or_assign(k, std::move(value)); });
-    }
-  }
-}
-
-// `[rig] base = "other.toml"` (relative to this file): that file first, this one on top.
-toml::table resolve_base(toml::table root, const std::string& source, int depth) {
-  const toml::node* base = root.at_path("rig.base").node();
-  if (!base) return root;
-  if (!base->is_string()) {
-    throw RigFileError(where(base->source(), source) + "[rig] base: expected a file name");
-  }
-  if (depth > 8) throw RigFileError(where(base->source(), source) + "[rig] base: nested too deep");
-  std::string path = *base->value<std::string>();
-  const std::size_t slash = source.find_last_of('/');
-  if (!path.empty() && path[0] != '/' && slash != std::string::npos) {
-    path = source.substr(0, slash + 1) + path;
-  }
-  toml::table merged = resolve_base(parse_toml(read_file(path), path), path, depth + 1);
-  merge_into(merged, std::move(root));
-  return merged;
-}
-
-}  // namespace
-
 RigParams parse_rig_params(const std::string& text, const std::string& source) {
-  return rig_params_from_table(resolve_base(parse_toml(text, source), source, 0), source);
+  return rig_params_from_table(resolve_rig_base(parse_toml(text, source), source), source);
 }
 
 RigParams rig_params_from_table(const toml::table& root, const std::string& source) {
@@ -652,34 +607,12 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
   return rig;
 }
 
-namespace {
-std::string read_file(const std::string& path) {
-  // Only regular files of sane size (a base = "/dev/zero" must not hang the parser).
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw RigFileError(path + ": cannot open rig file (not a regular file)");
-  }
-  if (std::filesystem::file_size(path, ec) > (1u << 20)) {
-    throw RigFileError(path + ": rig file larger than 1 MiB");
-  }
-  std::ifstream in(path);
-  if (!in) throw RigFileError(path + ": cannot open rig file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-}  // namespace
-
 StageParams load_stage_params(const std::string& path, Axis axis) {
-  return parse_stage_params(read_file(path), path, axis);
+  return parse_stage_params(read_rig_text(path), path, axis);
 }
 
 RigParams load_rig_params(const std::string& path) {
-  return parse_rig_params(read_file(path), path);
-}
-
-toml::table load_rig_toml(const std::string& path) {
-  return resolve_base(parse_toml(read_file(path), path), path, 0);
+  return parse_rig_params(read_rig_text(path), path);
 }
 
 RigFile load_rig_file(const std::string& path) {
@@ -688,10 +621,6 @@ RigFile load_rig_file(const std::string& path) {
   file.table = load_rig_toml(path);
   file.params = rig_params_from_table(file.table, path);
   return file;
-}
-
-std::string rig_file_where(const toml::node& node, const std::string& fallback_source) {
-  return where(node.source(), fallback_source);
 }
 
 }  // namespace ipamacs::model

@@ -30,15 +30,10 @@
 
 #include "model/axis.h"
 #include "model/rig.h"
+#include "model/rig_file_error.h"
 #include "model/stage.h"
 
 namespace ipamacs::model {
-
-/// An error in a rig file, with its location in what().
-class RigFileError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 /// Parameters of one axis. Throws RigFileError (syntax, unknown key, wrong type,
 /// invalid value with its location) or RigFileError if the file cannot be read.

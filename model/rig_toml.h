@@ -1,9 +1,8 @@
 #pragma once
-// The rig description file as one TOML table, for the parts of the rig that are not the
-// model: the hardware sections ([axes.<x|y|z>] backend and [axes.<a>.gcs], [daq]) are read
-// by hw/ from here, with `[rig] base = …` files merged underneath exactly as
-// load_rig_params() merges them (model/rig_file.h). Kept apart from rig_file.h so that only
-// the readers of hardware sections include toml++.
+// The rig description file read once: the merged TOML table (model/rig_table.h, which the
+// hardware sections' readers use without the model) together with the model part checked
+// and converted (model/rig_file.h). Kept apart from rig_file.h so that only the readers of
+// the table include toml++.
 //
 //   toml::table rig = model::load_rig_toml("data/rig/gcs_emulator.toml");
 //   const toml::node* address = rig.at_path("axes.x.gcs.address").node();
@@ -11,41 +10,11 @@
 #include <toml++/toml.h>
 
 #include <string>
-#include <utility>
 
-#include "core/toml_reader.h"
 #include "model/rig_file.h"
+#include "model/rig_table.h"
 
 namespace ipamacs::model {
-
-/// The merged table. Throws RigFileError (unreadable file, syntax with its location).
-/// Only syntax and the [rig] base chain are checked here; the tables and values are
-/// checked by load_rig_params() (model part) and the hw/ readers (hardware sections).
-toml::table load_rig_toml(const std::string& path);
-/// "file:line:column: " of `node` (the file it came from, also inside a base file).
-std::string rig_file_where(const toml::node& node, const std::string& fallback_source);
-
-/// The physical range of a rig-file value (core/toml_reader.h):
-///   RigRange::positive("a resistance", "Ω").text()  →  "a resistance > 0 Ω"
-using RigRange = core::TomlRange;
-/// Throws RigFileError(message): the rig file's raise for core::TomlReader.
-[[noreturn]] void raise_rig_file_error(const std::string& message);
-/// A value as the messages show it (core::toml_number_text: 409.6e-6 → "0.0004096").
-inline std::string rig_number_text(double v) { return core::toml_number_text(v); }
-/// The number at `n`, inside `range`; else RigFileError "<prefix>: expected a number" or
-/// "<prefix> = <value>: expected <range>", where prefix is "file:line:column: key".
-inline double rig_quantity(const toml::node& n, const std::string& prefix, const RigRange& range) {
-  return core::toml_quantity(n, prefix, range, raise_rig_file_error);
-}
-
-/// core::TomlReader raising RigFileError: typed values of the merged table with errors that
-/// say where ("file:line:column: " + key + what was expected). For the hardware sections.
-///   const RigTomlReader r(path);  unsigned ch = r.index(*node, "[daq.force.x] channel", 255);
-class RigTomlReader : public core::TomlReader {
- public:
-  explicit RigTomlReader(std::string file)
-      : core::TomlReader(std::move(file), raise_rig_file_error) {}
-};
 
 /// The rig file read once: the merged table (for the hardware sections, hw/) and the model
 /// part checked and converted (load_rig_params). Every reader of the file takes its part of

@@ -15,9 +15,9 @@ add_library(ipamacs::hw_comedi ALIAS ipamacs_hw_comedi)
 target_link_libraries(ipamacs_hw_comedi PUBLIC ipamacs::hw PRIVATE PkgConfig::COMEDI)
 
 # ipamacs::hw_comedi_config — the rig file's [daq] section (daq_config.h) and opening the card
-# it names. Apart from hw_comedi because it reads the rig file through model/rig_toml.h
-# (load_rig_toml, RigTomlReader, RigFileError), which lives in ipamacs::model.
+# it names. Apart from hw_comedi (no TOML there); it reads the rig file's table through
+# model/rig_table.h (ipamacs::rig_table: toml++ only, not the model).
 add_library(ipamacs_hw_comedi_config daq_config.cpp)
 add_library(ipamacs::hw_comedi_config ALIAS ipamacs_hw_comedi_config)
-target_link_libraries(ipamacs_hw_comedi_config PUBLIC ipamacs::hw_comedi ipamacs::model
+target_link_libraries(ipamacs_hw_comedi_config PUBLIC ipamacs::hw_comedi ipamacs::rig_table
                       tomlplusplus::tomlplusplus)

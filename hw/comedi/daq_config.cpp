@@ -7,7 +7,7 @@
 
 #include "hw/comedi/comedilib_device.h"
 #include "hw/comedi/testing/eseries_double.h"
-#include "model/rig_toml.h"
+#include "model/rig_table.h"
 
 namespace ipamacs::hw {
 namespace {
