@@ -214,8 +214,17 @@ struct GcsInterpreter::Impl {
     return frame(lines);
   }
 
+  // A speed the controller accepts (VEL > 0, printed to 1e-6 mm/s) may be below what the
+  // emulated card's trajectory generator can represent (1/65536 count per servo cycle, about
+  // 2.5e-6 mm/s on the reference stage); the card then moves at its smallest speed.
+  static double card_speed(const model::Stage& stage, double v) {
+    const model::StageParams& p = stage.params();
+    const double smallest = 1.0 / pmd::kFixedOne / (p.counts_per_mm() * p.units.cycle_s);
+    return std::max(v, smallest);
+  }
+
   void start_move(Axis& x, double target_ctrl_mm) {
-    x.stage->move_to(target_ctrl_mm + x.offset_mm, x.vel, x.acc, x.dec);
+    x.stage->move_to(target_ctrl_mm + x.offset_mm, card_speed(*x.stage, x.vel), x.acc, x.dec);
     x.target_mm = target_ctrl_mm;
     x.move_started_s = origin_s + x.stage->time_s();
   }
@@ -346,7 +355,8 @@ struct GcsInterpreter::Impl {
           x->referencing = Referencing::kPositive;
           to_true = x->tmx;
         }
-        x->stage->move_to(to_true, options.reference_velocity_mm_s, x->acc, x->dec);
+        x->stage->move_to(to_true, card_speed(*x->stage, options.reference_velocity_mm_s), x->acc,
+                          x->dec);
       }
       return {};
     }
@@ -379,7 +389,17 @@ GcsInterpreter::~GcsInterpreter() = default;
 
 void GcsInterpreter::advance_to(double t_s) { impl_->advance_to(t_s); }
 
-std::string GcsInterpreter::execute(std::string_view line) { return impl_->execute(line); }
+std::string GcsInterpreter::execute(std::string_view line) {
+  // A value the emulated stage refuses (a model precondition the GCS checks above do not
+  // cover) is the controller's "parameter out of range", never an exception out of the
+  // server thread.
+  try {
+    return impl_->execute(line);
+  } catch (const std::exception&) {
+    impl_->error = kGcsParamOutOfRange;
+    return {};
+  }
+}
 
 void GcsInterpreter::set_error(int code) { impl_->error = code; }
 

@@ -105,5 +105,25 @@ TEST(GcsInterpreter, ReferencingSetsThePositionCounter) {
   EXPECT_NEAR(x.position_mm, 0.0, o.on_target_window_mm);  // at the switch, true frame
 }
 
+// VEL accepts any speed > 0 to its printed 1e-6 mm/s, below what the emulated card's trajectory
+// generator represents (1/65536 count per 409.6 µs cycle: on the reference stage
+// 1/(65536 · counts_per_mm · 409.6e-6 s) ≈ 2.5e-6 mm/s). Such a move runs at the card's
+// smallest speed; it once threw out of the emulator's server thread and ended the process.
+TEST(GcsInterpreter, ASpeedBelowTheCardsResolutionMovesAtItsSmallestSpeed) {
+  GcsInterpreter gcs(reference_options());
+  gcs.execute("SVO 1 1");
+  gcs.execute("FRF 1");
+  gcs.advance_to(3.0);
+  ASSERT_EQ(gcs.execute("FRF? 1"), "1=1\n");
+  gcs.execute("VEL 1 0.000001");
+  EXPECT_EQ(error_of(gcs), kGcsNoError);
+  const double before = gcs.axis(0).position_mm;
+  EXPECT_NO_THROW(gcs.execute("MOV 1 1"));
+  EXPECT_EQ(error_of(gcs), kGcsNoError);
+  EXPECT_TRUE(gcs.axis(0).moving);
+  gcs.advance_to(13.0);  // 10 s at ≤ 2.6e-6 mm/s: under 30 nm, and it moved
+  EXPECT_LT(gcs.axis(0).position_mm - before, 1e-4);
+}
+
 }  // namespace
 }  // namespace ipamacs::hw
