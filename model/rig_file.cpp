@@ -275,10 +275,6 @@ const toml::table* sub_table(const toml::table& parent, const std::string& key,
   return node->as_table();
 }
 
-toml::table parse_toml(const std::string& text, const std::string& source) {
-  return parse_rig_toml(text, source);
-}
-
 // Every top-level table and every [axes.<a>] is a known one (the contents are checked by
 // their readers: the Binders here, hw/ for [daq] and [axes.<a>.gcs|analog]).
 void check_tables(const toml::table& root, const std::string& source) {
@@ -512,11 +508,11 @@ void bind_channel(const toml::table& sensor, const std::string& name, SensorChan
 }  // namespace
 
 StageParams parse_stage_params(const std::string& text, const std::string& source, Axis axis) {
-  return stage_from_table(parse_toml(text, source), source, axis);
+  return stage_from_table(parse_rig_toml(text, source), source, axis);
 }
 
 RigParams parse_rig_params(const std::string& text, const std::string& source) {
-  return rig_params_from_table(resolve_rig_base(parse_toml(text, source), source), source);
+  return rig_params_from_table(resolve_rig_base(parse_rig_toml(text, source), source), source);
 }
 
 RigParams rig_params_from_table(const toml::table& root, const std::string& source) {

@@ -10,10 +10,6 @@ void raise_rig_file_error(const std::string& message) { throw RigFileError(messa
 
 namespace {
 
-std::string where(const toml::source_region& region, const std::string& fallback) {
-  return core::toml_where(region, fallback);
-}
-
 // Child tables override the base's key by key (recursively); other values replace.
 // Moves, not copies: a copied toml++ node forgets where it came from, and every error
 // message needs file:line:column, also for a table that a base file merged underneath.
@@ -38,9 +34,9 @@ toml::table resolve_base(toml::table root, const std::string& source, int depth)
   const toml::node* base = root.at_path("rig.base").node();
   if (!base) return root;
   if (!base->is_string()) {
-    throw RigFileError(where(base->source(), source) + "[rig] base: expected a file name");
+    throw RigFileError(rig_file_where(*base, source) + "[rig] base: expected a file name");
   }
-  if (depth > 8) throw RigFileError(where(base->source(), source) + "[rig] base: nested too deep");
+  if (depth > 8) throw RigFileError(rig_file_where(*base, source) + "[rig] base: nested too deep");
   std::string path = *base->value<std::string>();
   const std::size_t slash = source.find_last_of('/');
   if (!path.empty() && path[0] != '/' && slash != std::string::npos) {
@@ -82,7 +78,7 @@ toml::table load_rig_toml(const std::string& path) {
 }
 
 std::string rig_file_where(const toml::node& node, const std::string& fallback_source) {
-  return where(node.source(), fallback_source);
+  return core::toml_where(node.source(), fallback_source);
 }
 
 }  // namespace ipamacs::model

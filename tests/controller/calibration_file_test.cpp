@@ -53,17 +53,12 @@ ChannelCoefficients spec_z() {
 }
 
 // Exact equality: the file's decimal text and the literal above round to the same double.
+// The law's values (core::ChannelCalibration) and the file's reserved terms.
 void expect_same_values(const ChannelCoefficients& got, const ChannelCoefficients& want) {
-  EXPECT_EQ(got.a2, want.a2);
-  EXPECT_EQ(got.a1, want.a1);
-  EXPECT_EQ(got.a0, want.a0);
+  core::expect_same_calibration(got, want);
   EXPECT_EQ(got.j, want.j);
   EXPECT_EQ(got.v_correct, want.v_correct);
   EXPECT_EQ(got.v_max, want.v_max);
-  EXPECT_EQ(got.l_ofs_mm, want.l_ofs_mm);
-  EXPECT_EQ(got.crosstalk, want.crosstalk);
-  EXPECT_EQ(got.slope_v_per_mn_mm, want.slope_v_per_mn_mm);
-  EXPECT_EQ(got.offset_v_per_mn, want.offset_v_per_mn);
 }
 
 TEST(CalibrationFile, ReferenceFileHoldsTheSpecValues) {
