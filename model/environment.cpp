@@ -227,6 +227,10 @@ class PadEnvironment final : public Environment {
 }  // namespace
 
 void EnvironmentParams::validate() const {
+  if (layer.enabled) {
+    require_positive("contact_layer stiffness_mn_per_mm", layer.stiffness_mn_per_mm);
+    require_non_negative("contact_layer damping_mn_s_per_mm", layer.damping_mn_s_per_mm);
+  }
   switch (kind) {
     case EnvironmentKind::kFree:
       return;
@@ -236,6 +240,11 @@ void EnvironmentParams::validate() const {
         reject("wedge_angle_deg", "in (-45, 45) deg", wedge_angle_deg);
       }
       require_non_negative("friction_coefficient", friction_coefficient);
+      if (!(static_friction_coefficient >= friction_coefficient) ||
+          !std::isfinite(static_friction_coefficient)) {
+        reject("static_friction_coefficient", ">= friction_coefficient",
+               static_friction_coefficient);
+      }
       require_positive("contact_stiffness_mn_per_mm", contact_stiffness_mn_per_mm);
       require_non_negative("contact_damping_mn_s_per_mm", contact_damping_mn_s_per_mm);
       require_positive("friction_velocity_mm_s", friction_velocity_mm_s);

@@ -88,6 +88,8 @@ struct EnvironmentParams {
   double surface_z0_mm = -1.0;
   double wedge_angle_deg = 5.0;
   double friction_coefficient = 0.1;           ///< lateral = µ·normal (Teflon + grease)
+  /// Static friction µ_s ≥ µ (stick–slip): a sticking tip holds up to µ_s·normal.
+  double static_friction_coefficient = 0.1;
   double contact_stiffness_mn_per_mm = 500.0;  ///< "rigid": ≫ k_F (≈ 3–9 mN/mm); also probe, wire
   double contact_damping_mn_s_per_mm = 0.5;  ///< also probe, wire and pad
   double friction_velocity_mm_s = 1e-3;      ///< regularisation of sign(v) in friction
@@ -107,6 +109,13 @@ struct EnvironmentParams {
   double pad_adhesion_time_constant_s = 10.0;  ///< growth with contact time
   double pad_friction_coefficient = 1.0;       ///< lateral = µ·(load + adhesion capacity)
   double pad_reference_velocity_mm_s = 0.5;    ///< adhesion falls with pull-off velocity
+  /// [contact_layer]: a compliant layer (needle, epoxy sphere, tape, grease) in series with the
+  /// surface's own contact_stiffness/damping.
+  struct Layer {
+    bool enabled = false;
+    double stiffness_mn_per_mm = 50.0;
+    double damping_mn_s_per_mm = 0.0;
+  } layer;
 
   /// Checks the fields the chosen kind uses (finite; stiffnesses, τ, v_f, v_ref, m, g > 0;
   /// µ, damping, a ≥ 0; |α| < 45°). Throws std::invalid_argument naming the bad field.

@@ -40,6 +40,15 @@ void ForceSensorParams::validate() const {
     c->beam.validate();
     c->noise.validate();
     c->drift.validate();
+    if (!(c->amplifier_cutoff_hz >= 0.0) || !std::isfinite(c->amplifier_cutoff_hz)) {
+      throw std::invalid_argument("amplifier_cutoff_hz must be >= 0 Hz and finite (0: none)");
+    }
+    if (c->amplifier_order < 1 || c->amplifier_order > 8) {
+      throw std::invalid_argument("amplifier_order must be in [1, 8]");
+    }
+  }
+  if (!(host_latency_s >= 0.0) || host_latency_s > 1.0) {
+    throw std::invalid_argument("sensor host_latency_s must be in [0, 1] s");
   }
   adc.validate();
   if (!(sample_rate_hz > 0.0) || sample_rate_hz > 200e3) {

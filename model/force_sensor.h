@@ -51,6 +51,10 @@ struct SensorChannelParams {
   NoiseParams noise;
   DriftParams drift;
   double amplifier_offset_v = 0.0;
+  /// The bridge amplifier's Butterworth low-pass (model/low_pass_filter.h) between bridge and
+  /// ADC: cutoff [Hz] (0: none) and order 1…8.
+  double amplifier_cutoff_hz = 0.0;
+  int amplifier_order = 2;
 };
 
 struct ForceSensorParams {
@@ -59,6 +63,8 @@ struct ForceSensorParams {
   AdcParams adc;
   double sample_rate_hz = 1000.0;  ///< DAQ clock
   bool noise_enabled = true;
+  /// DAQ → host latency of a sample [s]: a sample taken at t is readable from t + latency.
+  double host_latency_s = 0.0;
   void validate() const;
 };
 

@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "model/axis.h"
+#include "model/command_path.h"
 #include "model/environment.h"
 #include "model/force_sensor.h"
 #include "model/ring_buffer.h"
@@ -60,6 +61,9 @@ struct RigParams {
   ForceSensorParams sensor;
   EnvironmentParams environment;
   CameraParams camera;
+  /// [command_path]: host → card latency and jitter (cycle_s and seed are the rig's own: the
+  /// servo cycle, and a stream derived from `seed`; the values here are not read).
+  CommandPathParams command_path;
   std::uint64_t seed = 1;
   std::string backend = "sim";          ///< [rig] backend: which implementation drives the rig
   std::size_t sample_buffer = 1 << 16;  ///< DAQ samples kept until read

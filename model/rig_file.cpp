@@ -208,7 +208,11 @@ std::vector<std::pair<std::string, Binder>> bind_stage(StageParams& s, const std
                         "the encoder counts in 32 bits"))
       .number("travel_mm", &s.travel_mm, R::positive("a travel", "mm"))
       .number("max_velocity_mm_s", &s.max_velocity_mm_s, R::positive("a velocity limit", "mm/s"))
-      .number("acceleration_mm_s2", &s.acceleration_mm_s2, R::positive("an acceleration", "mm/s²"));
+      .number("acceleration_mm_s2", &s.acceleration_mm_s2, R::positive("an acceleration", "mm/s²"))
+      .number("formula_acceleration_mm_s2", &s.formula_acceleration_mm_s2,
+              R::non_negative("an acceleration", "mm/s²", "0: acceleration_mm_s2"))
+      .number("force_acceleration_mm_s2", &s.force_acceleration_mm_s2,
+              R::non_negative("an acceleration", "mm/s²", "0: acceleration_mm_s2"));
   table("motor")
       .number("resistance_ohm", &d.resistance_ohm, R::positive("a resistance", "Ω", divides))
       .number("inductance_h", &d.inductance_h, R::positive("an inductance", "H", divides))
@@ -280,7 +284,8 @@ const toml::table* sub_table(const toml::table& parent, const std::string& key,
 void check_tables(const toml::table& root, const std::string& source) {
   static const std::vector<std::string> kTop{
       "rig",   "stage",      "motor", "screw",  "friction", "dead_zone",   "backlash",
-      "servo", "integrator", "axes",  "sensor", "camera",   "environment", "daq"};
+      "servo", "integrator", "axes",  "sensor", "camera",   "environment", "daq", "command_path",
+      "contact_layer"};
   std::string known;
   for (const std::string& t : kTop) known += std::string(known.empty() ? "" : ", ") + "[" + t + "]";
   for (const auto& [key, node] : root) {
@@ -381,22 +386,33 @@ void check_stage(const StageParams& p, const Origins& o, const std::string& sour
   const double stall_nm = d.torque_constant_nm_per_a * p.supply_v / d.resistance_ohm;
   const double a_stall = stall_nm / jt / (kTwoPi * d.pitch_rev_per_mm);
   const double a_register = kMaxRegister * a_unit;
-  const std::initializer_list<const void*> a_at{
-      &p.acceleration_mm_s2, &p.units.cycle_s,  &p.supply_v,         &d.rotor_inertia_kg_m2,
-      &d.resistance_ohm,     &p.counts_per_rev, &d.pitch_rev_per_mm, &d.carried_mass_kg};
-  const std::string a_register_text =
-      "expected an acceleration <= " + num(a_register) + " mm/s² on axis " + a +
-      " (the PMD acceleration register, 16.16 counts/cycle² in 32 bits, holds no more" + regs + ")";
-  const std::string a_stall_text = "expected an acceleration <= " + num(a_stall) +
-                                   " mm/s² on axis " + a +
-                                   " (the motor's stall torque Km·supply_v/R = " + num(stall_nm) +
-                                   " N·m on the inertia Jt = " + num(jt) + " kg·m²)";
-  if (p.acceleration_mm_s2 > std::min(a_register, a_stall)) {
-    fail(a_at, a_register < a_stall ? a_register_text : a_stall_text);
-  }
-  if (p.acceleration_mm_s2 < 0.5 * a_unit) {
-    fail(a_at, "expected an acceleration >= " + num(0.5 * a_unit) + " mm/s² on axis " + a +
-                   " (smaller rounds to 0 in the PMD acceleration register" + regs + ")");
+  // The default acceleration and the per-mode ones (0 there: the default), each inside the
+  // register and the stall torque.
+  const std::array<std::pair<const double*, const char*>, 3> accelerations{
+      {{&p.acceleration_mm_s2, "an acceleration"},
+       {&p.formula_acceleration_mm_s2, "a formula acceleration"},
+       {&p.force_acceleration_mm_s2, "a force acceleration"}}};
+  for (const auto& [acc, what] : accelerations) {
+    if (acc != &p.acceleration_mm_s2 && *acc == 0.0) continue;
+    const std::string w(what);
+    const std::initializer_list<const void*> a_at{
+        acc, &p.units.cycle_s, &p.supply_v, &d.rotor_inertia_kg_m2, &d.resistance_ohm,
+        &p.counts_per_rev, &d.pitch_rev_per_mm, &d.carried_mass_kg};
+    const std::string a_register_text =
+        "expected " + w + " <= " + num(a_register) + " mm/s² on axis " + a +
+        " (the PMD acceleration register, 16.16 counts/cycle² in 32 bits, holds no more" + regs +
+        ")";
+    const std::string a_stall_text = "expected " + w + " <= " + num(a_stall) + " mm/s² on axis " +
+                                     a + " (the motor's stall torque Km·supply_v/R = " +
+                                     num(stall_nm) + " N·m on the inertia Jt = " + num(jt) +
+                                     " kg·m²)";
+    if (*acc > std::min(a_register, a_stall)) {
+      fail(a_at, a_register < a_stall ? a_register_text : a_stall_text);
+    }
+    if (*acc < 0.5 * a_unit) {
+      fail(a_at, "expected " + w + " >= " + num(0.5 * a_unit) + " mm/s² on axis " + a +
+                     " (smaller rounds to 0 in the PMD acceleration register" + regs + ")");
+    }
   }
   if (d.vertical) {
     const double max_mass = stall_nm * kTwoPi * d.pitch_rev_per_mm * 1000.0 / d.gravity_m_s2;
@@ -468,6 +484,9 @@ void bind_channel(const toml::table& sensor, const std::string& name, SensorChan
               R::between("a crosstalk fraction", "", -1.0, 1.0, true, true))
       .number("amplifier_offset_v", &c.amplifier_offset_v, R::finite("an offset", "V"))
       .number("resonance_hz", &c.beam.resonance_hz, R::positive("a resonance", "Hz"))
+      .number("amplifier_cutoff_hz", &c.amplifier_cutoff_hz,
+              R::non_negative("a cutoff frequency", "Hz", "0: no amplifier low-pass"))
+      .integer("amplifier_order", &c.amplifier_order, 1, 8, "a filter order")
       .number("damping_ratio", &c.beam.damping_ratio, R::non_negative("a damping ratio", ""))
       .tables({"noise", "drift"})
       .apply(*t);
@@ -549,6 +568,8 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
         .boolean("noise", &rig.sensor.noise_enabled)
         .integer("adc_bits", &rig.sensor.adc.bits, 1, 32, "a resolution in bits")
         .number("adc_range_v", &rig.sensor.adc.range_v, R::positive("an input range", "V"))
+        .number("host_latency_s", &rig.sensor.host_latency_s,
+                R::between("a latency", "s", 0.0, 1.0, false, false, "0: none"))
         .tables({"x", "z"})
         .apply(*t);
     bind_channel(*t, "x", rig.sensor.x, source);
@@ -558,6 +579,23 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
     Binder("camera", source)
         .number("motion_lag_s", &rig.camera.motion_lag_s,
                 R::between("a lag", "s", 0.0, 1.0, false, false, "0: none"))
+        .apply(*t);
+  }
+  if (const toml::table* t = sub_table(root, "command_path", source, "[command_path]")) {
+    Binder("command_path", source)
+        .number("latency_s", &rig.command_path.latency_s,
+                R::between("a latency", "s", 0.0, 1.0, false, false, "0: none"))
+        .number("jitter_s", &rig.command_path.jitter_s,
+                R::between("a jitter", "s", 0.0, 1.0, false, false, "0: none"))
+        .apply(*t);
+  }
+  if (const toml::table* t = sub_table(root, "contact_layer", source, "[contact_layer]")) {
+    EnvironmentParams::Layer& l = rig.environment.layer;
+    Binder("contact_layer", source)
+        .boolean("enabled", &l.enabled)
+        .number("stiffness_mn_per_mm", &l.stiffness_mn_per_mm, R::positive("a stiffness", "mN/mm"))
+        .number("damping_mn_s_per_mm", &l.damping_mn_s_per_mm,
+                R::non_negative("a damping", "mN·s/mm", "0: none"))
         .apply(*t);
   }
   if (const toml::table* t = sub_table(root, "environment", source, "[environment]")) {
@@ -571,6 +609,8 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
                 R::between("a wedge angle", "deg", -45.0, 45.0, true, true))
         .number("friction_coefficient", &e.friction_coefficient,
                 R::non_negative("a friction coefficient", ""))
+        .number("static_friction_coefficient", &e.static_friction_coefficient,
+                R::non_negative("a friction coefficient", "", ">= friction_coefficient"))
         .number("contact_stiffness_mn_per_mm", &e.contact_stiffness_mn_per_mm, stiffness)
         .number("contact_damping_mn_s_per_mm", &e.contact_damping_mn_s_per_mm, damping)
         .number("friction_velocity_mm_s", &e.friction_velocity_mm_s,
@@ -594,6 +634,16 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
         .number("pad_reference_velocity_mm_s", &e.pad_reference_velocity_mm_s,
                 R::positive("a velocity", "mm/s"))
         .apply(*t);
+    if (e.static_friction_coefficient < e.friction_coefficient) {
+      const toml::node* at = t->get("static_friction_coefficient");
+      if (!at) at = t->get("friction_coefficient");
+      throw RigFileError(where(at->source(), source) +
+                         "[environment] static_friction_coefficient = " +
+                         rig_number_text(e.static_friction_coefficient) +
+                         ": expected >= friction_coefficient " +
+                         rig_number_text(e.friction_coefficient) +
+                         " (a sticking tip holds at least the sliding friction)");
+    }
   }
   try {
     rig.validate();  // a net under the checks above: they should leave nothing to find

@@ -17,6 +17,14 @@ void AxisParams::validate() const {
   positive(travel_mm, "travel_mm");
   positive(max_velocity_mm_s, "max_velocity_mm_s");
   positive(acceleration_mm_s2, "acceleration_mm_s2");
+  auto optional = [](double v, const char* name) {
+    if (!(v >= 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("stage parameter ") + name +
+                                  " must be >= 0 (0: acceleration_mm_s2)");
+    }
+  };
+  optional(formula_acceleration_mm_s2, "formula_acceleration_mm_s2");
+  optional(force_acceleration_mm_s2, "force_acceleration_mm_s2");
 }
 
 // Servo gains for the reference stage. Linearised plant from motor command M to

@@ -25,9 +25,21 @@ struct AxisParams {
   double travel_mm = 25.0;            ///< full travel [mm], centred on the zero position, > 0
   double max_velocity_mm_s = 15.0;    ///< faster commands are refused [mm/s], > 0
   double acceleration_mm_s2 = 200.0;  ///< default for commands that give none [mm/s²], > 0
+  /// The profile acceleration the host sets per operation mode [mm/s²] (rig keys [stage]
+  /// formula_acceleration_mm_s2, force_acceleration_mm_s2): position formulae, force feedback.
+  /// 0: acceleration_mm_s2 (the default). Read through the accessors below.
+  double formula_acceleration_mm_s2 = 0.0;
+  double force_acceleration_mm_s2 = 0.0;
+  double formula_acceleration() const {
+    return formula_acceleration_mm_s2 > 0.0 ? formula_acceleration_mm_s2 : acceleration_mm_s2;
+  }
+  double force_acceleration() const {
+    return force_acceleration_mm_s2 > 0.0 ? force_acceleration_mm_s2 : acceleration_mm_s2;
+  }
 
   /// servo.validate(), then each value above in turn; throws std::invalid_argument
-  /// "stage parameter <name> must be > 0" for the first that is not finite and > 0.
+  /// "stage parameter <name> must be > 0" for the first that is not finite and > 0 (the two
+  /// per-mode accelerations: finite and >= 0).
   void validate() const;
 };
 
