@@ -15,6 +15,21 @@
 namespace ipamacs::controller {
 namespace {
 
+hw::MotionMode motion_mode(ModeKind kind) {
+  switch (kind) {
+    case ModeKind::kFormula:
+      return hw::MotionMode::kFormula;
+    case ModeKind::kForce:
+      return hw::MotionMode::kForce;
+    default:
+      return hw::MotionMode::kAbsolute;
+  }
+}
+
+}  // namespace
+
+namespace {
+
 constexpr const char* kAxisName = "xyz";
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Axis → force channel (0 lateral X, 1 normal Z); Y has none.
@@ -360,7 +375,8 @@ struct ControlProgram::Impl {
     }
   }
 
-  double clip_to_limits(int a, double v, double position, RunSummary& s) const {
+  // `acc`: the profile acceleration (and deceleration) the command is sent with.
+  double clip_to_limits(int a, double v, double position, double acc, RunSummary& s) const {
     const hw::MotionAxis& axis = *rig.axes[a];
     const double vmax = axis.max_velocity_mm_s();
     if (std::fabs(v) > vmax) {
@@ -374,7 +390,6 @@ struct ControlProgram::Impl {
     // the largest such v is the positive root of (1/a)·v² + (T − u/a)·v + u²/(2a) − room.
     // A small margin covers the servo's following error.
     const hw::TravelLimits lim = axis.travel_limits();
-    const double acc = axis.acceleration_mm_s2();
     const double v_act = axis.velocity_mm_s();
     constexpr double kMarginMm = 0.005;
     auto allowed = [&](double room, double u) {
@@ -733,7 +748,9 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
   for (int a = 0; a < 3; ++a) {
     hw::MotionAxis& axis = *m.rig.axes[a];
     const AxisMode& mode = p.axes[a];
-    const double acc = axis.acceleration_mm_s2();
+    // The profile acceleration the host sets for this mode (rig keys [stage]
+    // formula_acceleration_mm_s2 / force_acceleration_mm_s2, hw/interfaces.h).
+    const double acc = axis.mode_acceleration_mm_s2(motion_mode(mode.kind));
     const double v_act = axis.velocity_mm_s();
     if (mode.kind == ModeKind::kAbsolute) {
       if (k != 0) continue;
@@ -776,7 +793,7 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
           track_position({p_now, v_act, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)}, lim);
       double v = c.v_new_mm_s;
       if (m.options.velocity_correction && !c.exact) ++s.uncorrectable;
-      v = m.clip_to_limits(a, v, pos[a], s);
+      v = m.clip_to_limits(a, v, pos[a], acc, s);
       axis.set_velocity(v, acc, acc);
       continue;
     }
@@ -798,7 +815,7 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       v = r.exact || !published ? r.v_new_mm_s : v_ref;
       if (!r.exact) ++s.uncorrectable;
     }
-    v = m.clip_to_limits(a, v, pos[a], s);
+    v = m.clip_to_limits(a, v, pos[a], acc, s);
     axis.set_velocity(v, acc, acc);
   }
   if (k == 0 && m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);

@@ -25,6 +25,9 @@ class ForwardingAxis : public MotionAxis {
   TravelLimits travel_limits() const override { return inner_.travel_limits(); }
   double max_velocity_mm_s() const override { return inner_.max_velocity_mm_s(); }
   double acceleration_mm_s2() const override { return inner_.acceleration_mm_s2(); }
+  double mode_acceleration_mm_s2(MotionMode mode) const override {
+    return inner_.mode_acceleration_mm_s2(mode);
+  }
   double following_error_mm() const override { return inner_.following_error_mm(); }
   double profile_position_mm() const override { return inner_.profile_position_mm(); }
   double encoder_resolution_mm() const override { return inner_.encoder_resolution_mm(); }

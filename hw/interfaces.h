@@ -50,6 +50,10 @@
 
 namespace ipamacs::hw {
 
+/// The operation mode a motion command serves (the host sets a profile acceleration per mode:
+/// MotionAxis::mode_acceleration_mm_s2).
+enum class MotionMode { kAbsolute, kFormula, kForce };
+
 struct TravelLimits {
   double min_mm = -12.5;
   double max_mm = 12.5;
@@ -88,6 +92,14 @@ class MotionAxis {
   /// The profile acceleration the axis uses by default [mm/s²] (> 0; also the deceleration of
   /// fault stops). Does not throw.
   virtual double acceleration_mm_s2() const = 0;
+  /// The profile acceleration the host sets for commands serving `mode` [mm/s²] (> 0): the rig
+  /// file's [stage] formula_acceleration_mm_s2 / force_acceleration_mm_s2 where the backend
+  /// knows them (the simulated rig, analog axes), acceleration_mm_s2() otherwise and for
+  /// absolute moves. Does not throw.
+  virtual double mode_acceleration_mm_s2(MotionMode mode) const {
+    (void)mode;
+    return acceleration_mm_s2();
+  }
   /// Following error: profile (commanded) position − actual position [mm], as of the last
   /// position_mm() reading. Axes that cannot tell return 0.
   virtual double following_error_mm() const { return 0.0; }

@@ -13,6 +13,14 @@ void CameraParams::validate() const {
   }
 }
 
+namespace {
+void check_delay(double v, const char* name) {
+  if (!(v >= 0.0) || v > 1.0) {
+    throw std::invalid_argument(std::string("command_path ") + name + " must be in [0, 1] s");
+  }
+}
+}  // namespace
+
 void RigParams::validate() const {
   for (int a = 0; a < 3; ++a) {
     try {
@@ -28,6 +36,8 @@ void RigParams::validate() const {
   sensor.validate();
   environment.validate();
   camera.validate();
+  check_delay(command_path.latency_s, "latency_s");
+  check_delay(command_path.jitter_s, "jitter_s");
   if (sample_buffer == 0 || edge_buffer == 0) {
     throw std::invalid_argument("read-out buffers must hold at least one entry");
   }
@@ -43,9 +53,28 @@ RigParams default_rig_params() {
   return p;
 }
 
+namespace {
+
+const RigParams& validated(const RigParams& p) {
+  p.validate();
+  return p;
+}
+
+// The jitter's own stream, derived from the rig's seed so that it never repeats the sensor's.
+CommandPathParams command_path_params(const RigParams& p) {
+  CommandPathParams c = p.command_path;
+  c.cycle_s = p.stages[0].units.cycle_s;
+  c.seed = p.seed ^ 0x636f6d6d616e64ULL;  // "command"
+  return c;
+}
+
+}  // namespace
+
 Rig::Rig(const RigParams& params)
-    : params_(params), samples_(params.sample_buffer), edges_(params.edge_buffer) {
-  params_.validate();
+    : params_(validated(params)),
+      command_path_(command_path_params(params_)),
+      samples_(params.sample_buffer),
+      edges_(params.edge_buffer) {
   cycle_s_ = params_.stages[0].units.cycle_s;
   for (int a = 0; a < 3; ++a) stages_[a] = std::make_unique<Stage>(params_.stages[a]);
   sensor_ = std::make_unique<ForceSensor>(params_.sensor, params_.seed);
@@ -58,21 +87,24 @@ Rig::~Rig() = default;
 double Rig::y_stage_mm() const { return stages_[1]->carriage_position_mm(); }
 
 void Rig::issue(const Command& c) {
-  if (time_s() < lag_until_s_ && !lag_exempt_[static_cast<std::size_t>(c.axis)]) {
-    Command delayed = c;
-    delayed.apply_at_s = lag_until_s_;
-    // All delayed commands act at the same instant, where the last one per axis wins
-    // (the card's registers hold the latest value): keep only that one.
-    for (Command& p : pending_) {
-      if (p.axis == c.axis) {
-        p = delayed;
-        return;
-      }
-    }
-    pending_.push_back(delayed);
-  } else {
-    apply(c);
+  const auto axis = static_cast<std::size_t>(c.axis);
+  const double now = time_s();
+  const double acts_at = command_path_.schedule(now, lag_exempt_[axis]);
+  if (acts_at <= now + 1e-12) {
+    apply(c);  // the card acts on it in the cycle that starts now
+    return;
   }
+  Command queued = c;
+  queued.apply_at_s = acts_at;
+  // Two commands to one axis that act at the same cycle start: the later overwrites the
+  // earlier's registers (model/command_path.h), so only the later is kept.
+  for (Command& p : pending_) {
+    if (p.axis == c.axis && p.apply_at_s == acts_at) {
+      p = queued;
+      return;
+    }
+  }
+  pending_.push_back(queued);
 }
 
 void Rig::apply(const Command& c) {
@@ -120,11 +152,14 @@ void Rig::start_trigger(double rate_hz, double duration_s) {
     trigger_end_s_ = -1.0;
     return;
   }
-  lag_until_s_ = time_s() + params_.camera.motion_lag_s;
+  command_path_.hold_until(time_s() + params_.camera.motion_lag_s);
   for (int a = 0; a < 3; ++a) {
     const Stage& st = *stages_[a];
+    // Under way: moving, or a motion command to it still on its way to the card.
+    bool in_flight = false;
+    for (const Command& p : pending_) in_flight = in_flight || (p.axis == a && p.kind <= 1);
     lag_exempt_[static_cast<std::size_t>(a)] =
-        st.commanded_velocity_mm_s() != 0.0 || !st.motion_complete();
+        st.commanded_velocity_mm_s() != 0.0 || !st.motion_complete() || in_flight;
   }
   trigger_start_s_ = time_s();
   trigger_end_s_ = time_s() + duration_s;

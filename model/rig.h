@@ -15,14 +15,18 @@
 // sample instants (carriage motion interpolated linearly inside the cycle); samples
 // and camera trigger edges that fall in (t₀, t₁] are buffered for read-out.
 //
-// Camera trigger timing: the published rig started the trigger ~32 ms before the
-// stages moved. Modelled causally: the trigger start holds back the *start* of motion —
-// commands to an axis that was at rest when the trigger started (commanded velocity 0,
-// profile complete), issued within CameraParams::motion_lag_s after it, act only when that
-// lag has passed, so the first frames precede the motion by the lag (0 removes it). An axis
-// already under way at the trigger start (a command issued just before it, as
-// --trigger-with-motion does) is not held back: the lag is one of starting, and delaying
-// the commands of a moving stage would freeze its velocity for the whole lag.
+// Command path (docs/model.md#command-path, model/command_path.h): a motion command issued at t
+// acts at the first servo-cycle start at or after t + latency + jitter (RigParams::command_path;
+// 0, 0: the cycle that starts now, i.e. at once), in issue order; two commands to one axis
+// acting at the same cycle start leave only the later. The camera's motion lag is the same
+// path's hold: the published rig started the trigger ~32 ms before the stages moved, modelled
+// causally as a hold on the *start* of motion — commands to an axis that was at rest when the
+// trigger started (commanded velocity 0, profile complete, no motion command in flight),
+// issued within CameraParams::motion_lag_s after it, act no earlier than the end of that lag,
+// so the first frames precede the motion by the lag (0 removes it). An axis already under way
+// at the trigger start (a command issued just before it, as --trigger-with-motion does) is
+// exempt: the lag is one of starting, and holding the commands of a moving stage would freeze
+// its velocity for the whole lag. Latency and jitter apply to every command, held or not.
 //
 // Forces (read-outs and ground truth) follow the sensor's convention: the force the
 // sensor exerts on the object along +axis, so pressing onto a surface below is
@@ -52,7 +56,8 @@
 namespace ipamacs::model {
 
 struct CameraParams {
-  double motion_lag_s = 0.032;  ///< trigger start → stages act on commands issued with it
+  /// Trigger start → stages act on commands issued with it: the command path's hold (above).
+  double motion_lag_s = 0.032;
   void validate() const;
 };
 
@@ -125,12 +130,12 @@ class Rig {
   double y_stage_mm() const;
 
   RigParams params_;
+  CommandPath command_path_;        // when an issued command acts (latency, jitter, camera hold)
   double cycle_s_;
   std::array<std::unique_ptr<Stage>, 3> stages_;
   std::unique_ptr<ForceSensor> sensor_;
   std::unique_ptr<Environment> environment_;
-  std::vector<Command> pending_;
-  double lag_until_s_ = -1.0;
+  std::vector<Command> pending_;    // issued, not yet acting; applied at their cycle start
   std::array<bool, 3> lag_exempt_{};         // under way at the last trigger start: not held back
   double carriage_velocity_[3] = {0, 0, 0};  // over the last cycle [mm/s]
   // Trigger schedule

@@ -62,6 +62,8 @@ AnalogAxisOptions AnalogAxisOptions::for_stage(const pmd::AxisParams& stage, dou
   o.travel = {-0.5 * stage.travel_mm, 0.5 * stage.travel_mm};
   o.max_velocity_mm_s = stage.max_velocity_mm_s;
   o.acceleration_mm_s2 = stage.acceleration_mm_s2;
+  o.formula_acceleration_mm_s2 = stage.formula_acceleration_mm_s2;
+  o.force_acceleration_mm_s2 = stage.force_acceleration_mm_s2;
   return o;
 }
 

@@ -84,6 +84,9 @@ struct AnalogAxisOptions {
   TravelLimits travel{-12.5, 12.5};
   double max_velocity_mm_s = 15.0;    ///< faster commands throw std::invalid_argument
   double acceleration_mm_s2 = 200.0;  ///< the default profile acceleration (reported)
+  /// Per-mode profile accelerations (pmd::AxisParams; 0: acceleration_mm_s2).
+  double formula_acceleration_mm_s2 = 0.0;
+  double force_acceleration_mm_s2 = 0.0;
   /// SCHED_FIFO priority of the servo thread started by start(); 0: normal scheduling. Note:
   /// RealtimeSetup also locks (and at thread end unlocks) the memory of the whole process.
   int realtime_priority = 90;
@@ -161,6 +164,12 @@ class AnalogAxis final : public MotionAxis {
   TravelLimits travel_limits() const override { return options_.travel; }
   double max_velocity_mm_s() const override { return options_.max_velocity_mm_s; }
   double acceleration_mm_s2() const override { return options_.acceleration_mm_s2; }
+  double mode_acceleration_mm_s2(MotionMode mode) const override {
+    const double a = mode == MotionMode::kFormula ? options_.formula_acceleration_mm_s2
+                     : mode == MotionMode::kForce ? options_.force_acceleration_mm_s2
+                                                  : 0.0;
+    return a > 0.0 ? a : options_.acceleration_mm_s2;
+  }
   /// Commanded − encoder position of the last tick [mm].
   double following_error_mm() const override;
   /// The host trajectory generator's commanded position after the last tick [mm] (exact).

@@ -25,6 +25,17 @@ class SimRig::Axis final : public MotionAxis {
   }
   double max_velocity_mm_s() const override { return stage().params().max_velocity_mm_s; }
   double acceleration_mm_s2() const override { return stage().params().acceleration_mm_s2; }
+  double mode_acceleration_mm_s2(MotionMode mode) const override {
+    const model::StageParams& p = stage().params();
+    switch (mode) {
+      case MotionMode::kFormula:
+        return p.formula_acceleration();
+      case MotionMode::kForce:
+        return p.force_acceleration();
+      default:
+        return p.acceleration_mm_s2;
+    }
+  }
   double following_error_mm() const override {
     return static_cast<double>(stage().following_error_counts()) / stage().params().counts_per_mm();
   }

@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
+#include <memory>
 #include <cmath>
 #include <csignal>
 #include <fstream>
@@ -20,6 +23,7 @@
 #include "hw/rig/rig_factory.h"
 #include "hw/sim/sim_rig.h"
 #include "hw/testing/scripted_rig.h"
+#include "model/rig_file.h"
 
 namespace ipamacs::controller {
 namespace {
@@ -184,6 +188,63 @@ TEST(ControlProgram, SoftTravelLimitIsNeverCrossed) {
     EXPECT_EQ(s.first_limit_axis, 2);
     EXPECT_EQ(s.first_limit_what, "travel limit");
   }
+}
+
+// The profile acceleration the host sets per mode ([stage] formula_acceleration_mm_s2,
+// force_acceleration_mm_s2; 0: acceleration_mm_s2): every command of a formula pattern goes with
+// the formula acceleration, of a force pattern with the force acceleration, and an absolute move
+// with the default. Recorded at the boundary, so exact.
+class AccelerationTap final : public hw::ForwardingAxis {
+ public:
+  using ForwardingAxis::ForwardingAxis;
+  void move_to(double x, double v, double a, double d) override {
+    seen.push_back(a);
+    seen_d.push_back(d);
+    inner().move_to(x, v, a, d);
+  }
+  void set_velocity(double v, double a, double d) override {
+    seen.push_back(a);
+    seen_d.push_back(d);
+    inner().set_velocity(v, a, d);
+  }
+  std::vector<double> seen, seen_d;
+};
+
+TEST(ControlProgram, EachModeCommandsWithItsOwnProfileAcceleration) {
+  model::RigParams p = model::load_rig_params(kData + "/rig/reference.toml");
+  for (auto& st : p.stages) {
+    st.formula_acceleration_mm_s2 = 40.0;
+    st.force_acceleration_mm_s2 = 90.0;
+  }
+  hw::SimRig sim(p);
+  hw::RigHandles h = sim.handles();
+  std::array<std::unique_ptr<AccelerationTap>, 3> taps;
+  for (int a = 0; a < 3; ++a) {
+    taps[a] = std::make_unique<AccelerationTap>(*h.axes[a]);
+    h.axes[a] = taps[a].get();
+  }
+  const char* text =
+      "dt=200: fx(t)=0.05*sin(20*t), fy(t)=abs(0.02), fz(t)=F(0), videoRate=0;\n"
+      "dt=200: fx(t)=abs(0.01), fy(t)=0.01*t, fz(t)=F(0), videoRate=0;\n";
+  ControlProgram program(parse_pattern_file(text, "modes"), reference_calibration(),
+                         ControlOptions{}, h);
+  MemoryLog log;
+  const RunSummary s = program.run(log);
+  ASSERT_FALSE(s.aborted) << s.stop_reason;
+  // X: formula, then one absolute move; Y: one absolute move, then formula; Z: force.
+  for (int a = 0; a < 3; ++a) {
+    ASSERT_FALSE(taps[a]->seen.empty()) << "axis " << a;
+    EXPECT_EQ(taps[a]->seen, taps[a]->seen_d) << "deceleration = acceleration, axis " << a;
+  }
+  const std::vector<double>& x = taps[0]->seen;
+  const std::vector<double>& y = taps[1]->seen;
+  EXPECT_EQ(x.front(), 40.0);
+  EXPECT_EQ(x.back(), 200.0);  // the absolute move of the second pattern
+  EXPECT_EQ(y.front(), 200.0);
+  EXPECT_EQ(y.back(), 40.0);
+  for (double a : taps[2]->seen) EXPECT_EQ(a, 90.0);
+  EXPECT_EQ(std::count(x.begin(), x.end(), 200.0), 1);
+  EXPECT_EQ(std::count(y.begin(), y.end(), 200.0), 1);
 }
 
 TEST(RigBackend, TheRigFileChoosesTheBackend) {

@@ -233,5 +233,110 @@ TEST(Rig, TriggerEdgesAndTheMotionLag) {
   EXPECT_NE(prompt.stage(Axis::kX).commanded_velocity_mm_s(), 0.0);
 }
 
+
+// The command path (model/command_path.h) inside the rig: a command issued at a cycle start
+// with latency L acts n = ⌈L/T_c⌉ cycles later, so the whole motion is the prompt rig's shifted
+// by exactly n cycles (the drive, sensor and environment are time-invariant and at rest before
+// it: bit-identical samples of the trajectory, shifted).
+TEST(Rig, ACommandLatencyShiftsTheMotionByWholeServoCycles) {
+  RigParams p = default_rig_params();
+  p.sensor.noise_enabled = false;
+  const double cycle = p.stages[0].units.cycle_s;
+  for (const double latency : {0.5 * cycle, 3.0 * cycle, 0.0123}) {
+    SCOPED_TRACE(latency);
+    const long n = static_cast<long>(std::ceil(latency / cycle - 1e-9));
+    RigParams late_p = p;
+    late_p.command_path.latency_s = latency;
+    Rig prompt(p), late(late_p);
+    prompt.advance_to(0.1);
+    late.advance_to(0.1);
+    prompt.move_to(Axis::kX, 0.2, 2.0, 100, 100);
+    late.move_to(Axis::kX, 0.2, 2.0, 100, 100);
+    std::vector<double> xp, xl;
+    for (int k = 0; k < 600 + n; ++k) {
+      prompt.advance_to(prompt.time_s() + cycle);
+      late.advance_to(late.time_s() + cycle);
+      xp.push_back(prompt.stage(Axis::kX).carriage_position_mm());
+      xl.push_back(late.stage(Axis::kX).carriage_position_mm());
+    }
+    for (long k = 0; k < n; ++k) EXPECT_EQ(xl[k], xl[0]) << "moved before the latency, cycle " << k;
+    for (std::size_t k = 0; k + n < xl.size(); ++k) {
+      ASSERT_NEAR(xl[k + n], xp[k], 1e-12) << "cycle " << k;  // rounding of the time only
+    }
+    EXPECT_GT(xp.back(), 0.1);  // it did move
+  }
+}
+
+// Jitter: each command acts within [t + L, t + L + J + T_c) (the cycle after its arrival), in
+// issue order; seeded, so the same rig file repeats it.
+TEST(Rig, CommandJitterStaysInsideItsWindowAndRepeats) {
+  RigParams p = default_rig_params();
+  p.sensor.noise_enabled = false;
+  p.command_path.latency_s = 0.002;
+  p.command_path.jitter_s = 0.003;
+  const double cycle = p.stages[0].units.cycle_s;
+  auto acting_delays = [&] {
+    Rig rig(p);
+    std::vector<double> delays;
+    double v = 0.0;
+    for (int k = 0; k < 40; ++k) {
+      rig.advance_to(0.05 + 0.02 * k);
+      v = v == 1.0 ? 2.0 : 1.0;
+      const double issued = rig.time_s();
+      const double before = rig.stage(Axis::kY).commanded_velocity_mm_s();
+      rig.set_velocity(Axis::kY, v, 1e4, 1e4);  // 4 mm/s per cycle: the change shows at once
+      while (rig.stage(Axis::kY).commanded_velocity_mm_s() == before) {
+        rig.advance_to(rig.time_s() + cycle);
+      }
+      delays.push_back(rig.time_s() - issued);
+    }
+    return delays;
+  };
+  const std::vector<double> a = acting_delays(), b = acting_delays();
+  EXPECT_EQ(a, b);
+  double lo = 1e9, hi = -1e9;
+  for (double d : a) {
+    lo = std::min(lo, d);
+    hi = std::max(hi, d);
+  }
+  // The stage reports a command one cycle after it acts (it steps, then we look).
+  EXPECT_GE(lo, 0.002);
+  EXPECT_LE(hi, 0.002 + 0.003 + 2 * cycle + 1e-9);
+  EXPECT_GT(hi - lo, 0.001);  // the jitter spreads them (40 draws of U[0, 3 ms))
+}
+
+// Two commands to one axis in one cycle: only the later acts (the card's registers).
+TEST(Rig, TheLaterOfTwoCommandsActingInOneCycleWins) {
+  RigParams p = default_rig_params();
+  p.sensor.noise_enabled = false;
+  p.command_path.latency_s = 0.001;
+  Rig rig(p);
+  rig.advance_to(0.1);
+  rig.set_velocity(Axis::kX, 3.0, 1e4, 1e4);
+  rig.set_velocity(Axis::kX, -1.0, 1e4, 1e4);
+  rig.advance_to(0.2);
+  EXPECT_LT(rig.stage(Axis::kX).commanded_velocity_mm_s(), 0.0);
+  EXPECT_LT(rig.stage(Axis::kX).carriage_position_mm(), 0.0);  // never went +
+}
+
+// The camera hold and a latency together: a command issued with the trigger start acts at the
+// first cycle after both the lag and its own latency.
+TEST(Rig, TheCameraHoldAndTheLatencyCombine) {
+  RigParams p = default_rig_params();
+  p.sensor.noise_enabled = false;
+  p.command_path.latency_s = 0.040;  // longer than the 32 ms lag: the latency decides
+  Rig rig(p);
+  rig.advance_to(0.5);
+  const double t0 = rig.time_s();
+  rig.start_trigger(50.0, 1.0);
+  rig.set_velocity(Axis::kX, 1.0, 1000, 1000);
+  double first = -1;
+  while (first < 0 && rig.time_s() < t0 + 0.2) {
+    rig.advance_to(rig.time_s() + rig.servo_cycle_s());
+    if (rig.stage(Axis::kX).commanded_velocity_mm_s() != 0.0) first = rig.time_s();
+  }
+  EXPECT_NEAR(first - t0, 0.040, 2 * rig.servo_cycle_s());
+}
+
 }  // namespace
 }  // namespace ipamacs::model
