@@ -2,7 +2,8 @@
 # Quick start, command 2: installs, builds, and runs the whole test suite, first in
 # the Release build, then under AddressSanitizer + UndefinedBehaviorSanitizer; then the
 # threaded tests (label tsan) under ThreadSanitizer. After the Release build it checks the
-# formatting (scripts/format.sh) and runs clang-tidy (scripts/tidy.sh, the
+# formatting (scripts/format.sh), that every docs/ citation resolves (scripts/doc_links.sh),
+# and runs clang-tidy (scripts/tidy.sh, the
 # check set of .clang-tidy): a finding of either fails the run.
 #   scripts/test.sh [--no-sanitize]   (--no-sanitize: the Release pass only)
 set -euo pipefail
@@ -16,6 +17,8 @@ for type in "${TYPES[@]}"; do
   if [ "$type" = "Release" ]; then
     echo "== format"
     bash "$ROOT/scripts/format.sh"
+    echo "== doc links"
+    bash "$ROOT/scripts/doc_links.sh"
     echo "== clang-tidy"
     bash "$ROOT/scripts/tidy.sh" "$ROOT/build/release"
   fi
