@@ -338,5 +338,25 @@ TEST(Rig, TheCameraHoldAndTheLatencyCombine) {
   EXPECT_NEAR(first - t0, 0.040, 2 * rig.servo_cycle_s());
 }
 
+// --trigger-with-motion issues the first command just before the trigger start: with a latency
+// that command is still in flight then, and the axis counts as under way (exempt from the hold):
+// it acts after its latency, not after the 32 ms lag.
+TEST(Rig, ACommandInFlightAtTheTriggerStartIsNotHeld) {
+  RigParams p = default_rig_params();
+  p.sensor.noise_enabled = false;
+  p.command_path.latency_s = 0.005;
+  Rig rig(p);
+  rig.advance_to(0.5);
+  const double t0 = rig.time_s();
+  rig.set_velocity(Axis::kX, 1.0, 1000, 1000);  // issued first, then the trigger
+  rig.start_trigger(50.0, 1.0);
+  double first = -1;
+  while (first < 0 && rig.time_s() < t0 + 0.2) {
+    rig.advance_to(rig.time_s() + rig.servo_cycle_s());
+    if (rig.stage(Axis::kX).commanded_velocity_mm_s() != 0.0) first = rig.time_s();
+  }
+  EXPECT_NEAR(first - t0, 0.005, 2 * rig.servo_cycle_s());
+}
+
 }  // namespace
 }  // namespace ipamacs::model
