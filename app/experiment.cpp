@@ -267,10 +267,17 @@ struct FilterStudyCliOptions {
   bool no_correction = !controller::ControlOptions{}.velocity_correction;
   std::string out_dir = "filter_study";
   std::string plot;
+  // Given on the command line only (CLI11 fills these; the callback moves them to `study`).
+  double command_delay_periods = 0.0, amplifier_cutoff_hz = 0.0;
+  int amplifier_order = 2;
+  bool command_delay_given = false, amplifier_cutoff_given = false, amplifier_order_given = false;
 };
 
 void run_filter_study_cli(FilterStudyCliOptions o) {
   experiments::FilterStudyOptions& study = o.study;
+  if (o.command_delay_given) study.command_delay_periods = o.command_delay_periods;
+  if (o.amplifier_cutoff_given) study.amplifier_cutoff_hz = o.amplifier_cutoff_hz;
+  if (o.amplifier_order_given) study.amplifier_order = o.amplifier_order;
   study.velocity_correction = !o.no_correction;
   study.gains_sets.clear();
   if (!o.no_published) study.gains_sets.push_back(experiments::published_gains_set());
@@ -290,7 +297,8 @@ void run_filter_study_cli(FilterStudyCliOptions o) {
   std::fflush(stdout);
   const experiments::FilterStudySummary s = experiments::run_filter_study(study);
   s.write_files(o.out_dir);
-  std::printf("\n%s\n%s\n\n", s.table_markdown().c_str(), s.report().c_str());
+  std::printf("\n%s\n%s\n%s\n\n", s.table_markdown().c_str(), s.margin_grid_markdown().c_str(),
+              s.report().c_str());
   const std::filesystem::path dir(o.out_dir);
   std::printf("  table:     %s, %s\n", (dir / "filter_study.md").c_str(),
               (dir / "filter_study.csv").c_str());
@@ -518,17 +526,32 @@ void add_experiment(CLI::App& app) {
       ->capture_default_str();
   fc->add_option("--threads", fs->study.threads, "Runs in parallel (0: one per core)")
       ->capture_default_str();
-  fc->add_option("--command-delay", fs->study.command_delay_periods,
-                 "Investigation: Z commands reach the stage N periods late (0: the rig as "
-                 "modelled)")
-      ->capture_default_str();
+  auto* delay = fc->add_option(
+      "--command-delay", fs->command_delay_periods,
+      "Command latency in periods of the control program, fractions allowed (e.g. 1.5); "
+      "replaces the rig's [command_path] latency_s (= N/freq s) in the simulated rig and the "
+      "linear model (docs/control_laws.md#loop-plant). Default: the rig's latency");
+  delay->check(CLI::Range(0.0, 8.0));
+  auto* cutoff = fc->add_option("--amplifier-cutoff", fs->amplifier_cutoff_hz,
+                                "Z bridge amplifier low-pass [Hz] (0: none); replaces the rig's "
+                                "[sensor.z] amplifier_cutoff_hz");
+  cutoff->check(CLI::NonNegativeNumber);
+  auto* order = fc->add_option("--amplifier-order", fs->amplifier_order,
+                               "Z bridge amplifier Butterworth order 1…8; replaces the rig's "
+                               "[sensor.z] amplifier_order");
+  order->check(CLI::Range(1, 8));
   fc->add_flag(
       "--no-velocity-correction", fs->no_correction,
       "Send the intended velocities uncorrected (docs/control_laws.md#velocity-correction)");
   fc->add_option("--out,--out-dir", fs->out_dir, "Directory for the tables and traces")
       ->capture_default_str();
   fc->add_option("--plot", fs->plot, "Step responses per case, noise-free and noisy (PNG)");
-  fc->callback([fs]() { run_filter_study_cli(*fs); });
+  fc->callback([fs, delay, cutoff, order]() {
+    fs->command_delay_given = delay->count() > 0;
+    fs->amplifier_cutoff_given = cutoff->count() > 0;
+    fs->amplifier_order_given = order->count() > 0;
+    run_filter_study_cli(*fs);
+  });
 }
 
 }  // namespace ipamacs::app

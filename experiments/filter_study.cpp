@@ -1,7 +1,6 @@
 #include "experiments/filter_study.h"
 
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -12,7 +11,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <memory>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -21,7 +19,6 @@
 #include "controller/calibration_file.h"
 #include "controller/force_pid.h"
 #include "core/number_format.h"
-#include "hw/forwarding_axis.h"
 #include "tuning/force_step.h"
 
 namespace ipamacs::experiments {
@@ -50,40 +47,6 @@ int band_crossings(const std::vector<double>& t, const std::vector<double>& y, d
     }
   }
   return crossings;
-}
-
-// Forwards each Z velocity command `delay` calls (periods) late; the first `delay` commands
-// of a run reach the stage as nothing (it keeps its state). Everything else passes through.
-class DelayedAxis final : public hw::ForwardingAxis {
- public:
-  DelayedAxis(hw::MotionAxis& inner, int delay) : ForwardingAxis(inner), delay_(delay) {}
-  void set_velocity(double v, double a, double d) override {
-    queue_[head_ % kMax] = {v, a, d};
-    ++head_;
-    if (head_ > static_cast<std::size_t>(delay_)) {
-      const Command& c = queue_[(head_ - 1 - static_cast<std::size_t>(delay_)) % kMax];
-      inner().set_velocity(c.v, c.a, c.d);
-    }
-  }
-
- private:
-  static constexpr std::size_t kMax = 16;
-  struct Command {
-    double v = 0.0, a = 0.0, d = 0.0;
-  };
-  int delay_;
-  std::array<Command, kMax> queue_{};
-  std::size_t head_ = 0;
-};
-
-// tuning::run_force_step, with a DelayedAxis on Z when there is a command delay.
-tuning::ForceStepResponse run_step(const tuning::ForceStepProblem& problem,
-                                   const controller::ForcePidGains& gains, std::uint64_t seed,
-                                   int delay) {
-  if (delay == 0) return tuning::run_force_step(problem, gains, seed);
-  return tuning::run_force_step(problem, gains, seed, [delay](hw::MotionAxis& z) {
-    return std::make_unique<DelayedAxis>(z, delay);
-  });
 }
 
 }  // namespace
@@ -136,8 +99,23 @@ void FilterStudyOptions::validate() const {
   if (!(approach_s > 0.0) || !(step_s > 0.0)) fail("approach and step times must be > 0 s");
   if (seeds < 0 || seeds > 1000) fail("--seeds must be in [0, 1000]");
   if (threads < 0) fail("--threads must be >= 0");
-  if (command_delay_periods < 0 || command_delay_periods > 8) {
+  if (command_delay_periods &&
+      (!(*command_delay_periods >= 0.0) || !(*command_delay_periods <= 8.0))) {
     fail("--command-delay must be 0 … 8 periods");
+  }
+  if (amplifier_cutoff_hz &&
+      (!(*amplifier_cutoff_hz >= 0.0) || !std::isfinite(*amplifier_cutoff_hz))) {
+    fail("--amplifier-cutoff must be a finite number >= 0 Hz (0: none)");
+  }
+  if (amplifier_order && (*amplifier_order < 1 || *amplifier_order > 8)) {
+    fail("--amplifier-order must be 1 … 8");
+  }
+  for (double d : margin_grid_delays_periods) {
+    if (!(d >= 0.0) || !(d <= 8.0)) fail("margin grid delays must be 0 … 8 periods");
+  }
+  if (!(margin_grid_amplifier_cutoff_hz > 0.0) || !std::isfinite(margin_grid_amplifier_cutoff_hz) ||
+      margin_grid_amplifier_order < 1 || margin_grid_amplifier_order > 8) {
+    fail("the margin grid's amplifier needs a cutoff > 0 Hz and an order 1 … 8");
   }
 }
 
@@ -159,12 +137,32 @@ FilterStudySummary run_filter_study(const FilterStudyOptions& o) {
   base.step_s = o.step_s;
   base.control.frequency_hz = o.frequency_hz;
   base.control.velocity_correction = o.velocity_correction;
-  base.validate();
   const double T = 1.0 / o.frequency_hz, T0 = 0.02;
-  const double spacing = 1.0 / base.rig.sensor.sample_rate_hz;
+  // The rig's command path and amplifier, with the overrides (see the header); the runs see
+  // them through the rig itself.
+  model::RigParams& rig = base.rig;
+  if (o.command_delay_periods) rig.command_path.latency_s = *o.command_delay_periods * T;
+  if (o.amplifier_cutoff_hz) rig.sensor.z.amplifier_cutoff_hz = *o.amplifier_cutoff_hz;
+  if (o.amplifier_order) rig.sensor.z.amplifier_order = *o.amplifier_order;
+  rig.validate();
+  base.validate();
+  const double spacing = 1.0 / rig.sensor.sample_rate_hz;
 
   FilterStudySummary s;
   s.options = o;
+  s.plant.command_delay_s = rig.command_path.latency_s + 0.5 * rig.command_path.jitter_s;
+  s.plant.amplifier_cutoff_hz = rig.sensor.z.amplifier_cutoff_hz;
+  s.plant.amplifier_order = rig.sensor.z.amplifier_order;
+  // The newest sample readable at t_n: taken at the last DAQ instant ≤ t_n − host latency.
+  s.plant.sample_age_s = rig.sensor.host_latency_s > 0.0
+                             ? spacing * std::ceil(rig.sensor.host_latency_s / spacing - 1e-9)
+                             : 0.0;
+  s.plant.validate();
+  s.grid_amplifier = s.plant;
+  if (!(s.plant.amplifier_cutoff_hz > 0.0)) {
+    s.grid_amplifier.amplifier_cutoff_hz = o.margin_grid_amplifier_cutoff_hz;
+    s.grid_amplifier.amplifier_order = o.margin_grid_amplifier_order;
+  }
   s.step_time_s = o.approach_s;
   for (std::size_t g = 0; g < o.gains_sets.size(); ++g) {
     for (const SmoothingCase& c : o.cases) {
@@ -194,7 +192,7 @@ FilterStudySummary run_filter_study(const FilterStudyOptions& o) {
         p.control.cutoff_hz = r.smoothing.cutoff_hz;
         const controller::GainsFile& gains = o.gains_sets[r.gains_index].gains;
         p.control.pid_form = gains.form;
-        responses[j] = run_step(p, gains.gains[2], seed > 0 ? seed : 1, o.command_delay_periods);
+        responses[j] = tuning::run_force_step(p, gains.gains[2], seed > 0 ? seed : 1);
       } catch (...) {
         errors[j] = std::current_exception();
       }
@@ -220,8 +218,18 @@ FilterStudySummary run_filter_study(const FilterStudyOptions& o) {
     FilterCaseResult& r = s.results[ci];
     const controller::GainsFile& gains = o.gains_sets[r.gains_index].gains;
     const bool published_form = gains.form == controller::PidForm::kPublished;
-    r.linear = tuning::analyse_linear_loop(gains.gains[2], r.smoothing, T, published_form ? T : T0,
-                                           spacing, o.command_delay_periods);
+    const double T0_case = published_form ? T : T0;
+    r.linear =
+        tuning::analyse_linear_loop(gains.gains[2], r.smoothing, T, T0_case, spacing, s.plant);
+    for (int amp = 0; amp < 2; ++amp) {
+      for (double d : o.margin_grid_delays_periods) {
+        tuning::LoopPlant p = amp ? s.grid_amplifier : s.plant;
+        if (!amp) p.amplifier_cutoff_hz = 0.0;
+        p.command_delay_s = d * T;
+        r.margin_grid.push_back(
+            tuning::analyse_linear_loop(gains.gains[2], r.smoothing, T, T0_case, spacing, p));
+      }
+    }
     tuning::StepMetrics sum;
     int used = 0;
     double rms_sum = 0.0;
@@ -284,9 +292,8 @@ FilterStudySummary run_filter_study(const FilterStudyOptions& o) {
     std::size_t first = 0;
     while (first < r.t_s.size() && r.t_s[first] < t0 - 1e-9) ++first;
     const std::vector<double> lin = tuning::linear_step_response(
-        gains.gains[2], r.smoothing, T, published_form ? T : T0, spacing, o.preload_mn,
-        o.reference_mn, static_cast<long>(r.t_s.size() - first), max_rate_mn_s,
-        o.command_delay_periods);
+        gains.gains[2], r.smoothing, T, T0_case, spacing, o.preload_mn, o.reference_mn,
+        static_cast<long>(r.t_s.size() - first), max_rate_mn_s, s.plant);
     r.linear_mn.assign(r.t_s.size(), kNaN);
     double sq = 0.0;
     for (std::size_t i = 0; i < lin.size(); ++i) {
@@ -352,6 +359,36 @@ std::string FilterStudySummary::table_csv() const {
   return t.str();
 }
 
+std::string FilterStudySummary::margin_grid_markdown() const {
+  const std::vector<double>& delays = options.margin_grid_delays_periods;
+  const double T = 1.0 / options.frequency_hz;
+  std::ostringstream t;
+  t << "Linearised loop: phase margin [deg] (zeta of the least-damped closed-loop pair) per "
+       "command delay [periods of "
+    << core::format("%g", T * 1e3) << " ms], amplifier off and on (Butterworth order "
+    << grid_amplifier.amplifier_order << " at "
+    << core::format("%g", grid_amplifier.amplifier_cutoff_hz) << " Hz"
+    << (plant.amplifier_cutoff_hz > 0.0 ? ", the study's" : ", the grid's default")
+    << "); docs/control_laws.md#loop-plant\n\n| gains | smoothing |";
+  for (int amp = 0; amp < 2; ++amp) {
+    for (double d : delays) {
+      t << " " << core::format("%g", d) << (amp ? ", amp on" : ", amp off") << " |";
+    }
+  }
+  t << "\n|---|---|";
+  for (std::size_t k = 0; k < 2 * delays.size(); ++k) t << "---:|";
+  t << "\n";
+  for (const FilterCaseResult& r : results) {
+    t << "| " << options.gains_sets[r.gains_index].label << " | " << r.smoothing.text() << " |";
+    for (const LinearLoop& l : r.margin_grid) {
+      t << " " << fixed("%.1f", l.phase_margin_deg) << " (" << fixed("%.2f", l.pair_damping) << ")"
+        << (l.largest_pole >= 1.0 ? " unstable" : "") << " |";
+    }
+    t << "\n";
+  }
+  return t.str();
+}
+
 std::string FilterStudySummary::report() const {
   const FilterStudyOptions& o = options;
   std::ostringstream p;
@@ -366,12 +403,16 @@ std::string FilterStudySummary::report() const {
                 o.preload_mn, o.reference_mn, o.approach_s, o.frequency_hz, o.seeds,
                 results.size() * static_cast<std::size_t>(1 + o.seeds), wall_s, 0.5 * o.step_s);
   p << buf;
-  if (o.command_delay_periods > 0) {
+  const bool plant_on =
+      plant.command_delay_s > 0.0 || plant.amplifier_cutoff_hz > 0.0 || plant.sample_age_s > 0.0;
+  if (plant_on || o.command_delay_periods || o.amplifier_cutoff_hz || o.amplifier_order) {
     std::snprintf(buf, sizeof buf,
-                  " Investigation setting: the Z commands reach the stage %d period(s) late (a "
-                  "slower command path than the modelled rig's), in the simulation and in the "
-                  "linear model.",
-                  o.command_delay_periods);
+                  " Plant (docs/control_laws.md#loop-plant): %s (%s = %s periods; amplifier %s), "
+                  "in the simulated rig and in the linear model.",
+                  plant.text().c_str(),
+                  o.command_delay_periods ? "--command-delay" : "the rig's latency + jitter/2",
+                  core::format("%g", plant.command_delay_s * o.frequency_hz).c_str(),
+                  o.amplifier_cutoff_hz || o.amplifier_order ? "from the overrides" : "the rig's");
     p << buf;
   }
   for (const FilterCaseResult& r : results) {
@@ -411,7 +452,7 @@ void FilterStudySummary::write_files(const std::string& dir) const {
   };
   const std::filesystem::path root(dir);
   std::filesystem::create_directories(root);
-  write_text(root / "filter_study.md", table_markdown());
+  write_text(root / "filter_study.md", table_markdown() + "\n" + margin_grid_markdown());
   write_text(root / "filter_study.csv", table_csv());
   std::ostringstream t;
   t << "# time_s";

@@ -19,12 +19,30 @@
 //    noise-free simulation (RMS difference): what the linear model leaves out (stage servo
 //    lag, TG acceleration ramps, friction, the beam) is what that difference measures.
 //
+// The plant of both views is the rig's (docs/control_laws.md#loop-plant): the command delay is
+// the rig's [command_path] latency_s — the simulated rig delays the commands itself
+// (model/rig.h), the study puts nothing between controller and stage — and the linear model
+// gets D = latency_s + jitter_s/2 (the mean delay; the jitter itself is not linear).
+// command_delay_periods, when set, replaces latency_s (in the rig the runs use and in the
+// linear model) by that many periods T = 1/frequency_hz, fractions allowed; jitter_s stays.
+// The Z channel's bridge amplifier ([sensor.z] amplifier_cutoff_hz, amplifier_order; the
+// simulated sensor filters its signal) enters the linear model exactly discretised with the
+// plant; amplifier_cutoff_hz/amplifier_order, when set, replace the rig's. The sample age is
+// the rig's [sensor] host_latency_s rounded up to the DAQ spacing (the newest sample readable
+// at t_n).
+//
+// 3. The margin grid: per case, the linear loop's phase margin (and closed-loop damping) at
+//    the command delays margin_grid_delays_periods × amplifier off / on, where "on" is the
+//    study's amplifier, or margin_grid_amplifier when the study has none (the published finding
+//    needs one: docs/control_laws.md#loop-plant). Linear only, no runs.
+//
 // Errors: FilterStudyOptions::validate() throws std::invalid_argument naming the option;
 // files that cannot be read throw std::runtime_error with their location.
 //
 //   FilterStudyOptions o = …;   FilterStudySummary s = run_filter_study(o);
 //   std::cout << s.table_markdown() << s.report();
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -55,11 +73,18 @@ struct FilterStudyOptions {
   double approach_s = 3.0;
   double step_s = 10.0;
   int seeds = 4;  ///< noisy runs per case (seeds 1…N), besides the noise-free one
-  /// A slower command path than the modelled rig's, for the investigation: the Z velocity
-  /// commands reach the stage this many whole periods after the control program issues them
-  /// (a delaying hw::MotionAxis between the two; model and controller unchanged), and the
-  /// linear analysis gets the same z⁻ᵈ. 0 (default): the rig as modelled. At most 8.
-  int command_delay_periods = 0;
+  /// Override of the rig's command latency ([command_path] latency_s), in periods of the
+  /// control program (fractions allowed, 0 … 8): the rig the runs use gets latency_s = this·T,
+  /// and the linear model the same (plus jitter_s/2). Unset: the rig's latency_s.
+  std::optional<double> command_delay_periods;
+  /// Overrides of the rig's [sensor.z] amplifier_cutoff_hz (≥ 0, 0: none) and amplifier_order
+  /// (1 … 8), in the runs' rig and the linear model. Unset: the rig's.
+  std::optional<double> amplifier_cutoff_hz;
+  std::optional<int> amplifier_order;
+  /// The margin grid's command delays [periods] and its amplifier when the study has none.
+  std::vector<double> margin_grid_delays_periods = {0.0, 1.0, 1.5, 2.0};
+  double margin_grid_amplifier_cutoff_hz = 5.0;
+  int margin_grid_amplifier_order = 2;
   bool velocity_correction = true;  ///< type-II correction of the commands
                                     ///< (docs/control_laws.md#velocity-correction)
   int threads = 0;
@@ -77,6 +102,8 @@ struct FilterCaseResult {
   double noisy_late_rms_mn = 0.0;  ///< RMS of the error, last half of the step (mean of seeds)
   int aborted_runs = 0;
   LinearLoop linear;
+  /// The margin grid: [amplifier off, on] × margin_grid_delays_periods, row-major.
+  std::vector<LinearLoop> margin_grid;
   double linear_vs_sim_rms_mn = 0.0;  ///< linear step response vs the noise-free simulation
   std::vector<double> t_s;            ///< log times (all runs of a case share them)
   std::vector<double> clean_mn;       ///< noise-free response (pressing force)
@@ -87,13 +114,18 @@ struct FilterCaseResult {
 struct FilterStudySummary {
   FilterStudyOptions options;
   std::vector<FilterCaseResult> results;  ///< gains set × smoothing case
+  tuning::LoopPlant plant;                ///< of the runs' rig, as the linear model sees it
+  tuning::LoopPlant grid_amplifier;       ///< the margin grid's "amplifier on"
   double step_time_s = 0.0;
   double wall_s = 0.0;
   std::string table_markdown() const;
   std::string table_csv() const;
+  /// The margin grid: per case the phase margin [deg] (ζ of the least-damped pair; "unstable"
+  /// for a closed-loop pole outside the unit circle) at each delay, amplifier off and on.
+  std::string margin_grid_markdown() const;
   std::string report() const;
-  /// DIR/filter_study.md, .csv and DIR/filter_study_traces.tsv (time, then per case the
-  /// noise-free, seed-1 and linear responses). Creates DIR.
+  /// DIR/filter_study.md (the table, then the margin grid), .csv and DIR/filter_study_traces.tsv
+  /// (time, then per case the noise-free, seed-1 and linear responses). Creates DIR.
   void write_files(const std::string& dir) const;
   std::string traces_path(const std::string& dir) const;
   /// Column (1-based) of case k's noise-free (0), noisy (1) or linear (2) trace there.

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -39,6 +41,68 @@ TEST(FilterStudy, SimulationMetricsComeFromItsTraces) {
     }
   }
   EXPECT_NE(s.table_markdown().find("lowpass 10 Hz"), std::string::npos);
+}
+
+// A short study (no noisy seeds, 1 s after the step): its plant and the linear figures.
+FilterStudySummary short_study(const std::string& rig, FilterStudyOptions o = {}) {
+  o.rig_file = rig;
+  o.calibration_file = std::string(IPAMACS_SOURCE_DIR) + "/data/calibration/reference.calib";
+  o.step_s = 1.0;
+  o.seeds = 0;
+  return run_filter_study(o);
+}
+
+TEST(FilterStudy, CommandDelayAndAmplifierComeFromTheRigOrTheOverrides) {
+  const std::string reference = std::string(IPAMACS_SOURCE_DIR) + "/data/rig/reference.toml";
+  // The reference rig: no latency, no amplifier, no host latency: today's loop, and the grid's
+  // first column is the case's own analysis.
+  const FilterStudySummary a = short_study(reference);
+  EXPECT_EQ(a.plant.command_delay_s, 0.0);
+  EXPECT_EQ(a.plant.amplifier_cutoff_hz, 0.0);
+  EXPECT_EQ(a.plant.sample_age_s, 0.0);
+  EXPECT_EQ(a.grid_amplifier.amplifier_cutoff_hz, 5.0);  // the grid's default
+  for (const FilterCaseResult& r : a.results) {
+    ASSERT_EQ(r.margin_grid.size(), 8u);
+    EXPECT_EQ(r.margin_grid[0].phase_margin_deg, r.linear.phase_margin_deg);
+  }
+  // A rig with latency 30 ms + jitter 4 ms, an amplifier (8 Hz, order 3) and a host latency
+  // of 2.5 ms: D = 30 + 4/2 ms, the amplifier as given, the sample age 3 ms (the DAQ's 1 ms
+  // grid at or above 2.5 ms).
+  const std::string overlay = ::testing::TempDir() + "filter_study_rig.toml";
+  {
+    std::ofstream f(overlay);
+    f << "[rig]\nbase = \"" << reference << "\"\n[command_path]\nlatency_s = 0.03\n"
+      << "jitter_s = 0.004\n[sensor]\nhost_latency_s = 0.0025\n[sensor.z]\n"
+      << "amplifier_cutoff_hz = 8.0\namplifier_order = 3\n";
+  }
+  const FilterStudySummary b = short_study(overlay);
+  EXPECT_NEAR(b.plant.command_delay_s, 0.032, 1e-15);
+  EXPECT_EQ(b.plant.amplifier_cutoff_hz, 8.0);
+  EXPECT_EQ(b.plant.amplifier_order, 3);
+  EXPECT_NEAR(b.plant.sample_age_s, 0.003, 1e-15);
+  EXPECT_EQ(b.grid_amplifier.amplifier_cutoff_hz, 8.0);  // the study's own
+  const controller::ForcePidGains published = published_gains_set().gains.gains[2];
+  for (const FilterCaseResult& r : b.results) {
+    const LinearLoop want = tuning::analyse_linear_loop(published, r.smoothing, 0.02, 0.02, 0.001,
+                                                        b.plant);
+    EXPECT_EQ(r.linear.phase_margin_deg, want.phase_margin_deg) << r.smoothing.text();
+    // Grid: amplifier off at 1.5 periods, no jitter term, the sample age kept.
+    const LinearLoop off15 = tuning::analyse_linear_loop(published, r.smoothing, 0.02, 0.02,
+                                                         0.001, {0.03, 0.0, 3, 0.003});
+    EXPECT_EQ(r.margin_grid[2].phase_margin_deg, off15.phase_margin_deg);
+  }
+  // The overrides replace the rig's latency (in periods, fractions allowed; jitter stays) and
+  // amplifier.
+  FilterStudyOptions o;
+  o.command_delay_periods = 1.5;
+  o.amplifier_cutoff_hz = 0.0;
+  const FilterStudySummary c = short_study(overlay, o);
+  EXPECT_NEAR(c.plant.command_delay_s, 0.03 + 0.002, 1e-15);
+  EXPECT_EQ(c.plant.amplifier_cutoff_hz, 0.0);
+  EXPECT_EQ(c.grid_amplifier.amplifier_cutoff_hz, 5.0);
+  EXPECT_NE(c.report().find("--command-delay"), std::string::npos);
+  o.command_delay_periods = 9.0;
+  EXPECT_THROW(short_study(reference, o), std::invalid_argument);
 }
 
 TEST(FilterStudy, BadFilterNamesGetClearErrors) {
