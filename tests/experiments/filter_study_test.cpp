@@ -83,12 +83,12 @@ TEST(FilterStudy, CommandDelayAndAmplifierComeFromTheRigOrTheOverrides) {
   EXPECT_EQ(b.grid_amplifier.amplifier_cutoff_hz, 8.0);  // the study's own
   const controller::ForcePidGains published = published_gains_set().gains.gains[2];
   for (const FilterCaseResult& r : b.results) {
-    const LinearLoop want = tuning::analyse_linear_loop(published, r.smoothing, 0.02, 0.02, 0.001,
-                                                        b.plant);
+    const LinearLoop want =
+        tuning::analyse_linear_loop(published, r.smoothing, 0.02, 0.02, 0.001, b.plant);
     EXPECT_EQ(r.linear.phase_margin_deg, want.phase_margin_deg) << r.smoothing.text();
     // Grid: amplifier off at 1.5 periods, no jitter term, the sample age kept.
-    const LinearLoop off15 = tuning::analyse_linear_loop(published, r.smoothing, 0.02, 0.02,
-                                                         0.001, {0.03, 0.0, 3, 0.003});
+    const LinearLoop off15 = tuning::analyse_linear_loop(published, r.smoothing, 0.02, 0.02, 0.001,
+                                                         {0.03, 0.0, 3, 0.003});
     EXPECT_EQ(r.margin_grid[2].phase_margin_deg, off15.phase_margin_deg);
   }
   // The overrides replace the rig's latency (in periods, fractions allowed; jitter stays) and
