@@ -293,6 +293,9 @@ LinearLoop analyse_linear_loop(const controller::ForcePidGains& g, const Smoothi
   if (prev_phase > 0.0) prev_phase -= 2.0 * kPi;
   double wc = kNaN, phase_c = kNaN;
   double w180 = kNaN, mag180 = kNaN;
+  // The last −180° crossing below the gain crossover: where the phase margin is negative
+  // (an unstable loop), that is the gain margin's crossing (GM < 1).
+  double w180_below = kNaN, mag180_below = kNaN, last180 = kNaN, last180_mag = kNaN;
   for (int i = 1; i <= steps; ++i) {
     const double w = w_lo * std::pow(w_hi / w_lo, static_cast<double>(i) / steps);
     const std::complex<double> l = L(w);
@@ -305,8 +308,15 @@ LinearLoop analyse_linear_loop(const controller::ForcePidGains& g, const Smoothi
       wc = prev_w + f * (w - prev_w);
       phase_c = prev_phase + f * (phase - prev_phase);
       w180 = kNaN;  // look for the phase crossover above this crossover
+      w180_below = last180;
+      mag180_below = last180_mag;
     }
     // At Nyquist L is real: a phase of exactly −180° there (within rounding) is a crossover.
+    if (prev_phase > -kPi && phase <= -kPi + 1e-9) {
+      const double f = (prev_phase + kPi) / (prev_phase - phase);
+      last180 = prev_w + f * (w - prev_w);
+      last180_mag = prev_mag + f * (mag - prev_mag);
+    }
     if (std::isfinite(wc) && std::isnan(w180) && prev_phase > -kPi && phase <= -kPi + 1e-9) {
       const double f = (prev_phase + kPi) / (prev_phase - phase);
       w180 = prev_w + f * (w - prev_w);
@@ -318,6 +328,10 @@ LinearLoop analyse_linear_loop(const controller::ForcePidGains& g, const Smoothi
   }
   r.crossover_hz = wc / (2.0 * kPi);
   r.phase_margin_deg = (phase_c + kPi) * 180.0 / kPi;
+  if (std::isnan(w180) && phase_c < -kPi && std::isfinite(w180_below)) {
+    w180 = w180_below;
+    mag180 = mag180_below;
+  }
   r.phase_crossover_hz = std::isfinite(w180) ? w180 / (2.0 * kPi) : kNaN;
   r.gain_margin = std::isfinite(w180) ? 1.0 / mag180 : kInf;
   r.critical_g = g.g * r.gain_margin;

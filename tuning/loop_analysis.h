@@ -46,7 +46,9 @@
 //
 // analyse_linear_loop() reports the phase margin and its crossover frequency (|L| = 1, the
 // last crossing below Nyquist), the gain margin above the crossover (so the G at which the
-// loop would oscillate, G·GM) and its frequency, the largest closed-loop |z| (≥ 1: unstable)
+// loop would oscillate, G·GM; for a negative phase margin, where no −180° crossing lies above
+// the crossover, the last one below it: GM < 1, the G below which the loop is stable) and its
+// frequency, the largest closed-loop |z| (≥ 1: unstable)
 // and the least-damped complex closed-loop pole pair as damping ratio ζ and frequency, from
 // s = ln(z)/T. The phase starts at −180° at DC (the PI's integral and the stage's integrator;
 // the PI zero lifts it); the delay and the amplifier only remove phase. linear_step_response()

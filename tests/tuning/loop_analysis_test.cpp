@@ -248,6 +248,25 @@ TEST(LoopAnalysis, StepResponseRingsAtTheLeastDampedClosedLoopPair) {
   EXPECT_NEAR(zeta_est, l.pair_damping, 0.1 * l.pair_damping);
 }
 
+TEST(LoopAnalysis, UnstableLoopHasAGainMarginBelowOne) {
+  // Low-pass smoothing, amplifier 5 Hz 2nd order, 2 periods of delay: phase margin < 0, a pole
+  // outside the unit circle. The −180° crossing lies below the gain crossover, GM < 1, and the
+  // poles confirm it: just below the critical G stable, just above unstable.
+  const controller::ForcePidGains published;
+  const SmoothingCase lp{controller::SmoothingKind::kLowPass, 10, 10.0};
+  const LoopPlant plant{2.0 * kT, 5.0, 2, 0.0};
+  const LinearLoop l = analyse_linear_loop(published, lp, kT, kT, kDelta, plant);
+  ASSERT_LT(l.phase_margin_deg, 0.0);
+  ASSERT_GT(l.largest_pole, 1.0);
+  EXPECT_LT(l.gain_margin, 1.0);
+  EXPECT_LT(l.phase_crossover_hz, l.crossover_hz);
+  controller::ForcePidGains below = published, above = published;
+  below.g = 0.98 * l.critical_g;
+  above.g = 1.02 * l.critical_g;
+  EXPECT_LT(analyse_linear_loop(below, lp, kT, kT, kDelta, plant).largest_pole, 1.0);
+  EXPECT_GT(analyse_linear_loop(above, lp, kT, kT, kDelta, plant).largest_pole, 1.0);
+}
+
 TEST(LoopAnalysis, BadPlantsAreRefusedByName) {
   const SmoothingCase mean{controller::SmoothingKind::kMean, 10, 10.0};
   auto error_of = [&](const LoopPlant& p) {
