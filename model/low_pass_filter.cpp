@@ -1,15 +1,21 @@
 #include "model/low_pass_filter.h"
 
-#include <Eigen/Dense>
 #include <cmath>
 #include <stdexcept>
 #include <string>
-#include <unsupported/Eigen/MatrixFunctions>
 
 namespace ipamacs::model {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+
+// e^w − 1 without the cancellation of exp(w) − 1 for small |w|:
+// Re = e^a·cos b − 1 = expm1(a)·cos b − 2·sin²(b/2),  Im = e^a·sin b.
+std::complex<double> expm1(std::complex<double> w) {
+  const double a = w.real(), b = w.imag();
+  const double s = std::sin(0.5 * b);
+  return {std::expm1(a) * std::cos(b) - 2.0 * s * s, std::exp(a) * std::sin(b)};
+}
 
 }  // namespace
 
@@ -21,7 +27,29 @@ LowPassFilter::LowPassFilter(double cutoff_hz, int order) : cutoff_hz_(cutoff_hz
     throw std::invalid_argument("amplifier filter cutoff must be > 0 Hz and finite");
   }
   for (int k = 1; k <= order / 2; ++k) zeta_.push_back(std::sin((2 * k - 1) * kPi / (2 * order)));
-  x_.assign(static_cast<std::size_t>(order), 0.0);
+  // Normalised poles (ω_c = 1), all n of them; j < n/2 are the upper-half-plane ones.
+  std::vector<std::complex<double>> p;
+  for (int j = 1; j <= order; ++j) {
+    p.push_back(std::polar(1.0, 0.5 * kPi + (2 * j - 1) * kPi / (2 * order)));
+  }
+  if (order % 2 == 1) p[static_cast<std::size_t>(order / 2)] = {-1.0, 0.0};  // exactly real
+  const double w = 2.0 * kPi * cutoff_hz;
+  auto residue = [&](std::size_t j) {
+    std::complex<double> d = 1.0;
+    for (std::size_t l = 0; l < p.size(); ++l) {
+      if (l != j) d *= p[j] - p[l];
+    }
+    return w / d;
+  };
+  for (std::size_t j = 0; j < static_cast<std::size_t>(order / 2); ++j) {
+    pole_.push_back(w * p[j]);
+    resid_.push_back(residue(j));
+  }
+  if (order % 2 == 1) {
+    real_pole_ = -w;
+    real_resid_ = residue(static_cast<std::size_t>(order / 2)).real();
+  }
+  z_.assign(pole_.size(), 0.0);
 }
 
 LowPassFilter::~LowPassFilter() = default;
@@ -29,60 +57,29 @@ LowPassFilter::LowPassFilter(const LowPassFilter&) = default;
 LowPassFilter& LowPassFilter::operator=(const LowPassFilter&) = default;
 
 void LowPassFilter::reset(double u) {
-  // Second-order sections: (y, ẏ/ω_c) = (u, 0); the first-order one: y = u.
-  for (std::size_t i = 0; i < x_.size(); ++i) x_[i] = 0.0;
-  for (std::size_t k = 0; k < zeta_.size(); ++k) x_[2 * k] = u;
-  if (order_ % 2 == 1) x_.back() = u;
+  // ż = p·z + r·u = 0  →  z = −r·u/p; Σ −r/p = H(0) = 1.
+  for (std::size_t j = 0; j < z_.size(); ++j) z_[j] = -resid_[j] * u / pole_[j];
+  real_z_ = order_ % 2 == 1 ? -real_resid_ * u / real_pole_ : 0.0;
 }
 
-double LowPassFilter::output() const { return order_ % 2 == 1 ? x_.back() : x_[x_.size() - 2]; }
-
-void LowPassFilter::prepare(double h) {
-  const int n = order_;
-  const double w = 2.0 * kPi * cutoff_hz_;
-  // Augmented [[A, B], [0, 0]]: the input of section k is the output of section k − 1.
-  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  int in = n;  // column of this section's input: u first, then the previous output
-  int row = 0;
-  for (double z : zeta_) {
-    // y' = ω·s,  s' = −ω·y − 2ζω·s + ω·u_in   (s = ẏ/ω)
-    m(row, row + 1) = w;
-    m(row + 1, row) = -w;
-    m(row + 1, row + 1) = -2.0 * z * w;
-    m(row + 1, in) += w;
-    in = row;
-    row += 2;
-  }
-  if (n % 2 == 1) {  // y' = −ω·y + ω·u_in
-    m(row, row) = -w;
-    m(row, in) += w;
-  }
-  const Eigen::MatrixXd e = (m * h).exp();
-  const std::size_t un = x_.size();  // n
-  phi_.resize(un * un);
-  gamma_.resize(un);
-  for (std::size_t i = 0; i < un; ++i) {
-    for (std::size_t j = 0; j < un; ++j) {
-      phi_[i * un + j] = e(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
-    }
-    gamma_[i] = e(static_cast<Eigen::Index>(i), n);
-  }
-  h_ = h;
+double LowPassFilter::output() const {
+  double y = real_z_;
+  for (const std::complex<double>& z : z_) y += 2.0 * z.real();
+  return y;
 }
 
 double LowPassFilter::step(double u, double h_s) {
   if (!(h_s > 0.0) || !std::isfinite(h_s)) {
     throw std::invalid_argument("amplifier filter step must be > 0 s and finite");
   }
-  if (h_s != h_) prepare(h_s);
-  const std::size_t n = x_.size();
-  double next[8];
-  for (std::size_t i = 0; i < n; ++i) {
-    double s = gamma_[i] * u;
-    for (std::size_t j = 0; j < n; ++j) s += phi_[i * n + j] * x_[j];
-    next[i] = s;
+  for (std::size_t j = 0; j < z_.size(); ++j) {
+    const std::complex<double> em1 = expm1(pole_[j] * h_s);
+    z_[j] += em1 * z_[j] + resid_[j] * em1 / pole_[j] * u;  // z·e^{ph} + r·(e^{ph} − 1)/p·u
   }
-  for (std::size_t i = 0; i < n; ++i) x_[i] = next[i];
+  if (order_ % 2 == 1) {
+    const double em1 = std::expm1(real_pole_ * h_s);
+    real_z_ += em1 * real_z_ + real_resid_ * em1 / real_pole_ * u;
+  }
   return output();
 }
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 namespace ipamacs::model {
 namespace {
@@ -68,6 +69,57 @@ TEST(LowPassFilter, SineResponseMatchesGainAndPhase) {
     const double a = 2 * ss / fit, b = 2 * sc / fit;  // y ≈ a·sin + b·cos
     EXPECT_NEAR(std::hypot(a, b), f.gain(fs), 1e-4) << n;
     EXPECT_NEAR(std::atan2(b, a), f.phase_rad(fs), 0.1 * kPi / 180) << n;
+  }
+}
+
+// Every order against the cascade of sections integrated independently (RK4 on the ODE of each
+// section, h = 0.2 µs, which divides every step; ω_c·h = 1e-4: RK4's error ~ (ω_c·h)⁴ per unit time
+// is far below 1e-12) for a unit step, sampled at uneven steps as the rig steps it (the modal form
+// is exact for any h). 1e-10: rounding of the partial-fraction sum at order 8.
+TEST(LowPassFilter, EveryOrderMatchesTheCascadeIntegratedIndependently) {
+  for (int n = 1; n <= 8; ++n) {
+    const double fc = 80.0, w = 2 * kPi * fc;
+    LowPassFilter f(fc, n);
+    f.reset(0.0);
+    std::vector<double> zeta;
+    for (int k = 1; k <= n / 2; ++k) zeta.push_back(std::sin((2 * k - 1) * kPi / (2 * n)));
+    // State: per second-order section (y, ẏ), then the first-order one's y.
+    std::vector<double> x(static_cast<std::size_t>(n), 0.0);
+    auto deriv = [&](const std::vector<double>& s, double u) {
+      std::vector<double> d(s.size());
+      double in = u;
+      std::size_t i = 0;
+      for (double z : zeta) {
+        d[i] = s[i + 1];
+        d[i + 1] = w * w * (in - s[i]) - 2 * z * w * s[i + 1];
+        in = s[i];
+        i += 2;
+      }
+      if (n % 2 == 1) d[i] = w * (in - s[i]);
+      return d;
+    };
+    const double h = 0.2e-6;
+    double t = 0;
+    for (int k = 0; k < 60; ++k) {
+      const double step = (k % 3 == 0) ? 180.8e-6 : (k % 3 == 1 ? 228.8e-6 : 409.6e-6);
+      const double y = f.step(1.0, step);
+      const int m = static_cast<int>(std::lround(step / h));
+      for (int q = 0; q < m; ++q) {
+        auto add = [](std::vector<double> a, const std::vector<double>& b, double c) {
+          for (std::size_t i = 0; i < a.size(); ++i) a[i] += c * b[i];
+          return a;
+        };
+        const auto k1 = deriv(x, 1.0), k2 = deriv(add(x, k1, h / 2), 1.0);
+        const auto k3 = deriv(add(x, k2, h / 2), 1.0), k4 = deriv(add(x, k3, h), 1.0);
+        for (std::size_t i = 0; i < x.size(); ++i) {
+          x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+        }
+      }
+      t += step;
+      const double truth = n % 2 == 1 ? x.back() : x[x.size() - 2];
+      ASSERT_NEAR(y, truth, 1e-10) << "order " << n << " t " << t;
+    }
+    EXPECT_GT(f.output(), 0.5) << n;  // well into the step: the comparison is not of zeros
   }
 }
 
