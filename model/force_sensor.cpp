@@ -76,6 +76,35 @@ ForceSensor::ForceSensor(const ForceSensorParams& params, std::uint64_t seed)
   params_.validate();
   mass_x_ = beam_mass_kg(params_.x);
   mass_z_ = beam_mass_kg(params_.z);
+  if (params_.x.amplifier_cutoff_hz > 0.0) {
+    amp_x_.emplace(params_.x.amplifier_cutoff_hz, params_.x.amplifier_order);
+  }
+  if (params_.z.amplifier_cutoff_hz > 0.0) {
+    amp_z_.emplace(params_.z.amplifier_cutoff_hz, params_.z.amplifier_order);
+  }
+  reset_amplifiers(0.0);
+}
+
+// The amplifier's input u (docs/model.md#amplifier): bridge voltage plus crosstalk.
+double ForceSensor::amplifier_input_x_v(double y) const {
+  return bridge_x_v(y) + params_.x.calibration.crosstalk * bridge_z_v(y);
+}
+
+double ForceSensor::amplifier_input_z_v(double y) const {
+  return bridge_z_v(y) + params_.z.calibration.crosstalk * bridge_x_v(y);
+}
+
+void ForceSensor::reset_amplifiers(double y) {
+  if (amp_x_) amp_x_->reset(amplifier_input_x_v(y));
+  if (amp_z_) amp_z_->reset(amplifier_input_z_v(y));
+}
+
+double ForceSensor::amplifier_x_v(double y) const {
+  return amp_x_ ? amp_x_->output() : amplifier_input_x_v(y);
+}
+
+double ForceSensor::amplifier_z_v(double y) const {
+  return amp_z_ ? amp_z_->output() : amplifier_input_z_v(y);
 }
 
 void ForceSensor::advance_channel(double& w, double& v, DampedOscillatorStep& step, double mass,
@@ -92,12 +121,17 @@ void ForceSensor::advance_channel(double& w, double& v, DampedOscillatorStep& st
 }
 
 void ForceSensor::advance(double h, const CarriageMotion& carriage, const ContactLaw& law) {
+  // The amplifier's input is held at its trapezoid mean over the step (header: error and why).
+  const double ux0 = amp_x_ ? amplifier_input_x_v(carriage.y_mm) : 0.0;
+  const double uz0 = amp_z_ ? amplifier_input_z_v(carriage.y_mm) : 0.0;
   advance_channel(wx_, vx_, step_x_, mass_x_, params_.x.beam.damping_ratio, params_.x.calibration,
                   params_.x.calibration.lever_arm_mm(carriage.y_mm), carriage.x_mm,
                   carriage.vx_mm_s, law.x, h);
   advance_channel(wz_, vz_, step_z_, mass_z_, params_.z.beam.damping_ratio, params_.z.calibration,
                   params_.z.calibration.lever_arm_mm(carriage.y_mm), carriage.z_mm,
                   carriage.vz_mm_s, law.z, h);
+  if (amp_x_) amp_x_->step(0.5 * (ux0 + amplifier_input_x_v(carriage.y_mm)), h);
+  if (amp_z_) amp_z_->step(0.5 * (uz0 + amplifier_input_z_v(carriage.y_mm)), h);
 }
 
 // The sensor reports the force it exerts on the object, −k_F·w (see header).
@@ -125,8 +159,11 @@ ForceSample ForceSensor::sample(double t, double y) {
   const ChannelCalibration& cx = params_.x.calibration;
   const ChannelCalibration& cz = params_.z.calibration;
   const double bx = bridge_x_v(y), bz = bridge_z_v(y);
-  double ux = bx + cx.crosstalk * bz + params_.x.amplifier_offset_v;
-  double uz = bz + cz.crosstalk * bx + params_.z.amplifier_offset_v;
+  // Without a filter the expression is the one before the amplifier existed (bit for bit).
+  double ux = amp_x_ ? amp_x_->output() + params_.x.amplifier_offset_v
+                     : bx + cx.crosstalk * bz + params_.x.amplifier_offset_v;
+  double uz = amp_z_ ? amp_z_->output() + params_.z.amplifier_offset_v
+                     : bz + cz.crosstalk * bx + params_.z.amplifier_offset_v;
   if (params_.noise_enabled) {
     ux += noise_x_.next(t) * cx.volts_per_mn(cx.lever_arm_mm(0.0));
     uz += noise_z_.next(t) * cz.volts_per_mn(cz.lever_arm_mm(0.0));

@@ -20,21 +20,53 @@
 // weight reads +m·g, so U/F = slope·y + offset > 0 as in the calibration. The beam pushes back
 // on its carriage with +k_F·w = −F along +axis.
 //
-// Signal chain per sample: U = −k_U(y)·w + crosstalk·U_other + amplifier offset
-// + (noise + drift)·U/F(y₀), noise and drift generated in mN at the reference lever
-// arm (they are electronic: the same volts at any lever arm), then quantised by the
-// ADC. Units: mm, mm/s, mN, V, kg (1 mN/kg = 1 mm/s²).
+// Signal chain per sample (docs/model.md#force-sensor): the bridge voltage with crosstalk,
+//   u(t) = −k_U(y)·w + crosstalk·(−k_U,other(y)·w_other),
+// through the bridge amplifier's low-pass L (docs/model.md#amplifier), then
+//   U = L[u] + amplifier offset + (noise + drift)·U/F(y₀),
+// noise and drift generated in mN at the reference lever arm (they are electronic: the same
+// volts at any lever arm), then quantised by the ADC. Units: mm, mm/s, mN, V, kg
+// (1 mN/kg = 1 mm/s²).
+//
+// Amplifier (SensorChannelParams::amplifier_cutoff_hz > 0; 0: L is the identity and the
+// chain is bit for bit the one without it): a Butterworth low-pass of order n, cutoff f_c
+// (model/low_pass_filter.h),
+//   |H(j·2πf)| = 1/√(1 + (f/f_c)^{2n}),   arg H = −Σ_k atan2(2ζ_k·r, 1 − r²) − [n odd]·atan r,
+// r = f/f_c, ζ_k = sin((2k − 1)π/(2n)); DC gain 1, so statics and calibration are unchanged.
+// - What it filters: u, the bridge voltage the beam's dynamics produce (crosstalk is in the
+//   transducer, so it is filtered too). The beam is not changed by it (no feedback).
+// - Where the noise enters: after the amplifier, at the ADC input. The noise model
+//   (model/sensor_noise.h: σ, the 10-sample-mean reduction, the AR pole) is what was measured
+//   at the ADC output of the real rig, amplifier included; filtering it again would change
+//   those calibrated statistics whenever a cutoff is set (and let a cutoff fit confound the
+//   noise's colour with the filter). So the noise statistics are the configured ones at any
+//   cutoff. The amplifier's offset is its output's, also after L.
+// - Stepping: advance(h) steps L over the same interval h as the beams (the rig splits each
+//   servo cycle at the DAQ sample instants), with u held at the trapezoid mean
+//   (u(start) + u(end))/2 of the interval (both at the interval's lever arm). For a sine at ω
+//   the held values are the interval midpoint's, scaled by cos(ωh/2): no delay (no phase error
+//   to first order) and a gain error ≈ (ωh)²/6, 1.1e-4 at 10 Hz for the rig's h ≤ 409.6 µs. A
+//   step that starts within an interval is seen as a ramp over it (a delay of ≤ h/2). Through
+//   the rig, the filtered samples are H applied to the unfiltered ones to within an effective
+//   time shift of ≈ 2 µs (1e-4 rad at 10 Hz): within a sub-interval the beam moves towards the
+//   carriage held at its midpoint, not along the straight line the trapezoid assumes (the rig's
+//   discretisation; the exact mean of u over each interval, tried, fares no better: 3 µs).
+// - Initial state: steady at the bridge voltage at construction (the beams start undeflected:
+//   0 V); reset_amplifiers() makes it steady at the present bridge voltage.
+// - Bad input: validate() refuses a cutoff < 0 or not finite and an order outside 1…8.
 //
 //   ForceSensor sensor(params, /*seed=*/1);
-//   sensor.advance(h, base, law, y_stage);
+//   sensor.advance(h, carriage, law);
 //   ForceSample s = sensor.sample(t, y_stage);
 
 #include <cstdint>
+#include <optional>
 
 #include "model/adc.h"
 #include "model/damped_oscillator.h"
 #include "model/environment.h"
 #include "model/force_calibration.h"
+#include "model/low_pass_filter.h"
 #include "model/sensor_noise.h"
 
 namespace ipamacs::model {
@@ -92,8 +124,11 @@ class ForceSensor {
 
   /// Advances both beams by h_s with the carriage motion and contact law held.
   void advance(double h_s, const CarriageMotion& carriage, const ContactLaw& law);
-  /// The DAQ sample at time t_s (draws the next noise values).
+  /// The DAQ sample at time t_s (draws the next noise values). With an amplifier, the filter's
+  /// output at the end of the last advance() (the caller advances to t_s first).
   ForceSample sample(double t_s, double y_stage_mm);
+  /// Makes each amplifier filter steady at its present input (no-op without one).
+  void reset_amplifiers(double y_stage_mm);
 
   double deflection_x_mm() const { return wx_; }
   double deflection_z_mm() const { return wz_; }
@@ -105,11 +140,16 @@ class ForceSensor {
   /// Noise-free bridge voltages k_U(y)·w [V] (before crosstalk, offset, noise, ADC).
   double bridge_x_v(double y_stage_mm) const;
   double bridge_z_v(double y_stage_mm) const;
+  /// The amplifier's output L[u] [V] (before offset, noise, ADC); without a filter, u itself.
+  double amplifier_x_v(double y_stage_mm) const;
+  double amplifier_z_v(double y_stage_mm) const;
   double effective_mass_x_kg() const { return mass_x_; }
   double effective_mass_z_kg() const { return mass_z_; }
   const ForceSensorParams& params() const { return params_; }
 
  private:
+  double amplifier_input_x_v(double y_stage_mm) const;
+  double amplifier_input_z_v(double y_stage_mm) const;
   void advance_channel(double& w, double& v, DampedOscillatorStep& step, double mass,
                        double damping_ratio, const ChannelCalibration& cal, double arm, double base,
                        double base_v, const ChannelLaw& law, double h);
@@ -119,6 +159,7 @@ class ForceSensor {
   double wx_ = 0.0, vx_ = 0.0, wz_ = 0.0, vz_ = 0.0;
   DampedOscillatorStep step_x_, step_z_;
   ChannelNoise noise_x_, noise_z_;
+  std::optional<LowPassFilter> amp_x_, amp_z_;  // empty: cutoff 0
 };
 
 }  // namespace ipamacs::model

@@ -15,6 +15,7 @@ add_executable(model_tests
   model/low_pass_filter_test.cpp
   model/rig_file_test.cpp
   model/rig_test.cpp
+  model/rig_sensor_test.cpp
   model/sensor_noise_test.cpp
   model/stage_test.cpp
 )

@@ -150,5 +150,113 @@ TEST(ForceSensor, RejectsBadParameters) {
   EXPECT_THROW(ForceSensor(p, 1), std::invalid_argument);
 }
 
+// The bridge amplifier (docs/model.md#amplifier) on a force step: a stiff, critically damped
+// probe (K = 1e5 mN/mm) pushes the tip to a new deflection at t = 0, so the bridge voltage rises
+// as w∞·(1 − (1 + ω₀t)·e^{−ω₀t}), ω₀ = √((k_F + K)/m) ≈ 3.3e4 rad/s: a step delayed by its mean
+// 2/ω₀ ≈ 61 µs. The ADC output must be the filter's closed-form step response e(t − 2/ω₀) once
+// the rise is over (t ≥ 1 ms = 33/ω₀; before, the shift is no description of it). Error budget: the
+// rise's spread (second moment) ½·|ë|·2/ω₀² ≤ ω_c²/ω₀² ≈ 1.5e-5; the trapezoid-held input over h =
+// 10 µs, a time shift ≈ h²·ω₀/12 ≈ 3e-7 s, ×|ė| ≤ 60/s: 2e-5; the 24-bit LSB, 3e-6 of the
+// step: 3.8e-5 in all (1.4e-5 seen), so 5e-5. The 50 % crossing (the step's delay: ln 2/ω_c = 5.5
+// ms at first order, 11.4 ms at second, 20 Hz) from samples every 0.1 ms within 5 µs.
+TEST(ForceSensor, AmplifierDelaysAForceStepByTheButterworthStepResponse) {
+  constexpr double kPi = 3.14159265358979323846;
+  const double fc = 20.0, wc = 2 * kPi * fc;
+  for (int n : {1, 2}) {
+    ForceSensorParams p = quiet();
+    p.adc.bits = 24;
+    p.z.amplifier_cutoff_hz = fc;
+    p.z.amplifier_order = n;
+    ForceSensor s(p, 1);
+    const ChannelCalibration& c = s.params().z.calibration;
+    const double arm = c.lever_arm_mm(0.0), k_f = c.stiffness_mn_per_mm(arm);
+    const double m = s.effective_mass_z_kg(), big_k = 1e5;
+    const double w0 = std::sqrt((k_f + big_k) / m);
+    const double c_beam = 2 * p.z.beam.damping_ratio * std::sqrt(k_f * m);
+    ContactLaw law = probe_at(0.5, big_k);
+    law.z.damping_mn_s_per_mm = 2 * std::sqrt((k_f + big_k) * m) - c_beam;  // critical
+    const double u_inf = -c.volts_per_mm(arm) * 0.5 * big_k / (big_k + k_f);
+    auto e = [&](double t) {  // the closed-form Butterworth step response
+      if (t <= 0) return 0.0;
+      if (n == 1) return 1 - std::exp(-wc * t);
+      const double z = std::sqrt(0.5), wd = wc * std::sqrt(1 - z * z);
+      return 1 - std::exp(-z * wc * t) *
+                     (std::cos(wd * t) + z / std::sqrt(1 - z * z) * std::sin(wd * t));
+    };
+    auto crossing = [](const std::vector<double>& t, const std::vector<double>& y) {
+      for (std::size_t k = 1; k < y.size(); ++k) {
+        if (y[k - 1] < 0.5 && y[k] >= 0.5) {
+          return t[k - 1] + (0.5 - y[k - 1]) / (y[k] - y[k - 1]) * (t[k] - t[k - 1]);
+        }
+      }
+      return -1.0;
+    };
+    const double h = 1e-5, lag = 2 / w0;
+    std::vector<double> ts, measured, truth;
+    for (int k = 1; k <= 10000; ++k) {  // 0.1 s
+      s.advance(h, CarriageMotion{}, law);
+      if (k % 10 != 0) continue;
+      const double t = k * h;
+      const double y = s.sample(t, 0.0).volts_z / u_inf;
+      if (t >= 1e-3) {
+        EXPECT_NEAR(y, e(t - lag), 5e-5) << "order " << n << " t " << t;
+      }
+      ts.push_back(t);
+      measured.push_back(y);
+      truth.push_back(e(t - lag));
+    }
+    const double t50 = crossing(ts, measured), t50_truth = crossing(ts, truth);
+    EXPECT_NEAR(t50, t50_truth, 5e-6) << n;
+    if (n == 1) {
+      EXPECT_NEAR(t50_truth - lag, std::log(2.0) / wc, 5e-6);
+    }
+    EXPECT_GT(t50, 5e-3) << n;  // the filter's delay, not the probe's 61 µs
+  }
+}
+
+// The measured noise is at the ADC output, amplifier included, so it is added after the filter
+// (force_sensor.h): with no force on the beams the samples are bit for bit those without a
+// filter, noise and all. (Added before the filter, a 20 Hz cutoff would remove most of it.)
+TEST(ForceSensor, AmplifierLeavesTheMeasuredNoiseAsConfigured) {
+  ForceSensorParams plain = reference_force_sensor(), filtered = plain;
+  filtered.x.amplifier_cutoff_hz = 20.0;
+  filtered.z.amplifier_cutoff_hz = 20.0;
+  filtered.z.amplifier_order = 4;
+  ForceSensor a(plain, 7), b(filtered, 7);
+  double spread = 0.0;
+  for (int k = 1; k <= 2000; ++k) {
+    a.advance(1e-3, CarriageMotion{}, ContactLaw{});
+    b.advance(1e-3, CarriageMotion{}, ContactLaw{});
+    const ForceSample sa = a.sample(k * 1e-3, 0.0), sb = b.sample(k * 1e-3, 0.0);
+    ASSERT_EQ(sa.volts_x, sb.volts_x) << k;
+    ASSERT_EQ(sa.volts_z, sb.volts_z) << k;
+    spread += std::fabs(sa.volts_z);
+  }
+  EXPECT_GT(spread, 0.0);  // there was noise to compare
+}
+
+// Initial state: steady at the starting bridge voltage (0 V, beams undeflected); reset makes
+// the filter steady at the present one, after which a held deflection reads unchanged.
+TEST(ForceSensor, AmplifierStartsAndResetsSteady) {
+  ForceSensorParams p = quiet();
+  p.z.amplifier_cutoff_hz = 5.0;
+  p.z.amplifier_order = 3;
+  ForceSensor s(p, 1);
+  EXPECT_EQ(s.amplifier_z_v(0.0), 0.0);
+  // A stiff probe, critically damped so that the beam sits still on it within 1 ms.
+  ContactLaw law = probe_at(0.2, 1e5);
+  law.z.damping_mn_s_per_mm = 2 * std::sqrt(1e5 * s.effective_mass_z_kg());
+  s.advance(1e-3, CarriageMotion{}, law);  // the beam jumps to the probe, the filter lags
+  EXPECT_LT(std::fabs(s.amplifier_z_v(0.0)), 0.05 * std::fabs(s.bridge_z_v(0.0)));
+  s.reset_amplifiers(0.0);
+  EXPECT_NEAR(s.amplifier_z_v(0.0), s.bridge_z_v(0.0), 1e-12);
+  for (int k = 0; k < 100; ++k) s.advance(1e-3, CarriageMotion{}, law);
+  EXPECT_NEAR(s.amplifier_z_v(0.0), s.bridge_z_v(0.0), 1e-9);
+  // Without a filter the accessor is the bridge voltage itself.
+  ForceSensor plain(quiet(), 1);
+  plain.advance(1e-3, CarriageMotion{}, law);
+  EXPECT_EQ(plain.amplifier_z_v(0.0), plain.bridge_z_v(0.0));
+}
+
 }  // namespace
 }  // namespace ipamacs::model
