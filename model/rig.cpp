@@ -219,7 +219,19 @@ void Rig::advance_to(double t_s) {
   while (time_s() < t_s - 1e-12) cycle();
 }
 
-std::size_t Rig::read_samples(ForceSample* out, std::size_t max) { return samples_.read(out, max); }
+std::size_t Rig::read_samples(ForceSample* out, std::size_t max) {
+  // docs/model.md#host-latency: a sample taken at t is readable from t + latency on; the ones
+  // not yet readable stay buffered (and count towards the buffer's capacity). The 1e-12 s is
+  // the rig's tolerance for instants that coincide (sample instants against cycle ends).
+  const double latency = params_.sensor.host_latency_s;
+  if (latency > 0.0) {
+    const double readable_until = time_s() - latency + 1e-12;
+    std::size_t n = 0;
+    while (n < max && n < samples_.size() && samples_.peek(n).time_s <= readable_until) ++n;
+    max = n;
+  }
+  return samples_.read(out, max);
+}
 
 std::size_t Rig::read_trigger_edges(double* out, std::size_t max) { return edges_.read(out, max); }
 

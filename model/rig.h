@@ -96,7 +96,10 @@ class Rig {
 
   // What a hardware rig offers.
   const Stage& stage(Axis axis) const { return *stages_[static_cast<int>(axis)]; }
-  /// Moves up to `max` buffered DAQ samples (oldest first) into `out`; returns count.
+  /// Moves up to `max` buffered DAQ samples (oldest first) into `out`; returns count. Only
+  /// samples the host can have: taken at t ≤ time_s() − ForceSensorParams::host_latency_s
+  /// (docs/model.md#host-latency); they keep their true time stamps, and the later ones stay
+  /// buffered (the dropped count is that of one FIFO holding both).
   std::size_t read_samples(ForceSample* out, std::size_t max);
   /// Moves up to `max` buffered trigger-edge times [s] into `out`; returns count.
   std::size_t read_trigger_edges(double* out, std::size_t max);

@@ -34,6 +34,8 @@ class RingBuffer {
     count_ -= n;
     return n;
   }
+  /// The k-th oldest entry, k < size() (not removed).
+  const T& peek(std::size_t k) const { return data_[(head_ + k) % data_.size()]; }
   std::size_t size() const { return count_; }
   std::size_t dropped() const { return dropped_; }
 

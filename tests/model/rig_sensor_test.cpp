@@ -179,5 +179,86 @@ TEST(RigSensor, AmplifierGainAndPhaseThroughTheRigAreTheButterworths) {
   }
 }
 
+// Host latency (docs/model.md#host-latency): after every read at host time T the host has
+// exactly the samples taken at t ≤ T − L (sample n at n/rate), read at irregular instants as a
+// control program's reads fall; 3.7 ms is no multiple of the 1 ms sample or 409.6 µs cycle.
+TEST(RigSensor, HostLatencyMakesASampleReadableOnlyFromItsTimePlusTheLatency) {
+  RigParams p = golden_params();
+  p.sensor.host_latency_s = 3.7e-3;
+  Rig rig(p);
+  const double rate = p.sensor.sample_rate_hz;
+  std::vector<ForceSample> buf(4096);
+  std::size_t total = 0;
+  double last = 0.0;
+  for (int k = 1; k <= 200; ++k) {
+    rig.advance_to(0.0137 * k);
+    const double now = rig.time_s();
+    const std::size_t n = rig.read_samples(buf.data(), buf.size());
+    for (std::size_t i = 0; i < n; ++i) {
+      ASSERT_LE(buf[i].time_s + 3.7e-3, now + 1e-12) << "read too early, at " << now;
+      ASSERT_GT(buf[i].time_s, last);  // oldest first, each once
+      last = buf[i].time_s;
+    }
+    total += n;
+    // …and every sample that is due has been read: the next one is not yet readable.
+    EXPECT_EQ(total, static_cast<std::size_t>(std::floor((now - 3.7e-3) * rate + 1e-9))) << now;
+    EXPECT_GT(static_cast<double>(total + 1) / rate + 3.7e-3, now + 1e-12) << now;
+  }
+  EXPECT_EQ(rig.dropped_samples(), 0u);
+}
+
+// The latency only delays: the same samples (true time stamps, same values, bit for bit) reach
+// the host as without it, each L later; the rig's physics do not see it.
+TEST(RigSensor, HostLatencyDeliversTheSameSamplesLater) {
+  RigParams p = golden_params();
+  auto collect = [](const RigParams& params, double until_s) {
+    Rig rig(params);
+    std::vector<ForceSample> all, buf(4096);
+    rig.move_to(Axis::kZ, -0.6, 0.5, 100.0, 100.0);
+    for (int k = 1; 0.02 * k <= until_s + 1e-9; ++k) {
+      rig.advance_to(0.02 * k);
+      const std::size_t n = rig.read_samples(buf.data(), buf.size());
+      all.insert(all.end(), buf.begin(), buf.begin() + static_cast<long>(n));
+    }
+    return all;
+  };
+  const std::vector<ForceSample> now = collect(p, 1.5);
+  p.sensor.host_latency_s = 0.05;
+  const std::vector<ForceSample> late = collect(p, 1.5 + 0.06);  // 1.56 − 0.05 s ≥ 1.5 s
+  ASSERT_GE(late.size(), now.size());
+  for (std::size_t i = 0; i < now.size(); ++i) {
+    ASSERT_EQ(late[i].time_s, now[i].time_s) << i;
+    ASSERT_EQ(late[i].volts_x, now[i].volts_x) << i;
+    ASSERT_EQ(late[i].volts_z, now[i].volts_z) << i;
+  }
+}
+
+// The buffer holds read and not-yet-readable samples alike: a FIFO of 32 that the host leaves
+// for 40 ms overruns (the oldest 8 dropped); of the 32 kept (9…40 ms) those up to 40 − 10 ms
+// are readable, the rest stay buffered and come on later reads.
+TEST(RigSensor, HostLatencyKeepsTheBufferAndItsDroppedCount) {
+  RigParams p = golden_params();
+  p.sensor.host_latency_s = 0.010;
+  p.sample_buffer = 32;
+  Rig rig(p);
+  std::vector<ForceSample> buf(64);
+  rig.advance_to(0.040);  // 98 cycles: 40.14 ms, samples at 1…40 ms
+  ASSERT_NEAR(rig.time_s(), 0.0401408, 1e-9);
+  EXPECT_EQ(rig.dropped_samples(), 8u);
+  std::size_t n = rig.read_samples(buf.data(), buf.size());
+  ASSERT_EQ(n, 22u);  // 9…30 ms
+  EXPECT_NEAR(buf[0].time_s, 0.009, 1e-12);
+  EXPECT_NEAR(buf[n - 1].time_s, 0.030, 1e-12);
+  EXPECT_EQ(rig.read_samples(buf.data(), buf.size()), 0u);  // 31 ms is not yet readable
+  rig.advance_to(0.045);                                    // 45.06 ms: 41…45 ms taken
+  n = rig.read_samples(buf.data(), 3);                      // `max` still limits
+  ASSERT_EQ(n, 3u);
+  EXPECT_NEAR(buf[0].time_s, 0.031, 1e-12);
+  n = rig.read_samples(buf.data(), buf.size());
+  ASSERT_EQ(n, 2u);  // 34, 35 ms
+  EXPECT_NEAR(buf[1].time_s, 0.035, 1e-12);
+  EXPECT_EQ(rig.dropped_samples(), 8u);
+}
+
 }  // namespace
 }  // namespace ipamacs::model
