@@ -24,8 +24,7 @@ RigParams wedge_rig() {
 
 // Z presses 0.5 mm into the wedge, then X slides ±1 mm/s every 2 s while Y holds;
 // the DAQ buffer is read every 20 ms as a 50 Hz control program would.
-void BM_WholeRigWedge(benchmark::State& state) {
-  const RigParams params = wedge_rig();
+void run_wedge(benchmark::State& state, const RigParams& params) {
   const double duration_s = 10.0;
   std::vector<ForceSample> buf(4096);
   double sum = 0.0;
@@ -47,12 +46,25 @@ void BM_WholeRigWedge(benchmark::State& state) {
   state.counters["sim_s_per_wall_s"] = benchmark::Counter(
       duration_s * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
+void BM_WholeRigWedge(benchmark::State& state) { run_wedge(state, wedge_rig()); }
 BENCHMARK(BM_WholeRigWedge)->Unit(benchmark::kMillisecond);
+
+// The same with the sensor channel's imperfections on (docs/model.md#amplifier,
+// docs/model.md#host-latency): a 2nd-order 20 Hz amplifier on both channels, 5 ms latency.
+void BM_WholeRigWedgeAmplifier(benchmark::State& state) {
+  RigParams p = wedge_rig();
+  p.sensor.x.amplifier_cutoff_hz = p.sensor.z.amplifier_cutoff_hz = 20.0;
+  p.sensor.host_latency_s = 0.005;
+  run_wedge(state, p);
+}
+BENCHMARK(BM_WholeRigWedgeAmplifier)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::printf("(a 30-minute protocol at 300x real time takes 6 s)\n");
   return ipamacs::bench::run_with_verdicts(
-      argc, argv, {{"BM_WholeRigWedge", "whole rig: 3 stages + sensor at 1 kHz + wedge", 300}});
+      argc, argv,
+      {{"BM_WholeRigWedge", "whole rig: 3 stages + sensor at 1 kHz + wedge", 300},
+       {"BM_WholeRigWedgeAmplifier", "the same, amplifier low-pass + host latency on", 300}});
 }
