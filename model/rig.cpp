@@ -49,7 +49,7 @@ Rig::Rig(const RigParams& params)
   cycle_s_ = params_.stages[0].units.cycle_s;
   for (int a = 0; a < 3; ++a) stages_[a] = std::make_unique<Stage>(params_.stages[a]);
   sensor_ = std::make_unique<ForceSensor>(params_.sensor, params_.seed);
-  environment_ = make_environment(params_.environment);
+  environment_ = make_environment(params_.environment, cycle_s_);
   pending_.reserve(64);
 }
 
