@@ -228,12 +228,63 @@ const BadRig kBadRigs[] = {
      "rig.toml:2:16: ", "expected a lag in [0, 1] s (0: none)"},
     {"WedgeAngle", "[environment]\nkind = \"plane\"\nwedge_angle_deg = 60\n",
      "rig.toml:3:19: ", "expected a wedge angle in (-45, 45) deg"},
+    // The contact layer and stick–slip keys (docs/model.md#contact-layer, #stick-slip).
+    {"StaticBelowKinetic",
+     "[environment]\nkind = \"wedge\"\nfriction_coefficient = 0.2\nstatic_friction_coefficient = "
+     "0.15\n",
+     "rig.toml:4:31: ",
+     "[environment] static_friction_coefficient = 0.15: expected >= friction_coefficient 0.2 (a "
+     "sticking tip holds at least the sliding friction)"},
+    {"KineticAboveDefaultStatic", "[environment]\nfriction_coefficient = 0.2\n",
+     "rig.toml:2:24: ", "static_friction_coefficient = 0.1: expected >= friction_coefficient 0.2"},
+    {"NegativeStaticFriction", "[environment]\nstatic_friction_coefficient = -0.1\n",
+     "rig.toml:2:31: ", "expected a friction coefficient >= 0"},
+    {"LayerStiffness", "[contact_layer]\nenabled = true\nstiffness_mn_per_mm = 0\n",
+     "rig.toml:3:23: ", "[contact_layer] stiffness_mn_per_mm = 0: expected a stiffness > 0 mN/mm"},
+    {"LayerDamping", "[contact_layer]\ndamping_mn_s_per_mm = -0.1\n", "rig.toml:2:23: ",
+     "[contact_layer] damping_mn_s_per_mm = -0.1: expected a damping >= 0 mN·s/mm"},
+    {"LayerEnabled", "[contact_layer]\nenabled = 1\n",
+     "rig.toml:2:11: ", "[contact_layer] enabled: expected true or false"},
+    {"LayerUnknownKey", "[contact_layer]\nstiffness = 3\n",
+     "rig.toml:2:1: ", "unknown key 'stiffness' in [contact_layer]"},
     {"NegativeStiffness", "[environment]\ncontact_stiffness_mn_per_mm = -1\n",
      "rig.toml:2:31: ", "expected a stiffness > 0 mN/mm"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Kinds, RigFileRejects, ::testing::ValuesIn(kBadRigs),
                          [](const auto& info) { return std::string(info.param.name); });
+
+// The issue-16 contact keys reach the model: [contact_layer] and µ_s, and what reference.toml
+// leaves them at (off; µ_s = µ, so the friction is the plain regularised Coulomb law).
+TEST(RigFile, ContactLayerAndStaticFrictionReachTheEnvironment) {
+  const RigParams r = parse_rig_params(R"(
+[environment]
+kind = "wedge"
+friction_coefficient = 0.1
+static_friction_coefficient = 0.15
+[contact_layer]
+enabled = true
+stiffness_mn_per_mm = 3.3
+damping_mn_s_per_mm = 0.05
+)",
+                                       "rig.toml");
+  EXPECT_EQ(r.environment.kind, EnvironmentKind::kPlane);
+  EXPECT_EQ(r.environment.static_friction_coefficient, 0.15);
+  EXPECT_EQ(r.environment.friction_coefficient, 0.1);
+  EXPECT_TRUE(r.environment.layer.enabled);
+  EXPECT_EQ(r.environment.layer.stiffness_mn_per_mm, 3.3);
+  EXPECT_EQ(r.environment.layer.damping_mn_s_per_mm, 0.05);
+  // µ_s = µ is allowed (no stiction).
+  EXPECT_NO_THROW(parse_rig_params(
+      "[environment]\nfriction_coefficient = 0.3\nstatic_friction_coefficient = 0.3\n", "r.toml"));
+
+  const RigParams ref = load_rig_params(kReference);
+  EXPECT_FALSE(ref.environment.layer.enabled);
+  EXPECT_EQ(ref.environment.static_friction_coefficient, ref.environment.friction_coefficient);
+  const RigParams wedge = load_rig_params(std::string(IPAMACS_SOURCE_DIR) + "/data/rig/wedge.toml");
+  EXPECT_FALSE(wedge.environment.layer.enabled);
+  EXPECT_EQ(wedge.environment.static_friction_coefficient, wedge.environment.friction_coefficient);
+}
 
 TEST(RigFile, ReferenceRigFilesAllLoad) {
   for (const char* name : {"reference", "wedge", "weight", "probe", "pad", "loopback", "daq_double",
