@@ -71,13 +71,14 @@
 // exactly in update(). Out of contact the layer relaxes freely, d_l·e^{−t·k_l/c_l}. The layer
 // acts along the normal (Z) only (no shear compliance: friction and the wedge's normal reaction
 // use the measured normal force as before); it applies to kPlane, kProbe and kPad — whatever the
-// tip touches — and not to kWeight (the wire hooks onto the beam; its stiffness is k_c). A rigid
-// surface under a soft coating is told apart from a soft surface of the same static stiffness
-// because the layer (i) goes wherever the tip goes (the same k_l on the wedge, probe and pad),
-// and (ii) relaxes with τ = (c_s + c_l)/(k_s + k_l) and has the dynamic stiffness
-// Z_s·Z_l/(Z_s + Z_l), Z = k + iω·c: its storage stiffness rises from k_s·k_l/K to
-// (k_s·c_l² + k_l·c_s²)/C² above 1/τ, where a soft Kelvin–Voigt surface's stays k_c (it only adds
-// damping).
+// tip touches (for the probe, under the plate/beam junction, whatever compliance that contact
+// has: a rig whose probe meets the bare plate leaves it off) — and not to kWeight (the wire
+// hooks onto the beam; its stiffness is k_c). A rigid surface under a soft coating is told apart
+// from a soft surface of the same static stiffness because the layer (i) goes wherever the tip
+// goes (the same k_l on the wedge, probe and pad), and (ii) relaxes with τ = (c_s + c_l)/(k_s +
+// k_l) and has the dynamic stiffness Z_s·Z_l/(Z_s + Z_l), Z = k + iω·c: its storage stiffness
+// rises from k_s·k_l/K to (k_s·c_l² + k_l·c_s²)/C² above 1/τ, where a soft Kelvin–Voigt
+// surface's stays k_c (it only adds damping).
 //
 //   auto env = make_environment(EnvironmentParams{}, /*interval_s=*/409.6e-6);   // free
 //   ContactLaw law = env->contact_law(tip);   /* integrate the beam */   env->update(tip1, h);
