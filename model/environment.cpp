@@ -143,7 +143,7 @@ class PlaneEnvironment final : public Environment {
                 : spring_law(p_.contact_stiffness_mn_per_mm, z_s, p_.contact_damping_mn_s_per_mm);
     const double f_n = std::max(tip.normal_force_mn, 0.0);
     law.x.constant_mn = -f_n * tan_alpha_;
-    add_friction(law.x, p_.friction_coefficient, p_.static_friction_coefficient, f_n, tip.vx_mm_s,
+    add_friction(law.x, p_.friction_coefficient, p_.static_friction(), f_n, tip.vx_mm_s,
                  p_.friction_velocity_mm_s);
     return law;
   }
@@ -379,9 +379,8 @@ void EnvironmentParams::validate() const {
         reject("wedge_angle_deg", "in (-45, 45) deg", wedge_angle_deg);
       }
       require_non_negative("friction_coefficient", friction_coefficient);
-      if (!(static_friction_coefficient >= friction_coefficient) ||
-          !std::isfinite(static_friction_coefficient)) {
-        reject("static_friction_coefficient", ">= friction_coefficient",
+      if (!(static_friction() >= friction_coefficient) || !std::isfinite(static_friction())) {
+        reject("static_friction_coefficient", ">= friction_coefficient (or 0: equal to it)",
                static_friction_coefficient);
       }
       require_positive("contact_stiffness_mn_per_mm", contact_stiffness_mn_per_mm);

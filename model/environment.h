@@ -122,7 +122,12 @@ struct EnvironmentParams {
   double wedge_angle_deg = 5.0;
   double friction_coefficient = 0.1;           ///< lateral = µ·normal (Teflon + grease)
   /// Static friction µ_s ≥ µ (stick–slip): a sticking tip holds up to µ_s·normal.
-  double static_friction_coefficient = 0.1;
+  /// 0: µ (no stiction), so a file that raises µ alone stays valid. Read through
+  /// static_friction().
+  double static_friction_coefficient = 0.0;
+  double static_friction() const {
+    return static_friction_coefficient > 0.0 ? static_friction_coefficient : friction_coefficient;
+  }
   double contact_stiffness_mn_per_mm = 500.0;  ///< "rigid": ≫ k_F (≈ 3–9 mN/mm); also probe, wire
   double contact_damping_mn_s_per_mm = 0.5;  ///< also probe, wire and pad
   double friction_velocity_mm_s = 1e-3;      ///< regularisation of sign(v) in friction

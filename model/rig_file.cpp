@@ -610,7 +610,7 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
         .number("friction_coefficient", &e.friction_coefficient,
                 R::non_negative("a friction coefficient", ""))
         .number("static_friction_coefficient", &e.static_friction_coefficient,
-                R::non_negative("a friction coefficient", "", ">= friction_coefficient"))
+                R::non_negative("a friction coefficient", "", ">= friction_coefficient; 0: equal to it"))
         .number("contact_stiffness_mn_per_mm", &e.contact_stiffness_mn_per_mm, stiffness)
         .number("contact_damping_mn_s_per_mm", &e.contact_damping_mn_s_per_mm, damping)
         .number("friction_velocity_mm_s", &e.friction_velocity_mm_s,
@@ -634,7 +634,7 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
         .number("pad_reference_velocity_mm_s", &e.pad_reference_velocity_mm_s,
                 R::positive("a velocity", "mm/s"))
         .apply(*t);
-    if (e.static_friction_coefficient < e.friction_coefficient) {
+    if (e.static_friction() < e.friction_coefficient) {
       const toml::node* at = t->get("static_friction_coefficient");
       if (!at) at = t->get("friction_coefficient");
       throw RigFileError(where(at->source(), source) +
@@ -642,7 +642,7 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
                          rig_number_text(e.static_friction_coefficient) +
                          ": expected >= friction_coefficient " +
                          rig_number_text(e.friction_coefficient) +
-                         " (a sticking tip holds at least the sliding friction)");
+                         " (a sticking tip holds at least the sliding friction; 0: equal to it)");
     }
   }
   try {

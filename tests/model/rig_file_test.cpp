@@ -234,9 +234,7 @@ const BadRig kBadRigs[] = {
      "0.15\n",
      "rig.toml:4:31: ",
      "[environment] static_friction_coefficient = 0.15: expected >= friction_coefficient 0.2 (a "
-     "sticking tip holds at least the sliding friction)"},
-    {"KineticAboveDefaultStatic", "[environment]\nfriction_coefficient = 0.2\n",
-     "rig.toml:2:24: ", "static_friction_coefficient = 0.1: expected >= friction_coefficient 0.2"},
+     "sticking tip holds at least the sliding friction; 0: equal to it)"},
     {"NegativeStaticFriction", "[environment]\nstatic_friction_coefficient = -0.1\n",
      "rig.toml:2:31: ", "expected a friction coefficient >= 0"},
     {"LayerStiffness", "[contact_layer]\nenabled = true\nstiffness_mn_per_mm = 0\n",
@@ -274,16 +272,18 @@ damping_mn_s_per_mm = 0.05
   EXPECT_TRUE(r.environment.layer.enabled);
   EXPECT_EQ(r.environment.layer.stiffness_mn_per_mm, 3.3);
   EXPECT_EQ(r.environment.layer.damping_mn_s_per_mm, 0.05);
-  // µ_s = µ is allowed (no stiction).
+  // µ_s = µ is allowed (no stiction), and so is raising µ alone (µ_s 0: equal to µ).
   EXPECT_NO_THROW(parse_rig_params(
       "[environment]\nfriction_coefficient = 0.3\nstatic_friction_coefficient = 0.3\n", "r.toml"));
+  const RigParams raised = parse_rig_params("[environment]\nfriction_coefficient = 0.3\n", "r.toml");
+  EXPECT_EQ(raised.environment.static_friction(), 0.3);
 
   const RigParams ref = load_rig_params(kReference);
   EXPECT_FALSE(ref.environment.layer.enabled);
-  EXPECT_EQ(ref.environment.static_friction_coefficient, ref.environment.friction_coefficient);
+  EXPECT_EQ(ref.environment.static_friction(), ref.environment.friction_coefficient);
   const RigParams wedge = load_rig_params(std::string(IPAMACS_SOURCE_DIR) + "/data/rig/wedge.toml");
   EXPECT_FALSE(wedge.environment.layer.enabled);
-  EXPECT_EQ(wedge.environment.static_friction_coefficient, wedge.environment.friction_coefficient);
+  EXPECT_EQ(wedge.environment.static_friction(), wedge.environment.friction_coefficient);
 }
 
 TEST(RigFile, ReferenceRigFilesAllLoad) {
