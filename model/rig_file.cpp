@@ -56,6 +56,10 @@ constexpr double kMinServoCycleS = 102.4e-6;
 // and a 10 ms cycle ends in a following-error stop.
 constexpr double kCyclesPerTimeConstant = 10.0;
 
+// The key catalogue being collected (rig_params_from_table's `keys`), per thread so that
+// readers in parallel threads do not see each other's.
+thread_local std::vector<RigKeyInfo>* t_keys = nullptr;
+
 // One table's keys and where their values go.
 class Binder {
  public:
@@ -65,6 +69,7 @@ class Binder {
   Binder(std::string table, const std::string& source, Origins* origins = nullptr)
       : table_(std::move(table)), source_(source), origins_(origins) {}
   Binder& number(const char* key, double* target, RigRange range) {
+    catalogue(key, RigKeyInfo::Kind::kNumber, &range, target);
     return bind(
         key, target,
         [target, range](const toml::node& node, const std::string& at, const std::string& label) {
@@ -73,6 +78,7 @@ class Binder {
   }
   /// A whole number in [lo, hi] stored as double (counts_per_rev).
   Binder& whole(const char* key, double* target, RigRange range) {
+    catalogue(key, RigKeyInfo::Kind::kWhole, &range, target);
     return bind(
         key, target,
         [target, range](const toml::node& node, const std::string& at, const std::string& label) {
@@ -87,6 +93,7 @@ class Binder {
   template <typename Int>
   Binder& integer(const char* key, Int* target, std::int64_t lo, std::int64_t hi,
                   const std::string& what, const std::string& why = {}) {
+    catalogue(key, RigKeyInfo::Kind::kInteger, nullptr, nullptr);
     return bind(
         key, target, [=](const toml::node& node, const std::string& at, const std::string& label) {
           const std::string range = what + " in [" + std::to_string(lo) + ", " +
@@ -101,6 +108,7 @@ class Binder {
         });
   }
   Binder& boolean(const char* key, bool* target) {
+    catalogue(key, RigKeyInfo::Kind::kBoolean, nullptr, nullptr);
     return bind(key, target,
                 [target](const toml::node& node, const std::string& at, const std::string& label) {
                   if (!node.is_boolean())
@@ -110,6 +118,7 @@ class Binder {
   }
   /// A string converted by `convert`, whose std::invalid_argument becomes a located error.
   Binder& text(const char* key, std::function<void(const std::string&)> convert) {
+    catalogue(key, RigKeyInfo::Kind::kText, nullptr, nullptr);
     return bind(key, nullptr,
                 [convert](const toml::node& node, const std::string& at, const std::string& label) {
                   if (!node.is_string()) throw RigFileError(at + label + ": expected a string");
@@ -170,6 +179,22 @@ class Binder {
     const void* target;
     Store store;
   };
+  // Only the Binders of tables the file has are made, so the catalogue lists those tables.
+  // The value the target holds now, before this table is applied, is what the reader uses
+  // when the file does not give the key.
+  void catalogue(const char* key, RigKeyInfo::Kind kind, const RigRange* range,
+                 const double* target) const {
+    if (!t_keys) return;
+    RigKeyInfo info;
+    info.key = table_ + "." + key;
+    info.kind = kind;
+    if (range) info.range = *range;
+    if (target) info.value = *target;
+    for (const RigKeyInfo& k : *t_keys) {
+      if (k.key == info.key) return;  // [stage] etc. are read once per axis
+    }
+    t_keys->push_back(std::move(info));
+  }
   Binder& bind(const char* key, const void* target, Store store) {
     entries_.push_back({key, target, std::move(store)});
     return *this;
@@ -532,6 +557,17 @@ StageParams parse_stage_params(const std::string& text, const std::string& sourc
 
 RigParams parse_rig_params(const std::string& text, const std::string& source) {
   return rig_params_from_table(resolve_rig_base(parse_rig_toml(text, source), source), source);
+}
+
+RigParams rig_params_from_table(const toml::table& root, const std::string& source,
+                                std::vector<RigKeyInfo>* keys) {
+  struct Collect {
+    std::vector<RigKeyInfo>* previous = t_keys;
+    ~Collect() { t_keys = previous; }
+  } collect;
+  if (keys) keys->clear();
+  t_keys = keys;
+  return rig_params_from_table(root, source);
 }
 
 RigParams rig_params_from_table(const toml::table& root, const std::string& source) {

@@ -9,7 +9,10 @@
 
 #include <toml++/toml.h>
 
+#include <limits>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "model/rig_file.h"
 #include "model/rig_table.h"
@@ -37,5 +40,25 @@ struct RigFile {
 RigFile load_rig_file(const std::string& path);
 /// The model part of an already merged table (what load_rig_params does after reading).
 RigParams rig_params_from_table(const toml::table& root, const std::string& source);
+
+/// One key the model reader knows, as it checks it: for tools that set values in the table
+/// and read it again (`ipamacs fit rig`, docs/protocols.md#rig-fit), so that the ranges are
+/// the reader's own and written down once.
+struct RigKeyInfo {
+  enum class Kind { kNumber, kWhole, kInteger, kBoolean, kText };
+  std::string key;  ///< dotted path in the merged table: "axes.z.friction.coulomb_nm"
+  Kind kind = Kind::kNumber;
+  std::optional<RigRange> range;  ///< kNumber and kWhole: the physical range checked
+  /// kNumber and kWhole: the value used when the file does not give the key (the default,
+  /// or for [axes.<a>.<table>] the common table's value for the first axis read); else NaN.
+  double value = std::numeric_limits<double>::quiet_NaN();
+};
+/// rig_params_from_table that also lists in `keys` every key of every table the reader
+/// read: the common stage tables always, [axes.<a>.<table>] for the axes the file has,
+/// the other tables ([sensor.z], [command_path], …) when the file has them. Throws as the
+/// two-argument form (`keys` then holds what was listed up to the error).
+///   std::vector<RigKeyInfo> keys;  rig_params_from_table(table, path, &keys);
+RigParams rig_params_from_table(const toml::table& root, const std::string& source,
+                                std::vector<RigKeyInfo>* keys);
 
 }  // namespace ipamacs::model

@@ -78,7 +78,8 @@ add_executable(identification_tests identification/arx_test.cpp identification/l
                identification/motor_fit_test.cpp identification/motor_rig_file_test.cpp
                identification/periodogram_test.cpp identification/sensor_calibration_test.cpp
                identification/calibration_segmentation_test.cpp
-               identification/polynomial_fit_test.cpp identification/servo_check_test.cpp)
+               identification/polynomial_fit_test.cpp identification/servo_check_test.cpp
+               identification/rig_fit_test.cpp)
 target_link_libraries(identification_tests PRIVATE ipamacs::identification Eigen3::Eigen GTest::gtest GTest::gtest_main)
 # The sensor-calibration tests log the control program on the simulated rig (the
 # published way to produce calibration logs), so they link those two as well.

@@ -1,0 +1,696 @@
+#include "identification/rig_fit.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <nlopt.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "controller/pattern_file.h"
+#include "core/input_file.h"
+#include "core/number_format.h"
+#include "core/r_squared.h"
+#include "hw/sim/sim_rig.h"
+#include "identification/log_table.h"
+#include "identification/rig_overlay.h"
+#include "model/rig_toml.h"
+
+namespace ipamacs::identification {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kChannels = 5;            // X, Y, Z position, lateral, normal force
+constexpr double kMissingSigma = 10.0;  // a row the model did not reach counts as 10 σ
+constexpr std::uint64_t kSeedOffset = 1000;
+constexpr double kJacobianStep = 0.02;  // of the unit interval
+constexpr double kAtBound = 0.01;       // of the unit interval
+constexpr double kMaxCorrelation = 0.95;
+constexpr double kMinR2 = 0.9;
+
+double channel(const RigRun& r, int c, std::size_t n) {
+  return c < 3 ? r.position_mm[c][n] : r.force_mn[c - 3][n];
+}
+double channel(const controller::LogRow& row, int c) {
+  return c < 3 ? row.position_mm[c] : row.force_mn[c - 3];
+}
+
+// σ of white noise on a smooth signal: the MAD of its fourth differences, /√70.
+double noise_sigma(const std::vector<double>& y) {
+  if (y.size() < 5) return 0.0;
+  std::vector<double> d;
+  d.reserve(y.size() - 4);
+  for (std::size_t n = 2; n + 2 < y.size(); ++n) {
+    d.push_back(std::fabs(y[n - 2] - 4 * y[n - 1] + 6 * y[n] - 4 * y[n + 1] + y[n + 2]));
+  }
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return 1.4826 * d[d.size() / 2] / std::sqrt(70.0);
+}
+
+double parse_number(const std::string& s, const std::string& what) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != s.size() || !std::isfinite(v)) {
+    throw std::invalid_argument("--free " + what + ": '" + s + "' is not a number");
+  }
+  return v;
+}
+
+std::vector<std::string> split_dots(const std::string& key) {
+  std::vector<std::string> parts;
+  std::size_t from = 0;
+  for (;;) {
+    const std::size_t dot = key.find('.', from);
+    parts.push_back(key.substr(from, dot - from));
+    if (dot == std::string::npos) break;
+    from = dot + 1;
+  }
+  return parts;
+}
+
+// Sets `key` (dotted) in `root` to v, creating the tables on the way.
+void set_value(toml::table& root, const std::string& key, double v) {
+  const std::vector<std::string> parts = split_dots(key);
+  toml::table* t = &root;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    toml::node* n = t->get(parts[i]);
+    if (!n) n = &t->insert_or_assign(parts[i], toml::table{}).first->second;
+    if (!n->is_table()) {
+      throw std::invalid_argument("--free " + key + ": '" + parts[i] + "' is not a table");
+    }
+    t = n->as_table();
+  }
+  t->insert_or_assign(parts.back(), v);
+}
+
+const char* kind_text(model::RigKeyInfo::Kind k) {
+  switch (k) {
+    case model::RigKeyInfo::Kind::kNumber:
+      return "a number";
+    case model::RigKeyInfo::Kind::kWhole:
+      return "a whole number";
+    case model::RigKeyInfo::Kind::kInteger:
+      return "an integer";
+    case model::RigKeyInfo::Kind::kBoolean:
+      return "true or false";
+    case model::RigKeyInfo::Kind::kText:
+      return "a string";
+  }
+  return "";
+}
+
+// One free key, resolved against the START rig.
+struct Dimension {
+  std::string key;
+  double start = 0.0, low = 0.0, high = 0.0;
+  bool log_scale = false;
+  double value(double u) const {
+    u = std::clamp(u, 0.0, 1.0);
+    return log_scale ? low * std::pow(high / low, u) : low + u * (high - low);
+  }
+  double unit(double v) const {
+    const double u =
+        log_scale ? std::log(v / low) / std::log(high / low) : (v - low) / (high - low);
+    return std::clamp(u, 0.0, 1.0);
+  }
+};
+
+// The START rig and the runs, ready to evaluate candidates.
+class Problem {
+ public:
+  Problem(const std::string& rig_file, const std::vector<RigRun>& runs, const RigFitOptions& o)
+      : rig_file_(rig_file), runs_(runs), options_(o), table_(model::load_rig_toml(rig_file)) {
+    // Every free key's table exists in the table the catalogue is read from, so the
+    // catalogue lists it (an empty table is what an absent one means to the reader).
+    toml::table probe = table_;
+    for (const FreeRigKey& f : o.free) {
+      const std::vector<std::string> parts = split_dots(f.key);
+      toml::table* t = &probe;
+      for (std::size_t i = 0; i + 1 < parts.size() && t; ++i) {
+        toml::node* n = t->get(parts[i]);
+        if (!n) n = &t->insert_or_assign(parts[i], toml::table{}).first->second;
+        t = n->as_table();
+      }
+    }
+    std::vector<model::RigKeyInfo> catalogue;
+    start_ = model::rig_params_from_table(probe, rig_file, &catalogue);
+    for (const FreeRigKey& f : o.free) dims_.push_back(resolve(f, catalogue));
+    seed_ = o.seed ? *o.seed : start_.seed + kSeedOffset;
+    for (const RigRun& r : runs_) {
+      if (r.t_s.size() < 5) throw std::invalid_argument(r.name + ": fewer than 5 log rows");
+      std::array<double, kChannels> s{};
+      for (int c = 0; c < kChannels; ++c) {
+        const std::vector<double>& y = c < 3 ? r.position_mm[c] : r.force_mn[c - 3];
+        const double floor =
+            c < 3
+                ? 1.0 / start_.stages[c].counts_per_mm()
+                : 0.1 * std::max((c == 3 ? start_.sensor.x : start_.sensor.z).noise.sigma_mn, 1e-3);
+        s[c] = std::max(noise_sigma(y), floor);
+      }
+      sigma_.push_back(s);
+      // Parsed once here for its errors; each evaluation parses its own (muparser objects
+      // are not shared between threads).
+      controller::parse_pattern_file(r.pattern_text, r.pattern_name);
+    }
+    threads_ = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+  }
+
+  const std::vector<Dimension>& dims() const { return dims_; }
+  std::uint64_t seed() const { return seed_; }
+  const std::array<double, kChannels>& sigma(std::size_t r) const { return sigma_[r]; }
+  double period_s() const { return 1.0 / options_.control.frequency_hz; }
+
+  model::RigParams params(const std::vector<double>& values) const {
+    toml::table t = table_;
+    for (std::size_t i = 0; i < dims_.size(); ++i) set_value(t, dims_[i].key, values[i]);
+    return model::rig_params_from_table(t, rig_file_);
+  }
+
+  // The model's rows of every run, in parallel threads.
+  std::vector<std::vector<controller::LogRow>> simulate(const std::vector<double>& values) const {
+    const model::RigParams rig = params(values);
+    std::vector<std::vector<controller::LogRow>> rows(runs_.size());
+    std::vector<std::string> errors(runs_.size());
+    std::atomic<std::size_t> next{0};
+    auto work = [&]() {
+      for (std::size_t i = next++; i < runs_.size(); i = next++) {
+        try {
+          rows[i] = run_model(rig, runs_[i], options_, seed_ + i);
+        } catch (const std::exception& e) {
+          errors[i] = e.what();
+        }
+      }
+    };
+    const std::size_t n = std::min<std::size_t>(threads_, runs_.size());
+    std::vector<std::thread> pool;
+    for (std::size_t k = 1; k < n; ++k) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+    for (const std::string& e : errors) {
+      if (!e.empty()) throw std::invalid_argument(e);
+    }
+    return rows;
+  }
+
+  static std::vector<controller::LogRow> run_model(model::RigParams rig, const RigRun& run,
+                                                   const RigFitOptions& o, std::uint64_t seed) {
+    rig.seed = seed;
+    controller::PatternFile patterns =
+        controller::parse_pattern_file(run.pattern_text, run.pattern_name);
+    double total_s = 0.0;
+    for (const auto& p : patterns.patterns) total_s += p.duration_ms * 1e-3;
+    hw::SimRig sim(rig);
+    controller::ControlProgram program(std::move(patterns), o.calibration, o.control,
+                                       sim.handles());
+    std::vector<controller::LogRow> rows;
+    Sink sink(rows, static_cast<std::size_t>(total_s * o.control.frequency_hz) + 4);
+    program.run(sink);
+    return rows;
+  }
+
+  // Weighted residuals e (row-major: run, row, channel), rows the model did not reach at
+  // kMissingSigma.
+  std::vector<double> residuals(const std::vector<std::vector<controller::LogRow>>& model) const {
+    std::vector<double> e;
+    const double T = period_s();
+    for (std::size_t r = 0; r < runs_.size(); ++r) {
+      const RigRun& log = runs_[r];
+      const std::vector<controller::LogRow>& m = model[r];
+      for (std::size_t n = 0; n < log.t_s.size(); ++n) {
+        const controller::LogRow* row = match(m, log.t_s[n], T);
+        for (int c = 0; c < kChannels; ++c) {
+          e.push_back(row ? (channel(*row, c) - channel(log, c, n)) / sigma_[r][c] : kMissingSigma);
+        }
+      }
+    }
+    return e;
+  }
+
+  double cost(const std::vector<double>& e) const {
+    const double d = options_.loss_scale;
+    double sum = 0.0;
+    for (const double x : e) {
+      const double a = std::fabs(x);
+      sum += a <= d ? x * x : 2.0 * d * a - d * d;  // Huber ρ(e²)
+    }
+    return e.empty() ? 0.0 : sum / static_cast<double>(e.size());
+  }
+
+  // The cost of a run with no row: every residual at kMissingSigma.
+  double refused_cost() const { return cost(std::vector<double>(1, kMissingSigma)); }
+
+  // The model row at time t (rows are n·T from 0, so by index; checked by time).
+  static const controller::LogRow* match(const std::vector<controller::LogRow>& m, double t,
+                                         double T) {
+    const long k = std::lround(t / T);
+    if (k < 0 || k >= static_cast<long>(m.size())) return nullptr;
+    const controller::LogRow& row = m[static_cast<std::size_t>(k)];
+    return std::fabs(row.time_s - t) < 0.5 * T ? &row : nullptr;
+  }
+
+ private:
+  class Sink final : public controller::LogSink {
+   public:
+    Sink(std::vector<controller::LogRow>& rows, std::size_t capacity) : rows_(rows) {
+      rows_.reserve(capacity);
+    }
+    void write(const controller::LogRow& row) noexcept override {
+      if (rows_.size() < rows_.capacity()) rows_.push_back(row);
+    }
+
+   private:
+    std::vector<controller::LogRow>& rows_;
+  };
+
+  Dimension resolve(const FreeRigKey& f, const std::vector<model::RigKeyInfo>& catalogue) const {
+    const model::RigKeyInfo* info = nullptr;
+    for (const model::RigKeyInfo& k : catalogue) {
+      if (k.key == f.key) info = &k;
+    }
+    if (!info) {
+      const std::size_t dot = f.key.rfind('.');
+      const std::string table = dot == std::string::npos ? "" : f.key.substr(0, dot);
+      std::string near;
+      for (const model::RigKeyInfo& k : catalogue) {
+        const bool numeric = k.kind == model::RigKeyInfo::Kind::kNumber;
+        if (numeric && !table.empty() && k.key.rfind(table + ".", 0) == 0 &&
+            k.key.find('.', table.size() + 1) == std::string::npos) {
+          near += (near.empty() ? "" : ", ") + k.key;
+        }
+      }
+      if (near.empty()) {
+        for (const model::RigKeyInfo& k : catalogue) {
+          if (k.kind == model::RigKeyInfo::Kind::kNumber && k.key.find('.') == k.key.rfind('.')) {
+            near += (near.empty() ? "" : ", ") + k.key;
+          }
+        }
+      }
+      throw std::invalid_argument("--free " + f.key + ": not a key of the rig file (numeric keys " +
+                                  (table.empty() ? "" : "of [" + table + "]") + ": " + near +
+                                  "; per-axis keys as axes.<x|y|z>.<table>.<key>)");
+    }
+    if (info->kind != model::RigKeyInfo::Kind::kNumber || !info->range) {
+      throw std::invalid_argument("--free " + f.key + ": the rig file expects " +
+                                  kind_text(info->kind) +
+                                  " there; only real-valued keys can be fitted");
+    }
+    const model::RigRange& range = *info->range;
+    Dimension d;
+    d.key = f.key;
+    const toml::node* given = table_.at_path(f.key).node();
+    if (given) {
+      d.start = given->value<double>().value_or(kNaN);
+    } else {
+      // Not in the file: the value the reader used (a per-axis key inherits the common
+      // table's; else the default).
+      d.start = info->value;
+    }
+    if (!std::isfinite(d.start)) {
+      throw std::invalid_argument("--free " + f.key + ": no start value in " + rig_file_ +
+                                  " (write it there)");
+    }
+    // The open ends of the range, moved inside by a relative hair.
+    const double eps = 1e-9;
+    double lo = range.lo, hi = range.hi;
+    if (range.lo_open)
+      lo = lo == 0.0 ? std::numeric_limits<double>::min() : lo + eps * std::fabs(lo);
+    if (range.hi_open) hi = hi - eps * std::fabs(hi);
+    if (f.low) {
+      d.low = *f.low;
+      d.high = *f.high;
+    } else {
+      if (d.start == 0.0) {
+        throw std::invalid_argument("--free " + f.key +
+                                    ": the start value is 0, so there is no interval around it; "
+                                    "give one as " +
+                                    f.key + "=LOW:HIGH");
+      }
+      d.low = d.start > 0 ? d.start / 4 : 4 * d.start;
+      d.high = d.start > 0 ? 4 * d.start : d.start / 4;
+    }
+    d.low = std::max(d.low, lo);
+    d.high = std::min(d.high, hi);
+    if (!(d.low < d.high)) {
+      throw std::invalid_argument("--free " + f.key + ": the interval [" +
+                                  core::format("%g", d.low) + ", " + core::format("%g", d.high) +
+                                  "] is empty inside the key's range (" + range.text() + ")");
+    }
+    if (!(d.start >= d.low && d.start <= d.high)) {
+      throw std::invalid_argument("--free " + f.key + ": the start value " +
+                                  core::format("%g", d.start) + " is outside the interval [" +
+                                  core::format("%g", d.low) + ", " + core::format("%g", d.high) +
+                                  "]");
+    }
+    d.log_scale = d.low > 0 && d.high / d.low >= 10.0;
+    return d;
+  }
+
+  std::string rig_file_;
+  const std::vector<RigRun>& runs_;
+  const RigFitOptions& options_;
+  toml::table table_;
+  model::RigParams start_;
+  std::vector<Dimension> dims_;
+  std::vector<std::array<double, kChannels>> sigma_;
+  std::uint64_t seed_ = 0;
+  unsigned threads_ = 1;
+};
+
+// R² of the pooled channels [from, to) of one run.
+// Channels whose standard deviation is below 3 σ of their noise (an axis that does not
+// move, a force channel without contact) carry no signal to explain and are left out; NaN
+// when none is left.
+double pooled_r2(const RigRun& log, const std::vector<controller::LogRow>& m, double T, int from,
+                 int to, const std::array<double, kChannels>& sigma) {
+  std::vector<double> y, yh;
+  for (int c = from; c < to; ++c) {
+    const std::vector<double>& col = c < 3 ? log.position_mm[c] : log.force_mn[c - 3];
+    // Pooled channels: each about its own mean, so one channel's offset is not variance.
+    double mean = 0.0, var = 0.0;
+    for (const double v : col) mean += v;
+    mean /= static_cast<double>(col.size());
+    for (const double v : col) var += (v - mean) * (v - mean);
+    if (std::sqrt(var / static_cast<double>(col.size())) < 3.0 * sigma[c]) continue;
+    for (std::size_t n = 0; n < log.t_s.size(); ++n) {
+      const controller::LogRow* row = Problem::match(m, log.t_s[n], T);
+      y.push_back(col[n] - mean);
+      yh.push_back(row ? channel(*row, c) - mean : kNaN);
+    }
+  }
+  return y.empty() ? kNaN : core::r_squared(y, yh);
+}
+
+}  // namespace
+
+RigRun load_rig_run(const std::string& pattern_file, const std::string& log_file) {
+  RigRun r;
+  r.name = log_file;
+  r.pattern_name = pattern_file;
+  r.pattern_text = core::read_input_file(pattern_file, {16u << 20, "pattern"});
+  const LogTable t = load_log_table(log_file);
+  if (t.columns.size() < 7) {
+    throw LogError(log_file +
+                   ": expected the 9 columns of an `ipamacs run` log "
+                   "(docs/file_formats.md#log), found " +
+                   std::to_string(t.columns.size()));
+  }
+  t.require_increasing(0);
+  if (t.rows() < 5) throw std::invalid_argument(log_file + ": fewer than 5 log rows");
+  r.t_s = t.column(0);
+  for (int a = 0; a < 3; ++a) r.position_mm[a] = t.column(2 + a);
+  for (int c = 0; c < 2; ++c) r.force_mn[c] = t.column(5 + c);
+  return r;
+}
+
+RigRun rig_run_from_rows(std::string name, std::string pattern_text,
+                         const std::vector<controller::LogRow>& rows) {
+  RigRun r;
+  r.pattern_name = name + " (pattern)";
+  r.name = std::move(name);
+  r.pattern_text = std::move(pattern_text);
+  for (const controller::LogRow& row : rows) {
+    r.t_s.push_back(row.time_s);
+    for (int a = 0; a < 3; ++a) r.position_mm[a].push_back(row.position_mm[a]);
+    for (int c = 0; c < 2; ++c) r.force_mn[c].push_back(row.force_mn[c]);
+  }
+  return r;
+}
+
+std::vector<FreeRigKey> parse_free_rig_keys(const std::string& spec) {
+  std::vector<FreeRigKey> keys;
+  std::size_t from = 0;
+  for (;;) {
+    const std::size_t comma = spec.find(',', from);
+    std::string item = spec.substr(from, comma - from);
+    FreeRigKey k;
+    const std::size_t eq = item.find('=');
+    k.key = item.substr(0, eq);
+    if (k.key.empty()) throw std::invalid_argument("--free: an empty key in '" + spec + "'");
+    if (eq != std::string::npos) {
+      const std::string bounds = item.substr(eq + 1);
+      const std::size_t colon = bounds.find(':');
+      if (colon == std::string::npos) {
+        throw std::invalid_argument("--free " + k.key + ": expected " + k.key +
+                                    "=LOW:HIGH, found '" + item + "'");
+      }
+      k.low = parse_number(bounds.substr(0, colon), k.key);
+      k.high = parse_number(bounds.substr(colon + 1), k.key);
+      if (!(*k.low < *k.high)) {
+        throw std::invalid_argument("--free " + k.key + ": LOW must be below HIGH in '" + item +
+                                    "'");
+      }
+    }
+    for (const FreeRigKey& other : keys) {
+      if (other.key == k.key) throw std::invalid_argument("--free " + k.key + ": given twice");
+    }
+    keys.push_back(k);
+    if (comma == std::string::npos) break;
+    from = comma + 1;
+  }
+  return keys;
+}
+
+void RigFitOptions::validate() const {
+  if (free.empty()) throw std::invalid_argument("fit rig: no free key (--free)");
+  if (global_evaluations < 1) throw std::invalid_argument("fit rig: global evaluations < 1");
+  if (local_evaluations < 0) throw std::invalid_argument("fit rig: local evaluations < 0");
+  if (!(loss_scale > 0.0)) throw std::invalid_argument("fit rig: loss scale must be > 0");
+  if (!(xtol_rel > 0.0)) throw std::invalid_argument("fit rig: xtol must be > 0");
+  if (threads < 0) throw std::invalid_argument("fit rig: threads must be >= 0");
+  control.validate();
+}
+
+RigFitResult fit_rig(const std::string& start_rig_file, const std::vector<RigRun>& runs,
+                     const RigFitOptions& o) {
+  o.validate();
+  if (runs.empty()) throw std::invalid_argument("fit rig: no run (--run PATTERN=LOG)");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Problem problem(start_rig_file, runs, o);
+  const std::vector<Dimension>& dims = problem.dims();
+  const std::size_t p = dims.size();
+  RigFitResult result;
+  result.seed = problem.seed();
+
+  RigFitProgress progress;
+  auto values_of = [&](const std::vector<double>& u) {
+    std::vector<double> v(p);
+    for (std::size_t i = 0; i < p; ++i) v[i] = dims[i].value(u[i]);
+    return v;
+  };
+  std::vector<double> best_u(p);
+  double best = HUGE_VAL;
+  auto evaluate = [&](const std::vector<double>& u, const char* stage) {
+    double c = 0.0;
+    try {
+      c = problem.cost(problem.residuals(problem.simulate(values_of(u))));
+    } catch (const model::RigFileError&) {
+      // A candidate the rig reader refuses (a check across keys, e.g. static below Coulomb
+      // friction): as if the model had logged nothing.
+      c = problem.refused_cost();
+      ++result.refused;
+    }
+    ++progress.evaluations;
+    if (c < best) {
+      best = c;
+      best_u = u;
+    }
+    progress.stage = stage;
+    progress.cost = c;
+    progress.best_cost = best;
+    progress.best = values_of(best_u);
+    if (o.progress) o.progress(progress);
+    return c;
+  };
+
+  std::vector<double> u(p);
+  for (std::size_t i = 0; i < p; ++i) u[i] = dims[i].unit(dims[i].start);
+  result.start_cost = evaluate(u, "start");
+  const std::vector<double> lb(p, 0.0), ub(p, 1.0);
+  struct Data {
+    std::function<double(const std::vector<double>&)> f;
+  };
+  auto run_stage = [&](nlopt::algorithm algorithm, int budget, const char* stage,
+                       std::vector<double>& x) {
+    if (budget <= 0) return;
+    nlopt::opt opt(algorithm, static_cast<unsigned>(p));
+    opt.set_lower_bounds(lb);
+    opt.set_upper_bounds(ub);
+    opt.set_maxeval(budget);
+    opt.set_xtol_rel(o.xtol_rel);
+    Data data{[&](const std::vector<double>& x) { return evaluate(x, stage); }};
+    opt.set_min_objective([](const std::vector<double>& x, std::vector<double>&,
+                             void* d) { return static_cast<Data*>(d)->f(x); },
+                          &data);
+    if (algorithm == nlopt::LN_BOBYQA) opt.set_initial_step(std::vector<double>(p, 0.05));
+    double f = 0.0;
+    try {
+      opt.optimize(x, f);
+    } catch (const nlopt::roundoff_limited&) {
+    }
+    x = best_u;
+  };
+  std::vector<double> x = u;
+  run_stage(nlopt::GN_DIRECT_L, o.global_evaluations, "global", x);
+  run_stage(nlopt::LN_BOBYQA, o.local_evaluations, "local", x);
+  x = best_u;
+  result.cost = best;
+
+  // The Jacobian of the weighted residuals at the optimum, central differences on the unit
+  // interval (one-sided at a bound), scaled to each key's units.
+  const std::vector<double> v_best = values_of(x);
+  const std::vector<std::vector<controller::LogRow>> fitted_rows = problem.simulate(v_best);
+  const std::vector<double> e0 = problem.residuals(fitted_rows);
+  const std::size_t m = e0.size();
+  Eigen::MatrixXd J(m, p);
+  for (std::size_t i = 0; i < p; ++i) {
+    std::vector<double> up = x, down = x;
+    up[i] = std::min(1.0, x[i] + kJacobianStep);
+    down[i] = std::max(0.0, x[i] - kJacobianStep);
+    const double h = dims[i].value(up[i]) - dims[i].value(down[i]);
+    const std::vector<double> eu = problem.residuals(problem.simulate(values_of(up)));
+    const std::vector<double> ed = problem.residuals(problem.simulate(values_of(down)));
+    progress.evaluations += 2;
+    progress.stage = "jacobian";
+    if (o.progress) o.progress(progress);
+    for (std::size_t k = 0; k < m; ++k) J(k, i) = (eu[k] - ed[k]) / h;
+  }
+  double ss = 0.0;
+  for (const double e : e0) ss += e * e;
+  const double s2 = m > p ? ss / static_cast<double>(m - p) : kNaN;
+  const Eigen::MatrixXd JtJ = J.transpose() * J;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(JtJ);
+  const Eigen::VectorXd sv = svd.singularValues();
+  const bool singular = p > 0 && (!(sv(p - 1) > 0.0) || sv(0) / sv(p - 1) > 1e12);
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Constant(p, p, kNaN);
+  if (!singular) cov = s2 * JtJ.inverse();
+  result.correlation.assign(p * p, kNaN);
+  for (std::size_t i = 0; i < p; ++i) {
+    FittedRigKey k;
+    k.key = dims[i].key;
+    k.start = dims[i].start;
+    k.value = v_best[i];
+    k.low = dims[i].low;
+    k.high = dims[i].high;
+    k.std_error = singular ? kNaN : std::sqrt(cov(i, i));
+    k.at_bound = x[i] < kAtBound || x[i] > 1.0 - kAtBound;
+    result.keys.push_back(k);
+    for (std::size_t j = 0; j < p; ++j) {
+      if (!singular) {
+        result.correlation[i * p + j] = cov(i, j) / std::sqrt(cov(i, i) * cov(j, j));
+      }
+    }
+  }
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    RigRunFit f;
+    f.name = runs[r].name;
+    f.r2_position = pooled_r2(runs[r], fitted_rows[r], problem.period_s(), 0, 3, problem.sigma(r));
+    f.r2_force = pooled_r2(runs[r], fitted_rows[r], problem.period_s(), 3, 5, problem.sigma(r));
+    f.sigma = problem.sigma(r);
+    f.completed = Problem::match(fitted_rows[r], runs[r].t_s.back(), problem.period_s());
+    result.runs.push_back(f);
+  }
+  result.evaluations = progress.evaluations;
+
+  // Why the result is poor.
+  for (const FittedRigKey& k : result.keys) {
+    if (k.at_bound) {
+      result.warnings.push_back(k.key + " = " + core::format("%.6g", k.value) +
+                                " sits at the bound of its interval [" +
+                                core::format("%.6g", k.low) + ", " + core::format("%.6g", k.high) +
+                                "]: widen it (" + k.key + "=LOW:HIGH) or check the start rig");
+    }
+  }
+  if (singular) {
+    result.warnings.push_back(
+        "the Jacobian is singular: some free key does not change what the runs log (or two "
+        "act alike); free fewer keys or add a run that excites them");
+  }
+  for (std::size_t i = 0; i < p; ++i) {
+    for (std::size_t j = i + 1; j < p; ++j) {
+      const double c = result.correlation[i * p + j];
+      if (std::fabs(c) > kMaxCorrelation) {
+        result.warnings.push_back(dims[i].key + " and " + dims[j].key +
+                                  " cannot be told apart by these runs (correlation " +
+                                  core::format("%+.3f", c) + ")");
+      }
+    }
+  }
+  for (const RigRunFit& f : result.runs) {
+    if (!f.completed) result.warnings.push_back(f.name + ": the fitted rig's run stopped early");
+    if (!(f.r2_position >= kMinR2) && !std::isnan(f.r2_position)) {
+      result.warnings.push_back(f.name + ": R² of the positions " +
+                                core::format("%.4f", f.r2_position) + " < 0.9");
+    }
+    if (!(f.r2_force >= kMinR2) && !std::isnan(f.r2_force)) {
+      result.warnings.push_back(f.name + ": R² of the forces " + core::format("%.4f", f.r2_force) +
+                                " < 0.9");
+    }
+  }
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+std::string RigFitResult::report() const {
+  std::ostringstream o;
+  const std::size_t p = keys.size();
+  o << core::format("rig fit: %zu key%s, %zu run%s, %ld evaluations, %.1f s, noise seed %llu\n", p,
+                    p == 1 ? "" : "s", runs.size(), runs.size() == 1 ? "" : "s", evaluations,
+                    wall_s, static_cast<unsigned long long>(seed));
+  o << core::format("  cost (mean Huber ρ of the weighted residuals): start %.4g, fitted %.4g\n",
+                    start_cost, cost);
+  if (refused > 0) {
+    o << core::format("  %ld candidate%s refused by the rig reader (cross-key checks)\n", refused,
+                      refused == 1 ? "" : "s");
+  }
+  for (const FittedRigKey& k : keys) {
+    o << core::format("  %-40s %.6g ± %.2g  (start %.6g, interval [%.6g, %.6g])%s\n", k.key.c_str(),
+                      k.value, k.std_error, k.start, k.low, k.high, k.at_bound ? "  AT BOUND" : "");
+  }
+  for (std::size_t i = 0; i < p; ++i) {
+    for (std::size_t j = i + 1; j < p; ++j) {
+      o << core::format("  correlation %s ~ %s: %+.3f\n", keys[i].key.c_str(), keys[j].key.c_str(),
+                        correlation[i * p + j]);
+    }
+  }
+  for (const RigRunFit& r : runs) {
+    o << core::format(
+        "  %s: R² positions %.5f, forces %.5f (σ: X %.2g, Y %.2g, Z %.2g mm; Fx %.2g, Fz %.2g "
+        "mN)\n",
+        r.name.c_str(), r.r2_position, r.r2_force, r.sigma[0], r.sigma[1], r.sigma[2], r.sigma[3],
+        r.sigma[4]);
+  }
+  for (const std::string& w : warnings) o << "  WARNING: " << w << "\n";
+  return o.str();
+}
+
+std::string RigFitResult::rig_file(const std::string& base_rig,
+                                   const std::vector<std::string>& sources) const {
+  std::vector<std::string> comment{"Written by `ipamacs fit rig`: rig keys fitted from"};
+  for (const std::string& s : sources) comment.push_back("  " + s);
+  comment.push_back("on top of the base rig below. Use it wherever --rig is accepted.");
+  std::vector<std::pair<std::string, double>> values;
+  for (const FittedRigKey& k : keys) values.emplace_back(k.key, k.value);
+  return rig_overlay_text(comment, base_rig, group_rig_values(values));
+}
+
+std::vector<controller::LogRow> simulate_rig_run(const std::string& rig_file,
+                                                 const std::vector<FittedRigKey>& values,
+                                                 const RigRun& run, const RigFitOptions& options,
+                                                 std::uint64_t seed) {
+  toml::table t = model::load_rig_toml(rig_file);
+  for (const FittedRigKey& k : values) set_value(t, k.key, k.value);
+  return Problem::run_model(model::rig_params_from_table(t, rig_file), run, options, seed);
+}
+
+}  // namespace ipamacs::identification

@@ -1,0 +1,40 @@
+#include "identification/rig_overlay.h"
+
+#include <sstream>
+
+namespace ipamacs::identification {
+
+std::vector<RigOverlayTable> group_rig_values(
+    const std::vector<std::pair<std::string, double>>& dotted) {
+  std::vector<RigOverlayTable> tables;
+  for (const auto& [key, value] : dotted) {
+    const std::size_t dot = key.rfind('.');
+    const std::string table = dot == std::string::npos ? std::string() : key.substr(0, dot);
+    const std::string name = dot == std::string::npos ? key : key.substr(dot + 1);
+    RigOverlayTable* t = nullptr;
+    for (RigOverlayTable& c : tables) {
+      if (c.name == table) t = &c;
+    }
+    if (!t) {
+      tables.push_back({table, {}});
+      t = &tables.back();
+    }
+    t->values.emplace_back(name, value);
+  }
+  return tables;
+}
+
+std::string rig_overlay_text(const std::vector<std::string>& comment, const std::string& base_rig,
+                             const std::vector<RigOverlayTable>& tables) {
+  std::ostringstream o;
+  o.precision(8);
+  for (const std::string& line : comment) o << "# " << line << "\n";
+  o << "[rig]\nbase = \"" << base_rig << "\"\n";
+  for (const RigOverlayTable& t : tables) {
+    o << "\n[" << t.name << "]\n";
+    for (const auto& [key, value] : t.values) o << key << " = " << value << "\n";
+  }
+  return o.str();
+}
+
+}  // namespace ipamacs::identification

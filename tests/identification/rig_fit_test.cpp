@@ -1,0 +1,227 @@
+// identification/rig_fit.h: hidden truth. Logs are made by the control program on a truth rig
+// (the START rig with the truth values, sensor noise on, the log seed), the fit starts from
+// other values with its own noise seed (≠ the log seed), and must find the truth again.
+#include "identification/rig_fit.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "core/number_format.h"
+#include "model/rig_file.h"
+#include "model/rig_file_error.h"
+
+namespace ipamacs::identification {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kSource = IPAMACS_SOURCE_DIR;
+constexpr std::uint64_t kLogSeed = 11;  // the logs' noise; the fit's is the rig's seed + 1000
+
+// The short runs of the issue: a force step on the wedge (0.2 → 1 mN), a slide at 5 mm/s
+// under force feedback, a sine tracking run in position mode.
+const char* kStep =
+    "dt=1000: fx(t)=0, fy(t)=0, fz(t)=F(-0.2), videoRate=0;\n"
+    "dt=1500: fx(t)=0, fy(t)=0, fz(t)=F(-1), videoRate=0;\n";
+const char* kSlide =
+    "dt=1000: fx(t)=0, fy(t)=0, fz(t)=F(-1), videoRate=0;\n"
+    "dt=1000: fx(t)=5*t, fy(t)=0, fz(t)=F(-1), videoRate=0;\n";
+// (Z rises and returns, away from the surface: its drive's friction shows in position mode.)
+const char* kSine =
+    "dt=2000: fx(t)=1*sin(2*_pi*1*t), fy(t)=0, fz(t)=0.5*(1-cos(2*_pi*1*t)), videoRate=0;\n";
+
+// A rig file in a temporary directory: the wedge 50 µm below the tip, plus `extra`.
+std::string write_rig(const std::string& name, const std::string& extra) {
+  const fs::path dir = fs::temp_directory_path() / "ipamacs_rig_fit_test";
+  fs::create_directories(dir);
+  const fs::path path = dir / name;
+  std::ofstream f(path);
+  f << "[rig]\nbase = \"" << kSource << "/data/rig/wedge.toml\"\n\n"
+    << "[environment]\nsurface_z0_mm = -0.05\n"
+    << extra;
+  return path.string();
+}
+
+RigFitOptions options(const std::string& free) {
+  RigFitOptions o;
+  o.free = parse_free_rig_keys(free);
+  o.calibration = controller::load_calibration_file(kSource + "/data/calibration/reference.calib");
+  o.threads = 2;
+  return o;
+}
+
+std::vector<RigRun> logs(const std::string& truth_rig, const RigFitOptions& o,
+                         const std::vector<const char*>& patterns) {
+  std::vector<RigRun> runs;
+  for (std::size_t i = 0; i < patterns.size(); ++i) {
+    const std::string name = "run" + std::to_string(i + 1);
+    RigRun pattern = rig_run_from_rows(name, patterns[i], {});
+    runs.push_back(rig_run_from_rows(name, patterns[i],
+                                     simulate_rig_run(truth_rig, {}, pattern, o, kLogSeed + i)));
+  }
+  return runs;
+}
+
+TEST(RigFit, FreeKeysParse) {
+  const std::vector<FreeRigKey> k = parse_free_rig_keys("a.b,c.d=0:0.01");
+  ASSERT_EQ(k.size(), 2u);
+  EXPECT_EQ(k[0].key, "a.b");
+  EXPECT_FALSE(k[0].low);
+  EXPECT_EQ(k[1].key, "c.d");
+  EXPECT_EQ(*k[1].low, 0.0);
+  EXPECT_EQ(*k[1].high, 0.01);
+  EXPECT_THROW(parse_free_rig_keys("a.b=1:0"), std::invalid_argument);
+  EXPECT_THROW(parse_free_rig_keys("a.b=x:1"), std::invalid_argument);
+  EXPECT_THROW(parse_free_rig_keys("a.b,a.b"), std::invalid_argument);
+  EXPECT_THROW(parse_free_rig_keys("a.b,"), std::invalid_argument);
+}
+
+// Key errors come before any run: unknown (naming the table's keys), not numeric, a start of
+// 0 without an interval, an interval outside the physical range.
+TEST(RigFit, KeyErrorsNameTheKey) {
+  const std::string rig = write_rig("errors.toml", "");
+  const std::vector<RigRun> runs{rig_run_from_rows("r", kSine, std::vector<controller::LogRow>(6))};
+  auto message = [&](const std::string& free) {
+    try {
+      fit_rig(rig, runs, options(free));
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string unknown = message("environment.contact_stifness_mn_per_mm");
+  EXPECT_NE(unknown.find("not a key"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("environment.contact_stiffness_mn_per_mm"), std::string::npos) << unknown;
+  const std::string boolean = message("contact_layer.enabled");
+  EXPECT_NE(boolean.find("true or false"), std::string::npos) << boolean;
+  const std::string integer = message("servo.kp");
+  EXPECT_NE(integer.find("an integer"), std::string::npos) << integer;
+  const std::string zero = message("command_path.latency_s");
+  EXPECT_NE(zero.find("LOW:HIGH"), std::string::npos) << zero;
+  const std::string range = message("command_path.latency_s=2:3");
+  EXPECT_NE(range.find("empty"), std::string::npos) << range;
+  EXPECT_THROW(fit_rig(rig, runs, options("foo.bar")), model::RigFileError);
+}
+
+// Keys that already matter in the model: a soft wedge's contact stiffness (in series with
+// k_F ≈ 3.3 mN/mm it sets Z at a given force: z = F/k_F + F/k_c, 0.1 mm at 1 mN for
+// k_c = 10 mN/mm) and the Z drive's Coulomb friction (the servo's following error while Z
+// moves). Truth 10 mN/mm and 1.2 mN·m, start 6 mN/mm and 0.8 mN·m.
+TEST(RigFit, RecoversContactStiffnessAndFriction) {
+  const std::string truth =
+      write_rig("truth_soft.toml",
+                "contact_stiffness_mn_per_mm = 10.0\n\n[axes.z.friction]\ncoulomb_nm = 1.2e-3\n"
+                "static_nm = 4e-3\n");
+  const std::string start =
+      write_rig("start_soft.toml",
+                "contact_stiffness_mn_per_mm = 6.0\n\n[axes.z.friction]\ncoulomb_nm = 0.8e-3\n"
+                "static_nm = 4e-3\n");
+  RigFitOptions o = options("environment.contact_stiffness_mn_per_mm,axes.z.friction.coulomb_nm");
+  const std::vector<RigRun> runs = logs(truth, o, {kStep, kSlide, kSine});
+  const RigFitResult r = fit_rig(start, runs, o);
+  std::fputs(r.report().c_str(), stdout);
+  EXPECT_NE(r.seed, kLogSeed);
+  ASSERT_EQ(r.keys.size(), 2u);
+  // The stiffness sets Z at 1 mN by 0.1 mm against a Z noise of ~3 µm: found within 0.3 %
+  // (2 % allowed). The friction only shows in µm of following error: the cost changes by
+  // 0.5 % over ±25 % of it (its profile, seen while writing this test), so the noise of the
+  // two realisations moves its minimum by several per cent: 10 % allowed.
+  EXPECT_NEAR(r.keys[0].value, 10.0, 0.2);
+  EXPECT_NEAR(r.keys[1].value, 1.2e-3, 0.12e-3);
+  for (const RigRunFit& f : r.runs) {
+    EXPECT_GT(f.r2_position, 0.99) << f.name;
+    if (!std::isnan(f.r2_force)) {
+      EXPECT_GT(f.r2_force, 0.95) << f.name;
+    }
+  }
+  EXPECT_FALSE(r.poor()) << r.report();
+  // The overlay reads back as a rig with the fitted values.
+  const fs::path out = fs::path(start).parent_path() / "fitted_soft.toml";
+  std::ofstream(out) << r.rig_file("start_soft.toml", {"run1", "run2", "run3"});
+  const model::RigParams fitted = model::load_rig_params(out.string());
+  EXPECT_DOUBLE_EQ(fitted.environment.contact_stiffness_mn_per_mm,
+                   std::stod(core::format("%.8g", r.keys[0].value)));
+  EXPECT_DOUBLE_EQ(fitted.stages[2].drive.friction.coulomb_nm,
+                   std::stod(core::format("%.8g", r.keys[1].value)));
+  EXPECT_EQ(fitted.stages[0].drive.friction.coulomb_nm, 0.8e-3);  // X untouched
+}
+
+// A key the runs do not see (the Y drive's friction: Y never moves) makes the Jacobian
+// singular, and the result poor.
+TEST(RigFit, UnseenKeyIsPoor) {
+  const std::string rig = write_rig("unseen.toml", "");
+  RigFitOptions o = options("axes.y.friction.viscous_nm_s_per_rad");
+  o.global_evaluations = 5;
+  o.local_evaluations = 0;
+  const std::vector<RigRun> runs = logs(rig, o, {kSine});
+  const RigFitResult r = fit_rig(rig, runs, o);
+  ASSERT_TRUE(r.poor());
+  EXPECT_NE(r.report().find("singular"), std::string::npos) << r.report();
+  EXPECT_TRUE(std::isnan(r.keys[0].std_error));
+}
+
+// Whether `key` = `value` changes what the model logs for `pattern` (the imperfections of
+// issue 16 are being wired into the model: until then their keys are read but not used).
+bool key_acts(const std::string& key, double value, const char* pattern) {
+  const std::string rig = write_rig("probe.toml", "");
+  const RigFitOptions o = options(key);
+  const RigRun run = rig_run_from_rows("probe", pattern, {});
+  FittedRigKey k;
+  k.key = key;
+  k.value = value;
+  const auto a = simulate_rig_run(rig, {}, run, o, 1);
+  const auto b = simulate_rig_run(rig, {k}, run, o, 1);
+  for (std::size_t n = 0; n < std::min(a.size(), b.size()); ++n) {
+    for (int c = 0; c < 2; ++c) {
+      if (a[n].force_mn[c] != b[n].force_mn[c]) return true;
+    }
+    for (int c = 0; c < 3; ++c) {
+      if (a[n].position_mm[c] != b[n].position_mm[c]) return true;
+    }
+  }
+  return a.size() != b.size();
+}
+
+// The issue's hidden truth: a 3 ms command latency, a contact layer of 10 mN/mm in series
+// with the sensor (k_F ≈ 3.3 mN/mm on Z) and a 40 Hz amplifier low-pass on Z, from the three
+// short logs (force step, slide at 5 mm/s, sine tracking), started 2 ms, 20 mN/mm and 80 Hz
+// away. Targets of issue 16: latency within 1 ms, the layer stiffness and the cutoff within
+// 10 %.
+TEST(RigFit, RecoversLatencyLayerAndAmplifier) {
+  for (const auto& [key, value, pattern] :
+       {std::tuple<const char*, double, const char*>{"command_path.latency_s", 3e-3, kSine},
+        {"contact_layer.stiffness_mn_per_mm", 10.0, kStep},
+        {"sensor.z.amplifier_cutoff_hz", 40.0, kStep}}) {
+    if (!key_acts(key, value, pattern)) {
+      GTEST_SKIP() << key << " does not act in the model yet (issue 16, parts A–C)";
+    }
+  }
+  const std::string truth =
+      write_rig("truth_issue.toml",
+                "\n[command_path]\nlatency_s = 3e-3\n\n[contact_layer]\nenabled = true\n"
+                "stiffness_mn_per_mm = 10.0\n\n[sensor.z]\namplifier_cutoff_hz = 40.0\n");
+  const std::string start =
+      write_rig("start_issue.toml",
+                "\n[command_path]\nlatency_s = 1e-3\n\n[contact_layer]\nenabled = true\n"
+                "stiffness_mn_per_mm = 20.0\n\n[sensor.z]\namplifier_cutoff_hz = 80.0\n");
+  RigFitOptions o = options(
+      "command_path.latency_s=0:0.01,contact_layer.stiffness_mn_per_mm,"
+      "sensor.z.amplifier_cutoff_hz=10:200");
+  const std::vector<RigRun> runs = logs(truth, o, {kStep, kSlide, kSine});
+  const RigFitResult r = fit_rig(start, runs, o);
+  std::fputs(r.report().c_str(), stdout);
+  EXPECT_NE(r.seed, kLogSeed);
+  ASSERT_EQ(r.keys.size(), 3u);
+  EXPECT_NEAR(r.keys[0].value, 3e-3, 1e-3);
+  EXPECT_NEAR(r.keys[1].value, 10.0, 1.0);
+  EXPECT_NEAR(r.keys[2].value, 40.0, 4.0);
+}
+
+}  // namespace
+}  // namespace ipamacs::identification
