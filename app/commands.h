@@ -11,10 +11,12 @@ void add_simulate(CLI::App& app);
 void add_contact(CLI::App& simulate);
 /// `run` and `check`: the control program.
 void add_run(CLI::App& app);
-/// `fit arx`, `fit motor`, `fit servo` (identification).
+/// `fit arx`, `fit motor`, `fit servo`, `fit rig` (identification).
 void add_fit(CLI::App& app);
 /// `fit motor`, registered on the `fit` subcommand.
 void add_fit_motor(CLI::App& fit);
+/// `fit rig`, registered on the `fit` subcommand (docs/protocols.md#rig-fit).
+void add_fit_rig(CLI::App& fit);
 /// `calibrate`: the force-sensor calibration (docs/protocols.md#sensor-calibration).
 void add_calibrate(CLI::App& app);
 /// `experiment` and its subcommands (`experiment tg-study`, docs/protocols.md#arx).

@@ -8,6 +8,8 @@
 //        limit, device error, log write failure, following error, missed deadlines…)
 //   4    a fault ended the run and the stop could not be delivered to every axis: check
 //        the stages
+//   5    `fit rig`: the fit finished but is poor (a key at its bound, keys the runs cannot
+//        tell apart, a run not reproduced); its files were written, its warnings say why
 //   128+N  stopped by signal N (130: SIGINT / Ctrl-C, 143: SIGTERM); axes halted, log
 //        complete
 // A command throws CommandFailure to end with one of these; any other exception is
@@ -24,6 +26,7 @@ enum ExitStatus : int {
   kExitUsage = 2,
   kExitRunFault = 3,
   kExitStopFailure = 4,
+  kExitPoorFit = 5,
   kExitSignalBase = 128,
 };
 

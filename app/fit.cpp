@@ -220,6 +220,7 @@ void add_fit(CLI::App& app) {
       ->capture_default_str();
   servo->callback([=]() { run_fit_servo(*trace, *rig, *axis); });
   add_fit_motor(*fit);
+  add_fit_rig(*fit);
 }
 
 }  // namespace ipamacs::app

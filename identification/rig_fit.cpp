@@ -131,8 +131,10 @@ class Problem {
  public:
   Problem(const std::string& rig_file, const std::vector<RigRun>& runs, const RigFitOptions& o)
       : rig_file_(rig_file), runs_(runs), options_(o), table_(model::load_rig_toml(rig_file)) {
+    start_ = model::rig_params_from_table(table_, rig_file);  // START's own errors, located
     // Every free key's table exists in the table the catalogue is read from, so the
-    // catalogue lists it (an empty table is what an absent one means to the reader).
+    // catalogue lists it (an empty table is what an absent one means to the reader); a
+    // table the reader does not know is the key's error.
     toml::table probe = table_;
     for (const FreeRigKey& f : o.free) {
       const std::vector<std::string> parts = split_dots(f.key);
@@ -142,9 +144,18 @@ class Problem {
         if (!n) n = &t->insert_or_assign(parts[i], toml::table{}).first->second;
         t = n->as_table();
       }
+      try {
+        model::rig_params_from_table(probe, rig_file);
+      } catch (const model::RigFileError& e) {
+        // The new table has no location: drop the reader's "file:line:column: ".
+        std::string m = e.what();
+        const std::string unlocated = rig_file + ":0:0: ";
+        if (m.rfind(unlocated, 0) == 0) m = m.substr(unlocated.size());
+        throw std::invalid_argument("--free " + f.key + ": " + m);
+      }
     }
     std::vector<model::RigKeyInfo> catalogue;
-    start_ = model::rig_params_from_table(probe, rig_file, &catalogue);
+    model::rig_params_from_table(probe, rig_file, &catalogue);
     for (const FreeRigKey& f : o.free) dims_.push_back(resolve(f, catalogue));
     seed_ = o.seed ? *o.seed : start_.seed + kSeedOffset;
     for (const RigRun& r : runs_) {

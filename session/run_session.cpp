@@ -60,6 +60,19 @@ void say(const RunOptions& o, const std::string& line) {
   if (o.message) o.message(line);
 }
 
+// The files the run reads, for the output checks.
+std::vector<NamedPath> inputs_of(const RunOptions& o) {
+  std::vector<NamedPath> in = {{"PATTERNS", "pattern file", o.patterns_file},
+                               {"--rig", "rig file", o.rig_file},
+                               {"--gains", "gains file", o.gains_file}};
+  if (o.calibration_file != "none") {
+    in.push_back({"--calib", "calibration file", o.calibration_file});
+  }
+  return in;
+}
+
+}  // namespace
+
 std::optional<controller::CalibrationFile> load_calibration(const std::string& path) {
   if (path.empty() || path == "none") return std::nullopt;
   return controller::load_calibration_file(path);
@@ -76,19 +89,6 @@ controller::ControlOptions resolve_control(const RunOptions& o) {
   c.validate();
   return c;
 }
-
-// The files the run reads, for the output checks.
-std::vector<NamedPath> inputs_of(const RunOptions& o) {
-  std::vector<NamedPath> in = {{"PATTERNS", "pattern file", o.patterns_file},
-                               {"--rig", "rig file", o.rig_file},
-                               {"--gains", "gains file", o.gains_file}};
-  if (o.calibration_file != "none") {
-    in.push_back({"--calib", "calibration file", o.calibration_file});
-  }
-  return in;
-}
-
-}  // namespace
 
 RunSession::RunSession(RunOptions options, BackendFactory make_backend)
     : impl_(std::make_unique<Impl>()), options_(std::move(options)) {

@@ -133,6 +133,14 @@ class Interrupted : public std::runtime_error {
 
 using BackendFactory = std::function<std::unique_ptr<hw::RigBackend>()>;
 
+/// The calibration file as validate() reads it: empty or "none" is none. Throws the
+/// reader's located std::runtime_error.
+std::optional<controller::CalibrationFile> load_calibration(const std::string& path);
+/// The control options as validate() resolves them: the gains file's gains and PID form over
+/// options.control, --published-pid over both, then ControlOptions::validate(). For callers
+/// that run the control program themselves (`ipamacs fit rig`). Throws as validate().
+controller::ControlOptions resolve_control(const RunOptions& options);
+
 class RunSession {
  public:
   RunSession(RunOptions options, BackendFactory make_backend);

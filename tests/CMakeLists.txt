@@ -146,6 +146,13 @@ add_test(NAME cli_hw_info_no_controller
 set_tests_properties(cli_hw_info_no_controller PROPERTIES PASS_REGULAR_EXPRESSION
   "gcs_closed\\.toml:14:1: \\[axes\\.x\\.gcs\\]: tcp 127\\.0\\.0\\.1:[1-9][0-9]*: connect: Connection refused")
 
+# `ipamacs fit rig` end to end: logs of `ipamacs run`, the fit, its overlay as --rig, exit
+# statuses 1 (unknown key) and 5 (poor fit).
+add_test(NAME cli_fit_rig_end_to_end
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_rig_end_to_end.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/fit_rig_e2e)
+set_tests_properties(cli_fit_rig_end_to_end PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
+
 # A rig file naming a comedi card that is not there: a clear message, no log written.
 add_test(NAME cli_run_daq_no_device
   COMMAND ${CMAKE_COMMAND} -E env sh -c

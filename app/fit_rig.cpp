@@ -1,0 +1,247 @@
+// ipamacs fit rig: rig-file keys from logged runs (docs/protocols.md#rig-fit).
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "app/exit_status.h"
+#include "app/output_file.h"
+#include "app/plot.h"
+#include "app/run_options.h"
+#include "core/number_format.h"
+#include "identification/rig_fit.h"
+
+namespace ipamacs::app {
+namespace {
+
+namespace fs = std::filesystem;
+using identification::RigFitOptions;
+using identification::RigFitResult;
+using identification::RigRun;
+
+struct FitRigOptions {
+  RunOptions run;                 // the options of `ipamacs run`, applied to every run
+  std::vector<std::string> runs;  // PATTERN=LOG
+  std::string free;
+  RigFitOptions fit;
+  std::int64_t seed = -1;
+  std::string out;
+  std::string plot;
+};
+
+// `base` as the out file's directory sees it: relative, so a rig directory can be moved as
+// a whole, unless that climbs more than one level; then absolute (as `fit motor` does).
+std::string base_as_seen_from(const std::string& rig, const std::string& out) {
+  const fs::path rig_abs = fs::absolute(rig).lexically_normal();
+  const fs::path out_dir = fs::absolute(out).parent_path();
+  const std::string rel = rig_abs.lexically_relative(out_dir).string();
+  if (rel.empty() || rel.rfind("../..", 0) == 0) return rig_abs.string();
+  return rel;
+}
+
+std::pair<std::string, std::string> split_run(const std::string& spec) {
+  const std::size_t eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size()) {
+    throw std::invalid_argument("--run " + spec + ": expected PATTERN=LOG");
+  }
+  return {spec.substr(0, eq), spec.substr(eq + 1)};
+}
+
+// Logged vs fitted vs start traces: Z position and normal force per run, X position and
+// lateral force beside them.
+void plot_fit(const FitRigOptions& o, const std::vector<RigRun>& runs, const RigFitResult& r) {
+  std::vector<PlotSpec> panels;
+  const double T = 1.0 / o.fit.control.frequency_hz;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const RigRun& log = runs[i];
+    const auto fitted =
+        identification::simulate_rig_run(o.run.session.rig_file, r.keys, log, o.fit, r.seed + i);
+    const auto start =
+        identification::simulate_rig_run(o.run.session.rig_file, {}, log, o.fit, r.seed + i);
+    const std::string data = o.plot + "." + std::to_string(i + 1) + ".tsv";
+    std::ofstream f(data);
+    if (!f) throw std::runtime_error(data + ": cannot open for writing");
+    f.precision(9);
+    f << "# time_s\tlog_x_mm\tfit_x_mm\tlog_z_mm\tfit_z_mm\tlog_fx_mn\tfit_fx_mn\tlog_fz_mn\t"
+         "fit_fz_mn\tstart_z_mm\tstart_fz_mn\n";
+    auto at = [T](const std::vector<controller::LogRow>& m, double t) {
+      const long k = std::lround(t / T);
+      return k >= 0 && k < static_cast<long>(m.size()) ? &m[static_cast<std::size_t>(k)] : nullptr;
+    };
+    for (std::size_t n = 0; n < log.t_s.size(); ++n) {
+      const controller::LogRow* a = at(fitted, log.t_s[n]);
+      const controller::LogRow* b = at(start, log.t_s[n]);
+      const double nan = std::nan("");
+      f << log.t_s[n] << '\t' << log.position_mm[0][n] << '\t' << (a ? a->position_mm[0] : nan)
+        << '\t' << log.position_mm[2][n] << '\t' << (a ? a->position_mm[2] : nan) << '\t'
+        << log.force_mn[0][n] << '\t' << (a ? a->force_mn[0] : nan) << '\t' << log.force_mn[1][n]
+        << '\t' << (a ? a->force_mn[1] : nan) << '\t' << (b ? b->position_mm[2] : nan) << '\t'
+        << (b ? b->force_mn[1] : nan) << '\n';
+    }
+    f.close();
+    char title[200];
+    std::snprintf(title, sizeof title, "%s: R² positions %.4f", log.name.c_str(),
+                  r.runs[i].r2_position);
+    PlotSpec pos;
+    pos.title = title;
+    pos.data_path = data;
+    pos.x_label = "time [s]";
+    pos.y_label = "position [mm]";
+    pos.series = {{2, "X logged", false},
+                  {3, "X fitted", false},
+                  {4, "Z logged", false},
+                  {5, "Z fitted", false},
+                  {10, "Z start values", false}};
+    std::snprintf(title, sizeof title, "%s: R² forces %.4f", log.name.c_str(), r.runs[i].r2_force);
+    PlotSpec force = pos;
+    force.title = title;
+    force.y_label = "force [mN]";
+    force.series = {{6, "lateral logged", false},
+                    {7, "lateral fitted", false},
+                    {8, "normal logged", false},
+                    {9, "normal fitted", false},
+                    {11, "normal, start values", false}};
+    panels.push_back(pos);
+    panels.push_back(force);
+  }
+  plot_panels(o.plot, "ipamacs fit rig: logged vs simulated runs", panels, 2);
+  std::printf("  plot:      %s (data %s.N.tsv)\n", o.plot.c_str(), o.plot.c_str());
+}
+
+void run_fit_rig(FitRigOptions& o) {
+  const session::RunOptions s = o.run.resolved();
+  std::vector<std::pair<std::string, std::string>> specs;
+  {
+    std::vector<NamedPath> in = {{"--rig", "rig file", s.rig_file},
+                                 {"--gains", "gains file", s.gains_file}};
+    if (s.calibration_file != "none")
+      in.push_back({"--calib", "calibration file", s.calibration_file});
+    for (const std::string& spec : o.runs) {
+      specs.push_back(split_run(spec));
+      in.push_back({"--run", "pattern file", specs.back().first});
+      in.push_back({"--run", "log", specs.back().second});
+    }
+    check_outputs({{"--out", "rig file", o.out}, {"--plot", "plot", o.plot}}, in);
+  }
+  RigFitOptions& fo = o.fit;
+  fo.free = identification::parse_free_rig_keys(o.free);
+  fo.control = session::resolve_control(s);
+  fo.calibration = session::load_calibration(s.calibration_file);
+  if (o.seed >= 0) fo.seed = static_cast<std::uint64_t>(o.seed);
+  std::vector<RigRun> runs;
+  std::vector<std::string> names;
+  for (const auto& [pattern, log] : specs) {
+    runs.push_back(identification::load_rig_run(pattern, log));
+    names.push_back(pattern + " = " + log);
+  }
+  const bool tty = isatty(fileno(stderr));
+  auto last = std::chrono::steady_clock::now();
+  fo.progress = [&](const identification::RigFitProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last).count() < 0.5) return;
+    last = now;
+    std::string best;
+    for (const double v : p.best) best += " " + core::format("%.5g", v);
+    std::fprintf(stderr, "%s  %-8s evaluation %ld, cost %.4g, best %.4g at%s%s", tty ? "\r" : "",
+                 p.stage, p.evaluations, p.cost, p.best_cost, best.c_str(), tty ? "   " : "\n");
+  };
+  std::printf("fitting %zu key%s to %zu run%s, start values from %s\n", fo.free.size(),
+              fo.free.size() == 1 ? "" : "s", runs.size(), runs.size() == 1 ? "" : "s",
+              s.rig_file.c_str());
+  std::fflush(stdout);
+  const RigFitResult r = identification::fit_rig(s.rig_file, runs, fo);
+  if (tty) std::fprintf(stderr, "\r%100s\r", "");
+  std::fputs(r.report().c_str(), stdout);
+  if (!o.out.empty()) {
+    write_text_atomically(o.out, r.rig_file(base_as_seen_from(s.rig_file, o.out), names));
+    std::printf("  rig file:  %s (inherits %s; use it as --rig)\n", o.out.c_str(),
+                s.rig_file.c_str());
+  }
+  if (!o.plot.empty()) plot_fit(o, runs, r);
+  if (r.poor()) {
+    for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    std::fflush(stdout);
+    throw CommandFailure(kExitPoorFit,
+                         std::string("the fit is poor (see the warnings)") +
+                             (o.out.empty() && o.plot.empty()
+                                  ? ""
+                                  : "; its files were written: check them before using them"));
+  }
+}
+
+}  // namespace
+
+void add_fit_rig(CLI::App& fit) {
+  auto o = std::make_shared<FitRigOptions>();
+  auto* cmd = fit.add_subcommand(
+      "rig",
+      "Fit chosen rig-file keys so that the simulated rig reproduces logged runs\n"
+      "(docs/protocols.md#rig-fit): each --run's pattern file is run by the control program on\n"
+      "the model of the candidate rig (START with the free keys set), with the options of\n"
+      "'ipamacs run' (--freq, --gains, --calib, --filter, ... apply to every run), and its log\n"
+      "rows are compared with the logged ones by time: positions and forces, each weighted by\n"
+      "its noise as estimated from the log, with a robust (Huber) loss. NLopt searches the\n"
+      "keys' intervals globally (DIRECT-L), then locally (BOBYQA); standard errors and\n"
+      "correlations come from the Jacobian at the optimum. A key at its bound, two keys the\n"
+      "runs cannot tell apart (|correlation| > 0.95, or a singular Jacobian) or a run with\n"
+      "R² < 0.9 is a poor fit: warnings and exit status 5. The result is a rig file that\n"
+      "inherits START with the fitted keys: use it as --rig anywhere.\n"
+      "Example (logs of 'ipamacs run P --rig truth.toml --log L'):\n"
+      "  ipamacs fit rig --run step.txt=step.tsv --run sine.txt=sine.tsv --rig start.toml \\\n"
+      "      --free command_path.latency_s=0:0.01,contact_layer.stiffness_mn_per_mm \\\n"
+      "      --out fitted.toml --plot fit.png");
+  cmd->add_option("--run", o->runs,
+                  "PATTERN=LOG: a movement-pattern file and the 9-column log of its run "
+                  "(docs/file_formats.md#log); repeat for several runs, fitted jointly")
+      ->required();
+  add_run_options(*cmd, o->run);
+  cmd->get_option("--rig")
+      ->description(
+          "START rig file: the start values of the free keys and every other value (its model "
+          "part; the backend is not used)")
+      ->default_str("")
+      ->required();
+  cmd->add_option("--free", o->free,
+                  "Rig keys to fit, comma-separated dotted paths of numeric keys "
+                  "(command_path.latency_s, contact_layer.stiffness_mn_per_mm, "
+                  "sensor.z.amplifier_cutoff_hz, axes.z.friction.coulomb_nm, "
+                  "environment.contact_stiffness_mn_per_mm, ...), each searched in its "
+                  "physical range ∩ [start/4, 4·start], or KEY=LOW:HIGH")
+      ->required();
+  cmd->add_option("--seed", o->seed,
+                  "Noise seed of the model's runs, run i seed+i (default: START's [rig] seed "
+                  "+ 1000). Keep it different from the seeds simulated logs were made with")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--global-evaluations", o->fit.global_evaluations,
+                  "Candidates of the global search (DIRECT-L)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--local-evaluations", o->fit.local_evaluations,
+                  "Candidates of the local search (BOBYQA; 0: none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--loss-scale", o->fit.loss_scale,
+                  "Huber loss scale [noise σ]: larger residuals count linearly")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--threads", o->fit.threads,
+                  "Runs of one candidate in parallel (0: one per core)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Write the fitted rig file (inherits START)");
+  cmd->add_option("--plot", o->plot, "Draw logged vs fitted traces per run (PNG, gnuplot)");
+  cmd->footer(
+      "Exit status: 0 a good fit, 1 input refused (unknown or non-numeric key, unreadable\n"
+      "file; nothing written), 5 the fit finished but is poor (the files were written).");
+  cmd->callback([o]() { run_fit_rig(*o); });
+}
+
+}  // namespace ipamacs::app

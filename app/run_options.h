@@ -1,0 +1,41 @@
+#pragma once
+// The options of `ipamacs run` that other commands share (`check`, `fit rig`): one
+// definition of each option, its default (controller::ControlOptions') and its help text.
+//
+//   RunOptions o;  add_run_options(*cmd, o);   // then o.resolved() in the callback
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "controller/smoothing.h"
+#include "session/run_session.h"
+
+namespace ipamacs::app {
+
+// The command line's view of session::RunOptions. Every control default is
+// controller::ControlOptions' (bound directly, or, for the options the command line spells
+// differently, initialised from it): one set of defaults.
+struct RunOptions {
+  session::RunOptions session;
+  std::string filter = controller::smoothing_kind_name(controller::ControlOptions{}.smoothing);
+  bool no_correction = !controller::ControlOptions{}.velocity_correction;
+  std::int64_t seed = -1;
+  std::string plot;
+  std::vector<double> zero;
+  RunOptions() {
+    session.rig_file = IPAMACS_DEFAULT_RIG;
+    session.calibration_file = IPAMACS_DEFAULT_CALIB;
+  }
+  /// The command line's spellings, into the session's options.
+  session::RunOptions resolved() const;
+  /// The rig file's backend, with --seed if given.
+  session::BackendFactory backend() const;
+};
+
+/// --rig, --calib, --freq, --zero, --gains, --filter, --samples, --cutoff and the other
+/// control options of `ipamacs run` (everything but PATTERNS and the outputs), bound to `cli`.
+void add_run_options(CLI::App& cmd, RunOptions& cli);
+
+}  // namespace ipamacs::app
