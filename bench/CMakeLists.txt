@@ -24,3 +24,8 @@ target_include_directories(gcs_bench PRIVATE ${PROJECT_SOURCE_DIR})
 # The analog servo loop's real-time timing (issue 8), closed on the model stage.
 add_executable(analog_servo_bench analog_servo_bench.cpp)
 target_link_libraries(analog_servo_bench PRIVATE ipamacs::hw_analog ipamacs::hw_sim)
+# `ipamacs fit rig` (issue 16): three 15 s logs, 3 free keys, ≤ 30 s.
+add_executable(rig_fit_bench rig_fit_bench.cpp)
+target_link_libraries(rig_fit_bench PRIVATE ipamacs::identification benchmark::benchmark)
+target_include_directories(rig_fit_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(rig_fit_bench PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -578,7 +578,15 @@ RigFitResult fit_rig(const std::string& start_rig_file, const std::vector<RigRun
   }
   double ss = 0.0;
   for (const double e : e0) ss += e * e;
-  const double s2 = m > p ? ss / static_cast<double>(m - p) : kNaN;
+  // Residuals of one channel are correlated from row to row (coloured noise, the closed
+  // loop): with their pooled lag-1 autocorrelation ρ the variance of a mean grows by
+  // (1 + ρ)/(1 − ρ) (AR(1) effective sample size), and so does the covariance.
+  double lag = 0.0;
+  for (std::size_t k = kChannels; k < m; ++k) lag += e0[k] * e0[k - kChannels];
+  const double rho = ss > 0.0 ? std::clamp(lag / ss, 0.0, 0.99) : 0.0;
+  result.residual_correlation = rho;
+  const double s2 =
+      m > p ? ss / static_cast<double>(m - p) * (1.0 + rho) / (1.0 - rho) : kNaN;
   const Eigen::MatrixXd JtJ = J.transpose() * J;
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(JtJ);
   const Eigen::VectorXd sv = svd.singularValues();
@@ -658,8 +666,10 @@ std::string RigFitResult::report() const {
   o << core::format("rig fit: %zu key%s, %zu run%s, %ld evaluations, %.1f s, noise seed %llu\n", p,
                     p == 1 ? "" : "s", runs.size(), runs.size() == 1 ? "" : "s", evaluations,
                     wall_s, static_cast<unsigned long long>(seed));
-  o << core::format("  cost (mean Huber ρ of the weighted residuals): start %.4g, fitted %.4g\n",
-                    start_cost, cost);
+  o << core::format(
+      "  cost (mean Huber loss of the weighted residuals): start %.4g, fitted %.4g; residual "
+      "lag-1 correlation %.2f\n",
+      start_cost, cost, residual_correlation);
   if (refused > 0) {
     o << core::format("  %ld candidate%s refused by the rig reader (cross-key checks)\n", refused,
                       refused == 1 ? "" : "s");

@@ -30,7 +30,10 @@
 // refinement for the same reason; the standard errors come from a central-difference
 // Jacobian of the weighted residuals at the optimum, steps ±2 % of each interval (wider
 // than a servo cycle of latency on the intervals a user gives): cov = s²·(JᵀJ)⁻¹,
-// s² = Σe²/(m − p). A key at (within 1 % of) its bound, |correlation| > 0.95, a singular
+// s² = Σe²/(m − p)·(1 + ρ)/(1 − ρ), ρ the residuals' lag-1 autocorrelation from row to row
+// (an AR(1) effective sample size: the noise is coloured and the loop closed, so rows are not
+// independent). Even so, the noise realisations of log and model differ, and the estimate
+// moves by more than its standard error between seeds where a key acts weakly. A key at (within 1 % of) its bound, |correlation| > 0.95, a singular
 // JᵀJ (a key the runs do not see) or a run with R² < 0.9 on positions or forces makes the
 // result poor(), with a warning naming why.
 //
@@ -100,10 +103,10 @@ struct RigFitOptions {
   /// Noise seed of the model's runs (run i: seed + i). Unset: the START rig's seed + 1000,
   /// never the seed a log simulated with the START rig file itself would have used.
   std::optional<std::uint64_t> seed;
-  int global_evaluations = 100;
-  int local_evaluations = 60;
+  int global_evaluations = 60;
+  int local_evaluations = 100;
   double loss_scale = 3.0;  ///< Huber δ [σ]
-  double xtol_rel = 1e-3;   ///< of the local stage, on the unit interval of each key
+  double xtol_rel = 1e-4;   ///< of the local stage, on the unit interval of each key
   int threads = 0;          ///< runs of one candidate in parallel (0: one per core)
   std::function<void(const RigFitProgress&)> progress;  ///< after each evaluation
   /// Throws std::invalid_argument naming the option (no free key, budgets < 1, ...).
@@ -133,6 +136,8 @@ struct RigFitResult {
   std::vector<double> correlation;  ///< p×p row-major; NaN where not defined
   std::vector<RigRunFit> runs;
   double start_cost = 0.0, cost = 0.0;
+  /// Lag-1 autocorrelation ρ of the residuals (same channel, consecutive rows), ≥ 0.
+  double residual_correlation = 0.0;
   long evaluations = 0;
   long refused = 0;  ///< candidates the rig reader refused (cost: as if nothing was logged)
   double wall_s = 0.0;

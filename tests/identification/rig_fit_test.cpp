@@ -14,7 +14,6 @@
 
 #include "core/number_format.h"
 #include "model/rig_file.h"
-#include "model/rig_file_error.h"
 
 namespace ipamacs::identification {
 namespace {
@@ -106,7 +105,13 @@ TEST(RigFit, KeyErrorsNameTheKey) {
   EXPECT_NE(zero.find("LOW:HIGH"), std::string::npos) << zero;
   const std::string range = message("command_path.latency_s=2:3");
   EXPECT_NE(range.find("empty"), std::string::npos) << range;
-  EXPECT_THROW(fit_rig(rig, runs, options("foo.bar")), model::RigFileError);
+  // A table the rig reader does not know: its message, without a location (the table is
+  // not in the file), named by the key.
+  const std::string table = message("axes.z.fricton.coulomb_nm");
+  EXPECT_EQ(table.rfind("--free axes.z.fricton.coulomb_nm: unknown table '[axes.z.fricton]'", 0),
+            0u)
+      << table;
+  EXPECT_NE(table.find("[axes.z.friction]"), std::string::npos) << table;
 }
 
 // Keys that already matter in the model: a soft wedge's contact stiffness (in series with
