@@ -68,7 +68,7 @@ RigFitOptions options(const std::string& free) {
 
 // Whether the model uses `key` yet (issue 16's imperfections are being wired in).
 bool acts(const std::string& key, double value, const char* pattern) {
-  const std::string rig = write_rig("probe.toml", "");
+  const std::string rig = write_rig("probe.toml", "\n[contact_layer]\nenabled = true\n");
   const RigRun run = identification::rig_run_from_rows("probe", pattern, {});
   FittedRigKey k;
   k.key = key;

@@ -174,7 +174,7 @@ TEST(RigFit, UnseenKeyIsPoor) {
 // Whether `key` = `value` changes what the model logs for `pattern` (the imperfections of
 // issue 16 are being wired into the model: until then their keys are read but not used).
 bool key_acts(const std::string& key, double value, const char* pattern) {
-  const std::string rig = write_rig("probe.toml", "");
+  const std::string rig = write_rig("probe.toml", "\n[contact_layer]\nenabled = true\n");
   const RigFitOptions o = options(key);
   const RigRun run = rig_run_from_rows("probe", pattern, {});
   FittedRigKey k;
@@ -191,6 +191,25 @@ bool key_acts(const std::string& key, double value, const char* pattern) {
     }
   }
   return a.size() != b.size();
+}
+
+// The command path's latency alone (issue 16 part A): 3 ms from a start of 1 ms, on the sine
+// tracking run (X lags by v·latency, up to 6 µm at 6.3 mm/s: ~50 encoder counts) and the force
+// step. Commands act at the first servo cycle after arrival, so the cost is a staircase of
+// 409.6 µs steps in the latency: within 1 ms (the issue's target) is within 2.5 steps.
+TEST(RigFit, RecoversLatency) {
+  if (!key_acts("command_path.latency_s", 3e-3, kSine)) {
+    GTEST_SKIP() << "command_path.latency_s does not act in the model yet (issue 16, part A)";
+  }
+  const std::string truth = write_rig("truth_latency.toml", "\n[command_path]\nlatency_s = 3e-3\n");
+  const std::string start = write_rig("start_latency.toml", "\n[command_path]\nlatency_s = 1e-3\n");
+  RigFitOptions o = options("command_path.latency_s=0:0.01");
+  const std::vector<RigRun> runs = logs(truth, o, {kStep, kSine});
+  const RigFitResult r = fit_rig(start, runs, o);
+  std::fputs(r.report().c_str(), stdout);
+  ASSERT_EQ(r.keys.size(), 1u);
+  EXPECT_NEAR(r.keys[0].value, 3e-3, 1e-3);
+  EXPECT_FALSE(r.keys[0].at_bound);
 }
 
 // The issue's hidden truth: a 3 ms command latency, a contact layer of 10 mN/mm in series
