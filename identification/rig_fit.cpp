@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <limits>
 #include <nlopt.hpp>
 #include <sstream>
@@ -160,6 +161,14 @@ class Problem {
     seed_ = o.seed ? *o.seed : start_.seed + kSeedOffset;
     for (const RigRun& r : runs_) {
       if (r.t_s.size() < 5) throw std::invalid_argument(r.name + ": fewer than 5 log rows");
+      // Rows are matched by time: the log must have been made at this operation period.
+      const double T = 1.0 / o.control.frequency_hz;
+      const double step = (r.t_s.back() - r.t_s.front()) / static_cast<double>(r.t_s.size() - 1);
+      if (std::fabs(step - T) > 1e-3 * T) {
+        throw std::invalid_argument(r.name + ": its rows are " + core::format("%.6g", step) +
+                                    " s apart, the operation period is " + core::format("%.6g", T) +
+                                    " s: give the --freq the log was made with");
+      }
       std::array<double, kChannels> s{};
       for (int c = 0; c < kChannels; ++c) {
         const std::vector<double>& y = c < 3 ? r.position_mm[c] : r.force_mn[c - 3];
@@ -530,6 +539,7 @@ RigFitResult fit_rig(const std::string& start_rig_file, const std::vector<RigRun
   const std::vector<double> lb(p, 0.0), ub(p, 1.0);
   struct Data {
     std::function<double(const std::vector<double>&)> f;
+    std::exception_ptr error;  // an evaluation's, kept: NLopt would replace its message
   };
   auto run_stage = [&](nlopt::algorithm algorithm, int budget, const char* stage,
                        std::vector<double>& x) {
@@ -539,16 +549,26 @@ RigFitResult fit_rig(const std::string& start_rig_file, const std::vector<RigRun
     opt.set_upper_bounds(ub);
     opt.set_maxeval(budget);
     opt.set_xtol_rel(o.xtol_rel);
-    Data data{[&](const std::vector<double>& x) { return evaluate(x, stage); }};
-    opt.set_min_objective([](const std::vector<double>& x, std::vector<double>&,
-                             void* d) { return static_cast<Data*>(d)->f(x); },
-                          &data);
+    Data data{[&](const std::vector<double>& x) { return evaluate(x, stage); }, nullptr};
+    opt.set_min_objective(
+        [](const std::vector<double>& x, std::vector<double>&, void* d) {
+          Data& data = *static_cast<Data*>(d);
+          try {
+            return data.f(x);
+          } catch (...) {
+            data.error = std::current_exception();
+            throw nlopt::forced_stop();
+          }
+        },
+        &data);
     if (algorithm == nlopt::LN_BOBYQA) opt.set_initial_step(std::vector<double>(p, 0.05));
     double f = 0.0;
     try {
       opt.optimize(x, f);
     } catch (const nlopt::roundoff_limited&) {
+    } catch (const nlopt::forced_stop&) {
     }
+    if (data.error) std::rethrow_exception(data.error);
     x = best_u;
   };
   std::vector<double> x = u;
@@ -585,8 +605,7 @@ RigFitResult fit_rig(const std::string& start_rig_file, const std::vector<RigRun
   for (std::size_t k = kChannels; k < m; ++k) lag += e0[k] * e0[k - kChannels];
   const double rho = ss > 0.0 ? std::clamp(lag / ss, 0.0, 0.99) : 0.0;
   result.residual_correlation = rho;
-  const double s2 =
-      m > p ? ss / static_cast<double>(m - p) * (1.0 + rho) / (1.0 - rho) : kNaN;
+  const double s2 = m > p ? ss / static_cast<double>(m - p) * (1.0 + rho) / (1.0 - rho) : kNaN;
   const Eigen::MatrixXd JtJ = J.transpose() * J;
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(JtJ);
   const Eigen::VectorXd sv = svd.singularValues();

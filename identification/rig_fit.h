@@ -21,6 +21,10 @@
 // fourth difference is below it at 50 Hz), floored at one encoder count (positions) and at a
 // tenth of the START rig's raw sensor σ (forces), so that a still channel does not dominate.
 //
+// A candidate the rig reader refuses (a check across keys, e.g. a static friction below the
+// Coulomb friction it is fitting) costs as if the model had logged nothing (counted in
+// RigFitResult::refused).
+//
 // Search: each free key's interval is its physical range as the rig reader checks it
 // (model::RigKeyInfo) intersected with [start/4, 4·start] (a start of 0 needs
 // KEY=LOW:HIGH); intervals spanning ≥ a decade are searched in log scale. NLopt's DIRECT-L
@@ -33,15 +37,17 @@
 // s² = Σe²/(m − p)·(1 + ρ)/(1 − ρ), ρ the residuals' lag-1 autocorrelation from row to row
 // (an AR(1) effective sample size: the noise is coloured and the loop closed, so rows are not
 // independent). Even so, the noise realisations of log and model differ, and the estimate
-// moves by more than its standard error between seeds where a key acts weakly. A key at (within 1 % of) its bound, |correlation| > 0.95, a singular
-// JᵀJ (a key the runs do not see) or a run with R² < 0.9 on positions or forces makes the
-// result poor(), with a warning naming why.
+// moves by more than its standard error between seeds where a key acts weakly. A key at (within 1 %
+// of) its bound, |correlation| > 0.95, a singular JᵀJ (a key the runs do not see) or a run with R²
+// < 0.9 on positions or forces makes the result poor(), with a warning naming why.
 //
 // Errors: RigFitOptions::validate() and fit_rig() throw std::invalid_argument naming the
 // key or option (an unknown key lists the known keys of its table; a key that is not a real
 // number; a start outside the range; bounds that are empty); the rig file's own errors as
 // model::RigFileError; a log that cannot be read as LogError; a pattern the control program
-// refuses as std::invalid_argument with its messages.
+// refuses as std::invalid_argument with its messages (also when only some candidate makes it
+// refuse); a log whose rows are not one operation period apart (the --freq it was made with
+// differs) as std::invalid_argument.
 //
 //   RigFitOptions o;  o.free = parse_free_rig_keys("command_path.latency_s=0:0.01");
 //   o.calibration = controller::load_calibration_file("data/calibration/reference.txt");

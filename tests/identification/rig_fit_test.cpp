@@ -112,6 +112,16 @@ TEST(RigFit, KeyErrorsNameTheKey) {
             0u)
       << table;
   EXPECT_NE(table.find("[axes.z.friction]"), std::string::npos) << table;
+  // Rows 10 ms apart, while the runs are at the default 50 Hz: refused, naming --freq.
+  std::vector<controller::LogRow> fast(6);
+  for (std::size_t n = 0; n < fast.size(); ++n) fast[n].time_s = 0.01 * static_cast<double>(n);
+  try {
+    fit_rig(rig, {rig_run_from_rows("fast", kSine, fast)},
+            options("environment.contact_stiffness_mn_per_mm"));
+    ADD_FAILURE() << "a log at 100 Hz was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--freq"), std::string::npos) << e.what();
+  }
 }
 
 // Keys that already matter in the model: a soft wedge's contact stiffness (in series with
