@@ -608,7 +608,7 @@ RigFitResult fit_rig(const std::string& start_rig_file, const std::vector<RigRun
   const double s2 = m > p ? ss / static_cast<double>(m - p) * (1.0 + rho) / (1.0 - rho) : kNaN;
   const Eigen::MatrixXd JtJ = J.transpose() * J;
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(JtJ);
-  const Eigen::VectorXd sv = svd.singularValues();
+  const Eigen::VectorXd& sv = svd.singularValues();
   const bool singular = p > 0 && (!(sv(p - 1) > 0.0) || sv(0) / sv(p - 1) > 1e12);
   Eigen::MatrixXd cov = Eigen::MatrixXd::Constant(p, p, kNaN);
   if (!singular) cov = s2 * JtJ.inverse();
