@@ -78,7 +78,7 @@ Rig::Rig(const RigParams& params)
   cycle_s_ = params_.stages[0].units.cycle_s;
   for (int a = 0; a < 3; ++a) stages_[a] = std::make_unique<Stage>(params_.stages[a]);
   sensor_ = std::make_unique<ForceSensor>(params_.sensor, params_.seed);
-  environment_ = make_environment(params_.environment);
+  environment_ = make_environment(params_.environment, cycle_s_);
   pending_.reserve(64);
 }
 
@@ -254,7 +254,19 @@ void Rig::advance_to(double t_s) {
   while (time_s() < t_s - 1e-12) cycle();
 }
 
-std::size_t Rig::read_samples(ForceSample* out, std::size_t max) { return samples_.read(out, max); }
+std::size_t Rig::read_samples(ForceSample* out, std::size_t max) {
+  // docs/model.md#host-latency: a sample taken at t is readable from t + latency on; the ones
+  // not yet readable stay buffered (and count towards the buffer's capacity). The 1e-12 s is
+  // the rig's tolerance for instants that coincide (sample instants against cycle ends).
+  const double latency = params_.sensor.host_latency_s;
+  if (latency > 0.0) {
+    const double readable_until = time_s() - latency + 1e-12;
+    std::size_t n = 0;
+    while (n < max && n < samples_.size() && samples_.peek(n).time_s <= readable_until) ++n;
+    max = n;
+  }
+  return samples_.read(out, max);
+}
 
 std::size_t Rig::read_trigger_edges(double* out, std::size_t max) { return edges_.read(out, max); }
 
