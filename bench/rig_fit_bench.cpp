@@ -37,8 +37,11 @@ const char* kSlide =
     "dt=2000: fx(t)=5*t, fy(t)=0, fz(t)=F(-1), videoRate=0;\n"
     "dt=2000: fx(t)=-5*t, fy(t)=0, fz(t)=F(-1), videoRate=0;\n"
     "dt=4000: fx(t)=0, fy(t)=0, fz(t)=F(-1), videoRate=0;\n";
+// Pressed 90 µm into the wedge, X ±0.3 mm at 1 Hz, Z ±50 µm at 8 Hz (tests/identification/
+// rig_fit_test.cpp says why).
 const char* kSine =
-    "dt=15000: fx(t)=1*sin(2*_pi*1*t), fy(t)=0, fz(t)=0.5*(1-cos(2*_pi*1*t)), videoRate=0;\n";
+    "dt=500: fx(t)=0, fy(t)=0, fz(t)=-0.28*t, videoRate=0;\n"
+    "dt=14500: fx(t)=0.3*sin(2*_pi*1*t), fy(t)=0, fz(t)=-0.05*sin(2*_pi*8*t), videoRate=0;\n";
 
 struct Case {
   std::string free;        // --free

@@ -226,6 +226,7 @@ class Problem {
   static std::vector<controller::LogRow> run_model(model::RigParams rig, const RigRun& run,
                                                    const RigFitOptions& o, std::uint64_t seed) {
     rig.seed = seed;
+    rig.sensor.noise_enabled = rig.sensor.noise_enabled && o.model_noise;
     controller::PatternFile patterns =
         controller::parse_pattern_file(run.pattern_text, run.pattern_name);
     double total_s = 0.0;

@@ -109,6 +109,12 @@ struct RigFitOptions {
   /// Noise seed of the model's runs (run i: seed + i). Unset: the START rig's seed + 1000,
   /// never the seed a log simulated with the START rig file itself would have used.
   std::optional<std::uint64_t> seed;
+  /// The model's sensor noise (its seeds as above) in the candidates' runs, as the rig file
+  /// says. Off: noise-free candidates (the mismatch of two noisy traces has the model's noise
+  /// variance in it, which a key that shapes it, an amplifier cutoff, can lower); but under
+  /// force control the noise dithers the axes, and a noise-free model sticks where the
+  /// logged rig slid (a drive's friction is then found 20 % off).
+  bool model_noise = true;
   int global_evaluations = 60;
   int local_evaluations = 100;
   double loss_scale = 3.0;  ///< Huber δ [σ]
