@@ -79,7 +79,8 @@ add_executable(identification_tests identification/arx_test.cpp identification/l
                identification/motor_fit_test.cpp identification/motor_rig_file_test.cpp
                identification/periodogram_test.cpp identification/sensor_calibration_test.cpp
                identification/calibration_segmentation_test.cpp
-               identification/polynomial_fit_test.cpp identification/servo_check_test.cpp)
+               identification/polynomial_fit_test.cpp identification/servo_check_test.cpp
+               identification/rig_fit_test.cpp)
 target_link_libraries(identification_tests PRIVATE ipamacs::identification Eigen3::Eigen GTest::gtest GTest::gtest_main)
 # The sensor-calibration tests log the control program on the simulated rig (the
 # published way to produce calibration logs), so they link those two as well.
@@ -145,6 +146,13 @@ add_test(NAME cli_hw_info_no_controller
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/hw_info_closed)
 set_tests_properties(cli_hw_info_no_controller PROPERTIES PASS_REGULAR_EXPRESSION
   "gcs_closed\\.toml:14:1: \\[axes\\.x\\.gcs\\]: tcp 127\\.0\\.0\\.1:[1-9][0-9]*: connect: Connection refused")
+
+# `ipamacs fit rig` end to end: logs of `ipamacs run`, the fit, its overlay as --rig, exit
+# statuses 1 (unknown key) and 5 (poor fit).
+add_test(NAME cli_fit_rig_end_to_end
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_rig_end_to_end.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/fit_rig_e2e)
+set_tests_properties(cli_fit_rig_end_to_end PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
 
 # A rig file naming a comedi card that is not there: a clear message, no log written.
 add_test(NAME cli_run_daq_no_device
