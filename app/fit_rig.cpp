@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -220,6 +221,16 @@ void add_fit_rig(CLI::App& fit) {
                   "Noise seed of the model's runs, run i seed+i (default: START's [rig] seed "
                   "+ 1000). Keep it different from the seeds simulated logs were made with")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--replicates", o->fit.replicates,
+                  "Noise realisations of the model per run and candidate (seeds +1000·j); the "
+                  "fit compares their mean with the log, which keeps the noise's effect on the "
+                  "closed loop and divides the model's own noise variance by N")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  cmd->add_flag(
+      "--no-model-noise", [o](std::int64_t) { o->fit.model_noise = false; },
+      "Noise-free model runs (the logs keep theirs); under force feedback this biases keys "
+      "the noise's dither acts through (friction)");
   cmd->add_option("--global-evaluations", o->fit.global_evaluations,
                   "Candidates of the global search (DIRECT-L)")
       ->check(CLI::PositiveNumber)

@@ -1,11 +1,10 @@
 // `ipamacs fit rig` wall time (issue 16 target: three 15 s logs, 3 free keys, ≤ 30 s on this
 // 2-core machine): logs of a force step on the wedge (0.2 → 1 mN), slides at 5 mm/s under
 // force feedback and a sine tracking run, made on a truth rig (log seeds 21…23), fitted from
-// start values 2× off with the fit's own seeds (the start rig's + 1000), both cores. The keys
-// are the issue's (command latency, contact layer, Z amplifier low-pass) once the model uses
-// them; until then three that already act (a soft wedge's contact stiffness, the Z drive's
-// Coulomb friction, the wedge's friction coefficient). Also the cost of one evaluation
-// (three model runs in parallel), which the fit repeats ~150 times.
+// start values 2–3× off with the fit's own seeds (the start rig's + 1000; 4 model replicates),
+// both cores. The keys are the issue's (command latency, contact layer, Z amplifier low-pass);
+// the errors of the fitted values are printed as counters. Also the cost of one evaluation
+// (three model runs × 4 replicates in parallel), which the fit repeats ~100 times.
 // Run: build/release/bench/rig_fit_bench
 #include <benchmark/benchmark.h>
 
@@ -69,48 +68,17 @@ RigFitOptions options(const std::string& free) {
   return o;
 }
 
-// Whether the model uses `key` yet (issue 16's imperfections are being wired in).
-bool acts(const std::string& key, double value, const char* pattern) {
-  const std::string rig = write_rig("probe.toml", "\n[contact_layer]\nenabled = true\n");
-  const RigRun run = identification::rig_run_from_rows("probe", pattern, {});
-  FittedRigKey k;
-  k.key = key;
-  k.value = value;
-  const RigFitOptions o = options(key);
-  const auto a = identification::simulate_rig_run(rig, {}, run, o, 1);
-  const auto b = identification::simulate_rig_run(rig, {k}, run, o, 1);
-  for (std::size_t n = 0; n < std::min(a.size(), b.size()); ++n) {
-    if (a[n].force_mn != b[n].force_mn || a[n].position_mm != b[n].position_mm) return true;
-  }
-  return a.size() != b.size();
-}
-
+// The issue's hidden truth: a 3 ms latency, a 10 mN/mm contact layer, a 20 Hz Z amplifier (6×
+// the force loop's crossover), from 1 ms, 20 mN/mm and 60 Hz.
 Case the_case() {
-  if (acts("command_path.latency_s", 3e-3, kSine) &&
-      acts("contact_layer.stiffness_mn_per_mm", 10.0, kStep) &&
-      acts("sensor.z.amplifier_cutoff_hz", 40.0, kStep)) {
-    return {
-        "command_path.latency_s=0:0.01,contact_layer.stiffness_mn_per_mm,"
-        "sensor.z.amplifier_cutoff_hz=10:200",
-        "\n[command_path]\nlatency_s = 3e-3\n\n[contact_layer]\nenabled = true\n"
-        "stiffness_mn_per_mm = 10.0\n\n[sensor.z]\namplifier_cutoff_hz = 40.0\n",
-        "\n[command_path]\nlatency_s = 1e-3\n\n[contact_layer]\nenabled = true\n"
-        "stiffness_mn_per_mm = 20.0\n\n[sensor.z]\namplifier_cutoff_hz = 80.0\n",
-        {3e-3, 10.0, 40.0}};
-  }
-  std::printf(
-      "(the issue's imperfections do not act in the model yet: fitting contact "
-      "stiffness, Z Coulomb friction and the wedge's friction coefficient)\n");
   return {
-      "environment.contact_stiffness_mn_per_mm,axes.z.friction.coulomb_nm,"
-      "environment.friction_coefficient",
-      "contact_stiffness_mn_per_mm = 10.0\nfriction_coefficient = 0.15\n"
-      "static_friction_coefficient = 0.3\n\n[axes.z.friction]\ncoulomb_nm = 1.2e-3\n"
-      "static_nm = 4e-3\n",
-      "contact_stiffness_mn_per_mm = 5.0\nfriction_coefficient = 0.075\n"
-      "static_friction_coefficient = 0.3\n\n[axes.z.friction]\ncoulomb_nm = 0.6e-3\n"
-      "static_nm = 4e-3\n",
-      {10.0, 1.2e-3, 0.15}};
+      "command_path.latency_s=0:0.01,contact_layer.stiffness_mn_per_mm,"
+      "sensor.z.amplifier_cutoff_hz=5:200",
+      "\n[command_path]\nlatency_s = 3e-3\n\n[contact_layer]\nenabled = true\n"
+      "stiffness_mn_per_mm = 10.0\n\n[sensor.z]\namplifier_cutoff_hz = 20.0\n",
+      "\n[command_path]\nlatency_s = 1e-3\n\n[contact_layer]\nenabled = true\n"
+      "stiffness_mn_per_mm = 20.0\n\n[sensor.z]\namplifier_cutoff_hz = 60.0\n",
+      {3e-3, 10.0, 20.0}};
 }
 
 std::vector<RigRun> logs(const std::string& truth_rig, const RigFitOptions& o) {

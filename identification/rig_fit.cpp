@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <iterator>
 #include <limits>
 #include <nlopt.hpp>
 #include <sstream>
@@ -40,6 +41,30 @@ double channel(const RigRun& r, int c, std::size_t n) {
 }
 double channel(const controller::LogRow& row, int c) {
   return c < 3 ? row.position_mm[c] : row.force_mn[c - 3];
+}
+
+// The mean of replicate runs' rows, positions and forces (times, flags and volts: the first's),
+// over the rows they all reached (a replicate that stopped early ends the mean there).
+template <typename It>
+std::vector<controller::LogRow> mean_rows(It first, It last) {
+  std::vector<controller::LogRow> rows = *first;
+  std::size_t common = rows.size(), k = 1;
+  for (It it = std::next(first); it != last; ++it, ++k) {
+    const std::vector<controller::LogRow> other = *it;
+    common = std::min(common, other.size());
+    for (std::size_t n = 0; n < common; ++n) {
+      for (int c = 0; c < 3; ++c) rows[n].position_mm[c] += other[n].position_mm[c];
+      for (int c = 0; c < 2; ++c) rows[n].force_mn[c] += other[n].force_mn[c];
+    }
+  }
+  rows.resize(common);
+  if (k == 1) return rows;
+  const double inv = 1.0 / static_cast<double>(k);
+  for (controller::LogRow& row : rows) {
+    for (double& x : row.position_mm) x *= inv;
+    for (double& f : row.force_mn) f *= inv;
+  }
+  return rows;
 }
 
 // σ of white noise on a smooth signal: the MAD of its fourth differences, /√70.
@@ -197,28 +222,38 @@ class Problem {
     return model::rig_params_from_table(t, rig_file_);
   }
 
-  // The model's rows of every run, in parallel threads.
+  // The model's rows of every run, in parallel threads: the mean of the replicates' rows
+  // (noise-free model: one realisation is all there is).
   std::vector<std::vector<controller::LogRow>> simulate(const std::vector<double>& values) const {
     const model::RigParams rig = params(values);
-    std::vector<std::vector<controller::LogRow>> rows(runs_.size());
-    std::vector<std::string> errors(runs_.size());
+    const std::size_t k_rep =
+        options_.model_noise ? static_cast<std::size_t>(options_.replicates) : 1;
+    const std::size_t jobs = runs_.size() * k_rep;
+    std::vector<std::vector<controller::LogRow>> all(jobs);
+    std::vector<std::string> errors(jobs);
     std::atomic<std::size_t> next{0};
     auto work = [&]() {
-      for (std::size_t i = next++; i < runs_.size(); i = next++) {
+      for (std::size_t j = next++; j < jobs; j = next++) {
+        const std::size_t i = j / k_rep, rep = j % k_rep;
         try {
-          rows[i] = run_model(rig, runs_[i], options_, seed_ + i);
+          all[j] = run_model(rig, runs_[i], options_, seed_ + i + kSeedOffset * rep);
         } catch (const std::exception& e) {
-          errors[i] = e.what();
+          errors[j] = e.what();
         }
       }
     };
-    const std::size_t n = std::min<std::size_t>(threads_, runs_.size());
+    const std::size_t n = std::min<std::size_t>(threads_, jobs);
     std::vector<std::thread> pool;
     for (std::size_t k = 1; k < n; ++k) pool.emplace_back(work);
     work();
     for (std::thread& t : pool) t.join();
     for (const std::string& e : errors) {
       if (!e.empty()) throw std::invalid_argument(e);
+    }
+    std::vector<std::vector<controller::LogRow>> rows(runs_.size());
+    for (std::size_t i = 0; i < runs_.size(); ++i) {
+      rows[i] = mean_rows(std::make_move_iterator(all.begin() + i * k_rep),
+                          std::make_move_iterator(all.begin() + (i + 1) * k_rep));
     }
     return rows;
   }
@@ -489,6 +524,9 @@ void RigFitOptions::validate() const {
   if (!(loss_scale > 0.0)) throw std::invalid_argument("fit rig: loss scale must be > 0");
   if (!(xtol_rel > 0.0)) throw std::invalid_argument("fit rig: xtol must be > 0");
   if (threads < 0) throw std::invalid_argument("fit rig: threads must be >= 0");
+  if (replicates < 1 || replicates > 64) {
+    throw std::invalid_argument("fit rig: replicates must be in [1, 64]");
+  }
   control.validate();
 }
 
@@ -731,7 +769,13 @@ std::vector<controller::LogRow> simulate_rig_run(const std::string& rig_file,
                                                  std::uint64_t seed) {
   toml::table t = model::load_rig_toml(rig_file);
   for (const FittedRigKey& k : values) set_value(t, k.key, k.value);
-  return Problem::run_model(model::rig_params_from_table(t, rig_file), run, options, seed);
+  const model::RigParams rig = model::rig_params_from_table(t, rig_file);
+  const int k_rep = options.model_noise ? options.replicates : 1;
+  std::vector<std::vector<controller::LogRow>> reps;
+  for (int rep = 0; rep < k_rep; ++rep) {
+    reps.push_back(Problem::run_model(rig, run, options, seed + kSeedOffset * rep));
+  }
+  return mean_rows(reps.begin(), reps.end());
 }
 
 }  // namespace ipamacs::identification

@@ -115,6 +115,15 @@ struct RigFitOptions {
   /// force control the noise dithers the axes, and a noise-free model sticks where the
   /// logged rig slid (a drive's friction is then found 20 % off).
   bool model_noise = true;
+  /// Noise realisations per run and candidate (run i, replicate j: seed + i + 1000·j); the model
+  /// trace compared with the log is their mean. Under force feedback the measured noise goes
+  /// round the loop, so one noisy model trace differs from the log by two independent
+  /// noise-driven parts whose variance depends on the keys that shape the loop (an amplifier
+  /// cutoff): the squared mismatch is then lowest for the key that makes the model's own
+  /// noise-driven part smallest, not for the truth. The mean of K realisations keeps the
+  /// noise's effect on the mean response (dither) and divides that variance by K
+  /// (docs/protocols.md#rig-fit). 1: a single realisation. Costs K times the runs.
+  int replicates = 4;
   int global_evaluations = 60;
   int local_evaluations = 100;
   double loss_scale = 3.0;  ///< Huber δ [σ]
@@ -169,7 +178,8 @@ RigFitResult fit_rig(const std::string& start_rig_file, const std::vector<RigRun
                      const RigFitOptions& options);
 
 /// The model's log rows of `run` on the rig `rig_file` with `values` for the free keys
-/// (none: the file as it is), with the noise seed `seed` — what the fit compares (plots).
+/// (none: the file as it is), with the noise seed `seed` — what the fit compares (plots): with
+/// the model's noise on, the mean of options.replicates runs at seeds seed + 1000·j.
 std::vector<controller::LogRow> simulate_rig_run(const std::string& rig_file,
                                                  const std::vector<FittedRigKey>& values,
                                                  const RigRun& run, const RigFitOptions& options,

@@ -120,7 +120,7 @@ struct EnvironmentParams {
   // plane / wedge: z(x) = z0 + x·tan(α)
   double surface_z0_mm = -1.0;
   double wedge_angle_deg = 5.0;
-  double friction_coefficient = 0.1;           ///< lateral = µ·normal (Teflon + grease)
+  double friction_coefficient = 0.1;  ///< lateral = µ·normal (Teflon + grease)
   /// Static friction µ_s ≥ µ (stick–slip): a sticking tip holds up to µ_s·normal.
   /// 0: µ (no stiction), so a file that raises µ alone stays valid. Read through
   /// static_friction().

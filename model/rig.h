@@ -133,12 +133,12 @@ class Rig {
   double y_stage_mm() const;
 
   RigParams params_;
-  CommandPath command_path_;        // when an issued command acts (latency, jitter, camera hold)
+  CommandPath command_path_;  // when an issued command acts (latency, jitter, camera hold)
   double cycle_s_;
   std::array<std::unique_ptr<Stage>, 3> stages_;
   std::unique_ptr<ForceSensor> sensor_;
   std::unique_ptr<Environment> environment_;
-  std::vector<Command> pending_;    // issued, not yet acting; applied at their cycle start
+  std::vector<Command> pending_;             // issued, not yet acting; applied at their cycle start
   std::array<bool, 3> lag_exempt_{};         // under way at the last trigger start: not held back
   double carriage_velocity_[3] = {0, 0, 0};  // over the last cycle [mm/s]
   // Trigger schedule

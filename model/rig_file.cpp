@@ -308,9 +308,9 @@ const toml::table* sub_table(const toml::table& parent, const std::string& key,
 // their readers: the Binders here, hw/ for [daq] and [axes.<a>.gcs|analog]).
 void check_tables(const toml::table& root, const std::string& source) {
   static const std::vector<std::string> kTop{
-      "rig",   "stage",      "motor", "screw",  "friction", "dead_zone",   "backlash",
-      "servo", "integrator", "axes",  "sensor", "camera",   "environment", "daq", "command_path",
-      "contact_layer"};
+      "rig",         "stage", "motor",        "screw",        "friction", "dead_zone",
+      "backlash",    "servo", "integrator",   "axes",         "sensor",   "camera",
+      "environment", "daq",   "command_path", "contact_layer"};
   std::string known;
   for (const std::string& t : kTop) known += std::string(known.empty() ? "" : ", ") + "[" + t + "]";
   for (const auto& [key, node] : root) {
@@ -420,17 +420,22 @@ void check_stage(const StageParams& p, const Origins& o, const std::string& sour
   for (const auto& [acc, what] : accelerations) {
     if (acc != &p.acceleration_mm_s2 && *acc == 0.0) continue;
     const std::string w(what);
-    const std::initializer_list<const void*> a_at{
-        acc, &p.units.cycle_s, &p.supply_v, &d.rotor_inertia_kg_m2, &d.resistance_ohm,
-        &p.counts_per_rev, &d.pitch_rev_per_mm, &d.carried_mass_kg};
+    const std::initializer_list<const void*> a_at{acc,
+                                                  &p.units.cycle_s,
+                                                  &p.supply_v,
+                                                  &d.rotor_inertia_kg_m2,
+                                                  &d.resistance_ohm,
+                                                  &p.counts_per_rev,
+                                                  &d.pitch_rev_per_mm,
+                                                  &d.carried_mass_kg};
     const std::string a_register_text =
         "expected " + w + " <= " + num(a_register) + " mm/s² on axis " + a +
         " (the PMD acceleration register, 16.16 counts/cycle² in 32 bits, holds no more" + regs +
         ")";
     const std::string a_stall_text = "expected " + w + " <= " + num(a_stall) + " mm/s² on axis " +
-                                     a + " (the motor's stall torque Km·supply_v/R = " +
-                                     num(stall_nm) + " N·m on the inertia Jt = " + num(jt) +
-                                     " kg·m²)";
+                                     a +
+                                     " (the motor's stall torque Km·supply_v/R = " + num(stall_nm) +
+                                     " N·m on the inertia Jt = " + num(jt) + " kg·m²)";
     if (*acc > std::min(a_register, a_stall)) {
       fail(a_at, a_register < a_stall ? a_register_text : a_stall_text);
     }
@@ -646,7 +651,8 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
         .number("friction_coefficient", &e.friction_coefficient,
                 R::non_negative("a friction coefficient", ""))
         .number("static_friction_coefficient", &e.static_friction_coefficient,
-                R::non_negative("a friction coefficient", "", ">= friction_coefficient; 0: equal to it"))
+                R::non_negative("a friction coefficient", "",
+                                ">= friction_coefficient; 0: equal to it"))
         .number("contact_stiffness_mn_per_mm", &e.contact_stiffness_mn_per_mm, stiffness)
         .number("contact_damping_mn_s_per_mm", &e.contact_damping_mn_s_per_mm, damping)
         .number("friction_velocity_mm_s", &e.friction_velocity_mm_s,
@@ -673,12 +679,11 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
     if (e.static_friction() < e.friction_coefficient) {
       const toml::node* at = t->get("static_friction_coefficient");
       if (!at) at = t->get("friction_coefficient");
-      throw RigFileError(where(at->source(), source) +
-                         "[environment] static_friction_coefficient = " +
-                         rig_number_text(e.static_friction_coefficient) +
-                         ": expected >= friction_coefficient " +
-                         rig_number_text(e.friction_coefficient) +
-                         " (a sticking tip holds at least the sliding friction; 0: equal to it)");
+      throw RigFileError(
+          where(at->source(), source) + "[environment] static_friction_coefficient = " +
+          rig_number_text(e.static_friction_coefficient) + ": expected >= friction_coefficient " +
+          rig_number_text(e.friction_coefficient) +
+          " (a sticking tip holds at least the sliding friction; 0: equal to it)");
     }
   }
   try {

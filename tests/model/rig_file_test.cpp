@@ -275,7 +275,8 @@ damping_mn_s_per_mm = 0.05
   // µ_s = µ is allowed (no stiction), and so is raising µ alone (µ_s 0: equal to µ).
   EXPECT_NO_THROW(parse_rig_params(
       "[environment]\nfriction_coefficient = 0.3\nstatic_friction_coefficient = 0.3\n", "r.toml"));
-  const RigParams raised = parse_rig_params("[environment]\nfriction_coefficient = 0.3\n", "r.toml");
+  const RigParams raised =
+      parse_rig_params("[environment]\nfriction_coefficient = 0.3\n", "r.toml");
   EXPECT_EQ(raised.environment.static_friction(), 0.3);
 
   const RigParams ref = load_rig_params(kReference);

@@ -233,7 +233,6 @@ TEST(Rig, TriggerEdgesAndTheMotionLag) {
   EXPECT_NE(prompt.stage(Axis::kX).commanded_velocity_mm_s(), 0.0);
 }
 
-
 // The command path (model/command_path.h) inside the rig: a command issued at a cycle start
 // with latency L acts n = ⌈L/T_c⌉ cycles later, so the whole motion is the prompt rig's shifted
 // by exactly n cycles (the drive, sensor and environment are time-invariant and at rest before
