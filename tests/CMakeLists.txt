@@ -154,6 +154,14 @@ add_test(NAME cli_fit_rig_end_to_end
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/fit_rig_e2e)
 set_tests_properties(cli_fit_rig_end_to_end PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
 
+# The README's identification workflow end to end (examples/identification_workflow.sh --quick):
+# fit motor, calibrate, fit rig, tune, the gains on the rig; the hidden imperfections recovered.
+add_test(NAME cli_identification_workflow
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/identification_workflow.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/identification_workflow)
+set_tests_properties(cli_identification_workflow PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n"
+                     TIMEOUT 300)
+
 # A rig file naming a comedi card that is not there: a clear message, no log written.
 add_test(NAME cli_run_daq_no_device
   COMMAND ${CMAKE_COMMAND} -E env sh -c
