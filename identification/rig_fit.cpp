@@ -1,5 +1,7 @@
 #include "identification/rig_fit.h"
 
+#include <ceres/ceres.h>
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <atomic>
@@ -137,10 +139,22 @@ const char* kind_text(model::RigKeyInfo::Kind k) {
 }
 
 // One free key, resolved against the START rig.
+// Keys whose effect on the runs is not smooth: a latency acts at servo-cycle (or DAQ-sample)
+// granularity, friction switches between sticking and sliding, a dead zone and a backlash
+// switch on the sign of their input. The cost steps or kinks in them, so derivatives are not
+// defined; any other numeric key (a stiffness, a damping, a cutoff, a mass) is smooth.
+bool smooth_key(const std::string& key) {
+  for (const char* rough : {"latency_s", "jitter_s", "friction", "dead_zone", "backlash"}) {
+    if (key.find(rough) != std::string::npos) return false;
+  }
+  return true;
+}
+
 struct Dimension {
   std::string key;
   double start = 0.0, low = 0.0, high = 0.0;
   bool log_scale = false;
+  bool smooth = true;  ///< smooth_key(key)
   double value(double u) const {
     u = std::clamp(u, 0.0, 1.0);
     return log_scale ? low * std::pow(high / low, u) : low + u * (high - low);
@@ -293,6 +307,12 @@ class Problem {
     return e;
   }
 
+  std::size_t residual_count() const {
+    std::size_t m = 0;
+    for (const RigRun& r : runs_) m += r.t_s.size() * kChannels;
+    return m;
+  }
+
   double cost(const std::vector<double>& e) const {
     const double d = options_.loss_scale;
     double sum = 0.0;
@@ -364,6 +384,7 @@ class Problem {
     const model::RigRange& range = *info->range;
     Dimension d;
     d.key = f.key;
+    d.smooth = smooth_key(f.key);
     const toml::node* given = table_.at_path(f.key).node();
     if (given) {
       d.start = given->value<double>().value_or(kNaN);
@@ -549,14 +570,19 @@ RigFitResult fit_rig(const std::string& start_rig_file, const std::vector<RigRun
   };
   std::vector<double> best_u(p);
   double best = HUGE_VAL;
-  auto evaluate = [&](const std::vector<double>& u, const char* stage) {
+  // One candidate: its weighted residuals into *e (if given) and its cost.
+  auto evaluate_into = [&](const std::vector<double>& u, const char* stage,
+                           std::vector<double>* e) {
     double c = 0.0;
     try {
-      c = problem.cost(problem.residuals(problem.simulate(values_of(u))));
+      std::vector<double> r = problem.residuals(problem.simulate(values_of(u)));
+      c = problem.cost(r);
+      if (e) *e = std::move(r);
     } catch (const model::RigFileError&) {
       // A candidate the rig reader refuses (a check across keys, e.g. static below Coulomb
       // friction): as if the model had logged nothing.
       c = problem.refused_cost();
+      if (e) e->assign(problem.residual_count(), kMissingSigma);
       ++result.refused;
     }
     ++progress.evaluations;
@@ -570,6 +596,9 @@ RigFitResult fit_rig(const std::string& start_rig_file, const std::vector<RigRun
     progress.best = values_of(best_u);
     if (o.progress) o.progress(progress);
     return c;
+  };
+  auto evaluate = [&](const std::vector<double>& u, const char* stage) {
+    return evaluate_into(u, stage, nullptr);
   };
 
   std::vector<double> u(p);
@@ -612,7 +641,63 @@ RigFitResult fit_rig(const std::string& start_rig_file, const std::vector<RigRun
   };
   std::vector<double> x = u;
   run_stage(nlopt::GN_DIRECT_L, o.global_evaluations, "global", x);
-  run_stage(nlopt::LN_BOBYQA, o.local_evaluations, "local", x);
+  bool all_smooth = true;
+  for (const Dimension& d : dims) all_smooth = all_smooth && d.smooth;
+  if (all_smooth && o.local_evaluations > 0) {
+    // Smooth keys: Ceres' Levenberg–Marquardt from the global stage's best point, on the
+    // transformed residuals sign(e)·√ρ(e) (Σ of their squares is the Huber cost), with
+    // central differences of ±2 % of each interval (the same step as the Jacobian below),
+    // inside the unit box. Each residual evaluation is one candidate.
+    x = best_u;
+    struct Residuals {
+      std::function<double(const std::vector<double>&, std::vector<double>*)> f;
+      std::size_t p;
+      double delta;
+      bool operator()(double const* const* params, double* out) const {
+        std::vector<double> e;
+        f(std::vector<double>(params[0], params[0] + p), &e);
+        for (std::size_t k = 0; k < e.size(); ++k) {
+          const double a = std::fabs(e[k]);
+          const double rho = a <= delta ? e[k] * e[k] : 2.0 * delta * a - delta * delta;
+          out[k] = std::copysign(std::sqrt(rho), e[k]);
+        }
+        return true;
+      }
+    };
+    const std::size_t m = problem.residual_count();
+    ceres::NumericDiffOptions diff;
+    diff.relative_step_size = kJacobianStep;  // of |u| (u in [0, 1]; at u = 0 the step itself)
+    auto* cost = new ceres::DynamicNumericDiffCostFunction<Residuals, ceres::CENTRAL>(
+        new Residuals{[&](const std::vector<double>& uu, std::vector<double>* e) {
+                        return evaluate_into(uu, "local", e);
+                      },
+                      p, o.loss_scale},
+        ceres::TAKE_OWNERSHIP, diff);
+    cost->AddParameterBlock(static_cast<int>(p));
+    cost->SetNumResiduals(static_cast<int>(m));
+    ceres::Problem lm;
+    std::vector<double> xc = x;
+    lm.AddResidualBlock(cost, nullptr, xc.data());
+    for (std::size_t i = 0; i < p; ++i) {
+      lm.SetParameterLowerBound(xc.data(), static_cast<int>(i), 0.0);
+      lm.SetParameterUpperBound(xc.data(), static_cast<int>(i), 1.0);
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    // One iteration costs 2p + 1 candidates (central differences and the step).
+    so.max_num_iterations = std::max(1, o.local_evaluations / static_cast<int>(2 * p + 1));
+    so.function_tolerance = 1e-6;
+    so.parameter_tolerance = o.xtol_rel;
+    so.num_threads = 1;  // the candidates' runs are parallel already
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &lm, &summary);
+    result.local_method = "Ceres Levenberg–Marquardt (" +
+                          std::to_string(summary.iterations.size()) +
+                          " iterations: " + summary.message + ")";
+  } else {
+    run_stage(nlopt::LN_BOBYQA, o.local_evaluations, "local", x);
+  }
   x = best_u;
   result.cost = best;
 
@@ -728,6 +813,7 @@ std::string RigFitResult::report() const {
       "  cost (mean Huber loss of the weighted residuals): start %.4g, fitted %.4g; residual "
       "lag-1 correlation %.2f\n",
       start_cost, cost, residual_correlation);
+  o << "  search: NLopt DIRECT-L, then " << local_method << "\n";
   if (refused > 0) {
     o << core::format("  %ld candidate%s refused by the rig reader (cross-key checks)\n", refused,
                       refused == 1 ? "" : "s");

@@ -28,10 +28,13 @@
 // Search: each free key's interval is its physical range as the rig reader checks it
 // (model::RigKeyInfo) intersected with [start/4, 4·start] (a start of 0 needs
 // KEY=LOW:HIGH); intervals spanning ≥ a decade are searched in log scale. NLopt's DIRECT-L
-// (global, `global_evaluations`) then BOBYQA from its best point (`local_evaluations`):
-// both derivative-free, since the cost is not smooth in every key (a latency acts at
-// servo-cycle granularity, friction switches between sticking and sliding). No Ceres
-// refinement for the same reason; the standard errors come from a central-difference
+// (global, `global_evaluations`), then from its best point a local stage within
+// `local_evaluations`: where every free key is smooth (not a latency or jitter, which act at
+// servo-cycle granularity, nor a friction, dead-zone or backlash key, which switch), Ceres'
+// Levenberg–Marquardt on the transformed residuals sign(e)·√ρ(e) (their squares sum to the
+// Huber cost) with central differences of ±2 %, inside the unit box; otherwise NLopt's
+// derivative-free BOBYQA (RigFitResult::local_method says which). The standard errors come
+// from a central-difference
 // Jacobian of the weighted residuals at the optimum, steps ±2 % of each interval (wider
 // than a servo cycle of latency on the intervals a user gives): cov = s²·(JᵀJ)⁻¹,
 // s² = Σe²/(m − p)·(1 + ρ)/(1 − ρ), ρ the residuals' lag-1 autocorrelation from row to row
@@ -160,6 +163,8 @@ struct RigFitResult {
   /// Lag-1 autocorrelation ρ of the residuals (same channel, consecutive rows), ≥ 0.
   double residual_correlation = 0.0;
   long evaluations = 0;
+  /// The local stage: "NLopt BOBYQA" (a key that is not smooth) or Ceres' (every key smooth).
+  std::string local_method = "NLopt BOBYQA";
   long refused = 0;  ///< candidates the rig reader refused (cost: as if nothing was logged)
   double wall_s = 0.0;
   std::uint64_t seed = 0;

@@ -323,7 +323,11 @@ TEST(RigFit, AmplifierCutoffFromNoiseFreeLogs) {
     runs.push_back(rig_run_from_rows("run", p, simulate_rig_run(truth, {}, pattern, o, kLogSeed)));
   }
   const RigFitResult r = fit_rig(start, runs, o);
-  EXPECT_NEAR(r.keys[0].value, 20.0, 0.4) << r.report();
+  std::fputs(r.report().c_str(), stdout);
+  // A smooth key: the local stage is Ceres' (the cost is exactly 0 at the truth, so what is
+  // left is the global stage's grid and the local tolerance).
+  EXPECT_EQ(r.local_method.rfind("Ceres", 0), 0u) << r.local_method;
+  EXPECT_NEAR(r.keys[0].value, 20.0, 0.4);
 }
 
 }  // namespace
