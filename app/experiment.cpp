@@ -4,6 +4,7 @@
 //   experiment wedge-grid the force-feedback robustness grid of docs/protocols.md#wedge
 //   experiment filter-study force smoothing and loop stability (docs/control_laws.md#smoothing)
 //   experiment tracking   R² of position formulas per law, rate and correction (issue 14)
+//   experiment reproduce  every published result vs the simulated rig (docs/protocols.md#reproduce)
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -20,6 +21,7 @@
 #include "controller/control_program.h"
 #include "controller/smoothing.h"
 #include "experiments/filter_study.h"
+#include "experiments/reproduce.h"
 #include "experiments/tg_study.h"
 #include "experiments/tracking_study.h"
 #include "experiments/wedge_grid.h"
@@ -333,6 +335,53 @@ void run_filter_study_cli(FilterStudyCliOptions o) {
   }
 }
 
+struct ReproduceCliOptions {
+  experiments::ReproduceOptions o;
+  bool plot = false;
+};
+
+void run_reproduce_cli(ReproduceCliOptions c) {
+  c.o.progress = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };
+  std::fprintf(stderr, "experiment reproduce: %s, %d seed(s), %d thread(s)\n", c.o.rig_file.c_str(),
+               c.o.seeds, c.o.threads);
+  const experiments::ReproduceReport r = experiments::run_reproduce(c.o);
+  r.write_files(c.o.out_dir);
+  std::printf("%s\n", r.markdown().c_str());
+  const std::filesystem::path dir(c.o.out_dir);
+  std::printf("  report:    %s, %s\n", (dir / "report.md").c_str(), (dir / "report.csv").c_str());
+  std::printf("  rig files: %s/<environment>_seed<k>.toml\n", (dir / "rigs").c_str());
+  std::printf("  wall time: %.1f s\n", r.wall_s);
+  if (c.plot) {
+    const std::string data = (dir / "wedge.tsv").string();
+    PlotSpec reach{"",
+                   "time to reach the reference",
+                   data,
+                   "reference force [mN]",
+                   "time to reach [s]",
+                   "",
+                   {{2, "published", false},
+                    {3, "simulated (mean)", false},
+                    {4, "simulated (min)", false},
+                    {5, "simulated (max)", false}}};
+    PlotSpec off{"",
+                 "offset while sliding at 5 mm/s (larger |offset| of the two directions)",
+                 data,
+                 "reference force [mN]",
+                 "offset [% of F_ref]",
+                 "",
+                 {{6, "published", false},
+                  {7, "simulated (mean)", false},
+                  {8, "simulated (min)", false},
+                  {9, "simulated (max)", false}}};
+    reach.log_x = off.log_x = true;
+    reach.points = off.points = true;
+    const std::string png = (dir / "wedge.png").string();
+    plot_panels(png, "Force feedback on the wedge: published vs simulated (" + c.o.rig_file + ")",
+                {reach, off}, 2);
+    std::printf("  plot:      %s\n", png.c_str());
+  }
+}
+
 }  // namespace
 
 void run_tracking_cli(const experiments::TrackingStudyOptions& o) {
@@ -552,6 +601,45 @@ void add_experiment(CLI::App& app) {
     fs->amplifier_order_given = order->count() > 0;
     run_filter_study_cli(*fs);
   });
+
+  auto rp = std::make_shared<ReproduceCliOptions>();
+  rp->o.rig_file = IPAMACS_DEFAULT_RIG;
+  rp->o.calibration_file = IPAMACS_DEFAULT_CALIB;
+  auto* rc = exp->add_subcommand(
+      "reproduce",
+      "Every published result the toolkit can simulate, on one rig, side by side with the\n"
+      "published values (docs/protocols.md#reproduce): each protocol (tracking R², wedge\n"
+      "reach times and sliding offsets, the filter study's ringing, camera lag, sensor noise,\n"
+      "TG R²) runs through the control program on BASE with its own environment overlaid\n"
+      "(rig files written to OUT/rigs/), over N noise seeds; per metric the mean and\n"
+      "[min, max], and, for ids in --published, the verdict: within the range, within\n"
+      "tolerance (R²: 1 − R² within ×2; times, offsets: ±25 %), or not.\n"
+      "Writes OUT/report.md and OUT/report.csv (and OUT/wedge.png with --plot).\n"
+      "Example: ipamacs experiment reproduce --published data/published/thesis_2008.toml "
+      "--only tracking,wedge");
+  rc->add_option("--rig", rp->o.rig_file, "BASE rig file (each protocol overlays its environment)")
+      ->capture_default_str();
+  rc->add_option("--calib", rp->o.calibration_file,
+                 "Calibration-coefficient file (docs/file_formats.md#calibration)")
+      ->capture_default_str();
+  rc->add_option("--wedge-calib", rp->o.wedge_calibration,
+                 "Calibration of the wedge setup (default: --calib)");
+  rc->add_option("--published", rp->o.published_file,
+                 "Published values (TOML: metric id = number or [low, high]), e.g. "
+                 "data/published/thesis_2008.toml");
+  rc->add_option("--out,--out-dir", rp->o.out_dir, "Directory for the report and the rig files")
+      ->capture_default_str();
+  rc->add_option("--seeds", rp->o.seeds, "Noise seeds 1…N per metric (published: five runs)")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  rc->add_option("--only", rp->o.only,
+                 "Metric id prefixes to compute, e.g. tracking,wedge.1mN,camera (default: all)")
+      ->delimiter(',');
+  rc->add_option("--threads", rp->o.threads, "Protocol runs in parallel")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  rc->add_flag("--plot", rp->plot, "Also write OUT/wedge.png (gnuplot)");
+  rc->callback([rp]() { run_reproduce_cli(*rp); });
 }
 
 }  // namespace ipamacs::app

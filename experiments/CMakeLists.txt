@@ -1,9 +1,11 @@
 # ipamacs::experiments — the published experiments (docs/protocols.md#arx,
 # docs/protocols.md#experiments) as programs on the simulated rig: the control program (controller)
 # drives hw/sim, identification fits.
-add_library(ipamacs_experiments tg_study.cpp wedge_grid.cpp filter_study.cpp tracking_study.cpp)
+add_library(ipamacs_experiments tg_study.cpp wedge_grid.cpp filter_study.cpp tracking_study.cpp
+            reproduce.cpp)
 add_library(ipamacs::experiments ALIAS ipamacs_experiments)
 target_include_directories(ipamacs_experiments PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ipamacs_experiments
   PUBLIC ipamacs::identification ipamacs::model ipamacs::controller ipamacs::session ipamacs::hw_rig ipamacs::tuning)
-target_link_libraries(ipamacs_experiments PRIVATE Eigen3::Eigen Threads::Threads)
+target_link_libraries(ipamacs_experiments PRIVATE Eigen3::Eigen Threads::Threads ipamacs::core_toml
+                      tomlplusplus::tomlplusplus)

@@ -44,12 +44,15 @@ struct Segment {
 };
 
 std::vector<Segment> segments_of(const std::string& name, std::string& text) {
-  if (name == "sawtooth") {
+  if (name == "sawtooth" || name == "sawtooth_abs") {
+    // sawtooth_abs: data/patterns/sawtooth_absolute.txt, the same legs as absolute moves.
+    const bool absolute = name == "sawtooth_abs";
     std::vector<Segment> s;
     for (int i = 0; i < 9; ++i) {
       const double sign = i % 2 == 0 ? 1.0 : -1.0;
-      text += std::string("dt=1000: fx(t)=") + (sign > 0 ? "0.5*t" : "-0.5*t") +
-              ", fy(t)=0, fz(t)=0, videoRate=0;\n";
+      const char* leg =
+          absolute ? (sign > 0 ? "abs(0.5)" : "abs(0)") : (sign > 0 ? "0.5*t" : "-0.5*t");
+      text += std::string("dt=1000: fx(t)=") + leg + ", fy(t)=0, fz(t)=0, videoRate=0;\n";
       s.push_back({1.0, [sign](double t) { return 0.5 * sign * t; }});
     }
     return s;
@@ -63,7 +66,7 @@ std::vector<Segment> segments_of(const std::string& name, std::string& text) {
     amp = 0.1, w = 30;
   else
     throw std::invalid_argument("unknown tracking case '" + name +
-                                "' (sine1, sine2, sine3, sawtooth)");
+                                "' (sine1, sine2, sine3, sawtooth, sawtooth_abs)");
   char buf[160];
   std::snprintf(buf, sizeof buf, "dt=10000: fx(t)=%g*sin(%g*t), fy(t)=0, fz(t)=0, videoRate=0;\n",
                 amp, w);

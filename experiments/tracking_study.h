@@ -17,7 +17,8 @@
 namespace ipamacs::experiments {
 
 struct TrackingCase {
-  std::string name;  ///< sine1, sine2, sine3, sawtooth
+  /// sine1, sine2, sine3, sawtooth, sawtooth_abs (the sawtooth as absolute moves)
+  std::string name;
   double rate_hz = 50;
   bool published = false;  ///< --published-formula
   bool correction = true;
