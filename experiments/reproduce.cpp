@@ -232,7 +232,7 @@ int ringing_extrema(const std::vector<double>& y, double y_initial, double y_fin
   while (k < y.size() && side * (y[k] - y_final) < 0) ++k;
   if (k == y.size()) return 0;
   int count = 0, dir = 0;
-  for (std::size_t i = k + 1; i < y.size(); ++i) {
+  for (std::size_t i = std::max<std::size_t>(k, 1); i < y.size(); ++i) {
     const double d = y[i] - y[i - 1];
     if (d == 0) continue;
     const int nd = d > 0 ? 1 : -1;
