@@ -605,12 +605,14 @@ void add_experiment(CLI::App& app) {
   auto rp = std::make_shared<ReproduceCliOptions>();
   rp->o.rig_file = IPAMACS_DEFAULT_RIG;
   rp->o.calibration_file = IPAMACS_DEFAULT_CALIB;
+  rp->o.data_dir = std::filesystem::path(IPAMACS_DEFAULT_RIG).parent_path().parent_path().string();
   auto* rc = exp->add_subcommand(
       "reproduce",
       "Every published result the toolkit can simulate, on one rig, side by side with the\n"
       "published values (docs/protocols.md#reproduce): each protocol (tracking R², wedge\n"
       "reach times and sliding offsets, the filter study's ringing, camera lag, sensor noise,\n"
-      "TG R²) runs through the control program on BASE with its own environment overlaid\n"
+      "TG R², the weight calibration's read-back errors) runs through the control program on BASE "
+      "with its own environment overlaid\n"
       "(rig files written to OUT/rigs/), over N noise seeds; per metric the mean and\n"
       "[min, max], and, for ids in --published, the verdict: within the range, within\n"
       "tolerance (R²: 1 − R² within ×2; times, offsets: ±25 %), or not.\n"

@@ -14,6 +14,7 @@
 
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
+#include "controller/log_writer.h"
 #include "controller/pattern_file.h"
 #include "core/input_file.h"
 #include "core/toml_reader.h"
@@ -22,6 +23,8 @@
 #include "experiments/tracking_study.h"
 #include "experiments/wedge_grid.h"
 #include "hw/sim/sim_rig.h"
+#include "identification/log_table.h"
+#include "identification/sensor_calibration.h"
 #include "model/rig_file.h"
 
 namespace ipamacs::experiments {
@@ -38,6 +41,7 @@ std::string num(double v) {
 const char* kTrackingCases[] = {"sawtooth_abs", "sine1", "sine2", "sine3"};
 const double kForces[] = {10, 5, 1, 0.5, 0.2};
 const double kTgFrequencies[] = {0.1, 0.2, 0.5, 1, 2, 5};
+const double kMassesMg[] = {43, 51, 66, 100, 168};
 constexpr double kWedgeVelocity = 5.0;  // mm/s
 
 std::string force_text(double f) { return num(f) + "mN"; }
@@ -114,6 +118,16 @@ std::vector<MetricDef> build_registry() {
                  "TG's commanded position, velocity sine 1 mm/s at " +
                      num(f) + " Hz, 50 Hz commands",
                  Tolerance::kUnexplainedVariance});
+  }
+  for (double mass : kMassesMg) {
+    m.push_back({"calibration." + num(mass) + "mg.error_pct", "calibration",
+                 "the weight protocol (docs/protocols.md#calibration-runs: five weights, four "
+                 "lever arms, and the spring run on the probe) calibrated by `ipamacs calibrate` "
+                 "(probe compliance corrected); the " +
+                     num(mass) +
+                     " mg weight read back with the fitted U/F, mean over the lever arms, "
+                     "relative to m·g [%]",
+                 Tolerance::kRelative});
   }
   return m;
 }
@@ -252,7 +266,7 @@ void ReproduceOptions::validate() const {
                      [&](const MetricDef& d) { return d.id.rfind(p, 0) == 0; })) {
       throw std::invalid_argument("--only: '" + p +
                                   "' selects no metric (ids start with "
-                                  "tracking, wedge, filter, camera, noise, tg)");
+                                  "tracking, wedge, filter, camera, noise, tg, calibration)");
     }
   }
 }
@@ -353,6 +367,12 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
       t +=  // data/rig/wedge.toml's
           "kind = \"wedge\"\nsurface_z0_mm = -7.0\nwedge_angle_deg = 5.0\n"
           "friction_coefficient = 0.1\n";
+    } else if (env == "probe") {
+      t += "kind = \"probe\"\nprobe_z_mm = -0.5\n";  // data/rig/probe.toml's
+    } else if (env.rfind("weight", 0) == 0) {
+      // data/rig/weight.toml's, with this weight's mass ("weight<mass>mg")
+      t += "kind = \"weight\"\nweight_mass_mg = " + env.substr(6, env.size() - 8) +
+           "\nweight_pickup_z_mm = 0.5\n";
     } else {
       t += "kind = \"free\"\n";
     }
@@ -470,6 +490,53 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
                                         {"noise.z." + s + ".sigma_mn", stddev(fz)}};
                         }});
       }
+    }
+    if (any_selected("calibration")) {
+      if (o.data_dir.empty()) {
+        throw std::invalid_argument("calibration metrics need ReproduceOptions::data_dir");
+      }
+      std::vector<std::string> weight_rigs;
+      for (double mass : kMassesMg)
+        weight_rigs.push_back(overlay("weight" + num(mass) + "mg", seed));
+      const std::string probe_rig = overlay("probe", seed);
+      const std::filesystem::path logs = std::filesystem::path(o.out_dir) / "calibration";
+      jobs.push_back(
+          {"calibration", seed, [=]() {
+             std::filesystem::create_directories(logs);
+             const std::filesystem::path patterns = std::filesystem::path(o.data_dir) / "patterns";
+             const auto pattern = [&](const char* name) {
+               return core::read_input_file((patterns / name).string(), {1 << 20, "pattern"});
+             };
+             const auto logged = [&](const std::string& rig, const std::string& text,
+                                     const std::string& name) {
+               const std::string path =
+                   (logs / (name + "_seed" + std::to_string(seed) + ".tsv")).string();
+               {
+                 controller::LogWriter w(path, true);
+                 for (const auto& r : run_pattern(rig, calib, text, {})) w.write(r);
+               }
+               return identification::load_log_table(path);
+             };
+             const std::string weight_text = pattern("calibration_weight.txt");
+             std::vector<identification::WeightRun> runs;
+             for (std::size_t i = 0; i < weight_rigs.size(); ++i) {
+               runs.push_back({kMassesMg[i], logged(weight_rigs[i], weight_text,
+                                                    "weight" + num(kMassesMg[i]) + "mg")});
+             }
+             const identification::LogTable spring =
+                 logged(probe_rig, pattern("calibration_spring.txt"), "spring");
+             identification::SensorCalibrationOptions c;
+             c.probe_stiffness_mn_per_mm =
+                 model::load_rig_params(probe_rig).environment.contact_stiffness_mn_per_mm;
+             const identification::SensorCalibrationResult r =
+                 identification::calibrate_sensor(runs, spring, c);
+             Values v;
+             for (const identification::WeightEvaluation& e : r.evaluation) {
+               v.push_back(
+                   {"calibration." + num(e.mass_mg) + "mg.error_pct", 100.0 * e.relative_error});
+             }
+             return v;
+           }});
     }
     if (any_selected("tg")) {
       jobs.push_back(

@@ -5,10 +5,12 @@
 // A registry of metrics, each with a stable id (e.g. "tracking.sine1.c.r2"), a definition,
 // the protocol that computes it and its tolerance rule. Each protocol runs through the
 // control program by the existing studies (run_tracking_case, run_wedge_case,
-// run_filter_study, run_tg_study) or, for the camera lag and the noise, a pattern of its own
-// run by controller::ControlProgram on the simulated rig; nothing is re-implemented. Every
+// run_filter_study, run_tg_study), the weight protocol's pattern files calibrated by
+// identification::calibrate_sensor, or, for the camera lag and the noise, a pattern of its
+// own run by controller::ControlProgram on the simulated rig; nothing is re-implemented. Every
 // protocol runs on an overlay rig file written to DIR/rigs/: `[rig] base = "<BASE, absolute>"`,
-// `seed = k` and the protocol's environment (free, or the 5° wedge of data/rig/wedge.toml),
+// `seed = k` and the protocol's environment (free; the 5° wedge, weight or probe of
+// data/rig/wedge.toml, weight.toml, probe.toml),
 // for the noise seeds k = 1…N (the published five runs); a metric's value over the seeds
 // gives its mean and [min, max]. Noise-free protocols (the filter study's step) run once.
 //
@@ -46,8 +48,8 @@ enum class Tolerance {
 };
 
 struct MetricDef {
-  std::string id;          ///< stable id, e.g. "wedge.1mN.v5.offset_pct"
-  std::string protocol;    ///< "tracking", "wedge", "filter", "camera", "noise", "tg"
+  std::string id;        ///< stable id, e.g. "wedge.1mN.v5.offset_pct"
+  std::string protocol;  ///< "tracking", "wedge", "filter", "camera", "noise", "tg", "calibration"
   std::string definition;  ///< one sentence for the report and the docs
   Tolerance tolerance = Tolerance::kRelative;
 };
@@ -90,6 +92,9 @@ struct ReproduceOptions {
   std::string calibration_file;   ///< force channels (docs/file_formats.md#calibration)
   std::string wedge_calibration;  ///< the wedge setup's calibration (empty: calibration_file)
   std::string published_file;     ///< empty: simulated only
+  /// The data directory (its patterns/ holds calibration_weight.txt, calibration_spring.txt),
+  /// needed by the calibration metrics only.
+  std::string data_dir;
   std::string out_dir = "reproduce";
   int seeds = 5;                  ///< noise seeds 1…N
   std::vector<std::string> only;  ///< id prefixes ("tracking", "wedge.1mN"); empty: all

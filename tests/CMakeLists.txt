@@ -315,14 +315,14 @@ add_test(NAME cli_wedge_grid_unknown_filter
 set_tests_properties(cli_wedge_grid_unknown_filter PROPERTIES
   PASS_REGULAR_EXPRESSION "--filter: butterworth not in")
 # experiment reproduce (docs/protocols.md#reproduce) whole, on reference.toml against the
-# published training set (about 2 s in Release): the camera lag is the rig's 32 ms hold plus
+# published training set (about 4 s in Release): the camera lag is the rig's 32 ms hold plus
 # at most a servo cycle, within ±25 % of the published 32 ms but not equal to it; the report
 # and the figure are written. An unknown id in the published file is a located error.
 add_test(NAME cli_experiment_reproduce
   COMMAND ipamacs experiment reproduce --published ${PROJECT_SOURCE_DIR}/data/published/thesis_2008.toml
           --out ${CMAKE_CURRENT_BINARY_DIR}/reproduce --plot)
 set_tests_properties(cli_experiment_reproduce PROPERTIES PASS_REGULAR_EXPRESSION
-  "\\| tracking\\.sawtooth_abs\\.c\\.r2 \\| \\[0\\.9985, 0\\.9988\\] \\|.*\\| camera\\.lag_s \\| 0\\.032 \\| 0\\.032[0-9]* \\| within tolerance \\|.*\\| tg\\.5hz\\.r2_free_run \\| — \\|.*report\\.csv.*plot: +[^\n]*wedge\\.png")
+  "\\| tracking\\.sawtooth_abs\\.c\\.r2 \\| \\[0\\.9985, 0\\.9988\\] \\|.*\\| camera\\.lag_s \\| 0\\.032 \\| 0\\.032[0-9]* \\| within tolerance \\|.*\\| tg\\.5hz\\.r2_free_run \\| — \\|.*\\| calibration\\.168mg\\.error_pct \\| — \\|.*report\\.csv.*plot: +[^\n]*wedge\\.png")
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/reproduce_bad.toml "\"camera.lag_s\" = 0.032\n\"wedge.3mN.reach_s\" = 1\n")
 add_test(NAME cli_experiment_reproduce_unknown_id
   COMMAND ipamacs experiment reproduce --published ${CMAKE_CURRENT_BINARY_DIR}/reproduce_bad.toml

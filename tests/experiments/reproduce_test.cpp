@@ -175,6 +175,29 @@ TEST(Reproduce, SubsetOnReferenceRig) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Reproduce, CalibrationReadsTheWeightsBack) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("ipamacs_reproduce_cal_" + std::to_string(::getpid()));
+  ReproduceOptions o;
+  o.rig_file = kSource + "/data/rig/reference.toml";
+  o.calibration_file = kSource + "/data/calibration/reference.calib";
+  o.data_dir = kSource + "/data";
+  o.out_dir = dir.string();
+  o.seeds = 1;
+  o.only = {"calibration"};
+  const ReproduceReport r = run_reproduce(o);
+  ASSERT_EQ(r.results.size(), 5u);  // 43, 51, 66, 100, 168 mg
+  EXPECT_EQ(r.results[0].def.id, "calibration.43mg.error_pct");
+  for (const MetricResult& m : r.results) {
+    // The simulated sensor is the calibrated model itself, so a weight reads back to m·g up
+    // to the noise of its 10 s windows: the raw normal-force noise (≈ 0.025 mN) over ~500
+    // samples, ≈ 0.001 mN, 0.25 % of the lightest weight's 0.42 mN; 1 % is four of those.
+    EXPECT_LT(std::fabs(m.mean), 1.0) << m.def.id;
+    EXPECT_FALSE(m.published);
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Reproduce, OptionsAreChecked) {
   ReproduceOptions o;
   o.only = {"trackin"};
