@@ -195,7 +195,11 @@ std::map<std::string, PublishedValue> parse_published(const std::string& text,
     if (std::none_of(reg.begin(), reg.end(), [&](const MetricDef& d) { return d.id == k; })) {
       std::string known;
       for (const MetricDef& d : reg) known += (known.empty() ? "" : ", ") + d.id;
-      r.fail(r.at(key.source()) + "unknown metric id '" + k + "' (known ids: " + known + ")");
+      const std::string hint =
+          node.is_table() ? "; quote a dotted id, \"" + k + ".…\" = …, a bare one makes a table"
+                          : "";
+      r.fail(r.at(key.source()) + "unknown metric id '" + k + "'" + hint + " (known ids: " + known +
+             ")");
     }
     PublishedValue v;
     const auto number = [&](const toml::node& n) {

@@ -120,6 +120,9 @@ TEST(Reproduce, PublishedFileErrorsSayWhere) {
             std::string::npos);
   EXPECT_NE(error_of("\"camera.lag_s\" = [1, 2, 3]\n").find("expected a number or [low, high]"),
             std::string::npos);
+  EXPECT_NE(
+      error_of("camera.lag_s = 0.032\n").find("unknown metric id 'camera'; quote a dotted id"),
+      std::string::npos);
   EXPECT_EQ(error_of("\"camera.lag_s\" = [0.03, 0.04]\n"), "");
 }
 
