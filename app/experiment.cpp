@@ -522,9 +522,10 @@ void add_experiment(CLI::App& app) {
   tr->add_option("--acceleration", ts->acceleration_mm_s2,
                  "Override [stage] acceleration_mm_s2 [mm/s²] (0: the rig file's)")
       ->check(CLI::NonNegativeNumber);
-  tr->add_option("--cases", ts->cases, "sine1, sine2, sine3, sawtooth")
+  tr->add_option("--cases", ts->cases,
+                 "sine1, sine2, sine3, sawtooth, sawtooth_abs (the sawtooth as absolute moves)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"sine1", "sine2", "sine3", "sawtooth"}))
+      ->check(CLI::IsMember({"sine1", "sine2", "sine3", "sawtooth", "sawtooth_abs"}))
       ->capture_default_str();
   tr->add_option("--rates", ts->rates_hz, "Command rates [Hz]")
       ->delimiter(',')
