@@ -20,6 +20,7 @@
 #include "app/plot.h"
 #include "controller/control_program.h"
 #include "controller/smoothing.h"
+#include "core/text_file.h"
 #include "experiments/filter_study.h"
 #include "experiments/reproduce.h"
 #include "experiments/tg_study.h"
@@ -41,14 +42,6 @@ std::string file_base(double frequency_hz) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "tg_sine_%gHz", frequency_hz);
   return buf;
-}
-
-void write_text(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error(path.string() + ": cannot open for writing");
-  f << text;
-  f.close();
-  if (!f) throw std::runtime_error(path.string() + ": write failed");
 }
 
 void run_tg_study(TgStudyCliOptions o) {
@@ -84,10 +77,11 @@ void run_tg_study(TgStudyCliOptions o) {
   for (const experiments::TgLog& log : s.logs) {
     const std::string base = file_base(log.frequency_hz);
     log.write_tsv((dir / (base + ".tsv")).string());
-    write_text(dir / (base + ".txt"), experiments::tg_sine_pattern(o.study, log.frequency_hz));
+    core::write_text_file(dir / (base + ".txt"),
+                          experiments::tg_sine_pattern(o.study, log.frequency_hz));
   }
-  write_text(dir / "tg_study.md", s.table_markdown());
-  write_text(dir / "tg_study.csv", s.table_csv());
+  core::write_text_file(dir / "tg_study.md", s.table_markdown());
+  core::write_text_file(dir / "tg_study.csv", s.table_csv());
   std::printf("\n%s\n", s.table_markdown().c_str());
   std::printf("%s\n\n", s.report().c_str());
   std::printf(

@@ -1,7 +1,6 @@
 // ipamacs fit motor: motor parameters from open-loop sine responses (docs/protocols.md#motor-fit).
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
@@ -12,12 +11,12 @@
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "identification/motor_fit.h"
+#include "identification/rig_overlay.h"
 #include "model/rig_file.h"
 
 namespace ipamacs::app {
 namespace {
 
-namespace fs = std::filesystem;
 using identification::MotorFitOptions;
 using identification::MotorFitResult;
 using identification::SineLog;
@@ -37,16 +36,6 @@ struct FitMotorOptions {
   std::string out;
   std::string plot;
 };
-
-// `base` as the out file's directory sees it: relative when the two are close (at
-// most one level up), so a rig directory can be moved as a whole; else absolute.
-std::string base_as_seen_from(const std::string& rig, const std::string& out) {
-  const fs::path rig_abs = fs::absolute(rig).lexically_normal();
-  const fs::path out_dir = fs::absolute(out).parent_path();
-  const std::string rel = rig_abs.lexically_relative(out_dir).string();
-  if (rel.empty() || rel.rfind("../..", 0) == 0) return rig_abs.string();
-  return rel;
-}
 
 void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const MotorFitResult& r) {
   std::vector<PlotSpec> panels;
@@ -126,7 +115,8 @@ void run_fit_motor(const FitMotorOptions& o) {
         "at rest; free more parameters (--free) if the model cannot follow the data.\n");
   }
   if (!o.out.empty()) {
-    write_text_atomically(o.out, r.rig_file(base_as_seen_from(o.rig, o.out), axis, o.logs));
+    write_text_atomically(
+        o.out, r.rig_file(identification::overlay_base_path(o.rig, o.out), axis, o.logs));
     std::printf("  rig file:  %s (inherits %s; use it as --rig)\n", o.out.c_str(), o.rig.c_str());
   }
   if (!o.plot.empty()) plot_fit(o, logs, r);

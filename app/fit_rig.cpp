@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
@@ -19,11 +18,11 @@
 #include "app/run_options.h"
 #include "core/number_format.h"
 #include "identification/rig_fit.h"
+#include "identification/rig_overlay.h"
 
 namespace ipamacs::app {
 namespace {
 
-namespace fs = std::filesystem;
 using identification::RigFitOptions;
 using identification::RigFitResult;
 using identification::RigRun;
@@ -37,16 +36,6 @@ struct FitRigOptions {
   std::string out;
   std::string plot;
 };
-
-// `base` as the out file's directory sees it: relative, so a rig directory can be moved as
-// a whole, unless that climbs more than one level; then absolute (as `fit motor` does).
-std::string base_as_seen_from(const std::string& rig, const std::string& out) {
-  const fs::path rig_abs = fs::absolute(rig).lexically_normal();
-  const fs::path out_dir = fs::absolute(out).parent_path();
-  const std::string rel = rig_abs.lexically_relative(out_dir).string();
-  if (rel.empty() || rel.rfind("../..", 0) == 0) return rig_abs.string();
-  return rel;
-}
 
 std::pair<std::string, std::string> split_run(const std::string& spec) {
   const std::size_t eq = spec.find('=');
@@ -162,7 +151,8 @@ void run_fit_rig(FitRigOptions& o) {
   if (tty) std::fprintf(stderr, "\r%100s\r", "");
   std::fputs(r.report().c_str(), stdout);
   if (!o.out.empty()) {
-    write_text_atomically(o.out, r.rig_file(base_as_seen_from(s.rig_file, o.out), names));
+    write_text_atomically(o.out,
+                          r.rig_file(identification::overlay_base_path(s.rig_file, o.out), names));
     std::printf("  rig file:  %s (inherits %s; use it as --rig)\n", o.out.c_str(),
                 s.rig_file.c_str());
   }

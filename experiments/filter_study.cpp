@@ -9,7 +9,6 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -19,6 +18,7 @@
 #include "controller/calibration_file.h"
 #include "controller/force_pid.h"
 #include "core/number_format.h"
+#include "core/text_file.h"
 #include "tuning/force_step.h"
 
 namespace ipamacs::experiments {
@@ -443,17 +443,10 @@ std::string FilterStudySummary::traces_path(const std::string& dir) const {
 }
 
 void FilterStudySummary::write_files(const std::string& dir) const {
-  auto write_text = [](const std::filesystem::path& path, const std::string& text) {
-    std::ofstream f(path);
-    if (!f) throw std::runtime_error(path.string() + ": cannot open for writing");
-    f << text;
-    f.close();
-    if (!f) throw std::runtime_error(path.string() + ": write failed");
-  };
   const std::filesystem::path root(dir);
   std::filesystem::create_directories(root);
-  write_text(root / "filter_study.md", table_markdown() + "\n" + margin_grid_markdown());
-  write_text(root / "filter_study.csv", table_csv());
+  core::write_text_file(root / "filter_study.md", table_markdown() + "\n" + margin_grid_markdown());
+  core::write_text_file(root / "filter_study.csv", table_csv());
   std::ostringstream t;
   t << "# time_s";
   for (std::size_t k = 0; k < results.size(); ++k) {
@@ -485,7 +478,7 @@ void FilterStudySummary::write_files(const std::string& dir) const {
                                                           : options.reference_mn)
       << '\n';
   }
-  write_text(traces_path(dir), t.str());
+  core::write_text_file(traces_path(dir), t.str());
 }
 
 }  // namespace ipamacs::experiments

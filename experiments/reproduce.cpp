@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -17,6 +16,7 @@
 #include "controller/log_writer.h"
 #include "controller/pattern_file.h"
 #include "core/input_file.h"
+#include "core/text_file.h"
 #include "core/toml_reader.h"
 #include "experiments/filter_study.h"
 #include "experiments/tg_study.h"
@@ -169,14 +169,6 @@ struct Job {
   std::function<Values()> run;
 };
 
-void write_text(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error(path.string() + ": cannot open for writing");
-  f << text;
-  f.close();
-  if (!f) throw std::runtime_error(path.string() + ": write failed");
-}
-
 }  // namespace
 
 const std::vector<MetricDef>& metric_registry() {
@@ -323,8 +315,8 @@ std::string ReproduceReport::csv() const {
 void ReproduceReport::write_files(const std::string& dir) const {
   std::filesystem::create_directories(dir);
   const std::filesystem::path d(dir);
-  write_text(d / "report.md", markdown());
-  write_text(d / "report.csv", csv());
+  core::write_text_file(d / "report.md", markdown());
+  core::write_text_file(d / "report.csv", csv());
   std::string t =
       "# force_mN\treach_published_s\treach_mean_s\treach_min_s\treach_max_s\t"
       "offset_published_pct\toffset_mean_pct\toffset_min_pct\toffset_max_pct\n";
@@ -342,7 +334,7 @@ void ReproduceReport::write_files(const std::string& dir) const {
     }
     t += "\n";
   }
-  write_text(d / "wedge.tsv", t);
+  core::write_text_file(d / "wedge.tsv", t);
 }
 
 ReproduceReport run_reproduce(const ReproduceOptions& o) {
@@ -380,7 +372,7 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
     } else {
       t += "kind = \"free\"\n";
     }
-    write_text(p, t);
+    core::write_text_file(p, t);
     return p.string();
   };
   const std::string calib = o.calibration_file;

@@ -8,7 +8,6 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -20,6 +19,7 @@
 #include "controller/log_writer.h"
 #include "controller/pattern_file.h"
 #include "core/number_format.h"
+#include "core/text_file.h"
 #include "hw/forwarding_axis.h"
 #include "hw/rig/rig_factory.h"
 #include "hw/sim/sim_rig.h"
@@ -469,20 +469,13 @@ std::string WedgeGridSummary::trace_path(const std::string& dir, std::size_t g,
 }
 
 void WedgeGridSummary::write_files(const std::string& dir) const {
-  auto write_text = [](const std::filesystem::path& path, const std::string& text) {
-    std::ofstream f(path);
-    if (!f) throw std::runtime_error(path.string() + ": cannot open for writing");
-    f << text;
-    f.close();
-    if (!f) throw std::runtime_error(path.string() + ": write failed");
-  };
   const std::filesystem::path root(dir);
   std::filesystem::create_directories(root);
   for (std::size_t g = 0; g < options.gains_sets.size(); ++g) {
     std::filesystem::create_directories(root / options.gains_sets[g].label);
   }
   for (const WedgeRun& r : runs) {
-    if (r.gains_index == 0) write_text(root / (r.name + ".txt"), r.pattern);
+    if (r.gains_index == 0) core::write_text_file(root / (r.name + ".txt"), r.pattern);
     r.write_log((root / options.gains_sets[r.gains_index].label / (r.name + ".tsv")).string());
   }
   for (std::size_t g = 0; g < options.gains_sets.size(); ++g) {
@@ -511,11 +504,11 @@ void WedgeGridSummary::write_files(const std::string& dir) const {
         }
         t << '\t' << number(options.forces_mn[f]) << '\n';
       }
-      write_text(trace_path(dir, g, f), t.str());
+      core::write_text_file(trace_path(dir, g, f), t.str());
     }
   }
-  write_text(root / "wedge_grid.md", table_markdown());
-  write_text(root / "wedge_grid.csv", table_csv());
+  core::write_text_file(root / "wedge_grid.md", table_markdown());
+  core::write_text_file(root / "wedge_grid.csv", table_csv());
 }
 
 std::string WedgeGridSummary::report() const {

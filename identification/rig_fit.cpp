@@ -52,7 +52,7 @@ std::vector<controller::LogRow> mean_rows(It first, It last) {
   std::vector<controller::LogRow> rows = *first;
   std::size_t common = rows.size(), k = 1;
   for (It it = std::next(first); it != last; ++it, ++k) {
-    const std::vector<controller::LogRow> other = *it;
+    const std::vector<controller::LogRow>& other = *it;
     common = std::min(common, other.size());
     for (std::size_t n = 0; n < common; ++n) {
       for (int c = 0; c < 3; ++c) rows[n].position_mm[c] += other[n].position_mm[c];

@@ -1,8 +1,18 @@
 #include "identification/rig_overlay.h"
 
+#include <filesystem>
 #include <sstream>
 
 namespace ipamacs::identification {
+
+std::string overlay_base_path(const std::string& base_rig, const std::string& out_file) {
+  namespace fs = std::filesystem;
+  const fs::path rig_abs = fs::absolute(base_rig).lexically_normal();
+  const fs::path out_dir = fs::absolute(out_file).parent_path();
+  const std::string rel = rig_abs.lexically_relative(out_dir).string();
+  if (rel.empty() || rel.rfind("../..", 0) == 0) return rig_abs.string();
+  return rel;
+}
 
 std::vector<RigOverlayTable> group_rig_values(
     const std::vector<std::pair<std::string, double>>& dotted) {

@@ -28,6 +28,12 @@ struct RigOverlayTable {
 std::vector<RigOverlayTable> group_rig_values(
     const std::vector<std::pair<std::string, double>>& dotted);
 
+/// The `[rig] base` path for an overlay written to `out_file` that inherits `base_rig`, as the
+/// overlay's directory sees it: relative, so a rig directory can be moved as a whole, unless
+/// that climbs more than one level up; then absolute.
+///   overlay_base_path("data/rig/reference.toml", "data/rig/fitted.toml")  →  "reference.toml"
+std::string overlay_base_path(const std::string& base_rig, const std::string& out_file);
+
 /// The overlay's text (see above).
 std::string rig_overlay_text(const std::vector<std::string>& comment, const std::string& base_rig,
                              const std::vector<RigOverlayTable>& tables);

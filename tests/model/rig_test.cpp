@@ -318,6 +318,16 @@ TEST(Rig, TheLaterOfTwoCommandsActingInOneCycleWins) {
   EXPECT_LT(rig.stage(Axis::kX).carriage_position_mm(), 0.0);  // never went +
 }
 
+// The first servo-cycle end at which X has a commanded velocity, stepping cycle by cycle until
+// `until_s` (-1: none by then).
+double first_x_motion_s(Rig& rig, double until_s) {
+  while (rig.time_s() < until_s) {
+    rig.advance_to(rig.time_s() + rig.servo_cycle_s());
+    if (rig.stage(Axis::kX).commanded_velocity_mm_s() != 0.0) return rig.time_s();
+  }
+  return -1.0;
+}
+
 // The camera hold and a latency together: a command issued with the trigger start acts at the
 // first cycle after both the lag and its own latency.
 TEST(Rig, TheCameraHoldAndTheLatencyCombine) {
@@ -329,11 +339,7 @@ TEST(Rig, TheCameraHoldAndTheLatencyCombine) {
   const double t0 = rig.time_s();
   rig.start_trigger(50.0, 1.0);
   rig.set_velocity(Axis::kX, 1.0, 1000, 1000);
-  double first = -1;
-  while (first < 0 && rig.time_s() < t0 + 0.2) {
-    rig.advance_to(rig.time_s() + rig.servo_cycle_s());
-    if (rig.stage(Axis::kX).commanded_velocity_mm_s() != 0.0) first = rig.time_s();
-  }
+  const double first = first_x_motion_s(rig, t0 + 0.2);
   EXPECT_NEAR(first - t0, 0.040, 2 * rig.servo_cycle_s());
 }
 
@@ -349,11 +355,7 @@ TEST(Rig, ACommandInFlightAtTheTriggerStartIsNotHeld) {
   const double t0 = rig.time_s();
   rig.set_velocity(Axis::kX, 1.0, 1000, 1000);  // issued first, then the trigger
   rig.start_trigger(50.0, 1.0);
-  double first = -1;
-  while (first < 0 && rig.time_s() < t0 + 0.2) {
-    rig.advance_to(rig.time_s() + rig.servo_cycle_s());
-    if (rig.stage(Axis::kX).commanded_velocity_mm_s() != 0.0) first = rig.time_s();
-  }
+  const double first = first_x_motion_s(rig, t0 + 0.2);
   EXPECT_NEAR(first - t0, 0.005, 2 * rig.servo_cycle_s());
 }
 
