@@ -25,12 +25,16 @@ bool on_target(GcsClient& gcs, const char* axis) {
 
 TEST(GcsEmulator, ModelTimeFollowsTheMonotonicClock) {
   GcsEmulator emu;
-  const double m0 = emu.axis(0).time_s, w0 = testing::wall_s();
+  // Each model-time reading is bracketed by wall-clock readings, so the interval the model
+  // saw lies between the inner and the outer wall interval whatever the scheduler does between
+  // the reads (on a busy machine a preemption there lasts milliseconds).
+  const double b0 = testing::wall_s(), m0 = emu.axis(0).time_s, a0 = testing::wall_s();
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  const double m1 = emu.axis(0).time_s, w1 = testing::wall_s();
-  // Same interval within two servo cycles (the model steps in 409.6 µs cycles) plus the
-  // few µs between reading the two clocks.
-  EXPECT_NEAR(m1 - m0, w1 - w0, 2 * 409.6e-6 + 1e-4);
+  const double b1 = testing::wall_s(), m1 = emu.axis(0).time_s, a1 = testing::wall_s();
+  // Within two servo cycles of that range (the model steps in 409.6 µs cycles).
+  EXPECT_GE(m1 - m0, (b1 - a0) - 2 * 409.6e-6);
+  EXPECT_LE(m1 - m0, (a1 - b0) + 2 * 409.6e-6);
+  EXPECT_GT(m1 - m0, 0.09);  // it did follow the 100 ms
 }
 
 TEST(GcsEmulator, ReferenceSwitchAndLimitSwitchesSetThePositionCounter) {
