@@ -26,6 +26,7 @@
 #include "identification/log_table.h"
 #include "identification/sensor_calibration.h"
 #include "model/rig_file.h"
+#include "model/rig_table.h"
 
 namespace ipamacs::experiments {
 namespace {
@@ -352,12 +353,18 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
   const std::filesystem::path rigs = std::filesystem::path(o.out_dir) / "rigs";
   std::filesystem::create_directories(rigs);
   const std::string base = std::filesystem::absolute(o.rig_file).lexically_normal().string();
+  const std::vector<std::string> setups = model::rig_setup_names(o.rig_file);
   const auto overlay = [&](const std::string& env, int seed) {
     const std::filesystem::path p = rigs / (env + "_seed" + std::to_string(seed) + ".toml");
+    // The base rig's own setup for this environment, where it has one, goes over the
+    // protocol's environment (model/rig_table.h): the twin knows its wedge's gap.
+    const std::string kind = env.rfind("weight", 0) == 0 ? "weight" : env;
+    const bool has_setup = std::find(setups.begin(), setups.end(), kind) != setups.end();
     std::string t = "# ipamacs experiment reproduce: the " + env +
                     " protocol environment on the base rig (docs/protocols.md#reproduce)\n"
                     "[rig]\nbase = \"" +
                     base + "\"\nname = \"" + env + "\"\nseed = " + std::to_string(seed) +
+                    (has_setup ? "\nsetup = \"" + kind + "\"" : std::string()) +
                     "\n\n[environment]\n";
     if (env == "wedge") {
       t +=  // data/rig/wedge.toml's

@@ -11,6 +11,7 @@
 #include <exception>
 #include <iterator>
 #include <limits>
+#include <map>
 #include <nlopt.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -150,21 +151,165 @@ bool smooth_key(const std::string& key) {
   return true;
 }
 
-struct Dimension {
-  std::string key;
-  double start = 0.0, low = 0.0, high = 0.0;
-  bool log_scale = false;
-  bool smooth = true;  ///< smooth_key(key)
-  double value(double u) const {
-    u = std::clamp(u, 0.0, 1.0);
-    return log_scale ? low * std::pow(high / low, u) : low + u * (high - low);
+using Dimension = FreeKeyInterval;
+
+FreeKeyInterval resolve_key(const FreeRigKey& f, const std::string& key, const toml::table& table,
+                            const std::string& rig_file,
+                            const std::vector<model::RigKeyInfo>& catalogue) {
+  const model::RigKeyInfo* info = nullptr;
+  for (const model::RigKeyInfo& k : catalogue) {
+    if (k.key == key) info = &k;
   }
-  double unit(double v) const {
-    const double u =
-        log_scale ? std::log(v / low) / std::log(high / low) : (v - low) / (high - low);
-    return std::clamp(u, 0.0, 1.0);
+  if (!info) {
+    const std::size_t dot = key.rfind('.');
+    const std::string table = dot == std::string::npos ? "" : key.substr(0, dot);
+    std::string near;
+    for (const model::RigKeyInfo& k : catalogue) {
+      const bool numeric = k.kind == model::RigKeyInfo::Kind::kNumber;
+      if (numeric && !table.empty() && k.key.rfind(table + ".", 0) == 0 &&
+          k.key.find('.', table.size() + 1) == std::string::npos) {
+        near += (near.empty() ? "" : ", ") + k.key;
+      }
+    }
+    if (near.empty()) {
+      for (const model::RigKeyInfo& k : catalogue) {
+        if (k.kind == model::RigKeyInfo::Kind::kNumber && k.key.find('.') == k.key.rfind('.')) {
+          near += (near.empty() ? "" : ", ") + k.key;
+        }
+      }
+    }
+    throw std::invalid_argument("--free " + f.key + ": not a key of the rig file (numeric keys " +
+                                (table.empty() ? "" : "of [" + table + "]") + ": " + near +
+                                "; per-axis keys as axes.<x|y|z>.<table>.<key>)");
   }
-};
+  if (info->kind != model::RigKeyInfo::Kind::kNumber || !info->range) {
+    throw std::invalid_argument("--free " + f.key + ": the rig file expects " +
+                                kind_text(info->kind) +
+                                " there; only real-valued keys can be fitted");
+  }
+  const model::RigRange& range = *info->range;
+  FreeKeyInterval d;
+  d.key = f.key;
+  d.smooth = smooth_key(f.key);
+  const toml::node* given = table.at_path(key).node();
+  if (given) {
+    d.start = given->value<double>().value_or(kNaN);
+  } else {
+    // Not in the file: the value the reader used (a per-axis key inherits the common
+    // table's; else the default).
+    d.start = info->value;
+  }
+  if (!std::isfinite(d.start)) {
+    throw std::invalid_argument("--free " + f.key + ": no start value in " + rig_file +
+                                " (write it there)");
+  }
+  // The open ends of the range, moved inside by a relative hair.
+  const double eps = 1e-9;
+  double lo = range.lo, hi = range.hi;
+  if (range.lo_open) lo = lo == 0.0 ? std::numeric_limits<double>::min() : lo + eps * std::fabs(lo);
+  if (range.hi_open) hi = hi - eps * std::fabs(hi);
+  if (f.low) {
+    d.low = *f.low;
+    d.high = *f.high;
+  } else {
+    if (d.start == 0.0) {
+      throw std::invalid_argument("--free " + f.key +
+                                  ": the start value is 0, so there is no interval around it; "
+                                  "give one as " +
+                                  f.key + "=LOW:HIGH");
+    }
+    d.low = d.start > 0 ? d.start / 4 : 4 * d.start;
+    d.high = d.start > 0 ? 4 * d.start : d.start / 4;
+  }
+  d.low = std::max(d.low, lo);
+  d.high = std::min(d.high, hi);
+  if (!(d.low < d.high)) {
+    throw std::invalid_argument("--free " + f.key + ": the interval [" + core::format("%g", d.low) +
+                                ", " + core::format("%g", d.high) +
+                                "] is empty inside the key's range (" + range.text() + ")");
+  }
+  if (!(d.start >= d.low && d.start <= d.high)) {
+    throw std::invalid_argument("--free " + f.key + ": the start value " +
+                                core::format("%g", d.start) + " is outside the interval [" +
+                                core::format("%g", d.low) + ", " + core::format("%g", d.high) +
+                                "]");
+  }
+  d.log_scale = d.low > 0 && d.high / d.low >= 10.0;
+  return d;
+}
+
+// Every free key's table exists in the table the catalogue is read from, so the catalogue
+// lists it (an empty table is what an absent one means to the reader); a table the reader
+// does not know is the key's error.
+std::vector<FreeKeyInterval> resolve_in(
+    const toml::table& table, const std::string& rig_file,
+    const std::vector<std::pair<FreeRigKey, std::string>>& keys) {
+  toml::table probe = table;
+  for (const auto& [f, key] : keys) {
+    const std::vector<std::string> parts = split_dots(key);
+    toml::table* t = &probe;
+    for (std::size_t i = 0; i + 1 < parts.size() && t; ++i) {
+      toml::node* n = t->get(parts[i]);
+      if (!n) n = &t->insert_or_assign(parts[i], toml::table{}).first->second;
+      t = n->as_table();
+    }
+    try {
+      model::rig_params_from_table(probe, rig_file);
+    } catch (const model::RigFileError& e) {
+      // The new table has no location: drop the reader's "file:line:column: ".
+      std::string m = e.what();
+      const std::string unlocated = rig_file + ":0:0: ";
+      if (m.rfind(unlocated, 0) == 0) m = m.substr(unlocated.size());
+      throw std::invalid_argument("--free " + f.key + ": " + m);
+    }
+  }
+  std::vector<model::RigKeyInfo> catalogue;
+  model::rig_params_from_table(probe, rig_file, &catalogue);
+  std::vector<FreeKeyInterval> out;
+  for (const auto& [f, key] : keys) {
+    out.push_back(resolve_key(f, key, table, rig_file, catalogue));
+    out.back().key = f.key;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<FreeKeyInterval> resolve_free_rig_keys(const std::string& rig_file,
+                                                   const std::vector<FreeRigKey>& free) {
+  // Plain keys against the rig as it is; "setups.<name>.<key>" against the rig as that
+  // setup sees it (the setup need not exist yet: then the plain rig's value is the start).
+  std::map<std::string, std::vector<std::pair<FreeRigKey, std::string>>> by_setup;
+  for (const FreeRigKey& f : free) {
+    std::string setup, key = f.key;
+    if (f.key.rfind("setups.", 0) == 0) {
+      const std::size_t dot = f.key.find('.', 7);
+      if (dot == std::string::npos || dot == 7 || dot + 1 == f.key.size()) {
+        throw std::invalid_argument("--free " + f.key + ": expected setups.<name>.<table>.<key>");
+      }
+      setup = f.key.substr(7, dot - 7);
+      key = f.key.substr(dot + 1);
+    }
+    by_setup[setup].push_back({f, key});
+  }
+  std::map<std::string, FreeKeyInterval> resolved;
+  const std::vector<std::string> known = model::rig_setup_names(rig_file);
+  for (const auto& [setup, keys] : by_setup) {
+    toml::table root = model::parse_rig_toml(model::read_rig_text(rig_file), rig_file);
+    if (!setup.empty() && std::find(known.begin(), known.end(), setup) != known.end()) {
+      toml::node* rig = root.get("rig");
+      if (!rig) rig = &root.insert_or_assign("rig", toml::table{}).first->second;
+      if (toml::table* t = rig->as_table()) t->insert_or_assign("setup", setup);
+    }
+    const toml::table table = model::resolve_rig_base(std::move(root), rig_file);
+    for (FreeKeyInterval& d : resolve_in(table, rig_file, keys)) resolved[d.key] = d;
+  }
+  std::vector<FreeKeyInterval> out;
+  for (const FreeRigKey& f : free) out.push_back(resolved.at(f.key));
+  return out;
+}
+
+namespace {
 
 // The START rig and the runs, ready to evaluate candidates.
 class Problem {
@@ -172,31 +317,14 @@ class Problem {
   Problem(const std::string& rig_file, const std::vector<RigRun>& runs, const RigFitOptions& o)
       : rig_file_(rig_file), runs_(runs), options_(o), table_(model::load_rig_toml(rig_file)) {
     start_ = model::rig_params_from_table(table_, rig_file);  // START's own errors, located
-    // Every free key's table exists in the table the catalogue is read from, so the
-    // catalogue lists it (an empty table is what an absent one means to the reader); a
-    // table the reader does not know is the key's error.
-    toml::table probe = table_;
     for (const FreeRigKey& f : o.free) {
-      const std::vector<std::string> parts = split_dots(f.key);
-      toml::table* t = &probe;
-      for (std::size_t i = 0; i + 1 < parts.size() && t; ++i) {
-        toml::node* n = t->get(parts[i]);
-        if (!n) n = &t->insert_or_assign(parts[i], toml::table{}).first->second;
-        t = n->as_table();
-      }
-      try {
-        model::rig_params_from_table(probe, rig_file);
-      } catch (const model::RigFileError& e) {
-        // The new table has no location: drop the reader's "file:line:column: ".
-        std::string m = e.what();
-        const std::string unlocated = rig_file + ":0:0: ";
-        if (m.rfind(unlocated, 0) == 0) m = m.substr(unlocated.size());
-        throw std::invalid_argument("--free " + f.key + ": " + m);
+      if (f.key.rfind("setups.", 0) == 0) {
+        throw std::invalid_argument("--free " + f.key +
+                                    ": a setup's key is fitted to published results "
+                                    "(--targets), not to logs; fit the rig the logs were made on");
       }
     }
-    std::vector<model::RigKeyInfo> catalogue;
-    model::rig_params_from_table(probe, rig_file, &catalogue);
-    for (const FreeRigKey& f : o.free) dims_.push_back(resolve(f, catalogue));
+    dims_ = resolve_free_rig_keys(rig_file, o.free);
     seed_ = o.seed ? *o.seed : start_.seed + kSeedOffset;
     for (const RigRun& r : runs_) {
       if (r.t_s.size() < 5) throw std::invalid_argument(r.name + ": fewer than 5 log rows");
@@ -348,90 +476,6 @@ class Problem {
    private:
     std::vector<controller::LogRow>& rows_;
   };
-
-  Dimension resolve(const FreeRigKey& f, const std::vector<model::RigKeyInfo>& catalogue) const {
-    const model::RigKeyInfo* info = nullptr;
-    for (const model::RigKeyInfo& k : catalogue) {
-      if (k.key == f.key) info = &k;
-    }
-    if (!info) {
-      const std::size_t dot = f.key.rfind('.');
-      const std::string table = dot == std::string::npos ? "" : f.key.substr(0, dot);
-      std::string near;
-      for (const model::RigKeyInfo& k : catalogue) {
-        const bool numeric = k.kind == model::RigKeyInfo::Kind::kNumber;
-        if (numeric && !table.empty() && k.key.rfind(table + ".", 0) == 0 &&
-            k.key.find('.', table.size() + 1) == std::string::npos) {
-          near += (near.empty() ? "" : ", ") + k.key;
-        }
-      }
-      if (near.empty()) {
-        for (const model::RigKeyInfo& k : catalogue) {
-          if (k.kind == model::RigKeyInfo::Kind::kNumber && k.key.find('.') == k.key.rfind('.')) {
-            near += (near.empty() ? "" : ", ") + k.key;
-          }
-        }
-      }
-      throw std::invalid_argument("--free " + f.key + ": not a key of the rig file (numeric keys " +
-                                  (table.empty() ? "" : "of [" + table + "]") + ": " + near +
-                                  "; per-axis keys as axes.<x|y|z>.<table>.<key>)");
-    }
-    if (info->kind != model::RigKeyInfo::Kind::kNumber || !info->range) {
-      throw std::invalid_argument("--free " + f.key + ": the rig file expects " +
-                                  kind_text(info->kind) +
-                                  " there; only real-valued keys can be fitted");
-    }
-    const model::RigRange& range = *info->range;
-    Dimension d;
-    d.key = f.key;
-    d.smooth = smooth_key(f.key);
-    const toml::node* given = table_.at_path(f.key).node();
-    if (given) {
-      d.start = given->value<double>().value_or(kNaN);
-    } else {
-      // Not in the file: the value the reader used (a per-axis key inherits the common
-      // table's; else the default).
-      d.start = info->value;
-    }
-    if (!std::isfinite(d.start)) {
-      throw std::invalid_argument("--free " + f.key + ": no start value in " + rig_file_ +
-                                  " (write it there)");
-    }
-    // The open ends of the range, moved inside by a relative hair.
-    const double eps = 1e-9;
-    double lo = range.lo, hi = range.hi;
-    if (range.lo_open)
-      lo = lo == 0.0 ? std::numeric_limits<double>::min() : lo + eps * std::fabs(lo);
-    if (range.hi_open) hi = hi - eps * std::fabs(hi);
-    if (f.low) {
-      d.low = *f.low;
-      d.high = *f.high;
-    } else {
-      if (d.start == 0.0) {
-        throw std::invalid_argument("--free " + f.key +
-                                    ": the start value is 0, so there is no interval around it; "
-                                    "give one as " +
-                                    f.key + "=LOW:HIGH");
-      }
-      d.low = d.start > 0 ? d.start / 4 : 4 * d.start;
-      d.high = d.start > 0 ? 4 * d.start : d.start / 4;
-    }
-    d.low = std::max(d.low, lo);
-    d.high = std::min(d.high, hi);
-    if (!(d.low < d.high)) {
-      throw std::invalid_argument("--free " + f.key + ": the interval [" +
-                                  core::format("%g", d.low) + ", " + core::format("%g", d.high) +
-                                  "] is empty inside the key's range (" + range.text() + ")");
-    }
-    if (!(d.start >= d.low && d.start <= d.high)) {
-      throw std::invalid_argument("--free " + f.key + ": the start value " +
-                                  core::format("%g", d.start) + " is outside the interval [" +
-                                  core::format("%g", d.low) + ", " + core::format("%g", d.high) +
-                                  "]");
-    }
-    d.log_scale = d.low > 0 && d.high / d.low >= 10.0;
-    return d;
-  }
 
   std::string rig_file_;
   const std::vector<RigRun>& runs_;

@@ -57,7 +57,9 @@
 //   RigFitResult r = fit_rig("start.toml", {load_rig_run("step.txt", "step.tsv")}, o);
 //   std::fputs(r.report().c_str(), stdout);
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -95,6 +97,34 @@ struct FreeRigKey {
 /// "a.b,c.d=0:0.01" → keys. Throws std::invalid_argument for an empty key, a bound that is
 /// not a number, LOW ≥ HIGH, a key given twice.
 std::vector<FreeRigKey> parse_free_rig_keys(const std::string& spec);
+
+/// A free key's search interval (the header comment's "Search"): its start (the rig's value),
+/// [low, high], searched in log scale where it spans a decade; smooth_key(key).
+struct FreeKeyInterval {
+  std::string key;
+  double start = 0.0, low = 0.0, high = 0.0;
+  bool log_scale = false;
+  bool smooth = true;  ///< not a latency, jitter, friction, dead zone or backlash key
+  /// The value at u ∈ [0, 1] (clamped) of the interval, and back.
+  double value(double u) const {
+    u = std::clamp(u, 0.0, 1.0);
+    return log_scale ? low * std::pow(high / low, u) : low + u * (high - low);
+  }
+  double unit(double v) const {
+    const double u =
+        log_scale ? std::log(v / low) / std::log(high / low) : (v - low) / (high - low);
+    return std::clamp(u, 0.0, 1.0);
+  }
+};
+
+/// The intervals of `free` on the rig file `rig_file`. A key "setups.<name>.<table>.<key>"
+/// (model/rig_table.h) is resolved on the rig as setup <name> sees it (its start: the value
+/// there, the plain rig's if the file has no such setup yet). Throws std::invalid_argument
+/// naming the key (unknown key with the known keys of its table, not a real number, start
+/// 0 without LOW:HIGH, an empty interval, a start outside it), model::RigFileError for the
+/// file's own errors.
+std::vector<FreeKeyInterval> resolve_free_rig_keys(const std::string& rig_file,
+                                                   const std::vector<FreeRigKey>& free);
 
 struct RigFitProgress {
   long evaluations = 0;

@@ -597,7 +597,8 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
         .text("name", [&](const std::string&) {})
         .text("description", [&](const std::string&) {})
         .text("backend", [&](const std::string& b) { rig.backend = b; })
-        .text("base", [&](const std::string&) {})  // resolved above
+        .text("base", [&](const std::string&) {})   // resolved above
+        .text("setup", [&](const std::string&) {})  // merged above (model/rig_table.h)
         .integer("seed", &rig.seed, 0, std::numeric_limits<std::int64_t>::max(), "a seed")
         .apply(*t);
   }

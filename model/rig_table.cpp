@@ -70,7 +70,52 @@ toml::table parse_rig_toml(const std::string& text, const std::string& source) {
 }
 
 toml::table resolve_rig_base(toml::table root, const std::string& source) {
-  return resolve_base(std::move(root), source, 0);
+  toml::table merged = resolve_base(std::move(root), source, 0);
+  // The setups: checked, the selected one merged over everything, then removed, so the
+  // readers of the rig see one plain rig.
+  toml::node* setups = merged.get("setups");
+  if (setups && !setups->is_table()) {
+    throw RigFileError(rig_file_where(*setups, source) +
+                       "setups: expected tables [setups.<name>.<table>]");
+  }
+  std::string known;
+  if (setups) {
+    for (auto&& [name, node] : *setups->as_table()) {
+      if (!node.is_table()) {
+        throw RigFileError(rig_file_where(node, source) + "setups." + std::string(name.str()) +
+                           ": expected a table of rig tables, [setups." + std::string(name.str()) +
+                           ".<table>]");
+      }
+      known += (known.empty() ? "" : ", ") + std::string(name.str());
+    }
+  }
+  if (const toml::node* select = merged.at_path("rig.setup").node()) {
+    if (!select->is_string()) {
+      throw RigFileError(rig_file_where(*select, source) + "[rig] setup: expected a setup name");
+    }
+    const std::string name = *select->value<std::string>();
+    toml::node* chosen = setups ? setups->as_table()->get(name) : nullptr;
+    if (!chosen) {
+      throw RigFileError(rig_file_where(*select, source) + "[rig] setup = \"" + name +
+                         "\": no [setups." + name + "] in the rig file (" +
+                         (known.empty() ? "it has no setups" : "its setups: " + known) + ")");
+    }
+    toml::table tables = std::move(*chosen->as_table());
+    merged.erase("setups");
+    merge_into(merged, std::move(tables));
+  } else {
+    merged.erase("setups");
+  }
+  return merged;
+}
+
+std::vector<std::string> rig_setup_names(const std::string& path) {
+  const toml::table merged = resolve_base(parse_rig_toml(read_rig_text(path), path), path, 0);
+  std::vector<std::string> names;
+  if (const toml::table* setups = merged["setups"].as_table()) {
+    for (auto&& [name, node] : *setups) names.emplace_back(name.str());
+  }
+  return names;
 }
 
 toml::table load_rig_toml(const std::string& path) {

@@ -5,7 +5,18 @@
 // here, with `[rig] base = …` files merged underneath exactly as load_rig_params() merges
 // them (model/rig_file.h). `[rig] base = "other.toml"` is relative to the file naming it; the
 // child's tables override the base's key by key; at most 8 levels; a base must be a regular
-// file of at most 1 MiB. Every error is a RigFileError with "file:line:column: " where the
+// file of at most 1 MiB.
+//
+// Setups: one rig can be mounted in several ways (the force-feedback test's needle on the
+// sensor instead of the glass plate, the wedge a given gap below it). `[setups.<name>.<table>]`
+// tables describe what a setup changes; `[rig] setup = "<name>"` (usually in an overlay file
+// that inherits the rig) selects one, and its tables are merged over the whole merged chain
+// key by key, last of all. The `setups` tables are removed from the result either way, so
+// the readers see one plain rig; a selected name the chain does not define is an error that
+// lists the names it does. `ipamacs experiment reproduce` selects the setup named like each
+// protocol's environment ("wedge", "probe", "weight", "free") where the rig has one.
+//
+// Every error is a RigFileError with "file:line:column: " where the
 // value has a location.
 //
 //   toml::table rig = model::load_rig_toml("data/rig/gcs_emulator.toml");
@@ -15,6 +26,7 @@
 
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "core/toml_reader.h"
 #include "model/rig_file_error.h"
@@ -25,8 +37,11 @@ namespace ipamacs::model {
 std::string read_rig_text(const std::string& path);
 /// TOML text → table; syntax errors as RigFileError with their location in `source`.
 toml::table parse_rig_toml(const std::string& text, const std::string& source);
-/// `root` with its `[rig] base` chain merged underneath (files relative to `source`).
+/// `root` with its `[rig] base` chain merged underneath (files relative to `source`) and its
+/// selected setup merged over it (see above).
 toml::table resolve_rig_base(toml::table root, const std::string& source);
+/// The names of the setups the file at `path` (with its base chain) defines, sorted.
+std::vector<std::string> rig_setup_names(const std::string& path);
 /// The merged table. Throws RigFileError (unreadable file, syntax with its location).
 /// Only syntax and the [rig] base chain are checked here; the tables and values are
 /// checked by load_rig_params() (model part) and the hw/ readers (hardware sections).

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <string>
 
+#include "model/rig_table.h"
+
 namespace ipamacs::model {
 namespace {
 
@@ -326,6 +328,57 @@ TEST(RigFile, ErrorsInABaseFileNameTheBaseFile) {
   // The top file's value overrides the base's and is located in the top file.
   write("base.toml", "[motor]\nresistance_ohm = 3\n");
   EXPECT_DOUBLE_EQ(load_rig_params(top).stages[0].drive.resistance_ohm, 5.0);
+}
+
+// A setup's tables replace the rig's where an overlay selects it, over the whole chain, and
+// are invisible otherwise; a bad value inside a setup is reported in the file that holds it.
+TEST(RigFile, SetupsOverrideTheRigWhereSelected) {
+  const std::string dir = ::testing::TempDir() + "rig_file_test_setups";
+  std::filesystem::create_directories(dir);
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir + "/" + name) << text;
+    return dir + "/" + name;
+  };
+  const std::string twin =
+      write("twin.toml", "[rig]\nbase = \"" + kReference +
+                             "\"\n[motor]\nresistance_ohm = 5\n"
+                             "[setups.wedge.sensor.z]\nl_ofs_mm = 10.0\n"
+                             "[setups.wedge.environment]\nsurface_z0_mm = -2.0\n"
+                             "[setups.probe.motor]\nresistance_ohm = 7\n");
+  const RigParams plain = load_rig_params(twin);
+  EXPECT_DOUBLE_EQ(plain.sensor.z.calibration.l_ofs_mm, 27.0);
+  EXPECT_DOUBLE_EQ(plain.stages[0].drive.resistance_ohm, 5.0);
+  // The overlay's own environment says 7 mm; the setup, merged last, says 2 mm.
+  const std::string wedge = write("wedge.toml",
+                                  "[rig]\nbase = \"twin.toml\"\nsetup = \"wedge\"\n"
+                                  "[environment]\nkind = \"wedge\"\nsurface_z0_mm = -7.0\n");
+  const RigParams w = load_rig_params(wedge);
+  EXPECT_DOUBLE_EQ(w.sensor.z.calibration.l_ofs_mm, 10.0);
+  EXPECT_DOUBLE_EQ(w.environment.surface_z0_mm, -2.0);
+  EXPECT_DOUBLE_EQ(w.stages[0].drive.resistance_ohm, 5.0);  // the probe setup is not selected
+  EXPECT_EQ(rig_setup_names(wedge), (std::vector<std::string>{"probe", "wedge"}));
+  EXPECT_TRUE(rig_setup_names(kReference).empty());
+
+  auto error = [](const std::string& path) {
+    try {
+      load_rig_params(path);
+    } catch (const RigFileError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string bad = write("bad.toml", "[rig]\nbase = \"twin.toml\"\nsetup = \"needle\"\n");
+  EXPECT_EQ(error(bad), dir +
+                            "/bad.toml:3:9: [rig] setup = \"needle\": no [setups.needle] in "
+                            "the rig file (its setups: probe, wedge)");
+  write("twin.toml", "[setups.wedge.sensor.z]\nl_ofs_mm = -1\n[setups.probe]\nx = 1\n");
+  const std::string probe = write("probe.toml", "[rig]\nbase = \"twin.toml\"\nsetup = \"probe\"\n");
+  EXPECT_EQ(error(probe).rfind(dir + "/twin.toml:4:1: unknown key 'x' outside any table", 0), 0u)
+      << error(probe);
+  write("twin.toml", "[setups]\nwedge = 3\n");
+  EXPECT_EQ(error(wedge), dir +
+                              "/twin.toml:2:9: setups.wedge: expected a table of rig tables, "
+                              "[setups.wedge.<table>]");
 }
 
 TEST(RigFile, AxisNames) {
