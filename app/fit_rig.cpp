@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
@@ -17,6 +18,7 @@
 #include "app/plot.h"
 #include "app/run_options.h"
 #include "core/number_format.h"
+#include "experiments/twin_fit.h"
 #include "identification/rig_fit.h"
 #include "identification/rig_overlay.h"
 
@@ -35,6 +37,14 @@ struct FitRigOptions {
   std::int64_t seed = -1;
   std::string out;
   std::string plot;
+  // --targets: fitted to published results (experiments/twin_fit.h) instead of logs.
+  std::string targets;
+  std::vector<std::string> exclude;
+  std::string wedge_calib;
+  std::string out_wedge_calib;
+  std::string work_dir;
+  int seeds = 5;
+  int fit_threads = 2;
 };
 
 std::pair<std::string, std::string> split_run(const std::string& spec) {
@@ -106,7 +116,108 @@ void plot_fit(const FitRigOptions& o, const std::vector<RigRun>& runs, const Rig
   std::printf("  plot:      %s (data %s.N.tsv)\n", o.plot.c_str(), o.plot.c_str());
 }
 
+// The command line as the fitted file records it.
+std::string command_line(const FitRigOptions& o, const session::RunOptions& s,
+                         const std::string& wedge_calib) {
+  std::string c =
+      "ipamacs fit rig --targets " + o.targets + " --rig " + s.rig_file + " --free " + o.free;
+  if (!o.exclude.empty()) {
+    c += " --exclude ";
+    for (std::size_t i = 0; i < o.exclude.size(); ++i) c += (i ? "," : "") + o.exclude[i];
+  }
+  if (!wedge_calib.empty()) c += " --wedge-calib " + wedge_calib;
+  c += " --seeds " + std::to_string(o.seeds);
+  c += " --global-evaluations " + std::to_string(o.fit.global_evaluations);
+  c += " --local-evaluations " + std::to_string(o.fit.local_evaluations);
+  if (!o.out.empty()) c += " --out " + o.out;
+  if (!o.out_wedge_calib.empty()) c += " --out-wedge-calib " + o.out_wedge_calib;
+  return c;
+}
+
+void run_fit_targets(FitRigOptions& o) {
+  const session::RunOptions s = o.run.resolved();
+  if (!o.runs.empty()) {
+    throw std::invalid_argument("--targets and --run: fit either to published results or to logs");
+  }
+  const std::string calib =
+      s.calibration_file == "none" ? IPAMACS_DEFAULT_CALIB : s.calibration_file;
+  {
+    std::vector<NamedPath> in = {{"--rig", "rig file", s.rig_file},
+                                 {"--targets", "targets file", o.targets},
+                                 {"--calib", "calibration file", calib}};
+    if (!o.wedge_calib.empty()) in.push_back({"--wedge-calib", "calibration file", o.wedge_calib});
+    check_outputs({{"--out", "rig file", o.out},
+                   {"--out-wedge-calib", "calibration file", o.out_wedge_calib}},
+                  in);
+  }
+  experiments::TwinFitOptions t;
+  t.base_rig = s.rig_file;
+  t.targets_file = o.targets;
+  t.free = identification::parse_free_rig_keys(o.free);
+  t.calibration_file = calib;
+  t.wedge_calibration = o.wedge_calib;
+  t.data_dir = std::filesystem::path(IPAMACS_DEFAULT_RIG).parent_path().parent_path().string();
+  t.exclude = o.exclude;
+  t.seeds = o.seeds;
+  t.global_evaluations = o.fit.global_evaluations;
+  t.local_evaluations = o.fit.local_evaluations;
+  t.threads = o.fit_threads;
+  t.work_dir = !o.work_dir.empty() ? o.work_dir
+               : o.out.empty()     ? std::string("twin_fit")
+                                   : o.out + ".fit";
+  const bool tty = isatty(fileno(stderr));
+  auto last = std::chrono::steady_clock::now();
+  t.progress = [&](const experiments::TwinFitProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last).count() < 0.5 && p.cost >= p.best_cost) return;
+    last = now;
+    std::string best;
+    for (const double v : p.best) best += " " + core::format("%.5g", v);
+    std::fprintf(stderr, "%s  %-8s evaluation %ld, cost %.4g, best %.4g at%s%s", tty ? "\r" : "",
+                 p.stage, p.evaluations, p.cost, p.best_cost, best.c_str(), tty ? "   " : "\n");
+  };
+  std::printf(
+      "fitting %zu key%s of %s to the published results in %s (%d noise seeds, work "
+      "files in %s/)\n",
+      t.free.size(), t.free.size() == 1 ? "" : "s", s.rig_file.c_str(), o.targets.c_str(), t.seeds,
+      t.work_dir.c_str());
+  std::fflush(stdout);
+  const experiments::TwinFitResult r = experiments::fit_twin(t);
+  if (tty) std::fprintf(stderr, "\r%100s\r", "");
+  std::fputs(r.report_text().c_str(), stdout);
+  const std::string command = command_line(o, s, o.wedge_calib);
+  if (!o.out.empty()) {
+    write_text_atomically(
+        o.out, r.rig_file(identification::overlay_base_path(s.rig_file, o.out), command));
+    std::printf("  rig file:  %s (inherits %s; use it as --rig)\n", o.out.c_str(),
+                s.rig_file.c_str());
+  }
+  if (!o.out_wedge_calib.empty()) {
+    if (!r.wedge_calibration) {
+      throw std::invalid_argument(
+          "--out-wedge-calib: no wedge-setup sensor key is free (setups.wedge.sensor.z.KEY), "
+          "so there is no fitted wedge calibration to write");
+    }
+    write_text_atomically(
+        o.out_wedge_calib,
+        controller::format_calibration_file(
+            *r.wedge_calibration,
+            "The wedge setup's calibration (the needle on the sensor): the beam coefficients of\n"
+            "the fitted wedge setup's sensor (docs/protocols.md#twin).\nWritten by: " +
+                command));
+    std::printf("  wedge calibration: %s (experiment reproduce --wedge-calib)\n",
+                o.out_wedge_calib.c_str());
+  }
+}
+
 void run_fit_rig(FitRigOptions& o) {
+  if (!o.targets.empty()) {
+    run_fit_targets(o);
+    return;
+  }
+  if (o.runs.empty()) {
+    throw std::invalid_argument("--run PATTERN=LOG (or --targets FILE) is required");
+  }
   const session::RunOptions s = o.run.resolved();
   std::vector<std::pair<std::string, std::string>> specs;
   {
@@ -188,11 +299,39 @@ void add_fit_rig(CLI::App& fit) {
       "Example (logs of 'ipamacs run P --rig truth.toml --log L'):\n"
       "  ipamacs fit rig --run step.txt=step.tsv --run sine.txt=sine.tsv --rig start.toml \\\n"
       "      --free command_path.latency_s=0:0.01,contact_layer.stiffness_mn_per_mm \\\n"
-      "      --out fitted.toml --plot fit.png");
-  cmd->add_option("--run", o->runs,
-                  "PATTERN=LOG: a movement-pattern file and the 9-column log of its run "
-                  "(docs/file_formats.md#log); repeat for several runs, fitted jointly")
-      ->required();
+      "      --out fitted.toml --plot fit.png\n"
+      "With --targets FILE instead of --run, the keys are fitted to published results\n"
+      "(docs/protocols.md#twin): each candidate runs 'experiment reproduce' and the cost is\n"
+      "the squared distance of each metric to its published range in units of its\n"
+      "tolerance (0 inside). Setup keys (setups.wedge.sensor.z.l_ofs_mm, ...) are allowed.\n"
+      "  ipamacs fit rig --targets data/published/thesis_2008.toml --rig data/rig/reference.toml "
+      "\\\n"
+      "      --free command_path.latency_s=0:0.03,setups.wedge.sensor.z.l_ofs_mm=5:30 \\\n"
+      "      --out data/rig/published.toml --out-wedge-calib "
+      "data/calibration/published_needle.calib");
+  cmd->add_option(
+      "--run", o->runs,
+      "PATTERN=LOG: a movement-pattern file and the 9-column log of its run "
+      "(docs/file_formats.md#log); repeat for several runs, fitted jointly (or --targets)");
+  cmd->add_option("--targets", o->targets,
+                  "Fit to published results instead of logs: a published-values file "
+                  "(experiments reproduce's format, e.g. data/published/thesis_2008.toml)");
+  cmd->add_option("--exclude", o->exclude,
+                  "With --targets: metric id prefixes reported but left out of the cost")
+      ->delimiter(',');
+  cmd->add_option("--wedge-calib", o->wedge_calib,
+                  "With --targets: the wedge setup's calibration (default: --calib); with a free "
+                  "setups.wedge.sensor key, the base its fitted calibration starts from");
+  cmd->add_option("--out-wedge-calib", o->out_wedge_calib,
+                  "With --targets: write the fitted wedge setup's calibration");
+  cmd->add_option("--seeds", o->seeds, "With --targets: noise seeds 1…N per metric")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  cmd->add_option("--work-dir", o->work_dir,
+                  "With --targets: candidates' rig files and reports (default: OUT.fit)");
+  cmd->add_option("--fit-threads", o->fit_threads, "With --targets: protocol runs in parallel")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   add_run_options(*cmd, o->run);
   cmd->get_option("--rig")
       ->description(

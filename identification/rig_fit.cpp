@@ -155,7 +155,7 @@ using Dimension = FreeKeyInterval;
 
 FreeKeyInterval resolve_key(const FreeRigKey& f, const std::string& key, const toml::table& table,
                             const std::string& rig_file,
-                            const std::vector<model::RigKeyInfo>& catalogue) {
+                            const std::vector<model::RigKeyInfo>& catalogue, bool start_inside) {
   const model::RigKeyInfo* info = nullptr;
   for (const model::RigKeyInfo& k : catalogue) {
     if (k.key == key) info = &k;
@@ -228,7 +228,7 @@ FreeKeyInterval resolve_key(const FreeRigKey& f, const std::string& key, const t
                                 ", " + core::format("%g", d.high) +
                                 "] is empty inside the key's range (" + range.text() + ")");
   }
-  if (!(d.start >= d.low && d.start <= d.high)) {
+  if (start_inside && !(d.start >= d.low && d.start <= d.high)) {
     throw std::invalid_argument("--free " + f.key + ": the start value " +
                                 core::format("%g", d.start) + " is outside the interval [" +
                                 core::format("%g", d.low) + ", " + core::format("%g", d.high) +
@@ -241,9 +241,9 @@ FreeKeyInterval resolve_key(const FreeRigKey& f, const std::string& key, const t
 // Every free key's table exists in the table the catalogue is read from, so the catalogue
 // lists it (an empty table is what an absent one means to the reader); a table the reader
 // does not know is the key's error.
-std::vector<FreeKeyInterval> resolve_in(
-    const toml::table& table, const std::string& rig_file,
-    const std::vector<std::pair<FreeRigKey, std::string>>& keys) {
+std::vector<FreeKeyInterval> resolve_in(const toml::table& table, const std::string& rig_file,
+                                        const std::vector<std::pair<FreeRigKey, std::string>>& keys,
+                                        bool start_inside) {
   toml::table probe = table;
   for (const auto& [f, key] : keys) {
     const std::vector<std::string> parts = split_dots(key);
@@ -267,7 +267,7 @@ std::vector<FreeKeyInterval> resolve_in(
   model::rig_params_from_table(probe, rig_file, &catalogue);
   std::vector<FreeKeyInterval> out;
   for (const auto& [f, key] : keys) {
-    out.push_back(resolve_key(f, key, table, rig_file, catalogue));
+    out.push_back(resolve_key(f, key, table, rig_file, catalogue, start_inside));
     out.back().key = f.key;
   }
   return out;
@@ -276,7 +276,8 @@ std::vector<FreeKeyInterval> resolve_in(
 }  // namespace
 
 std::vector<FreeKeyInterval> resolve_free_rig_keys(const std::string& rig_file,
-                                                   const std::vector<FreeRigKey>& free) {
+                                                   const std::vector<FreeRigKey>& free,
+                                                   bool start_inside) {
   // Plain keys against the rig as it is; "setups.<name>.<key>" against the rig as that
   // setup sees it (the setup need not exist yet: then the plain rig's value is the start).
   std::map<std::string, std::vector<std::pair<FreeRigKey, std::string>>> by_setup;
@@ -302,7 +303,9 @@ std::vector<FreeKeyInterval> resolve_free_rig_keys(const std::string& rig_file,
       if (toml::table* t = rig->as_table()) t->insert_or_assign("setup", setup);
     }
     const toml::table table = model::resolve_rig_base(std::move(root), rig_file);
-    for (FreeKeyInterval& d : resolve_in(table, rig_file, keys)) resolved[d.key] = d;
+    for (FreeKeyInterval& d : resolve_in(table, rig_file, keys, start_inside)) {
+      resolved[d.key] = d;
+    }
   }
   std::vector<FreeKeyInterval> out;
   for (const FreeRigKey& f : free) out.push_back(resolved.at(f.key));

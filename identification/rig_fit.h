@@ -121,10 +121,12 @@ struct FreeKeyInterval {
 /// (model/rig_table.h) is resolved on the rig as setup <name> sees it (its start: the value
 /// there, the plain rig's if the file has no such setup yet). Throws std::invalid_argument
 /// naming the key (unknown key with the known keys of its table, not a real number, start
-/// 0 without LOW:HIGH, an empty interval, a start outside it), model::RigFileError for the
-/// file's own errors.
+/// 0 without LOW:HIGH, an empty interval, a start outside it unless !start_inside: a fit
+/// that evaluates its start as the file stands, e.g. a per-mode acceleration whose 0 means
+/// "the default"), model::RigFileError for the file's own errors.
 std::vector<FreeKeyInterval> resolve_free_rig_keys(const std::string& rig_file,
-                                                   const std::vector<FreeRigKey>& free);
+                                                   const std::vector<FreeRigKey>& free,
+                                                   bool start_inside = true);
 
 struct RigFitProgress {
   long evaluations = 0;

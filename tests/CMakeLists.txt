@@ -89,7 +89,8 @@ target_compile_definitions(identification_tests PRIVATE IPAMACS_SOURCE_DIR="${PR
 gtest_discover_tests(identification_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(experiments_tests experiments/tg_study_test.cpp experiments/wedge_grid_test.cpp
-               experiments/filter_study_test.cpp experiments/reproduce_test.cpp)
+               experiments/filter_study_test.cpp experiments/reproduce_test.cpp
+               experiments/twin_fit_test.cpp)
 target_link_libraries(experiments_tests PRIVATE ipamacs::experiments GTest::gtest GTest::gtest_main)
 target_compile_definitions(experiments_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(experiments_tests DISCOVERY_TIMEOUT 60)

@@ -90,7 +90,9 @@ TEST(Reproduce, RegistryIdsAreUniqueAndCoverThePublishedFile) {
     EXPECT_EQ(ids.count(id), 1u) << id;
   }
   const auto p = load_published(kSource + "/data/published/thesis_2008.toml");
-  EXPECT_EQ(p.size(), 19u);  // 8 tracking, 5 reach, 5 offsets, the camera lag
+  EXPECT_EQ(p.size(), 21u);  // 8 tracking, 5 reach, 5 offsets, 2 filter, the camera lag
+  EXPECT_DOUBLE_EQ(p.at("filter.lowpass10.oscillates").low, 1.0);
+  EXPECT_DOUBLE_EQ(p.at("filter.mean10.oscillates").high, 0.0);
   EXPECT_DOUBLE_EQ(p.at("tracking.sine3.nc.r2").low, 0.1935);
   EXPECT_DOUBLE_EQ(p.at("tracking.sine3.nc.r2").high, 0.4780);
   EXPECT_DOUBLE_EQ(p.at("wedge.1mN.reach_s").low, 1.0);
