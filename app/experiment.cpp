@@ -341,6 +341,7 @@ void run_reproduce_cli(ReproduceCliOptions c) {
   const experiments::ReproduceReport r = experiments::run_reproduce(c.o);
   r.write_files(c.o.out_dir);
   std::printf("%s\n", r.markdown().c_str());
+  for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   const std::filesystem::path dir(c.o.out_dir);
   std::printf("  report:    %s, %s\n", (dir / "report.md").c_str(), (dir / "report.csv").c_str());
   std::printf("  rig files: %s/<environment>_seed<k>.toml\n", (dir / "rigs").c_str());

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
+#include <set>
 #include <stdexcept>
 #include <thread>
 #include <utility>
@@ -16,6 +17,7 @@
 #include "controller/log_writer.h"
 #include "controller/pattern_file.h"
 #include "core/input_file.h"
+#include "core/number_format.h"
 #include "core/text_file.h"
 #include "core/toml_reader.h"
 #include "experiments/filter_study.h"
@@ -286,6 +288,7 @@ std::string ReproduceReport::markdown() const {
       "Rig: " + rig_file +
       "; published: " + (published_file.empty() ? std::string("none") : published_file) + "; " +
       std::to_string(seeds) + " noise seed(s); verdict rule: docs/protocols.md#reproduce\n\n";
+  for (const std::string& w : warnings) s += "**Warning:** " + w + "\n\n";
   s += "| metric | published | simulated mean [min, max] | verdict |\n|---|---:|---:|---|\n";
   for (const MetricResult& r : results) {
     std::string pub = "—";
@@ -390,6 +393,25 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
              return d.id.rfind(prefix, 0) == 0 && o.selected(d.id);
            });
   };
+
+  if (any_selected("wedge") || any_selected("filter")) {
+    // The controller's k_F (the wedge calibration) against the wedge setup's sensor, at Y = 0.
+    const model::RigParams w = model::load_rig_params(overlay("wedge", 1));
+    const controller::CalibrationFile c = controller::load_calibration_file(wedge_calib);
+    if (c.z) {
+      const core::ChannelCalibration& s = w.sensor.z.calibration;
+      const double k_rig = s.stiffness_mn_per_mm(s.lever_arm_mm(0.0));
+      const double k_cal = c.z->stiffness_mn_per_mm(c.z->lever_arm_mm(0.0));
+      if (std::fabs(k_cal / k_rig - 1.0) > 0.01) {
+        report.warnings.push_back(
+            "the wedge calibration " + wedge_calib +
+            " gives the normal channel k_F = " + core::format("%.4g", k_cal) +
+            " mN/mm, the wedge setup's sensor has " + core::format("%.4g", k_rig) +
+            " mN/mm: the force loop runs with a wrong spring constant (a twin's wedge setup "
+            "comes with its own calibration: --wedge-calib)");
+      }
+    }
+  }
 
   std::vector<Job> jobs;
   for (int seed = 1; seed <= o.seeds; ++seed) {
@@ -622,8 +644,22 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
   const int n = std::max(1, std::min<int>(o.threads, static_cast<int>(jobs.size())));
   for (int i = 0; i < n; ++i) pool.emplace_back(worker);
   for (std::thread& t : pool) t.join();
-  for (const std::string& e : errors) {
-    if (!e.empty()) throw std::runtime_error("experiment reproduce: " + e);
+  // A protocol that fails on this rig (a run the calibration cannot segment, say) leaves its
+  // metrics unreached and says why; only when nothing at all could run is it an error.
+  std::set<std::string> failed;
+  std::size_t n_failed = 0;
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    if (errors[k].empty()) continue;
+    ++n_failed;
+    const std::string& l = jobs[k].label;
+    const std::string protocol = l.substr(0, l.find_first_of(". "));
+    if (failed.insert(protocol).second) {
+      report.warnings.push_back("the " + protocol + " protocol failed on this rig, its metrics " +
+                                "are unreached: " + errors[k]);
+    }
+  }
+  if (n_failed == jobs.size() && !jobs.empty()) {
+    throw std::runtime_error("experiment reproduce: " + errors.front());
   }
 
   std::map<std::string, std::vector<double>> values;
@@ -635,6 +671,7 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
     MetricResult r;
     r.def = d;
     r.values = values[d.id];
+    if (failed.count(d.protocol)) r.values.push_back(NAN);  // a failed seed: unreached
     if (r.values.empty()) continue;
     double sum = 0;
     r.min = HUGE_VAL, r.max = -HUGE_VAL;

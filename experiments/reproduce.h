@@ -24,6 +24,11 @@
 //   "not"               otherwise; binary metrics are "equal" or "not".
 // Metrics absent from the published file have no verdict (simulated only).
 //
+// A protocol that fails on the rig (one of its runs throws: a calibration log the weight
+// protocol cannot segment, say) does not end the report: its metrics are unreached (NaN,
+// verdict "not") and ReproduceReport::warnings says which protocol failed and why; only when
+// every run fails is the first error thrown.
+//
 // Errors: a published file with an unknown id, a value that is not a number or a two-number
 // range, or low > high throws std::runtime_error "file:line:column: …" (the unknown-id
 // message lists the known ids); an unreadable rig or calibration file throws the studies'
@@ -112,6 +117,9 @@ struct ReproduceReport {
   std::string published_file;
   int seeds = 0;
   double wall_s = 0.0;
+  /// E.g. a wedge calibration whose normal k_F at the wedge setup's lever arm differs from the
+  /// setup's sensor by more than 1 % (a twin run without its needle calibration).
+  std::vector<std::string> warnings;
   /// Markdown table: metric, published, simulated mean [min, max], verdict.
   std::string markdown() const;
   /// metric,published_low,published_high,simulated,verdict,mean,min,max,seeds

@@ -71,9 +71,9 @@ controller::CalibrationFile setup_calibration(const controller::CalibrationFile&
   if (std::find(names.begin(), names.end(), setup) != names.end()) {
     // The rig as the setup sees it: an overlay selecting it, beside the candidate.
     path = rig_file + "." + setup + ".toml";
-    core::write_text_file(path, "[rig]\nbase = \"" +
-                                    std::filesystem::absolute(rig_file).lexically_normal().string() +
-                                    "\"\nsetup = \"" + setup + "\"\n");
+    core::write_text_file(
+        path, "[rig]\nbase = \"" + std::filesystem::absolute(rig_file).lexically_normal().string() +
+                  "\"\nsetup = \"" + setup + "\"\n");
   }
   const model::RigParams rig = model::load_rig_params(path);
   controller::CalibrationFile out = base;
@@ -102,9 +102,9 @@ TwinFitResult fit_twin(const TwinFitOptions& o) {
   }
   const std::vector<identification::FreeKeyInterval> dims =
       identification::resolve_free_rig_keys(o.base_rig, o.free, false);
-  const bool derive_calibration =
-      std::any_of(dims.begin(), dims.end(),
-                  [](const identification::FreeKeyInterval& d) { return is_wedge_sensor_key(d.key); });
+  const bool derive_calibration = std::any_of(
+      dims.begin(), dims.end(),
+      [](const identification::FreeKeyInterval& d) { return is_wedge_sensor_key(d.key); });
   const std::string base_abs = std::filesystem::absolute(o.base_rig).lexically_normal().string();
   const std::string wedge_base =
       o.wedge_calibration.empty() ? o.calibration_file : o.wedge_calibration;
@@ -144,9 +144,9 @@ TwinFitResult fit_twin(const TwinFitOptions& o) {
     std::vector<std::pair<std::string, double>> dotted;
     for (std::size_t i = 0; i < dims.size(); ++i) dotted.push_back({dims[i].key, v[i]});
     const std::string rig = (work / (stem + ".toml")).string();
-    core::write_text_file(rig, identification::rig_overlay_text(
-                                   {"ipamacs fit rig --targets: candidate"}, base_abs,
-                                   identification::group_rig_values(dotted)));
+    core::write_text_file(
+        rig, identification::rig_overlay_text({"ipamacs fit rig --targets: candidate"}, base_abs,
+                                              identification::group_rig_values(dotted)));
     std::string calib = wedge_base;
     if (derive_calibration) {
       calib = (work / (stem + "_wedge.calib")).string();
@@ -259,9 +259,10 @@ std::string TwinFitResult::report_text() const {
                       number(k.value).c_str(), number(k.low).c_str(), number(k.high).c_str(),
                       k.at_bound ? "  at its bound" : "");
   }
-  s += core::format("\n  cost: %.4g at the start, %.4g fitted (Σ d², d = 1 is the edge of the "
-                    "tolerance band); %ld evaluations, %.1f s\n\n",
-                    start_cost, cost, evaluations, wall_s);
+  s += core::format(
+      "\n  cost: %.4g at the start, %.4g fitted (Σ d², d = 1 is the edge of the "
+      "tolerance band); %ld evaluations, %.1f s\n\n",
+      start_cost, cost, evaluations, wall_s);
   s += "  metric                              published          start        fitted       d   "
        "verdict\n";
   for (const MetricResult& m : report.results) {
@@ -286,10 +287,9 @@ std::string TwinFitResult::rig_file(const std::string& base_rig, const std::stri
   std::vector<std::string> comment{
       "Written by: " + command,
       "A rig fitted to published results (docs/protocols.md#twin): the free keys below, by",
-      "NLopt DIRECT-L then BOBYQA, cost Σ d² over " + std::to_string(fitted.size()) +
-          " metrics (" + core::format("%.4g", start_cost) + " at the start, " +
-          core::format("%.4g", cost) + " fitted, " + std::to_string(evaluations) +
-          " evaluations).",
+      "NLopt DIRECT-L then BOBYQA, cost Σ d² over " + std::to_string(fitted.size()) + " metrics (" +
+          core::format("%.4g", start_cost) + " at the start, " + core::format("%.4g", cost) +
+          " fitted, " + std::to_string(evaluations) + " evaluations).",
       ""};
   for (const identification::FittedRigKey& k : keys) {
     comment.push_back("  " + k.key + " = " + number(k.value) + "   (start " + number(k.start) +

@@ -67,12 +67,12 @@ struct TwinFitProgress {
 };
 
 struct TwinFitOptions {
-  std::string base_rig;           ///< START (the overlay's base)
-  std::string targets_file;       ///< published values (experiments/reproduce.h's format)
+  std::string base_rig;      ///< START (the overlay's base)
+  std::string targets_file;  ///< published values (experiments/reproduce.h's format)
   std::vector<identification::FreeRigKey> free;
-  std::string calibration_file;   ///< force channels of the plate protocols
-  std::string wedge_calibration;  ///< the wedge setup's (empty: calibration_file)
-  std::string data_dir;           ///< for the calibration metrics (reproduce's data_dir)
+  std::string calibration_file;      ///< force channels of the plate protocols
+  std::string wedge_calibration;     ///< the wedge setup's (empty: calibration_file)
+  std::string data_dir;              ///< for the calibration metrics (reproduce's data_dir)
   std::vector<std::string> exclude;  ///< metric id prefixes left out of the cost
   int seeds = 5;
   int global_evaluations = 80;

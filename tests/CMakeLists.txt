@@ -155,6 +155,12 @@ add_test(NAME cli_fit_rig_end_to_end
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/fit_rig_e2e)
 set_tests_properties(cli_fit_rig_end_to_end PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
 
+# `ipamacs fit rig --targets`: a setup key fitted back from targets the twin made.
+add_test(NAME cli_fit_rig_targets
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_rig_targets.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/fit_rig_targets)
+set_tests_properties(cli_fit_rig_targets PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
+
 # The README's identification workflow end to end (examples/identification_workflow.sh --quick):
 # fit motor, calibrate, fit rig, tune, the gains on the rig; the hidden imperfections recovered.
 add_test(NAME cli_identification_workflow

@@ -22,8 +22,8 @@ const std::string kSource = IPAMACS_SOURCE_DIR;
 TEST(TwinFit, DistanceIsInUnitsOfTheTolerance) {
   const PublishedValue r2{0.99, 0.995};  // unexplained variance [0.005, 0.01]
   EXPECT_DOUBLE_EQ(target_distance(Tolerance::kUnexplainedVariance, r2, 0.992), 0.0);
-  EXPECT_NEAR(target_distance(Tolerance::kUnexplainedVariance, r2, 0.98), 1.0, 1e-12);   // 2×
-  EXPECT_NEAR(target_distance(Tolerance::kUnexplainedVariance, r2, 0.96), 2.0, 1e-12);   // 4×
+  EXPECT_NEAR(target_distance(Tolerance::kUnexplainedVariance, r2, 0.98), 1.0, 1e-12);    // 2×
+  EXPECT_NEAR(target_distance(Tolerance::kUnexplainedVariance, r2, 0.96), 2.0, 1e-12);    // 4×
   EXPECT_NEAR(target_distance(Tolerance::kUnexplainedVariance, r2, 0.9975), 1.0, 1e-12);  // ½
   const PublishedValue t{2.0, 2.0};
   EXPECT_DOUBLE_EQ(target_distance(Tolerance::kRelative, t, 2.0), 0.0);
@@ -38,8 +38,7 @@ TEST(TwinFit, DistanceIsInUnitsOfTheTolerance) {
 struct TempDir {
   std::filesystem::path path;
   explicit TempDir(const std::string& name)
-      : path(std::filesystem::temp_directory_path() /
-             (name + "_" + std::to_string(::getpid()))) {
+      : path(std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
     std::filesystem::remove_all(path);
     std::filesystem::create_directories(path);
   }
@@ -97,9 +96,9 @@ TEST(TwinFit, RecoversASetupKeyFromTargetsAKnownRigMade) {
   const MetricResult* reach = made.find("wedge.1mN.reach_s");
   ASSERT_TRUE(offset && reach);
   const std::string targets = dir.file("targets.toml");
-  core::write_text_file(targets, "\"wedge.1mN.v5.offset_pct\" = " +
-                                     std::to_string(offset->mean) + "\n\"wedge.1mN.reach_s\" = " +
-                                     std::to_string(reach->mean) + "\n");
+  core::write_text_file(targets, "\"wedge.1mN.v5.offset_pct\" = " + std::to_string(offset->mean) +
+                                     "\n\"wedge.1mN.reach_s\" = " + std::to_string(reach->mean) +
+                                     "\n");
 
   TwinFitOptions o;
   o.base_rig = kSource + "/data/rig/reference.toml";
@@ -123,6 +122,36 @@ TEST(TwinFit, RecoversASetupKeyFromTargetsAKnownRigMade) {
   EXPECT_NE(text.find("[setups.wedge.sensor.z]"), std::string::npos) << text;
   EXPECT_NE(text.find("# Written by: ipamacs fit rig --targets t"), std::string::npos) << text;
   EXPECT_NE(text.find("wedge.1mN.v5.offset_pct: "), std::string::npos) << text;
+}
+
+// The committed twin (data/rig/published.toml, written by the command in its header) against
+// the published values on a small subset: its wedge setup's needle and gap reproduce the
+// 1 mN reach time and sliding offset, and its command path the camera lag; with the
+// plate's calibration instead of the needle's, reproduce warns.
+TEST(TwinFit, PublishedTwinReproducesASubset) {
+  const TempDir dir("ipamacs_twin_subset");
+  ReproduceOptions o;
+  o.rig_file = kSource + "/data/rig/published.toml";
+  o.calibration_file = kSource + "/data/calibration/reference.calib";
+  o.wedge_calibration = kSource + "/data/calibration/published_needle.calib";
+  o.published_file = kSource + "/data/published/thesis_2008.toml";
+  o.out_dir = dir.file("report");
+  o.seeds = 2;
+  o.only = {"wedge.1mN", "camera"};
+  const ReproduceReport r = run_reproduce(o);
+  EXPECT_TRUE(r.warnings.empty());
+  for (const char* id : {"wedge.1mN.reach_s", "wedge.1mN.v5.offset_pct", "camera.lag_s"}) {
+    const MetricResult* m = r.find(id);
+    ASSERT_TRUE(m) << id;
+    EXPECT_TRUE(m->verdict == "within" || m->verdict == "within tolerance")
+        << id << ": " << m->mean << " " << m->verdict;
+  }
+  o.wedge_calibration.clear();
+  o.only = {"wedge.1mN.reach_s"};
+  o.seeds = 1;
+  const ReproduceReport plate = run_reproduce(o);
+  ASSERT_EQ(plate.warnings.size(), 1u);
+  EXPECT_NE(plate.warnings[0].find("--wedge-calib"), std::string::npos) << plate.warnings[0];
 }
 
 TEST(TwinFit, OptionsAreChecked) {
