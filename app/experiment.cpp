@@ -636,6 +636,11 @@ void add_experiment(CLI::App& app) {
   rc->add_option("--threads", rp->o.threads, "Protocol runs in parallel")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  rc->add_option("--command-latency", rp->o.command_latency_s,
+                 "The host's command-latency estimate [s] for the default position law (run "
+                 "--command-latency); on a twin its identified [command_path] latency_s")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   rc->add_flag("--plot", rp->plot, "Also write OUT/wedge.png (gnuplot)");
   rc->callback([rp]() { run_reproduce_cli(*rp); });
 }

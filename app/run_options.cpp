@@ -75,6 +75,12 @@ void add_run_options(CLI::App& cmd, RunOptions& cli) {
                "Position formulas by the published law v = (f(t+T) - f(t))/T (a distance a "
                "period misses is never made up; v_ref uncorrected where the correction has no "
                "root) instead of tracking the absolute trajectory x0 + f(t) - f(0)");
+  cmd.add_option("--command-latency", c.command_latency_s,
+                 "How late a command acts on the card [s], as identified (the rig's "
+                 "[command_path] latency_s, e.g. from 'fit rig'): position tracking plans from "
+                 "where the profile will be then, so it does not ring (0: commands act at once)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   cmd.add_option("--max-tracking-error", c.max_tracking_error_mm,
                  "Stop all axes when an axis' position deviates from its ideal trajectory by "
                  "more than this [mm] (0: never)")

@@ -85,6 +85,9 @@ void ControlOptions::validate() const {
   if (!(max_tracking_error_mm >= 0.0) || !std::isfinite(max_tracking_error_mm)) {
     throw std::invalid_argument("max tracking error must be >= 0 mm (0: no limit)");
   }
+  if (!(command_latency_s >= 0.0) || command_latency_s > 1.0) {
+    throw std::invalid_argument("command latency must be in [0, 1] s");
+  }
   if (max_missed_deadlines < 0) {
     throw std::invalid_argument("max missed deadlines must be >= 0 (0: never stop)");
   }
@@ -328,6 +331,8 @@ struct ControlProgram::Impl {
   std::array<double, 3> dev_before{};
   double late_until = -1.0;
   long overruns_seen = 0;
+  // The last velocity commanded per axis (NaN: none, or a move since).
+  std::array<double, 3> last_velocity{NAN, NAN, NAN};
 
   double profile_position(int a, double encoder) const {
     const double p = rig.axes[a]->profile_position_mm();
@@ -769,6 +774,7 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
         m.note_limit(a, "velocity limit", s);
       }
       if (speed > 0) axis.move_to(target, speed, acc, acc);
+      m.last_velocity[a] = std::nan("");  // a move: its profile is the card's, not a velocity
       continue;
     }
     const Expression& e = *m.expressions[static_cast<std::size_t>(pi)][a];
@@ -780,21 +786,33 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       // period on: the stage then lands where the ideal is when the next command acts, to first
       // order whatever the lateness (aiming at x*(n·T + T) from a command that acts δ late
       // lands v·δ off, which at 1 kHz left the exact root in only 10 % of the periods).
-      const double tau = std::max(now_local, t_local);
+      // With a command latency L (the host's estimate), the command acts at τ + L: the
+      // profile gets there by ramping from its velocity now towards the last command sent on
+      // this axis (or keeping its velocity after a move), and the period planned is the one
+      // that starts then.
+      const double L = m.options.command_latency_s;
+      const double tau = std::max(now_local, t_local) + L;
       const double x1 = m.target_at(pi, a, tau + T, t_exc, zero);
       const double x2 = m.target_at(pi, a, tau + 2 * T, t_exc, zero);
       const double x0 = m.target_at(pi, a, tau, t_exc, zero);
-      const double p_now = m.profile_position(a, pos[a]);
+      double p_now = m.profile_position(a, pos[a]);
+      double u = v_act;
+      if (L > 0) {
+        const double toward = std::isfinite(m.last_velocity[a]) ? m.last_velocity[a] : v_act;
+        p_now += type2_distance(toward, v_act, acc, L);
+        u = v_act + std::clamp(toward - v_act, -acc * L, acc * L);
+      }
       // Without correction the law still plans under the acceleration limit; only the
       // type-II distance correction of the exact root is off (position_tracking.h).
       TrackingLimits lim{acc, T, axis.max_velocity_mm_s()};
       lim.distance_correction = m.options.velocity_correction;
       const TrackingCommand c =
-          track_position({p_now, v_act, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)}, lim);
+          track_position({p_now, u, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)}, lim);
       double v = c.v_new_mm_s;
       if (m.options.velocity_correction && !c.exact) ++s.uncorrectable;
       v = m.clip_to_limits(a, v, pos[a], acc, s);
       axis.set_velocity(v, acc, acc);
+      m.last_velocity[a] = v;
       continue;
     }
     if (mode.kind == ModeKind::kFormula) {
@@ -817,6 +835,7 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
     }
     v = m.clip_to_limits(a, v, pos[a], acc, s);
     axis.set_velocity(v, acc, acc);
+    m.last_velocity[a] = v;
   }
   if (k == 0 && m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
 }

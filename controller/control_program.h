@@ -13,10 +13,11 @@
 //            first, where the axis stood when the run began): the command that brings the
 //            profile from where it is to x*(t+T), type-II corrected with a braking-curve
 //            approach where one period cannot (controller/position_tracking.h), so what a
-//            period could not do is made up later; without velocity correction the same
-//            planning with v_ref = e/T in place of the type-II root;
-//            with published_formula: v = (f(t+T) − f(t))/T, type-II corrected, v_ref
-//            uncorrected where the correction has no root (the published program);
+//            period could not do is made up later; planned from the instant the command
+//            acts, command_latency_s (the host's estimate) after it is issued; without velocity
+//            correction the same planning with v_ref = e/T in place of the type-II root; with
+//            published_formula: v = (f(t+T) − f(t))/T, type-II corrected, v_ref uncorrected where
+//            the correction has no root (the published program);
 //   F(g(t))  every period: v from the force PID (docs/control_laws.md#force-pid), limited,
 //            type-II corrected —
 // clip every velocity to the axis limit and so that the soft travel limits are never
@@ -75,6 +76,14 @@ struct ControlOptions {
   /// does not travel is never made up) instead of tracking the absolute trajectory
   /// (default: tracking; `--published-formula`).
   bool published_formula = false;
+  /// The host's estimate of how late a command acts on the card [s] (a rig's command path,
+  /// `[command_path] latency_s` as `fit rig` finds it; `--command-latency`). The
+  /// position-tracking law plans from where the profile will be when its command acts — the
+  /// profile state now carried on for this long towards the last command sent — and for the
+  /// period after that; a law that plans from "now" against a late command overcorrects by
+  /// the distance it travels meanwhile, and rings (docs/control_laws.md#modes). 0: commands
+  /// act when issued. Only the position-tracking law uses it.
+  double command_latency_s = 0.0;
   /// Stop all axes and end the run when an axis' tracking error exceeds this [mm] (0: never,
   /// the default: tracking error is measured, not enforced; `--max-tracking-error`).
   double max_tracking_error_mm = 0.0;

@@ -259,6 +259,9 @@ int ringing_extrema(const std::vector<double>& y, double y_initial, double y_fin
 void ReproduceOptions::validate() const {
   if (seeds < 1 || seeds > 100) throw std::invalid_argument("--seeds must be in 1…100");
   if (threads < 1) throw std::invalid_argument("--threads must be ≥ 1");
+  if (!(command_latency_s >= 0.0) || command_latency_s > 1.0) {
+    throw std::invalid_argument("--command-latency must be in [0, 1] s");
+  }
   for (const std::string& p : only) {
     const auto& reg = metric_registry();
     if (std::none_of(reg.begin(), reg.end(),
@@ -450,6 +453,7 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
                           w.forces_mn = {f};
                           w.velocities_mm_s = {kWedgeVelocity};
                           w.threads = 1;
+                          w.control.command_latency_s = o.command_latency_s;
                           if (g == 1) {
                             w.gains_sets[0].gains.gains[2].g = 0.5;
                             w.gains_sets[0].label = "g0.5";
@@ -472,6 +476,7 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
                             "dt=2000: fx(t)=abs(0.2), fy(t)=0, fz(t)=0, videoRate=50;\n";
                         controller::ControlOptions c;
                         c.velocity_correction = false;
+                        c.command_latency_s = o.command_latency_s;
                         const auto rows = run_pattern(free_rig, calib, pattern, c);
                         const double accel =
                             model::load_rig_params(free_rig).stages[0].acceleration_mm_s2;
@@ -503,6 +508,7 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
         jobs.push_back({raw ? "noise raw" : "noise mean10", seed, [=]() {
                           controller::ControlOptions c;
                           c.samples = raw ? 1 : 10;
+                          c.command_latency_s = o.command_latency_s;
                           const auto rows =
                               run_pattern(free_rig, calib,
                                           "dt=5000: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n", c);
@@ -538,7 +544,9 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
                    (logs / (name + "_seed" + std::to_string(seed) + ".tsv")).string();
                {
                  controller::LogWriter w(path, true);
-                 for (const auto& r : run_pattern(rig, calib, text, {})) w.write(r);
+                 controller::ControlOptions c;
+                 c.command_latency_s = o.command_latency_s;
+                 for (const auto& r : run_pattern(rig, calib, text, c)) w.write(r);
                }
                return identification::load_log_table(path);
              };

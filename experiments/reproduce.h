@@ -104,6 +104,11 @@ struct ReproduceOptions {
   int seeds = 5;                  ///< noise seeds 1…N
   std::vector<std::string> only;  ///< id prefixes ("tracking", "wedge.1mN"); empty: all
   int threads = 2;                ///< protocol runs in parallel
+  /// The host's command-latency estimate (ControlOptions::command_latency_s) in every protocol
+  /// the default position law runs in (the wedge's slide, the camera, noise and calibration
+  /// patterns; the tracking metrics run the published law). 0: none, as the published
+  /// program; on a twin, its identified [command_path] latency_s.
+  double command_latency_s = 0.0;
   std::function<void(const std::string&)> progress;  ///< one line per finished run
   /// Throws std::invalid_argument naming the option: seeds outside 1…100, threads < 1, a
   /// prefix that selects no metric.

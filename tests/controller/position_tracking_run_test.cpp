@@ -144,6 +144,46 @@ TEST(PositionTracking, DefaultLawTracksSine3AndNamesItself) {
   EXPECT_LT(w.max_at_s, 0.1);  // the start
 }
 
+// A command path 16 ms late (the twin's): after an abs() move ends, a formula that holds the
+// axis still gets the arrival's last microns (the move acts late too). Planned from "now", a
+// command that acts L late overcorrects by what the profile travels meanwhile: with e the
+// error, p(n+1) = (L/T)·(p(n) − p(n−1)), roots z = 0.4 ± 0.8i at L/T = 0.8, |z| = 0.89 per
+// period, 63° per period: it rings at ~8.8 Hz (about 2 reversals per 0.11 s) and loses only
+// a factor 0.26 in 12 periods. Planned from where the profile will be when the command acts
+// (ControlOptions::command_latency_s = L), the arrival is absorbed and the axis is still to
+// the count 0.2 s into the hold.
+TEST(PositionTracking, AKnownCommandLatencyDoesNotRing) {
+  const std::string text =
+      "dt=1000: fx(t)=abs(0.5), fy(t)=0, fz(t)=0, videoRate=0;\n"
+      "dt=1000: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n";
+  model::RigParams params = model::load_rig_params(kData + "/rig/reference.toml");
+  params.command_path.latency_s = 0.016;
+  // Sign changes of the step from row to row, and the largest |x − 0.5| after 0.2 s of hold.
+  auto measure = [&](double host_latency) {
+    hw::SimRig rig(params);
+    ControlOptions o;
+    o.command_latency_s = host_latency;
+    const RunResult r = run_on(rig.handles(), text, o);
+    EXPECT_FALSE(r.summary.aborted);
+    int reversals = 0;
+    double late = 0, prev_step = 0;
+    for (std::size_t n = 1; n < r.rows.size(); ++n) {
+      if (r.rows[n].time_s < 1.0) continue;
+      const double step = r.rows[n].position_mm[0] - r.rows[n - 1].position_mm[0];
+      if (std::fabs(step) > 1.5e-4 && step * prev_step < 0) ++reversals;  // > 1 count
+      if (std::fabs(step) > 1.5e-4) prev_step = step;
+      if (r.rows[n].time_s > 1.2) late = std::max(late, std::fabs(r.rows[n].position_mm[0] - 0.5));
+    }
+    return std::make_pair(reversals, late);
+  };
+  const auto [rings, late_rings] = measure(0.0);
+  const auto [calm, late_calm] = measure(0.016);
+  EXPECT_GE(rings, 6);           // ≥ 3 cycles at ~8.8 Hz before it decays below a count
+  EXPECT_GT(late_rings, 1e-3);   // microns still swinging 0.2 s into the hold
+  EXPECT_LE(calm, 2);            // the arrival's own overshoot and return
+  EXPECT_LE(late_calm, 2.5e-4);  // within two encoder counts (0.125 µm each)
+}
+
 TEST(PositionTracking, TrackingErrorAboveTheLimitStopsTheRun) {
   ControlOptions o;
   o.max_tracking_error_mm = 0.005;
