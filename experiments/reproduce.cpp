@@ -358,33 +358,26 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
   // Overlay rig files: DIR/rigs/<environment>_seed<k>.toml.
   const std::filesystem::path rigs = std::filesystem::path(o.out_dir) / "rigs";
   std::filesystem::create_directories(rigs);
-  const std::string base = std::filesystem::absolute(o.rig_file).lexically_normal().string();
-  const std::vector<std::string> setups = model::rig_setup_names(o.rig_file);
   const auto overlay = [&](const std::string& env, int seed) {
     const std::filesystem::path p = rigs / (env + "_seed" + std::to_string(seed) + ".toml");
     // The base rig's own setup for this environment, where it has one, goes over the
     // protocol's environment (model/rig_table.h): the twin knows its wedge's gap.
     const std::string kind = env.rfind("weight", 0) == 0 ? "weight" : env;
-    const bool has_setup = std::find(setups.begin(), setups.end(), kind) != setups.end();
-    std::string t = "# ipamacs experiment reproduce: the " + env +
-                    " protocol environment on the base rig (docs/protocols.md#reproduce)\n"
-                    "[rig]\nbase = \"" +
-                    base + "\"\nname = \"" + env + "\"\nseed = " + std::to_string(seed) +
-                    (has_setup ? "\nsetup = \"" + kind + "\"" : std::string()) +
-                    "\n\n[environment]\n";
+    std::string e;
     if (env == "wedge") {
-      t +=  // data/rig/wedge.toml's
-          "kind = \"wedge\"\nsurface_z0_mm = -7.0\nwedge_angle_deg = 5.0\n"
-          "friction_coefficient = 0.1\n";
+      e = model::kWedgeEnvironmentToml;  // data/rig/wedge.toml's
     } else if (env == "probe") {
-      t += "kind = \"probe\"\nprobe_z_mm = -0.5\n";  // data/rig/probe.toml's
-    } else if (env.rfind("weight", 0) == 0) {
+      e = "kind = \"probe\"\nprobe_z_mm = -0.5\n";  // data/rig/probe.toml's
+    } else if (kind == "weight") {
       // data/rig/weight.toml's, with this weight's mass ("weight<mass>mg")
-      t += "kind = \"weight\"\nweight_mass_mg = " + env.substr(6, env.size() - 8) +
-           "\nweight_pickup_z_mm = 0.5\n";
+      e = "kind = \"weight\"\nweight_mass_mg = " + env.substr(6, env.size() - 8) +
+          "\nweight_pickup_z_mm = 0.5\n";
     } else {
-      t += "kind = \"free\"\n";
+      e = "kind = \"free\"\n";
     }
+    const std::string t = "# ipamacs experiment reproduce: the " + env +
+                          " protocol environment on the base rig (docs/protocols.md#reproduce)\n" +
+                          model::protocol_overlay_text(o.rig_file, env, kind, e, seed);
     core::write_text_file(p, t);
     return p.string();
   };

@@ -564,6 +564,21 @@ RigParams parse_rig_params(const std::string& text, const std::string& source) {
   return rig_params_from_table(resolve_rig_base(parse_rig_toml(text, source), source), source);
 }
 
+const char* const kWedgeEnvironmentToml =
+    "kind = \"wedge\"\nsurface_z0_mm = -7.0\nwedge_angle_deg = 5.0\nfriction_coefficient = 0.1\n";
+
+std::string protocol_overlay_text(const std::string& base_rig, const std::string& name,
+                                  const std::string& setup, const std::string& environment_toml,
+                                  long long seed) {
+  const std::string base = std::filesystem::absolute(base_rig).lexically_normal().string();
+  const std::vector<std::string> setups = rig_setup_names(base_rig);
+  const bool has_setup = std::find(setups.begin(), setups.end(), setup) != setups.end();
+  std::string t = "[rig]\nbase = \"" + base + "\"\nname = \"" + name + "\"\n";
+  if (seed >= 0) t += "seed = " + std::to_string(seed) + "\n";
+  if (has_setup) t += "setup = \"" + setup + "\"\n";
+  return t + "\n[environment]\n" + environment_toml;
+}
+
 RigParams rig_params_from_table(const toml::table& root, const std::string& source,
                                 std::vector<RigKeyInfo>* keys) {
   struct Collect {

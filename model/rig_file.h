@@ -51,4 +51,17 @@ StageParams parse_stage_params(const std::string& toml_text, const std::string& 
 RigParams load_rig_params(const std::string& path);
 RigParams parse_rig_params(const std::string& toml_text, const std::string& source_name);
 
+/// The [environment] of the force-feedback protocol (docs/protocols.md#wedge): the 5° metal
+/// wedge with Teflon and grease 7 mm below the tip, as data/rig/wedge.toml has it.
+extern const char* const kWedgeEnvironmentToml;
+
+/// A protocol's overlay of `base_rig`: `[rig] base = "<base_rig, absolute>"`, `name`, the
+/// noise `seed` if ≥ 0, `setup = "<setup>"` where the base defines that setup
+/// (model/rig_table.h: it goes over the environment given here), then `[environment]` with
+/// `environment_toml` (its keys). What `experiment reproduce` and `tune --task` run each
+/// protocol on; parse it with parse_rig_params, or write it as a file.
+std::string protocol_overlay_text(const std::string& base_rig, const std::string& name,
+                                  const std::string& setup, const std::string& environment_toml,
+                                  long long seed = -1);
+
 }  // namespace ipamacs::model
