@@ -2,12 +2,15 @@
 // (docs/protocols.md#tuning).
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "app/commands.h"
 #include "app/output_file.h"
@@ -15,7 +18,13 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/smoothing.h"
+#include "core/input_file.h"
+#include "model/rig_file.h"
+#include "model/rig_table.h"
+#include "model/rig_toml.h"
+#include "tuning/task.h"
 #include "tuning/tuner.h"
+#include "tuning/variants.h"
 
 namespace ipamacs::app {
 namespace {
@@ -48,7 +57,54 @@ struct TuneCliOptions {
   bool schedule = false;
   std::string out;
   std::string plot;
+  // The experiment as the objective (tuning/task.h) and robustness (tuning/variants.h).
+  std::string task = "step";
+  std::vector<double> forces;  // empty: slide 1 mN, wedge-grid the published five
+  double slide_velocity = 5.0;
+  std::vector<double> velocities{0.01, 0.05, 0.25, 1.0, 5.0};
+  double max_reach = 0.0;
+  std::string weights;
+  std::string setup;
+  int variants = 0;
+  std::string variant_ranges;
+  std::string robust = "mean";
+  std::int64_t variant_seed = 1;
 };
+
+tuning::TaskWeights parse_weights(const std::string& spec) {
+  tuning::TaskWeights w;
+  std::size_t from = 0;
+  while (from < spec.size()) {
+    std::size_t comma = spec.find(',', from);
+    if (comma == std::string::npos) comma = spec.size();
+    const std::string item = spec.substr(from, comma - from);
+    const std::size_t eq = item.find('=');
+    double* target = nullptr;
+    const std::string name = item.substr(0, eq);
+    if (name == "rms") target = &w.rms;
+    if (name == "offset") target = &w.offset;
+    if (name == "hold") target = &w.hold;
+    if (name == "reach") target = &w.reach;
+    std::size_t used = 0;
+    double v = NAN;
+    if (eq != std::string::npos) {
+      try {
+        v = std::stod(item.substr(eq + 1), &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+    }
+    if (!target || used == 0 || used != item.size() - eq - 1 || !(v >= 0.0)) {
+      throw std::invalid_argument("--weights " + spec +
+                                  ": expected NAME=VALUE,... with NAME one "
+                                  "of rms, offset, hold, reach and VALUE ≥ 0 (got '" +
+                                  item + "')");
+    }
+    *target = v;
+    from = comma + 1;
+  }
+  return w;
+}
 
 void plot_steps(const std::string& png, const tuning::ForceStepProblem& p,
                 const tuning::TuneResult& r) {
@@ -89,6 +145,47 @@ void run_tune(const TuneCliOptions& o) {
   }
   tuning::ForceStepProblem p =
       tuning::make_force_step_problem(o.rig, controller::load_calibration_file(o.calib));
+  // A task's rig: slide and wedge-grid run on the wedge protocol's overlay of --rig (its
+  // wedge setup selected where it has one, as experiment reproduce does); a pattern file on
+  // --rig itself (with --setup NAME selected).
+  tuning::TuneTask task;
+  task.kind = tuning::parse_task_kind(o.task);
+  toml::table rig_table;
+  std::string rig_source = o.rig;
+  if (task.kind == tuning::TaskKind::kSlide || task.kind == tuning::TaskKind::kWedgeGrid ||
+      !o.setup.empty()) {
+    const bool wedge = task.kind != tuning::TaskKind::kPattern;
+    const std::string setup = o.setup.empty() ? "wedge" : o.setup;
+    rig_source = o.rig + " (" + (wedge ? "the wedge protocol" : "setup " + setup) + ")";
+    const std::string text = model::protocol_overlay_text(
+        o.rig, wedge ? "wedge" : setup, setup, wedge ? model::kWedgeEnvironmentToml : "");
+    if (!o.setup.empty()) {
+      const auto names = model::rig_setup_names(o.rig);
+      if (std::find(names.begin(), names.end(), o.setup) == names.end()) {
+        throw std::invalid_argument("--setup " + o.setup + ": " + o.rig + " has no [setups." +
+                                    o.setup + "]");
+      }
+    }
+    rig_table = model::resolve_rig_base(model::parse_rig_toml(text, rig_source), rig_source);
+  } else {
+    rig_table = model::load_rig_toml(o.rig);
+  }
+  if (task.kind != tuning::TaskKind::kStep)
+    p.rig = model::rig_params_from_table(rig_table, rig_source);
+  if (task.kind == tuning::TaskKind::kSlide) {
+    task.forces_mn = o.forces.empty() ? std::vector<double>{1.0} : o.forces;
+    task.velocities_mm_s = {o.slide_velocity};
+  } else if (task.kind == tuning::TaskKind::kWedgeGrid) {
+    task.forces_mn = o.forces.empty() ? std::vector<double>{10, 5, 1, 0.5, 0.2} : o.forces;
+    task.velocities_mm_s = o.velocities;
+  } else if (task.kind == tuning::TaskKind::kPattern) {
+    task.pattern_name = o.task;
+    task.pattern_text = core::read_input_file(o.task, {1 << 20, "pattern file"});
+  }
+  if (!o.weights.empty()) task.weights = parse_weights(o.weights);
+  task.max_overshoot_pct = o.max_overshoot;
+  task.max_reach_s = o.max_reach;
+  task.validate();
   p.environment =
       o.env == "plane" ? tuning::StepEnvironment::kPlane : tuning::StepEnvironment::kWedge;
   p.reference_mn = o.step_mn;
@@ -104,6 +201,19 @@ void run_tune(const TuneCliOptions& o) {
   p.validate();
 
   tuning::TuneOptions t;
+  t.task = task;
+  if (o.variants > 0) {
+    if (o.variant_ranges.empty()) {
+      throw std::invalid_argument("--variants " + std::to_string(o.variants) +
+                                  ": give the keys' ranges, --variant-ranges FILE.toml");
+    }
+    t.variants =
+        tuning::make_variants(rig_table, rig_source, tuning::load_variant_ranges(o.variant_ranges),
+                              o.variants, static_cast<std::uint64_t>(o.variant_seed));
+  } else if (!o.variant_ranges.empty()) {
+    throw std::invalid_argument("--variant-ranges: give the number of variants, --variants N");
+  }
+  t.robust = tuning::parse_robust(o.robust);
   t.objective = tuning::parse_objective(o.objective);
   t.max_overshoot_pct = o.max_overshoot;
   t.seeds = o.seeds;
@@ -122,11 +232,21 @@ void run_tune(const TuneCliOptions& o) {
                  s.best.td, tty ? "   " : "\n");
   };
   t.validate();
-  std::printf(
-      "tuning the Z force PID: step %.4g -> %.4g mN on the %s, %g Hz, %s of %zu, "
-      "noise %s, %d seeds\n",
-      p.preload_mn, p.reference_mn, o.env.c_str(), o.freq_hz, o.filter.c_str(), o.samples,
-      p.noise ? "on" : "off", t.seeds);
+  if (task.kind == tuning::TaskKind::kStep) {
+    std::printf(
+        "tuning the Z force PID: step %.4g -> %.4g mN on the %s, %g Hz, %s of %zu, "
+        "noise %s, %d seeds\n",
+        p.preload_mn, p.reference_mn, o.env.c_str(), o.freq_hz, o.filter.c_str(), o.samples,
+        p.noise ? "on" : "off", t.seeds);
+  } else {
+    std::printf(
+        "tuning the Z force PID on the task %s, rig %s, %g Hz, %s of %zu, %d seed%s%s\n",
+        task.label().c_str(), rig_source.c_str(), o.freq_hz, o.filter.c_str(), o.samples, t.seeds,
+        t.seeds == 1 ? "" : "s",
+        t.variants.empty()
+            ? ""
+            : (", " + std::to_string(t.variants.size()) + " variants (" + o.robust + ")").c_str());
+  }
   std::fflush(stdout);
   const tuning::TuneResult r = tuning::tune(p, t);
   if (tty) std::fprintf(stderr, "\r%100s\r", "");
@@ -135,7 +255,14 @@ void run_tune(const TuneCliOptions& o) {
     write_text_atomically(o.out, tuning::gains_file_text(r, p));
     std::printf("  gains:     %s (ipamacs run --gains %s)\n", o.out.c_str(), o.out.c_str());
   }
-  if (!o.plot.empty()) plot_steps(o.plot, p, r);
+  if (!o.plot.empty()) {
+    if (task.kind != tuning::TaskKind::kStep) {
+      throw std::invalid_argument(
+          "--plot: the step responses are drawn for --task step; for a "
+          "task, run the tuned gains with `experiment wedge-grid --gains`");
+    }
+    plot_steps(o.plot, p, r);
+  }
 }
 
 }  // namespace
@@ -219,6 +346,45 @@ void add_tune(CLI::App& app) {
   cmd->add_flag("--schedule", o->schedule,
                 "Also tune a gain schedule: G x factor far from the reference, G near it "
                 "(5 parameters)");
+  cmd->add_option("--task", o->task,
+                  "What each candidate runs (tuning/task.h): step (the force step), slide (the "
+                  "wedge protocol at --forces and --slide-velocity), wedge-grid (forces × "
+                  "velocities), or a PATTERN_FILE whose F() patterns are scored; tasks are "
+                  "scored on the true force")
+      ->capture_default_str();
+  cmd->add_option("--forces", o->forces,
+                  "slide, wedge-grid: reference forces [mN] (default: 1; the grid: 10 5 1 0.5 0.2)")
+      ->delimiter(',');
+  cmd->add_option("--slide-velocity", o->slide_velocity, "slide: sliding velocity [mm/s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--velocities", o->velocities, "wedge-grid: sliding velocities [mm/s]")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--max-reach", o->max_reach,
+                  "Tasks: penalise a time to reach above this [s] (+10 % cost per 10 % beyond; 0: "
+                  "none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--weights", o->weights,
+                  "Tasks: the cost's weights, rms=1,offset=1,hold=1,reach=10 (per %, per s)");
+  cmd->add_option("--setup", o->setup,
+                  "Select the rig's [setups.NAME] (slide and wedge-grid select 'wedge' where "
+                  "the rig has it)");
+  cmd->add_option("--variants", o->variants,
+                  "Robust tuning: N plant variants (a Latin hypercube over --variant-ranges); "
+                  "every candidate runs every variant × seed")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  cmd->add_option("--variant-ranges", o->variant_ranges,
+                  "TOML: rig key = [low, high] per varied key (tuning/variants.h)");
+  cmd->add_option("--variant-seed", o->variant_seed, "Seed of the variants' sampling")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--robust", o->robust,
+                  "How the variants' costs combine: mean, worst, or cvar:ALPHA (the mean of "
+                  "the worst ALPHA fraction)")
+      ->capture_default_str();
   cmd->add_option("--out", o->out, "Write the gains file (TOML)");
   cmd->add_option("--plot", o->plot, "Draw tuned vs published step responses (PNG)");
   cmd->callback([o]() { run_tune(*o); });

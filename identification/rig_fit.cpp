@@ -96,31 +96,14 @@ double parse_number(const std::string& s, const std::string& what) {
   return v;
 }
 
-std::vector<std::string> split_dots(const std::string& key) {
-  std::vector<std::string> parts;
-  std::size_t from = 0;
-  for (;;) {
-    const std::size_t dot = key.find('.', from);
-    parts.push_back(key.substr(from, dot - from));
-    if (dot == std::string::npos) break;
-    from = dot + 1;
-  }
-  return parts;
-}
-
+using model::split_rig_key;
 // Sets `key` (dotted) in `root` to v, creating the tables on the way.
 void set_value(toml::table& root, const std::string& key, double v) {
-  const std::vector<std::string> parts = split_dots(key);
-  toml::table* t = &root;
-  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    toml::node* n = t->get(parts[i]);
-    if (!n) n = &t->insert_or_assign(parts[i], toml::table{}).first->second;
-    if (!n->is_table()) {
-      throw std::invalid_argument("--free " + key + ": '" + parts[i] + "' is not a table");
-    }
-    t = n->as_table();
+  try {
+    model::set_rig_number(root, key, v);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--free ") + e.what());
   }
-  t->insert_or_assign(parts.back(), v);
 }
 
 const char* kind_text(model::RigKeyInfo::Kind k) {
@@ -246,7 +229,7 @@ std::vector<FreeKeyInterval> resolve_in(const toml::table& table, const std::str
                                         bool start_inside) {
   toml::table probe = table;
   for (const auto& [f, key] : keys) {
-    const std::vector<std::string> parts = split_dots(key);
+    const std::vector<std::string> parts = split_rig_key(key);
     toml::table* t = &probe;
     for (std::size_t i = 0; i + 1 < parts.size() && t; ++i) {
       toml::node* n = t->get(parts[i]);

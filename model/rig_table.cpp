@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 namespace ipamacs::model {
 
@@ -107,6 +108,32 @@ toml::table resolve_rig_base(toml::table root, const std::string& source) {
     merged.erase("setups");
   }
   return merged;
+}
+
+std::vector<std::string> split_rig_key(const std::string& key) {
+  std::vector<std::string> parts;
+  std::size_t from = 0;
+  for (;;) {
+    const std::size_t dot = key.find('.', from);
+    parts.push_back(key.substr(from, dot - from));
+    if (dot == std::string::npos) break;
+    from = dot + 1;
+  }
+  return parts;
+}
+
+void set_rig_number(toml::table& root, const std::string& key, double v) {
+  const std::vector<std::string> parts = split_rig_key(key);
+  toml::table* t = &root;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    toml::node* n = t->get(parts[i]);
+    if (!n) n = &t->insert_or_assign(parts[i], toml::table{}).first->second;
+    if (!n->is_table()) {
+      throw std::invalid_argument(key + ": '" + parts[i] + "' is not a table");
+    }
+    t = n->as_table();
+  }
+  t->insert_or_assign(parts.back(), v);
 }
 
 std::vector<std::string> rig_setup_names(const std::string& path) {

@@ -40,6 +40,11 @@ toml::table parse_rig_toml(const std::string& text, const std::string& source);
 /// `root` with its `[rig] base` chain merged underneath (files relative to `source`) and its
 /// selected setup merged over it (see above).
 toml::table resolve_rig_base(toml::table root, const std::string& source);
+/// "a.b.c" → {"a", "b", "c"}.
+std::vector<std::string> split_rig_key(const std::string& dotted);
+/// Sets the number at the dotted key in `root`, creating the tables on the way. Throws
+/// std::invalid_argument "<key>: '<part>' is not a table" where a part is a value.
+void set_rig_number(toml::table& root, const std::string& dotted, double value);
 /// The names of the setups the file at `path` (with its base chain) defines, sorted.
 std::vector<std::string> rig_setup_names(const std::string& path);
 /// The merged table. Throws RigFileError (unreadable file, syntax with its location).

@@ -96,7 +96,7 @@ target_compile_definitions(experiments_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJE
 gtest_discover_tests(experiments_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(tuning_tests tuning/loop_analysis_test.cpp tuning/step_metrics_test.cpp
-               tuning/tuner_test.cpp)
+               tuning/tuner_test.cpp tuning/task_test.cpp)
 target_link_libraries(tuning_tests PRIVATE ipamacs::tuning GTest::gtest GTest::gtest_main)
 target_compile_definitions(tuning_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(tuning_tests DISCOVERY_TIMEOUT 60)
@@ -160,6 +160,12 @@ add_test(NAME cli_fit_rig_targets
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_rig_targets.sh $<TARGET_FILE:ipamacs>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/fit_rig_targets)
 set_tests_properties(cli_fit_rig_targets PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
+
+# `ipamacs tune --task`: the slide task with plant variants, a pattern-file task, refusals.
+add_test(NAME cli_tune_task
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tune_task.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tune_task)
+set_tests_properties(cli_tune_task PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
 
 # The README's identification workflow end to end (examples/identification_workflow.sh --quick):
 # fit motor, calibrate, fit rig, tune, the gains on the rig; the hidden imperfections recovered.

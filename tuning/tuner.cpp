@@ -5,11 +5,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <nlopt.hpp>
 #include <stdexcept>
 #include <thread>
+
+#include "core/number_format.h"
 
 namespace ipamacs::tuning {
 
@@ -211,40 +214,144 @@ void TuneOptions::validate() const {
   global_algorithm(algorithm);
   if (local != "none") local_algorithm(local);
   bounds.validate();
+  task.validate();
+  if (robust.rule == RobustRule::kCvar && !(robust.alpha > 0.0 && robust.alpha <= 1.0)) {
+    throw std::invalid_argument("tune: cvar alpha must be in (0, 1]");
+  }
+}
+
+Robust parse_robust(const std::string& spec) {
+  Robust r;
+  if (spec == "mean") return r;
+  if (spec == "worst") {
+    r.rule = RobustRule::kWorst;
+    return r;
+  }
+  if (spec.rfind("cvar:", 0) == 0) {
+    r.rule = RobustRule::kCvar;
+    std::size_t used = 0;
+    try {
+      r.alpha = std::stod(spec.substr(5), &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != spec.size() - 5 || !(r.alpha > 0.0 && r.alpha <= 1.0)) {
+      throw std::invalid_argument("--robust " + spec + ": expected cvar:ALPHA with 0 < ALPHA ≤ 1");
+    }
+    return r;
+  }
+  throw std::invalid_argument("--robust " + spec + ": expected mean, worst or cvar:ALPHA");
+}
+
+std::string Robust::text() const {
+  switch (rule) {
+    case RobustRule::kMean:
+      return "mean";
+    case RobustRule::kWorst:
+      return "worst";
+    case RobustRule::kCvar: {
+      char b[32];
+      std::snprintf(b, sizeof b, "cvar:%g", alpha);
+      return b;
+    }
+  }
+  return "?";
+}
+
+double combine_costs(std::vector<double> costs, const Robust& r) {
+  if (costs.empty()) return 0.0;
+  if (r.rule == RobustRule::kWorst) return *std::max_element(costs.begin(), costs.end());
+  std::size_t k = costs.size();
+  if (r.rule == RobustRule::kCvar) {
+    k = std::max<std::size_t>(
+        1, static_cast<std::size_t>(std::ceil(r.alpha * static_cast<double>(costs.size()) - 1e-9)));
+    std::sort(costs.begin(), costs.end(), std::greater<>());
+  }
+  double sum = 0;
+  for (std::size_t i = 0; i < k; ++i) sum += costs[i];
+  return sum / static_cast<double>(k);
 }
 
 Evaluation evaluate_gains(const ForceStepProblem& problem, const ForcePidGains& gains,
                           const TuneOptions& options) {
   gains.validate();
   const int n = options.seeds;
-  std::vector<double> costs(static_cast<std::size_t>(n));
-  std::vector<StepMetrics> metrics(static_cast<std::size_t>(n));
-  std::vector<char> unstable(static_cast<std::size_t>(n));
-  auto run_seed = [&](int k) {
-    const ForceStepResponse r = run_force_step(problem, gains, static_cast<std::uint64_t>(k) + 1);
-    bool u = false;
-    costs[static_cast<std::size_t>(k)] = seed_cost(problem, r, options, &metrics[k], &u);
-    unstable[static_cast<std::size_t>(k)] = u;
+  const std::vector<PlantVariant> nominal{{"nominal", "", problem.rig}};
+  const std::vector<PlantVariant>& variants = options.variants.empty() ? nominal : options.variants;
+  const int nv = static_cast<int>(variants.size());
+  const int jobs = n * nv;
+  std::vector<double> costs(static_cast<std::size_t>(jobs));
+  std::vector<StepMetrics> metrics(static_cast<std::size_t>(jobs));
+  std::vector<char> unstable(static_cast<std::size_t>(jobs));
+  std::vector<TaskResult> tasks(static_cast<std::size_t>(jobs));
+  const bool step = options.task.kind == TaskKind::kStep;
+  auto run_job = [&](int j) {
+    const int v = j / n, k = j % n;
+    const std::size_t i = static_cast<std::size_t>(j);
+    const auto seed = static_cast<std::uint64_t>(k) + 1;
+    if (step) {
+      ForceStepProblem p = problem;
+      p.rig = variants[static_cast<std::size_t>(v)].rig;
+      const ForceStepResponse r = run_force_step(p, gains, seed);
+      bool u = false;
+      costs[i] = seed_cost(p, r, options, &metrics[i], &u);
+      unstable[i] = u;
+    } else {
+      tasks[i] = run_task(variants[static_cast<std::size_t>(v)].rig, problem.calibration,
+                          problem.control, options.task, gains, seed);
+      costs[i] = tasks[i].cost;
+      unstable[i] = tasks[i].tripped;
+    }
   };
-  const int threads = thread_count(options.threads, n);
+  const int threads = thread_count(options.threads, jobs);
   if (threads == 1) {
-    for (int k = 0; k < n; ++k) run_seed(k);
+    for (int j = 0; j < jobs; ++j) run_job(j);
   } else {
     std::atomic<int> next{0};
     std::vector<std::thread> pool;
     for (int t = 0; t < threads; ++t) {
       pool.emplace_back([&]() {
-        for (int k; (k = next++) < n;) run_seed(k);
+        for (int j; (j = next++) < jobs;) run_job(j);
       });
     }
     for (std::thread& t : pool) t.join();
   }
   Evaluation e;
   e.gains = gains;
-  for (int k = 0; k < n; ++k) {
-    e.cost += costs[static_cast<std::size_t>(k)] / n;
-    add(e.metrics, metrics[static_cast<std::size_t>(k)], 1.0 / n);
-    e.unstable_runs += unstable[static_cast<std::size_t>(k)];
+  e.variant_costs.assign(static_cast<std::size_t>(nv), 0.0);
+  e.variant_tripped.assign(static_cast<std::size_t>(nv), 0);
+  for (int j = 0; j < jobs; ++j) {
+    const std::size_t i = static_cast<std::size_t>(j), v = static_cast<std::size_t>(j / n);
+    e.variant_costs[v] += costs[i] / n;
+    e.variant_tripped[v] = e.variant_tripped[v] || unstable[i];
+    e.unstable_runs += unstable[i];
+    if (v == 0) add(e.metrics, metrics[i], 1.0 / n);
+  }
+  e.cost = combine_costs(e.variant_costs, options.robust);
+  if (!step) {
+    // The first variant's task metrics, averaged over its seeds.
+    e.task_runs = tasks[0].runs;
+    for (TaskRunMetrics& m : e.task_runs) {
+      m.reach_s = m.overshoot_pct = m.hold_error_pct = m.offset_pct = 0;
+      m.offset_up_pct = m.offset_down_pct = m.rms_pct = m.cost = 0;
+      m.tripped = false;
+    }
+    for (int k = 0; k < n; ++k) {
+      const TaskResult& t = tasks[static_cast<std::size_t>(k)];
+      for (std::size_t r = 0; r < t.runs.size() && r < e.task_runs.size(); ++r) {
+        TaskRunMetrics& m = e.task_runs[r];
+        const TaskRunMetrics& x = t.runs[r];
+        m.reach_s += x.reach_s / n;
+        m.overshoot_pct += x.overshoot_pct / n;
+        m.hold_error_pct += x.hold_error_pct / n;
+        m.offset_pct += x.offset_pct / n;
+        m.offset_up_pct += x.offset_up_pct / n;
+        m.offset_down_pct += x.offset_down_pct / n;
+        m.rms_pct += x.rms_pct / n;
+        m.cost += x.cost / n;
+        m.tripped = m.tripped || x.tripped;
+      }
+    }
   }
   return e;
 }
@@ -319,19 +426,32 @@ TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
   r.algorithm = options.algorithm + (options.local == "none" ? "" : " + " + options.local);
   r.objective = options.objective;
   r.seeds = options.seeds;
+  r.task = options.task.label();
+  if (!options.variants.empty()) {
+    r.robust = options.robust.text();
+    for (const PlantVariant& v : options.variants) {
+      r.variant_names.push_back(v.name);
+      r.variant_about.push_back(v.about);
+    }
+  }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
 
 std::string TuneResult::report() const {
   std::string out;
-  char line[320];
-  std::snprintf(line, sizeof line,
-                "tune: objective %s over %d seed%s, %s: %ld evaluations (%ld global), %.2f s "
-                "(%.1f ms per evaluation of %d runs)\n",
-                objective_name(objective), seeds, seeds == 1 ? "" : "s", algorithm.c_str(),
-                evaluations, global_evaluations, wall_s,
-                evaluations > 0 ? 1e3 * wall_s / static_cast<double>(evaluations + 1) : 0.0, seeds);
+  char line[512];
+  std::snprintf(
+      line, sizeof line,
+      "tune: %s %s over %d seed%s%s, %s: %ld evaluations (%ld global), %.2f s "
+      "(%.1f ms per evaluation of %zu runs)\n",
+      task == "step" ? "objective" : "task",
+      task == "step" ? objective_name(objective) : task.c_str(), seeds, seeds == 1 ? "" : "s",
+      variant_names.empty() ? ""
+                            : (" × " + std::to_string(variant_names.size()) + " variants").c_str(),
+      algorithm.c_str(), evaluations, global_evaluations, wall_s,
+      evaluations > 0 ? 1e3 * wall_s / static_cast<double>(evaluations + 1) : 0.0,
+      static_cast<std::size_t>(seeds) * std::max<std::size_t>(1, variant_names.size()));
   out += line;
   auto row = [&](const char* name, const Evaluation& e) {
     std::snprintf(line, sizeof line, "  %-9s G %-9.5g Ti %-9.5g Td %-9.5g cost %-11.5g", name,
@@ -350,8 +470,49 @@ std::string TuneResult::report() const {
                   e.unstable_runs ? "  (UNSTABLE runs)" : "");
     out += line;
   };
-  row("tuned", best);
-  row("published", published);
+  const bool step = task == "step";
+  auto task_rows = [&](const char* name, const Evaluation& e) {
+    for (const TaskRunMetrics& m : e.task_runs) {
+      std::snprintf(line, sizeof line,
+                    "    %-9s %-16s reach %.3f s, overshoot %.1f %%, hold %+.2f %%, offset %.2f "
+                    "%% (up %+.2f, down %+.2f), RMS %.2f %%, cost %.4g%s\n",
+                    name, m.label.c_str(), m.reach_s, m.overshoot_pct, m.hold_error_pct,
+                    m.offset_pct, m.offset_up_pct, m.offset_down_pct, m.rms_pct, m.cost,
+                    m.tripped ? "  (TRIPPED)" : "");
+      out += line;
+    }
+  };
+  if (step) {
+    row("tuned", best);
+    row("published", published);
+  } else {
+    auto gains_row = [&](const char* name, const Evaluation& e) {
+      std::snprintf(line, sizeof line, "  %-9s G %-9.5g Ti %-9.5g Td %-9.5g cost %-11.5g%s\n", name,
+                    e.gains.g, e.gains.ti, e.gains.td, e.cost,
+                    e.unstable_runs ? "  (runs TRIPPED a limit)" : "");
+      out += line;
+    };
+    out += "  task: " + task + " (metrics on the true force, mean over the seeds)\n";
+    gains_row("tuned", best);
+    task_rows("tuned", best);
+    gains_row("published", published);
+    task_rows("published", published);
+  }
+  if (!variant_names.empty()) {
+    std::snprintf(line, sizeof line, "  %zu plant variants, combined by %s:\n",
+                  variant_names.size(), robust.c_str());
+    out += line;
+    for (std::size_t v = 0; v < variant_names.size(); ++v) {
+      const double tc = v < best.variant_costs.size() ? best.variant_costs[v] : NAN;
+      const double pc = v < published.variant_costs.size() ? published.variant_costs[v] : NAN;
+      const bool tt = v < best.variant_tripped.size() && best.variant_tripped[v];
+      const bool pt = v < published.variant_tripped.size() && published.variant_tripped[v];
+      std::snprintf(line, sizeof line, "    %-8s tuned %-10.4g%s published %-10.4g%s %s\n",
+                    variant_names[v].c_str(), tc, tt ? " TRIPS" : "      ", pc,
+                    pt ? " TRIPS" : "      ", variant_about[v].c_str());
+      out += line;
+    }
+  }
   if (published.cost > 0.0) {
     std::snprintf(line, sizeof line, "  tuned cost is %.1f %% of the published gains' cost\n",
                   100.0 * best.cost / published.cost);
@@ -364,12 +525,18 @@ std::string gains_file_text(const TuneResult& r, const ForceStepProblem& p) {
   char text[1024];
   std::snprintf(
       text, sizeof text,
-      "# Force-controller gains from `ipamacs tune` (objective %s, %d seeds, %s):\n"
-      "# step %.4g -> %.4g mN at %g Hz; cost %.6g (published gains: %.6g).\n"
+      "# Force-controller gains from `ipamacs tune` (objective %s, %d seed(s), %s):\n"
+      "# %s at %g Hz; cost %.6g (published gains: %.6g).\n"
       "# Read by `ipamacs run --gains FILE` (controller/gains_file.h).\n"
       "form = \"%s\"\n\n[z]\ng = %.10g\nti = %.10g\ntd = %.10g\nanti_windup = %s\n"
       "schedule_factor = %.10g\nschedule_band_mn = %.10g\n",
-      objective_name(r.objective), r.seeds, r.algorithm.c_str(), p.preload_mn, p.reference_mn,
+      r.task == "step" ? objective_name(r.objective) : "the task's", r.seeds, r.algorithm.c_str(),
+      (r.task == "step" ? core::format("step %.4g -> %.4g mN", p.preload_mn, p.reference_mn)
+                        : "task " + r.task +
+                              (r.robust.empty() ? std::string()
+                                                : ", " + std::to_string(r.variant_names.size()) +
+                                                      " variants (" + r.robust + ")"))
+          .c_str(),
       p.control.frequency_hz, r.best.cost, r.published.cost,
       p.control.pid_form == controller::PidForm::kPublished ? "published" : "rate-independent",
       r.best.gains.g, r.best.gains.ti, r.best.gains.td, r.best.gains.anti_windup ? "true" : "false",

@@ -33,6 +33,7 @@
 #include "controller/force_pid.h"
 #include "tuning/force_step.h"
 #include "tuning/step_metrics.h"
+#include "tuning/task.h"
 
 namespace ipamacs::tuning {
 
@@ -56,7 +57,36 @@ struct TuneProgress {
   const char* stage = "";  ///< "global" or "local"
 };
 
+/// A plant the gains must work on: the problem's rig with some keys changed
+/// (tuning/variants.h draws them from a fit's covariance or from ranges).
+struct PlantVariant {
+  std::string name;   ///< "nominal", "v3", ...
+  std::string about;  ///< the changed keys and values, for the report
+  model::RigParams rig;
+};
+
+/// How the variants' costs combine (each variant's cost is the mean over the seeds):
+///   mean   their mean;  worst  their maximum;
+///   cvar   the mean of the worst ⌈α·N⌉ (conditional value at risk; α = 1 is the mean).
+enum class RobustRule { kMean, kWorst, kCvar };
+struct Robust {
+  RobustRule rule = RobustRule::kMean;
+  double alpha = 0.25;
+  std::string text() const;  ///< "mean", "worst", "cvar:0.25"
+};
+/// "mean", "worst", "cvar:ALPHA" (0 < α ≤ 1). Throws std::invalid_argument.
+Robust parse_robust(const std::string& spec);
+/// The rule applied to the variants' costs (0 for none).
+double combine_costs(std::vector<double> costs, const Robust& rule);
+
 struct TuneOptions {
+  /// What each candidate runs: the force step (the problem's; `objective` scores it) or an
+  /// experiment (tuning/task.h; its own score, `objective` unused).
+  TuneTask task;
+  /// The plants every candidate runs on (empty: the problem's rig alone), combined by
+  /// `robust`; every variant runs every seed (variants × seeds in parallel).
+  std::vector<PlantVariant> variants;
+  Robust robust;
   Objective objective = Objective::kMse;
   double max_overshoot_pct = 0.0;  ///< 0: none (spec: 10 %)
   int seeds = 4;
@@ -81,6 +111,12 @@ struct Evaluation {
   StepMetrics
       metrics;  ///< averaged over the seeds (NaN-free: unreached values count as the window)
   int unstable_runs = 0;
+  /// Per variant (the problem's rig alone when there are none): its cost over the seeds,
+  /// and whether any of its runs tripped a limit (force limit, fault).
+  std::vector<double> variant_costs;
+  std::vector<char> variant_tripped;
+  /// A task's metrics per run, averaged over the seeds, on the first variant.
+  std::vector<TaskRunMetrics> task_runs;
 };
 
 /// The objective of `gains` averaged over seeds 1…seeds (runs in parallel).
@@ -96,6 +132,9 @@ struct TuneResult {
   std::string algorithm;
   Objective objective = Objective::kMse;
   int seeds = 0;
+  std::string task = "step";  ///< TuneTask::label()
+  std::string robust;         ///< Robust::text(), when there are variants
+  std::vector<std::string> variant_names, variant_about;
   std::string report() const;
 };
 

@@ -1,0 +1,173 @@
+// The experiment as the tuner's objective (tuning/task.h), robust combination and plant
+// variants (tuning/variants.h), against closed forms and hand-computed values.
+#include "tuning/task.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <string>
+
+#include "model/rig_file.h"
+#include "model/rig_table.h"
+#include "tuning/tuner.h"
+#include "tuning/variants.h"
+
+namespace ipamacs::tuning {
+namespace {
+
+const std::string kSource = IPAMACS_SOURCE_DIR;
+
+controller::CalibrationFile reference_calibration() {
+  return controller::load_calibration_file(kSource + "/data/calibration/reference.calib");
+}
+
+// The sliding offset against its closed form. While the 5° wedge rises under the tip at
+// r = v·tan α, the loop (rate-independent PID, gains referred to T₀ = 20 ms) needs a stage
+// velocity r: quasi-statically G/(k·T₀)·(e + I/(Ti·T₀)) = r with dI/dt = e, so the error
+// starts at e₀ = k·r·T₀/G and the integral pulls it in as e₀·exp(−t/τ), τ = Ti·T₀. The
+// proportional loop itself settles with τ_P ≈ T₀/G plus the command's delay (a period and the
+// mean-10's half-window, ~0.03 s), which scales the tail by τ/(τ − τ_P). The offset, the mean
+// over [t₁, t₂] = [0.5, 2] s of the slide, is then
+//   e₀·τ/(τ − τ_P)·τ·(exp(−t₁/τ) − exp(−t₂/τ))/(t₂ − t₁),
+// 4.8 % of 1 mN on the reference rig (k = 3.30 mN/mm at the plate's 27 mm). What the closed
+// form leaves out (the wedge's friction in the normal direction, µ·sin α ≈ 0.9 %, the beam's
+// dynamics) is below 10 % of it. On a flat plane (no rise) the offset is the friction's
+// only: below 0.5 %.
+TEST(TuneTask, SlidingOffsetMatchesTheRampErrorOfThePidLoop) {
+  TuneTask t;
+  t.kind = TaskKind::kSlide;
+  t.forces_mn = {1.0};
+  t.velocities_mm_s = {5.0};
+  controller::ControlOptions c;
+  const controller::CalibrationFile cal = reference_calibration();
+  const auto rig_of = [](const std::string& environment) {
+    const std::string text = model::protocol_overlay_text(kSource + "/data/rig/reference.toml",
+                                                          "wedge", "wedge", environment);
+    model::RigParams r = model::parse_rig_params(text, "overlay");
+    r.sensor.noise_enabled = false;
+    return r;
+  };
+  const TaskResult wedge =
+      run_task(rig_of(model::kWedgeEnvironmentToml), cal, c, t, controller::ForcePidGains{}, 1);
+  ASSERT_EQ(wedge.runs.size(), 1u);
+  const TaskRunMetrics& m = wedge.runs[0];
+  EXPECT_FALSE(m.tripped);
+  const double k = cal.z->stiffness_mn_per_mm(cal.z->lever_arm_mm(0.0));
+  const double r = 5.0 * std::tan(5.0 * M_PI / 180.0), T0 = 0.02;
+  const controller::ForcePidGains g;
+  const double e0 = k * r * T0 / g.g, tau = g.ti * T0, tau_p = T0 / g.g + 0.03;
+  const double expected =
+      100.0 * e0 * tau / (tau - tau_p) * tau * (std::exp(-0.5 / tau) - std::exp(-2.0 / tau)) / 1.5;
+  EXPECT_NEAR(m.offset_pct, expected, 0.1 * expected) << "closed form " << expected;
+  EXPECT_GT(m.offset_up_pct, 0.0);    // sliding up the wedge presses harder
+  EXPECT_LT(m.offset_down_pct, 0.0);  // and down, less
+  EXPECT_NEAR(m.offset_up_pct, -m.offset_down_pct, 0.1 * expected);
+  const TaskResult plane =
+      run_task(rig_of("kind = \"plane\"\nsurface_z0_mm = -7.0\nwedge_angle_deg = 0.0\n"
+                      "friction_coefficient = 0.1\n"),
+               cal,
+               c, t, controller::ForcePidGains{}, 1);
+  EXPECT_LT(plane.runs[0].offset_pct, 0.5);
+  // The reach: 7 mm at the force-feedback approach speed, as experiment wedge-grid measures it
+  // (1.116 s on the logged force; the true force leads the mean-10 by its half-window).
+  EXPECT_NEAR(m.reach_s, 1.1, 0.06);
+  // The cost is the documented weighted sum.
+  EXPECT_NEAR(m.cost, m.rms_pct + m.offset_pct + std::fabs(m.hold_error_pct) + 10 * m.reach_s,
+              1e-9);
+}
+
+TEST(TuneTask, CostPenaltiesAndErrors) {
+  TuneTask t;
+  t.kind = TaskKind::kSlide;
+  TaskRunMetrics m;
+  m.rms_pct = 2, m.offset_pct = 3, m.hold_error_pct = -1, m.reach_s = 0.5, m.overshoot_pct = 30;
+  EXPECT_DOUBLE_EQ(task_run_cost(m, t, 7.0), 2 + 3 + 1 + 5);
+  t.max_overshoot_pct = 20;  // 10 % excess: × 2
+  EXPECT_DOUBLE_EQ(task_run_cost(m, t, 7.0), 11.0 * 2.0);
+  t.max_overshoot_pct = 0, t.max_reach_s = 0.4;  // 25 % beyond: × 3.5
+  EXPECT_DOUBLE_EQ(task_run_cost(m, t, 7.0), 11.0 * 3.5);
+  m.reach_s = NAN;  // never reached: the pattern's duration
+  t.max_reach_s = 0;
+  EXPECT_DOUBLE_EQ(task_run_cost(m, t, 7.0), 2 + 3 + 1 + 70);
+  m.tripped = true;
+  EXPECT_DOUBLE_EQ(task_run_cost(m, t, 7.0), 1000.0);
+  t.forces_mn = {};
+  EXPECT_THROW(t.validate(), std::invalid_argument);
+  t.forces_mn = {1}, t.transient_s = 2.0;
+  EXPECT_THROW(t.validate(), std::invalid_argument);
+  EXPECT_EQ(parse_task_kind("wedge-grid"), TaskKind::kWedgeGrid);
+  EXPECT_EQ(parse_task_kind("my_pattern.txt"), TaskKind::kPattern);
+  // A pattern without a force on Z has nothing to score.
+  TuneTask p;
+  p.kind = TaskKind::kPattern;
+  p.pattern_name = "p.txt";
+  p.pattern_text = "dt=1000: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n";
+  const model::RigParams rig = model::load_rig_params(kSource + "/data/rig/wedge.toml");
+  EXPECT_THROW(run_task(rig, reference_calibration(), {}, p, {}, 1), std::invalid_argument);
+}
+
+TEST(Robust, CombinesTheVariantsCosts) {
+  const std::vector<double> c{1, 5, 2, 8};
+  EXPECT_DOUBLE_EQ(combine_costs(c, parse_robust("mean")), 4.0);
+  EXPECT_DOUBLE_EQ(combine_costs(c, parse_robust("worst")), 8.0);
+  EXPECT_DOUBLE_EQ(combine_costs(c, parse_robust("cvar:0.5")), 6.5);  // the worst 2
+  EXPECT_DOUBLE_EQ(combine_costs(c, parse_robust("cvar:0.3")), 6.5);  // ⌈1.2⌉ = 2
+  EXPECT_DOUBLE_EQ(combine_costs(c, parse_robust("cvar:0.25")), 8.0);
+  EXPECT_DOUBLE_EQ(combine_costs(c, parse_robust("cvar:1")), 4.0);
+  EXPECT_EQ(parse_robust("cvar:0.25").text(), "cvar:0.25");
+  for (const char* bad : {"cvar:0", "cvar:1.5", "cvar:", "cvar:x", "median"}) {
+    EXPECT_THROW(parse_robust(bad), std::invalid_argument) << bad;
+  }
+}
+
+TEST(Variants, LatinHypercubeUsesEveryStratumOnce) {
+  const std::vector<VariantRange> ranges = parse_variant_ranges(
+      "command_path.latency_s = [0.010, 0.020]\n[environment]\n"
+      "contact_stiffness_mn_per_mm = [100, 10000]\n",
+      "ranges.toml");
+  ASSERT_EQ(ranges.size(), 2u);
+  EXPECT_EQ(ranges[0].key, "command_path.latency_s");
+  EXPECT_EQ(ranges[1].key, "environment.contact_stiffness_mn_per_mm");
+  const toml::table table = model::load_rig_toml(kSource + "/data/rig/wedge.toml");
+  const int n = 8;
+  const std::vector<PlantVariant> v = make_variants(table, "wedge.toml", ranges, n, 7);
+  ASSERT_EQ(v.size(), 8u);
+  std::set<int> lat, stiff;
+  for (const PlantVariant& x : v) {
+    const double l = x.rig.command_path.latency_s;
+    const double k = x.rig.environment.contact_stiffness_mn_per_mm;
+    ASSERT_GE(l, 0.010);
+    ASSERT_LE(l, 0.020);
+    lat.insert(static_cast<int>((l - 0.010) / 0.010 * n));              // linear strata
+    stiff.insert(static_cast<int>(std::log10(k / 100.0) / 2.0 * n));   // a span of 2 decades: log
+    EXPECT_NE(x.about.find("command_path.latency_s = "), std::string::npos);
+  }
+  EXPECT_EQ(lat.size(), 8u);
+  EXPECT_EQ(stiff.size(), 8u);
+  // Same seed, same variants; another seed, others.
+  EXPECT_EQ(make_variants(table, "w", ranges, n, 7)[3].about, v[3].about);
+  EXPECT_NE(make_variants(table, "w", ranges, n, 8)[3].about, v[3].about);
+}
+
+TEST(Variants, ErrorsSayWhere) {
+  const auto error = [](const std::string& text) {
+    try {
+      const auto r = parse_variant_ranges(text, "r.toml");
+      const toml::table t = model::load_rig_toml(kSource + "/data/rig/wedge.toml");
+      make_variants(t, "wedge.toml", r, 2, 1);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("a.b = 3\n").rfind("r.toml:1:7: a.b: expected a range", 0), 0u) << error("a.b = 3\n");
+  EXPECT_NE(error("x = [2, 1]\n").find("expected finite low ≤ high"), std::string::npos);
+  EXPECT_NE(error("motor.resistanse_ohm = [1, 2]\n").find("unknown key 'resistanse_ohm'"),
+            std::string::npos)
+      << error("motor.resistanse_ohm = [1, 2]\n");
+  EXPECT_NE(error("").find("no ranges"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ipamacs::tuning

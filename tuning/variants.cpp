@@ -1,0 +1,106 @@
+#include "tuning/variants.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+
+#include "core/input_file.h"
+#include "core/number_format.h"
+#include "core/toml_reader.h"
+#include "model/rig_file.h"
+#include "model/rig_table.h"
+#include "model/rig_toml.h"
+
+namespace ipamacs::tuning {
+namespace {
+
+void raise(const std::string& m) { throw std::runtime_error(m); }
+
+void collect(const toml::table& t, const std::string& prefix, const std::string& source,
+             std::vector<VariantRange>& out) {
+  for (auto&& [k, node] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const toml::table* sub = node.as_table()) {
+      collect(*sub, key, source, out);
+      continue;
+    }
+    const std::string where = core::toml_where(node.source(), source);
+    const toml::array* a = node.as_array();
+    if (!a || a->size() != 2 || !(*a)[0].is_number() || !(*a)[1].is_number()) {
+      raise(where + key + ": expected a range [low, high] of two numbers");
+    }
+    VariantRange r;
+    r.key = key;
+    r.low = (*a)[0].value<double>().value_or(NAN);
+    r.high = (*a)[1].value<double>().value_or(NAN);
+    r.where = where;
+    if (!std::isfinite(r.low) || !std::isfinite(r.high) || r.low > r.high) {
+      raise(where + key + " = [" + core::toml_number_text(r.low) + ", " +
+            core::toml_number_text(r.high) + "]: expected finite low ≤ high");
+    }
+    out.push_back(r);
+  }
+}
+
+}  // namespace
+
+std::vector<VariantRange> parse_variant_ranges(const std::string& text, const std::string& source) {
+  const toml::table t = core::parse_toml(text, source, raise);
+  std::vector<VariantRange> out;
+  collect(t, "", source, out);
+  if (out.empty()) raise(source + ": no ranges (KEY = [low, high])");
+  return out;
+}
+
+std::vector<VariantRange> load_variant_ranges(const std::string& path) {
+  return parse_variant_ranges(core::read_input_file(path, {1 << 20, "ranges file"}), path);
+}
+
+std::vector<PlantVariant> make_variants(const toml::table& rig_table, const std::string& source,
+                                        const std::vector<VariantRange>& ranges, int n,
+                                        std::uint64_t seed) {
+  if (n < 1 || n > 1000) throw std::invalid_argument("--variants must be in 1…1000");
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  // Latin hypercube: per key a permutation of the strata.
+  std::vector<std::vector<double>> u(ranges.size(), std::vector<double>(static_cast<std::size_t>(n)));
+  for (std::size_t k = 0; k < ranges.size(); ++k) {
+    std::vector<int> strata(static_cast<std::size_t>(n));
+    std::iota(strata.begin(), strata.end(), 0);
+    std::shuffle(strata.begin(), strata.end(), rng);
+    for (int i = 0; i < n; ++i) {
+      u[k][static_cast<std::size_t>(i)] = (strata[static_cast<std::size_t>(i)] + unit(rng)) / n;
+    }
+  }
+  std::vector<PlantVariant> out;
+  for (int i = 0; i < n; ++i) {
+    toml::table t = rig_table;
+    PlantVariant v;
+    v.name = "v" + std::to_string(i + 1);
+    for (std::size_t k = 0; k < ranges.size(); ++k) {
+      const VariantRange& r = ranges[k];
+      const double x = u[k][static_cast<std::size_t>(i)];
+      const bool log_scale = r.low > 0 && r.high / r.low >= 10.0;
+      const double value = r.low == r.high ? r.low
+                           : log_scale   ? r.low * std::pow(r.high / r.low, x)
+                                         : r.low + x * (r.high - r.low);
+      try {
+        model::set_rig_number(t, r.key, value);
+      } catch (const std::invalid_argument& e) {
+        raise(r.where + e.what());
+      }
+      v.about += (v.about.empty() ? "" : ", ") + r.key + " = " + core::format("%.4g", value);
+    }
+    try {
+      v.rig = model::rig_params_from_table(t, source);
+    } catch (const std::exception& e) {
+      raise(ranges.front().where + "variant " + v.name + " (" + v.about + "): " + e.what());
+    }
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+}  // namespace ipamacs::tuning

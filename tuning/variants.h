@@ -1,0 +1,53 @@
+#pragma once
+// Plant variants for robust tuning (`ipamacs tune --variants N`, docs/protocols.md#tuning):
+// copies of one rig with chosen numeric keys drawn from ranges, so that gains are judged over
+// the plants identification leaves open rather than on one.
+//
+// Ranges file (`--variant-ranges FILE.toml`): TOML, one dotted rig key per entry with a
+// two-number [low, high], in tables or as dotted keys:
+//     command_path.latency_s = [0.0113, 0.0210]
+//     [environment]
+//     contact_stiffness_mn_per_mm = [700, 1300]
+// Keys are those of the rig as the task sees it (after its setup is merged:
+// `sensor.z.l_ofs_mm`, not `setups.wedge.sensor.z.l_ofs_mm`).
+//
+// Sampling: a Latin hypercube of N points, seeded: each key's range is cut into N equal strata
+// and every stratum is used once, in a random order per key (a pseudo-random generator seeded by
+// `seed`, std::mt19937_64), a uniform point inside each; keys whose range spans a decade or
+// more (low > 0) are sampled in log scale. So N = 8 variants cover every key's range evenly,
+// which independent uniform draws do not. Each variant is the rig's merged table with the keys
+// set, read by model::rig_params_from_table (its checks apply).
+//
+// Errors: std::runtime_error "file:line:column: ..." for a value that is not a two-number
+// range, low > high, or a key the rig does not know (with the reader's message); N outside
+// 1…1000 std::invalid_argument.
+//
+//   auto ranges = load_variant_ranges("data/variants/published_30pct.toml");
+//   std::vector<PlantVariant> v = make_variants(table, "published.toml", ranges, 8, 1);
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "tuning/tuner.h"
+
+namespace ipamacs::tuning {
+
+struct VariantRange {
+  std::string key;  ///< dotted rig key
+  double low = 0.0, high = 0.0;
+  std::string where;  ///< "file:line:column" of the entry
+};
+
+/// Reads a ranges file (see above). Throws std::runtime_error with the location.
+std::vector<VariantRange> parse_variant_ranges(const std::string& text, const std::string& source);
+std::vector<VariantRange> load_variant_ranges(const std::string& path);
+
+/// N variants of the rig whose merged table is `rig_table` (`source` names it in messages),
+/// "v1"…"vN", each with `about` listing its values. Throws as described above.
+std::vector<PlantVariant> make_variants(const toml::table& rig_table, const std::string& source,
+                                        const std::vector<VariantRange>& ranges, int n,
+                                        std::uint64_t seed);
+
+}  // namespace ipamacs::tuning
