@@ -55,6 +55,9 @@ struct TuneCliOptions {
   bool no_noise = false;
   bool anti_windup = false;
   bool schedule = false;
+  bool feedforward = false;
+  double feedforward_window = 0.5;
+  bool two_dof = false;
   std::string out;
   std::string plot;
   // The experiment as the objective (tuning/task.h) and robustness (tuning/variants.h).
@@ -224,6 +227,9 @@ void run_tune(const TuneCliOptions& o) {
   t.threads = o.threads;
   t.anti_windup = o.anti_windup;
   t.schedule = o.schedule;
+  t.feedforward = o.feedforward;
+  t.feedforward_window_s = o.feedforward_window;
+  t.two_dof = o.two_dof;
   const bool tty = isatty(fileno(stderr));
   t.progress = [tty](const tuning::TuneProgress& s) {
     if (s.evaluations % 10 != 0) return;
@@ -385,6 +391,16 @@ void add_tune(CLI::App& app) {
                   "How the variants' costs combine: mean, worst, or cvar:ALPHA (the mean of "
                   "the worst ALPHA fraction)")
       ->capture_default_str();
+  cmd->add_flag("--feedforward", o->feedforward,
+                "Surface feedforward on Z for every candidate (version-2 gains file), its gain "
+                "searched in [0, 1.5] (docs/control_laws.md#surface-feedforward)");
+  cmd->add_option("--feedforward-window", o->feedforward_window,
+                  "The feedforward's slope-estimate forgetting time [s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_flag("--two-dof", o->two_dof,
+                "2-DOF form for every candidate: derivative on the measurement, set-point weight "
+                "b searched in [0, 1] (version-2 gains file)");
   cmd->add_option("--out", o->out, "Write the gains file (TOML)");
   cmd->add_option("--plot", o->plot, "Draw tuned vs published step responses (PNG)");
   cmd->callback([o]() { run_tune(*o); });

@@ -4,12 +4,14 @@
 #include <cmath>
 #include <csignal>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
 
 #include "controller/period_safety.h"
 #include "controller/position_tracking.h"
+#include "controller/surface_feedforward.h"
 #include "controller/velocity_correction.h"
 
 namespace ipamacs::controller {
@@ -312,6 +314,8 @@ struct ControlProgram::Impl {
   std::vector<double> edges;
   std::vector<ForceSmoother> smoothers;
   std::vector<ForcePid> pids;
+  // Z's surface feedforward, when its gains ask for it (controller/surface_feedforward.h).
+  std::optional<SurfaceFeedforward> feedforward;
   std::array<double, 2> tare{0, 0};
 
   // ---- Ideal trajectories (position tracking and tracking error) ----
@@ -555,6 +559,10 @@ ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFi
                              std::max<std::size_t>(per_period, 16), options.samples);
   }
   for (int a = 0; a < 3; ++a) m.pids.emplace_back(options.gains[a], options.pid_form, m.period);
+  if (options.gains[2].surface_feedforward) {
+    m.feedforward.emplace(options.gains[2].feedforward_window_s, m.period,
+                          options.gains[2].feedforward_gain);
+  }
   m.tracking_index.assign(m.patterns.patterns.size() * 3, -1);
   for (std::size_t pi = 0; pi < m.patterns.patterns.size(); ++pi) {
     for (int a = 0; a < 3; ++a) {
@@ -823,6 +831,15 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       const double lim = m.options.force_velocity_limit_mm_s;
       const double k_f = coef.stiffness_mn_per_mm(coef.lever_arm_mm(pos[1]));
       v_ref = m.pids[a].update(e(t_local), force[c], k_f, lim);
+      if (a == 2 && m.feedforward) {
+        // The lateral axes' commands of this period come first (axes in order X, Y, Z).
+        m.feedforward->observe(pos[0], pos[1], pos[2], force[c], k_f);
+        const auto lateral = [&](int l) {
+          return std::isfinite(m.last_velocity[l]) ? m.last_velocity[l]
+                                                   : m.rig.axes[l]->velocity_mm_s();
+        };
+        v_ref += m.feedforward->velocity(lateral(0), lateral(1));
+      }
       v_ref = std::clamp(v_ref, -lim, lim);
     }
     double v = v_ref;

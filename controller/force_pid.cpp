@@ -31,6 +31,15 @@ void ForcePidGains::validate() const {
                                 std::to_string(schedule_factor));
   }
   require_positive(schedule_band_mn, "force PID schedule_band_mn");
+  if (!(setpoint_weight >= 0 && setpoint_weight <= 1)) {
+    throw std::invalid_argument("force PID setpoint_weight must be in [0, 1], got " +
+                                std::to_string(setpoint_weight));
+  }
+  if (!(feedforward_gain >= 0 && feedforward_gain <= 2)) {
+    throw std::invalid_argument("force PID feedforward_gain must be in [0, 2], got " +
+                                std::to_string(feedforward_gain));
+  }
+  require_positive(feedforward_window_s, "force PID feedforward_window_s");
 }
 
 ForcePid::ForcePid(const ForcePidGains& gains, PidForm form, double period_s,
@@ -52,7 +61,16 @@ double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm,
                         double v_limit_mm_s) {
   const double err = f_ref_mn - f_sense_mn;
   if (!std::isfinite(err) || !(std::isfinite(k_mn_per_mm) && k_mn_per_mm > 0)) return 0;
-  if (first_ && start_ == DerivativeStart::kBumpless) error_prev_ = err;
+  // The 2-DOF form: P on b·r − y, D on c·r − y (c = 0 with derivative_on_measurement); with
+  // b = c = 1 these are the error itself, bit for bit.
+  const double p_err =
+      gains_.setpoint_weight == 1.0 ? err : gains_.setpoint_weight * f_ref_mn - f_sense_mn;
+  const double d_err = gains_.derivative_on_measurement ? -f_sense_mn : err;
+  // A measurement derivative starts bumpless (there is no earlier reading to difference
+  // against; the published error derivative keeps its first-period kick unless kBumpless).
+  if (first_ && (start_ == DerivativeStart::kBumpless || gains_.derivative_on_measurement)) {
+    error_prev_ = d_err;
+  }
   first_ = false;
   double g = gains_.g;
   if (gains_.schedule_factor > 1) {
@@ -60,12 +78,12 @@ double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm,
   }
   const double sum_before = error_sum_;
   error_sum_ += err * sum_step_;
-  const double d_term = gains_.td * (err - error_prev_) / period_s_;
-  error_prev_ = err;
-  double v = g * (err + error_sum_ / gains_.ti + d_term) / k_mn_per_mm / out_period_;
+  const double d_term = gains_.td * (d_err - error_prev_) / period_s_;
+  error_prev_ = d_err;
+  double v = g * (p_err + error_sum_ / gains_.ti + d_term) / k_mn_per_mm / out_period_;
   if (gains_.anti_windup && std::abs(v) > v_limit_mm_s && v * err > 0) {
     error_sum_ = sum_before;  // saturated the way the error pushes: do not integrate
-    v = g * (err + error_sum_ / gains_.ti + d_term) / k_mn_per_mm / out_period_;
+    v = g * (p_err + error_sum_ / gains_.ti + d_term) / k_mn_per_mm / out_period_;
   }
   return v;
 }

@@ -38,6 +38,16 @@
 //    reference, lower near it): G_eff = G·(1 + (s − 1)·min(1, |err|/e_s)), with s =
 //    schedule_factor ≥ 1 (1: off) and e_s = schedule_band_mn; G_eff scales all three terms.
 //
+//  - a 2-DOF form (set-point weighting): the proportional term acts on b·F_ref − F_sense
+//    instead of the error (b = setpoint_weight ∈ [0, 1]; 1: the published law), and with
+//    derivative_on_measurement the derivative acts on −F_sense (the smoothed measurement)
+//    instead of the error; the integral always acts on the whole error, so the steady state
+//    is the same, while a step of the reference kicks the output by G·b·ΔF_ref/(k·T₀) instead
+//    of G·(1 + Td/T)·ΔF_ref/(k·T₀) (rate-independent form; T₀ → T in the published one):
+//      v = G/(k·T₀)·((b·r − y) + 1/(Ti·T₀)·Σ(r − y)·T + Td·Δ(c·r − y)/T),  c = 0 or 1;
+//  - surface feedforward (surface_feedforward, feedforward_gain, feedforward_window_s): read
+//    by the control program, not by this class (controller/surface_feedforward.h).
+//
 // Bad input: the constructor throws std::invalid_argument naming the field. update() never throws
 // or allocates: a non-finite error or a k that is not finite and > 0 returns 0 and leaves the
 // state untouched (the loop's safety check stops the run on such readings).
@@ -59,7 +69,18 @@ struct ForcePidGains {
   double td = 0.01983;           ///< derivative time Td [s], ≥ 0
   bool anti_windup = false;      ///< conditional integration at the velocity limit
   double schedule_factor = 1.0;  ///< gain far from the reference, × G (≥ 1; 1: off)
-  double schedule_band_mn = 1.0;  ///< |err| at which the full factor applies [mN], > 0
+  double schedule_band_mn = 1.0;           ///< |err| at which the full factor applies [mN], > 0
+  double setpoint_weight = 1.0;            ///< b of the 2-DOF form, [0, 1] (1: the published law)
+  bool derivative_on_measurement = false;  ///< D on −F_sense instead of the error
+  /// Z only: feed the Z motion the surface demands forward (controller/surface_feedforward.h).
+  bool surface_feedforward = false;
+  double feedforward_gain = 1.0;      ///< × the estimated slope's velocity, [0, 2]
+  double feedforward_window_s = 0.5;  ///< the slope estimate's forgetting time [s], > 0
+
+  /// Any option beyond the published law's G, Ti, Td, anti-windup and schedule.
+  bool beyond_published() const {
+    return setpoint_weight != 1.0 || derivative_on_measurement || surface_feedforward;
+  }
 
   /// Throws std::invalid_argument naming the first field out of range.
   void validate() const;

@@ -1,6 +1,7 @@
 #include "controller/gains_file.h"
 
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 #include "core/input_file.h"
@@ -23,9 +24,20 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
   const core::TomlReader r(source, raise_gains_error);
   const toml::table root = r.parse(core::strip_utf8_bom(text));
   GainsFile g;
+  // The format version first: the keys beyond the published law need version 2.
+  int version = 1;
+  if (const toml::node* v = root.get("version")) {
+    const auto n = v->value<std::int64_t>();
+    if (!v->is_integer() || !n || (*n != 1 && *n != 2)) {
+      r.fail(r.at(*v) + "version: expected 1 or 2 (2: the options beyond the published law)");
+    }
+    version = static_cast<int>(*n);
+  }
+  g.version = version;
   for (const auto& [key, node] : root) {
     const std::string k(key.str());
     const std::string at = r.at(node);
+    if (k == "version") continue;
     if (k == "form") {
       const auto v = node.value<std::string>();
       if (v && *v == "rate-independent") {
@@ -71,9 +83,41 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
         if (!(gains.schedule_band_mn > 0.0) || !std::isfinite(gains.schedule_band_mn)) {
           r.fail(gat + "expected a finite number > 0 [mN]");
         }
+      } else if (name == "setpoint_weight" || name == "derivative_on_measurement" ||
+                 name == "surface_feedforward" || name == "feedforward_gain" ||
+                 name == "feedforward_window_s") {
+        if (version < 2) {
+          r.fail(r.at(gk.source()) + label +
+                 ": an option beyond the published law; the file needs version = 2 at its top");
+        }
+        if (name == "setpoint_weight") {
+          gains.setpoint_weight = r.real(gv, label);
+          if (!(gains.setpoint_weight >= 0.0 && gains.setpoint_weight <= 1.0)) {
+            r.fail(gat + "expected a number in [0, 1] (1: the published law)");
+          }
+        } else if (name == "derivative_on_measurement") {
+          gains.derivative_on_measurement = r.boolean(gv, label);
+        } else if (name == "surface_feedforward") {
+          gains.surface_feedforward = r.boolean(gv, label);
+          if (gains.surface_feedforward && axis != 2) {
+            r.fail(gat + "the surface feedforward is for the Z (normal force) axis only");
+          }
+        } else if (name == "feedforward_gain") {
+          gains.feedforward_gain = r.real(gv, label);
+          if (!(gains.feedforward_gain >= 0.0 && gains.feedforward_gain <= 2.0)) {
+            r.fail(gat + "expected a number in [0, 2]");
+          }
+        } else {
+          gains.feedforward_window_s = r.real(gv, label);
+          if (!(gains.feedforward_window_s > 0.0) || !std::isfinite(gains.feedforward_window_s)) {
+            r.fail(gat + "expected a finite number > 0 [s]");
+          }
+        }
       } else {
         r.fail(r.at(gk.source()) + "unknown key '" + name + "' in [" + k +
-               "] (expected g, ti, td, anti_windup, schedule_factor, schedule_band_mn)");
+               "] (expected g, ti, td, anti_windup, schedule_factor, schedule_band_mn; version "
+               "2 also setpoint_weight, derivative_on_measurement, surface_feedforward, "
+               "feedforward_gain, feedforward_window_s)");
       }
     }
     try {

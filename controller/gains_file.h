@@ -11,6 +11,15 @@
 //   schedule_factor = 1.0     # optional: gain × this far from the reference (1: off)
 //   schedule_band_mn = 1.0    # optional: |error| at which the full factor applies
 //
+// Version 2 (`version = 2` at the top; absent means 1) adds the options beyond the published
+// law, each off by default (controller/force_pid.h, controller/surface_feedforward.h):
+//   setpoint_weight = 1.0            # b of the 2-DOF form, [0, 1]
+//   derivative_on_measurement = false
+//   surface_feedforward = false      # [z] only
+//   feedforward_gain = 1.0           # [0, 2]
+//   feedforward_window_s = 0.5       # the slope estimate's forgetting time [s]
+// A version-1 file that uses them is refused at the key, naming the version it needs.
+//
 // Axes not given keep the published gains (G = 0.3555, Ti = 107, Td = 0.01983).
 // Errors are `file:line:column: message`. A UTF-8 byte-order mark at the start is skipped
 // (columns count from after it). The file must be a regular file or a pipe of at most 1 MiB
@@ -30,6 +39,7 @@ namespace ipamacs::controller {
 constexpr std::uint64_t kMaxGainsFileBytes = std::uint64_t{1} << 20;
 
 struct GainsFile {
+  int version = 1;
   std::array<ForcePidGains, 3> gains{};
   PidForm form = PidForm::kRateIndependent;
 };

@@ -120,9 +120,9 @@ std::vector<std::pair<std::string, std::string>> task_patterns(const TuneTask& t
     return out;
   }
   if (t.kind == TaskKind::kStep) return out;
-  const std::vector<double> velocities =
-      t.kind == TaskKind::kSlide ? std::vector<double>{t.velocities_mm_s.front()}
-                                 : t.velocities_mm_s;
+  const std::vector<double> velocities = t.kind == TaskKind::kSlide
+                                             ? std::vector<double>{t.velocities_mm_s.front()}
+                                             : t.velocities_mm_s;
   const auto ms = [](double s) { return std::to_string(std::lround(s * 1e3)); };
   for (double f : t.forces_mn) {
     for (double v : velocities) {
@@ -179,11 +179,12 @@ TaskResult run_task(const model::RigParams& rig_params,
       first += s.periods;
       spans.push_back(std::move(s));
     }
-    const auto first_force = std::find_if(spans.begin(), spans.end(),
-                                          [](const Span& s) { return s.force; });
+    const auto first_force =
+        std::find_if(spans.begin(), spans.end(), [](const Span& s) { return s.force; });
     if (first_force == spans.end()) {
-      throw std::invalid_argument(label + ": no pattern holds a force on Z (fz(t)=F(...)): "
-                                          "nothing for the force controller to score");
+      throw std::invalid_argument(label +
+                                  ": no pattern holds a force on Z (fz(t)=F(...)): "
+                                  "nothing for the force controller to score");
     }
     model::RigParams rig = rig_params;
     rig.seed = seed;
@@ -232,7 +233,8 @@ TaskResult run_task(const model::RigParams& rig_params,
       const long skip = std::lround(task.transient_s / T);
       for (long n = s.first; n < s.first + s.periods; ++n) {
         if (static_cast<std::size_t>(n) >= rows || n < 1) continue;
-        const double r = reference(s, n), e = (sink.y(static_cast<std::size_t>(n)) - r) / std::fabs(r);
+        const double r = reference(s, n),
+                     e = (sink.y(static_cast<std::size_t>(n)) - r) / std::fabs(r);
         if (reach_n >= 0 && n >= reach_n) sum_sq += e * e, ++n_sq;
         if (s.slides && n >= s.first + skip) sum += e, ++count;
       }

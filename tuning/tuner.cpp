@@ -106,25 +106,39 @@ nlopt::algorithm local_algorithm(const std::string& name) {
   throw std::invalid_argument("unknown local algorithm '" + name + "' (bobyqa, sbplx, none)");
 }
 
+// The search vector: log₁₀ G, log₁₀ Ti, Td; with `schedule` log₁₀ s, log₁₀ e_s; with
+// `feedforward` its gain; with `two_dof` the set-point weight b.
 ForcePidGains gains_at(const std::vector<double>& x, const TuneOptions& o) {
   ForcePidGains g;
   g.g = std::pow(10.0, x[0]);
   g.ti = std::pow(10.0, x[1]);
   g.td = std::max(0.0, x[2]);
   g.anti_windup = o.anti_windup;
-  if (x.size() == 5) {
-    g.schedule_factor = std::max(1.0, std::pow(10.0, x[3]));
-    g.schedule_band_mn = std::pow(10.0, x[4]);
+  std::size_t i = 3;
+  if (o.schedule) {
+    g.schedule_factor = std::max(1.0, std::pow(10.0, x[i++]));
+    g.schedule_band_mn = std::pow(10.0, x[i++]);
+  }
+  if (o.feedforward) {
+    g.surface_feedforward = true;
+    g.feedforward_window_s = o.feedforward_window_s;
+    g.feedforward_gain = std::clamp(x[i++], 0.0, 2.0);
+  }
+  if (o.two_dof) {
+    g.derivative_on_measurement = true;
+    g.setpoint_weight = std::clamp(x[i++], 0.0, 1.0);
   }
   return g;
 }
 
-std::vector<double> point_of(const ForcePidGains& g, bool schedule) {
+std::vector<double> point_of(const ForcePidGains& g, const TuneOptions& o) {
   std::vector<double> x = {std::log10(g.g), std::log10(g.ti), g.td};
-  if (schedule) {
+  if (o.schedule) {
     x.push_back(std::log10(g.schedule_factor));
     x.push_back(std::log10(g.schedule_band_mn));
   }
+  if (o.feedforward) x.push_back(g.surface_feedforward ? g.feedforward_gain : 1.0);
+  if (o.two_dof) x.push_back(g.setpoint_weight);
   return x;
 }
 
@@ -367,6 +381,8 @@ TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
     lo.insert(lo.end(), {std::log10(b.factor_min), std::log10(b.band_min_mn)});
     hi.insert(hi.end(), {std::log10(b.factor_max), std::log10(b.band_max_mn)});
   }
+  if (options.feedforward) lo.push_back(0.0), hi.push_back(1.5);
+  if (options.two_dof) lo.push_back(0.0), hi.push_back(1.0);
   const auto dims = static_cast<unsigned>(lo.size());
   Search search;
   search.problem = &problem;
@@ -374,7 +390,7 @@ TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
 
   // Start (and the local stage's fallback): the published gains, clamped into the bounds.
   ForcePidGains published;
-  std::vector<double> x = point_of(published, options.schedule);
+  std::vector<double> x = point_of(published, options);
   for (unsigned k = 0; k < dims; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
 
   if (options.global_evaluations > 0) {
@@ -397,7 +413,7 @@ TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
   }
   const long global_count = search.evaluations.load();
   if (search.have_best) {
-    x = point_of(search.best.gains, options.schedule);
+    x = point_of(search.best.gains, options);
   }
   if (options.local != "none" && options.local_evaluations > 0) {
     search.stage = "local";
@@ -487,10 +503,18 @@ std::string TuneResult::report() const {
     row("published", published);
   } else {
     auto gains_row = [&](const char* name, const Evaluation& e) {
-      std::snprintf(line, sizeof line, "  %-9s G %-9.5g Ti %-9.5g Td %-9.5g cost %-11.5g%s\n", name,
-                    e.gains.g, e.gains.ti, e.gains.td, e.cost,
-                    e.unstable_runs ? "  (runs TRIPPED a limit)" : "");
+      std::snprintf(line, sizeof line, "  %-9s G %-9.5g Ti %-9.5g Td %-9.5g cost %-11.5g", name,
+                    e.gains.g, e.gains.ti, e.gains.td, e.cost);
       out += line;
+      if (e.gains.surface_feedforward) {
+        out += core::format(" [feedforward ×%.3g over %.3g s]", e.gains.feedforward_gain,
+                            e.gains.feedforward_window_s);
+      }
+      if (e.gains.setpoint_weight != 1.0 || e.gains.derivative_on_measurement) {
+        out += core::format(" [2-DOF b = %.3g%s]", e.gains.setpoint_weight,
+                            e.gains.derivative_on_measurement ? ", D on the measurement" : "");
+      }
+      out += e.unstable_runs ? "  (runs TRIPPED a limit)\n" : "\n";
     };
     out += "  task: " + task + " (metrics on the true force, mean over the seeds)\n";
     gains_row("tuned", best);
@@ -522,26 +546,33 @@ std::string TuneResult::report() const {
 }
 
 std::string gains_file_text(const TuneResult& r, const ForceStepProblem& p) {
-  char text[1024];
-  std::snprintf(
-      text, sizeof text,
+  const ForcePidGains& g = r.best.gains;
+  const std::string what =
+      r.task == "step" ? core::format("step %.4g -> %.4g mN", p.preload_mn, p.reference_mn)
+                       : "task " + r.task +
+                             (r.robust.empty() ? std::string()
+                                               : ", " + std::to_string(r.variant_names.size()) +
+                                                     " variants (" + r.robust + ")");
+  std::string out = core::format(
       "# Force-controller gains from `ipamacs tune` (objective %s, %d seed(s), %s):\n"
       "# %s at %g Hz; cost %.6g (published gains: %.6g).\n"
-      "# Read by `ipamacs run --gains FILE` (controller/gains_file.h).\n"
+      "# Read by `ipamacs run --gains FILE` (controller/gains_file.h).\n",
+      r.task == "step" ? objective_name(r.objective) : "the task's", r.seeds, r.algorithm.c_str(),
+      what.c_str(), p.control.frequency_hz, r.best.cost, r.published.cost);
+  if (g.beyond_published()) out += "version = 2\n";
+  out += core::format(
       "form = \"%s\"\n\n[z]\ng = %.10g\nti = %.10g\ntd = %.10g\nanti_windup = %s\n"
       "schedule_factor = %.10g\nschedule_band_mn = %.10g\n",
-      r.task == "step" ? objective_name(r.objective) : "the task's", r.seeds, r.algorithm.c_str(),
-      (r.task == "step" ? core::format("step %.4g -> %.4g mN", p.preload_mn, p.reference_mn)
-                        : "task " + r.task +
-                              (r.robust.empty() ? std::string()
-                                                : ", " + std::to_string(r.variant_names.size()) +
-                                                      " variants (" + r.robust + ")"))
-          .c_str(),
-      p.control.frequency_hz, r.best.cost, r.published.cost,
-      p.control.pid_form == controller::PidForm::kPublished ? "published" : "rate-independent",
-      r.best.gains.g, r.best.gains.ti, r.best.gains.td, r.best.gains.anti_windup ? "true" : "false",
-      r.best.gains.schedule_factor, r.best.gains.schedule_band_mn);
-  return text;
+      p.control.pid_form == controller::PidForm::kPublished ? "published" : "rate-independent", g.g,
+      g.ti, g.td, g.anti_windup ? "true" : "false", g.schedule_factor, g.schedule_band_mn);
+  if (g.beyond_published()) {
+    out += core::format(
+        "setpoint_weight = %.10g\nderivative_on_measurement = %s\nsurface_feedforward = %s\n"
+        "feedforward_gain = %.10g\nfeedforward_window_s = %.10g\n",
+        g.setpoint_weight, g.derivative_on_measurement ? "true" : "false",
+        g.surface_feedforward ? "true" : "false", g.feedforward_gain, g.feedforward_window_s);
+  }
+  return out;
 }
 
 }  // namespace ipamacs::tuning

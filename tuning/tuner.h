@@ -6,7 +6,9 @@
 // averages the objective over the seeds; the seeds' runs go in parallel on the cores.
 //
 // Search space: x = (log₁₀ G, log₁₀ Ti, Td) inside bounds (G, Ti > 0 span decades),
-// with `schedule` also (log₁₀ s, log₁₀ e_s) of the gain schedule (force_pid.h);
+// with `schedule` also (log₁₀ s, log₁₀ e_s) of the gain schedule (force_pid.h), with
+// `feedforward` the surface feedforward's gain ∈ [0, 1.5], with `two_dof` the set-point weight
+// b ∈ [0, 1] (derivative on the measurement);
 // `anti_windup` switches conditional integration on for every candidate;
 // a global stage (DIRECT-L by default; CRS2, MLSL or ISRES selectable) with an
 // evaluation budget, then a local derivative-free polish (BOBYQA or Sbplx) from the
@@ -99,7 +101,14 @@ struct TuneOptions {
   GainBounds bounds;
   bool anti_windup = false;  ///< conditional integration for every candidate
   bool schedule = false;     ///< also search the gain schedule (5 dimensions)
-  int threads = 0;           ///< 0: one per core
+  /// Surface feedforward on for every candidate, its gain searched in [0, 1.5]
+  /// (controller/surface_feedforward.h), with this forgetting time.
+  bool feedforward = false;
+  double feedforward_window_s = 0.5;
+  /// The 2-DOF form for every candidate: derivative on the measurement, the set-point
+  /// weight b searched in [0, 1] (controller/force_pid.h).
+  bool two_dof = false;
+  int threads = 0;  ///< 0: one per core
   std::function<void(const TuneProgress&)> progress;
   /// Throws std::invalid_argument naming the option.
   void validate() const;

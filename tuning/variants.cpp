@@ -21,7 +21,8 @@ void raise(const std::string& m) { throw std::runtime_error(m); }
 void collect(const toml::table& t, const std::string& prefix, const std::string& source,
              std::vector<VariantRange>& out) {
   for (auto&& [k, node] : t) {
-    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    const std::string key =
+        prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     if (const toml::table* sub = node.as_table()) {
       collect(*sub, key, source, out);
       continue;
@@ -65,7 +66,8 @@ std::vector<PlantVariant> make_variants(const toml::table& rig_table, const std:
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   // Latin hypercube: per key a permutation of the strata.
-  std::vector<std::vector<double>> u(ranges.size(), std::vector<double>(static_cast<std::size_t>(n)));
+  std::vector<std::vector<double>> u(ranges.size(),
+                                     std::vector<double>(static_cast<std::size_t>(n)));
   for (std::size_t k = 0; k < ranges.size(); ++k) {
     std::vector<int> strata(static_cast<std::size_t>(n));
     std::iota(strata.begin(), strata.end(), 0);
@@ -84,8 +86,8 @@ std::vector<PlantVariant> make_variants(const toml::table& rig_table, const std:
       const double x = u[k][static_cast<std::size_t>(i)];
       const bool log_scale = r.low > 0 && r.high / r.low >= 10.0;
       const double value = r.low == r.high ? r.low
-                           : log_scale   ? r.low * std::pow(r.high / r.low, x)
-                                         : r.low + x * (r.high - r.low);
+                           : log_scale     ? r.low * std::pow(r.high / r.low, x)
+                                           : r.low + x * (r.high - r.low);
       try {
         model::set_rig_number(t, r.key, value);
       } catch (const std::invalid_argument& e) {

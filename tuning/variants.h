@@ -24,11 +24,11 @@
 //
 //   auto ranges = load_variant_ranges("data/variants/published_30pct.toml");
 //   std::vector<PlantVariant> v = make_variants(table, "published.toml", ranges, 8, 1);
+#include <toml++/toml.h>
+
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <toml++/toml.h>
 
 #include "tuning/tuner.h"
 

@@ -142,6 +142,39 @@ TEST(ForcePid, BumplessStartHasNoDerivativeKick) {
   EXPECT_NEAR(kick.update(1.0, 0.0, kK), 21.875, kHandTol);
 }
 
+// The 2-DOF form by hand (rate-independent at T = T₀ = 20 ms, G = 0.5, Ti = 4, Td = 0.01 s,
+// k = 2, b = 0.5, derivative on the measurement): reference r = −1 mN (pressing), readings
+// y = 0 then −0.2 mN.
+//   period 1: P on b·r − y = −0.5; Σe = −1; D bumpless (first reading): 0
+//             v = 0.5/(2·0.02)·(−0.5 − 1/4) = −9.375 mm/s
+//   period 2: e = −0.8, Σe = −1.8; P on −0.5 + 0.2 = −0.3; D on −y: Td·(0.2 − 0)/T = 0.1
+//             v = 12.5·(−0.3 − 0.45 + 0.1) = −8.125 mm/s
+// With b = 1 and the error derivative the same readings give the published law's numbers.
+TEST(ForcePid, TwoDofFormMatchesHandCalculation) {
+  ForcePidGains g = kHandGains;
+  g.setpoint_weight = 0.5;
+  g.derivative_on_measurement = true;
+  ForcePid pid(g, PidForm::kRateIndependent, 0.02);
+  EXPECT_NEAR(pid.update(-1.0, 0.0, kK), -9.375, kHandTol);
+  EXPECT_NEAR(pid.update(-1.0, -0.2, kK), -8.125, kHandTol);
+  // A step of the reference does not kick the derivative, and P sees half of it.
+  ForcePid a(g, PidForm::kRateIndependent, 0.02), b(kHandGains, PidForm::kRateIndependent, 0.02);
+  a.update(-1.0, -1.0, kK);
+  b.update(-1.0, -1.0, kK);
+  const double va = a.update(-2.0, -1.0, kK), vb = b.update(-2.0, -1.0, kK);
+  // a: P on b·r − y = −1 + 1 = 0, Σe = −1, D on −y unchanged: 0 → 12.5·(0 − 0.25) = −3.125
+  // b: P −1, Σe = −1, D Td·(−1 − 0)/T = −0.5 → 12.5·(−1 − 0.25 − 0.5) = −21.875
+  EXPECT_NEAR(va, -3.125, kHandTol);
+  EXPECT_NEAR(vb, -21.875, kHandTol);
+  ForcePidGains bad = g;
+  bad.setpoint_weight = 1.5;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = g, bad.feedforward_gain = -1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  EXPECT_TRUE(g.beyond_published());
+  EXPECT_FALSE(kHandGains.beyond_published());
+}
+
 TEST(ForcePid, BadReadingsReturnZeroAndKeepTheState) {
   ForcePid pid(kHandGains, PidForm::kPublished, 0.02);
   EXPECT_NEAR(pid.update(0.0, -1.0, kK), 21.875, kHandTol);

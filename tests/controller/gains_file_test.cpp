@@ -45,6 +45,32 @@ TEST(GainsFile, ReadsTheOptionalExtensions) {
   EXPECT_NE(error_of("[z]\nschedule_factor = 0.5\n").find("g.toml:2:"), std::string::npos);
 }
 
+TEST(GainsFile, VersionTwoHoldsTheOptionsBeyondThePublishedLaw) {
+  const GainsFile g = parse_gains_file(
+      "version = 2\n[z]\nsetpoint_weight = 0.4\nderivative_on_measurement = true\n"
+      "surface_feedforward = true\nfeedforward_gain = 0.9\nfeedforward_window_s = 0.3\n",
+      "g.toml");
+  EXPECT_EQ(g.version, 2);
+  EXPECT_EQ(g.gains[2].setpoint_weight, 0.4);
+  EXPECT_TRUE(g.gains[2].derivative_on_measurement);
+  EXPECT_TRUE(g.gains[2].surface_feedforward);
+  EXPECT_EQ(g.gains[2].feedforward_gain, 0.9);
+  EXPECT_EQ(g.gains[2].feedforward_window_s, 0.3);
+  EXPECT_EQ(parse_gains_file("[z]\ng = 1\n", "g.toml").version, 1);
+  EXPECT_EQ(error_of("[z]\nsurface_feedforward = true\n"),
+            "g.toml:2:1: [z] surface_feedforward: an option beyond the published law; the file "
+            "needs version = 2 at its top");
+  EXPECT_NE(error_of("version = 3\n").find("g.toml:1:11: version: expected 1 or 2"),
+            std::string::npos)
+      << error_of("version = 3\n");
+  EXPECT_NE(error_of("version = 2\n[x]\nsurface_feedforward = true\n")
+                .find("the surface feedforward is for the Z (normal force) axis only"),
+            std::string::npos);
+  EXPECT_NE(error_of("version = 2\n[z]\nsetpoint_weight = 2\n").find("g.toml:3:19:"),
+            std::string::npos)
+      << error_of("version = 2\n[z]\nsetpoint_weight = 2\n");
+}
+
 TEST(GainsFile, BadFilesGetLocatedErrors) {
   EXPECT_NE(error_of("form = \"fast\"\n").find("g.toml:1:"), std::string::npos);
   EXPECT_NE(error_of("[z]\ng = -1\n").find("g.toml:2:"), std::string::npos)

@@ -66,8 +66,7 @@ TEST(TuneTask, SlidingOffsetMatchesTheRampErrorOfThePidLoop) {
   const TaskResult plane =
       run_task(rig_of("kind = \"plane\"\nsurface_z0_mm = -7.0\nwedge_angle_deg = 0.0\n"
                       "friction_coefficient = 0.1\n"),
-               cal,
-               c, t, controller::ForcePidGains{}, 1);
+               cal, c, t, controller::ForcePidGains{}, 1);
   EXPECT_LT(plane.runs[0].offset_pct, 0.5);
   // The reach: 7 mm at the force-feedback approach speed, as experiment wedge-grid measures it
   // (1.116 s on the logged force; the true force leads the mean-10 by its half-window).
@@ -75,6 +74,30 @@ TEST(TuneTask, SlidingOffsetMatchesTheRampErrorOfThePidLoop) {
   // The cost is the documented weighted sum.
   EXPECT_NEAR(m.cost, m.rms_pct + m.offset_pct + std::fabs(m.hold_error_pct) + 10 * m.reach_s,
               1e-9);
+}
+
+// The surface feedforward removes the ramp error: from noise-free readings the slope estimate
+// is exact within two periods of sliding (controller/surface_feedforward.h), so the Z velocity
+// the PID had to build an error e₀ for is commanded ahead; what is left is the first periods'
+// error before the estimate and the beam's dynamics. On the reference rig at 1 mN and 5 mm/s:
+// at least 5× smaller than the 4.8 % of the published law, with the published gains unchanged.
+TEST(TuneTask, SurfaceFeedforwardRemovesTheRampError) {
+  TuneTask t;
+  t.kind = TaskKind::kSlide;
+  t.forces_mn = {1.0};
+  model::RigParams rig = model::parse_rig_params(
+      model::protocol_overlay_text(kSource + "/data/rig/reference.toml", "wedge", "wedge",
+                                   model::kWedgeEnvironmentToml),
+      "overlay");
+  rig.sensor.noise_enabled = false;
+  const controller::CalibrationFile cal = reference_calibration();
+  controller::ForcePidGains g;
+  const double without = run_task(rig, cal, {}, t, g, 1).runs[0].offset_pct;
+  g.surface_feedforward = true;
+  const TaskRunMetrics with = run_task(rig, cal, {}, t, g, 1).runs[0];
+  EXPECT_GT(without, 4.0);
+  EXPECT_LT(with.offset_pct, without / 5) << with.offset_pct << " vs " << without;
+  EXPECT_FALSE(with.tripped);
 }
 
 TEST(TuneTask, CostPenaltiesAndErrors) {
@@ -139,8 +162,8 @@ TEST(Variants, LatinHypercubeUsesEveryStratumOnce) {
     const double k = x.rig.environment.contact_stiffness_mn_per_mm;
     ASSERT_GE(l, 0.010);
     ASSERT_LE(l, 0.020);
-    lat.insert(static_cast<int>((l - 0.010) / 0.010 * n));              // linear strata
-    stiff.insert(static_cast<int>(std::log10(k / 100.0) / 2.0 * n));   // a span of 2 decades: log
+    lat.insert(static_cast<int>((l - 0.010) / 0.010 * n));            // linear strata
+    stiff.insert(static_cast<int>(std::log10(k / 100.0) / 2.0 * n));  // a span of 2 decades: log
     EXPECT_NE(x.about.find("command_path.latency_s = "), std::string::npos);
   }
   EXPECT_EQ(lat.size(), 8u);
@@ -161,7 +184,8 @@ TEST(Variants, ErrorsSayWhere) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(error("a.b = 3\n").rfind("r.toml:1:7: a.b: expected a range", 0), 0u) << error("a.b = 3\n");
+  EXPECT_EQ(error("a.b = 3\n").rfind("r.toml:1:7: a.b: expected a range", 0), 0u)
+      << error("a.b = 3\n");
   EXPECT_NE(error("x = [2, 1]\n").find("expected finite low ≤ high"), std::string::npos);
   EXPECT_NE(error("motor.resistanse_ohm = [1, 2]\n").find("unknown key 'resistanse_ohm'"),
             std::string::npos)
