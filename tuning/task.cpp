@@ -235,7 +235,9 @@ TaskResult run_task(const model::RigParams& rig_params,
         if (static_cast<std::size_t>(n) >= rows || n < 1) continue;
         const double r = reference(s, n),
                      e = (sink.y(static_cast<std::size_t>(n)) - r) / std::fabs(r);
-        if (reach_n >= 0 && n >= reach_n) sum_sq += e * e, ++n_sq;
+        // After the reach; a run that never reaches counts all of it, so the cost still
+        // grades how far off it stayed (not a flat penalty the search cannot descend).
+        if (reach_n < 0 || n >= reach_n) sum_sq += e * e, ++n_sq;
         if (s.slides && n >= s.first + skip) sum += e, ++count;
       }
       if (s.slides) offsets.push_back(count > 0 ? 100.0 * sum / static_cast<double>(count) : kNaN);

@@ -27,7 +27,8 @@
 //   hold_error_pct  mean(y − r)/r over the last 1 s of the first force pattern
 //   offset_pct      the larger |mean(y − r)/r| of the sliding patterns (slide: up, down),
 //                   each after its first transient_s (slide/grid: as experiment wedge-grid)
-//   rms_pct         RMS of (y − r)/r over every scored period after the reach (all phases)
+//   rms_pct         RMS of (y − r)/r over every scored period after the reach (all phases;
+//                   over all of them if the reference is never reached)
 //   tripped         the run stopped (force limit, a fault): the worst cost
 // Cost of a run:
 //   J = w_rms·rms + w_offset·offset + w_hold·|hold error| + w_reach·reach_s [%, s·%/s]
