@@ -196,39 +196,30 @@ TwinFitResult fit_twin(const TwinFitOptions& o) {
     return (*c->f)(std::vector<double>(x, x + n), c->stage);
   };
   const unsigned p = static_cast<unsigned>(dims.size());
-  const std::vector<double> lo(p, 0.0), hi(p, 1.0);
+  // One NLopt stage on the unit box from x; the objective's own errors propagate.
+  const auto stage = [&](nlopt::algorithm algorithm, int budget, const char* name,
+                         std::vector<double> x) {
+    nlopt::opt opt(algorithm, p);
+    opt.set_lower_bounds(std::vector<double>(p, 0.0));
+    opt.set_upper_bounds(std::vector<double>(p, 1.0));
+    Context c{&evaluate, name};
+    opt.set_min_objective(objective, &c);
+    opt.set_maxeval(budget);
+    if (algorithm == nlopt::LN_BOBYQA) {
+      opt.set_xtol_rel(1e-3);
+      opt.set_initial_step(0.05);
+    }
+    double f = 0.0;
+    try {
+      opt.optimize(x, f);
+    } catch (const nlopt::roundoff_limited&) {
+      // as far as the cost's resolution allows: the best point is kept
+    }
+  };
   if (o.global_evaluations > 0) {
-    nlopt::opt global(nlopt::GN_DIRECT_L, p);
-    global.set_lower_bounds(lo);
-    global.set_upper_bounds(hi);
-    Context c{&evaluate, "global"};
-    global.set_min_objective(objective, &c);
-    global.set_maxeval(o.global_evaluations);
-    std::vector<double> x(p, 0.5);
-    double f = 0.0;
-    try {
-      global.optimize(x, f);
-    } catch (const nlopt::roundoff_limited&) {
-    } catch (const std::runtime_error&) {
-    }
+    stage(nlopt::GN_DIRECT_L, o.global_evaluations, "global", std::vector<double>(p, 0.5));
   }
-  if (o.local_evaluations > 0) {
-    nlopt::opt local(nlopt::LN_BOBYQA, p);
-    local.set_lower_bounds(lo);
-    local.set_upper_bounds(hi);
-    Context c{&evaluate, "local"};
-    local.set_min_objective(objective, &c);
-    local.set_maxeval(o.local_evaluations);
-    local.set_xtol_rel(1e-3);
-    local.set_initial_step(0.05);
-    std::vector<double> x = best_u;
-    double f = 0.0;
-    try {
-      local.optimize(x, f);
-    } catch (const nlopt::roundoff_limited&) {
-    } catch (const std::runtime_error&) {
-    }
-  }
+  if (o.local_evaluations > 0) stage(nlopt::LN_BOBYQA, o.local_evaluations, "local", best_u);
   const std::vector<double> v = values_of(best_u);
   for (std::size_t i = 0; i < dims.size(); ++i) {
     identification::FittedRigKey k;

@@ -298,25 +298,36 @@ TEST(RigFile, ReferenceRigFilesAllLoad) {
   }
 }
 
-// A bad table or value in a [rig] base file is reported in the base file, at its line.
-TEST(RigFile, ErrorsInABaseFileNameTheBaseFile) {
-  const std::string dir = ::testing::TempDir() + "rig_file_test_base";
-  std::filesystem::create_directories(dir);
-  auto write = [&](const std::string& name, const std::string& text) {
+// A directory of rig files for one test: write(name, text) → its path.
+struct RigDir {
+  std::string dir;
+  explicit RigDir(const std::string& name) : dir(::testing::TempDir() + name) {
+    std::filesystem::create_directories(dir);
+  }
+  std::string operator()(const std::string& name, const std::string& text) const {
     std::ofstream(dir + "/" + name) << text;
     return dir + "/" + name;
-  };
+  }
+};
+
+// The RigFileError message of loading `path` ("no error" if it loads).
+std::string load_error(const std::string& path) {
+  try {
+    load_rig_params(path);
+  } catch (const RigFileError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// A bad table or value in a [rig] base file is reported in the base file, at its line.
+TEST(RigFile, ErrorsInABaseFileNameTheBaseFile) {
+  const RigDir write("rig_file_test_base");
+  const std::string& dir = write.dir;
   const std::string top =
       write("top.toml", "[rig]\nbase = \"base.toml\"\n[motor]\nresistance_ohm = 5\n");
   write("base.toml", "# base\n[stagee]\ntravel_mm = 1\n");
-  auto error = [](const std::string& path) {
-    try {
-      load_rig_params(path);
-    } catch (const RigFileError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto error = load_error;
   EXPECT_EQ(error(top).rfind(dir + "/base.toml:2:2: unknown table '[stagee]' (known", 0), 0u)
       << error(top);
   write("base.toml", "[stage]\ntravel_mm = -3\n");
@@ -333,12 +344,8 @@ TEST(RigFile, ErrorsInABaseFileNameTheBaseFile) {
 // A setup's tables replace the rig's where an overlay selects it, over the whole chain, and
 // are invisible otherwise; a bad value inside a setup is reported in the file that holds it.
 TEST(RigFile, SetupsOverrideTheRigWhereSelected) {
-  const std::string dir = ::testing::TempDir() + "rig_file_test_setups";
-  std::filesystem::create_directories(dir);
-  auto write = [&](const std::string& name, const std::string& text) {
-    std::ofstream(dir + "/" + name) << text;
-    return dir + "/" + name;
-  };
+  const RigDir write("rig_file_test_setups");
+  const std::string& dir = write.dir;
   const std::string twin =
       write("twin.toml", "[rig]\nbase = \"" + kReference +
                              "\"\n[motor]\nresistance_ohm = 5\n"
@@ -359,14 +366,7 @@ TEST(RigFile, SetupsOverrideTheRigWhereSelected) {
   EXPECT_EQ(rig_setup_names(wedge), (std::vector<std::string>{"probe", "wedge"}));
   EXPECT_TRUE(rig_setup_names(kReference).empty());
 
-  auto error = [](const std::string& path) {
-    try {
-      load_rig_params(path);
-    } catch (const RigFileError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto error = load_error;
   const std::string bad = write("bad.toml", "[rig]\nbase = \"twin.toml\"\nsetup = \"needle\"\n");
   EXPECT_EQ(error(bad), dir +
                             "/bad.toml:3:9: [rig] setup = \"needle\": no [setups.needle] in "
