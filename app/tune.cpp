@@ -183,7 +183,14 @@ void run_tune(const TuneCliOptions& o) {
     task.velocities_mm_s = o.velocities;
   } else if (task.kind == tuning::TaskKind::kPattern) {
     task.pattern_name = o.task;
-    task.pattern_text = core::read_input_file(o.task, {1 << 20, "pattern file"});
+    try {
+      task.pattern_text = core::read_input_file(o.task, {1 << 20, "pattern file"});
+    } catch (const std::runtime_error& e) {
+      throw std::invalid_argument("--task " + o.task +
+                                  ": not step, slide or wedge-grid, and not a pattern file that "
+                                  "can be read (" +
+                                  e.what() + ")");
+    }
   }
   if (!o.weights.empty()) task.weights = parse_weights(o.weights);
   task.max_overshoot_pct = o.max_overshoot;
@@ -284,8 +291,14 @@ void add_tune(CLI::App& app) {
       "the sensor pressing on the environment with a preload, then a step of the\n"
       "reference force — for each noise seed, and NLopt minimises the average objective\n"
       "(a global stage, then a local polish). The result is a gains file for\n"
-      "'ipamacs run --gains'.\n"
-      "Example: ipamacs tune --step 1 --seeds 4 --out gains.toml --plot tune.png");
+      "'ipamacs run --gains'. With --task slide, wedge-grid or a pattern file the candidates\n"
+      "run that experiment instead and are scored on the true force (reach, overshoot, hold,\n"
+      "sliding offset, RMS); --variants N --variant-ranges FILE tunes over plant variants.\n"
+      "Example: ipamacs tune --step 1 --seeds 4 --out gains.toml --plot tune.png\n"
+      "Example: ipamacs tune --task slide --rig data/rig/published.toml --calib "
+      "data/calibration/published_needle.calib \\\n"
+      "           --variants 8 --variant-ranges data/variants/published_30pct.toml --robust worst "
+      "--feedforward --out robust.toml");
   cmd->add_option("--rig", o->rig, "Rig description file (stages, sensor, noise)")
       ->capture_default_str();
   cmd->add_option("--calib", o->calib,
