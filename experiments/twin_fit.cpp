@@ -92,7 +92,8 @@ TwinFitResult fit_twin(const TwinFitOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::map<std::string, PublishedValue> targets = load_published(o.targets_file);
   TwinFitResult result;
-  for (const auto& [id, value] : targets) {
+  for (const auto& target : targets) {
+    const std::string& id = target.first;
     const bool out = std::any_of(o.exclude.begin(), o.exclude.end(),
                                  [&](const std::string& p) { return id.rfind(p, 0) == 0; });
     (out ? result.excluded : result.fitted).push_back(id);
