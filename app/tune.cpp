@@ -70,6 +70,7 @@ struct TuneCliOptions {
   std::string setup;
   int variants = 0;
   std::string variant_ranges;
+  std::string variants_from;
   std::string robust = "mean";
   std::int64_t variant_seed = 1;
 };
@@ -213,15 +214,29 @@ void run_tune(const TuneCliOptions& o) {
   tuning::TuneOptions t;
   t.task = task;
   if (o.variants > 0) {
-    if (o.variant_ranges.empty()) {
+    if (o.variant_ranges.empty() == o.variants_from.empty()) {
       throw std::invalid_argument("--variants " + std::to_string(o.variants) +
-                                  ": give the keys' ranges, --variant-ranges FILE.toml");
+                                  ": give where they come from, either --variant-ranges "
+                                  "FILE.toml or --variants-from FITTED.toml");
     }
-    t.variants =
-        tuning::make_variants(rig_table, rig_source, tuning::load_variant_ranges(o.variant_ranges),
-                              o.variants, static_cast<std::uint64_t>(o.variant_seed));
-  } else if (!o.variant_ranges.empty()) {
-    throw std::invalid_argument("--variant-ranges: give the number of variants, --variants N");
+    const auto seed = static_cast<std::uint64_t>(o.variant_seed);
+    if (!o.variant_ranges.empty()) {
+      t.variants = tuning::make_variants(
+          rig_table, rig_source, tuning::load_variant_ranges(o.variant_ranges), o.variants, seed);
+    } else {
+      const toml::table fitted = model::load_rig_toml(o.variants_from);
+      const auto u = model::rig_fit_uncertainty(fitted, o.variants_from);
+      if (!u) {
+        throw std::invalid_argument(
+            "--variants-from " + o.variants_from +
+            ": no [fit] table (the uncertainty `fit motor --out` / `fit rig --out` write; a fit "
+            "to published ranges has none: use --variant-ranges)");
+      }
+      t.variants = tuning::sample_fit_variants(rig_table, rig_source, *u, o.variants, seed);
+    }
+  } else if (!o.variant_ranges.empty() || !o.variants_from.empty()) {
+    throw std::invalid_argument(
+        "--variant-ranges / --variants-from: give the number of variants, --variants N");
   }
   t.robust = tuning::parse_robust(o.robust);
   t.objective = tuning::parse_objective(o.objective);
@@ -397,6 +412,9 @@ void add_tune(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--variant-ranges", o->variant_ranges,
                   "TOML: rig key = [low, high] per varied key (tuning/variants.h)");
+  cmd->add_option("--variants-from", o->variants_from,
+                  "A fitted rig file (fit motor/fit rig --out): the variants are drawn from its "
+                  "[fit] uncertainty, N(values, covariance)");
   cmd->add_option("--variant-seed", o->variant_seed, "Seed of the variants' sampling")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();

@@ -670,6 +670,16 @@ MotorFitResult fit_motor(const std::vector<SineLog>& logs, const model::StagePar
     v.at_bound = x[k] <= param.lower(k) + tol || x[k] >= param.upper(k) - tol;
     r.values.push_back(v);
   }
+  if (r.covariance_ok) {
+    const std::size_t p = param.size();
+    r.correlation.assign(p * p, 0.0);
+    for (std::size_t i = 0; i < p; ++i) {
+      for (std::size_t j = 0; j < p; ++j) {
+        const double d = std::sqrt(cov[i * p + i] * cov[j * p + j]);
+        r.correlation[i * p + j] = i == j ? 1.0 : d > 0 ? cov[i * p + j] / d : 0.0;
+      }
+    }
+  }
   for (std::size_t i = 0; i < logs.size(); ++i) {
     std::vector<double> sim, sim0;
     simulate_into(r.fitted, logs[i], knots[i], &sim);

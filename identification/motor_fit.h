@@ -145,6 +145,8 @@ struct MotorFitResult {
   long simulations = 0;  ///< model runs, all logs counted
   bool covariance_ok = false;
   double correlation_factor = 1.0;  ///< σ̂² inflation for correlated residuals (≥ 1)
+  /// Correlations of `values` (p×p row-major, from the covariance; empty without one).
+  std::vector<double> correlation;
   std::string report() const;
   /// A rig file that inherits `base_rig` (as `[rig] base = "…"`, written as given)
   /// and overrides the fitted values of `axis`; `--rig` accepts it everywhere

@@ -34,7 +34,62 @@ std::string motor_rig_file(const MotorFitResult& result, const std::string& base
                        {"torque_constant_nm_per_a", d.torque_constant_nm_per_a},
                        {"rotor_inertia_kg_m2", d.rotor_inertia_kg_m2}}});
   }
-  return rig_overlay_text(comment, base_rig, tables);
+  // The uncertainty of what was fitted (the torque constant follows the back EMF: Km = Ke).
+  model::RigFitUncertainty u;
+  std::vector<std::size_t> from;  // u's entry → result.values index
+  for (std::size_t i = 0; i < result.values.size(); ++i) {
+    const FittedValue& v = result.values[i];
+    std::vector<std::string> keys;
+    switch (v.parameter) {
+      case MotorParameter::kViscous:
+        keys = {"friction.viscous_nm_s_per_rad"};
+        break;
+      case MotorParameter::kCoulomb:
+        keys = {"friction.coulomb_nm"};
+        break;
+      case MotorParameter::kStatic:
+        keys = {"friction.static_nm"};
+        break;
+      case MotorParameter::kUpper:
+        keys = {"dead_zone.upper_v"};
+        break;
+      case MotorParameter::kLower:
+        keys = {"dead_zone.lower_v"};
+        break;
+      case MotorParameter::kBacklash:
+        keys = {"backlash.velocity_rad_s"};
+        break;
+      case MotorParameter::kResistance:
+        keys = {"motor.resistance_ohm"};
+        break;
+      case MotorParameter::kInductance:
+        keys = {"motor.inductance_h"};
+        break;
+      case MotorParameter::kBackEmf:
+        keys = {"motor.back_emf_v_s_per_rad", "motor.torque_constant_nm_per_a"};
+        break;
+      case MotorParameter::kInertia:
+        keys = {"motor.rotor_inertia_kg_m2"};
+        break;
+    }
+    for (const std::string& k : keys) {
+      u.keys.push_back(a + k);
+      u.values.push_back(v.value);
+      u.std_errors.push_back(v.standard_error);
+      from.push_back(i);
+    }
+  }
+  const std::size_t p = result.values.size(), q = u.keys.size();
+  const bool defined = result.covariance_ok && result.correlation.size() == p * p;
+  if (defined) {
+    u.correlation.resize(q * q);
+    for (std::size_t i = 0; i < q; ++i) {
+      for (std::size_t j = 0; j < q; ++j) {
+        u.correlation[i * q + j] = result.correlation[from[i] * p + from[j]];
+      }
+    }
+  }
+  return rig_overlay_text(comment, base_rig, tables, defined ? &u : nullptr);
 }
 
 }  // namespace ipamacs::identification

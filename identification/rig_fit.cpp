@@ -876,7 +876,18 @@ std::string RigFitResult::rig_file(const std::string& base_rig,
   comment.push_back("on top of the base rig below. Use it wherever --rig is accepted.");
   std::vector<std::pair<std::string, double>> values;
   for (const FittedRigKey& k : keys) values.emplace_back(k.key, k.value);
-  return rig_overlay_text(comment, base_rig, group_rig_values(values));
+  // The uncertainty, where the fit has one for every key (a singular Jacobian has none).
+  model::RigFitUncertainty u;
+  bool defined = correlation.size() == keys.size() * keys.size();
+  for (const FittedRigKey& k : keys) {
+    u.keys.push_back(k.key);
+    u.values.push_back(k.value);
+    u.std_errors.push_back(k.std_error);
+    defined = defined && std::isfinite(k.std_error);
+  }
+  for (const double r : correlation) defined = defined && std::isfinite(r);
+  u.correlation = correlation;
+  return rig_overlay_text(comment, base_rig, group_rig_values(values), defined ? &u : nullptr);
 }
 
 std::vector<controller::LogRow> simulate_rig_run(const std::string& rig_file,

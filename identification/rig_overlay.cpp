@@ -35,7 +35,8 @@ std::vector<RigOverlayTable> group_rig_values(
 }
 
 std::string rig_overlay_text(const std::vector<std::string>& comment, const std::string& base_rig,
-                             const std::vector<RigOverlayTable>& tables) {
+                             const std::vector<RigOverlayTable>& tables,
+                             const model::RigFitUncertainty* fit) {
   std::ostringstream o;
   o.precision(8);
   for (const std::string& line : comment) o << "# " << line << "\n";
@@ -43,6 +44,28 @@ std::string rig_overlay_text(const std::vector<std::string>& comment, const std:
   for (const RigOverlayTable& t : tables) {
     o << "\n[" << t.name << "]\n";
     for (const auto& [key, value] : t.values) o << key << " = " << value << "\n";
+  }
+  if (fit && !fit->keys.empty()) {
+    const std::size_t p = fit->keys.size();
+    const auto list = [&](const double* v, std::size_t n) {
+      o << "[";
+      for (std::size_t i = 0; i < n; ++i) o << (i ? ", " : "") << v[i];
+      o << "]";
+    };
+    o << "\n# The fit's uncertainty (docs/file_formats.md#fit-table): `tune --variants-from` "
+         "samples\n# plants from it. Covariance = diag(std_errors)·correlation·diag(std_errors).\n"
+         "[fit]\nkeys = [";
+    for (std::size_t i = 0; i < p; ++i) o << (i ? ", " : "") << "\"" << fit->keys[i] << "\"";
+    o << "]\nvalues = ";
+    list(fit->values.data(), p);
+    o << "\nstd_errors = ";
+    list(fit->std_errors.data(), p);
+    o << "\ncorrelation = [";
+    for (std::size_t i = 0; i < p; ++i) {
+      o << (i ? ", " : "");
+      list(fit->correlation.data() + i * p, p);
+    }
+    o << "]\n";
   }
   return o.str();
 }

@@ -16,6 +16,8 @@
 #include <utility>
 #include <vector>
 
+#include "model/rig_table.h"
+
 namespace ipamacs::identification {
 
 /// One table of the overlay: its dotted name ("axes.x.friction") and its keys, in order.
@@ -34,8 +36,10 @@ std::vector<RigOverlayTable> group_rig_values(
 ///   overlay_base_path("data/rig/reference.toml", "data/rig/fitted.toml")  →  "reference.toml"
 std::string overlay_base_path(const std::string& base_rig, const std::string& out_file);
 
-/// The overlay's text (see above).
+/// The overlay's text (see above); with `fit` (non-empty keys), then a commented [fit] table of
+/// the fit's uncertainty (model/rig_table.h's RigFitUncertainty, docs/file_formats.md#fit-table).
 std::string rig_overlay_text(const std::vector<std::string>& comment, const std::string& base_rig,
-                             const std::vector<RigOverlayTable>& tables);
+                             const std::vector<RigOverlayTable>& tables,
+                             const model::RigFitUncertainty* fit = nullptr);
 
 }  // namespace ipamacs::identification

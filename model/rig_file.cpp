@@ -308,9 +308,9 @@ const toml::table* sub_table(const toml::table& parent, const std::string& key,
 // their readers: the Binders here, hw/ for [daq] and [axes.<a>.gcs|analog]).
 void check_tables(const toml::table& root, const std::string& source) {
   static const std::vector<std::string> kTop{
-      "rig",         "stage", "motor",        "screw",        "friction", "dead_zone",
-      "backlash",    "servo", "integrator",   "axes",         "sensor",   "camera",
-      "environment", "daq",   "command_path", "contact_layer"};
+      "rig",         "stage", "motor",        "screw",         "friction", "dead_zone",
+      "backlash",    "servo", "integrator",   "axes",          "sensor",   "camera",
+      "environment", "daq",   "command_path", "contact_layer", "fit"};
   std::string known;
   for (const std::string& t : kTop) known += std::string(known.empty() ? "" : ", ") + "[" + t + "]";
   for (const auto& [key, node] : root) {
@@ -323,6 +323,7 @@ void check_tables(const toml::table& root, const std::string& source) {
     throw RigFileError(where(key.source(), source) + "unknown key '" + k +
                        "' outside any table (keys belong in one of: " + known + ")");
   }
+  rig_fit_uncertainty(root, source);  // [fit]: checked here, used by `tune --variants-from`
   const toml::table* axes = sub_table(root, "axes", source, "[axes]");
   if (!axes) return;
   for (const auto& [key, node] : *axes) {

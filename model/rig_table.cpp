@@ -1,5 +1,6 @@
 #include "model/rig_table.h"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -134,6 +135,74 @@ void set_rig_number(toml::table& root, const std::string& key, double v) {
     t = n->as_table();
   }
   t->insert_or_assign(parts.back(), v);
+}
+
+std::optional<RigFitUncertainty> rig_fit_uncertainty(const toml::table& root,
+                                                     const std::string& source) {
+  const toml::node* node = root.get("fit");
+  if (!node) return std::nullopt;
+  const std::string at = rig_file_where(*node, source);
+  const toml::table* t = node->as_table();
+  if (!t) throw RigFileError(at + "fit: expected the table [fit]");
+  RigFitUncertainty u;
+  u.where = at;
+  const auto list = [&](const char* name) -> const toml::array& {
+    const toml::node* n = t->get(name);
+    if (!n || !n->is_array()) {
+      throw RigFileError((n ? rig_file_where(*n, source) : at) + "[fit] " + name +
+                         ": expected a list");
+    }
+    return *n->as_array();
+  };
+  for (const toml::node& k : list("keys")) {
+    if (!k.is_string()) {
+      throw RigFileError(rig_file_where(k, source) + "[fit] keys: expected dotted key names");
+    }
+    u.keys.push_back(*k.value<std::string>());
+  }
+  const std::size_t p = u.keys.size();
+  const auto numbers = [&](const toml::array& a, const std::string& what, std::vector<double>& out,
+                           double lo) {
+    if (a.size() != p) {
+      throw RigFileError(rig_file_where(a, source) + "[fit] " + what + ": expected " +
+                         std::to_string(p) + " numbers, one per key");
+    }
+    for (const toml::node& x : a) {
+      const double v = x.value<double>().value_or(NAN);
+      if (!x.is_number() || !std::isfinite(v) || v < lo) {
+        throw RigFileError(rig_file_where(x, source) + "[fit] " + what + ": expected a finite" +
+                           (lo == 0 ? " number ≥ 0" : " number"));
+      }
+      out.push_back(v);
+    }
+  };
+  numbers(list("values"), "values", u.values, -HUGE_VAL);
+  numbers(list("std_errors"), "std_errors", u.std_errors, 0.0);
+  const toml::array& c = list("correlation");
+  if (c.size() != p) {
+    throw RigFileError(rig_file_where(c, source) + "[fit] correlation: expected " +
+                       std::to_string(p) + " rows");
+  }
+  for (const toml::node& row : c) {
+    if (!row.is_array()) {
+      throw RigFileError(rig_file_where(row, source) + "[fit] correlation: expected rows");
+    }
+    numbers(*row.as_array(), "correlation row", u.correlation, -1.0);
+  }
+  for (std::size_t i = 0; i < p; ++i) {
+    for (std::size_t j = 0; j < p; ++j) {
+      const double r = u.correlation[i * p + j];
+      const bool ok = i == j ? std::fabs(r - 1.0) < 1e-9
+                             : r <= 1.0 && std::fabs(r - u.correlation[j * p + i]) < 1e-9;
+      if (!ok) {
+        throw RigFileError(rig_file_where(*c.get(i), source) +
+                           "[fit] correlation: expected a symmetric matrix with 1 on the "
+                           "diagonal and entries in [-1, 1] (row " +
+                           std::to_string(i + 1) + ", column " + std::to_string(j + 1) + ")");
+      }
+    }
+  }
+  return u;
 }
 
 std::vector<std::string> rig_setup_names(const std::string& path) {

@@ -24,6 +24,7 @@
 
 #include <toml++/toml.h>
 
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -45,6 +46,26 @@ std::vector<std::string> split_rig_key(const std::string& dotted);
 /// Sets the number at the dotted key in `root`, creating the tables on the way. Throws
 /// std::invalid_argument "<key>: '<part>' is not a table" where a part is a value.
 void set_rig_number(toml::table& root, const std::string& dotted, double value);
+/// A fit's own uncertainty, as `fit motor --out` and `fit rig --out` write it into the fitted
+/// rig file (docs/file_formats.md#fit-table):
+///   [fit]
+///   keys = ["command_path.latency_s", "contact_layer.stiffness_mn_per_mm"]
+///   values = [0.00309, 9.91]
+///   std_errors = [0.00012, 0.21]
+///   correlation = [[1, -0.31], [-0.31, 1]]
+/// covariance = diag(std_errors)·correlation·diag(std_errors). The model ignores it.
+struct RigFitUncertainty {
+  std::vector<std::string> keys;
+  std::vector<double> values, std_errors;
+  std::vector<double> correlation;  ///< p×p, row-major
+  std::string where;                ///< "file:line:column: " of the [fit] table
+};
+/// The [fit] table of a merged rig table, checked: keys a list of dotted names, values and
+/// std_errors lists of finite numbers (std_errors ≥ 0) as long, correlation a p×p list of lists
+/// with 1 on the diagonal, symmetric, entries in [−1, 1]. Empty optional without one. Throws
+/// RigFileError at the offending value.
+std::optional<RigFitUncertainty> rig_fit_uncertainty(const toml::table& root,
+                                                     const std::string& source);
 /// The names of the setups the file at `path` (with its base chain) defines, sorted.
 std::vector<std::string> rig_setup_names(const std::string& path);
 /// The merged table. Throws RigFileError (unreadable file, syntax with its location).

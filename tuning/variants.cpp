@@ -1,5 +1,6 @@
 #include "tuning/variants.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -101,6 +102,64 @@ std::vector<PlantVariant> make_variants(const toml::table& rig_table, const std:
       raise(ranges.front().where + "variant " + v.name + " (" + v.about + "): " + e.what());
     }
     out.push_back(std::move(v));
+  }
+  return out;
+}
+
+std::vector<PlantVariant> sample_fit_variants(const toml::table& rig_table,
+                                              const std::string& source,
+                                              const model::RigFitUncertainty& fit, int n,
+                                              std::uint64_t seed) {
+  if (n < 1 || n > 1000) throw std::invalid_argument("--variants must be in 1…1000");
+  const auto p = static_cast<Eigen::Index>(fit.keys.size());
+  if (p == 0) raise(fit.where + "[fit]: no keys to draw");
+  Eigen::MatrixXd cov(p, p);
+  for (Eigen::Index i = 0; i < p; ++i) {
+    for (Eigen::Index j = 0; j < p; ++j) {
+      cov(i, j) = fit.std_errors[static_cast<std::size_t>(i)] *
+                  fit.correlation[static_cast<std::size_t>(i * p + j)] *
+                  fit.std_errors[static_cast<std::size_t>(j)];
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
+  const Eigen::MatrixXd l =
+      eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<PlantVariant> out;
+  for (int i = 0; i < n; ++i) {
+    std::string last_error;
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      Eigen::VectorXd z(p);
+      for (Eigen::Index k = 0; k < p; ++k) z(k) = normal(rng);
+      const Eigen::VectorXd x = l * z;
+      toml::table t = rig_table;
+      PlantVariant v;
+      v.name = "v" + std::to_string(i + 1);
+      for (Eigen::Index k = 0; k < p; ++k) {
+        const std::size_t ks = static_cast<std::size_t>(k);
+        const double value = fit.values[ks] + x(k);
+        try {
+          model::set_rig_number(t, fit.keys[ks], value);
+        } catch (const std::invalid_argument& e) {
+          raise(fit.where + "[fit] " + e.what());
+        }
+        v.about +=
+            (v.about.empty() ? "" : ", ") + fit.keys[ks] + " = " + core::format("%.4g", value);
+      }
+      try {
+        v.rig = model::rig_params_from_table(t, source);
+      } catch (const std::exception& e) {
+        last_error = e.what();
+        continue;  // outside a physical range: draw again
+      }
+      out.push_back(std::move(v));
+      break;
+    }
+    if (out.size() != static_cast<std::size_t>(i + 1)) {
+      raise(fit.where + "[fit]: variant v" + std::to_string(i + 1) +
+            ": 100 draws refused by the rig reader, the last: " + last_error);
+    }
   }
   return out;
 }

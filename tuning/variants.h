@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "model/rig_table.h"
 #include "tuning/tuner.h"
 
 namespace ipamacs::tuning {
@@ -43,6 +44,18 @@ struct VariantRange {
 /// Reads a ranges file (see above). Throws std::runtime_error with the location.
 std::vector<VariantRange> parse_variant_ranges(const std::string& text, const std::string& source);
 std::vector<VariantRange> load_variant_ranges(const std::string& path);
+
+/// N variants drawn from a fit's uncertainty (the [fit] table a fitted rig file carries,
+/// model/rig_table.h; `tune --variants-from FITTED.toml`): x = μ + L·z, z ~ N(0, I) seeded
+/// (std::mt19937_64), L·Lᵀ = Σ = diag(σ)·R·diag(σ) from the eigendecomposition of Σ (Eigen;
+/// negative eigenvalues of a rounded R clamped to 0, so a correlation of ±1 is allowed). A draw
+/// the rig reader refuses (outside a key's physical range, a check across keys) is drawn again,
+/// up to 100 times, then std::runtime_error says which variant and why. Keys must be keys of
+/// the task's rig (plain dotted keys: a fit of setups.* keys has none to give).
+std::vector<PlantVariant> sample_fit_variants(const toml::table& rig_table,
+                                              const std::string& source,
+                                              const model::RigFitUncertainty& fit, int n,
+                                              std::uint64_t seed);
 
 /// N variants of the rig whose merged table is `rig_table` (`source` names it in messages),
 /// "v1"…"vN", each with `about` listing its values. Throws as described above.

@@ -26,6 +26,13 @@ k=$(sed -n 's/^contact_stiffness_mn_per_mm = //p' fitted.toml)
 awk -v k="$k" 'BEGIN { exit !(k > 9.8 && k < 10.2) }' || { echo "stiffness $k"; exit 1; }
 grep -q '^base = "start.toml"$' fitted.toml
 "$IPAMACS" check step.txt --rig fitted.toml > /dev/null
+# The fitted file carries the fit's uncertainty, and tune draws plant variants from it.
+grep -q '^\[fit\]$' fitted.toml
+grep -q '^keys = \["environment.contact_stiffness_mn_per_mm"\]$' fitted.toml
+"$IPAMACS" tune --task step.txt --rig fitted.toml --variants 3 --variants-from fitted.toml \
+  --seeds 1 --global-evals 2 --local-evals 0 2> /dev/null > tune.txt
+grep -q '3 plant variants, combined by mean' tune.txt
+grep -q 'v3 .*environment.contact_stiffness_mn_per_mm = ' tune.txt
 set +e
 "$IPAMACS" fit rig --run step.txt=step.tsv --rig start.toml --free environment.stiffness \
   --out refused.toml > /dev/null 2> refused.txt

@@ -7,8 +7,10 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "model/rig_file.h"
+#include "model/rig_table.h"
 
 namespace ipamacs::identification {
 namespace {
@@ -54,6 +56,30 @@ TEST(MotorRigFile, MotorTableOnlyWhenAMotorValueWasFitted) {
   const std::string with_motor = r.rig_file("base.toml", model::Axis::kX, {"a.tsv"});
   EXPECT_NE(with_motor.find("[axes.x.motor]\nresistance_ohm = 12.5\n"), std::string::npos)
       << with_motor;
+  EXPECT_EQ(with_motor.find("[fit]"), std::string::npos);  // no covariance: no uncertainty
+}
+
+// With a covariance the file carries the fit's uncertainty; the back EMF stands for the torque
+// constant too (the model ties Km = Ke), so both keys are listed, perfectly correlated.
+TEST(MotorRigFile, FitTableCarriesTheUncertainty) {
+  MotorFitResult r;
+  r.fitted = truth_params();
+  r.values.push_back({MotorParameter::kViscous, 0, 1e-6, 2e-8, false});
+  r.values.push_back({MotorParameter::kBackEmf, 0, 0.041, 4e-4, false});
+  r.covariance_ok = true;
+  r.correlation = {1.0, 0.25, 0.25, 1.0};
+  const std::string path = testing::TempDir() + "fitted_with_fit.toml";
+  std::ofstream(path) << r.rig_file(IPAMACS_SOURCE_DIR "/data/rig/reference.toml", model::Axis::kZ,
+                                    {"z.tsv"});
+  EXPECT_NO_THROW(model::load_rig_params(path));
+  const auto u = model::rig_fit_uncertainty(model::load_rig_toml(path), path);
+  ASSERT_TRUE(u);
+  EXPECT_EQ(u->keys, (std::vector<std::string>{"axes.z.friction.viscous_nm_s_per_rad",
+                                               "axes.z.motor.back_emf_v_s_per_rad",
+                                               "axes.z.motor.torque_constant_nm_per_a"}));
+  EXPECT_EQ(u->std_errors, (std::vector<double>{2e-8, 4e-4, 4e-4}));
+  EXPECT_EQ(u->correlation, (std::vector<double>{1, 0.25, 0.25, 0.25, 1, 1, 0.25, 1, 1}));
+  std::filesystem::remove(path);
 }
 
 }  // namespace

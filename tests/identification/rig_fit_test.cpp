@@ -14,6 +14,7 @@
 
 #include "core/number_format.h"
 #include "model/rig_file.h"
+#include "model/rig_table.h"
 
 namespace ipamacs::identification {
 namespace {
@@ -181,6 +182,13 @@ TEST(RigFit, RecoversContactStiffnessAndFriction) {
   EXPECT_DOUBLE_EQ(fitted.stages[2].drive.friction.coulomb_nm,
                    std::stod(core::format("%.8g", r.keys[1].value)));
   EXPECT_EQ(fitted.stages[0].drive.friction.coulomb_nm, 0.8e-3);  // X untouched
+  // Its [fit] table is the fit's own uncertainty, as the report gives it.
+  const auto u = model::rig_fit_uncertainty(model::load_rig_toml(out.string()), out.string());
+  ASSERT_TRUE(u);
+  ASSERT_EQ(u->keys.size(), 2u);
+  EXPECT_EQ(u->keys[0], r.keys[0].key);
+  EXPECT_NEAR(u->std_errors[1], r.keys[1].std_error, 1e-7 * r.keys[1].std_error);
+  EXPECT_NEAR(u->correlation[1], r.correlation[1], 1e-7);
 }
 
 // A key the runs do not see (the Y drive's friction: Y never moves) makes the Jacobian

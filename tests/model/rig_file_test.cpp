@@ -381,6 +381,40 @@ TEST(RigFile, SetupsOverrideTheRigWhereSelected) {
                               "[setups.wedge.<table>]");
 }
 
+// The [fit] table: a fit's uncertainty in the fitted rig file, checked where it stands and
+// ignored by the model.
+TEST(RigFile, FitTableIsCheckedAndIgnoredByTheModel) {
+  const RigDir write("rig_file_test_fit");
+  const std::string head = "[rig]\nbase = \"" + kReference + "\"\n[fit]\n";
+  const std::string good =
+      write("good.toml", head +
+                             "keys = [\"command_path.latency_s\", \"motor.resistance_ohm\"]\n"
+                             "values = [0.003, 4.1]\nstd_errors = [1e-4, 0.2]\n"
+                             "correlation = [[1, -0.3], [-0.3, 1]]\n");
+  EXPECT_NO_THROW(load_rig_params(good));
+  const auto u = rig_fit_uncertainty(load_rig_toml(good), good);
+  ASSERT_TRUE(u);
+  EXPECT_EQ(u->keys, (std::vector<std::string>{"command_path.latency_s", "motor.resistance_ohm"}));
+  EXPECT_EQ(u->values, (std::vector<double>{0.003, 4.1}));
+  EXPECT_EQ(u->std_errors, (std::vector<double>{1e-4, 0.2}));
+  EXPECT_EQ(u->correlation, (std::vector<double>{1, -0.3, -0.3, 1}));
+  EXPECT_FALSE(rig_fit_uncertainty(load_rig_toml(kReference), kReference));
+  const std::string two = "keys = [\"a.b\", \"c.d\"]\nvalues = [1, 2]\n";
+  EXPECT_NE(load_error(write("n.toml", head + two + "std_errors = [1]\ncorrelation = []\n"))
+                .find("n.toml:6:14: [fit] std_errors: expected 2 numbers, one per key"),
+            std::string::npos)
+      << load_error(write.dir + "/n.toml");
+  EXPECT_NE(load_error(write("s.toml",
+                             head + two + "std_errors = [1, -1]\ncorrelation = [[1, 0], [0, 1]]\n"))
+                .find("[fit] std_errors: expected a finite number ≥ 0"),
+            std::string::npos);
+  EXPECT_NE(
+      load_error(
+          write("c.toml", head + two + "std_errors = [1, 1]\ncorrelation = [[1, 0.5], [0.4, 1]]\n"))
+          .find("expected a symmetric matrix with 1 on the diagonal"),
+      std::string::npos);
+}
+
 TEST(RigFile, AxisNames) {
   EXPECT_EQ(parse_axis("z"), Axis::kZ);
   EXPECT_EQ(parse_axis("X"), Axis::kX);

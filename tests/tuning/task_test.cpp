@@ -173,6 +173,40 @@ TEST(Variants, LatinHypercubeUsesEveryStratumOnce) {
   EXPECT_NE(make_variants(table, "w", ranges, n, 8)[3].about, v[3].about);
 }
 
+// Drawn from a fit's uncertainty: 400 draws of two keys with σ = (1 ms, 50 mN/mm) and
+// correlation 0.8 have a sample mean within 4σ/√400 of the fitted values and a sample
+// correlation within 4·(1 − ρ²)/√400 = 0.072 of 0.8.
+TEST(Variants, DrawnFromAFitsCovariance) {
+  model::RigFitUncertainty u;
+  u.keys = {"command_path.latency_s", "environment.contact_stiffness_mn_per_mm"};
+  u.values = {0.010, 500};
+  u.std_errors = {0.001, 50};
+  u.correlation = {1, 0.8, 0.8, 1};
+  const toml::table table = model::load_rig_toml(kSource + "/data/rig/wedge.toml");
+  const int n = 400;
+  const std::vector<PlantVariant> v = sample_fit_variants(table, "wedge.toml", u, n, 3);
+  ASSERT_EQ(v.size(), 400u);
+  double m0 = 0, m1 = 0;
+  for (const PlantVariant& x : v) {
+    m0 += x.rig.command_path.latency_s / n;
+    m1 += x.rig.environment.contact_stiffness_mn_per_mm / n;
+  }
+  EXPECT_NEAR(m0, 0.010, 4 * 0.001 / 20);
+  EXPECT_NEAR(m1, 500, 4 * 50.0 / 20);
+  double s00 = 0, s11 = 0, s01 = 0;
+  for (const PlantVariant& x : v) {
+    const double a = x.rig.command_path.latency_s - m0;
+    const double b = x.rig.environment.contact_stiffness_mn_per_mm - m1;
+    s00 += a * a, s11 += b * b, s01 += a * b;
+  }
+  EXPECT_NEAR(s01 / std::sqrt(s00 * s11), 0.8, 4 * (1 - 0.64) / 20);
+  // A draw outside a physical range (a negative latency) is drawn again.
+  u.values[0] = 0.0005;
+  for (const PlantVariant& x : sample_fit_variants(table, "wedge.toml", u, 50, 4)) {
+    EXPECT_GE(x.rig.command_path.latency_s, 0.0);
+  }
+}
+
 TEST(Variants, ErrorsSayWhere) {
   const auto error = [](const std::string& text) {
     try {
