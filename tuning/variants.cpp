@@ -156,7 +156,7 @@ std::vector<PlantVariant> sample_fit_variants(const toml::table& rig_table,
       out.push_back(std::move(v));
       break;
     }
-    if (out.size() != static_cast<std::size_t>(i + 1)) {
+    if (out.size() != static_cast<std::size_t>(i) + 1) {
       raise(fit.where + "[fit]: variant v" + std::to_string(i + 1) +
             ": 100 draws refused by the rig reader, the last: " + last_error);
     }
