@@ -152,6 +152,95 @@ double task_run_cost(const TaskRunMetrics& m, const TuneTask& t, double pattern_
   return j;
 }
 
+TaskRunMetrics score_force_run(const controller::PatternFile& patterns, double T,
+                               const std::vector<double>& t, const std::vector<double>& y,
+                               bool tripped, double transient_s, const std::string& label) {
+  // Each pattern's reference and whether it slides.
+  struct Span {
+    long first = 0, periods = 0;
+    bool force = false, slides = false;
+    std::unique_ptr<controller::Expression> g;
+  };
+  std::vector<Span> spans;
+  long first = 0;
+  for (const controller::Pattern& p : patterns.patterns) {
+    Span s;
+    s.first = first;
+    s.periods = std::lround(p.duration_ms * 1e-3 / T);
+    s.force = p.axes[2].kind == controller::ModeKind::kForce;
+    if (s.force) s.g = std::make_unique<controller::Expression>(p.axes[2].expression);
+    s.slides = s.force && moves_laterally(p);
+    first += s.periods;
+    spans.push_back(std::move(s));
+  }
+  const auto first_force =
+      std::find_if(spans.begin(), spans.end(), [](const Span& s) { return s.force; });
+  if (first_force == spans.end()) {
+    throw std::invalid_argument(label +
+                                ": no pattern holds a force on Z (fz(t)=F(...)): "
+                                "nothing for the force controller to score");
+  }
+  TaskRunMetrics m;
+  m.label = label;
+  m.tripped = tripped;
+  const std::size_t rows = std::min(t.size(), y.size());
+  const auto reference = [&](const Span& s, long n) { return -(*s.g)((n - s.first) * T); };
+  const Span& f0 = *first_force;
+  m.reference_mn = reference(f0, f0.first);
+  // Reach and overshoot: the first force pattern.
+  m.reach_s = kNaN;
+  long reach_n = -1;
+  double peak = -HUGE_VAL, sum_hold = 0;
+  long n_hold = 0;
+  for (long n = f0.first; n < f0.first + f0.periods; ++n) {
+    if (static_cast<std::size_t>(n) >= rows) break;
+    const double r = reference(f0, n), yn = y[static_cast<std::size_t>(n)];
+    if (!std::isfinite(yn)) continue;
+    if (reach_n < 0 && yn >= (1.0 - kReachBand) * r) {
+      reach_n = n;
+      m.reach_s = t[static_cast<std::size_t>(n)];
+    }
+    if (reach_n >= 0) peak = std::max(peak, (yn - r) / std::fabs(r));
+    if (n >= f0.first + f0.periods - std::lround(1.0 / T)) {
+      sum_hold += (yn - r) / std::fabs(r);
+      ++n_hold;
+    }
+  }
+  m.overshoot_pct = reach_n >= 0 ? 100.0 * std::max(0.0, peak) : 0.0;
+  m.hold_error_pct = n_hold > 0 ? 100.0 * sum_hold / static_cast<double>(n_hold) : kNaN;
+  // Offsets while sliding, RMS over everything after the reach.
+  double sum_sq = 0;
+  long n_sq = 0;
+  std::vector<double> offsets;
+  for (const Span& s : spans) {
+    if (!s.force) continue;
+    double sum = 0;
+    long count = 0;
+    const long skip = std::lround(transient_s / T);
+    for (long n = s.first; n < s.first + s.periods; ++n) {
+      if (static_cast<std::size_t>(n) >= rows || !std::isfinite(y[static_cast<std::size_t>(n)])) {
+        continue;
+      }
+      const double r = reference(s, n), e = (y[static_cast<std::size_t>(n)] - r) / std::fabs(r);
+      // After the reach; a run that never reaches counts all of it, so the cost still
+      // grades how far off it stayed (not a flat penalty the search cannot descend).
+      if (reach_n < 0 || n >= reach_n) sum_sq += e * e, ++n_sq;
+      if (s.slides && n >= s.first + skip) sum += e, ++count;
+    }
+    if (s.slides) offsets.push_back(count > 0 ? 100.0 * sum / static_cast<double>(count) : kNaN);
+  }
+  m.rms_pct = n_sq > 0 ? 100.0 * std::sqrt(sum_sq / static_cast<double>(n_sq)) : kNaN;
+  m.offset_pct = 0.0;
+  for (double o : offsets) m.offset_pct = std::max(m.offset_pct, std::fabs(o));
+  if (!offsets.empty()) m.offset_up_pct = offsets.front();
+  if (offsets.size() > 1) m.offset_down_pct = offsets[1];
+  if (std::any_of(offsets.begin(), offsets.end(), [](double o) { return !std::isfinite(o); })) {
+    m.offset_pct = kNaN;
+  }
+  m.pattern_s = static_cast<double>(f0.periods) * T;
+  return m;
+}
+
 TaskResult run_task(const model::RigParams& rig_params,
                     const controller::CalibrationFile& calibration,
                     const controller::ControlOptions& control, const TuneTask& task,
@@ -161,30 +250,10 @@ TaskResult run_task(const model::RigParams& rig_params,
   const double T = 1.0 / control.frequency_hz;
   for (const auto& [label, text] : task_patterns(task)) {
     controller::PatternFile patterns = controller::parse_pattern_file(text, label);
-    // Each pattern's reference and whether it slides, before the program takes the patterns.
-    struct Span {
-      long first = 0, periods = 0;
-      bool force = false, slides = false;
-      std::unique_ptr<controller::Expression> g;
-    };
-    std::vector<Span> spans;
-    long first = 0;
+    const controller::PatternFile scored = patterns;  // the program takes its own copy
+    long periods = 0;
     for (const controller::Pattern& p : patterns.patterns) {
-      Span s;
-      s.first = first;
-      s.periods = std::lround(p.duration_ms * 1e-3 / T);
-      s.force = p.axes[2].kind == controller::ModeKind::kForce;
-      if (s.force) s.g = std::make_unique<controller::Expression>(p.axes[2].expression);
-      s.slides = s.force && moves_laterally(p);
-      first += s.periods;
-      spans.push_back(std::move(s));
-    }
-    const auto first_force =
-        std::find_if(spans.begin(), spans.end(), [](const Span& s) { return s.force; });
-    if (first_force == spans.end()) {
-      throw std::invalid_argument(label +
-                                  ": no pattern holds a force on Z (fz(t)=F(...)): "
-                                  "nothing for the force controller to score");
+      periods += std::lround(p.duration_ms * 1e-3 / T);
     }
     model::RigParams rig = rig_params;
     rig.seed = seed;
@@ -192,65 +261,13 @@ TaskResult run_task(const model::RigParams& rig_params,
     controller::ControlOptions c = control;
     c.gains[2] = gains;
     controller::ControlProgram program(std::move(patterns), calibration, c, sim.handles());
-    TrueForceSink sink(sim, static_cast<std::size_t>(first) + 2);
+    TrueForceSink sink(sim, static_cast<std::size_t>(periods) + 2);
     const controller::RunSummary summary = program.run(sink);
-
-    TaskRunMetrics m;
-    m.label = label;
-    m.tripped = summary.aborted;
-    const std::size_t rows = sink.t().size();
-    const auto reference = [&](const Span& s, long n) { return -(*s.g)((n - s.first) * T); };
-    const Span& f0 = *first_force;
-    m.reference_mn = reference(f0, f0.first);
-    // Reach and overshoot: the first force pattern.
-    m.reach_s = kNaN;
-    long reach_n = -1;
-    double peak = -HUGE_VAL, sum_hold = 0;
-    long n_hold = 0;
-    for (long n = std::max(f0.first, 1L); n < f0.first + f0.periods; ++n) {
-      if (static_cast<std::size_t>(n) >= rows) break;
-      const double r = reference(f0, n), y = sink.y(static_cast<std::size_t>(n));
-      if (reach_n < 0 && y >= (1.0 - kReachBand) * r) {
-        reach_n = n;
-        m.reach_s = sink.t()[static_cast<std::size_t>(n)];
-      }
-      if (reach_n >= 0) peak = std::max(peak, (y - r) / std::fabs(r));
-      if (n >= f0.first + f0.periods - std::lround(1.0 / T)) {
-        sum_hold += (y - r) / std::fabs(r);
-        ++n_hold;
-      }
-    }
-    m.overshoot_pct = reach_n >= 0 ? 100.0 * std::max(0.0, peak) : 0.0;
-    m.hold_error_pct = n_hold > 0 ? 100.0 * sum_hold / static_cast<double>(n_hold) : kNaN;
-    // Offsets while sliding, RMS over everything after the reach.
-    double sum_sq = 0;
-    long n_sq = 0;
-    std::vector<double> offsets;
-    for (const Span& s : spans) {
-      if (!s.force) continue;
-      double sum = 0;
-      long count = 0;
-      const long skip = std::lround(task.transient_s / T);
-      for (long n = s.first; n < s.first + s.periods; ++n) {
-        if (static_cast<std::size_t>(n) >= rows || n < 1) continue;
-        const double r = reference(s, n),
-                     e = (sink.y(static_cast<std::size_t>(n)) - r) / std::fabs(r);
-        // After the reach; a run that never reaches counts all of it, so the cost still
-        // grades how far off it stayed (not a flat penalty the search cannot descend).
-        if (reach_n < 0 || n >= reach_n) sum_sq += e * e, ++n_sq;
-        if (s.slides && n >= s.first + skip) sum += e, ++count;
-      }
-      if (s.slides) offsets.push_back(count > 0 ? 100.0 * sum / static_cast<double>(count) : kNaN);
-    }
-    m.rms_pct = n_sq > 0 ? 100.0 * std::sqrt(sum_sq / static_cast<double>(n_sq)) : kNaN;
-    m.offset_pct = 0.0;
-    for (double o : offsets) m.offset_pct = std::max(m.offset_pct, std::fabs(o));
-    if (!offsets.empty()) m.offset_up_pct = offsets.front();
-    if (offsets.size() > 1) m.offset_down_pct = offsets[1];
-    if (std::any_of(offsets.begin(), offsets.end(), [](double o) { return !std::isfinite(o); })) {
-      m.offset_pct = kNaN;
-    }
-    m.cost = task_run_cost(m, task, static_cast<double>(f0.periods) * T);
+    std::vector<double> y(sink.t().size());
+    for (std::size_t n = 0; n < y.size(); ++n) y[n] = sink.y(n);
+    TaskRunMetrics m =
+        score_force_run(scored, T, sink.t(), y, summary.aborted, task.transient_s, label);
+    m.cost = task_run_cost(m, task, m.pattern_s);
     result.tripped = result.tripped || m.tripped;
     result.cost += m.cost;
     result.runs.push_back(std::move(m));

@@ -50,6 +50,7 @@
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
 #include "controller/force_pid.h"
+#include "controller/pattern_file.h"
 #include "model/rig.h"
 
 namespace ipamacs::tuning {
@@ -88,7 +89,16 @@ struct TaskRunMetrics {
   double offset_up_pct = 0.0, offset_down_pct = 0.0, rms_pct = 0.0;
   bool tripped = false;
   double cost = 0.0;
+  double pattern_s = 0.0;  ///< the first force pattern's duration (an unreached reach's cost)
 };
+
+/// The metrics of one run from its rows: `t` the log times, `y` the pressing force at each
+/// (NaN where unknown), scored against the F() references of `patterns` (operation period T).
+/// Used by run_task on the true force and by `ipamacs validate` on the logged force. Throws
+/// std::invalid_argument for patterns without a force on Z.
+TaskRunMetrics score_force_run(const controller::PatternFile& patterns, double T,
+                               const std::vector<double>& t, const std::vector<double>& y,
+                               bool tripped, double transient_s, const std::string& label);
 
 struct TaskResult {
   std::vector<TaskRunMetrics> runs;
