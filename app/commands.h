@@ -23,6 +23,7 @@ void add_calibrate(CLI::App& app);
 void add_experiment(CLI::App& app);
 /// `tune`: force-PID gains from simulated step responses (docs/protocols.md#tuning).
 void add_tune(CLI::App& app);
+void add_validate(CLI::App& app);
 /// `rt-check`: the control loop's wake-up latency on this machine.
 void add_rt_check(CLI::App& app);
 /// `emulate gcs`: a PI GCS stage controller in software, the model behind it.

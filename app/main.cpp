@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   ipamacs::app::add_calibrate(app);
   ipamacs::app::add_experiment(app);
   ipamacs::app::add_tune(app);
+  ipamacs::app::add_validate(app);
   ipamacs::app::add_rt_check(app);
   ipamacs::app::add_emulate(app);
   ipamacs::app::add_hw_info(app);

@@ -168,6 +168,13 @@ add_test(NAME cli_tune_task
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tune_task)
 set_tests_properties(cli_tune_task PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
 
+# `ipamacs validate`: the twin against another seed of itself (consistent) and against the
+# plate rig (inconsistent, exit status 5).
+add_test(NAME cli_validate
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/validate.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/validate)
+set_tests_properties(cli_validate PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
+
 # The README's identification workflow end to end (examples/identification_workflow.sh --quick):
 # fit motor, calibrate, fit rig, tune, the gains on the rig; the hidden imperfections recovered.
 add_test(NAME cli_identification_workflow

@@ -241,6 +241,30 @@ TaskRunMetrics score_force_run(const controller::PatternFile& patterns, double T
   return m;
 }
 
+TaskRunMetrics predict_logged_run(const model::RigParams& rig_params,
+                                  const controller::CalibrationFile& calibration,
+                                  const controller::ControlOptions& control,
+                                  const std::string& pattern_text, const std::string& name,
+                                  std::uint64_t seed, double transient_s) {
+  struct Rows final : controller::LogSink {
+    std::vector<double> t, y;
+    void write(const controller::LogRow& row) noexcept override {
+      t.push_back(row.time_s);
+      y.push_back(-row.force_mn[1]);
+    }
+  };
+  controller::PatternFile patterns = controller::parse_pattern_file(pattern_text, name);
+  const controller::PatternFile scored = patterns;
+  model::RigParams rig = rig_params;
+  rig.seed = seed;
+  hw::SimRig sim(rig);
+  controller::ControlProgram program(std::move(patterns), calibration, control, sim.handles());
+  Rows rows;
+  const controller::RunSummary summary = program.run(rows);
+  return score_force_run(scored, 1.0 / control.frequency_hz, rows.t, rows.y, summary.aborted,
+                         transient_s, name);
+}
+
 TaskResult run_task(const model::RigParams& rig_params,
                     const controller::CalibrationFile& calibration,
                     const controller::ControlOptions& control, const TuneTask& task,

@@ -115,6 +115,15 @@ TaskResult run_task(const model::RigParams& rig, const controller::CalibrationFi
                     const controller::ControlOptions& control, const TuneTask& task,
                     const controller::ForcePidGains& gains, std::uint64_t seed);
 
+/// One run of `pattern_text` on a SimRig of `rig` (noise seed `seed`) with `control` as given
+/// (its gains), scored by score_force_run on the logged normal force — what a hardware run's
+/// log has, so a prediction compares with a measurement (`ipamacs validate`).
+TaskRunMetrics predict_logged_run(const model::RigParams& rig,
+                                  const controller::CalibrationFile& calibration,
+                                  const controller::ControlOptions& control,
+                                  const std::string& pattern_text, const std::string& name,
+                                  std::uint64_t seed, double transient_s = 0.5);
+
 /// The cost rule of the header for one run's metrics.
 double task_run_cost(const TaskRunMetrics& m, const TuneTask& task, double pattern_s);
 

@@ -11,6 +11,7 @@
 #include "model/rig_file.h"
 #include "model/rig_table.h"
 #include "tuning/tuner.h"
+#include "tuning/validation.h"
 #include "tuning/variants.h"
 
 namespace ipamacs::tuning {
@@ -225,6 +226,35 @@ TEST(Variants, ErrorsSayWhere) {
             std::string::npos)
       << error("motor.resistanse_ohm = [1, 2]\n");
   EXPECT_NE(error("").find("no ranges"), std::string::npos);
+}
+
+// The verdict by hand: the twin's reach over its runs spans [1.0, 1.2] s; its nominal seeds
+// 1.0, 1.05, 1.1, 1.15, 1.2 have s = 0.0791, so one more run of that plant lies within
+// t_{0.995,4}·s·√(1 + 1/5) = 4.604·0.0791·1.0954 = 0.399 of them (99 %), + T = 0.419: 1.55 is
+// within 1.2 + 0.419, 1.70 is not. An offset no twin run reached and the measurement did not
+// either is consistent; one only the measurement reached is not.
+TEST(Validation, VerdictByHand) {
+  std::vector<TaskRunMetrics> p(5);
+  for (int i = 0; i < 5; ++i) p[i].reach_s = 1.0 + 0.05 * i, p[i].offset_pct = NAN;
+  const std::vector<TaskRunMetrics> nominal = p;
+  TaskRunMetrics m;
+  m.reach_s = 1.55, m.offset_pct = NAN;
+  std::vector<ValidationRow> r = validation_rows(p, nominal, m, 0.02);
+  ASSERT_EQ(r[0].metric, "reach_s");
+  const double s = std::sqrt(0.025 / 4);
+  EXPECT_NEAR(r[0].widening, 4.604 * s * std::sqrt(1.2) + 0.02, 1e-12);
+  EXPECT_DOUBLE_EQ(r[0].predicted_min, 1.0);
+  EXPECT_DOUBLE_EQ(r[0].predicted_max, 1.2);
+  EXPECT_NEAR(r[0].predicted_mean, 1.1, 1e-12);
+  EXPECT_TRUE(r[0].consistent);
+  EXPECT_TRUE(r[3].consistent);  // offset: neither side has one
+  m.reach_s = 1.70, m.offset_pct = 3.0;
+  r = validation_rows(p, nominal, m, 0.02);
+  EXPECT_FALSE(r[0].consistent);
+  EXPECT_FALSE(r[3].consistent);
+  EXPECT_NE(validation_table(r).find("| reach_s | 1.1 [1, 1.2] | 0.419 | 1.7 | inconsistent |"),
+            std::string::npos)
+      << validation_table(r);
 }
 
 }  // namespace
