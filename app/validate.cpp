@@ -63,8 +63,9 @@ std::vector<tuning::PlantVariant> twin_plants(const ValidateOptions& o) {
   const auto seed = static_cast<std::uint64_t>(o.variant_seed);
   if (o.variants > 0) {
     if (o.variant_ranges.empty() == o.variants_from.empty()) {
-      throw std::invalid_argument("--variants: give --variant-ranges FILE or --variants-from "
-                                  "FITTED (one of them)");
+      throw std::invalid_argument(
+          "--variants: give --variant-ranges FILE or --variants-from "
+          "FITTED (one of them)");
     }
     std::vector<tuning::PlantVariant> v;
     if (!o.variant_ranges.empty()) {
@@ -73,7 +74,8 @@ std::vector<tuning::PlantVariant> twin_plants(const ValidateOptions& o) {
     } else {
       const auto u =
           model::rig_fit_uncertainty(model::load_rig_toml(o.variants_from), o.variants_from);
-      if (!u) throw std::invalid_argument("--variants-from " + o.variants_from + ": no [fit] table");
+      if (!u)
+        throw std::invalid_argument("--variants-from " + o.variants_from + ": no [fit] table");
       v = tuning::sample_fit_variants(table, source, *u, o.variants, seed);
     }
     plants.insert(plants.end(), v.begin(), v.end());
@@ -133,11 +135,12 @@ void run_validate(ValidateOptions& o) {
   std::vector<double> y = log.column(log.find("force_z_mn"));
   for (double& v : y) v = -v;
   const controller::PatternFile patterns = controller::parse_pattern_file(text, o.pattern);
-  const tuning::TaskRunMetrics measured = tuning::score_force_run(
-      patterns, 1.0 / control.frequency_hz, t, y, r.outcome() != session::Outcome::kCompleted,
-      0.5, o.pattern);
+  const tuning::TaskRunMetrics measured =
+      tuning::score_force_run(patterns, 1.0 / control.frequency_hz, t, y,
+                              r.outcome() != session::Outcome::kCompleted, 0.5, o.pattern);
   const std::vector<tuning::TaskRunMetrics> nominal(predicted.begin(), predicted.begin() + n);
-  const auto rows = tuning::validation_rows(predicted, nominal, measured, 1.0 / control.frequency_hz);
+  const auto rows =
+      tuning::validation_rows(predicted, nominal, measured, 1.0 / control.frequency_hz);
   const std::string table = tuning::validation_table(rows);
   std::string md = "Validate " + o.pattern + ": twin " + o.twin + " (" +
                    std::to_string(plants.size()) + " plants × " + std::to_string(n) +
@@ -187,8 +190,9 @@ void add_validate(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Directory for the report and the measured log")
       ->capture_default_str();
-  cmd->footer("Exit status: 0 every metric consistent, 5 some inconsistent (the report says "
-              "which), 1 input refused, 3/4/128+N as 'ipamacs run'.");
+  cmd->footer(
+      "Exit status: 0 every metric consistent, 5 some inconsistent (the report says "
+      "which), 1 input refused, 3/4/128+N as 'ipamacs run'.");
   cmd->callback([o]() { run_validate(*o); });
 }
 

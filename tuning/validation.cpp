@@ -16,10 +16,10 @@ double t995(std::size_t df) {
     std::size_t df;
     double t;
   };
-  static const Entry table[] = {{1, 63.657}, {2, 9.925}, {3, 5.841}, {4, 4.604}, {5, 4.032},
-                                {6, 3.707},  {7, 3.499}, {8, 3.355}, {9, 3.250}, {10, 3.169},
-                                {12, 3.055}, {15, 2.947}, {20, 2.845}, {30, 2.750}, {60, 2.660},
-                                {120, 2.617}};
+  static const Entry table[] = {{1, 63.657}, {2, 9.925},  {3, 5.841},  {4, 4.604},
+                                {5, 4.032},  {6, 3.707},  {7, 3.499},  {8, 3.355},
+                                {9, 3.250},  {10, 3.169}, {12, 3.055}, {15, 2.947},
+                                {20, 2.845}, {30, 2.750}, {60, 2.660}, {120, 2.617}};
   double t = 2.576;  // df → ∞
   for (auto it = std::rbegin(table); it != std::rend(table); ++it) {
     if (df >= it->df) return it == std::rbegin(table) && df > 120 ? t : it->t;
@@ -51,12 +51,14 @@ std::vector<ValidationRow> validation_rows(const std::vector<TaskRunMetrics>& pr
     for (const TaskRunMetrics& p : predicted) {
       const double v = p.*m.field;
       finite = finite && std::isfinite(v);
-      r.predicted_min = std::min(r.predicted_min, v), r.predicted_max = std::max(r.predicted_max, v);
+      r.predicted_min = std::min(r.predicted_min, v),
+      r.predicted_max = std::max(r.predicted_max, v);
       sum += v;
     }
     r.predicted_mean = predicted.empty() ? NAN : sum / static_cast<double>(predicted.size());
     double mean = 0, var = 0;
-    for (const TaskRunMetrics& n : nominal) mean += n.*m.field / static_cast<double>(nominal.size());
+    for (const TaskRunMetrics& n : nominal)
+      mean += n.*m.field / static_cast<double>(nominal.size());
     for (const TaskRunMetrics& n : nominal) var += std::pow(n.*m.field - mean, 2);
     const std::size_t k = nominal.size();
     const double sd = k > 1 ? std::sqrt(var / static_cast<double>(k - 1)) : 0;
@@ -69,8 +71,8 @@ std::vector<ValidationRow> validation_rows(const std::vector<TaskRunMetrics>& pr
       r.consistent = !finite && !std::isfinite(r.measured);
       if (!finite) r.predicted_min = r.predicted_max = r.predicted_mean = NAN;
     } else {
-      r.consistent = r.measured >= r.predicted_min - r.widening &&
-                     r.measured <= r.predicted_max + r.widening;
+      r.consistent =
+          r.measured >= r.predicted_min - r.widening && r.measured <= r.predicted_max + r.widening;
     }
     out.push_back(r);
   }
@@ -79,7 +81,8 @@ std::vector<ValidationRow> validation_rows(const std::vector<TaskRunMetrics>& pr
 
 std::string validation_table(const std::vector<ValidationRow>& rows) {
   std::string s =
-      "| metric | twin mean [min, max] | ± noise | measured | verdict |\n|---|---:|---:|---:|---|\n";
+      "| metric | twin mean [min, max] | ± noise | measured | verdict "
+      "|\n|---|---:|---:|---:|---|\n";
   for (const ValidationRow& r : rows) {
     s += core::format("| %s | %.4g [%.4g, %.4g] | %.3g | %.4g | %s |\n", r.metric.c_str(),
                       r.predicted_mean, r.predicted_min, r.predicted_max, r.widening, r.measured,

@@ -8,8 +8,8 @@
 // variants and seeds, widened by what noise alone moves one more run by — the half-width of a
 // 99 % prediction interval from the nominal twin's k seeds, w = t_{0.995, k−1}·s·√(1 + 1/k),
 // s their standard deviation (0 with one seed: then only the range counts; use ≥ 4) — and for
-// the time to reach by one operation period (its resolution); else *inconsistent*. A metric the twin or the measurement cannot give (never reached) is
-// *inconsistent* unless both cannot.
+// the time to reach by one operation period (its resolution); else *inconsistent*. A metric the
+// twin or the measurement cannot give (never reached) is *inconsistent* unless both cannot.
 //
 //   std::vector<ValidationRow> rows = validation_rows(predicted, nominal, measured, T);
 #include <string>
