@@ -29,3 +29,8 @@ add_executable(rig_fit_bench rig_fit_bench.cpp)
 target_link_libraries(rig_fit_bench PRIVATE ipamacs::identification benchmark::benchmark)
 target_include_directories(rig_fit_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(rig_fit_bench PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# `ipamacs tune --task slide` over plant variants (issue 18): 8 variants × 4 seeds ≤ 90 s.
+add_executable(tune_task_bench tune_task_bench.cpp)
+target_link_libraries(tune_task_bench PRIVATE ipamacs::tuning benchmark::benchmark)
+target_include_directories(tune_task_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(tune_task_bench PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
