@@ -34,10 +34,10 @@ Setup make_setup() {
   Setup s;
   const std::string source = "published.toml (the wedge protocol)";
   s.table = model::resolve_rig_base(
-      model::parse_rig_toml(model::protocol_overlay_text(
-                                IPAMACS_SOURCE_DIR "/data/rig/published.toml", "wedge", "wedge",
-                                model::kWedgeEnvironmentToml),
-                            source),
+      model::parse_rig_toml(
+          model::protocol_overlay_text(IPAMACS_SOURCE_DIR "/data/rig/published.toml", "wedge",
+                                       "wedge", model::kWedgeEnvironmentToml),
+          source),
       source);
   s.problem.rig = model::rig_params_from_table(s.table, source);
   s.problem.calibration = controller::load_calibration_file(
@@ -48,8 +48,7 @@ Setup make_setup() {
   s.options.seeds = 4;
   s.options.variants = tuning::make_variants(
       s.table, source,
-      tuning::load_variant_ranges(IPAMACS_SOURCE_DIR "/data/variants/published_30pct.toml"), 8,
-      1);
+      tuning::load_variant_ranges(IPAMACS_SOURCE_DIR "/data/variants/published_30pct.toml"), 8, 1);
   s.options.robust = tuning::parse_robust("worst");
   s.options.feedforward = true;
   s.options.anti_windup = true;
@@ -100,6 +99,6 @@ int main(int argc, char** argv) {
       {{"BM_TuneSlideEightVariantsFourSeeds",
         "tune --task slide, 8 variants x 4 seeds, default budget, 2 cores", 90.0, "s_per_tune",
         true},
-       {"BM_TuneSlideEightVariantsFourSeeds", "its tuned gains: worst-variant 1 mN offset [%]",
-        8.0, "worst_offset_pct", true}});
+       {"BM_TuneSlideEightVariantsFourSeeds", "its tuned gains: worst-variant 1 mN offset [%]", 8.0,
+        "worst_offset_pct", true}});
 }
