@@ -78,8 +78,11 @@ TEST(GcsEmulator, MoveTakesTheTrapezoidsTimeAndEndsOnTarget) {
   EXPECT_FALSE(on_target(*gcs, "1"));
   EXPECT_EQ(gcs->query_double("MOV? 1", "1"), 0.2);
   ASSERT_TRUE(testing::wait_until([&] { return on_target(*gcs, "1"); }, 2.0));
-  // 0.2 mm at 2 mm/s with 200 mm/s² ramps: 0.01 + 0.09 + 0.01 s. Real time cannot be beaten.
-  EXPECT_GE(testing::wall_s() - t0, 0.11);
+  // 0.2 mm at 2 mm/s with 200 mm/s² ramps: 0.01 + 0.09 + 0.01 s. Real time cannot be beaten,
+  // up to one servo cycle: the model steps in whole cycles until its time is ≥ the clock
+  // (Stage::run_until), so it runs up to 409.6 µs ahead, and the profile's end can be seen that
+  // much before the wall clock gets there (it failed so once under TSan: 0.109967 s).
+  EXPECT_GE(testing::wall_s() - t0, 0.11 - 409.6e-6);
   EXPECT_NEAR(gcs->query_double("POS? 1", "1"), 0.2, o.on_target_window_mm);
   const GcsAxisSnapshot s = emu.axis(0);
   EXPECT_FALSE(s.moving);
