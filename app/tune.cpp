@@ -213,31 +213,9 @@ void run_tune(const TuneCliOptions& o) {
 
   tuning::TuneOptions t;
   t.task = task;
-  if (o.variants > 0) {
-    if (o.variant_ranges.empty() == o.variants_from.empty()) {
-      throw std::invalid_argument("--variants " + std::to_string(o.variants) +
-                                  ": give where they come from, either --variant-ranges "
-                                  "FILE.toml or --variants-from FITTED.toml");
-    }
-    const auto seed = static_cast<std::uint64_t>(o.variant_seed);
-    if (!o.variant_ranges.empty()) {
-      t.variants = tuning::make_variants(
-          rig_table, rig_source, tuning::load_variant_ranges(o.variant_ranges), o.variants, seed);
-    } else {
-      const toml::table fitted = model::load_rig_toml(o.variants_from);
-      const auto u = model::rig_fit_uncertainty(fitted, o.variants_from);
-      if (!u) {
-        throw std::invalid_argument(
-            "--variants-from " + o.variants_from +
-            ": no [fit] table (the uncertainty `fit motor --out` / `fit rig --out` write; a fit "
-            "to published ranges has none: use --variant-ranges)");
-      }
-      t.variants = tuning::sample_fit_variants(rig_table, rig_source, *u, o.variants, seed);
-    }
-  } else if (!o.variant_ranges.empty() || !o.variants_from.empty()) {
-    throw std::invalid_argument(
-        "--variant-ranges / --variants-from: give the number of variants, --variants N");
-  }
+  t.variants =
+      tuning::variants_from_files(rig_table, rig_source, o.variants, o.variant_ranges,
+                                  o.variants_from, static_cast<std::uint64_t>(o.variant_seed));
   t.robust = tuning::parse_robust(o.robust);
   t.objective = tuning::parse_objective(o.objective);
   t.max_overshoot_pct = o.max_overshoot;

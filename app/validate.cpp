@@ -60,26 +60,10 @@ std::vector<tuning::PlantVariant> twin_plants(const ValidateOptions& o) {
   }
   std::vector<tuning::PlantVariant> plants{
       {"nominal", "the twin as fitted", model::rig_params_from_table(table, source)}};
-  const auto seed = static_cast<std::uint64_t>(o.variant_seed);
-  if (o.variants > 0) {
-    if (o.variant_ranges.empty() == o.variants_from.empty()) {
-      throw std::invalid_argument(
-          "--variants: give --variant-ranges FILE or --variants-from "
-          "FITTED (one of them)");
-    }
-    std::vector<tuning::PlantVariant> v;
-    if (!o.variant_ranges.empty()) {
-      v = tuning::make_variants(table, source, tuning::load_variant_ranges(o.variant_ranges),
-                                o.variants, seed);
-    } else {
-      const auto u =
-          model::rig_fit_uncertainty(model::load_rig_toml(o.variants_from), o.variants_from);
-      if (!u)
-        throw std::invalid_argument("--variants-from " + o.variants_from + ": no [fit] table");
-      v = tuning::sample_fit_variants(table, source, *u, o.variants, seed);
-    }
-    plants.insert(plants.end(), v.begin(), v.end());
-  }
+  const std::vector<tuning::PlantVariant> v =
+      tuning::variants_from_files(table, source, o.variants, o.variant_ranges, o.variants_from,
+                                  static_cast<std::uint64_t>(o.variant_seed));
+  plants.insert(plants.end(), v.begin(), v.end());
   return plants;
 }
 

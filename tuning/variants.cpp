@@ -164,4 +164,33 @@ std::vector<PlantVariant> sample_fit_variants(const toml::table& rig_table,
   return out;
 }
 
+std::vector<PlantVariant> variants_from_files(const toml::table& rig_table,
+                                              const std::string& source, int n,
+                                              const std::string& ranges_file,
+                                              const std::string& fitted_file, std::uint64_t seed) {
+  if (n == 0) {
+    if (!ranges_file.empty() || !fitted_file.empty()) {
+      throw std::invalid_argument(
+          "--variant-ranges / --variants-from: give the number of variants, --variants N");
+    }
+    return {};
+  }
+  if (ranges_file.empty() == fitted_file.empty()) {
+    throw std::invalid_argument("--variants " + std::to_string(n) +
+                                ": give where they come from, either --variant-ranges "
+                                "FILE.toml or --variants-from FITTED.toml");
+  }
+  if (!ranges_file.empty()) {
+    return make_variants(rig_table, source, load_variant_ranges(ranges_file), n, seed);
+  }
+  const auto u = model::rig_fit_uncertainty(model::load_rig_toml(fitted_file), fitted_file);
+  if (!u) {
+    throw std::invalid_argument(
+        "--variants-from " + fitted_file +
+        ": no [fit] table (the uncertainty `fit motor --out` / `fit rig --out` write; a fit "
+        "to published ranges has none: use --variant-ranges)");
+  }
+  return sample_fit_variants(rig_table, source, *u, n, seed);
+}
+
 }  // namespace ipamacs::tuning

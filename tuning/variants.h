@@ -57,6 +57,16 @@ std::vector<PlantVariant> sample_fit_variants(const toml::table& rig_table,
                                               const model::RigFitUncertainty& fit, int n,
                                               std::uint64_t seed);
 
+/// The variants a command line asks for (`tune` and `validate`: --variants N with one of
+/// --variant-ranges RANGES or --variants-from FITTED): make_variants over the ranges file, or
+/// sample_fit_variants over the fitted file's [fit] table; none for N = 0. Throws
+/// std::invalid_argument for N > 0 with neither or both files, a file without N, or a fitted
+/// file without a [fit] table.
+std::vector<PlantVariant> variants_from_files(const toml::table& rig_table,
+                                              const std::string& source, int n,
+                                              const std::string& ranges_file,
+                                              const std::string& fitted_file, std::uint64_t seed);
+
 /// N variants of the rig whose merged table is `rig_table` (`source` names it in messages),
 /// "v1"…"vN", each with `about` listing its values. Throws as described above.
 std::vector<PlantVariant> make_variants(const toml::table& rig_table, const std::string& source,
