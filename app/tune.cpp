@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -17,11 +18,14 @@
 #include "app/plot.h"
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
+#include "controller/gains_file.h"
 #include "controller/smoothing.h"
 #include "core/input_file.h"
+#include "core/number_format.h"
 #include "model/rig_file.h"
 #include "model/rig_table.h"
 #include "model/rig_toml.h"
+#include "tuning/shard.h"
 #include "tuning/task.h"
 #include "tuning/tuner.h"
 #include "tuning/variants.h"
@@ -73,7 +77,65 @@ struct TuneCliOptions {
   std::string variants_from;
   std::string robust = "mean";
   std::int64_t variant_seed = 1;
+  // Sweeps beyond one machine (tuning/shard.h).
+  int starts = 0;
+  std::string evaluate;
+  std::string shard;
+  std::vector<std::string> merge;
+  std::string given;  // the options as given, in declaration order (fingerprint, header)
 };
+
+// " --name value…" for every option given on the command line but those in `skip`.
+std::string given_options(const CLI::App& cmd, const std::vector<std::string>& skip) {
+  std::string out;
+  for (const CLI::Option* opt : cmd.get_options()) {
+    const std::string name = opt->get_name();
+    if (opt->count() == 0 || std::find(skip.begin(), skip.end(), name) != skip.end()) continue;
+    out += " " + name;
+    if (opt->get_expected_min() == 0) continue;  // a flag
+    for (const std::string& v : opt->results()) out += " " + v;
+  }
+  return out;
+}
+
+// FNV-1a, 64 bit: a stable digest of the inputs' texts for the sweep's fingerprint.
+std::string digest(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (const unsigned char c : text) h = (h ^ c) * 1099511628211ULL;
+  char b[20];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+
+void merge_shards(const TuneCliOptions& o) {
+  if (!o.out.empty()) check_outputs({{"--out", "gains file", o.out}}, {});
+  const tuning::MergedResult m = tuning::merge_partial_results(o.merge);
+  std::printf("tune --merge: %zu shard files of one %s (options:%s)\n", o.merge.size(),
+              m.result.evaluated ? "evaluation" : "multi-start search", m.fingerprint.c_str());
+  std::fputs(m.result.report().c_str(), stdout);
+  if (!o.out.empty()) {
+    if (m.result.evaluated) {
+      throw std::invalid_argument("--out " + o.out +
+                                  ": an evaluation (--evaluate) has no new gains to write");
+    }
+    write_text_atomically(o.out, tuning::gains_file_text(m.result, m.problem));
+    std::printf("  gains:     %s (ipamacs run --gains %s)\n", o.out.c_str(), o.out.c_str());
+  }
+}
+
+// One line per unit of a partial evaluation (the merge reports the whole).
+std::string sweep_units_text(const tuning::TuneResult& r) {
+  std::string out;
+  for (const tuning::SweepUnit& u : r.sweep) {
+    const std::string variant = r.variant_names.empty() ? "nominal" : r.variant_names[u.variant];
+    out += core::format("  unit %-4zu %-8s %-16s given cost %-10.4g%s published %-10.4g%s\n",
+                        u.index, variant.c_str(),
+                        u.gains.run.label.empty() ? "step" : u.gains.run.label.c_str(),
+                        u.gains.cost, u.gains.tripped ? " TRIPS" : "", u.published.cost,
+                        u.published.tripped ? " TRIPS" : "");
+  }
+  return out;
+}
 
 tuning::TaskWeights parse_weights(const std::string& spec) {
   tuning::TaskWeights w;
@@ -141,7 +203,22 @@ void plot_steps(const std::string& png, const tuning::ForceStepProblem& p,
 }
 
 void run_tune(const TuneCliOptions& o) {
-  check_outputs({{"--out", "gains file", o.out}, {"--plot", "plot", o.plot}},
+  if (!o.merge.empty()) {
+    merge_shards(o);
+    return;
+  }
+  if (!o.shard.empty() && o.out.empty()) {
+    throw std::invalid_argument("--shard " + o.shard +
+                                ": needs --out PART.toml, the partial result file that "
+                                "`tune --merge` combines");
+  }
+  if (!o.evaluate.empty() && !o.out.empty() && o.shard.empty()) {
+    throw std::invalid_argument("--out " + o.out +
+                                ": --evaluate writes no gains file (with --shard, --out is the "
+                                "partial result)");
+  }
+  check_outputs({{"--out", o.shard.empty() ? "gains file" : "partial result file", o.out},
+                 {"--plot", "plot", o.plot}},
                 {{"--rig", "rig file", o.rig}, {"--calib", "calibration file", o.calib}});
   if (o.axis != "z") {
     throw std::runtime_error("--axis " + o.axis +
@@ -230,6 +307,16 @@ void run_tune(const TuneCliOptions& o) {
   t.feedforward = o.feedforward;
   t.feedforward_window_s = o.feedforward_window;
   t.two_dof = o.two_dof;
+  t.starts = o.starts;
+  if (!o.shard.empty()) t.shard = tuning::parse_shard(o.shard);
+  controller::ForcePidGains given;
+  if (!o.evaluate.empty()) {
+    const controller::GainsFile g = controller::load_gains_file(o.evaluate);
+    given = g.gains[2];
+    p.control.pid_form = g.form;
+    if (o.starts > 0) throw std::invalid_argument("--evaluate and --starts: evaluate or search");
+    if (!o.plot.empty()) throw std::invalid_argument("--plot: not with --evaluate");
+  }
   const bool tty = isatty(fileno(stderr));
   t.progress = [tty](const tuning::TuneProgress& s) {
     if (s.evaluations % 10 != 0) return;
@@ -253,9 +340,31 @@ void run_tune(const TuneCliOptions& o) {
             ? ""
             : (", " + std::to_string(t.variants.size()) + " variants (" + o.robust + ")").c_str());
   }
+  if (!o.shard.empty()) std::printf("  shard %s: this process runs its share\n", o.shard.c_str());
   std::fflush(stdout);
-  const tuning::TuneResult r = tuning::tune(p, t);
+  const tuning::TuneResult r =
+      o.evaluate.empty() ? tuning::tune(p, t) : tuning::evaluate_sweep(p, given, t);
   if (tty) std::fprintf(stderr, "\r%100s\r", "");
+  if (!o.shard.empty()) {
+    // The sweep's identity: the options as given (but where this share goes) and digests of
+    // what the files resolved to, so shards of different inputs do not merge.
+    std::ostringstream rig_text;
+    rig_text << rig_table;
+    std::string variants;
+    for (const tuning::PlantVariant& v : t.variants) variants += v.name + ":" + v.about + "\n";
+    const std::string fingerprint =
+        o.given + " [rig " + digest(rig_text.str()) + ", calibration " +
+        digest(core::read_input_file(o.calib, {1 << 20, "calibration file"})) + ", variants " +
+        digest(variants) + ", task " + digest(task.pattern_text) + "]";
+    std::fputs((r.evaluated && !t.shard.whole() ? sweep_units_text(r) : r.report()).c_str(),
+               stdout);
+    write_text_atomically(
+        o.out, tuning::partial_result_text(r, p, fingerprint,
+                                           "ipamacs tune" + o.given + " --shard " + o.shard));
+    std::printf("  partial:   %s (shard %s; combine all with ipamacs tune --merge)\n",
+                o.out.c_str(), o.shard.c_str());
+    return;
+  }
   std::fputs(r.report().c_str(), stdout);
   if (!o.out.empty()) {
     write_text_atomically(o.out, tuning::gains_file_text(r, p));
@@ -410,9 +519,29 @@ void add_tune(CLI::App& app) {
   cmd->add_flag("--two-dof", o->two_dof,
                 "2-DOF form for every candidate: derivative on the measurement, set-point weight "
                 "b searched in [0, 1] (version-2 gains file)");
-  cmd->add_option("--out", o->out, "Write the gains file (TOML)");
+  cmd->add_option("--starts", o->starts,
+                  "Multi-start global stage instead of --algorithm: M independent local searches "
+                  "(--local, --local-evals each) from the published gains and M - 1 Halton "
+                  "points of the box; shardable")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  cmd->add_option("--evaluate", o->evaluate,
+                  "No search: evaluate this gains file and the published gains on the task over "
+                  "every variant x cell (the wedge grid's runs), with the same report; shardable");
+  cmd->add_option("--shard", o->shard,
+                  "K/N: run share K of N of the independent units (--starts, --evaluate) and "
+                  "write a partial result to --out (docs/protocols.md#shards)");
+  cmd->add_option("--merge", o->merge,
+                  "Combine the partial results of every shard (FILES...) into the one-process "
+                  "result; --out writes the gains file")
+      ->expected(1, -1);
+  cmd->add_option("--out", o->out,
+                  "Write the gains file (TOML); with --shard the partial result file");
   cmd->add_option("--plot", o->plot, "Draw tuned vs published step responses (PNG)");
-  cmd->callback([o]() { run_tune(*o); });
+  cmd->callback([o, cmd]() {
+    o->given = given_options(*cmd, {"--shard", "--out", "--threads", "--merge", "--plot"});
+    run_tune(*o);
+  });
 }
 
 }  // namespace ipamacs::app

@@ -97,7 +97,7 @@ target_compile_definitions(experiments_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJE
 gtest_discover_tests(experiments_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(tuning_tests tuning/loop_analysis_test.cpp tuning/step_metrics_test.cpp
-               tuning/tuner_test.cpp tuning/task_test.cpp)
+               tuning/tuner_test.cpp tuning/task_test.cpp tuning/shard_test.cpp)
 target_link_libraries(tuning_tests PRIVATE ipamacs::tuning GTest::gtest GTest::gtest_main)
 target_compile_definitions(tuning_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(tuning_tests DISCOVERY_TIMEOUT 60)
@@ -167,6 +167,11 @@ add_test(NAME cli_tune_task
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tune_task.sh $<TARGET_FILE:ipamacs>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tune_task)
 set_tests_properties(cli_tune_task PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
+# `ipamacs tune --shard K/N` + `tune --merge`: shards merge into the one-process result.
+add_test(NAME cli_tune_shard
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tune_shard.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tune_shard)
+set_tests_properties(cli_tune_shard PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
 
 # `ipamacs validate`: the twin against another seed of itself (consistent) and against the
 # plate rig (inconsistent, exit status 5).

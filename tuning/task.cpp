@@ -113,6 +113,24 @@ TaskKind parse_task_kind(const std::string& spec) {
   return TaskKind::kPattern;
 }
 
+std::vector<TuneTask> task_cells(const TuneTask& t) {
+  if (t.kind == TaskKind::kStep || t.kind == TaskKind::kPattern) return {t};
+  const std::vector<double> velocities = t.kind == TaskKind::kSlide
+                                             ? std::vector<double>{t.velocities_mm_s.front()}
+                                             : t.velocities_mm_s;
+  std::vector<TuneTask> out;
+  for (double f : t.forces_mn) {
+    for (double v : velocities) {
+      TuneTask cell = t;
+      cell.kind = TaskKind::kSlide;
+      cell.forces_mn = {f};
+      cell.velocities_mm_s = {v};
+      out.push_back(std::move(cell));
+    }
+  }
+  return out;
+}
+
 std::vector<std::pair<std::string, std::string>> task_patterns(const TuneTask& t) {
   std::vector<std::pair<std::string, std::string>> out;
   if (t.kind == TaskKind::kPattern) {
@@ -120,21 +138,16 @@ std::vector<std::pair<std::string, std::string>> task_patterns(const TuneTask& t
     return out;
   }
   if (t.kind == TaskKind::kStep) return out;
-  const std::vector<double> velocities = t.kind == TaskKind::kSlide
-                                             ? std::vector<double>{t.velocities_mm_s.front()}
-                                             : t.velocities_mm_s;
   const auto ms = [](double s) { return std::to_string(std::lround(s * 1e3)); };
-  for (double f : t.forces_mn) {
-    for (double v : velocities) {
-      const std::string force = "fz(t)=F(" + num(-f) + ")";
-      std::string text = "dt=" + ms(t.hold_s) + ": fx(t)=0, fy(t)=0, " + force +
-                         ", videoRate=0;\n" + "dt=" + ms(t.slide_s) + ": fx(t)=" + num(v) +
-                         "*t, fy(t)=0, " + force + ", videoRate=0;\n" + "dt=" + ms(t.slide_s) +
-                         ": fx(t)=" + num(-v) + "*t, fy(t)=0, " + force + ", videoRate=0;\n" +
-                         "dt=" + ms(t.final_s) + ": fx(t)=0, fy(t)=0, " + force +
-                         ", videoRate=0;\n";
-      out.push_back({core::format("%g mN, %g mm/s", f, v), std::move(text)});
-    }
+  for (const TuneTask& cell : task_cells(t)) {
+    const double f = cell.forces_mn.front(), v = cell.velocities_mm_s.front();
+    const std::string force = "fz(t)=F(" + num(-f) + ")";
+    std::string text = "dt=" + ms(t.hold_s) + ": fx(t)=0, fy(t)=0, " + force + ", videoRate=0;\n" +
+                       "dt=" + ms(t.slide_s) + ": fx(t)=" + num(v) + "*t, fy(t)=0, " + force +
+                       ", videoRate=0;\n" + "dt=" + ms(t.slide_s) + ": fx(t)=" + num(-v) +
+                       "*t, fy(t)=0, " + force + ", videoRate=0;\n" + "dt=" + ms(t.final_s) +
+                       ": fx(t)=0, fy(t)=0, " + force + ", videoRate=0;\n";
+    out.push_back({core::format("%g mN, %g mm/s", f, v), std::move(text)});
   }
   return out;
 }

@@ -106,6 +106,10 @@ struct TaskResult {
   bool tripped = false;
 };
 
+/// The task's independent cells, one task per run in task_patterns' order (slide, wedge-grid:
+/// a slide at one force and velocity each; a pattern or the step: the task itself).
+std::vector<TuneTask> task_cells(const TuneTask& task);
+
 /// The task's pattern texts, one per run (slide: one per force × velocity).
 std::vector<std::pair<std::string, std::string>> task_patterns(const TuneTask& task);
 

@@ -80,17 +80,6 @@ double seed_cost(const ForceStepProblem& p, const ForceStepResponse& r, const Tu
   return 0.0;
 }
 
-void add(StepMetrics& sum, const StepMetrics& m, double w) {
-  sum.rise_time_s += w * m.rise_time_s;
-  sum.settling_time_s += w * m.settling_time_s;
-  sum.overshoot_pct += w * m.overshoot_pct;
-  sum.steady_state_error += w * m.steady_state_error;
-  sum.time_to_reach_s += w * m.time_to_reach_s;
-  sum.mse += w * m.mse;
-  sum.itae += w * m.itae;
-  sum.samples += m.samples;
-}
-
 nlopt::algorithm global_algorithm(const std::string& name) {
   if (name == "direct-l") return nlopt::GN_DIRECT_L;
   if (name == "crs2") return nlopt::GN_CRS2_LM;
@@ -178,6 +167,43 @@ void run_nlopt(nlopt::opt& opt, std::vector<double>& x) {
   }
 }
 
+// The search box of `options` (lo, hi per dimension, see point_of()).
+void search_box(const TuneOptions& options, std::vector<double>& lo, std::vector<double>& hi) {
+  const GainBounds& b = options.bounds;
+  lo = {std::log10(b.g_min), std::log10(b.ti_min), b.td_min};
+  hi = {std::log10(b.g_max), std::log10(b.ti_max), b.td_max};
+  if (options.schedule) {
+    lo.insert(lo.end(), {std::log10(b.factor_min), std::log10(b.band_min_mn)});
+    hi.insert(hi.end(), {std::log10(b.factor_max), std::log10(b.band_max_mn)});
+  }
+  if (options.feedforward) lo.push_back(0.0), hi.push_back(1.5);
+  if (options.two_dof) lo.push_back(0.0), hi.push_back(1.0);
+}
+
+// The radical inverse of i in `base`: the i-th Halton coordinate in [0, 1).
+double radical_inverse(unsigned i, unsigned base) {
+  double f = 1.0, r = 0.0;
+  while (i > 0) {
+    f /= base;
+    r += f * static_cast<double>(i % base);
+    i /= base;
+  }
+  return r;
+}
+
+// The i-th start point: i = 0 the published gains clamped into the box, else Halton point i.
+std::vector<double> start_point(int i, const TuneOptions& options) {
+  std::vector<double> lo, hi;
+  search_box(options, lo, hi);
+  std::vector<double> x = point_of(ForcePidGains{}, options);
+  static const unsigned kBases[] = {2, 3, 5, 7, 11, 13};
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    x[k] = i == 0 ? std::clamp(x[k], lo[k], hi[k])
+                  : lo[k] + (hi[k] - lo[k]) * radical_inverse(static_cast<unsigned>(i), kBases[k]);
+  }
+  return x;
+}
+
 }  // namespace
 
 Objective parse_objective(const std::string& name) {
@@ -231,6 +257,15 @@ void TuneOptions::validate() const {
   task.validate();
   if (robust.rule == RobustRule::kCvar && !(robust.alpha > 0.0 && robust.alpha <= 1.0)) {
     throw std::invalid_argument("tune: cvar alpha must be in (0, 1]");
+  }
+  if (starts < 0 || starts > 100000) throw std::invalid_argument("tune --starts: 0…100000");
+  if (starts > 0 && (local == "none" || local_evaluations < 1)) {
+    throw std::invalid_argument(
+        "tune --starts: every start is a local search; it needs --local bobyqa or sbplx and "
+        "--local-evals ≥ 1");
+  }
+  if (shard.n < 1 || shard.k < 1 || shard.k > shard.n) {
+    throw std::invalid_argument("tune --shard: expected K/N with 1 ≤ K ≤ N");
   }
 }
 
@@ -286,6 +321,66 @@ double combine_costs(std::vector<double> costs, const Robust& r) {
   return sum / static_cast<double>(k);
 }
 
+ForcePidGains start_gains(int i, const TuneOptions& options) {
+  return gains_at(start_point(i, options), options);
+}
+
+void add_weighted(StepMetrics& sum, const StepMetrics& m, double w) {
+  sum.rise_time_s += w * m.rise_time_s;
+  sum.settling_time_s += w * m.settling_time_s;
+  sum.overshoot_pct += w * m.overshoot_pct;
+  sum.steady_state_error += w * m.steady_state_error;
+  sum.time_to_reach_s += w * m.time_to_reach_s;
+  sum.mse += w * m.mse;
+  sum.itae += w * m.itae;
+  sum.samples += m.samples;
+}
+
+void add_weighted(TaskRunMetrics& sum, const TaskRunMetrics& x, double w) {
+  sum.reach_s += w * x.reach_s;
+  sum.overshoot_pct += w * x.overshoot_pct;
+  sum.hold_error_pct += w * x.hold_error_pct;
+  sum.offset_pct += w * x.offset_pct;
+  sum.offset_up_pct += w * x.offset_up_pct;
+  sum.offset_down_pct += w * x.offset_down_pct;
+  sum.rms_pct += w * x.rms_pct;
+  sum.cost += w * x.cost;
+  sum.tripped = sum.tripped || x.tripped;
+}
+
+RunOutcome evaluate_run(const ForceStepProblem& problem, const model::RigParams& rig,
+                        const TuneTask& task, const ForcePidGains& gains,
+                        const TuneOptions& options, std::uint64_t seed) {
+  RunOutcome out;
+  if (task.kind == TaskKind::kStep) {
+    ForceStepProblem p = problem;
+    p.rig = rig;
+    const ForceStepResponse r = run_force_step(p, gains, seed);
+    out.cost = seed_cost(p, r, options, &out.step, &out.tripped);
+  } else {
+    out.task = run_task(rig, problem.calibration, problem.control, task, gains, seed);
+    out.cost = out.task.cost;
+    out.tripped = out.task.tripped;
+  }
+  return out;
+}
+
+void run_jobs(int jobs, int threads, const std::function<void(int)>& job) {
+  const int n = thread_count(threads, jobs);
+  if (n <= 1) {
+    for (int j = 0; j < jobs; ++j) job(j);
+    return;
+  }
+  std::atomic<int> next{0};
+  std::vector<std::thread> pool;
+  for (int t = 0; t < n; ++t) {
+    pool.emplace_back([&]() {
+      for (int j; (j = next++) < jobs;) job(j);
+    });
+  }
+  for (std::thread& t : pool) t.join();
+}
+
 Evaluation evaluate_gains(const ForceStepProblem& problem, const ForcePidGains& gains,
                           const TuneOptions& options) {
   gains.validate();
@@ -299,37 +394,16 @@ Evaluation evaluate_gains(const ForceStepProblem& problem, const ForcePidGains& 
   std::vector<char> unstable(static_cast<std::size_t>(jobs));
   std::vector<TaskResult> tasks(static_cast<std::size_t>(jobs));
   const bool step = options.task.kind == TaskKind::kStep;
-  auto run_job = [&](int j) {
-    const int v = j / n, k = j % n;
+  run_jobs(jobs, options.threads, [&](int j) {
     const std::size_t i = static_cast<std::size_t>(j);
-    const auto seed = static_cast<std::uint64_t>(k) + 1;
-    if (step) {
-      ForceStepProblem p = problem;
-      p.rig = variants[static_cast<std::size_t>(v)].rig;
-      const ForceStepResponse r = run_force_step(p, gains, seed);
-      bool u = false;
-      costs[i] = seed_cost(p, r, options, &metrics[i], &u);
-      unstable[i] = u;
-    } else {
-      tasks[i] = run_task(variants[static_cast<std::size_t>(v)].rig, problem.calibration,
-                          problem.control, options.task, gains, seed);
-      costs[i] = tasks[i].cost;
-      unstable[i] = tasks[i].tripped;
-    }
-  };
-  const int threads = thread_count(options.threads, jobs);
-  if (threads == 1) {
-    for (int j = 0; j < jobs; ++j) run_job(j);
-  } else {
-    std::atomic<int> next{0};
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) {
-      pool.emplace_back([&]() {
-        for (int j; (j = next++) < jobs;) run_job(j);
-      });
-    }
-    for (std::thread& t : pool) t.join();
-  }
+    RunOutcome r =
+        evaluate_run(problem, variants[static_cast<std::size_t>(j / n)].rig, options.task, gains,
+                     options, static_cast<std::uint64_t>(j % n) + 1);
+    costs[i] = r.cost;
+    unstable[i] = r.tripped;
+    metrics[i] = r.step;
+    tasks[i] = std::move(r.task);
+  });
   Evaluation e;
   e.gains = gains;
   e.variant_costs.assign(static_cast<std::size_t>(nv), 0.0);
@@ -339,7 +413,7 @@ Evaluation evaluate_gains(const ForceStepProblem& problem, const ForcePidGains& 
     e.variant_costs[v] += costs[i] / n;
     e.variant_tripped[v] = e.variant_tripped[v] || unstable[i];
     e.unstable_runs += unstable[i];
-    if (v == 0) add(e.metrics, metrics[i], 1.0 / n);
+    if (v == 0) add_weighted(e.metrics, metrics[i], 1.0 / n);
   }
   e.cost = combine_costs(e.variant_costs, options.robust);
   if (!step) {
@@ -353,85 +427,115 @@ Evaluation evaluate_gains(const ForceStepProblem& problem, const ForcePidGains& 
     for (int k = 0; k < n; ++k) {
       const TaskResult& t = tasks[static_cast<std::size_t>(k)];
       for (std::size_t r = 0; r < t.runs.size() && r < e.task_runs.size(); ++r) {
-        TaskRunMetrics& m = e.task_runs[r];
-        const TaskRunMetrics& x = t.runs[r];
-        m.reach_s += x.reach_s / n;
-        m.overshoot_pct += x.overshoot_pct / n;
-        m.hold_error_pct += x.hold_error_pct / n;
-        m.offset_pct += x.offset_pct / n;
-        m.offset_up_pct += x.offset_up_pct / n;
-        m.offset_down_pct += x.offset_down_pct / n;
-        m.rms_pct += x.rms_pct / n;
-        m.cost += x.cost / n;
-        m.tripped = m.tripped || x.tripped;
+        add_weighted(e.task_runs[r], t.runs[r], 1.0 / n);
       }
     }
   }
   return e;
 }
 
+namespace {
+
+// A local search from x with the options' local algorithm and budget; `search` keeps its best.
+void polish(Search& search, std::vector<double> x, const std::vector<double>& lo,
+            const std::vector<double>& hi, const TuneOptions& options) {
+  const auto dims = static_cast<unsigned>(lo.size());
+  nlopt::opt local(local_algorithm(options.local), dims);
+  local.set_lower_bounds(lo);
+  local.set_upper_bounds(hi);
+  local.set_min_objective(&Search::call, &search);
+  local.set_maxeval(options.local_evaluations);
+  local.set_xtol_rel(options.xtol_rel);
+  local.set_ftol_rel(options.ftol_rel);
+  // A first step of a tenth of the box: enough to leave the noise floor of the cost.
+  std::vector<double> step(dims);
+  for (unsigned k = 0; k < dims; ++k) {
+    step[k] = hi[k] > lo[k] ? 0.1 * (hi[k] - lo[k]) : 1.0;  // fixed variables: unused
+  }
+  local.set_initial_step(step);
+  for (unsigned k = 0; k < dims; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
+  run_nlopt(local, x);
+}
+
+}  // namespace
+
 TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
   problem.validate();
   options.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  const GainBounds& b = options.bounds;
-  std::vector<double> lo = {std::log10(b.g_min), std::log10(b.ti_min), b.td_min};
-  std::vector<double> hi = {std::log10(b.g_max), std::log10(b.ti_max), b.td_max};
-  if (options.schedule) {
-    lo.insert(lo.end(), {std::log10(b.factor_min), std::log10(b.band_min_mn)});
-    hi.insert(hi.end(), {std::log10(b.factor_max), std::log10(b.band_max_mn)});
+  if (options.starts == 0 && !options.shard.whole()) {
+    throw std::invalid_argument(
+        "tune --shard: the global search (" + options.algorithm +
+        ") is sequential and cannot be split; shard a multi-start search (--starts M) or an "
+        "evaluation (--evaluate GAINS)");
   }
-  if (options.feedforward) lo.push_back(0.0), hi.push_back(1.5);
-  if (options.two_dof) lo.push_back(0.0), hi.push_back(1.0);
+  if (options.starts > 0 && options.starts < options.shard.n) {
+    throw std::invalid_argument("tune --shard " + options.shard.text() + ": only " +
+                                std::to_string(options.starts) + " starts to split");
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<double> lo, hi;
+  search_box(options, lo, hi);
   const auto dims = static_cast<unsigned>(lo.size());
   Search search;
   search.problem = &problem;
   search.options = &options;
+  std::vector<StartResult> starts;
+  long global_count = 0;
 
-  // Start (and the local stage's fallback): the published gains, clamped into the bounds.
-  ForcePidGains published;
-  std::vector<double> x = point_of(published, options);
-  for (unsigned k = 0; k < dims; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
-
-  if (options.global_evaluations > 0) {
-    nlopt::opt global(global_algorithm(options.algorithm), dims);
-    global.set_lower_bounds(lo);
-    global.set_upper_bounds(hi);
-    global.set_min_objective(&Search::call, &search);
-    global.set_maxeval(options.global_evaluations);
-    global.set_xtol_rel(options.xtol_rel);
-    if (options.algorithm == "mlsl") {
-      nlopt::opt inner(nlopt::LN_BOBYQA, dims);
-      inner.set_xtol_rel(1e-2);
-      inner.set_maxeval(20);
-      global.set_local_optimizer(inner);
+  if (options.starts > 0) {
+    // Independent local searches; the overall best is the lowest cost, the lower start on a tie
+    // (the order a merge of shards sees them in).
+    search.stage = "start";
+    for (int i = 0; i < options.starts; ++i) {
+      if (!options.shard.owns(static_cast<std::size_t>(i))) continue;
+      Search one;
+      one.problem = &problem;
+      one.options = &options;
+      one.stage = "start";
+      polish(one, start_point(i, options), lo, hi, options);
+      StartResult s;
+      s.index = i;
+      s.start = start_gains(i, options);
+      s.best = one.best;
+      s.evaluations = one.evaluations.load();
+      search.evaluations += s.evaluations;
+      if (!search.have_best || s.best.cost < search.best.cost) {
+        search.best = s.best;
+        search.have_best = true;
+      }
+      if (options.progress) {
+        options.progress(
+            {search.evaluations.load(), search.best.cost, search.best.gains, "starts"});
+      }
+      starts.push_back(std::move(s));
     }
-    if (options.algorithm == "crs2" || options.algorithm == "isres") {
-      global.set_population(static_cast<unsigned>(std::max(10, options.global_evaluations / 5)));
+  } else {
+    // Start (and the local stage's fallback): the published gains, clamped into the bounds.
+    std::vector<double> x = start_point(0, options);
+    if (options.global_evaluations > 0) {
+      nlopt::opt global(global_algorithm(options.algorithm), dims);
+      global.set_lower_bounds(lo);
+      global.set_upper_bounds(hi);
+      global.set_min_objective(&Search::call, &search);
+      global.set_maxeval(options.global_evaluations);
+      global.set_xtol_rel(options.xtol_rel);
+      if (options.algorithm == "mlsl") {
+        nlopt::opt inner(nlopt::LN_BOBYQA, dims);
+        inner.set_xtol_rel(1e-2);
+        inner.set_maxeval(20);
+        global.set_local_optimizer(inner);
+      }
+      if (options.algorithm == "crs2" || options.algorithm == "isres") {
+        global.set_population(static_cast<unsigned>(std::max(10, options.global_evaluations / 5)));
+      }
+      run_nlopt(global, x);
     }
-    run_nlopt(global, x);
-  }
-  const long global_count = search.evaluations.load();
-  if (search.have_best) {
-    x = point_of(search.best.gains, options);
-  }
-  if (options.local != "none" && options.local_evaluations > 0) {
-    search.stage = "local";
-    nlopt::opt local(local_algorithm(options.local), dims);
-    local.set_lower_bounds(lo);
-    local.set_upper_bounds(hi);
-    local.set_min_objective(&Search::call, &search);
-    local.set_maxeval(options.local_evaluations);
-    local.set_xtol_rel(options.xtol_rel);
-    local.set_ftol_rel(options.ftol_rel);
-    // A first step of a tenth of the box: enough to leave the noise floor of the cost.
-    std::vector<double> step(dims);
-    for (unsigned k = 0; k < dims; ++k) {
-      step[k] = hi[k] > lo[k] ? 0.1 * (hi[k] - lo[k]) : 1.0;  // fixed variables: unused
+    global_count = search.evaluations.load();
+    if (search.have_best) x = point_of(search.best.gains, options);
+    if (options.local != "none" && options.local_evaluations > 0) {
+      search.stage = "local";
+      polish(search, x, lo, hi, options);
     }
-    local.set_initial_step(step);
-    for (unsigned k = 0; k < dims; ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
-    run_nlopt(local, x);
   }
 
   TuneResult r;
@@ -450,6 +554,11 @@ TuneResult tune(const ForceStepProblem& problem, const TuneOptions& options) {
       r.variant_about.push_back(v.about);
     }
   }
+  r.starts = std::move(starts);
+  r.starts_total = options.starts;
+  r.shard = options.shard;
+  if (options.starts > 0)
+    r.algorithm = std::to_string(options.starts) + " starts × " + options.local;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -468,7 +577,27 @@ std::string TuneResult::report() const {
       algorithm.c_str(), evaluations, global_evaluations, wall_s,
       evaluations > 0 ? 1e3 * wall_s / static_cast<double>(evaluations + 1) : 0.0,
       static_cast<std::size_t>(seeds) * std::max<std::size_t>(1, variant_names.size()));
-  out += line;
+  if (evaluated) {
+    out = core::format(
+        "evaluate: the given and the published gains on the %s %s over %d seed%s%s, "
+        "%zu units, %.2f s\n",
+        task == "step" ? "objective" : "task",
+        task == "step" ? objective_name(objective) : task.c_str(), seeds, seeds == 1 ? "" : "s",
+        variant_names.empty()
+            ? ""
+            : (" × " + std::to_string(variant_names.size()) + " variants").c_str(),
+        units, wall_s);
+  } else {
+    out += line;
+  }
+  const char* mine = evaluated ? "given" : "tuned";
+  for (const StartResult& st : starts) {
+    out += core::format(
+        "  start %-3d from G %-8.4g Ti %-8.4g Td %-8.4g -> G %-9.5g Ti %-9.5g Td %-9.5g cost "
+        "%-11.5g (%ld evaluations)\n",
+        st.index, st.start.g, st.start.ti, st.start.td, st.best.gains.g, st.best.gains.ti,
+        st.best.gains.td, st.best.cost, st.evaluations);
+  }
   auto row = [&](const char* name, const Evaluation& e) {
     std::snprintf(line, sizeof line, "  %-9s G %-9.5g Ti %-9.5g Td %-9.5g cost %-11.5g", name,
                   e.gains.g, e.gains.ti, e.gains.td, e.cost);
@@ -499,7 +628,7 @@ std::string TuneResult::report() const {
     }
   };
   if (step) {
-    row("tuned", best);
+    row(mine, best);
     row("published", published);
   } else {
     auto gains_row = [&](const char* name, const Evaluation& e) {
@@ -517,8 +646,8 @@ std::string TuneResult::report() const {
       out += e.unstable_runs ? "  (runs TRIPPED a limit)\n" : "\n";
     };
     out += "  task: " + task + " (metrics on the true force, mean over the seeds)\n";
-    gains_row("tuned", best);
-    task_rows("tuned", best);
+    gains_row(mine, best);
+    task_rows(mine, best);
     gains_row("published", published);
     task_rows("published", published);
   }
@@ -531,14 +660,14 @@ std::string TuneResult::report() const {
       const double pc = v < published.variant_costs.size() ? published.variant_costs[v] : NAN;
       const bool tt = v < best.variant_tripped.size() && best.variant_tripped[v];
       const bool pt = v < published.variant_tripped.size() && published.variant_tripped[v];
-      std::snprintf(line, sizeof line, "    %-8s tuned %-10.4g%s published %-10.4g%s %s\n",
-                    variant_names[v].c_str(), tc, tt ? " TRIPS" : "      ", pc,
+      std::snprintf(line, sizeof line, "    %-8s %s %-10.4g%s published %-10.4g%s %s\n",
+                    variant_names[v].c_str(), mine, tc, tt ? " TRIPS" : "      ", pc,
                     pt ? " TRIPS" : "      ", variant_about[v].c_str());
       out += line;
     }
   }
   if (published.cost > 0.0) {
-    std::snprintf(line, sizeof line, "  tuned cost is %.1f %% of the published gains' cost\n",
+    std::snprintf(line, sizeof line, "  %s cost is %.1f %% of the published gains' cost\n", mine,
                   100.0 * best.cost / published.cost);
     out += line;
   }

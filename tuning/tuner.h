@@ -13,6 +13,11 @@
 // a global stage (DIRECT-L by default; CRS2, MLSL or ISRES selectable) with an
 // evaluation budget, then a local derivative-free polish (BOBYQA or Sbplx) from the
 // best point, with its own budget and tolerances.
+// Multi-start instead (`starts` = M ≥ 1): M independent local searches, each with the local
+// budget, from start 0 = the published gains (clamped into the bounds) and start i ≥ 1 = the
+// i-th point of the Halton sequence (bases 2, 3, 5, 7, 11, 13) scaled to the box; the best
+// over the starts wins (the lower index on a tie). The starts are independent, so
+// `shard` K/N runs only starts i with i mod N = K − 1 (tuning/shard.h merges the shards).
 //
 // Objectives (per seed, on the response after the step, see step_metrics.h):
 //   mse   the published one: mean square error against the ideal step [mN²]
@@ -28,6 +33,8 @@
 //   TuneResult r = tune(problem, o);
 //   std::puts(r.report().c_str());
 
+#include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -81,6 +88,16 @@ Robust parse_robust(const std::string& spec);
 /// The rule applied to the variants' costs (0 for none).
 double combine_costs(std::vector<double> costs, const Robust& rule);
 
+/// One of N processes sharing a sweep (tuning/shard.h): it owns units u with u mod n = k − 1.
+struct Shard {
+  int k = 1, n = 1;
+  bool owns(std::size_t unit) const {
+    return static_cast<int>(unit % static_cast<std::size_t>(n)) == k - 1;
+  }
+  bool whole() const { return n == 1; }
+  std::string text() const { return std::to_string(k) + "/" + std::to_string(n); }
+};
+
 struct TuneOptions {
   /// What each candidate runs: the force step (the problem's; `objective` scores it) or an
   /// experiment (tuning/task.h; its own score, `objective` unused).
@@ -109,6 +126,10 @@ struct TuneOptions {
   /// weight b searched in [0, 1] (controller/force_pid.h).
   bool two_dof = false;
   int threads = 0;  ///< 0: one per core
+  /// Multi-start global stage (see the header; 0: the global algorithm, then the polish).
+  int starts = 0;
+  /// The share of the independent units this process runs (starts; evaluate_sweep's cells).
+  Shard shard;
   std::function<void(const TuneProgress&)> progress;
   /// Throws std::invalid_argument naming the option.
   void validate() const;
@@ -128,9 +149,52 @@ struct Evaluation {
   std::vector<TaskRunMetrics> task_runs;
 };
 
+/// The i-th start point of the multi-start stage for `options` (i = 0: the published gains).
+controller::ForcePidGains start_gains(int i, const TuneOptions& options);
+
+/// One run of an evaluation: `gains` on `rig` with noise seed `seed`, the problem's step (scored
+/// by the objective) or `task`.
+struct RunOutcome {
+  double cost = 0.0;
+  bool tripped = false;
+  StepMetrics step;  ///< the step's (NaN-free)
+  TaskResult task;   ///< a task's
+};
+RunOutcome evaluate_run(const ForceStepProblem& problem, const model::RigParams& rig,
+                        const TuneTask& task, const controller::ForcePidGains& gains,
+                        const TuneOptions& options, std::uint64_t seed);
+
+/// sum += w·m, field by field (averages over seeds; samples add up, a trip is kept).
+void add_weighted(StepMetrics& sum, const StepMetrics& m, double w);
+void add_weighted(TaskRunMetrics& sum, const TaskRunMetrics& m, double w);
+
+/// Calls job(0 … jobs − 1) on `threads` threads (0: one per core), each index once.
+void run_jobs(int jobs, int threads, const std::function<void(int)>& job);
+
 /// The objective of `gains` averaged over seeds 1…seeds (runs in parallel).
 Evaluation evaluate_gains(const ForceStepProblem& problem, const controller::ForcePidGains& gains,
                           const TuneOptions& options);
+
+/// One start of the multi-start stage: where it began, its best, its evaluations.
+struct StartResult {
+  int index = 0;
+  controller::ForcePidGains start;
+  Evaluation best;
+  long evaluations = 0;
+};
+
+/// One unit of an evaluation sweep (tuning/shard.h): a variant × task cell over all seeds.
+struct UnitEvaluation {
+  double cost = 0.0;  ///< mean over the seeds
+  bool tripped = false;
+  int unstable_runs = 0;
+  StepMetrics step;    ///< the step task's, mean over the seeds
+  TaskRunMetrics run;  ///< a task cell's, mean over the seeds
+};
+struct SweepUnit {
+  std::size_t index = 0, variant = 0, cell = 0;
+  UnitEvaluation gains, published;
+};
 
 struct TuneResult {
   Evaluation best;
@@ -144,6 +208,13 @@ struct TuneResult {
   std::string task = "step";  ///< TuneTask::label()
   std::string robust;         ///< Robust::text(), when there are variants
   std::vector<std::string> variant_names, variant_about;
+  /// Multi-start: every start this process ran (all of them after a merge), in index order.
+  std::vector<StartResult> starts;
+  int starts_total = 0;
+  Shard shard;                   ///< which share this result is (1/1: complete)
+  bool evaluated = false;        ///< evaluate_sweep: `best` holds the given gains, no search
+  std::size_t units = 0;         ///< the sweep's units (evaluate_sweep)
+  std::vector<SweepUnit> sweep;  ///< the units this result holds, in index order
   std::string report() const;
 };
 
