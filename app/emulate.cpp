@@ -62,6 +62,12 @@ void run_emulate_gcs(const EmulateOptions& o) {
   std::printf("  axes 1 2 3 = X Y Z of %s (travel ±%.4g, ±%.4g, ±%.4g mm)\n", o.rig.c_str(),
               0.5 * rig.stages[0].travel_mm, 0.5 * rig.stages[1].travel_mm,
               0.5 * rig.stages[2].travel_mm);
+  if (eo.command_path.latency_s > 0 || eo.command_path.jitter_s > 0) {
+    std::printf(
+        "  command path: MOV and HLT act %.4g ms late (+ up to %.4g ms jitter), as the "
+        "rig's [command_path]\n",
+        1e3 * eo.command_path.latency_s, 1e3 * eo.command_path.jitter_s);
+  }
   std::printf("  power-on state: %s\n",
               o.ready ? "servo on, referenced" : "servo off, not referenced (send SVO, FRF)");
   std::printf("  stop with Ctrl-C (SIGINT) or SIGTERM\n");

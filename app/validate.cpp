@@ -70,6 +70,9 @@ std::vector<tuning::PlantVariant> twin_plants(const ValidateOptions& o) {
 void run_validate(ValidateOptions& o) {
   session::RunOptions s = o.run.resolved();
   s.patterns_file = o.pattern;
+  // Both start at the zero position (default the middle of travel, where the twin's stages
+  // start): the rig's axes move there first, wherever the last run left them.
+  if (!s.control.zero_mm) s.control.zero_mm = std::array<double, 3>{0.0, 0.0, 0.0};
   std::filesystem::create_directories(o.out);
   s.log_file = (std::filesystem::path(o.out) / "measured.tsv").string();
   s.log_header = true;
@@ -153,9 +156,13 @@ void add_validate(CLI::App& app) {
       "any rig file, through the same session as 'ipamacs run'), scores both on the logged\n"
       "normal force (reach, overshoot, hold error, sliding offset, RMS) and gives a verdict per\n"
       "metric: consistent when the measured value lies within the twin's range widened by the\n"
-      "noise scatter of its seeds. Exit status 5 when a metric is inconsistent.\n"
-      "Example: ipamacs validate wedge.txt --gains tuned.toml --twin twin_wedge.toml \\\n"
-      "           --rig data/rig/emulator_wedge.toml --variants 8 --variant-ranges ranges.toml");
+      "noise scatter of its seeds. Exit status 5 when a metric is inconsistent. Both start at\n"
+      "the zero position (--zero, default 0,0,0: the middle of travel): the rig's axes move\n"
+      "there first.\n"
+      "Example (the twin behind the GCS emulator and the software DAQ board):\n"
+      "  ipamacs emulate gcs --rig data/rig/published.toml --ready &\n"
+      "  ipamacs validate wedge.txt --gains tuned.toml --twin data/rig/emulator_wedge.toml \\\n"
+      "      --rig data/rig/emulator_wedge.toml --calib data/calibration/published_needle.calib");
   cmd->add_option("PATTERN", o->pattern, "Movement-pattern file with F() on Z")->required();
   add_run_options(*cmd, o->run);
   cmd->add_option("--twin", o->twin, "The twin's rig file (the prediction)")->required();

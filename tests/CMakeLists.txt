@@ -142,6 +142,12 @@ add_test(NAME cli_gcs_end_to_end
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/gcs_e2e)
 set_tests_properties(cli_gcs_end_to_end PROPERTIES ${WALLCLOCK} PASS_REGULAR_EXPRESSION "\nOK\n"
                      TIMEOUT 120)
+# validate on the hardware path: the twin behind the GCS emulator and the software DAQ board.
+add_test(NAME cli_validate_emulator
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/validate_emulator.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/validate_emulator)
+set_tests_properties(cli_validate_emulator PROPERTIES ${WALLCLOCK} PASS_REGULAR_EXPRESSION
+                     "\nOK\n" TIMEOUT 120)
 # hw-info on a rig file whose controller is not there: a clear error, nothing else.
 add_test(NAME cli_hw_info_no_controller
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/hw_info_no_controller.sh $<TARGET_FILE:ipamacs>

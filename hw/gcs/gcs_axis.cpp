@@ -55,6 +55,12 @@ void GcsAxisOptions::validate() const {
     throw std::invalid_argument("GCS axis " + axis_id +
                                 ": acceleration_mm_s2 must be > 0 (or 0: ask the controller)");
   }
+  for (double a : {formula_acceleration_mm_s2, force_acceleration_mm_s2}) {
+    if (!(a >= 0.0) || !std::isfinite(a)) {
+      throw std::invalid_argument("GCS axis " + axis_id +
+                                  ": per-mode accelerations must be ≥ 0 (0: acceleration_mm_s2)");
+    }
+  }
   if (!finite_positive(reference_timeout_s)) {
     throw std::invalid_argument("GCS axis " + axis_id + ": reference_timeout_s must be > 0");
   }

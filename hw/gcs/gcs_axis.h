@@ -97,6 +97,11 @@ struct GcsAxisOptions {
   double max_velocity_mm_s = 15.0;
   /// Default profile acceleration [mm/s²]; 0: the controller's ACC? at construction.
   double acceleration_mm_s2 = 0.0;
+  /// The profile acceleration of commands serving position formulas and force feedback
+  /// [mm/s²] (the rig file's [stage] formula_/force_acceleration_mm_s2, as on the simulated rig
+  /// and analog axes; ACC/DEC are sent with each such command); 0: acceleration_mm_s2.
+  double formula_acceleration_mm_s2 = 0.0;
+  double force_acceleration_mm_s2 = 0.0;
   double reference_timeout_s = 60.0;  ///< reference() gives up (and halts) after this
   /// Dead-man horizon of velocity contouring [s]: the far target is placed
   /// |v|·deadman_s + v²/(2d) ahead of the profile (within the travel limits) and pushed on
@@ -129,6 +134,12 @@ class GcsAxis final : public MotionAxis {
   TravelLimits travel_limits() const override { return limits_; }
   double max_velocity_mm_s() const override { return options_.max_velocity_mm_s; }
   double acceleration_mm_s2() const override { return acceleration_mm_s2_; }
+  double mode_acceleration_mm_s2(MotionMode mode) const override {
+    const double a = mode == MotionMode::kFormula ? options_.formula_acceleration_mm_s2
+                     : mode == MotionMode::kForce ? options_.force_acceleration_mm_s2
+                                                  : 0.0;
+    return a > 0.0 ? a : acceleration_mm_s2_;
+  }
   /// The replica's profile position − POS? at the last position_mm() (GCS has no query for
   /// the controller's commanded position): the following error to within the replica's
   /// timing error times the speed (≈ 1 µm at 15 mm/s over loopback TCP).

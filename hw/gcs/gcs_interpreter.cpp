@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <deque>
+#include <functional>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -90,6 +92,7 @@ void GcsEmulatorOptions::validate() const {
 GcsEmulatorOptions emulator_options_for_rig(const model::RigParams& rig) {
   GcsEmulatorOptions o;
   o.stages = rig.stages;
+  o.command_path = rig.command_path;
   return o;
 }
 
@@ -109,7 +112,15 @@ struct GcsInterpreter::Impl {
 
     double position() const { return stage->actual_position_mm() - offset_mm; }
     double commanded() const { return stage->commanded_position_mm() - offset_mm; }
-    bool moving() const { return referencing != Referencing::kNone || !stage->motion_complete(); }
+    int pending = 0;  // MOV/HLT issued, not yet acting (the command path)
+    bool moving() const {
+      return referencing != Referencing::kNone || pending > 0 || !stage->motion_complete();
+    }
+  };
+  struct Pending {
+    double at_s;
+    Axis* axis;
+    std::function<void()> act;
   };
 
   GcsEmulatorOptions options;
@@ -117,8 +128,11 @@ struct GcsInterpreter::Impl {
   int error = 0;
   double origin_s = 0;
   long commands = 0;
+  model::CommandPath path;
+  std::deque<Pending> pending;  // in arrival order (the path is first in, first out)
 
-  Impl(GcsEmulatorOptions o, double origin) : options(std::move(o)), origin_s(origin) {
+  Impl(GcsEmulatorOptions o, double origin)
+      : options(std::move(o)), origin_s(origin), path(path_params(options)) {
     options.validate();
     for (int a = 0; a < kAxes; ++a) {
       Axis& x = axes[a];
@@ -142,8 +156,42 @@ struct GcsInterpreter::Impl {
     }
   }
 
+  // ---- the command path: MOV and HLT act when it says --------------------------------
+  static model::CommandPathParams path_params(const GcsEmulatorOptions& o) {
+    model::CommandPathParams p = o.command_path;
+    p.cycle_s = o.stages[0].units.cycle_s;
+    return p;
+  }
+  // Acts now where the path is immediate, else when it says (issue order kept).
+  void defer(Axis& x, std::function<void()> act) {
+    if (path.immediate()) {
+      act();
+      return;
+    }
+    ++x.pending;
+    pending.push_back({path.schedule(axes[0].stage->time_s()), &x, std::move(act)});
+  }
+  void drop_pending(Axis* x) {
+    pending.erase(std::remove_if(pending.begin(), pending.end(),
+                                 [x](const Pending& p) { return !x || p.axis == x; }),
+                  pending.end());
+    for (Axis& a : axes) {
+      if (!x || &a == x) a.pending = 0;
+    }
+  }
+
   // ---- model time ---------------------------------------------------------------------
   void advance_to(double t) {
+    while (!pending.empty() && pending.front().at_s <= t) {
+      const Pending p = pending.front();
+      pending.pop_front();
+      run_axes_until(p.at_s);
+      --p.axis->pending;
+      p.act();
+    }
+    run_axes_until(t);
+  }
+  void run_axes_until(double t) {
     for (Axis& x : axes) {
       x.stage->run_until(t);
       if (x.referencing != Referencing::kNone && x.stage->motion_complete()) {
@@ -224,9 +272,13 @@ struct GcsInterpreter::Impl {
   }
 
   void start_move(Axis& x, double target_ctrl_mm) {
-    x.stage->move_to(target_ctrl_mm + x.offset_mm, card_speed(*x.stage, x.vel), x.acc, x.dec);
     x.target_mm = target_ctrl_mm;
-    x.move_started_s = origin_s + x.stage->time_s();
+    const double to = target_ctrl_mm + x.offset_mm, v = card_speed(*x.stage, x.vel);
+    const double acc = x.acc, dec = x.dec;
+    defer(x, [this, &x, to, v, acc, dec] {
+      x.stage->move_to(to, v, acc, dec);
+      x.move_started_s = origin_s + x.stage->time_s();
+    });
   }
 
   std::string help() const {
@@ -297,6 +349,7 @@ struct GcsInterpreter::Impl {
           x->stage->close_loop();  // the profile restarts at rest at the actual position
           x->target_mm = x->commanded();
         } else if (!on && x->servo) {
+          drop_pending(x);
           x->stage->set_motor_command(0);
           x->referencing = Referencing::kNone;
         }
@@ -363,13 +416,19 @@ struct GcsInterpreter::Impl {
     if (cmd == "HLT") {
       if (!axis_list(args, list)) return {};
       for (Axis* x : list) {
-        if (x->servo) x->stage->stop(x->dec);
+        if (x->servo) {
+          const double dec = x->dec;
+          defer(*x, [x, dec] {
+            if (x->servo) x->stage->stop(dec);
+          });
+        }
         x->referencing = Referencing::kNone;
       }
       error = kGcsStop;
       return {};
     }
     if (cmd == "STP") {
+      drop_pending(nullptr);
       for (Axis& x : axes) {
         if (x.servo) x.stage->abrupt_stop();
         x.referencing = Referencing::kNone;

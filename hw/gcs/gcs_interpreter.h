@@ -52,6 +52,7 @@
 #include <string>
 #include <string_view>
 
+#include "model/command_path.h"
 #include "model/rig.h"
 #include "model/stage.h"
 
@@ -74,6 +75,12 @@ struct GcsEmulatorOptions {
   /// emulated hardware and a host loop on SCHED_FIFO waits for it all the same (seen: 441 ms
   /// periods). Below the run's 80, so it does not preempt the loop it serves. 0: normal.
   int realtime_priority = 70;
+  /// How late MOV and HLT act on the stages (model/command_path.h: latency, jitter, FIFO, the
+  /// first servo cycle at or after the arrival), as the rig's [command_path] says: the host's
+  /// command path of the emulated controller, so the emulator behind a twin is as late as the
+  /// twin. Queries answer at once, STP and SVO 0 act at once and drop what is pending. The
+  /// cycle is the X stage's servo cycle. Default: none (every command at once).
+  model::CommandPathParams command_path;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };

@@ -11,7 +11,9 @@
 //   reference = "frf"               # frf | fnl | fpl: how `ipamacs run --reference` references
 //   origin_mm = 12.5                # controller position of the program's 0 (default: the
 //                                   # middle of TMN…TMX)
-//   acceleration_mm_s2 = 200        # default profile acceleration (0: the controller's ACC?)
+//   acceleration_mm_s2 = 200        # default profile acceleration (0: the controller's ACC?);
+//                                   # position formulas and force feedback use the rig's
+//                                   # [stage] formula_/force_acceleration_mm_s2 where set
 //   answer_timeout_s = 0.5
 //   deadman_s = 0.25                # velocity-contouring dead-man horizon (hw/gcs/gcs_axis.h)
 //

@@ -102,7 +102,10 @@ void HardwareRig::on_configure() {
       }
     }
     try {
-      gcs_[a] = std::make_unique<GcsAxis>(client, c.axis);
+      GcsAxisOptions options = c.axis;  // the rig's per-mode accelerations, as on sim axes
+      options.formula_acceleration_mm_s2 = params_.stages[a].formula_acceleration_mm_s2;
+      options.force_acceleration_mm_s2 = params_.stages[a].force_acceleration_mm_s2;
+      gcs_[a] = std::make_unique<GcsAxis>(client, options);
     } catch (const std::exception& e) {
       throw std::runtime_error(table + e.what());
     }

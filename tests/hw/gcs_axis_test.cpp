@@ -81,6 +81,19 @@ TEST_P(GcsAxisTest, ReadsTravelAndAccelerationFromTheController) {
   const GcsAxis axis_y(gcs, y);
   EXPECT_EQ(axis_y.travel_limits().max_mm, 12.5);
   EXPECT_EQ(axis_y.acceleration_mm_s2(), 150.0);
+  // Per mode, the rig file's [stage] accelerations where given (as the simulated rig), else
+  // the axis' own.
+  EXPECT_EQ(axis_y.mode_acceleration_mm_s2(MotionMode::kForce), 150.0);
+  GcsAxisOptions z;
+  z.axis_id = "3";
+  z.formula_acceleration_mm_s2 = 246.0;
+  z.force_acceleration_mm_s2 = 60.0;
+  const GcsAxis axis_z(gcs, z);
+  EXPECT_EQ(axis_z.mode_acceleration_mm_s2(MotionMode::kFormula), 246.0);
+  EXPECT_EQ(axis_z.mode_acceleration_mm_s2(MotionMode::kForce), 60.0);
+  EXPECT_EQ(axis_z.mode_acceleration_mm_s2(MotionMode::kAbsolute), 200.0);
+  z.force_acceleration_mm_s2 = -1.0;
+  EXPECT_THROW(GcsAxis(gcs, z), std::invalid_argument);
 }
 
 TEST_P(GcsAxisTest, RefusesAnAxisOrStageTheControllerDoesNotHave) {

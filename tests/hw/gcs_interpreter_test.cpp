@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include "hw/gcs/gcs_client.h"
@@ -123,6 +124,55 @@ TEST(GcsInterpreter, ASpeedBelowTheCardsResolutionMovesAtItsSmallestSpeed) {
   EXPECT_TRUE(gcs.axis(0).moving);
   gcs.advance_to(13.0);  // 10 s at ≤ 2.6e-6 mm/s: under 30 nm, and it moved
   EXPECT_LT(gcs.axis(0).position_mm - before, 1e-4);
+}
+
+}  // namespace
+}  // namespace ipamacs::hw
+
+namespace ipamacs::hw {
+namespace {
+
+// The rig's command path on the emulated controller: MOV and HLT act at the first servo cycle
+// at or after issue + latency, queries at once; STP acts at once and drops what is pending.
+TEST(GcsInterpreter, TheCommandPathDelaysMovesAndStopsButNotQueriesOrSTP) {
+  GcsEmulatorOptions o = reference_options();
+  o.power_on_ready = true;
+  o.command_path.latency_s = 0.016;
+  GcsInterpreter gcs(o);
+  const double cycle = o.stages[0].units.cycle_s;
+  gcs.advance_to(0.1);
+  const double issued = gcs.axis(0).time_s;
+  gcs.execute("VEL 1 5");
+  gcs.execute("MOV 1 1");
+  EXPECT_EQ(gcs.execute("MOV? 1"), "1=1.000000\n");  // the target is the controller's at once
+  EXPECT_EQ(gcs.execute("ONT? 1"), "1=0\n");         // pending counts as moving
+  EXPECT_TRUE(gcs.axis(0).moving);
+  // Until the latency has passed the profile stands.
+  gcs.advance_to(issued + 0.016 - 2 * cycle);
+  EXPECT_EQ(gcs.axis(0).commanded_mm, 0.0);
+  EXPECT_EQ(gcs.axis(0).move_started_s, 0.0);
+  gcs.advance_to(issued + 0.05);
+  const double acts = std::ceil((issued + 0.016) / cycle - 1e-9) * cycle;  // a cycle start
+  EXPECT_NEAR(gcs.axis(0).move_started_s - gcs.axis(0).time_s, acts - (issued + 0.05), 1.5 * cycle);
+  EXPECT_GT(gcs.axis(0).commanded_mm, 0.0);
+  // HLT is as late: the profile still runs for the latency after it.
+  gcs.advance_to(0.2);
+  gcs.execute("HLT 1");
+  const double v_at_halt = gcs.axis(0).profile_velocity_mm_s;
+  EXPECT_GT(v_at_halt, 4.9);
+  gcs.advance_to(0.2 + 0.016 - 2 * cycle);
+  EXPECT_NEAR(gcs.axis(0).profile_velocity_mm_s, v_at_halt, 1e-9);
+  gcs.advance_to(0.3);
+  EXPECT_FALSE(gcs.axis(0).moving);
+  // STP at once, and a MOV pending behind it never acts.
+  gcs.execute("MOV 1 -1");
+  gcs.execute("STP");
+  gcs.advance_to(0.5);
+  EXPECT_FALSE(gcs.axis(0).moving);
+  // Where the HLT left it, by hand: the MOV acts at 0.116 s (5 mm/s after 25 ms at 200 mm/s²,
+  // 62.5 µm), cruises to the HLT's 0.216 s (0.4375 mm), brakes over 5²/400 = 62.5 µm: 0.5 mm
+  // (an HLT acting at once would leave it at 0.42 mm), to within a servo cycle at 5 mm/s.
+  EXPECT_NEAR(gcs.axis(0).commanded_mm, 0.5, 2 * 5.0 * cycle);
 }
 
 }  // namespace

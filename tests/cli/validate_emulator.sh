@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# `ipamacs validate` on the hardware path (data/rig/emulator_wedge.toml): the twin's prediction
+# against the twin behind the GCS emulator and the software DAQ board — consistent, also a
+# second time, when the first run left Z pressing on the wedge (validate moves the axes to the
+# zero first); against the same emulated stages with the wedge 0.7 mm further down than the
+# twin has it (a specimen mounted elsewhere) — inconsistent, exit status 5. (The emulator of
+# the reference rig's stages, which differ from the twin's by the 16 ms latency alone, is
+# consistent: less than the one period the verdict allows in the time to reach.)
+#   tests/cli/validate_emulator.sh IPAMACS SOURCE_DIR WORK_DIR
+set -euo pipefail
+IPAMACS="$1"; SRC="$2"; WORK="$3"
+rm -rf "$WORK"; mkdir -p "$WORK"; cd "$WORK"
+fail() { echo "FAIL: $*"; exit 1; }
+EMU=""
+trap '[ -n "$EMU" ] && kill $EMU 2>/dev/null || true' EXIT
+
+# An emulator of the stages of $1 on an ephemeral port; writes emu.toml pointing at it.
+start_emulator() {
+  [ -n "$EMU" ] && { kill -INT $EMU; wait $EMU || true; }
+  "$IPAMACS" emulate gcs --rig "$1" --listen 127.0.0.1:0 --ready > emu.out 2>&1 &
+  EMU=$!
+  local port=""
+  for _ in $(seq 100); do
+    port=$(sed -n 's/.*listening on tcp 127\.0\.0\.1:\([0-9]*\).*/\1/p' emu.out)
+    [ -n "$port" ] && break
+    sleep 0.05
+  done
+  [ -n "$port" ] || fail "the emulator did not say where it listens"
+  printf '[rig]\nbase = "%s"\n' "$SRC/data/rig/emulator_wedge.toml" > emu.toml
+  for a in x y z; do printf '[axes.%s.gcs]\naddress = "127.0.0.1:%s"\n' $a "$port" >> emu.toml; done
+}
+
+# Approach and hold 1 mN for 3 s, slide 1 s up and 1 s down the wedge at 1 mm/s.
+cat > short_wedge.txt <<'P'
+dt=3000: fx(t)=0, fy(t)=0, fz(t)=F(-1), videoRate=0;
+dt=1000: fx(t)=1*t, fy(t)=0, fz(t)=F(-1), videoRate=0;
+dt=1000: fx(t)=-1*t, fy(t)=0, fz(t)=F(-1), videoRate=0;
+P
+VALIDATE=(validate short_wedge.txt --twin "$SRC/data/rig/emulator_wedge.toml" --rig emu.toml
+          --calib "$SRC/data/calibration/published_needle.calib" --seeds 4)
+
+start_emulator "$SRC/data/rig/published.toml"
+grep -q 'command path: MOV and HLT act 16.1' emu.out || fail "the emulator has not the twin's latency"
+"$IPAMACS" "${VALIDATE[@]}" --out first > first.txt 2>&1 || { cat first.txt; fail "first: $?"; }
+grep -q 'GCS controller' first.txt
+[ "$(grep -c '| consistent |' first.txt)" -eq 5 ] || { cat first.txt; fail "first: not all consistent"; }
+# Z now presses on the wedge: the second run starts from the zero all the same.
+"$IPAMACS" "${VALIDATE[@]}" --out second > second.txt 2>&1 || { cat second.txt; fail "second: $?"; }
+[ "$(grep -c '| consistent |' second.txt)" -eq 5 ] || { cat second.txt; fail "second: not all consistent"; }
+
+printf '[setups.wedge.environment]\nsurface_z0_mm = -2.6\n' >> emu.toml
+set +e
+"$IPAMACS" "${VALIDATE[@]}" --out other > other.txt 2>&1
+s=$?
+set -e
+[ "$s" -eq 5 ] || { cat other.txt; fail "another plant: status $s, expected 5"; }
+grep -q '| reach_s .* inconsistent |' other.txt || { cat other.txt; fail "reach not inconsistent"; }
+cat first.txt | sed -n '/| metric/,$p'
+echo OK
