@@ -5,6 +5,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(GNUInstallDirs)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -25,6 +26,9 @@ set(CMAKE_SHARED_LINKER_FLAGS_TSAN "-fsanitize=thread" CACHE STRING "" FORCE)
 option(IPAMACS_WERROR "Treat warnings as errors" OFF)
 option(IPAMACS_FUZZ "Build the libFuzzer targets in fuzz/ (clang++; see fuzz/README.md)" OFF)
 option(IPAMACS_FUZZ_REPLAY "Replay each fuzz target's corpus as a ctest test (any compiler)" ON)
+option(IPAMACS_WITH_COMEDI
+       "Build the comedilib backend of DAQ boards (OFF: no libcomedi-dev needed; real boards are then refused with a message, the software board remains)"
+       ON)
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(IPAMACS_WERROR)
   add_compile_options(-Werror)
@@ -40,11 +44,21 @@ find_package(tomlplusplus 3 REQUIRED)
 find_package(CLI11 2 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(COMEDI REQUIRED IMPORTED_TARGET comedilib)
+if(IPAMACS_WITH_COMEDI)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(COMEDI REQUIRED IMPORTED_TARGET comedilib)
+endif()
 find_package(Threads REQUIRED)
 
 enable_testing()
+
+# The libraries' include root: the source tree when building, include/ipamacs when installed.
+set(IPAMACS_INCLUDES "$<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>"
+                     "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/ipamacs>")
+# The build tree's data root (core/data_dir.h): build/<type>/share/ipamacs/data is the source
+# tree's data/, as <prefix>/share/ipamacs/data is after `cmake --install`.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/ipamacs)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/data ${CMAKE_BINARY_DIR}/share/ipamacs/data SYMBOLIC)
 
 # One library per folder; the dependency arrows point as STYLE.md says:
 # model <- hw(sim) <- controller ; model <- identification ; tuning -> controller+hw
@@ -66,6 +80,10 @@ add_subdirectory(tests)
 if(IPAMACS_FUZZ OR IPAMACS_FUZZ_REPLAY)
   add_subdirectory(fuzz)
 endif()
+
+# install(): the libraries as ipamacs:: targets with find_package(ipamacs), the CLI, the data
+# (docs/packaging.md).
+include(cmake/install.cmake)
 
 # The motion card and the hardware backends never pull in the ODE model (and so SUNDIALS):
 # a link that adds it fails the configuration (cmake/link_rules.cmake).

@@ -4,7 +4,6 @@ target_link_libraries(ipamacs PRIVATE ipamacs::model ipamacs::controller ipamacs
 # `emulate gcs`: the GCS emulator (hw/gcs).
 target_sources(ipamacs PRIVATE emulate.cpp)
 target_link_libraries(ipamacs PRIVATE ipamacs::hw_gcs_emulator)
-target_compile_definitions(ipamacs PRIVATE
-  IPAMACS_DEFAULT_RIG="${PROJECT_SOURCE_DIR}/data/rig/reference.toml"
-  IPAMACS_DEFAULT_CALIB="${PROJECT_SOURCE_DIR}/data/calibration/reference.calib"
-  IPAMACS_VERSION="${PROJECT_VERSION}")
+# No source path is baked in: the CLI finds its data relative to itself (core/data_dir.h).
+target_compile_definitions(ipamacs PRIVATE IPAMACS_VERSION="${PROJECT_VERSION}")
+install(TARGETS ipamacs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

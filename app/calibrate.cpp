@@ -32,7 +32,7 @@ struct CalibrateOptions {
   std::string spring;
   int order = 2;
   std::string channel = "z";
-  std::string base = IPAMACS_DEFAULT_CALIB;
+  std::string base = default_calibration_file();
   std::string l_ofs;  ///< empty: the base file's; "fit": from part 1; else mm
   double probe_stiffness_mn_per_mm = 0.0;
   double settle_s = 3.0;

@@ -3,8 +3,20 @@
 // and a callback on `app`; errors are reported by main() as "ipamacs: message".
 
 #include <CLI/CLI.hpp>
+#include <string>
+
+#include "core/data_dir.h"
 
 namespace ipamacs::app {
+
+/// A file of the ipamacs data (core/data_dir.h: installed, in the build tree, or
+/// $IPAMACS_DATA_DIR), e.g. data_file("data/rig/reference.toml").
+inline std::string data_file(const std::string& relative) { return core::data_file(relative); }
+/// The defaults of --rig and --calib: the reference rig and its calibration.
+inline std::string default_rig_file() { return data_file("data/rig/reference.toml"); }
+inline std::string default_calibration_file() {
+  return data_file("data/calibration/reference.calib");
+}
 
 void add_simulate(CLI::App& app);
 /// `simulate contact`, registered on the `simulate` subcommand.

@@ -22,7 +22,7 @@ struct ContactOptions {
   double z_speed_mm_s = -0.1;
   double x_speed_mm_s = 0.0;
   double duration_s = 10.0;
-  std::string rig = IPAMACS_DEFAULT_RIG;
+  std::string rig = default_rig_file();
   std::string log = "contact.tsv";
   std::string plot;
   bool no_noise = false;

@@ -20,7 +20,7 @@ namespace {
 struct EmulateOptions {
   std::string listen = "127.0.0.1:50000";
   bool pty = false;
-  std::string rig = IPAMACS_DEFAULT_RIG;
+  std::string rig = default_rig_file();
   bool ready = false;
   double duration_s = 0.0;
 };

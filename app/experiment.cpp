@@ -399,8 +399,8 @@ void add_experiment(CLI::App& app) {
   exp->require_subcommand(1);
 
   auto o = std::make_shared<TgStudyCliOptions>();
-  o->study.rig_file = IPAMACS_DEFAULT_RIG;
-  o->study.calibration_file = IPAMACS_DEFAULT_CALIB;
+  o->study.rig_file = default_rig_file();
+  o->study.calibration_file = default_calibration_file();
   auto* tg = exp->add_subcommand(
       "tg-study",
       "Trajectory-generator study (docs/protocols.md#arx): the control program commands velocity "
@@ -440,9 +440,8 @@ void add_experiment(CLI::App& app) {
   tg->callback([o]() { run_tg_study(*o); });
 
   auto w = std::make_shared<WedgeGridCliOptions>();
-  w->grid.rig_file =
-      (std::filesystem::path(IPAMACS_DEFAULT_RIG).parent_path() / "wedge.toml").string();
-  w->grid.calibration_file = IPAMACS_DEFAULT_CALIB;
+  w->grid.rig_file = data_file("data/rig/wedge.toml");
+  w->grid.calibration_file = default_calibration_file();
   auto* wg = exp->add_subcommand(
       "wedge-grid",
       "Force-feedback robustness grid (docs/protocols.md#wedge): reference forces × sliding "
@@ -499,8 +498,8 @@ void add_experiment(CLI::App& app) {
   wg->callback([w]() { run_wedge_grid_cli(*w); });
 
   auto ts = std::make_shared<experiments::TrackingStudyOptions>();
-  ts->rig_file = IPAMACS_DEFAULT_RIG;
-  ts->calibration_file = IPAMACS_DEFAULT_CALIB;
+  ts->rig_file = default_rig_file();
+  ts->calibration_file = default_calibration_file();
   auto* tr = exp->add_subcommand(
       "tracking",
       "Position formulas (docs/control_laws.md#modes, docs/protocols.md#interface-timing, "
@@ -530,8 +529,8 @@ void add_experiment(CLI::App& app) {
   tr->callback([ts]() { run_tracking_cli(*ts); });
 
   auto fs = std::make_shared<FilterStudyCliOptions>();
-  fs->study.rig_file = IPAMACS_DEFAULT_RIG;
-  fs->study.calibration_file = IPAMACS_DEFAULT_CALIB;
+  fs->study.rig_file = default_rig_file();
+  fs->study.calibration_file = default_calibration_file();
   auto* fc = exp->add_subcommand(
       "filter-study",
       "Force smoothing and loop stability (docs/control_laws.md#smoothing): the tuner's force step "
@@ -599,9 +598,9 @@ void add_experiment(CLI::App& app) {
   });
 
   auto rp = std::make_shared<ReproduceCliOptions>();
-  rp->o.rig_file = IPAMACS_DEFAULT_RIG;
-  rp->o.calibration_file = IPAMACS_DEFAULT_CALIB;
-  rp->o.data_dir = std::filesystem::path(IPAMACS_DEFAULT_RIG).parent_path().parent_path().string();
+  rp->o.rig_file = default_rig_file();
+  rp->o.calibration_file = default_calibration_file();
+  rp->o.data_dir = data_file("data");
   auto* rc = exp->add_subcommand(
       "reproduce",
       "Every published result the toolkit can simulate, on one rig, side by side with the\n"

@@ -205,7 +205,7 @@ void add_fit(CLI::App& app) {
   arx->callback([o]() { run_fit_arx(*o); });
 
   auto trace = std::make_shared<std::string>();
-  auto rig = std::make_shared<std::string>(IPAMACS_DEFAULT_RIG);
+  auto rig = std::make_shared<std::string>(default_rig_file());
   auto axis = std::make_shared<std::string>("x");
   auto* servo = fit->add_subcommand(
       "servo",

@@ -23,7 +23,7 @@ using identification::SineLog;
 
 struct FitMotorOptions {
   std::vector<std::string> logs;
-  std::string rig = IPAMACS_DEFAULT_RIG;
+  std::string rig = default_rig_file();
   std::string axis = "x";
   std::string free = "viscous,coulomb,deadzone,backlash";
   std::string match = "velocity";

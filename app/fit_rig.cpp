@@ -140,7 +140,7 @@ void run_fit_targets(FitRigOptions& o) {
     throw std::invalid_argument("--targets and --run: fit either to published results or to logs");
   }
   const std::string calib =
-      s.calibration_file == "none" ? IPAMACS_DEFAULT_CALIB : s.calibration_file;
+      s.calibration_file == "none" ? default_calibration_file() : s.calibration_file;
   {
     std::vector<NamedPath> in = {{"--rig", "rig file", s.rig_file},
                                  {"--targets", "targets file", o.targets},
@@ -156,7 +156,7 @@ void run_fit_targets(FitRigOptions& o) {
   t.free = identification::parse_free_rig_keys(o.free);
   t.calibration_file = calib;
   t.wedge_calibration = o.wedge_calib;
-  t.data_dir = std::filesystem::path(IPAMACS_DEFAULT_RIG).parent_path().parent_path().string();
+  t.data_dir = data_file("data");
   t.exclude = o.exclude;
   t.seeds = o.seeds;
   t.global_evaluations = o.fit.global_evaluations;

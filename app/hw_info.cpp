@@ -12,7 +12,7 @@
 namespace ipamacs::app {
 
 void add_hw_info(CLI::App& app) {
-  auto rig = std::make_shared<std::string>(IPAMACS_DEFAULT_RIG);
+  auto rig = std::make_shared<std::string>(default_rig_file());
   auto* cmd = app.add_subcommand(
       "hw-info",
       "Print what the rig file's hardware is: each controller's *IDN? and axes, per axis its\n"

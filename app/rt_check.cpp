@@ -19,7 +19,7 @@ struct RtCheckOptions {
   double freq_hz = 1000.0;
   double duration_s = 10.0;
   int priority = 80;
-  std::string calib = IPAMACS_DEFAULT_CALIB;
+  std::string calib = default_calibration_file();
 };
 
 class NullLog final : public controller::LogSink {

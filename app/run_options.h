@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "app/commands.h"
 #include "controller/smoothing.h"
 #include "session/run_session.h"
 
@@ -25,8 +26,8 @@ struct RunOptions {
   std::string plot;
   std::vector<double> zero;
   RunOptions() {
-    session.rig_file = IPAMACS_DEFAULT_RIG;
-    session.calibration_file = IPAMACS_DEFAULT_CALIB;
+    session.rig_file = default_rig_file();
+    session.calibration_file = default_calibration_file();
   }
   /// The command line's spellings, into the session's options.
   session::RunOptions resolved() const;

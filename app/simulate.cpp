@@ -21,7 +21,7 @@ namespace {
 
 struct CommonOptions {
   std::string axis = "z";
-  std::string rig = IPAMACS_DEFAULT_RIG;
+  std::string rig = default_rig_file();
   std::string log;
   std::string plot;
   double rate_hz = 1000.0;

@@ -34,8 +34,8 @@ namespace ipamacs::app {
 namespace {
 
 struct TuneCliOptions {
-  std::string rig = IPAMACS_DEFAULT_RIG;
-  std::string calib = IPAMACS_DEFAULT_CALIB;
+  std::string rig = default_rig_file();
+  std::string calib = default_calibration_file();
   std::string axis = "z";
   double step_mn = 1.0;
   double preload_mn = 0.2;

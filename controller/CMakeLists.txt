@@ -16,5 +16,5 @@ add_library(ipamacs_controller
   velocity_correction.cpp
 )
 add_library(ipamacs::controller ALIAS ipamacs_controller)
-target_include_directories(ipamacs_controller PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ipamacs_controller PUBLIC ${IPAMACS_INCLUDES})
 target_link_libraries(ipamacs_controller PUBLIC ipamacs::hw ipamacs::core PRIVATE ipamacs::core_toml muparser::muparser Threads::Threads)

@@ -4,7 +4,7 @@
 # written once and used by model/, controller/, identification/, hw/ and the layers above.
 add_library(ipamacs_core INTERFACE)
 add_library(ipamacs::core ALIAS ipamacs_core)
-target_include_directories(ipamacs_core INTERFACE ${PROJECT_SOURCE_DIR})
+target_include_directories(ipamacs_core INTERFACE ${IPAMACS_INCLUDES})
 
 # ipamacs::core_toml — the one TOML reading layer (toml_reader.h: located syntax errors,
 # typed values, ranges, unknown-key/table errors) over toml++ (header-only), for the rig
@@ -12,5 +12,5 @@ target_include_directories(ipamacs_core INTERFACE ${PROJECT_SOURCE_DIR})
 # ipamacs::core so that core stays free of any dependency.
 add_library(ipamacs_core_toml STATIC toml_reader.cpp)
 add_library(ipamacs::core_toml ALIAS ipamacs_core_toml)
-target_include_directories(ipamacs_core_toml PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ipamacs_core_toml PUBLIC ${IPAMACS_INCLUDES})
 target_link_libraries(ipamacs_core_toml PUBLIC tomlplusplus::tomlplusplus)

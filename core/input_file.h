@@ -31,6 +31,8 @@
 #include <string>
 #include <utility>
 
+#include "core/data_dir.h"
+
 namespace ipamacs::core {
 
 /// The limits of one kind of input file.
@@ -71,14 +73,16 @@ inline std::string size_limit_message(std::uint64_t size, const InputLimits& lim
 /// An open input file, read in chunks; the checks above are made by the constructor.
 class InputStream {
  public:
+  /// `path` as given, or in the ipamacs data where it is not found as given (core/data_dir.h).
   InputStream(const std::string& path, InputLimits limits) : path_(path), limits_(limits) {
+    const std::string found = find_input(path);
     struct stat st {};
-    if (::stat(path.c_str(), &st) != 0) fail_errno("cannot open file");
+    if (::stat(found.c_str(), &st) != 0) fail_errno("cannot open file");
     check_type(st.st_mode);
     // A FIFO is opened like `cat` does: waiting for its writer (process substitution has
     // one already). Anything else is opened without blocking.
     const bool fifo = S_ISFIFO(st.st_mode);
-    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | (fifo ? 0 : O_NONBLOCK));
+    fd_ = ::open(found.c_str(), O_RDONLY | O_CLOEXEC | (fifo ? 0 : O_NONBLOCK));
     if (fd_ < 0) fail_errno("cannot open file for reading");
     try {
       if (::fstat(fd_, &st) != 0) fail_errno("cannot read file");

@@ -3,7 +3,7 @@
 add_library(ipamacs_hw device_lock.cpp latency_histogram.cpp realtime_clock.cpp realtime_setup.cpp)
 target_link_libraries(ipamacs_hw PUBLIC ipamacs::core Threads::Threads)
 add_library(ipamacs::hw ALIAS ipamacs_hw)
-target_include_directories(ipamacs_hw PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ipamacs_hw PUBLIC ${IPAMACS_INCLUDES})
 
 # It also holds ModelServoIo (sim/model_servo_io.h), the analog axis' ServoIo on the model's
 # drive, so that hw_analog itself never links the model.

@@ -5,6 +5,6 @@ add_library(ipamacs_identification arx.cpp calibration_segmentation.cpp log_tabl
             motor_rig_file.cpp periodogram.cpp rig_fit.cpp rig_overlay.cpp
             polynomial_fit.cpp sensor_calibration.cpp sensor_calibration_report.cpp servo_check.cpp)
 add_library(ipamacs::identification ALIAS ipamacs_identification)
-target_include_directories(ipamacs_identification PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ipamacs_identification PUBLIC ${IPAMACS_INCLUDES})
 target_link_libraries(ipamacs_identification PUBLIC ipamacs::model ipamacs::core ipamacs::controller ipamacs::hw_sim
                       PRIVATE Eigen3::Eigen Ceres::ceres NLopt::nlopt Threads::Threads)

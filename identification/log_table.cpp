@@ -13,7 +13,7 @@ namespace {
 bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
 // A field as quoted in a message: at most 40 bytes.
-std::string quoted(const std::string& field) {
+std::string quote_field(const std::string& field) {
   constexpr std::size_t kMax = 40;
   return "'" + (field.size() > kMax ? field.substr(0, kMax) + "..." : field) + "'";
 }
@@ -77,10 +77,10 @@ class LogParser {
       char* stop = nullptr;
       const double v = std::strtod(fields_[c].c_str(), &stop);
       if (stop == fields_[c].c_str() || *stop != '\0') {
-        throw LogError(here() + t.column_label(c) + " is not a number: " + quoted(fields_[c]));
+        throw LogError(here() + t.column_label(c) + " is not a number: " + quote_field(fields_[c]));
       }
       if (!std::isfinite(v)) {
-        throw LogError(here() + t.column_label(c) + " is not finite: " + quoted(fields_[c]));
+        throw LogError(here() + t.column_label(c) + " is not finite: " + quote_field(fields_[c]));
       }
       t.columns[c].push_back(v);
     }

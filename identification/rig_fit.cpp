@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "controller/pattern_file.h"
+#include "core/data_dir.h"
 #include "core/input_file.h"
 #include "core/number_format.h"
 #include "core/r_squared.h"
@@ -279,13 +280,14 @@ std::vector<FreeKeyInterval> resolve_free_rig_keys(const std::string& rig_file,
   std::map<std::string, FreeKeyInterval> resolved;
   const std::vector<std::string> known = model::rig_setup_names(rig_file);
   for (const auto& [setup, keys] : by_setup) {
-    toml::table root = model::parse_rig_toml(model::read_rig_text(rig_file), rig_file);
+    const std::string found = core::find_input(rig_file);
+    toml::table root = model::parse_rig_toml(model::read_rig_text(found), found);
     if (!setup.empty() && std::find(known.begin(), known.end(), setup) != known.end()) {
       toml::node* rig = root.get("rig");
       if (!rig) rig = &root.insert_or_assign("rig", toml::table{}).first->second;
       if (toml::table* t = rig->as_table()) t->insert_or_assign("setup", setup);
     }
-    const toml::table table = model::resolve_rig_base(std::move(root), rig_file);
+    const toml::table table = model::resolve_rig_base(std::move(root), found);
     for (FreeKeyInterval& d : resolve_in(table, rig_file, keys, start_inside)) {
       resolved[d.key] = d;
     }

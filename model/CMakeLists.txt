@@ -4,7 +4,7 @@
 # model: what the hardware sections' readers (hw/comedi's [daq], hw/rig) need.
 add_library(ipamacs_rig_table rig_table.cpp)
 add_library(ipamacs::rig_table ALIAS ipamacs_rig_table)
-target_include_directories(ipamacs_rig_table PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ipamacs_rig_table PUBLIC ${IPAMACS_INCLUDES})
 target_link_libraries(ipamacs_rig_table PUBLIC ipamacs::core_toml tomlplusplus::tomlplusplus)
 
 add_library(ipamacs_model
@@ -27,7 +27,7 @@ add_library(ipamacs_model
   stage.cpp
 )
 add_library(ipamacs::model ALIAS ipamacs_model)
-target_include_directories(ipamacs_model PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ipamacs_model PUBLIC ${IPAMACS_INCLUDES})
 target_link_libraries(ipamacs_model
   PUBLIC ipamacs::pmd ipamacs::core ipamacs::core_toml ipamacs::rig_table tomlplusplus::tomlplusplus
   PRIVATE Eigen3::Eigen

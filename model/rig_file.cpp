@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/data_dir.h"
 #include "model/rig_toml.h"
 
 namespace ipamacs::model {
@@ -571,7 +572,8 @@ const char* const kWedgeEnvironmentToml =
 std::string protocol_overlay_text(const std::string& base_rig, const std::string& name,
                                   const std::string& setup, const std::string& environment_toml,
                                   long long seed) {
-  const std::string base = std::filesystem::absolute(base_rig).lexically_normal().string();
+  const std::string base =
+      std::filesystem::absolute(core::find_input(base_rig)).lexically_normal().string();
   const std::vector<std::string> setups = rig_setup_names(base_rig);
   const bool has_setup = std::find(setups.begin(), setups.end(), setup) != setups.end();
   std::string t = "[rig]\nbase = \"" + base + "\"\nname = \"" + name + "\"\n";
@@ -711,15 +713,18 @@ RigParams rig_params_from_table(const toml::table& root, const std::string& sour
   return rig;
 }
 
-StageParams load_stage_params(const std::string& path, Axis axis) {
+StageParams load_stage_params(const std::string& named, Axis axis) {
+  const std::string path = core::find_input(named);
   return parse_stage_params(read_rig_text(path), path, axis);
 }
 
-RigParams load_rig_params(const std::string& path) {
+RigParams load_rig_params(const std::string& named) {
+  const std::string path = core::find_input(named);
   return parse_rig_params(read_rig_text(path), path);
 }
 
-RigFile load_rig_file(const std::string& path) {
+RigFile load_rig_file(const std::string& named) {
+  const std::string path = core::find_input(named);
   RigFile file;
   file.path = path;
   file.table = load_rig_toml(path);

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/data_dir.h"
+
 namespace ipamacs::model {
 
 void raise_rig_file_error(const std::string& message) { throw RigFileError(message); }
@@ -39,10 +41,25 @@ toml::table resolve_base(toml::table root, const std::string& source, int depth)
     throw RigFileError(rig_file_where(*base, source) + "[rig] base: expected a file name");
   }
   if (depth > 8) throw RigFileError(rig_file_where(*base, source) + "[rig] base: nested too deep");
-  std::string path = *base->value<std::string>();
+  const std::string name = *base->value<std::string>();
+  std::string path = name;
   const std::size_t slash = source.find_last_of('/');
   if (!path.empty() && path[0] != '/' && slash != std::string::npos) {
     path = source.substr(0, slash + 1) + path;
+  }
+  // Not beside this file: the ipamacs data root (core/data_dir.h), so that
+  // base = "data/rig/reference.toml" works from any folder.
+  std::error_code ec;
+  if (!name.empty() && name[0] != '/' && !std::filesystem::exists(path, ec)) {
+    const std::string shared = core::data_file(name);
+    if (!core::data_root().empty() && std::filesystem::exists(shared, ec)) {
+      path = shared;
+    } else {
+      throw RigFileError(
+          rig_file_where(*base, source) + "[rig] base = \"" + name + "\": no such rig file (not " +
+          path + (core::data_root().empty() ? "" : ", not " + shared + " in the ipamacs data") +
+          ")");
+    }
   }
   toml::table merged = resolve_base(parse_rig_toml(read_rig_text(path), path), path, depth + 1);
   merge_into(merged, std::move(root));
@@ -54,6 +71,7 @@ toml::table resolve_base(toml::table root, const std::string& source, int depth)
 std::string read_rig_text(const std::string& path) {
   // Only regular files of sane size (a base = "/dev/zero" must not hang the parser).
   std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw RigFileError(path + ": no such rig file");
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw RigFileError(path + ": cannot open rig file (not a regular file)");
   }
@@ -205,7 +223,8 @@ std::optional<RigFitUncertainty> rig_fit_uncertainty(const toml::table& root,
   return u;
 }
 
-std::vector<std::string> rig_setup_names(const std::string& path) {
+std::vector<std::string> rig_setup_names(const std::string& named) {
+  const std::string path = core::find_input(named);
   const toml::table merged = resolve_base(parse_rig_toml(read_rig_text(path), path), path, 0);
   std::vector<std::string> names;
   if (const toml::table* setups = merged["setups"].as_table()) {
@@ -214,7 +233,8 @@ std::vector<std::string> rig_setup_names(const std::string& path) {
   return names;
 }
 
-toml::table load_rig_toml(const std::string& path) {
+toml::table load_rig_toml(const std::string& named) {
+  const std::string path = core::find_input(named);
   return resolve_rig_base(parse_rig_toml(read_rig_text(path), path), path);
 }
 

@@ -4,4 +4,4 @@
 # backends that run the replicas on the host (hw_analog, hw_comedi) share it.
 add_library(ipamacs_pmd axis_params.cpp servo_filter.cpp trajectory_generator.cpp)
 add_library(ipamacs::pmd ALIAS ipamacs_pmd)
-target_include_directories(ipamacs_pmd PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ipamacs_pmd PUBLIC ${IPAMACS_INCLUDES})

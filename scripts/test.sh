@@ -4,7 +4,8 @@
 # threaded tests (label tsan) under ThreadSanitizer. After the Release build it checks the
 # formatting (scripts/format.sh), that every docs/ citation resolves (scripts/doc_links.sh),
 # and runs clang-tidy (scripts/tidy.sh, the
-# check set of .clang-tidy): a finding of either fails the run.
+# check set of .clang-tidy): a finding of either fails the run. After the Release tests it
+# checks the package (scripts/package_check.sh: install, the downstream example, comedilib off).
 #   scripts/test.sh [--no-sanitize]   (--no-sanitize: the Release pass only)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -32,5 +33,9 @@ for type in "${TYPES[@]}"; do
   else
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --test-dir "$dir" --output-on-failure -j"$(nproc)"
+  fi
+  if [ "$type" = "Release" ]; then
+    echo "== package: install, find_package(ipamacs) downstream, comedilib off"
+    bash "$ROOT/scripts/package_check.sh" "$dir"
   fi
 done

@@ -4,5 +4,5 @@
 # from the caller (a factory), so the session never links the model or a device library.
 add_library(ipamacs_session output_paths.cpp run_report.cpp run_session.cpp stop_on_signals.cpp)
 add_library(ipamacs::session ALIAS ipamacs_session)
-target_include_directories(ipamacs_session PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ipamacs_session PUBLIC ${IPAMACS_INCLUDES})
 target_link_libraries(ipamacs_session PUBLIC ipamacs::controller ipamacs::hw)

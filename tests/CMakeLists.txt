@@ -173,6 +173,11 @@ add_test(NAME cli_tune_task
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tune_task.sh $<TARGET_FILE:ipamacs>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tune_task)
 set_tests_properties(cli_tune_task PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
+# The data root (core/data_dir.h): README names from any folder, IPAMACS_DATA_DIR, errors.
+add_test(NAME cli_data_dir
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/data_dir.sh $<TARGET_FILE:ipamacs>
+          ${CMAKE_CURRENT_BINARY_DIR}/data_dir)
+set_tests_properties(cli_data_dir PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
 # `ipamacs tune --shard K/N` + `tune --merge`: shards merge into the one-process result.
 add_test(NAME cli_tune_shard
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tune_shard.sh $<TARGET_FILE:ipamacs>

@@ -5,5 +5,6 @@ add_executable(hw_comedi_tests hw/comedi_device_test.cpp hw/comedi_force_channel
                hw/comedi_servo_io_test.cpp)
 target_link_libraries(hw_comedi_tests PRIVATE ipamacs::hw_comedi ipamacs::hw_comedi_config
                       GTest::gtest GTest::gtest_main)
-target_compile_definitions(hw_comedi_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(hw_comedi_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           IPAMACS_WITH_COMEDI=$<BOOL:${IPAMACS_WITH_COMEDI}>)
 gtest_discover_tests(hw_comedi_tests DISCOVERY_TIMEOUT 60)

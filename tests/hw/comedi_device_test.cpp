@@ -150,6 +150,7 @@ TEST(DescribeDevice, ListsTheSubdevices) {
   EXPECT_THROW(open_daq_device("double:ni-6221"), ComediError);
 }
 
+#if IPAMACS_WITH_COMEDI
 TEST(ComedilibDevice, MissingNodeSaysWhatIsExpected) {
   try {
     open_comedi_device("/dev/comedi_nonexistent");
@@ -179,6 +180,21 @@ TEST(ComedilibDevice, NotACharacterDevice) {
     EXPECT_NE(std::string(e.what()).find("not a character device"), std::string::npos) << e.what();
   }
 }
+#else
+// Built with -DIPAMACS_WITH_COMEDI=OFF: a real board is refused, saying why; the software board
+// is still there.
+TEST(ComedilibDevice, WithoutComedilibARealBoardIsRefusedSayingSo) {
+  try {
+    open_daq_device("/dev/comedi0");
+    FAIL() << "opened a board without comedilib";
+  } catch (const ComediError& e) {
+    EXPECT_NE(std::string(e.what()).find("built without comedilib (-DIPAMACS_WITH_COMEDI=OFF)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW(open_daq_device("double:ni-6035e"));
+}
+#endif
 
 }  // namespace
 }  // namespace ipamacs::hw
