@@ -2,7 +2,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -12,6 +11,7 @@
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/expression.h"
+#include "core/text_out.h"
 #include "model/open_loop.h"
 #include "model/rig_file.h"
 #include "model/stage.h"
@@ -40,13 +40,6 @@ void add_common(CLI::App& cmd, CommonOptions& o, const std::string& default_log)
   cmd.add_option("--rate", o.rate_hz, "Log sample rate [Hz]")
       ->check(CLI::Range(1e-3, 1e6))
       ->capture_default_str();
-}
-
-std::ofstream open_log(const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot open log file for writing");
-  out.precision(9);
-  return out;
 }
 
 double wall_seconds_since(std::chrono::steady_clock::time_point start) {
@@ -95,18 +88,18 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
   options.seed = effects.seed;
   options.validate();
 
-  std::ofstream log = open_log(o.log);
-  log << "# time_s\tvoltage_v\tposition_mm\tomega_rad_s\n";
+  core::TextFile log(o.log);
+  log.text("# time_s\tvoltage_v\tposition_mm\tomega_rad_s\n");
   const auto start = std::chrono::steady_clock::now();
   const model::OpenLoopSummary s = model::run_open_loop(
       params, [&](double t) { return (*voltage)(t); }, options,
       [&](const model::OpenLoopSample& x) {
-        log << x.time_s << '\t' << x.voltage_v << '\t' << x.position_mm << '\t' << x.omega_rad_s
-            << '\n';
+        // Fixed decimals: µs, µV, 0.1 nm (the encoder's count is 125 nm), µrad/s.
+        log.fixed(x.time_s, 6).tab().fixed(x.voltage_v, 6).tab().fixed(x.position_mm, 7).tab();
+        log.fixed(x.omega_rad_s, 6).newline();
       });
   const double wall = wall_seconds_since(start);
   log.close();
-  if (!log) throw std::runtime_error(o.log + ": write failed");
 
   std::printf("open-loop run, axis %c, U(t) = %s for %.3f s (%s)\n", model::axis_name(axis),
               voltage_text.c_str(), duration_s,
@@ -156,24 +149,23 @@ void run_move(const CommonOptions& o, double to_mm, double velocity, double acce
   model::Stage stage(params);
   stage.move_to(to_mm, velocity, accel, decel);  // validates v/a/d before anything is written
 
-  std::ofstream log = open_log(o.log);
-  log << "# time_s\tcommanded_mm\tactual_mm\tcommanded_velocity_mm_s\tmotor_command\n";
+  core::TextFile log(o.log);
+  log.text("# time_s\tcommanded_mm\tactual_mm\tcommanded_velocity_mm_s\tmotor_command\n");
   const double count_mm = 1.0 / params.counts_per_mm();
   // The motion card's trace, one row per servo cycle: what `fit servo` replays.
-  std::ofstream trace;
+  std::unique_ptr<core::TextFile> trace;
   if (!o.trace.empty()) {
-    trace.open(o.trace);
-    if (!trace) throw std::runtime_error(o.trace + ": cannot open trace file for writing");
-    trace << "# cycle\terror_counts\tvelocity_raw\taccel_raw\tmotor_command\n";
+    trace = std::make_unique<core::TextFile>(o.trace);
+    trace->text("# cycle\terror_counts\tvelocity_raw\taccel_raw\tmotor_command\n");
   }
   const auto start = std::chrono::steady_clock::now();
   double max_following_mm = 0.0, overshoot_mm = 0.0, complete_s = -1.0, settled_s = -1.0;
   long rows = 0;
   double next_sample = 0.0;
   auto sample = [&]() {
-    log << stage.time_s() << '\t' << stage.commanded_position_mm() << '\t'
-        << stage.actual_position_mm() << '\t' << stage.commanded_velocity_mm_s() << '\t'
-        << stage.motor_command() << '\n';
+    log.value(stage.time_s()).tab().value(stage.commanded_position_mm()).tab();
+    log.value(stage.actual_position_mm()).tab().value(stage.commanded_velocity_mm_s()).tab();
+    log.value(stage.motor_command()).newline();
     ++rows;
   };
   // Sample the latest servo-cycle state at each log instant, as a host polling the card does.
@@ -184,10 +176,10 @@ void run_move(const CommonOptions& o, double to_mm, double velocity, double acce
     }
     if (complete_s >= 0.0 && stage.time_s() >= complete_s + settle_s) break;
     stage.step();
-    if (trace.is_open()) {
-      trace << stage.cycles() << '\t' << stage.following_error_counts() << '\t'
-            << stage.trajectory().velocity() << '\t' << stage.trajectory().acceleration() << '\t'
-            << stage.motor_command() << '\n';
+    if (trace) {
+      trace->value(stage.cycles()).tab().value(stage.following_error_counts()).tab();
+      trace->value(stage.trajectory().velocity()).tab();
+      trace->value(stage.trajectory().acceleration()).tab().value(stage.motor_command()).newline();
     }
     max_following_mm =
         std::max(max_following_mm,
@@ -202,7 +194,7 @@ void run_move(const CommonOptions& o, double to_mm, double velocity, double acce
   }
   const double wall = wall_seconds_since(start);
   log.close();
-  if (!log) throw std::runtime_error(o.log + ": write failed");
+  if (trace) trace->close();
 
   const double final_error_counts = (stage.actual_position_mm() - to_mm) / count_mm;
   std::printf(

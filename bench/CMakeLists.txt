@@ -34,3 +34,8 @@ add_executable(tune_task_bench tune_task_bench.cpp)
 target_link_libraries(tune_task_bench PRIVATE ipamacs::tuning benchmark::benchmark)
 target_include_directories(tune_task_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(tune_task_bench PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Log I/O (issue 19): writing rows, reading ≥ 200 MB/s, fit arx of 10⁶ rows end to end ≤ 0.3 s.
+add_executable(log_io_bench log_io_bench.cpp)
+target_link_libraries(log_io_bench PRIVATE ipamacs::identification ipamacs::controller
+                      benchmark::benchmark)
+target_include_directories(log_io_bench PRIVATE ${PROJECT_SOURCE_DIR})

@@ -3,10 +3,13 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
+
+#include "core/text_out.h"
 
 namespace ipamacs::controller {
 
@@ -14,7 +17,8 @@ const char* LogWriter::header_line() {
   return "# time_s\tcamera\tx_mm\ty_mm\tz_mm\tforce_x_mn\tforce_z_mn\tvoltage_x_v\tvoltage_z_v\n";
 }
 
-LogWriter::LogWriter(const std::string& path, bool header) {
+LogWriter::LogWriter(const std::string& path, bool header, int rows_per_write)
+    : rows_per_write_(std::clamp(rows_per_write, 1, kMaxRowsPerWrite)) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) {
     throw std::runtime_error(path + ": cannot open log file for writing (" + std::strerror(errno) +
@@ -29,6 +33,7 @@ LogWriter::LogWriter(const std::string& path, bool header) {
 }
 
 LogWriter::~LogWriter() {
+  flush();
   if (fd_ >= 0) ::close(fd_);
 }
 
@@ -54,19 +59,44 @@ bool LogWriter::write_all(const char* data, std::size_t size) noexcept {
   return true;
 }
 
+void LogWriter::flush() noexcept {
+  if (failed_ || pending_rows_ == 0) return;
+  if (write_all(buffer_, used_)) rows_ += pending_rows_;
+  pending_rows_ = 0;
+  used_ = 0;
+}
+
 void LogWriter::write(const LogRow& r) noexcept {
   if (failed_) return;
-  char line[320];
-  const int n =
-      std::snprintf(line, sizeof line, "%.6f\t%d\t%.7f\t%.7f\t%.7f\t%.6f\t%.6f\t%.7f\t%.7f\n",
-                    r.time_s, r.camera, r.position_mm[0], r.position_mm[1], r.position_mm[2],
-                    r.force_mn[0], r.force_mn[1], r.volts[0], r.volts[1]);
-  if (n <= 0 || n >= static_cast<int>(sizeof line)) {
+  // std::to_chars digits (core/text_out.h): the same text as "%.6f\t%d\t%.7f…", faster.
+  char* p = buffer_ + used_;
+  char* const end = buffer_ + sizeof buffer_;
+  p = core::put_fixed(p, end, r.time_s, 6);
+  const auto tab = [&p, end]() {
+    if (p && p < end) *p++ = '\t';
+  };
+  tab();
+  if (p) p = core::put_integer(p, end, r.camera);
+  for (double v : r.position_mm) {
+    tab();
+    if (p) p = core::put_fixed(p, end, v, 7);
+  }
+  for (double v : r.force_mn) {
+    tab();
+    if (p) p = core::put_fixed(p, end, v, 6);
+  }
+  for (double v : r.volts) {
+    tab();
+    if (p) p = core::put_fixed(p, end, v, 7);
+  }
+  if (!p || p >= end || static_cast<std::size_t>(p - (buffer_ + used_)) > kMaxRowBytes) {
     std::snprintf(failure_, sizeof failure_, "log row could not be formatted");
     failed_ = true;
     return;
   }
-  if (write_all(line, static_cast<std::size_t>(n))) ++rows_;
+  *p++ = '\n';
+  used_ = static_cast<std::size_t>(p - buffer_);
+  if (++pending_rows_ >= rows_per_write_) flush();
 }
 
 }  // namespace ipamacs::controller

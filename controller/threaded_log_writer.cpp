@@ -6,7 +6,7 @@
 namespace ipamacs::controller {
 
 ThreadedLogWriter::ThreadedLogWriter(const std::string& path, bool header, std::size_t capacity)
-    : file_(path, header), ring_(capacity + 1) {
+    : file_(path, header, 256), ring_(capacity + 1) {
   if (capacity == 0) throw std::invalid_argument("log ring capacity must be > 0");
   thread_ = std::thread([this]() {
     while (!stop_.load(std::memory_order_acquire)) {
@@ -35,10 +35,11 @@ void ThreadedLogWriter::drain() {
   const std::size_t head = head_.load(std::memory_order_acquire);
   while (tail != head) {
     file_.write(ring_[tail]);
-    if (!file_.ok()) write_failed_.store(true, std::memory_order_release);
     tail = (tail + 1) % ring_.size();
     tail_.store(tail, std::memory_order_release);
   }
+  file_.flush();  // what this wake-up took goes to the kernel now, in one write(2)
+  if (!file_.ok()) write_failed_.store(true, std::memory_order_release);
 }
 
 const char* ThreadedLogWriter::failure() const noexcept {

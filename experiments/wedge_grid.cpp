@@ -271,8 +271,9 @@ std::vector<double> WedgeRun::times_s() const {
 }
 
 void WedgeRun::write_log(const std::string& path) const {
-  controller::LogWriter w(path, true);
+  controller::LogWriter w(path, true, 256);  // rows from memory: many per write(2)
   for (const controller::LogRow& r : log) w.write(r);
+  w.flush();
   if (!w.ok()) throw std::runtime_error(path + ": write failed");
 }
 

@@ -1,9 +1,11 @@
 #include "identification/log_table.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <string_view>
 
 #include "core/input_file.h"
 
@@ -13,21 +15,66 @@ namespace {
 bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
 // A field as quoted in a message: at most 40 bytes.
-std::string quote_field(const std::string& field) {
+std::string quote_field(std::string_view field) {
   constexpr std::size_t kMax = 40;
-  return "'" + (field.size() > kMax ? field.substr(0, kMax) + "..." : field) + "'";
+  return "'" + std::string(field.size() > kMax ? field.substr(0, kMax) : field) +
+         (field.size() > kMax ? "..." : "") + "'";
 }
 
-// The words of [begin, end), separated by blanks.
-void split(const char* begin, const char* end, std::vector<std::string>& out) {
+// The fields of [begin, end): separated by commas where the line has one (CSV; blanks around
+// a field are dropped, an empty field is kept as ""), else by runs of blanks. No allocation
+// beyond `out`'s capacity: the fields point into the line.
+void split(const char* begin, const char* end, std::vector<std::string_view>& out) {
   out.clear();
+  const bool csv = std::memchr(begin, ',', static_cast<std::size_t>(end - begin)) != nullptr;
   const char* p = begin;
+  if (csv) {
+    for (;;) {
+      const char* comma =
+          static_cast<const char*>(std::memchr(p, ',', static_cast<std::size_t>(end - p)));
+      const char* stop = comma ? comma : end;
+      const char* a = p;
+      const char* b = stop;
+      while (a < b && is_blank(*a)) ++a;
+      while (b > a && is_blank(b[-1])) --b;
+      out.emplace_back(a, static_cast<std::size_t>(b - a));
+      if (!comma) break;
+      p = comma + 1;
+    }
+    return;
+  }
   while (p < end) {
     while (p < end && is_blank(*p)) ++p;
     const char* word = p;
     while (p < end && !is_blank(*p)) ++p;
-    if (p > word) out.emplace_back(word, p);
+    if (p > word) out.emplace_back(word, static_cast<std::size_t>(p - word));
   }
+}
+
+// A number in the whole of `f`; false otherwise. std::from_chars first (fast, no allocation;
+// a leading '+' skipped); what it does not take — hexadecimal, "infinity" — strtod, as the
+// reader always accepted.
+bool parse_number(std::string_view f, double& v) {
+  const char* first = f.data();
+  const char* last = first + f.size();
+  if (first < last && *first == '+') ++first;
+  if (first == last) return false;
+  const std::from_chars_result r = std::from_chars(first, last, v);
+  if (r.ec == std::errc() && r.ptr == last) return true;
+  if (r.ec == std::errc::result_out_of_range) {  // 1e999: strtod's ±inf, refused as not finite
+    v = std::strtod(std::string(f).c_str(), nullptr);
+    return true;
+  }
+  const std::string text(f);
+  char* stop = nullptr;
+  v = std::strtod(text.c_str(), &stop);
+  return stop != text.c_str() && *stop == '\0';
+}
+
+// A header name: without the double quotes a CSV writer may put around it.
+std::string header_name(std::string_view f) {
+  if (f.size() >= 2 && f.front() == '"' && f.back() == '"') f = f.substr(1, f.size() - 2);
+  return std::string(f);
 }
 
 std::string line_too_long(const std::string& source, int line, const LogLimits& limits) {
@@ -53,12 +100,27 @@ class LogParser {
     while (first < end && is_blank(*first)) ++first;
     if (first == end) return;
     if (*first == '#') {
-      if (table_.columns.empty() && table_.names.empty()) split(first + 1, end, table_.names);
+      if (table_.columns.empty() && table_.names.empty()) {
+        split(first + 1, end, fields_);
+        for (std::string_view f : fields_) table_.names.push_back(header_name(f));
+      }
       return;
     }
     split(first, end, fields_);
     LogTable& t = table_;
     if (t.columns.empty()) {
+      // A header without '#' (pandas, spreadsheets): a first line that is not all numbers
+      // names the columns.
+      // Every field a non-number (an index column's empty name included), so a data row with
+      // a bad field is still reported as such.
+      double ignored = 0.0;
+      bool words = true;
+      for (std::string_view f : fields_) words = words && !parse_number(f, ignored);
+      if (words && t.names.empty() && !bare_header_seen_) {
+        bare_header_seen_ = true;
+        for (std::string_view f : fields_) t.names.push_back(header_name(f));
+        return;
+      }
       t.columns.resize(fields_.size());
       first_data_line_ = line_no_;
       if (!t.names.empty() && t.names.size() != fields_.size()) t.names.clear();  // not a header
@@ -74,10 +136,11 @@ class LogParser {
                      " values (rows × columns), the limit for a log");
     }
     for (std::size_t c = 0; c < fields_.size(); ++c) {
-      char* stop = nullptr;
-      const double v = std::strtod(fields_[c].c_str(), &stop);
-      if (stop == fields_[c].c_str() || *stop != '\0') {
-        throw LogError(here() + t.column_label(c) + " is not a number: " + quote_field(fields_[c]));
+      double v = 0.0;
+      if (!parse_number(fields_[c], v)) {
+        throw LogError(here() + t.column_label(c) +
+                       (fields_[c].empty() ? std::string(" is empty")
+                                           : " is not a number: " + quote_field(fields_[c])));
       }
       if (!std::isfinite(v)) {
         throw LogError(here() + t.column_label(c) + " is not finite: " + quote_field(fields_[c]));
@@ -99,7 +162,8 @@ class LogParser {
 
   LogLimits limits_;
   LogTable table_;
-  std::vector<std::string> fields_;
+  std::vector<std::string_view> fields_;
+  bool bare_header_seen_ = false;
   int line_no_ = 0;
   int first_data_line_ = 0;
   std::uint64_t values_ = 0;
@@ -171,7 +235,7 @@ LogTable load_log_table(const std::string& path, const LogLimits& limits) {
     core::InputStream in(path, {limits.max_bytes, "log"});
     LogParser parser(path, limits);
     std::string pending;  // the start of a line whose '\n' has not been read yet
-    std::vector<char> buf(std::size_t{1} << 16);
+    std::vector<char> buf(std::size_t{1} << 20);
     for (std::size_t n; (n = in.read(buf.data(), buf.size())) > 0;) {
       const char* p = buf.data();
       const char* end = p + n;
@@ -179,6 +243,14 @@ LogTable load_log_table(const std::string& path, const LogLimits& limits) {
         const char* nl =
             static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
         const char* stop = nl ? nl : end;
+        if (nl && pending.empty()) {  // a whole line in the chunk: parsed where it lies
+          if (static_cast<std::size_t>(stop - p) > limits.max_line_bytes + 3) {
+            throw LogError(line_too_long(path, parser.next_line(), limits));
+          }
+          parser.line(p, stop);
+          p = nl + 1;
+          continue;
+        }
         // +3: a byte-order mark on line 1 does not count towards the limit.
         if (pending.size() + static_cast<std::size_t>(stop - p) > limits.max_line_bytes + 3) {
           throw LogError(line_too_long(path, parser.next_line(), limits));

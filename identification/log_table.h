@@ -1,9 +1,13 @@
 #pragma once
-// Logged data as columns: TAB/whitespace-separated numbers, with or without a '#'
-// header line naming the columns (the toolkit's logs have one; older tools' logs,
-// like the 9-column log of docs/file_formats.md#log, may not). Columns are chosen by name or by
-// 1-based number. Lines that are blank or start with '#' are skipped; the first '#' line
-// before any data names the columns if it has as many words as the first data row.
+// Logged data as columns: TAB/whitespace-separated numbers, or comma-separated (CSV: a line
+// with a comma is split at its commas, blanks around a field dropped), with or without a
+// header naming the columns (the toolkit's logs have a '#' one; older tools' logs, like the
+// 9-column log of docs/file_formats.md#log, may not). Columns are chosen by name or by 1-based
+// number. Lines that are blank or start with '#' are skipped; the first '#' line before any
+// data names the columns if it has as many words as the first data row; without one, a first
+// line whose fields are all words (not numbers; an empty name allowed, as pandas writes for
+// its index) is the header — pandas' and spreadsheets' default. Double quotes around a
+// header name are dropped. Numbers are read with std::from_chars (a leading '+' allowed).
 // A UTF-8 byte-order mark at the start of the file is skipped.
 //
 // Bounded resources (core/input_file.h): the file must be a regular file or a pipe of at
@@ -15,6 +19,7 @@
 //   log.tsv:17: expected 9 columns (as on line 2), found 8
 //   log.tsv:4: column 2 (voltage_v) is not a number: 'abc'
 //   log.tsv:4: column 2 (voltage_v) is not finite: 'nan'
+//   log.csv:4: column 3 (x_mm) is empty
 //   log.tsv:9: line is longer than 1048576 bytes (1 MiB), the limit for a log line
 //   log.tsv:12: more than 268435456 values (rows × columns), the limit for a log
 //   log.tsv:31: column 1 (time_s) does not increase: 0.1 after 0.2 on line 30  (require_increasing)

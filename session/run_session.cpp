@@ -199,7 +199,9 @@ SessionResult RunSession::run(const controller::ProgressFn& progress) {
     m.rt = std::make_unique<hw::RealtimeSetup>(options_.realtime_priority);
     for (const std::string& w : m.rt->warnings()) say(options_, "warning: " + w);
   } else {
-    m.direct = std::make_unique<controller::LogWriter>(options_.log_file, options_.log_header);
+    // 64 rows per write(2): on simulated time a system call per row would cost more than
+    // simulating the period (controller/log_writer.h).
+    m.direct = std::make_unique<controller::LogWriter>(options_.log_file, options_.log_header, 64);
     log = m.direct.get();
   }
   const auto start = std::chrono::steady_clock::now();
@@ -207,6 +209,7 @@ SessionResult RunSession::run(const controller::ProgressFn& progress) {
   m.backend->deactivate();  // the lifecycle's last step (hw/interfaces.h): halted, outputs off
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (m.threaded) m.threaded->finish();
+  if (m.direct) m.direct->flush();
   r.log_rows = m.threaded ? m.threaded->rows() : m.direct->rows();
   if (const char* lost = log->failure(); lost && !r.summary.aborted) {
     // The writer thread failed on the last rows, after the loop had ended.

@@ -30,7 +30,8 @@ target_link_libraries(pmd_tests PRIVATE ipamacs::pmd GTest::gtest GTest::gtest_m
 gtest_discover_tests(pmd_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(core_tests core/input_file_test.cpp core/toml_reader_test.cpp
-  core/force_calibration_test.cpp core/number_format_test.cpp core/r_squared_test.cpp)
+  core/force_calibration_test.cpp core/number_format_test.cpp core/r_squared_test.cpp
+  core/text_out_test.cpp)
 target_link_libraries(core_tests PRIVATE ipamacs::core ipamacs::core_toml GTest::gtest GTest::gtest_main Threads::Threads)
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 

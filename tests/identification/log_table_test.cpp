@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace ipamacs::identification {
 namespace {
@@ -181,6 +182,35 @@ TEST(LogTable, RefusesDevicesAndDirectories) {
             dir + ": cannot read a log file from a directory (expected a regular file or a pipe)");
   EXPECT_EQ(load_error("/nonexistent.tsv"),
             "/nonexistent.tsv: cannot open file (No such file or directory)");
+}
+
+}  // namespace
+}  // namespace ipamacs::identification
+
+namespace ipamacs::identification {
+namespace {
+
+// What other tools write: CSV, a header without '#' (pandas' default, with its index column),
+// quoted names; an empty CSV field is an error at its line.
+TEST(LogTable, ReadsCsvAndBareHeaders) {
+  const LogTable csv =
+      parse_log_table("time_s,x_mm,force_z_mn\n0,1.5,-1\n0.02, 1.25 ,-0.5\n", "log.csv");
+  ASSERT_EQ(csv.names, (std::vector<std::string>{"time_s", "x_mm", "force_z_mn"}));
+  EXPECT_EQ(csv.rows(), 2u);
+  EXPECT_EQ(csv.column(csv.find("x_mm"))[1], 1.25);
+  EXPECT_EQ(csv.lines, (std::vector<int>{2, 3}));
+  // pandas.DataFrame.to_csv(): an unnamed index column first.
+  const LogTable pandas =
+      parse_log_table(",\"time_s\",\"z_mm\"\n0,0.0,-1.9\n1,0.02,-1.91\n", "pandas.csv");
+  ASSERT_EQ(pandas.names, (std::vector<std::string>{"", "time_s", "z_mm"}));
+  EXPECT_EQ(pandas.column(pandas.find("z_mm"))[1], -1.91);
+  // A tab-separated bare header, as pandas' to_csv(sep="\t") writes it.
+  const LogTable tsv = parse_log_table("time_s\tu\n0\t1\n", "log.tsv");
+  EXPECT_EQ(tsv.names, (std::vector<std::string>{"time_s", "u"}));
+  // A first row with a bad field is a data row, reported as such; not a header.
+  EXPECT_EQ(error_of("0 abc\n1 2\n"), "log.tsv:1: column 2 is not a number: 'abc'");
+  EXPECT_EQ(error_of("# t u v\n0,1,2\n1,,3\n"), "log.tsv:3: column 2 (u) is empty");
+  EXPECT_EQ(error_of("t,u\n0,1\n1,2,3\n"), "log.tsv:3: expected 2 columns (as on line 2), found 3");
 }
 
 }  // namespace
