@@ -340,15 +340,15 @@ void add_calibrate(CLI::App& app) {
                   "apart from the offsets by the logs)");
   cmd->add_option("--probe-stiffness", o->probe_stiffness_mn_per_mm,
                   "Stiffness of the probe [mN/mm] to correct the spring constant for; 0: rigid")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--settle", o->settle_s,
                   "Seconds skipped after each pick-up before averaging "
                   "(docs/protocols.md#calibration-runs waits 3 s)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--gravity", o->gravity_m_s2, "g [m/s²] for the weights' force m·g")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--report", o->report, "Write the full report (Markdown: tables, windows)");
   cmd->add_option("--plot", o->plot, "Draw k_U and U/F against the lever arm (PNG, gnuplot)");

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "app/cli_checks.h"
 #include "core/data_dir.h"
 
 namespace ipamacs::app {

@@ -137,14 +137,14 @@ void add_contact(CLI::App& simulate) {
   cmd->add_option("--x-speed", o->x_speed_mm_s, "X velocity [mm/s] (slide along the surface)")
       ->capture_default_str();
   cmd->add_option("--duration", o->duration_s, "Duration [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--rig", o->rig, "Rig description file (TOML)")->capture_default_str();
   cmd->add_option("--log", o->log, "TAB-separated log (one header line)")->capture_default_str();
   cmd->add_option("--plot", o->plot, "Also draw the log as a PNG (needs gnuplot)");
   cmd->add_flag("--no-noise", o->no_noise, "Switch the sensor noise off");
   cmd->add_option("--seed", o->seed, "Noise seed (default: the rig file's [rig] seed)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->callback([o]() { run_contact(*o); });
 }
 

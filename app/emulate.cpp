@@ -114,7 +114,7 @@ void add_emulate(CLI::App& app) {
   gcs->add_flag("--ready", o->ready, "Start with servo on and every axis referenced");
   gcs->add_option("--duration", o->duration_s,
                   "Stop after this many seconds (default 0: run until a signal)")
-      ->check(CLI::Range(0.0, 1e9));
+      ->check(in_range(0.0, 1e9));
   gcs->callback([o]() { run_emulate_gcs(*o); });
 }
 

@@ -426,7 +426,7 @@ void add_experiment(CLI::App& app) {
                  "Operation frequency of the control program [Hz] (published: 50)")
       ->capture_default_str();
   tg->add_option("--axis", o->axis, "Axis: x, y or z")
-      ->check(CLI::IsMember({"x", "y", "z"}))
+      ->transform(axis_name())
       ->capture_default_str();
   tg->add_flag("--velocity-correction", o->study.velocity_correction,
                "Command type-II corrected velocities (docs/control_laws.md#velocity-correction) "
@@ -461,7 +461,7 @@ void add_experiment(CLI::App& app) {
         "Calibration-coefficient file of the force channels (docs/file_formats.md#calibration)")
       ->capture_default_str();
   wg->add_option("--freq", w->grid.control.frequency_hz, "Operation frequency [Hz] (published: 50)")
-      ->check(CLI::Range(0.1, 10000.0))
+      ->check(in_range(0.1, 10000.0))
       ->capture_default_str();
   wg->add_option("--filter", w->filter, "Force smoothing per period: mean, median or lowpass")
       ->check(CLI::IsMember({"mean", "median", "lowpass"}))
@@ -470,7 +470,7 @@ void add_experiment(CLI::App& app) {
                  "Use the last N samples of each period (0: all)")
       ->capture_default_str();
   wg->add_option("--cutoff", w->grid.control.cutoff_hz, "Low-pass cut-off [Hz]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   wg->add_flag(
       "--no-velocity-correction", w->no_correction,
@@ -489,7 +489,7 @@ void add_experiment(CLI::App& app) {
                  "Skipped at the start of each sliding phase before averaging the offset [s]")
       ->capture_default_str();
   wg->add_option("--seed", w->seed, "Noise seed of every run (default: the rig file's)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   wg->add_option("--threads", w->grid.threads, "Runs in parallel (0: one per core)")
       ->capture_default_str();
   wg->add_option("--out,--out-dir", w->out_dir, "Directory for the patterns, logs and tables")
@@ -515,7 +515,7 @@ void add_experiment(CLI::App& app) {
       ->capture_default_str();
   tr->add_option("--acceleration", ts->acceleration_mm_s2,
                  "Override [stage] acceleration_mm_s2 [mm/s²] (0: the rig file's)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   tr->add_option("--cases", ts->cases,
                  "sine1, sine2, sine3, sawtooth, sawtooth_abs (the sawtooth as absolute moves)")
       ->delimiter(',')
@@ -523,7 +523,7 @@ void add_experiment(CLI::App& app) {
       ->capture_default_str();
   tr->add_option("--rates", ts->rates_hz, "Command rates [Hz]")
       ->delimiter(',')
-      ->check(CLI::Range(0.1, 10000.0))
+      ->check(in_range(0.1, 10000.0))
       ->capture_default_str();
   tr->add_option("--threads", ts->threads, "Runs in parallel (0: one per core)");
   tr->callback([ts]() { run_tracking_cli(*ts); });
@@ -548,7 +548,7 @@ void add_experiment(CLI::App& app) {
   fc->add_option("--samples", fs->samples, "Use the last N samples of each period (0: all)")
       ->capture_default_str();
   fc->add_option("--cutoff", fs->cutoff_hz, "Cut-off of a plain 'lowpass' [Hz]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   fc->add_option("--rig", fs->study.rig_file, "Rig description file (stages, sensor, noise)")
       ->capture_default_str();
@@ -556,7 +556,7 @@ void add_experiment(CLI::App& app) {
                  "Calibration-coefficient file (docs/file_formats.md#calibration)")
       ->capture_default_str();
   fc->add_option("--freq", fs->study.frequency_hz, "Operation frequency [Hz]")
-      ->check(CLI::Range(0.1, 10000.0))
+      ->check(in_range(0.1, 10000.0))
       ->capture_default_str();
   fc->add_option("--preload", fs->study.preload_mn, "Force before the step [mN, pressing]")
       ->capture_default_str();
@@ -575,15 +575,15 @@ void add_experiment(CLI::App& app) {
       "Command latency in periods of the control program, fractions allowed (e.g. 1.5); "
       "replaces the rig's [command_path] latency_s (= N/freq s) in the simulated rig and the "
       "linear model (docs/control_laws.md#loop-plant). Default: the rig's latency");
-  delay->check(CLI::Range(0.0, 8.0));
+  delay->check(in_range(0.0, 8.0));
   auto* cutoff = fc->add_option("--amplifier-cutoff", fs->amplifier_cutoff_hz,
                                 "Z bridge amplifier low-pass [Hz] (0: none); replaces the rig's "
                                 "[sensor.z] amplifier_cutoff_hz");
-  cutoff->check(CLI::NonNegativeNumber);
+  cutoff->check(non_negative_number());
   auto* order = fc->add_option("--amplifier-order", fs->amplifier_order,
                                "Z bridge amplifier Butterworth order 1…8; replaces the rig's "
                                "[sensor.z] amplifier_order");
-  order->check(CLI::Range(1, 8));
+  order->check(in_range(1, 8));
   fc->add_flag(
       "--no-velocity-correction", fs->no_correction,
       "Send the intended velocities uncorrected (docs/control_laws.md#velocity-correction)");
@@ -627,18 +627,18 @@ void add_experiment(CLI::App& app) {
   rc->add_option("--out,--out-dir", rp->o.out_dir, "Directory for the report and the rig files")
       ->capture_default_str();
   rc->add_option("--seeds", rp->o.seeds, "Noise seeds 1…N per metric (published: five runs)")
-      ->check(CLI::Range(1, 100))
+      ->check(in_range(1, 100))
       ->capture_default_str();
   rc->add_option("--only", rp->o.only,
                  "Metric id prefixes to compute, e.g. tracking,wedge.1mN,camera (default: all)")
       ->delimiter(',');
   rc->add_option("--threads", rp->o.threads, "Protocol runs in parallel")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   rc->add_option("--command-latency", rp->o.command_latency_s,
                  "The host's command-latency estimate [s] for the default position law (run "
                  "--command-latency); on a twin its identified [command_path] latency_s")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(in_range(0.0, 1.0))
       ->capture_default_str();
   rc->add_flag("--plot", rp->plot, "Also write OUT/wedge.png (gnuplot)");
   rc->callback([rp]() { run_reproduce_cli(*rp); });

@@ -216,7 +216,7 @@ void add_fit(CLI::App& app) {
   servo->add_option("--rig", *rig, "Rig file whose servo gains the replica uses")
       ->capture_default_str();
   servo->add_option("--axis", *axis, "Axis of the rig file")
-      ->check(CLI::IsMember({"x", "y", "z"}))
+      ->transform(axis_name())
       ->capture_default_str();
   servo->callback([=]() { run_fit_servo(*trace, *rig, *axis); });
   add_fit_motor(*fit);

@@ -133,7 +133,7 @@ void add_fit_motor(CLI::App& fit) {
       "responses (docs/protocols.md#motor-fit) by nonlinear least squares (Ceres). Each log needs "
       "time,\n"
       "commanded voltage and encoder position columns, and starts at rest, e.g. from\n"
-      "  ipamacs simulate open-loop --axis x --voltage '6*sin(2*_pi*1*t)' --duration 10\n"
+      "  ipamacs simulate open-loop --axis x --voltage '6*sin(2*pi*1*t)' --duration 10\n"
       "or a host program on the rig (data/motor/generate.sh makes a test set with known\n"
       "parameters). The rig file gives the start values and fixed parameters; the result\n"
       "is a rig file that inherits it with the fitted values.\n"
@@ -142,7 +142,7 @@ void add_fit_motor(CLI::App& fit) {
   cmd->add_option("--rig", o->rig, "Rig file: start values, bounds and fixed parameters")
       ->capture_default_str();
   cmd->add_option("--axis", o->axis, "Axis whose motor the logs drove")
-      ->check(CLI::IsMember({"x", "y", "z"}))
+      ->transform(axis_name())
       ->capture_default_str();
   cmd->add_option("--free", o->free,
                   "Parameters to fit, comma-separated: viscous, coulomb, static, deadzone (= "
@@ -155,18 +155,18 @@ void add_fit_motor(CLI::App& fit) {
       ->check(CLI::IsMember({"velocity", "position"}))
       ->capture_default_str();
   cmd->add_option("--window", o->window_ms, "Velocity window [ms]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--loss-scale", o->loss_scale,
                   "Robust loss scale [counts] (Huber, then Cauchy): larger residuals (glitches) "
                   "stop pulling the fit")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--max-iterations", o->max_iterations, "Ceres iteration limit")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Threads for the model runs (0: one per core)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_flag("--progress", o->progress, "Print Ceres' progress per iteration");
   cmd->add_option("--time", o->time_column, "Time column (name or number)")->capture_default_str();

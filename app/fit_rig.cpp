@@ -325,12 +325,12 @@ void add_fit_rig(CLI::App& fit) {
   cmd->add_option("--out-wedge-calib", o->out_wedge_calib,
                   "With --targets: write the fitted wedge setup's calibration");
   cmd->add_option("--seeds", o->seeds, "With --targets: noise seeds 1…N per metric")
-      ->check(CLI::Range(1, 100))
+      ->check(in_range(1, 100))
       ->capture_default_str();
   cmd->add_option("--work-dir", o->work_dir,
                   "With --targets: candidates' rig files and reports (default: OUT.fit)");
   cmd->add_option("--fit-threads", o->fit_threads, "With --targets: protocol runs in parallel")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   add_run_options(*cmd, o->run);
   cmd->get_option("--rig")
@@ -349,12 +349,12 @@ void add_fit_rig(CLI::App& fit) {
   cmd->add_option("--seed", o->seed,
                   "Noise seed of the model's runs, run i seed+i (default: START's [rig] seed "
                   "+ 1000). Keep it different from the seeds simulated logs were made with")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--replicates", o->fit.replicates,
                   "Noise realisations of the model per run and candidate (seeds +1000·j); the "
                   "fit compares their mean with the log, which keeps the noise's effect on the "
                   "closed loop and divides the model's own noise variance by N")
-      ->check(CLI::Range(1, 64))
+      ->check(in_range(1, 64))
       ->capture_default_str();
   cmd->add_flag(
       "--no-model-noise", [o](std::int64_t) { o->fit.model_noise = false; },
@@ -362,19 +362,19 @@ void add_fit_rig(CLI::App& fit) {
       "the noise's dither acts through (friction)");
   cmd->add_option("--global-evaluations", o->fit.global_evaluations,
                   "Candidates of the global search (DIRECT-L)")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--local-evaluations", o->fit.local_evaluations,
                   "Candidates of the local search (BOBYQA; 0: none)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--loss-scale", o->fit.loss_scale,
                   "Huber loss scale [noise σ]: larger residuals count linearly")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--threads", o->fit.threads,
                   "Runs of one candidate in parallel (0: one per core)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Write the fitted rig file (inherits START)");
   cmd->add_option("--plot", o->plot, "Draw logged vs fitted traces per run (PNG, gnuplot)");

@@ -29,7 +29,10 @@ int main(int argc, char** argv) {
     return e.get_exit_code();
   } catch (const CLI::ParseError& e) {  // usage errors are status 2; --help, --version 0
     const int status = app.exit(e);
-    return status == 0 ? 0 : ipamacs::app::kExitUsage;
+    if (status == 0) return 0;
+    const std::string hint = ipamacs::app::did_you_mean(app, argc, argv);
+    if (!hint.empty()) std::cerr << "ipamacs: " << hint << "\n";
+    return ipamacs::app::kExitUsage;
   } catch (const ipamacs::app::CommandFailure& e) {
     std::cerr << "ipamacs: " << e.what() << "\n";
     return e.status();

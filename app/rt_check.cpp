@@ -77,13 +77,13 @@ void add_rt_check(CLI::App& app) {
       "lateness and missed deadlines, so you can choose the operation frequency.\n"
       "Example: ipamacs rt-check --freq 1000 --duration 30");
   cmd->add_option("--freq", o->freq_hz, "Operation frequency [Hz]")
-      ->check(CLI::Range(1.0, 10000.0))
+      ->check(in_range(1.0, 10000.0))
       ->capture_default_str();
   cmd->add_option("--duration", o->duration_s, "Duration [s]")
-      ->check(CLI::Range(0.01, 86400.0))
+      ->check(in_range(0.01, 86400.0))
       ->capture_default_str();
   cmd->add_option("--priority", o->priority, "SCHED_FIFO priority to ask for (0: normal)")
-      ->check(CLI::Range(0, 99))
+      ->check(in_range(0, 99))
       ->capture_default_str();
   cmd->add_option("--calib", o->calib, "Calibration file the loop's force conversion uses")
       ->capture_default_str();

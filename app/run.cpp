@@ -75,6 +75,8 @@ void run_patterns(const RunOptions& cli) {
     throw CommandFailure(kExitSignalBase + e.signal(), e.what());
   }
   const session::RunOptions& o = session.options();
+  std::fputs(session::format_run_start(session).c_str(), stdout);
+  std::fflush(stdout);
   double total_s = 0;
   for (const auto& p : session.patterns().patterns) total_s += p.duration_ms * 1e-3;
   auto last = std::chrono::steady_clock::now();
@@ -129,7 +131,7 @@ void add_run(CLI::App& app) {
       "refused (nothing moved), 2 usage, 3 a fault ended the run, 4 the stop did not reach\n"
       "every axis, 130/143 Ctrl-C/SIGTERM.");
   run->add_option("--seed", o->seed, "Noise seed of the simulated rig (default: rig file)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   run->add_option("--log", o->session.log_file,
                   "Log file (9 TAB-separated columns, docs/file_formats.md#log)")
       ->capture_default_str();

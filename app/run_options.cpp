@@ -35,7 +35,7 @@ void add_run_options(CLI::App& cmd, RunOptions& cli) {
                  "Calibration-coefficient file (docs/file_formats.md#calibration), 'none' for none")
       ->capture_default_str();
   cmd.add_option("--freq", c.frequency_hz, "Operation frequency [Hz] (published program: 50)")
-      ->check(CLI::Range(0.1, 10000.0))
+      ->check(in_range(0.1, 10000.0))
       ->capture_default_str();
   cmd.add_option("--zero", cli.zero,
                  "Zero position X,Y,Z [mm from the middle of travel]: the axes move there "
@@ -49,14 +49,14 @@ void add_run_options(CLI::App& cmd, RunOptions& cli) {
   cmd.add_option("--samples", c.samples, "Use the last N samples of each period (0: all)")
       ->capture_default_str();
   cmd.add_option("--cutoff", c.cutoff_hz, "Low-pass cut-off [Hz]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd.add_flag(
       "--no-velocity-correction", cli.no_correction,
       "Send the intended velocities uncorrected (docs/control_laws.md#velocity-correction)");
   cmd.add_option("--force-limit", c.force_limit_mn,
                  "|F| above this stops all axes [mN]; force references must stay inside it")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd.add_flag("--trigger-with-motion", c.trigger_with_motion,
                "Start the camera trigger after the first motion command of each pattern, "
@@ -64,12 +64,12 @@ void add_run_options(CLI::App& cmd, RunOptions& cli) {
   cmd.add_option("--following-error-limit", c.following_error_limit_mm,
                  "Stop all axes when an axis' following error (profile - actual) exceeds "
                  "this [mm] (0: never)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd.add_option("--max-missed-deadlines", c.max_missed_deadlines,
                  "Stop all axes after this many control periods missed in a row "
                  "(real-time rigs; 0: never)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd.add_flag("--published-formula", c.published_formula,
                "Position formulas by the published law v = (f(t+T) - f(t))/T (a distance a "
@@ -79,12 +79,12 @@ void add_run_options(CLI::App& cmd, RunOptions& cli) {
                  "How late a command acts on the card [s], as identified (the rig's "
                  "[command_path] latency_s, e.g. from 'fit rig'): position tracking plans from "
                  "where the profile will be then, so it does not ring (0: commands act at once)")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(in_range(0.0, 1.0))
       ->capture_default_str();
   cmd.add_option("--max-tracking-error", c.max_tracking_error_mm,
                  "Stop all axes when an axis' position deviates from its ideal trajectory by "
                  "more than this [mm] (0: never)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd.add_flag(
       "--published-pid", o.published_pid,

@@ -1,6 +1,7 @@
 // ipamacs simulate open-loop | move: one simulated stage, logged to a TSV file.
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -31,14 +32,14 @@ struct CommonOptions {
 void add_common(CLI::App& cmd, CommonOptions& o, const std::string& default_log) {
   o.log = default_log;
   cmd.add_option("--axis", o.axis, "Stage to drive: x, y or z")
-      ->check(CLI::IsMember({"x", "y", "z", "X", "Y", "Z"}))
+      ->transform(axis_name())
       ->capture_default_str();
   cmd.add_option("--rig", o.rig, "Rig description file (TOML)")->capture_default_str();
   cmd.add_option("--log", o.log, "TAB-separated log to write (one header line)")
       ->capture_default_str();
   cmd.add_option("--plot", o.plot, "Also draw the log as a PNG (needs gnuplot)");
   cmd.add_option("--rate", o.rate_hz, "Log sample rate [Hz]")
-      ->check(CLI::Range(1e-3, 1e6))
+      ->check(in_range(1e-3, 1e6))
       ->capture_default_str();
 }
 
@@ -59,7 +60,7 @@ struct RigEffects {
   double voltage_noise_v = 0.0;
   int glitches = 0;
   double glitch_counts = 50.0;
-  unsigned long long seed = 1;
+  std::int64_t seed = 1;  // signed like every --seed (INT in --help), ≥ 0 checked
 };
 
 void run_open_loop(const CommonOptions& o, const std::string& voltage_text, double duration_s,
@@ -85,7 +86,7 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
   options.voltage_noise_v = effects.voltage_noise_v;
   options.encoder_glitches = effects.glitches;
   options.glitch_counts = effects.glitch_counts;
-  options.seed = effects.seed;
+  options.seed = static_cast<std::uint64_t>(effects.seed);
   options.validate();
 
   core::TextFile log(o.log);
@@ -111,7 +112,8 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
     std::printf(
         "  effects: amplifier noise %.3g V rms (not in the logged voltage), %d encoder "
         "glitches of ±%g counts, seed %llu\n",
-        effects.voltage_noise_v, effects.glitches, effects.glitch_counts, effects.seed);
+        effects.voltage_noise_v, effects.glitches, effects.glitch_counts,
+        static_cast<unsigned long long>(effects.seed));
   }
   std::printf("  encoder: final %.4f mm, range [%.4f, %.4f] mm\n", s.final_position_mm,
               s.min_position_mm, s.max_position_mm);
@@ -245,7 +247,7 @@ void add_simulate(CLI::App& app) {
                  "functions, e.g. '6*sin(2*pi*t)'")
       ->required();
   ol->add_option("--duration", *duration, "Duration [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   ol->add_option("--input", *input,
                  "How U(t) reaches the motor: 'register' (the motor command register, written "
@@ -256,15 +258,17 @@ void add_simulate(CLI::App& app) {
   ol->add_option("--voltage-noise", effects->voltage_noise_v,
                  "Amplifier noise: σ [V] of white noise added to the armature voltage each "
                  "servo cycle (register input only); the log keeps the commanded voltage")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   ol->add_option("--glitches", effects->glitches,
                  "Encoder read-out glitches: this many single samples off by ±--glitch-counts")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   ol->add_option("--glitch-counts", effects->glitch_counts, "Size of a glitch [counts]")
       ->capture_default_str();
-  ol->add_option("--seed", effects->seed, "Seed of the noise and glitches")->capture_default_str();
+  ol->add_option("--seed", effects->seed, "Seed of the noise and glitches")
+      ->check(non_negative_number())
+      ->capture_default_str();
   add_common(*ol, *common_ol, "open_loop.tsv");
   ol->callback([=]() { run_open_loop(*common_ol, *voltage, *duration, *input, *effects); });
 
@@ -282,13 +286,13 @@ void add_simulate(CLI::App& app) {
   mv->add_option("--to", *to, "Target position [mm] relative to the start (zero)")->required();
   mv->add_option("--velocity", *velocity, "Profile velocity [mm/s]")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   mv->add_option("--accel", *accel, "Acceleration [mm/s^2] (default: the rig file's)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   mv->add_option("--decel", *decel, "Deceleration [mm/s^2] (default: --accel)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   mv->add_option("--settle", *settle, "Time to keep logging after the profile ends [s]")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   add_common(*mv, *common_mv, "move.tsv");
   mv->add_option("--trace", common_mv->trace,

@@ -409,23 +409,23 @@ void add_tune(CLI::App& app) {
   cmd->add_option("--axis", o->axis, "Axis of the force loop (z: normal force)")
       ->capture_default_str();
   cmd->add_option("--step", o->step_mn, "Reference force after the step [mN, pressing]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--preload", o->preload_mn, "Force before the step [mN]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--duration", o->step_s, "Simulated time after the step [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--approach", o->approach_s, "Approach and preload time before the step [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--env", o->env,
                   "Surface under the sensor: wedge (5°, docs/protocols.md#wedge) or plane")
       ->check(CLI::IsMember({"wedge", "plane"}))
       ->capture_default_str();
   cmd->add_option("--freq", o->freq_hz, "Operation frequency [Hz]")
-      ->check(CLI::Range(1.0, 10000.0))
+      ->check(in_range(1.0, 10000.0))
       ->capture_default_str();
   cmd->add_option("--filter", o->filter, "Force smoothing: mean, median or lowpass")
       ->check(CLI::IsMember({"mean", "median", "lowpass"}))
@@ -441,10 +441,10 @@ void add_tune(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--max-overshoot", o->max_overshoot,
                   "Penalise overshoot above this [%] (0: none; spec default 10)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--seeds", o->seeds, "Noise seeds averaged per evaluation")
-      ->check(CLI::Range(1, 64))
+      ->check(in_range(1, 64))
       ->capture_default_str();
   cmd->add_option("--algorithm", o->algorithm, "Global stage: direct-l, crs2, mlsl or isres")
       ->check(CLI::IsMember({"direct-l", "crs2", "mlsl", "isres"}))
@@ -453,13 +453,13 @@ void add_tune(CLI::App& app) {
       ->check(CLI::IsMember({"bobyqa", "sbplx", "none"}))
       ->capture_default_str();
   cmd->add_option("--global-evals", o->global_evals, "Evaluation budget of the global stage")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--local-evals", o->local_evals, "Evaluation budget of the local stage")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Threads for the seeds' runs (0: one per core)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_flag("--no-noise", o->no_noise, "Switch the sensor noise off");
   cmd->add_flag("--anti-windup", o->anti_windup,
@@ -477,7 +477,7 @@ void add_tune(CLI::App& app) {
                   "slide, wedge-grid: reference forces [mN] (default: 1; the grid: 10 5 1 0.5 0.2)")
       ->delimiter(',');
   cmd->add_option("--slide-velocity", o->slide_velocity, "slide: sliding velocity [mm/s]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--velocities", o->velocities, "wedge-grid: sliding velocities [mm/s]")
       ->delimiter(',')
@@ -485,7 +485,7 @@ void add_tune(CLI::App& app) {
   cmd->add_option("--max-reach", o->max_reach,
                   "Tasks: penalise a time to reach above this [s] (+10 % cost per 10 % beyond; 0: "
                   "none)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--weights", o->weights,
                   "Tasks: the cost's weights, rms=1,offset=1,hold=1,reach=10 (per %, per s)");
@@ -495,7 +495,7 @@ void add_tune(CLI::App& app) {
   cmd->add_option("--variants", o->variants,
                   "Robust tuning: N plant variants (a Latin hypercube over --variant-ranges); "
                   "every candidate runs every variant × seed")
-      ->check(CLI::Range(0, 1000))
+      ->check(in_range(0, 1000))
       ->capture_default_str();
   cmd->add_option("--variant-ranges", o->variant_ranges,
                   "TOML: rig key = [low, high] per varied key (tuning/variants.h)");
@@ -503,7 +503,7 @@ void add_tune(CLI::App& app) {
                   "A fitted rig file (fit motor/fit rig --out): the variants are drawn from its "
                   "[fit] uncertainty, N(values, covariance)");
   cmd->add_option("--variant-seed", o->variant_seed, "Seed of the variants' sampling")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--robust", o->robust,
                   "How the variants' costs combine: mean, worst, or cvar:ALPHA (the mean of "
@@ -514,7 +514,7 @@ void add_tune(CLI::App& app) {
                 "searched in [0, 1.5] (docs/control_laws.md#surface-feedforward)");
   cmd->add_option("--feedforward-window", o->feedforward_window,
                   "The feedforward's slope-estimate forgetting time [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_flag("--two-dof", o->two_dof,
                 "2-DOF form for every candidate: derivative on the measurement, set-point weight "
@@ -523,7 +523,7 @@ void add_tune(CLI::App& app) {
                   "Multi-start global stage instead of --algorithm: M independent local searches "
                   "(--local, --local-evals each) from the published gains and M - 1 Halton "
                   "points of the box; shardable")
-      ->check(CLI::Range(0, 100000))
+      ->check(in_range(0, 100000))
       ->capture_default_str();
   cmd->add_option("--evaluate", o->evaluate,
                   "No search: evaluate this gains file and the published gains on the task over "

@@ -169,15 +169,15 @@ void add_validate(CLI::App& app) {
   cmd->add_option("--twin-calib", o->twin_calib, "The twin's calibration (default: --calib)");
   cmd->add_option("--setup", o->setup, "Select the twin's [setups.NAME]");
   cmd->add_option("--variants", o->variants, "Plant variants of the twin besides the nominal")
-      ->check(CLI::Range(0, 1000))
+      ->check(in_range(0, 1000))
       ->capture_default_str();
   cmd->add_option("--variant-ranges", o->variant_ranges, "TOML: rig key = [low, high]");
   cmd->add_option("--variants-from", o->variants_from, "A fitted rig file's [fit] uncertainty");
   cmd->add_option("--variant-seed", o->variant_seed, "Seed of the variants' sampling")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--seeds", o->seeds, "Noise seeds per plant (the scatter the verdict allows)")
-      ->check(CLI::Range(1, 64))
+      ->check(in_range(1, 64))
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Directory for the report and the measured log")
       ->capture_default_str();

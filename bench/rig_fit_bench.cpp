@@ -40,7 +40,7 @@ const char* kSlide =
 // rig_fit_test.cpp says why).
 const char* kSine =
     "dt=500: fx(t)=0, fy(t)=0, fz(t)=-0.28*t, videoRate=0;\n"
-    "dt=14500: fx(t)=0.3*sin(2*_pi*1*t), fy(t)=0, fz(t)=-0.05*sin(2*_pi*8*t), videoRate=0;\n";
+    "dt=14500: fx(t)=0.3*sin(2*pi*1*t), fy(t)=0, fz(t)=-0.05*sin(2*pi*8*t), videoRate=0;\n";
 
 struct Case {
   std::string free;        // --free

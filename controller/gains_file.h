@@ -4,9 +4,9 @@
 //
 //   form = "rate-independent"      # or "published": docs/control_laws.md#force-pid
 //   [z]
-//   g = 0.3555
-//   ti = 107
-//   td = 0.01983
+//   g = 0.3555                # loop gain G (dimensionless)
+//   ti = 107                  # integral time Ti in reference periods of 20 ms (2.14 s)
+//   td = 0.01983              # derivative time Td [s]
 //   anti_windup = false       # optional: conditional integration at the velocity limit
 //   schedule_factor = 1.0     # optional: gain × this far from the reference (1: off)
 //   schedule_band_mn = 1.0    # optional: |error| at which the full factor applies

@@ -60,7 +60,7 @@ for axis in x z; do
   for spec in "1 6" "5 8" "20 12"; do
     set -- $spec
     "$BIN" simulate open-loop --axis "$axis" --rig lab.toml --duration 4 --rate 1000 \
-      --voltage "$2*sin(2*_pi*$1*t)" --seed "$1" --log "sine_${axis}_$1hz.tsv" > /dev/null
+      --voltage "$2*sin(2*pi*$1*t)" --seed "$1" --log "sine_${axis}_$1hz.tsv" > /dev/null
   done
 done
 "$BIN" fit motor sine_x_*.tsv --axis x --rig "$ROOT/data/rig/reference.toml" --out motor_x.toml
@@ -88,7 +88,7 @@ dt=1000: fx(t)=5*t, fy(t)=0, fz(t)=F(-1), videoRate=0;
 EOF
 cat > sine.txt <<'EOF'
 dt=500: fx(t)=0, fy(t)=0, fz(t)=-0.28*t, videoRate=0;
-dt=2000: fx(t)=0.3*sin(2*_pi*1*t), fy(t)=0, fz(t)=-0.05*sin(2*_pi*8*t), videoRate=0;
+dt=2000: fx(t)=0.3*sin(2*pi*1*t), fy(t)=0, fz(t)=-0.05*sin(2*pi*8*t), videoRate=0;
 EOF
 for p in step slide sine; do
   "$BIN" run "$p.txt" --rig lab_wedge.toml --calib sensor.calib --log "$p.tsv" > /dev/null

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "controller/smoothing.h"
+#include "core/number_format.h"
 
 namespace ipamacs::session {
 namespace {
@@ -75,6 +76,51 @@ std::string run_note(const controller::RunSummary& s, int decimals) {
            fixed(s.first_limit_s, decimals) + " s: " + first_clip_text(s);
   }
   return "";
+}
+
+std::string format_run_start(const RunSession& session) {
+  const controller::ControlOptions& c = session.control();
+  std::string axes_text;
+  for (int a = 0; a < 3; ++a) {
+    bool force = false;
+    for (const controller::Pattern& p : session.patterns().patterns) {
+      force = force || p.axes[a].kind == controller::ModeKind::kForce;
+    }
+    if (!force) continue;
+    const controller::ForcePidGains& g = c.gains[a];
+    std::string extra;
+    if (g.anti_windup) extra += ", anti-windup";
+    if (g.schedule_factor > 1.0) {
+      extra +=
+          core::format(", schedule ×%.4g within %.4g mN", g.schedule_factor, g.schedule_band_mn);
+    }
+    if (g.setpoint_weight != 1.0 || g.derivative_on_measurement) {
+      extra += core::format(", 2-DOF b %.4g%s", g.setpoint_weight,
+                            g.derivative_on_measurement ? " (D on the measurement)" : "");
+    }
+    if (g.surface_feedforward) {
+      extra += core::format(", surface feedforward ×%.4g over %.4g s", g.feedforward_gain,
+                            g.feedforward_window_s);
+    }
+    axes_text += core::format(
+        "%s%c: G %.6g, Ti %.6g reference periods of 20 ms (%.4g s), Td %.6g s%s",
+        axes_text.empty() ? "" : "; ", "XYZ"[a], g.g, g.ti, g.ti * 0.02, g.td, extra.c_str());
+  }
+  const bool published = c.pid_form == controller::PidForm::kPublished;
+  std::string out = "controller: force PID ";
+  out +=
+      axes_text.empty()
+          ? std::string("not used (no F() pattern)")
+          : std::string(published ? "(published form) on " : "(rate-independent) on ") + axes_text;
+  std::string filter =
+      core::format("%s of %zu samples", controller::smoothing_kind_name(c.smoothing), c.samples);
+  if (c.smoothing == controller::SmoothingKind::kLowPass) {
+    filter += core::format(" (cut-off %.4g Hz)", c.cutoff_hz);
+  }
+  out += "; smoothing " + filter + "; velocity correction " +
+         (c.velocity_correction ? "on" : "off") + "; position formulas: " +
+         (c.published_formula ? "published increments" : "absolute trajectory") + "\n";
+  return out;
 }
 
 std::string format_run_summary(const RunSession& session, const SessionResult& r) {

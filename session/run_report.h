@@ -34,6 +34,14 @@ std::string first_clip_text(const controller::RunSummary& s);
 /// limit", or "" for a run that completed without a clip.
 std::string run_note(const controller::RunSummary& s, int decimals = 2);
 
+/// What the run will use, printed before it starts (`session` after reference()):
+///   controller: force PID (rate-independent) on Z: G 0.3555, Ti 107 reference periods of
+///               20 ms (2.14 s), Td 0.01983 s; smoothing mean of 10 samples; velocity
+///               correction on; position formulas: absolute trajectory
+/// The force PID line names every axis with an F() pattern ("force PID: not used" without),
+/// and the options beyond the published law where a gains file switches them on.
+std::string format_run_start(const RunSession& session);
+
 /// The `ipamacs run` block above, from "run:" to "timing:"/"speed:" (the tracking warning
 /// included, as its "  WARNING:" line). `session` after run() (its options, patterns and
 /// resolved control options).

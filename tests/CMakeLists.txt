@@ -217,7 +217,7 @@ gtest_discover_tests(controller_alloc_tests DISCOVERY_TIMEOUT 60)
 
 # The CLI end to end: the quick-start job must run and write its log.
 add_test(NAME cli_simulate_open_loop
-  COMMAND ipamacs simulate open-loop --axis z --voltage "6*sin(2*_pi*t)" --duration 2
+  COMMAND ipamacs simulate open-loop --axis z --voltage "6*sin(2*pi*t)" --duration 2
           --rig ${PROJECT_SOURCE_DIR}/data/rig/reference.toml --log ${CMAKE_CURRENT_BINARY_DIR}/ol.tsv)
 add_test(NAME cli_simulate_move
   COMMAND ipamacs simulate move --axis x --to 1 --velocity 2

@@ -590,6 +590,7 @@ std::string TuneResult::report() const {
   } else {
     out += line;
   }
+  out += "  (Ti in reference periods of 20 ms, Td in s; G dimensionless)\n";
   const char* mine = evaluated ? "given" : "tuned";
   for (const StartResult& st : starts) {
     out += core::format(
@@ -689,11 +690,22 @@ std::string gains_file_text(const TuneResult& r, const ForceStepProblem& p) {
       r.task == "step" ? objective_name(r.objective) : "the task's", r.seeds, r.algorithm.c_str(),
       what.c_str(), p.control.frequency_hz, r.best.cost, r.published.cost);
   if (g.beyond_published()) out += "version = 2\n";
+  // key = value, its unit as a comment in one column.
+  const auto key = [](const std::string& kv, const std::string& comment) {
+    return kv + std::string(kv.size() < 30 ? 30 - kv.size() : 1, ' ') + "# " + comment + "\n";
+  };
   out += core::format(
-      "form = \"%s\"\n\n[z]\ng = %.10g\nti = %.10g\ntd = %.10g\nanti_windup = %s\n"
-      "schedule_factor = %.10g\nschedule_band_mn = %.10g\n",
-      p.control.pid_form == controller::PidForm::kPublished ? "published" : "rate-independent", g.g,
-      g.ti, g.td, g.anti_windup ? "true" : "false", g.schedule_factor, g.schedule_band_mn);
+      "form = \"%s\"\n\n[z]\n",
+      p.control.pid_form == controller::PidForm::kPublished ? "published" : "rate-independent");
+  out += key(core::format("g = %.10g", g.g), "loop gain G (dimensionless)");
+  out += key(core::format("ti = %.10g", g.ti),
+             core::format("integral time Ti in reference periods of 20 ms (%.4g s)", 0.02 * g.ti));
+  out += key(core::format("td = %.10g", g.td), "derivative time Td [s]");
+  out += core::format("anti_windup = %s\n", g.anti_windup ? "true" : "false");
+  out += key(core::format("schedule_factor = %.10g", g.schedule_factor),
+             "gain x this far from the reference (1: off)");
+  out += key(core::format("schedule_band_mn = %.10g", g.schedule_band_mn),
+             "|error| of the full factor [mN]");
   if (g.beyond_published()) {
     out += core::format(
         "setpoint_weight = %.10g\nderivative_on_measurement = %s\nsurface_feedforward = %s\n"

@@ -16,7 +16,7 @@ seed=1
 for spec in "0.1 2" "1 6" "5 8" "20 12"; do
   set -- $spec
   "$BIN" simulate open-loop --axis x --rig "$HERE/truth.toml" --duration 10 --rate 1000 \
-    --voltage "$2*sin(2*_pi*$1*t)" --voltage-noise 0.01 --glitches 3 --seed $seed \
+    --voltage "$2*sin(2*pi*$1*t)" --voltage-noise 0.01 --glitches 3 --seed $seed \
     --log "$OUT/sine_$1hz.tsv" | sed -n '1,3p'
   seed=$((seed + 1))
 done

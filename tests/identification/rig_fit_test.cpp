@@ -40,11 +40,11 @@ const char* kSlide =
 // the 5° wedge moves the surface by ±26 µm: the tip stays in contact throughout.
 const char* kSine =
     "dt=500: fx(t)=0, fy(t)=0, fz(t)=-0.28*t, videoRate=0;\n"
-    "dt=2000: fx(t)=0.3*sin(2*_pi*1*t), fy(t)=0, fz(t)=-0.05*sin(2*_pi*8*t), videoRate=0;\n";
+    "dt=2000: fx(t)=0.3*sin(2*pi*1*t), fy(t)=0, fz(t)=-0.05*sin(2*pi*8*t), videoRate=0;\n";
 // A sine run in free air: X ±1 mm at 1 Hz, Z rises 1 mm and returns (its drive's friction
 // shows in position mode, without a load on the screw from the contact).
 const char* kLift =
-    "dt=2000: fx(t)=1*sin(2*_pi*1*t), fy(t)=0, fz(t)=0.5*(1-cos(2*_pi*1*t)), videoRate=0;\n";
+    "dt=2000: fx(t)=1*sin(2*pi*1*t), fy(t)=0, fz(t)=0.5*(1-cos(2*pi*1*t)), videoRate=0;\n";
 
 // A rig file in a temporary directory: the wedge 50 µm below the tip, plus `extra`.
 std::string write_rig(const std::string& name, const std::string& extra) {
