@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/exit_status.h"
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/calibration_file.h"
@@ -33,7 +34,9 @@ struct CalibrateOptions {
   int order = 2;
   std::string channel = "z";
   std::string base = default_calibration_file();
-  std::string l_ofs;  ///< empty: the base file's; "fit": from part 1; else mm
+  std::string l_ofs;           ///< empty: the base file's; "fit": from part 1; else mm
+  double max_error_pct = 5.0;  ///< the read-back gate
+  bool force = false;
   double probe_stiffness_mn_per_mm = 0.0;
   double settle_s = 3.0;
   double gravity_m_s2 = 9.81;
@@ -273,6 +276,26 @@ void run_calibrate(const CalibrateOptions& o) {
   }
   for (const std::string& n : r.notes) std::printf("  note:       %s\n", n.c_str());
 
+  // The gate (identification/fit_gates.h): a calibration that reads its own weights back
+  // wrong is not written (a weight mislabelled, a hold misfound), unless --force.
+  std::vector<std::string> refused;
+  for (const auto& e : r.evaluation) {
+    if (std::fabs(e.relative_error) > 0.01 * o.max_error_pct) {
+      refused.push_back(core::format(
+          "the %g mg weight reads back %+.2f %% off m·g, more than --max-error %g %%: is it "
+          "labelled right, and are its holds found (--settle)?",
+          e.mass_mg, 100.0 * e.relative_error, o.max_error_pct));
+    }
+  }
+  for (const std::string& f : refused) {
+    std::printf("  %s %s\n", o.force ? "WARNING (--force):" : "REFUSED:", f.c_str());
+  }
+  if (!refused.empty() && !o.force) {
+    throw CommandFailure(kExitPoorFit, std::to_string(refused.size()) +
+                                           " weight(s) read back off (above); nothing written. "
+                                           "--force writes it anyway");
+  }
+
   // Outputs, the calibration file last: nothing is written unless everything succeeded.
   if (!o.plot.empty()) write_plot(o, r);
   if (!o.report.empty()) write_text_atomically(o.report, r.report());
@@ -350,6 +373,11 @@ void add_calibrate(CLI::App& app) {
   cmd->add_option("--gravity", o->gravity_m_s2, "g [m/s²] for the weights' force m·g")
       ->check(positive_number())
       ->capture_default_str();
+  cmd->add_option("--max-error", o->max_error_pct,
+                  "Refuse the calibration when a weight reads back further than this off m·g [%]")
+      ->check(positive_number())
+      ->capture_default_str();
+  cmd->add_flag("--force", o->force, "Write the calibration although a weight reads back off");
   cmd->add_option("--report", o->report, "Write the full report (Markdown: tables, windows)");
   cmd->add_option("--plot", o->plot, "Draw k_U and U/F against the lever arm (PNG, gnuplot)");
   cmd->callback([o]() { run_calibrate(*o); });

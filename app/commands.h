@@ -4,6 +4,8 @@
 
 #include <CLI/CLI.hpp>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "app/cli_checks.h"
 #include "core/data_dir.h"
@@ -13,6 +15,18 @@ namespace ipamacs::app {
 /// A file of the ipamacs data (core/data_dir.h: installed, in the build tree, or
 /// $IPAMACS_DATA_DIR), e.g. data_file("data/rig/reference.toml").
 inline std::string data_file(const std::string& relative) { return core::data_file(relative); }
+/// The command line as given (main() records it): "ipamacs simulate open-loop --axis z …",
+/// words with blanks or quotes single-quoted, for the metadata header of what a command writes.
+void set_command_line(int argc, const char* const* argv);
+const std::string& command_line();
+
+/// The metadata header of a log or result file (docs/file_formats.md#log-metadata): "# key:
+/// value" lines — ipamacs and its version, the command line, then `fields` in order (rig,
+/// its content digest, axis, seed, …). Deterministic: no time stamp, so a rerun is
+/// byte-identical.
+std::string metadata_header(const std::vector<std::pair<std::string, std::string>>& fields);
+/// FNV-1a 64 of a file's bytes as 16 hex digits ("" when it cannot be read): the rig's digest.
+std::string file_digest(const std::string& path);
 /// The defaults of --rig and --calib: the reference rig and its calibration.
 inline std::string default_rig_file() { return data_file("data/rig/reference.toml"); }
 inline std::string default_calibration_file() {

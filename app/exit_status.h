@@ -8,8 +8,10 @@
 //        limit, device error, log write failure, following error, missed deadlines…)
 //   4    a fault ended the run and the stop could not be delivered to every axis: check
 //        the stages
-//   5    `fit rig`: the fit finished but is poor (a key at its bound, keys the runs cannot
-//        tell apart, a run not reproduced); its files were written, its warnings say why;
+//   5    a fit not to be trusted: `fit motor`, `fit arx`, `calibrate` refused by a gate
+//        (identification/fit_gates.h; nothing written unless --force); `fit rig`: the fit
+//        finished but is poor (a key at its bound, keys the runs cannot tell apart, a run not
+//        reproduced); its files were written, its warnings say why;
 //        `validate`: a metric of the measured run is inconsistent with the twin's prediction
 //   128+N  stopped by signal N (130: SIGINT / Ctrl-C, 143: SIGTERM); axes halted, log
 //        complete

@@ -8,8 +8,10 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/exit_status.h"
 #include "app/output_file.h"
 #include "app/plot.h"
+#include "core/number_format.h"
 #include "identification/arx.h"
 #include "identification/log_table.h"
 #include "identification/servo_check.h"
@@ -30,6 +32,8 @@ struct FitArxOptions {
   std::vector<int> select;
   std::string out;
   std::string plot;
+  double min_r2 = 0.9;  // the gate (identification/fit_gates.h) on the one-step prediction
+  bool force = false;
 };
 
 Experiment load_experiment(const std::string& path, const std::string& in, const std::string& out) {
@@ -108,6 +112,28 @@ void run_fit_arx(const FitArxOptions& o) {
   }
   const auto residuals = identification::analyse_residuals(m, val.empty() ? est : val);
   std::printf("  residuals: %s\n", residuals.verdict().c_str());
+  // The gate: a model that does not even predict one step ahead is not to be used.
+  std::vector<std::string> refused;
+  const double r2_est = mean_r2(m, est, false);
+  if (!(r2_est >= o.min_r2)) {
+    refused.push_back(
+        core::format("one-step prediction R² %.4g on the estimation data is below "
+                     "%.4g (--min-r2): check the columns and the orders",
+                     r2_est, o.min_r2));
+  }
+  if (!val.empty() && !(mean_r2(m, val, false) >= o.min_r2)) {
+    refused.push_back(
+        core::format("one-step prediction R² %.4g on the validation data is below %.4g (--min-r2)",
+                     mean_r2(m, val, false), o.min_r2));
+  }
+  for (const std::string& f : refused) {
+    std::printf("  %s %s\n", o.force ? "WARNING (--force):" : "REFUSED:", f.c_str());
+  }
+  if (!refused.empty() && !o.force) {
+    throw CommandFailure(kExitPoorFit, std::to_string(refused.size()) +
+                                           " reason(s) not to trust this model (above); nothing "
+                                           "written. --force writes it anyway");
+  }
   if (!o.out.empty()) {
     std::ofstream f(o.out);
     if (!f) throw std::runtime_error(o.out + ": cannot open for writing");
@@ -200,6 +226,11 @@ void add_fit(CLI::App& app) {
   arx->add_option("--validate", o->validate, "Validation log(s) for R² and order selection");
   arx->add_option("--select", o->select, "Search orders up to NA,NB,NK; rank by loss and AIC/MDL")
       ->delimiter(',');
+  arx->add_option("--min-r2", o->min_r2,
+                  "Refuse the model when its one-step prediction R² is below this")
+      ->check(in_range(-1e9, 1.0))
+      ->capture_default_str();
+  arx->add_flag("--force", o->force, "Write the model although its R² is below --min-r2");
   arx->add_option("--out", o->out, "Write the model (TOML)");
   arx->add_option("--plot", o->plot, "Draw measured vs model (PNG, gnuplot)");
   arx->callback([o]() { run_fit_arx(*o); });

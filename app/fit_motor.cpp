@@ -8,8 +8,11 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/exit_status.h"
 #include "app/output_file.h"
 #include "app/plot.h"
+#include "core/number_format.h"
+#include "identification/fit_gates.h"
 #include "identification/motor_fit.h"
 #include "identification/rig_overlay.h"
 #include "model/rig_file.h"
@@ -35,6 +38,11 @@ struct FitMotorOptions {
   std::string time_column = "time_s", voltage_column = "voltage_v", position_column = "position_mm";
   std::string out;
   std::string plot;
+  // The gates (identification/fit_gates.h).
+  bool force = false;
+  double min_r2 = 0.9;
+  double max_correlation = 0.95;
+  std::vector<std::string> validate;
 };
 
 void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const MotorFitResult& r) {
@@ -107,12 +115,32 @@ void run_fit_motor(const FitMotorOptions& o) {
   std::fflush(stdout);
   const MotorFitResult r = identification::fit_motor(logs, start, fo);
   std::fputs(r.report().c_str(), stdout);
-  bool poor = false;
-  for (const auto& q : r.logs) poor = poor || q.r2_position < 0.9;
-  if (poor) {
-    std::printf(
-        "  NOTE: R² below 0.9 on a log: check the columns, the axis, and that the log starts "
-        "at rest; free more parameters (--free) if the model cannot follow the data.\n");
+  identification::FitGateOptions gates;
+  gates.min_r2 = o.min_r2;
+  gates.max_correlation = o.max_correlation;
+  std::vector<identification::FitFinding> found =
+      identification::motor_fit_findings(r, logs, start, axis, gates);
+  // Held-out logs: how well the fitted values predict what they were not fitted to.
+  for (const std::string& p : o.validate) {
+    const SineLog v =
+        identification::load_sine_log(p, o.time_column, o.voltage_column, o.position_column);
+    const double r2 = identification::validation_r2(r.fitted, v);
+    std::printf("  validation: %s: R² of the position %.5f with the fitted values\n", p.c_str(),
+                r2);
+    if (!(r2 >= o.min_r2)) {
+      found.push_back({"validate", core::format("%s: the fitted values predict this held-out log "
+                                                "with R² %.4g, below %.4g (--min-r2)",
+                                                p.c_str(), r2, o.min_r2)});
+    }
+  }
+  for (const identification::FitFinding& f : found) {
+    std::printf("  %s %s\n", o.force ? "WARNING (--force):" : "REFUSED:", f.message.c_str());
+  }
+  if (!found.empty() && !o.force) {
+    throw CommandFailure(kExitPoorFit,
+                         std::to_string(found.size()) +
+                             " reason(s) not to trust this fit (above); nothing written. "
+                             "--force writes it anyway");
   }
   if (!o.out.empty()) {
     write_text_atomically(
@@ -173,6 +201,21 @@ void add_fit_motor(CLI::App& fit) {
   cmd->add_option("--voltage", o->voltage_column, "Voltage column")->capture_default_str();
   cmd->add_option("--position", o->position_column, "Encoder position column [mm]")
       ->capture_default_str();
+  cmd->add_option("--min-r2", o->min_r2,
+                  "Refuse the fit when a log's R² of the position is below this")
+      ->check(in_range(-1e9, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--max-correlation", o->max_correlation,
+                  "Refuse the fit when two parameters are correlated above this |ρ|")
+      ->check(in_range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--validate", o->validate,
+                  "Held-out log(s) to predict with the fitted values (R² reported, gated by "
+                  "--min-r2)");
+  cmd->add_flag("--force", o->force,
+                "Write the result although a gate refuses it (R², a parameter at a bound, "
+                "correlated parameters, positions beyond the travel, a log that starts moving "
+                "or names another axis); the reasons print as warnings");
   cmd->add_option("--out", o->out, "Write a rig file with the fitted values");
   cmd->add_option("--plot", o->plot, "Draw measured vs model per log (PNG, gnuplot)");
   cmd->callback([o]() { run_fit_motor(*o); });

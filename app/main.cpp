@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   ipamacs::app::add_rt_check(app);
   ipamacs::app::add_emulate(app);
   ipamacs::app::add_hw_info(app);
+  ipamacs::app::set_command_line(argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {  // a command's own "exit with status N"

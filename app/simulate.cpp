@@ -90,6 +90,12 @@ void run_open_loop(const CommonOptions& o, const std::string& voltage_text, doub
   options.validate();
 
   core::TextFile log(o.log);
+  // What made it (docs/file_formats.md#log-metadata): fit motor checks the axis.
+  log.text(metadata_header({{"rig", o.rig},
+                            {"rig_digest", file_digest(o.rig)},
+                            {"axis", std::string(1, model::axis_name(axis))},
+                            {"seed", std::to_string(effects.seed)},
+                            {"voltage", voltage_text}}));
   log.text("# time_s\tvoltage_v\tposition_mm\tomega_rad_s\n");
   const auto start = std::chrono::steady_clock::now();
   const model::OpenLoopSummary s = model::run_open_loop(
@@ -152,6 +158,9 @@ void run_move(const CommonOptions& o, double to_mm, double velocity, double acce
   stage.move_to(to_mm, velocity, accel, decel);  // validates v/a/d before anything is written
 
   core::TextFile log(o.log);
+  log.text(metadata_header({{"rig", o.rig},
+                            {"rig_digest", file_digest(o.rig)},
+                            {"axis", std::string(1, model::axis_name(axis))}}));
   log.text("# time_s\tcommanded_mm\tactual_mm\tcommanded_velocity_mm_s\tmotor_command\n");
   const double count_mm = 1.0 / params.counts_per_mm();
   // The motion card's trace, one row per servo cycle: what `fit servo` replays.

@@ -63,8 +63,12 @@ for axis in x z; do
       --voltage "$2*sin(2*pi*$1*t)" --seed "$1" --log "sine_${axis}_$1hz.tsv" > /dev/null
   done
 done
-"$BIN" fit motor sine_x_*.tsv --axis x --rig "$ROOT/data/rig/reference.toml" --out motor_x.toml
-"$BIN" fit motor sine_z_*.tsv --axis z --rig motor_x.toml --out motor.toml
+# Backlash is not freed: this lab's stages have none, and a fit with it free puts it at its
+# bound 0, which fit motor refuses (status 5, "sits at a bound": fix it instead of fitting).
+"$BIN" fit motor sine_x_*.tsv --axis x --rig "$ROOT/data/rig/reference.toml" \
+  --free viscous,coulomb,deadzone --out motor_x.toml
+"$BIN" fit motor sine_z_*.tsv --axis z --rig motor_x.toml --free viscous,coulomb,deadzone \
+  --out motor.toml
 
 say "2. Calibrate the sensor: five weights and the spring run"
 for m in 43 51 66 100 168; do

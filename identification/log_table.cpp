@@ -1,5 +1,6 @@
 #include "identification/log_table.h"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -100,6 +101,7 @@ class LogParser {
     while (first < end && is_blank(*first)) ++first;
     if (first == end) return;
     if (*first == '#') {
+      if (metadata_line(first + 1, end)) return;
       if (table_.columns.empty() && table_.names.empty()) {
         split(first + 1, end, fields_);
         for (std::string_view f : fields_) table_.names.push_back(header_name(f));
@@ -152,6 +154,23 @@ class LogParser {
 
   int next_line() const { return line_no_ + 1; }
 
+  // "# key: value" → table_.metadata; false for any other comment (the column names, prose).
+  bool metadata_line(const char* p, const char* end) {
+    while (p < end && is_blank(*p)) ++p;
+    const char* key = p;
+    while (p < end && (std::isalnum(static_cast<unsigned char>(*p)) || *p == '_' || *p == '.')) ++p;
+    if (p == key || p >= end || *p != ':' || !std::isalpha(static_cast<unsigned char>(*key))) {
+      return false;
+    }
+    const std::string k(key, p);
+    ++p;
+    while (p < end && is_blank(*p)) ++p;
+    const char* last = end;
+    while (last > p && is_blank(last[-1])) --last;
+    table_.metadata.emplace_back(k, std::string(p, last));
+    return true;
+  }
+
   LogTable finish() {
     if (table_.rows() == 0) throw LogError(table_.source + ": no data rows");
     return std::move(table_);
@@ -170,6 +189,13 @@ class LogParser {
 };
 
 }  // namespace
+
+std::string LogTable::meta(const std::string& key) const {
+  for (const auto& [k, v] : metadata) {
+    if (k == key) return v;
+  }
+  return "";
+}
 
 std::size_t LogTable::find(const std::string& key) const {
   for (std::size_t k = 0; k < names.size(); ++k) {

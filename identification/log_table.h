@@ -32,6 +32,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace ipamacs::identification {
@@ -51,7 +52,12 @@ struct LogLimits {
 class LogTable {
  public:
   std::string source;
-  std::vector<std::string> names;            ///< from the header; empty if none
+  std::vector<std::string> names;  ///< from the header; empty if none
+  /// What made the log (docs/file_formats.md#log-metadata): every "# key: value" line (a key
+  /// of letters, digits, '_' and '.', then ':'), in file order, e.g. {"axis", "z"}.
+  std::vector<std::pair<std::string, std::string>> metadata;
+  /// The value of metadata key `key`, or "" when the log has none.
+  std::string meta(const std::string& key) const;
   std::vector<std::vector<double>> columns;  ///< columns[c][row]
   /// The 1-based file line of each data row (lines[row]); empty for a table not read
   /// from text.

@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "core/number_format.h"
 #include "core/r_squared.h"
 #include "identification/log_table.h"
 #include "identification/motor_rig_file.h"
@@ -481,8 +482,10 @@ SineLog load_sine_log(const std::string& path, const std::string& time_column,
   log.voltage_v = t.column(t.find(voltage_column));
   log.position_mm = t.column(t.find(position_column));
   log.lines = t.lines;
+  log.axis = t.meta("axis");
   // Positions relative to the first sample: the model starts at rest at 0.
   const double p0 = log.position_mm.empty() ? 0.0 : log.position_mm.front();
+  log.first_position_mm = p0;
   for (double& p : log.position_mm) p -= p0;
   if (log.time_s.size() < 20) throw LogError(path + ": too few samples for a motor fit (need 20)");
   return log;
@@ -668,6 +671,9 @@ MotorFitResult fit_motor(const std::vector<SineLog>& logs, const model::StagePar
     v.standard_error = r.covariance_ok && var > 0 ? std::sqrt(var * sigma2) * param.scale(k) : 0.0;
     const double tol = 1e-6 * (param.upper(k) - param.lower(k));
     v.at_bound = x[k] <= param.lower(k) + tol || x[k] >= param.upper(k) - tol;
+    const double se_scaled = r.covariance_ok && var > 0 ? std::sqrt(var * sigma2) : 0.0;
+    v.near_bound = !v.at_bound && se_scaled > 0.0 &&
+                   std::min(x[k] - param.lower(k), param.upper(k) - x[k]) < se_scaled;
     r.values.push_back(v);
   }
   if (r.covariance_ok) {
@@ -710,9 +716,15 @@ std::string MotorFitResult::report() const {
                 "fitted", "std. error", "rel.", "unit");
   out += line;
   for (const FittedValue& v : values) {
-    const double rel = v.value != 0.0 ? v.standard_error / std::fabs(v.value) : 0.0;
-    std::snprintf(line, sizeof line, "  %-11s %14.6g %14.6g %14.3g %7.2f%%  %s%s\n",
-                  parameter_name(v.parameter), v.start, v.value, v.standard_error, 100.0 * rel,
+    // Without a covariance there is no standard error: "n/a", not a made-up 0.
+    const std::string se =
+        covariance_ok ? core::format("%14.3g", v.standard_error) : core::format("%14s", "n/a");
+    const std::string rel =
+        !covariance_ok   ? core::format("%8s", "n/a")
+        : v.value != 0.0 ? core::format("%7.2f%%", 100.0 * v.standard_error / std::fabs(v.value))
+                         : core::format("%8s", "n/a");
+    std::snprintf(line, sizeof line, "  %-11s %14.6g %14.6g %s %s  %s%s\n",
+                  parameter_name(v.parameter), v.start, v.value, se.c_str(), rel.c_str(),
                   parameter_unit(v.parameter), v.at_bound ? "  (at its bound)" : "");
     out += line;
   }

@@ -64,6 +64,10 @@ struct SineLog {
   std::vector<double> time_s, voltage_v, position_mm;
   /// The 1-based file line of each sample (LogTable::lines); empty if not read from a file.
   std::vector<int> lines;
+  /// The axis the log says it drove (its "# axis: z" metadata line); "" when it does not say.
+  std::string axis;
+  /// Where the positions started [mm] (they are kept relative to it).
+  double first_position_mm = 0.0;
   void validate() const;
   /// Where sample k (0-based) stands, for messages: "name:LINE" when the file line is known,
   /// else "name: sample k+1".
@@ -118,6 +122,9 @@ struct FittedValue {
   MotorParameter parameter;
   double start = 0.0, value = 0.0, standard_error = 0.0;
   bool at_bound = false;
+  /// Not at a bound, but closer to one than its standard error: the logs cannot tell it from
+  /// the bound.
+  bool near_bound = false;
 };
 
 struct LogFitQuality {

@@ -174,6 +174,11 @@ add_test(NAME cli_tune_task
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tune_task.sh $<TARGET_FILE:ipamacs>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tune_task)
 set_tests_properties(cli_tune_task PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
+# Fits that refuse to lie: every gate of fit motor fires on a log made to break it.
+add_test(NAME cli_fit_gates
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_gates.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/fit_gates)
+set_tests_properties(cli_fit_gates PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
 # The data root (core/data_dir.h): README names from any folder, IPAMACS_DATA_DIR, errors.
 add_test(NAME cli_data_dir
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/data_dir.sh $<TARGET_FILE:ipamacs>
@@ -400,6 +405,14 @@ add_test(NAME cli_no_calibration_after_bad_input
   COMMAND ${CMAKE_COMMAND} -E rm ${CMAKE_CURRENT_BINARY_DIR}/never_written.calib)
 set_tests_properties(cli_no_calibration_after_bad_input PROPERTIES
   WILL_FAIL TRUE DEPENDS "cli_calibrate_no_pick_up;cli_calibrate_bad_mass")
+# The read-back gate: the chain's 51 mg log labelled 43 mg reads back ~+12 % off: status 5,
+# nothing written (--max-error, --force; identification/fit_gates.h).
+set(_chain ${CMAKE_CURRENT_BINARY_DIR}/calibration_chain)
+add_test(NAME cli_calibrate_mislabelled_weight
+  COMMAND bash -c "$<TARGET_FILE:ipamacs> calibrate --weight 43mg=${_chain}/weight_51mg.tsv --weight 100mg=${_chain}/weight_100mg.tsv --weight 168mg=${_chain}/weight_168mg.tsv --spring ${_chain}/spring.tsv --probe-stiffness 500 --out ${CMAKE_CURRENT_BINARY_DIR}/mislabelled.calib > ${CMAKE_CURRENT_BINARY_DIR}/mislabelled.txt; s=$?; test $s -eq 5 && test ! -e ${CMAKE_CURRENT_BINARY_DIR}/mislabelled.calib && grep 'REFUSED: the 43 mg weight reads back +' ${CMAKE_CURRENT_BINARY_DIR}/mislabelled.txt && echo REFUSED-OK")
+set_tests_properties(cli_calibrate_mislabelled_weight PROPERTIES DEPENDS cli_calibration_chain
+  PASS_REGULAR_EXPRESSION "REFUSED-OK")
+
 
 # Bad input: a precise message (source:line:column), non-zero exit, no log written.
 add_test(NAME cli_bad_expression_fails
