@@ -40,6 +40,12 @@ std::vector<FitFinding> motor_fit_findings(const MotorFitResult& r,
                                         "of its range")});
     }
   }
+  if (!r.covariance_ok) {
+    out.push_back({"covariance", format("no covariance: the Jacobian is rank deficient, so the "
+                                        "logs do not determine all %zu free parameters; free "
+                                        "fewer (--free) or add logs at other amplitudes",
+                                        r.values.size())});
+  }
   const std::size_t p = r.values.size();
   if (r.correlation.size() == p * p) {
     for (std::size_t i = 0; i < p; ++i) {

@@ -11,6 +11,8 @@
 //              parameter to fix instead of fitting)
 //   correlated two parameters correlated above max_correlation (default 0.95) in |ρ|: the
 //              logs do not tell them apart
+//   covariance no covariance at all (a rank-deficient Jacobian): some free parameter is not
+//              determined
 //   travel     a log's positions spanning more than the axis' travel (a column in µm, counts)
 //   moving     a log whose stage moves at its start (the model starts at rest): the first
 //              three samples' speed above 5 % of the log's peak speed and 2 encoder counts
@@ -36,7 +38,8 @@ struct FitGateOptions {
 };
 
 struct FitFinding {
-  std::string gate;     ///< "r2", "bound", "correlated", "travel", "moving", "axis", "validate"
+  std::string
+      gate;  ///< "r2", "bound", "correlated", "covariance", "travel", "moving", "axis", "validate"
   std::string message;  ///< what is wrong and what to do, one line
 };
 

@@ -1,6 +1,7 @@
 #include "identification/motor_fit.h"
 
 #include <ceres/ceres.h>
+#include <glog/logging.h>
 
 #include <algorithm>
 #include <atomic>
@@ -8,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -558,6 +560,11 @@ std::vector<double> simulate_log(const model::StageParams& params, const SineLog
 
 MotorFitResult fit_motor(const std::vector<SineLog>& logs, const model::StageParams& start,
                          const MotorFitOptions& options) {
+  // Ceres logs through glog to stderr ("Covariance matrix is near rank deficient", …); the fit
+  // reports what matters itself (covariance_ok, termination), so glog stays silent but for
+  // fatal errors.
+  static std::once_flag quiet;
+  std::call_once(quiet, [] { FLAGS_minloglevel = google::GLOG_FATAL; });
   options.validate();
   start.validate();
   if (logs.empty()) throw std::invalid_argument("motor fit: no log");

@@ -48,6 +48,12 @@ refused 'coulomb = .* N·m .* bound of its range' smooth.tsv --axis x --free vis
 # correlated: one amplitude cannot tell Coulomb friction from the dead zone.
 sine x '6*sin(2*pi*1*t)' 3 one.tsv
 refused 'are correlated' one.tsv --axis x --free "$FOUR"
+# covariance: nine free parameters from one sine; the standard errors are "n/a", and Ceres'
+# own log lines (glog) stay off stderr.
+refused 'no covariance: the Jacobian is rank deficient' one.tsv --axis x \
+  --free viscous,coulomb,static,deadzone,backlash,resistance,ke,inertia --max-iterations 5
+grep -q 'viscous .* n/a  *n/a' out.txt || { cat out.txt; fail "standard errors not n/a"; }
+if grep -q 'InitGoogleLogging\|covariance_impl' out.txt; then fail "glog lines on stderr"; fi
 # moving: the log cut where the stage is under way.
 awk '/^#/ { print; next } $1 >= 0.1 { print }' b.tsv > b_cut.tsv
 refused 'b_cut.tsv:[0-9]*: the stage moves at .* mm/s at the start' b_cut.tsv --axis x --free viscous
