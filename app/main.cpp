@@ -5,6 +5,7 @@
 
 #include "app/commands.h"
 #include "app/exit_status.h"
+#include "core/data_dir.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -12,6 +13,17 @@ int main(int argc, char** argv) {
       "adhesion rig (three leadscrew DC stages, PMD motion card, 2-D force sensor).\n"
       "Run 'ipamacs <command> --help' for the options of a command."};
   app.set_version_flag("--version", std::string("ipamacs ") + IPAMACS_VERSION);
+  app.add_flag_callback(
+      "--data-dir",
+      [] {
+        const std::string& root = ipamacs::core::data_root();
+        if (root.empty())
+          throw CLI::RuntimeError("ipamacs: no data folder found (docs/packaging.md)", 1);
+        std::cout << root << "\n";
+        throw CLI::Success();
+      },
+      "Print the folder that holds ipamacs's data/ (rig files, patterns, calibrations; "
+      "docs/packaging.md) and exit, e.g. cp \"$(ipamacs --data-dir)/data/rig/reference.toml\" .");
   app.require_subcommand(1);
   ipamacs::app::add_simulate(app);
   ipamacs::app::add_run(app);

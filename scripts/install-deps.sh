@@ -19,6 +19,7 @@ PACKAGES=(
   clang libclang-rt-14-dev              # libFuzzer builds of the parsers (fuzz/README.md)
   clang-format clang-tidy               # scripts/format.sh, scripts/tidy.sh (run by test.sh)
   rt-tests                              # cyclictest: the baseline of bench/rt_check_vs_cyclictest.sh
+  python3                               # tests/readme/run_readme.py: the README's blocks run as a test
 )
 
 missing=()

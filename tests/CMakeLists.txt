@@ -174,6 +174,14 @@ add_test(NAME cli_tune_task
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tune_task.sh $<TARGET_FILE:ipamacs>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tune_task)
 set_tests_properties(cli_tune_task PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
+# The README stays true: every "$ " block run from a temporary folder, its output's shape
+# checked (tests/readme/run_readme.py; blocks marked as needing hardware, root or minutes are
+# skipped, and say so).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME readme_blocks
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/readme/run_readme.py
+          $<TARGET_FILE:ipamacs> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/readme)
+set_tests_properties(readme_blocks PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n" TIMEOUT 300)
 # Fits that refuse to lie: every gate of fit motor fires on a log made to break it.
 add_test(NAME cli_fit_gates
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_gates.sh $<TARGET_FILE:ipamacs>
