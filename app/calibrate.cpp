@@ -15,6 +15,7 @@
 
 #include "app/commands.h"
 #include "app/exit_status.h"
+#include "app/json_out.h"
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/calibration_file.h"
@@ -37,6 +38,7 @@ struct CalibrateOptions {
   std::string l_ofs;           ///< empty: the base file's; "fit": from part 1; else mm
   double max_error_pct = 5.0;  ///< the read-back gate
   bool force = false;
+  std::string json;
   double probe_stiffness_mn_per_mm = 0.0;
   double settle_s = 3.0;
   double gravity_m_s2 = 9.81;
@@ -147,6 +149,7 @@ void run_calibrate(const CalibrateOptions& o) {
     check_outputs({{"--out", "calibration file", o.out},
                    {"--report", "report", o.report},
                    {"--plot", "plot", o.plot},
+                   {"--json", "JSON", o.json},
                    {"--plot", "plot data", o.plot.empty() ? "" : o.plot + ".tsv"}},
                   in);
   }
@@ -300,6 +303,32 @@ void run_calibrate(const CalibrateOptions& o) {
   if (!o.plot.empty()) write_plot(o, r);
   if (!o.report.empty()) write_text_atomically(o.report, r.report());
   write_text_atomically(o.out, text);
+  if (!o.json.empty()) {
+    nlohmann::json j = json_document("calibrate");
+    j["channel"] = o.channel;
+    j["out"] = o.out;
+    j["spring_log"] = o.spring;
+    j["gravity_m_s2"] = o.gravity_m_s2;
+    j["coefficients"] = {{"a2", c.a2},
+                         {"a1", c.a1},
+                         {"a0", c.a0},
+                         {"l_ofs_mm", c.l_ofs_mm},
+                         {"slope_v_per_mn_mm", c.slope_v_per_mn_mm},
+                         {"offset_v_per_mn", c.offset_v_per_mn}};
+    nlohmann::json evaluation = nlohmann::json::array();
+    for (const auto& e : r.evaluation) {
+      evaluation.push_back({{"mass_mg", e.mass_mg},
+                            {"force_true_mn", e.force_true_mn},
+                            {"mean_mn", e.mean_mn},
+                            {"relative_error", e.relative_error},
+                            {"sd_mn", e.sd_mn}});
+    }
+    j["evaluation"] = evaluation;
+    j["findings"] = refused;
+    j["forced"] = !refused.empty();
+    write_json(o.json, j);
+    std::printf("  json:       %s\n", o.json.c_str());
+  }
   const std::string other = channel == ForceChannel::kX ? "z" : "x";
   std::printf("  wrote:      %s (%s-koef fitted; %s)\n", o.out.c_str(), o.channel.c_str(),
               base_other ? (other + "-koef copied from the base").c_str()
@@ -378,6 +407,9 @@ void add_calibrate(CLI::App& app) {
       ->check(positive_number())
       ->capture_default_str();
   cmd->add_flag("--force", o->force, "Write the calibration although a weight reads back off");
+  cmd->add_option("--json", o->json,
+                  "Write the coefficients and the read-back table as JSON "
+                  "(docs/file_formats.md#json)");
   cmd->add_option("--report", o->report, "Write the full report (Markdown: tables, windows)");
   cmd->add_option("--plot", o->plot, "Draw k_U and U/F against the lever arm (PNG, gnuplot)");
   cmd->callback([o]() { run_calibrate(*o); });

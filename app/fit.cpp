@@ -9,6 +9,7 @@
 
 #include "app/commands.h"
 #include "app/exit_status.h"
+#include "app/json_out.h"
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "core/number_format.h"
@@ -34,6 +35,7 @@ struct FitArxOptions {
   std::string plot;
   double min_r2 = 0.9;  // the gate (identification/fit_gates.h) on the one-step prediction
   bool force = false;
+  std::string json;
 };
 
 Experiment load_experiment(const std::string& path, const std::string& in, const std::string& out) {
@@ -60,7 +62,9 @@ void run_fit_arx(const FitArxOptions& o) {
     std::vector<NamedPath> in;
     for (const std::string& p : o.logs) in.push_back({"LOGS", "log", p});
     for (const std::string& p : o.validate) in.push_back({"--validate", "validation log", p});
-    check_outputs({{"--out", "model file", o.out}, {"--plot", "plot", o.plot}}, in);
+    check_outputs(
+        {{"--out", "model file", o.out}, {"--plot", "plot", o.plot}, {"--json", "JSON", o.json}},
+        in);
   }
   std::vector<Experiment> est, val;
   for (const std::string& p : o.logs) est.push_back(load_experiment(p, o.input, o.output));
@@ -133,6 +137,31 @@ void run_fit_arx(const FitArxOptions& o) {
     throw CommandFailure(kExitPoorFit, std::to_string(refused.size()) +
                                            " reason(s) not to trust this model (above); nothing "
                                            "written. --force writes it anyway");
+  }
+  if (!o.json.empty()) {
+    nlohmann::json j = json_document("fit_arx");
+    j["logs"] = o.logs;
+    j["input"] = o.input;
+    j["output"] = o.output;
+    j["orders"] = {{"na", orders.na}, {"nb", orders.nb}, {"nk", orders.nk}};
+    j["a"] = m.a;
+    j["a_se"] = m.a_se;
+    j["b"] = m.b;
+    j["b_se"] = m.b_se;
+    j["noise_variance"] = m.noise_variance;
+    j["aic"] = m.aic();
+    j["mdl"] = m.mdl();
+    j["r2"] = {{"prediction", json_number(mean_r2(m, est, false))},
+               {"simulation", json_number(mean_r2(m, est, true))}};
+    if (!val.empty()) {
+      j["r2_validation"] = {{"prediction", json_number(mean_r2(m, val, false))},
+                            {"simulation", json_number(mean_r2(m, val, true))}};
+    }
+    j["residuals"] = residuals.verdict();
+    j["findings"] = refused;
+    j["forced"] = !refused.empty();
+    write_json(o.json, j);
+    std::printf("  json:      %s\n", o.json.c_str());
   }
   if (!o.out.empty()) {
     std::ofstream f(o.out);
@@ -231,6 +260,8 @@ void add_fit(CLI::App& app) {
       ->check(in_range(-1e9, 1.0))
       ->capture_default_str();
   arx->add_flag("--force", o->force, "Write the model although its R² is below --min-r2");
+  arx->add_option("--json", o->json,
+                  "Write the model and its R² as JSON (docs/file_formats.md#json)");
   arx->add_option("--out", o->out, "Write the model (TOML)");
   arx->add_option("--plot", o->plot, "Draw measured vs model (PNG, gnuplot)");
   arx->callback([o]() { run_fit_arx(*o); });

@@ -9,6 +9,7 @@
 
 #include "app/commands.h"
 #include "app/exit_status.h"
+#include "app/json_out.h"
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "core/number_format.h"
@@ -43,6 +44,7 @@ struct FitMotorOptions {
   double min_r2 = 0.9;
   double max_correlation = 0.95;
   std::vector<std::string> validate;
+  std::string json;
 };
 
 void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const MotorFitResult& r) {
@@ -91,7 +93,8 @@ void run_fit_motor(const FitMotorOptions& o) {
   {
     std::vector<NamedPath> in = {{"--rig", "rig file", o.rig}};
     for (const std::string& p : o.logs) in.push_back({"LOGS", "log", p});
-    check_outputs({{"--out", "rig file", o.out}, {"--plot", "plot", o.plot}}, in);
+    check_outputs(
+        {{"--out", "rig file", o.out}, {"--plot", "plot", o.plot}, {"--json", "JSON", o.json}}, in);
   }
   const model::Axis axis = model::parse_axis(o.axis);
   const model::StageParams start = model::load_stage_params(o.rig, axis);
@@ -135,6 +138,46 @@ void run_fit_motor(const FitMotorOptions& o) {
   }
   for (const identification::FitFinding& f : found) {
     std::printf("  %s %s\n", o.force ? "WARNING (--force):" : "REFUSED:", f.message.c_str());
+  }
+  if (!o.json.empty() && (found.empty() || o.force)) {
+    nlohmann::json j = json_document("fit_motor");
+    j["axis"] = std::string(1, model::axis_name(axis));
+    j["rig_file"] = o.rig;
+    j["logs"] = o.logs;
+    j["converged"] = r.converged;
+    j["termination"] = r.termination;
+    j["iterations"] = r.iterations;
+    j["covariance"] = r.covariance_ok;
+    nlohmann::json params = nlohmann::json::array();
+    for (const identification::FittedValue& v : r.values) {
+      params.push_back(
+          {{"name", identification::parameter_name(v.parameter)},
+           {"unit", identification::parameter_unit(v.parameter)},
+           {"start", v.start},
+           {"value", v.value},
+           {"standard_error", r.covariance_ok ? json_number(v.standard_error) : nlohmann::json()},
+           {"at_bound", v.at_bound},
+           {"near_bound", v.near_bound}});
+    }
+    j["parameters"] = params;
+    nlohmann::json quality = nlohmann::json::array();
+    for (const identification::LogFitQuality& q : r.logs) {
+      quality.push_back({{"log", q.name},
+                         {"frequency_hz", q.frequency_hz},
+                         {"r2_position", json_number(q.r2_position)},
+                         {"r2_velocity", json_number(q.r2_velocity)},
+                         {"rms_counts", q.rms_counts},
+                         {"outliers", q.outliers}});
+    }
+    j["fit_per_log"] = quality;
+    nlohmann::json findings = nlohmann::json::array();
+    for (const identification::FitFinding& f : found) {
+      findings.push_back({{"gate", f.gate}, {"message", f.message}});
+    }
+    j["findings"] = findings;
+    j["forced"] = !found.empty();
+    write_json(o.json, j);
+    std::printf("  json:      %s\n", o.json.c_str());
   }
   if (!found.empty() && !o.force) {
     throw CommandFailure(kExitPoorFit,
@@ -216,6 +259,9 @@ void add_fit_motor(CLI::App& fit) {
                 "Write the result although a gate refuses it (R², a parameter at a bound, "
                 "correlated parameters, positions beyond the travel, a log that starts moving "
                 "or names another axis); the reasons print as warnings");
+  cmd->add_option("--json", o->json,
+                  "Write the result as JSON (docs/file_formats.md#json: parameters with "
+                  "standard errors, R² per log, the gates' findings)");
   cmd->add_option("--out", o->out, "Write a rig file with the fitted values");
   cmd->add_option("--plot", o->plot, "Draw measured vs model per log (PNG, gnuplot)");
   cmd->callback([o]() { run_fit_motor(*o); });

@@ -16,6 +16,7 @@
 
 #include "app/commands.h"
 #include "app/exit_status.h"
+#include "app/json_out.h"
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "app/run_options.h"
@@ -67,8 +68,76 @@ int status_of(const session::SessionResult& r) {
   return kExitRunFault;
 }
 
+// The run's result document (docs/file_formats.md#json, schema ipamacs.run).
+nlohmann::json run_json(const session::RunSession& session, const session::SessionResult& r,
+                        int status) {
+  const session::RunOptions& o = session.options();
+  const controller::ControlOptions& c = session.control();
+  const controller::RunSummary& s = r.summary;
+  nlohmann::json j = json_document("run");
+  j["patterns_file"] = o.patterns_file;
+  j["rig_file"] = o.rig_file;
+  j["rig_digest"] = file_digest(o.rig_file);
+  j["backend"] = r.backend_name;
+  j["log_file"] = o.log_file;
+  j["log_rows"] = r.log_rows;
+  j["frequency_hz"] = c.frequency_hz;
+  j["smoothing"] = {{"kind", controller::smoothing_kind_name(c.smoothing)},
+                    {"samples", c.samples},
+                    {"cutoff_hz", c.cutoff_hz}};
+  j["velocity_correction"] = c.velocity_correction;
+  j["formula_law"] = s.formula_law;
+  j["pid_form"] = c.pid_form == controller::PidForm::kPublished ? "published" : "rate-independent";
+  nlohmann::json gains = nlohmann::json::object();
+  for (int a = 0; a < 3; ++a) {
+    const controller::ForcePidGains& g = c.gains[a];
+    gains[std::string(1, "xyz"[a])] = {{"g", g.g},
+                                       {"ti_reference_periods", json_number(g.ti)},
+                                       {"ti_s", json_number(0.02 * g.ti)},
+                                       {"td_s", g.td},
+                                       {"anti_windup", g.anti_windup},
+                                       {"setpoint_weight", g.setpoint_weight},
+                                       {"surface_feedforward", g.surface_feedforward}};
+  }
+  j["gains"] = gains;
+  j["outcome"] = {{"completed", r.outcome() == session::Outcome::kCompleted},
+                  {"exit_status", status},
+                  {"stop_reason", s.stop_reason}};
+  j["patterns_run"] = s.patterns_run;
+  j["periods"] = s.periods;
+  j["duration_s"] = s.duration_s;
+  j["wall_s"] = r.wall_s;
+  j["force_mn"] = {{"lateral", {s.force_min_mn[0], s.force_max_mn[0]}},
+                   {"normal", {s.force_min_mn[1], s.force_max_mn[1]}}};
+  j["events"] = {{"limit_clips", s.limit_events},
+                 {"uncorrectable_periods", s.uncorrectable},
+                 {"camera_frames", s.trigger_edges},
+                 {"overruns", s.overruns}};
+  nlohmann::json tracking = nlohmann::json::array();
+  for (const controller::TrackingError& t : s.tracking) {
+    tracking.push_back({{"pattern", t.pattern + 1},
+                        {"axis", std::string(1, "xyz"[t.axis])},
+                        {"rms_mm", t.rms_mm},
+                        {"max_mm", t.max_mm},
+                        {"max_at_s", t.max_at_s}});
+  }
+  j["tracking"] = tracking;
+  return j;
+}
+
 void run_patterns(const RunOptions& cli) {
-  session::RunSession session(cli.resolved(), cli.backend());
+  session::RunOptions resolved = cli.resolved();
+  // What made the log (docs/file_formats.md#log-metadata), before its column names.
+  resolved.log_metadata =
+      metadata_header({{"rig", resolved.rig_file},
+                       {"rig_digest", file_digest(resolved.rig_file)},
+                       {"pattern", resolved.patterns_file},
+                       {"pattern_digest", file_digest(resolved.patterns_file)},
+                       {"seed", cli.seed >= 0 ? std::to_string(cli.seed) : "the rig file's"},
+                       {"gains", resolved.gains_file.empty() ? "published" : resolved.gains_file},
+                       {"calibration", resolved.calibration_file}});
+  if (!cli.json.empty()) resolved.extra_outputs.push_back({"--json", "JSON result", cli.json});
+  session::RunSession session(resolved, cli.backend());
   try {
     session.reference();  // validate → prepare the backend → readiness / referencing
   } catch (const session::Interrupted& e) {
@@ -107,6 +176,10 @@ void run_patterns(const RunOptions& cli) {
                {7, "normal force [mN]", true}}});
     std::printf("  plot:      %s\n", cli.plot.c_str());
   }
+  if (!cli.json.empty()) {
+    write_json(cli.json, run_json(session, r, status_of(r)));
+    std::printf("  json:      %s\n", cli.json.c_str());
+  }
   if (r.outcome() != session::Outcome::kCompleted) {
     std::fputs(session::format_run_stop(r).c_str(), stdout);
     std::fflush(stdout);
@@ -135,7 +208,12 @@ void add_run(CLI::App& app) {
   run->add_option("--log", o->session.log_file,
                   "Log file (9 TAB-separated columns, docs/file_formats.md#log)")
       ->capture_default_str();
-  run->add_flag("--log-header", o->session.log_header, "Start the log with a '#' header line");
+  run->add_flag("--log-header", o->session.log_header,
+                "Start the log with its metadata lines (docs/file_formats.md#log-metadata) and "
+                "a '#' line naming the columns; without it the log is the bare 9 columns");
+  run->add_option("--json", o->json,
+                  "Write the run's result as JSON (docs/file_formats.md#json: outcome, forces, "
+                  "tracking, the controller used)");
   run->add_option("--plot", o->plot, "Draw positions and forces as a PNG (gnuplot)");
   run->add_flag("--reference", o->session.reference,
                 "Hardware axes: switch the servos on and reference them (FRF/FNL/FPL as the "

@@ -24,6 +24,7 @@ struct RunOptions {
   bool no_correction = !controller::ControlOptions{}.velocity_correction;
   std::int64_t seed = -1;
   std::string plot;
+  std::string json;  // run: the result as JSON (app/json_out.h)
   std::vector<double> zero;
   RunOptions() {
     session.rig_file = default_rig_file();

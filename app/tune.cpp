@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/json_out.h"
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "controller/calibration_file.h"
@@ -83,6 +84,7 @@ struct TuneCliOptions {
   std::string shard;
   std::vector<std::string> merge;
   std::string given;  // the options as given, in declaration order (fingerprint, header)
+  std::string json;
 };
 
 // " --name value…" for every option given on the command line but those in `skip`.
@@ -107,12 +109,62 @@ std::string digest(const std::string& text) {
   return b;
 }
 
+// The tuning result document (docs/file_formats.md#json, schema ipamacs.tune).
+nlohmann::json tune_json(const tuning::TuneResult& r) {
+  auto gains = [](const controller::ForcePidGains& g) {
+    return nlohmann::json{{"g", g.g},
+                          {"ti_reference_periods", json_number(g.ti)},
+                          {"ti_s", json_number(0.02 * g.ti)},
+                          {"td_s", g.td},
+                          {"anti_windup", g.anti_windup},
+                          {"schedule_factor", g.schedule_factor},
+                          {"setpoint_weight", g.setpoint_weight},
+                          {"derivative_on_measurement", g.derivative_on_measurement},
+                          {"surface_feedforward", g.surface_feedforward},
+                          {"feedforward_gain", g.feedforward_gain}};
+  };
+  auto evaluation = [&](const tuning::Evaluation& e) {
+    nlohmann::json runs = nlohmann::json::array();
+    for (const tuning::TaskRunMetrics& m : e.task_runs) {
+      runs.push_back({{"label", m.label},
+                      {"reach_s", json_number(m.reach_s)},
+                      {"overshoot_pct", m.overshoot_pct},
+                      {"hold_error_pct", m.hold_error_pct},
+                      {"offset_pct", m.offset_pct},
+                      {"rms_pct", m.rms_pct},
+                      {"tripped", m.tripped}});
+    }
+    return nlohmann::json{{"gains", gains(e.gains)},
+                          {"cost", e.cost},
+                          {"unstable_runs", e.unstable_runs},
+                          {"variant_costs", e.variant_costs},
+                          {"task_runs", runs}};
+  };
+  nlohmann::json j = json_document("tune");
+  j["task"] = r.task;
+  j["evaluated"] = r.evaluated;
+  j["algorithm"] = r.algorithm;
+  j["seeds"] = r.seeds;
+  j["evaluations"] = r.evaluations;
+  j["wall_s"] = r.wall_s;
+  j["robust"] = r.robust;
+  j["variants"] = r.variant_names;
+  j["variant_about"] = r.variant_about;
+  j[r.evaluated ? "given" : "tuned"] = evaluation(r.best);
+  j["published"] = evaluation(r.published);
+  return j;
+}
+
 void merge_shards(const TuneCliOptions& o) {
   if (!o.out.empty()) check_outputs({{"--out", "gains file", o.out}}, {});
   const tuning::MergedResult m = tuning::merge_partial_results(o.merge);
   std::printf("tune --merge: %zu shard files of one %s (options:%s)\n", o.merge.size(),
               m.result.evaluated ? "evaluation" : "multi-start search", m.fingerprint.c_str());
   std::fputs(m.result.report().c_str(), stdout);
+  if (!o.json.empty()) {
+    write_json(o.json, tune_json(m.result));
+    std::printf("  json:      %s\n", o.json.c_str());
+  }
   if (!o.out.empty()) {
     if (m.result.evaluated) {
       throw std::invalid_argument("--out " + o.out +
@@ -218,7 +270,8 @@ void run_tune(const TuneCliOptions& o) {
                                 "partial result)");
   }
   check_outputs({{"--out", o.shard.empty() ? "gains file" : "partial result file", o.out},
-                 {"--plot", "plot", o.plot}},
+                 {"--plot", "plot", o.plot},
+                 {"--json", "JSON", o.json}},
                 {{"--rig", "rig file", o.rig}, {"--calib", "calibration file", o.calib}});
   if (o.axis != "z") {
     throw std::runtime_error("--axis " + o.axis +
@@ -366,6 +419,10 @@ void run_tune(const TuneCliOptions& o) {
     return;
   }
   std::fputs(r.report().c_str(), stdout);
+  if (!o.json.empty()) {
+    write_json(o.json, tune_json(r));
+    std::printf("  json:      %s\n", o.json.c_str());
+  }
   if (!o.out.empty()) {
     write_text_atomically(o.out, tuning::gains_file_text(r, p));
     std::printf("  gains:     %s (ipamacs run --gains %s)\n", o.out.c_str(), o.out.c_str());
@@ -537,9 +594,13 @@ void add_tune(CLI::App& app) {
       ->expected(1, -1);
   cmd->add_option("--out", o->out,
                   "Write the gains file (TOML); with --shard the partial result file");
+  cmd->add_option("--json", o->json,
+                  "Write the result as JSON (docs/file_formats.md#json: tuned and published "
+                  "gains, costs per variant, task metrics)");
   cmd->add_option("--plot", o->plot, "Draw tuned vs published step responses (PNG)");
   cmd->callback([o, cmd]() {
-    o->given = given_options(*cmd, {"--shard", "--out", "--threads", "--merge", "--plot"});
+    o->given =
+        given_options(*cmd, {"--shard", "--out", "--threads", "--merge", "--plot", "--json"});
     run_tune(*o);
   });
 }

@@ -17,14 +17,16 @@ const char* LogWriter::header_line() {
   return "# time_s\tcamera\tx_mm\ty_mm\tz_mm\tforce_x_mn\tforce_z_mn\tvoltage_x_v\tvoltage_z_v\n";
 }
 
-LogWriter::LogWriter(const std::string& path, bool header, int rows_per_write)
+LogWriter::LogWriter(const std::string& path, bool header, int rows_per_write,
+                     const std::string& metadata)
     : rows_per_write_(std::clamp(rows_per_write, 1, kMaxRowsPerWrite)) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) {
     throw std::runtime_error(path + ": cannot open log file for writing (" + std::strerror(errno) +
                              ")");
   }
-  if (header && !write_all(header_line(), std::strlen(header_line()))) {
+  if (header && ((!metadata.empty() && !write_all(metadata.data(), metadata.size())) ||
+                 !write_all(header_line(), std::strlen(header_line())))) {
     const std::string why = failure_;
     ::close(fd_);
     fd_ = -1;

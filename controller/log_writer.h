@@ -29,7 +29,10 @@ class LogWriter final : public LogSink {
  public:
   /// Creates or truncates `path`; throws std::runtime_error naming it (cannot open, or the
   /// header cannot be written).
-  LogWriter(const std::string& path, bool header, int rows_per_write = 1);
+  /// With `header`, `metadata` ("# key: value" lines, docs/file_formats.md#log-metadata) goes
+  /// before the column names.
+  LogWriter(const std::string& path, bool header, int rows_per_write = 1,
+            const std::string& metadata = "");
   ~LogWriter() override;
   LogWriter(const LogWriter&) = delete;
   LogWriter& operator=(const LogWriter&) = delete;

@@ -5,8 +5,9 @@
 
 namespace ipamacs::controller {
 
-ThreadedLogWriter::ThreadedLogWriter(const std::string& path, bool header, std::size_t capacity)
-    : file_(path, header, 256), ring_(capacity + 1) {
+ThreadedLogWriter::ThreadedLogWriter(const std::string& path, bool header, std::size_t capacity,
+                                     const std::string& metadata)
+    : file_(path, header, 256, metadata), ring_(capacity + 1) {
   if (capacity == 0) throw std::invalid_argument("log ring capacity must be > 0");
   thread_ = std::thread([this]() {
     while (!stop_.load(std::memory_order_acquire)) {

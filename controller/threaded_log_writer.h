@@ -23,7 +23,8 @@ namespace ipamacs::controller {
 
 class ThreadedLogWriter final : public LogSink {
  public:
-  ThreadedLogWriter(const std::string& path, bool header, std::size_t capacity = 1 << 16);
+  ThreadedLogWriter(const std::string& path, bool header, std::size_t capacity = 1 << 16,
+                    const std::string& metadata = "");
   ~ThreadedLogWriter() override;
   ThreadedLogWriter(const ThreadedLogWriter&) = delete;
   ThreadedLogWriter& operator=(const ThreadedLogWriter&) = delete;

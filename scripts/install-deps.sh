@@ -15,6 +15,7 @@ PACKAGES=(
   libbenchmark-dev                      # benchmarks
   libtomlplusplus-dev                   # rig description files (TOML)
   libcli11-dev                          # command line
+  nlohmann-json3-dev                    # --json results (app/json_out.h)
   gnuplot-nox                           # plots (PNG)
   clang libclang-rt-14-dev              # libFuzzer builds of the parsers (fuzz/README.md)
   clang-format clang-tidy               # scripts/format.sh, scripts/tidy.sh (run by test.sh)

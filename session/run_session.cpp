@@ -193,15 +193,16 @@ SessionResult RunSession::run(const controller::ProgressFn& progress) {
   r.backend_name = m.backend->name();
   r.real_time = m.backend->real_time();
   if (r.real_time) {
-    m.threaded =
-        std::make_unique<controller::ThreadedLogWriter>(options_.log_file, options_.log_header);
+    m.threaded = std::make_unique<controller::ThreadedLogWriter>(
+        options_.log_file, options_.log_header, std::size_t{1} << 16, options_.log_metadata);
     log = m.threaded.get();
     m.rt = std::make_unique<hw::RealtimeSetup>(options_.realtime_priority);
     for (const std::string& w : m.rt->warnings()) say(options_, "warning: " + w);
   } else {
     // 64 rows per write(2): on simulated time a system call per row would cost more than
     // simulating the period (controller/log_writer.h).
-    m.direct = std::make_unique<controller::LogWriter>(options_.log_file, options_.log_header, 64);
+    m.direct = std::make_unique<controller::LogWriter>(options_.log_file, options_.log_header, 64,
+                                                       options_.log_metadata);
     log = m.direct.get();
   }
   const auto start = std::chrono::steady_clock::now();

@@ -76,6 +76,8 @@ struct RunOptions {
   controller::ControlOptions control;  ///< stop_request is set by the session if catch_signals
   std::string log_file = "run.tsv";    ///< 9-column log (--log)
   bool log_header = false;             ///< start the log with a '#' header line
+  /// With log_header: the metadata lines before it (docs/file_formats.md#log-metadata).
+  std::string log_metadata;
   /// Further outputs of the caller (e.g. --plot), checked with the log in validate().
   std::vector<NamedPath> extra_outputs;
   /// Prepare the rig (servo on, referencing) before the run; without it a rig that is not

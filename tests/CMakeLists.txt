@@ -182,6 +182,11 @@ add_test(NAME readme_blocks
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/readme/run_readme.py
           $<TARGET_FILE:ipamacs> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/readme)
 set_tests_properties(readme_blocks PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n" TIMEOUT 300)
+# --json documents and the log's metadata lines.
+add_test(NAME cli_json_results
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/json_results.sh $<TARGET_FILE:ipamacs>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/json_results)
+set_tests_properties(cli_json_results PROPERTIES PASS_REGULAR_EXPRESSION "\nOK\n")
 # Fits that refuse to lie: every gate of fit motor fires on a log made to break it.
 add_test(NAME cli_fit_gates
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_gates.sh $<TARGET_FILE:ipamacs>
@@ -345,7 +350,8 @@ set_tests_properties(cli_fit_arx_tg_log PROPERTIES DEPENDS cli_experiment_tg_stu
 
 # The force-feedback grid (docs/protocols.md#wedge) end to end: 25 runs of the published gains, all
 # finite, nothing clipped or aborted (about 0.2 s in Release, a few s under Sanitize); the
-# pattern it wrote re-runs through `ipamacs run` to the very same log.
+# pattern it wrote re-runs through `ipamacs run` to the very same log (but for the rerun's
+# metadata lines, docs/file_formats.md#log-metadata).
 add_test(NAME cli_experiment_wedge_grid
   COMMAND ipamacs experiment wedge-grid --out ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid
           --plot ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/grid.png)
@@ -353,7 +359,7 @@ set_tests_properties(cli_experiment_wedge_grid PROPERTIES PASS_REGULAR_EXPRESSIO
   "\\| 0\\.2 \\| 5 \\| [0-9.]+ \\| [0-9.]+ \\| \\+[0-9.]+ \\| -[0-9.]+ \\|.*25 runs in .*0 clip\\(s\\) at axis velocity or travel limits, 0 aborted run\\(s\\).*plot: +[^\n]*grid.png")
 add_test(NAME cli_wedge_grid_rerun_is_identical
   COMMAND ${CMAKE_COMMAND} -E env sh -c
-          "$<TARGET_FILE:ipamacs> run ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/wedge_1mN_0.25mm_s.txt --rig ${PROJECT_SOURCE_DIR}/data/rig/wedge.toml --log-header --log ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun.tsv > /dev/null && ${CMAKE_COMMAND} -E compare_files ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun.tsv ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/wedge_1mN_0.25mm_s.tsv")
+          "$<TARGET_FILE:ipamacs> run ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/wedge_1mN_0.25mm_s.txt --rig ${PROJECT_SOURCE_DIR}/data/rig/wedge.toml --log-header --log ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun.tsv > /dev/null && grep -v '^# [a-z_]*: ' ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun.tsv > ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun_rows.tsv && ${CMAKE_COMMAND} -E compare_files ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun_rows.tsv ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/wedge_1mN_0.25mm_s.tsv")
 set_tests_properties(cli_wedge_grid_rerun_is_identical PROPERTIES DEPENDS cli_experiment_wedge_grid)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid_bad_gains.toml "[z]\ng = -1\n")
 add_test(NAME cli_wedge_grid_bad_gains

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Self-describing results (docs/file_formats.md#json, #log-metadata): --json of run, fit arx,
+# fit motor and tune parse as JSON with their schema, version and command, and hold what the
+# text report says; the log of `run --log-header` begins with its metadata lines and the column
+# names, the log without it is the bare 9 columns (SPEC); a rerun writes the same bytes.
+#   tests/cli/json_results.sh IPAMACS SOURCE_DIR WORK_DIR
+set -euo pipefail
+IPAMACS="$1"; SRC="$2"; WORK="$3"
+rm -rf "$WORK"; mkdir -p "$WORK"; cd "$WORK"
+fail() { echo "FAIL: $*"; exit 1; }
+"$IPAMACS" run "$SRC/data/patterns/sawtooth.txt" --log saw.tsv --log-header --json run.json > run.txt
+"$IPAMACS" run "$SRC/data/patterns/sawtooth.txt" --log saw2.tsv --log-header > /dev/null
+"$IPAMACS" run "$SRC/data/patterns/sawtooth.txt" --log bare.tsv > /dev/null
+cmp <(sed 's/saw2.tsv/saw.tsv/' saw2.tsv) <(sed 's/ --json run.json//' saw.tsv) || fail "a rerun differs"
+head -1 saw.tsv | grep -q '^# ipamacs: ' || fail "no metadata line first"
+grep -q '^# pattern_digest: [0-9a-f]\{16\}$' saw.tsv || fail "no pattern digest"
+grep -q '^# time_s	camera	x_mm' saw.tsv || fail "no column names"
+head -1 bare.tsv | grep -q '^0\.000000	' || fail "the bare log does not start with a row"
+"$IPAMACS" simulate move --axis x --to 2 --velocity 3 --log mv.tsv > /dev/null
+"$IPAMACS" fit arx mv.tsv --input commanded_velocity_mm_s --output commanded_mm --json arx.json > arx.txt
+"$IPAMACS" fit motor "$SRC/data/motor/sample_5hz_1s.tsv" --axis x --free coulomb,deadzone,backlash \
+  --force --json motor.json > motor.txt
+"$IPAMACS" tune --seeds 1 --duration 2 --global-evals 4 --local-evals 0 --json tune.json > tune.txt
+python3 - <<'PY'
+import json, re
+def load(name, kind):
+    d = json.load(open(name))
+    assert d["schema"] == "ipamacs." + kind and d["schema_version"] == 1, name
+    assert re.match(r"\d+\.\d+\.\d+$", d["ipamacs"]) and d["command"].startswith("ipamacs "), name
+    return d
+run = load("run.json", "run")
+text = open("run.txt").read()
+assert run["outcome"]["completed"] and run["outcome"]["exit_status"] == 0
+assert f"{run['periods']} periods" in text and run["patterns_run"] == 9
+assert run["gains"]["z"]["ti_s"] == 0.02 * run["gains"]["z"]["ti_reference_periods"]
+assert len(run["tracking"]) > 0 and all(t["axis"] in "xyz" for t in run["tracking"])
+arx = load("arx.json", "fit_arx")
+assert f"a1  = {arx['a'][0]:+.8g}" in open("arx.txt").read()
+motor = load("motor.json", "fit_motor")
+assert [p["name"] for p in motor["parameters"]] == ["coulomb", "upper", "lower", "backlash"]
+assert all(("standard_error" in p) for p in motor["parameters"]) and "findings" in motor
+tune = load("tune.json", "tune")
+assert f"cost {tune['tuned']['cost']:<11.5g}" in open("tune.txt").read()
+print("json: run, fit_arx, fit_motor, tune documents checked")
+PY
+echo OK
