@@ -126,16 +126,15 @@ void write_plot(const CalibrateOptions& o, const SensorCalibrationResult& r) {
   f.close();
   if (!f) throw std::runtime_error(data + ": write failed");
   plot_log({o.plot,
-            std::string("force-sensor calibration, channel ") + o.channel +
-                ": spring constant and voltage per force vs lever arm y = |l_ofs| + Y",
+            std::string("calibration, channel ") + o.channel + ": k_U and U/F vs lever arm",
             data,
             "lever arm y [mm]",
             "k_U [V/mm]",
             "U/F [V/mN]",
             {{2, "k_U, fitted polynomial (order " + std::to_string(r.order) + ")", false},
-             {3, "k_U measured per lever arm (points joined)", false},
+             {3, "k_U measured per lever arm", false, true},
              {4, "U/F fitted line", true},
-             {5, "U/F measured, mean over the weights (points joined)", true}}});
+             {5, "U/F measured, mean over the weights", true, true}}});
 }
 
 void run_calibrate(const CalibrateOptions& o) {

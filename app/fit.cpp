@@ -13,6 +13,7 @@
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "core/number_format.h"
+#include "core/text_out.h"
 #include "identification/arx.h"
 #include "identification/log_table.h"
 #include "identification/servo_check.h"
@@ -185,26 +186,85 @@ void run_fit_arx(const FitArxOptions& o) {
     std::printf("  model:     %s\n", o.out.c_str());
   }
   if (!o.plot.empty()) {
+    // System-identification style (SITB's compare): measured against the model over time
+    // with the fit % in the title, the one-step residual below it, and the residual's
+    // autocorrelation (and its cross-correlation with the input) against the 95 % band.
     const Experiment& e = val.empty() ? est[0] : val[0];
+    const std::string& shown = val.empty() ? o.logs[0] : o.validate[0];
     const std::vector<double> sim = identification::simulate(m, e),
                               pred = identification::predict(m, e);
-    const std::string data = o.plot + ".tsv";
-    std::ofstream f(data);
-    f << "# sample\tmeasured\tsimulated\tpredicted\n";
-    for (std::size_t t = 0; t < e.y.size(); ++t) {
-      f << t << '\t' << e.y[t] << '\t' << sim[t] << '\t' << pred[t] << '\n';
+    const identification::LogTable table = identification::load_log_table(shown);
+    std::vector<double> t(e.y.size());
+    const bool timed = [&] {
+      try {
+        const std::vector<double>& col = table.column(table.find("time_s"));
+        if (col.size() != t.size()) return false;
+        t = col;
+        return true;
+      } catch (const identification::LogError&) {
+        return false;
+      }
+    }();
+    if (!timed) {
+      for (std::size_t k = 0; k < t.size(); ++k) t[k] = static_cast<double>(k);
     }
-    f.close();
-    plot_log({o.plot,
-              "ARX " + orders.text() + ": measured vs model",
-              data,
-              "sample",
-              o.output,
-              "",
-              {{2, "measured", false},
-               {3, "free-run simulation", false},
-               {4, "one-step prediction", false}}});
-    std::printf("  plot:      %s (data %s)\n", o.plot.c_str(), data.c_str());
+    // SITB's fit: 100·(1 − ‖y − ŷ‖/‖y − ȳ‖).
+    auto fit_pct = [&](const std::vector<double>& model) {
+      double mean = 0, num = 0, den = 0;
+      for (double y : e.y) mean += y / static_cast<double>(e.y.size());
+      for (std::size_t k = 0; k < e.y.size(); ++k) {
+        num += (e.y[k] - model[k]) * (e.y[k] - model[k]);
+        den += (e.y[k] - mean) * (e.y[k] - mean);
+      }
+      return den > 0 ? 100.0 * (1.0 - std::sqrt(num / den)) : 0.0;
+    };
+    const std::string data = o.plot + ".tsv";
+    {
+      core::TextFile f(data);
+      f.text("# time\tmeasured\tsimulated\tpredicted\tresidual\n");
+      for (std::size_t k = 0; k < e.y.size(); ++k) {
+        f.value(t[k]).tab().value(e.y[k]).tab().value(sim[k]).tab().value(pred[k]).tab();
+        f.value(e.y[k] - pred[k]).newline();
+      }
+      f.close();
+    }
+    const std::string corr = o.plot + ".corr.tsv";
+    {
+      core::TextFile f(corr);
+      // The cross-correlation's bars a third of a lag to the right, so both show.
+      f.text("# lag\tautocorrelation\tcross_correlation\tlag_shifted\n");
+      for (std::size_t k = 0; k < residuals.cross_correlation.size(); ++k) {
+        f.integer(static_cast<long long>(k)).tab();
+        f.value(k == 0 ? 1.0 : residuals.autocorrelation[k - 1]).tab();
+        f.value(residuals.cross_correlation[k]).tab().value(static_cast<double>(k) + 0.33);
+        f.newline();
+      }
+      f.close();
+    }
+    const std::string x = timed ? "time [s]" : "sample";
+    PlotSpec compare{
+        "",
+        core::format("%s, %s: simulation fit %.1f %%, prediction fit %.1f %%",
+                     short_name(shown).c_str(), o.output.c_str(), fit_pct(sim), fit_pct(pred)),
+        data,
+        x,
+        o.output,
+        "",
+        {{2, "measured"}, {3, "free-run simulation"}, {4, "one-step prediction"}}};
+    PlotSpec residual{
+        "", "one-step residual (measured - predicted)", data, x, o.output, "", {{5, "residual"}}};
+    PlotSpec ac{"",
+                "residual correlations",
+                corr,
+                "lag [samples]",
+                "correlation",
+                "",
+                {{2, "autocorrelation of the residual", false, false, true},
+                 {3, "cross-correlation with the input", false, false, true, 4}}};
+    ac.band = residuals.band;
+    ac.key = "top right";
+    plot_panels(o.plot, "ipamacs fit arx " + orders.text(), {compare, residual, ac});
+    std::printf("  plot:      %s (data %s, %s)\n", o.plot.c_str(), data.c_str(), corr.c_str());
   }
 }
 

@@ -13,6 +13,7 @@
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "core/number_format.h"
+#include "core/text_out.h"
 #include "identification/fit_gates.h"
 #include "identification/motor_fit.h"
 #include "identification/rig_overlay.h"
@@ -47,34 +48,42 @@ struct FitMotorOptions {
   std::string json;
 };
 
-void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const MotorFitResult& r) {
+// Per log, system-identification style: measured against the model (fitted and start values)
+// with the fit % in the title, and the residual in encoder counts beside it.
+void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const MotorFitResult& r,
+              double counts_per_mm) {
   std::vector<PlotSpec> panels;
   for (std::size_t i = 0; i < logs.size(); ++i) {
     const std::vector<double> sim = identification::simulate_log(r.fitted, logs[i]);
     const std::vector<double> start = identification::simulate_log(r.start, logs[i]);
     const std::string data = o.plot + "." + std::to_string(i + 1) + ".tsv";
-    std::ofstream f(data);
-    if (!f) throw std::runtime_error(data + ": cannot open for writing");
-    f.precision(9);
-    f << "# time_s\tmeasured_mm\tfitted_mm\tstart_mm\tvoltage_v\n";
     // Three periods from the middle of the log (the whole log if it is shorter).
     const SineLog& l = logs[i];
     const double span = l.time_s.back() - l.time_s.front();
     const double f_hz = r.logs[i].frequency_hz;
     const double shown = f_hz > 0.0 ? std::min(span, 3.0 / f_hz) : span;
     const double t_from = l.time_s.front() + 0.5 * (span - shown);
+    double mean = 0.0, num = 0.0, den = 0.0;
+    for (double p : l.position_mm) mean += p / static_cast<double>(l.position_mm.size());
     for (std::size_t n = 0; n < sim.size(); ++n) {
-      if (l.time_s[n] < t_from || l.time_s[n] > t_from + shown) continue;
-      f << logs[i].time_s[n] << '\t' << logs[i].position_mm[n] << '\t' << sim[n] << '\t' << start[n]
-        << '\t' << logs[i].voltage_v[n] << '\n';
+      num += (l.position_mm[n] - sim[n]) * (l.position_mm[n] - sim[n]);
+      den += (l.position_mm[n] - mean) * (l.position_mm[n] - mean);
     }
-    f.close();
-    char title[160];
-    std::snprintf(title, sizeof title, "%s (%.3g Hz): R² position %.5f, velocity %.5f",
-                  logs[i].name.c_str(), r.logs[i].frequency_hz, r.logs[i].r2_position,
-                  r.logs[i].r2_velocity);
+    const double fit = den > 0 ? 100.0 * (1.0 - std::sqrt(num / den)) : 0.0;
+    {
+      core::TextFile f(data);
+      f.text("# time_s\tmeasured_mm\tfitted_mm\tstart_mm\tvoltage_v\tresidual_counts\n");
+      for (std::size_t n = 0; n < sim.size(); ++n) {
+        if (l.time_s[n] < t_from || l.time_s[n] > t_from + shown) continue;
+        f.value(l.time_s[n]).tab().value(l.position_mm[n]).tab().value(sim[n]).tab();
+        f.value(start[n]).tab().value(l.voltage_v[n]).tab();
+        f.value((l.position_mm[n] - sim[n]) * counts_per_mm).newline();
+      }
+      f.close();
+    }
     PlotSpec p;
-    p.title = title;
+    p.title = core::format("%s (%.3g Hz): fit %.2f %%, R² %.5f", short_name(l.name).c_str(), f_hz,
+                           fit, r.logs[i].r2_position);
     p.data_path = data;
     p.x_label = "time [s]";
     p.y_label = "encoder position [mm]";
@@ -84,8 +93,16 @@ void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const 
                 {4, "model, start values", false},
                 {5, "voltage", true}};
     panels.push_back(p);
+    PlotSpec res;
+    res.title = core::format("%s: residual, RMS %.2f counts", short_name(l.name).c_str(),
+                             r.logs[i].rms_counts);
+    res.data_path = data;
+    res.x_label = "time [s]";
+    res.y_label = "measured - fitted [counts]";
+    res.series = {{6, "residual", false}};
+    panels.push_back(res);
   }
-  plot_panels(o.plot, "ipamacs fit motor: measured vs simulated open-loop response", panels);
+  plot_panels(o.plot, "ipamacs fit motor: measured vs model", panels, 2);
   std::printf("  plot:      %s (data %s.N.tsv)\n", o.plot.c_str(), o.plot.c_str());
 }
 
@@ -190,7 +207,7 @@ void run_fit_motor(const FitMotorOptions& o) {
         o.out, r.rig_file(identification::overlay_base_path(o.rig, o.out), axis, o.logs));
     std::printf("  rig file:  %s (inherits %s; use it as --rig)\n", o.out.c_str(), o.rig.c_str());
   }
-  if (!o.plot.empty()) plot_fit(o, logs, r);
+  if (!o.plot.empty()) plot_fit(o, logs, r, start.counts_per_mm());
 }
 
 }  // namespace

@@ -19,9 +19,26 @@ std::string quoted(const std::string& s) {
   return out + "'";
 }
 
+}  // namespace
+
+const char* const kPalette[7] = {"#0072B2", "#D55E00", "#009E73", "#000000",
+                                 "#CC79A7", "#56B4E9", "#E69F00"};
+
+std::string short_name(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+namespace {
+
 // Axes, labels and the plot command of one panel.
 std::string panel_script(const PlotSpec& spec) {
-  std::string script = "set title " + quoted(spec.title) + "\n";
+  std::string script = "set title " + quoted(spec.title) + "\nunset label\n";
+  for (const PlotSpec::Label& l : spec.labels) {
+    char at[64];
+    std::snprintf(at, sizeof at, " at graph %.3f,%.3f", l.x, l.y);
+    script += "set label " + quoted(l.text) + at + " front\n";
+  }
   script += "set xlabel " + quoted(spec.x_label) + "\nset ylabel " + quoted(spec.y_label) + "\n";
   script += "set grid\nset key " + (spec.key.empty() ? std::string("top left") : spec.key) +
             "\nset datafile separator '\\t'\n";
@@ -34,9 +51,21 @@ std::string panel_script(const PlotSpec& spec) {
   script += "plot ";
   for (size_t k = 0; k < spec.series.size(); ++k) {
     const PlotSeries& s = spec.series[k];
-    script += (k ? ", " : "") + quoted(spec.data_path) + " using 1:" + std::to_string(s.column) +
-              (spec.points ? " with linespoints pt 7" : " with lines") + " lw 1.5 title " +
+    const std::string style = s.impulses    ? " with impulses lw 3"
+                              : s.points    ? " with points pt 7 ps 1.3"
+                              : spec.points ? " with linespoints pt 7 lw 1.5"
+                                            : " with lines lw 1.5";
+    script += (k ? ", " : "") + quoted(spec.data_path) + " using " + std::to_string(s.x_column) +
+              ":" + std::to_string(s.column) + style + " lc rgb '" + kPalette[k % 7] + "' title " +
               quoted(s.label) + (s.right_axis ? " axes x1y2" : " axes x1y1");
+  }
+  if (spec.band > 0.0) {
+    char band[192];
+    std::snprintf(band, sizeof band,
+                  ", %.6g with lines dt 2 lc rgb '#555555' title '95 %% band', -%.6g with lines "
+                  "dt 2 lc rgb '#555555' notitle",
+                  spec.band, spec.band);
+    script += band;
   }
   script += "\n";
   return script;

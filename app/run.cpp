@@ -164,7 +164,7 @@ void run_patterns(const RunOptions& cli) {
   std::fputs(session::format_run_summary(session, r).c_str(), stdout);
   if (!cli.plot.empty() && r.log_rows > 0) {
     plot_log({cli.plot,
-              "ipamacs run " + o.patterns_file,
+              "ipamacs run " + short_name(o.patterns_file),
               o.log_file,
               "time [s]",
               "position [mm]",

@@ -238,19 +238,33 @@ void plot_steps(const std::string& png, const tuning::ForceStepProblem& p,
     f << a.t_s[k] << '\t' << a.force_mn[k] << '\t' << b.force_mn[k] << '\t' << ref << '\n';
   }
   f.close();
-  char title[200];
-  std::snprintf(title, sizeof title,
-                "force step %.3g -> %.3g mN at %g Hz (seed 1): tuned G %.4g Ti %.4g Td %.4g vs "
-                "published",
-                p.preload_mn, p.reference_mn, p.control.frequency_hz, r.best.gains.g,
-                r.best.gains.ti, r.best.gains.td);
-  plot_log({png,
-            title,
-            data,
-            "time [s]",
-            "pressing force [mN]",
-            "",
-            {{2, "tuned gains", false}, {3, "published gains", false}, {4, "reference", false}}});
+  // Zoomed on the transient: from just before the step to past the later of the two settling
+  // times; the metrics marked.
+  const double settle =
+      std::max(r.best.metrics.settling_time_s, r.published.metrics.settling_time_s);
+  PlotSpec spec{
+      png,
+      core::format("force step %.3g -> %.3g mN at %g Hz (seed 1)", p.preload_mn, p.reference_mn,
+                   p.control.frequency_hz),
+      data,
+      "time [s]",
+      "pressing force [mN]",
+      "",
+      {{2, "tuned gains", false}, {3, "published gains", false}, {4, "reference", false}}};
+  spec.x_range = core::format("[%g:%g]", a.step_time_s - 0.2,
+                              a.step_time_s + std::min(p.step_s, std::max(1.0, 2.0 * settle)));
+  spec.key = "bottom right";
+  spec.labels = {
+      {0.35, 0.45,
+       core::format("tuned: G %.4g, Ti %.4g x 20 ms, Td %.4g s; rise %.3f s, settle %.3f s, "
+                    "overshoot %.1f %%",
+                    r.best.gains.g, r.best.gains.ti, r.best.gains.td, r.best.metrics.rise_time_s,
+                    r.best.metrics.settling_time_s, r.best.metrics.overshoot_pct)},
+      {0.35, 0.39,
+       core::format("published: rise %.3f s, settle %.3f s, overshoot %.1f %%",
+                    r.published.metrics.rise_time_s, r.published.metrics.settling_time_s,
+                    r.published.metrics.overshoot_pct)}};
+  plot_log(spec);
   std::printf("  plot:      %s (data %s)\n", png.c_str(), data.c_str());
 }
 

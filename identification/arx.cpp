@@ -230,11 +230,13 @@ ResidualAnalysis analyse_residuals(const ArxModel& m, const std::vector<Experime
   r.band = 1.96 / std::sqrt(n);
   for (int lag = 1; lag <= max_lag; ++lag) {
     const double rho = correlation(eps, eps, lag);
+    r.autocorrelation.push_back(rho);
     r.max_autocorrelation = std::max(r.max_autocorrelation, std::fabs(rho));
     r.q_auto += n * rho * rho;
   }
   for (int lag = 0; lag <= max_lag; ++lag) {
     const double c = correlation(eps, u, lag);
+    r.cross_correlation.push_back(c);
     r.max_cross_correlation = std::max(r.max_cross_correlation, std::fabs(c));
     r.q_cross += n * c * c;
   }

@@ -92,6 +92,8 @@ struct ResidualAnalysis {
   double band = 0.0;
   double max_autocorrelation = 0.0;
   double max_cross_correlation = 0.0;
+  std::vector<double> autocorrelation;             ///< ρ_k, k = 1 … max_lag
+  std::vector<double> cross_correlation;           ///< r_k, k = 0 … max_lag
   double q_auto = 0.0, q_cross = 0.0;              ///< portmanteau statistics
   double q_auto_limit = 0.0, q_cross_limit = 0.0;  ///< χ² 99 % quantiles
   bool white() const { return q_auto <= q_auto_limit; }
