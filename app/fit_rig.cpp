@@ -19,6 +19,7 @@
 #include "app/run_options.h"
 #include "core/number_format.h"
 #include "experiments/twin_fit.h"
+#include "identification/log_table.h"
 #include "identification/rig_fit.h"
 #include "identification/rig_overlay.h"
 
@@ -47,9 +48,25 @@ struct FitRigOptions {
   int fit_threads = 2;
 };
 
+// PATTERN=LOG, or LOG alone when the log names its pattern ("# pattern: …", the metadata of
+// `ipamacs run --log-header`, docs/file_formats.md#log-metadata).
 std::pair<std::string, std::string> split_run(const std::string& spec) {
   const std::size_t eq = spec.find('=');
-  if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size()) {
+  if (eq == std::string::npos) {
+    std::string pattern;
+    try {
+      pattern = identification::load_log_table(spec).meta("pattern");
+    } catch (const identification::LogError& e) {
+      throw std::invalid_argument("--run " + spec + ": " + e.what());
+    }
+    if (pattern.empty()) {
+      throw std::invalid_argument("--run " + spec +
+                                  ": expected PATTERN=LOG, or a log that names its pattern (a "
+                                  "'# pattern: FILE' line, as `ipamacs run --log-header` writes)");
+    }
+    return {pattern, spec};
+  }
+  if (eq == 0 || eq + 1 == spec.size()) {
     throw std::invalid_argument("--run " + spec + ": expected PATTERN=LOG");
   }
   return {spec.substr(0, eq), spec.substr(eq + 1)};
@@ -312,7 +329,8 @@ void add_fit_rig(CLI::App& fit) {
   cmd->add_option(
       "--run", o->runs,
       "PATTERN=LOG: a movement-pattern file and the 9-column log of its run "
-      "(docs/file_formats.md#log); repeat for several runs, fitted jointly (or --targets)");
+      "(docs/file_formats.md#log), or LOG alone when it names its pattern (run --log-header); "
+      "repeat for several runs, fitted jointly (or --targets)");
   cmd->add_option("--targets", o->targets,
                   "Fit to published results instead of logs: a published-values file "
                   "(experiments reproduce's format, e.g. data/published/thesis_2008.toml)");

@@ -20,15 +20,15 @@ cmake --install "$BUILD" --prefix "$TMP/prefix" > "$TMP/install.log"
 [ -f "$TMP/prefix/lib/cmake/ipamacs/ipamacsConfig.cmake" ] || fail "no ipamacsConfig.cmake installed"
 [ -f "$TMP/prefix/share/ipamacs/data/rig/reference.toml" ] || fail "no data installed"
 IPAMACS="$TMP/prefix/bin/ipamacs"
-if strings "$IPAMACS" | grep -qF "$ROOT"; then fail "the installed binary names $ROOT"; fi
+if strings "$IPAMACS" | grep -F "$ROOT" > /dev/null; then fail "the installed binary names $ROOT"; fi
 
 mkdir "$TMP/work" && cd "$TMP/work"
 "$IPAMACS" run data/patterns/sawtooth.txt --rig data/rig/published.toml --log saw.tsv > run.txt
 grep -q '9 of 9 run' run.txt || { cat run.txt; fail "the installed CLI did not run the sawtooth"; }
 printf '[rig]\nbase = "data/rig/weight.toml"\n[environment]\nweight_mass_mg = 43\n' > w43.toml
-"$IPAMACS" check data/patterns/sawtooth.txt --rig w43.toml | grep -q 'OK, 9 patterns' ||
+"$IPAMACS" check data/patterns/sawtooth.txt --rig w43.toml | grep 'OK, 9 patterns' > /dev/null ||
   fail "base = \"data/rig/weight.toml\" did not resolve in the installed data"
-"$IPAMACS" tune --help | grep -qF "$TMP/prefix/share/ipamacs/data/rig/reference.toml" ||
+"$IPAMACS" tune --help | grep -F "$TMP/prefix/share/ipamacs/data/rig/reference.toml" > /dev/null ||
   fail "the default --rig is not the installed reference rig"
 
 cmake -S "$ROOT/examples/downstream" -B "$TMP/downstream" -DCMAKE_PREFIX_PATH="$TMP/prefix" \

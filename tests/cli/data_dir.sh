@@ -8,13 +8,13 @@ set -euo pipefail
 IPAMACS="$1"; WORK="$2"
 rm -rf "$WORK"; mkdir -p "$WORK"; cd "$WORK"
 fail() { echo "FAIL: $*"; exit 1; }
-"$IPAMACS" check data/patterns/sawtooth.txt --rig data/rig/published.toml | grep -q 'OK, 9 patterns'
+"$IPAMACS" check data/patterns/sawtooth.txt --rig data/rig/published.toml | grep 'OK, 9 patterns' > /dev/null
 printf '[rig]\nbase = "data/rig/weight.toml"\n[environment]\nweight_mass_mg = 43\n' > w43.toml
-"$IPAMACS" check data/patterns/sawtooth.txt --rig w43.toml | grep -q 'OK, 9 patterns'
+"$IPAMACS" check data/patterns/sawtooth.txt --rig w43.toml | grep 'OK, 9 patterns' > /dev/null
 # A pattern file of the same name in the working folder wins.
 mkdir -p data/patterns
 printf 'dt=1000: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n' > data/patterns/sawtooth.txt
-"$IPAMACS" check data/patterns/sawtooth.txt | grep -q 'OK, 1 pattern'
+"$IPAMACS" check data/patterns/sawtooth.txt | grep 'OK, 1 pattern' > /dev/null
 # IPAMACS_DATA_DIR: another data root.
 mkdir -p other/data/rig other/data/calibration
 DATA="$(cd "$(dirname "$IPAMACS")/../share/ipamacs/data" && pwd)"
@@ -22,7 +22,7 @@ printf '[rig]\nbase = "%s/rig/reference.toml"\n[stage]\nmax_velocity_mm_s = 3\n'
   > other/data/rig/slow.toml
 cp "$DATA/calibration/reference.calib" other/data/calibration/
 IPAMACS_DATA_DIR="$PWD/other" "$IPAMACS" check data/patterns/sawtooth.txt --rig data/rig/slow.toml |
-  grep -q 'OK, 1 pattern'
+  grep 'OK, 1 pattern' > /dev/null
 set +e
 "$IPAMACS" check data/patterns/sawtooth.txt --rig data/rig/nowhere.toml 2> nowhere.txt
 s=$?

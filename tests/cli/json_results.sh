@@ -2,7 +2,8 @@
 # Self-describing results (docs/file_formats.md#json, #log-metadata): --json of run, fit arx,
 # fit motor and tune parse as JSON with their schema, version and command, and hold what the
 # text report says; the log of `run --log-header` begins with its metadata lines and the column
-# names, the log without it is the bare 9 columns (SPEC); a rerun writes the same bytes.
+# names, the log without it is the bare 9 columns (SPEC); a rerun writes the same bytes;
+# fit rig --run LOG takes the pattern the log names.
 #   tests/cli/json_results.sh IPAMACS SOURCE_DIR WORK_DIR
 set -euo pipefail
 IPAMACS="$1"; SRC="$2"; WORK="$3"
@@ -16,6 +17,16 @@ head -1 saw.tsv | grep -q '^# ipamacs: ' || fail "no metadata line first"
 grep -q '^# pattern_digest: [0-9a-f]\{16\}$' saw.tsv || fail "no pattern digest"
 grep -q '^# time_s	camera	x_mm' saw.tsv || fail "no column names"
 head -1 bare.tsv | grep -q '^0\.000000	' || fail "the bare log does not start with a row"
+# fit rig finds a run's pattern in its log's metadata; a bare log must name it.
+printf '[rig]\nbase = "data/rig/wedge.toml"\n[environment]\nsurface_z0_mm = -0.05\n' > st.toml
+printf 'dt=1500: fx(t)=0, fy(t)=0, fz(t)=F(-1), videoRate=0;\n' > stp.txt
+"$IPAMACS" run stp.txt --rig st.toml --log stp.tsv --log-header > /dev/null
+"$IPAMACS" fit rig --run stp.tsv --rig st.toml --free environment.contact_stiffness_mn_per_mm \
+  --global-evaluations 4 --local-evaluations 2 > rig_fit.txt
+grep -q 'fitting 1 key to 1 run' rig_fit.txt || { cat rig_fit.txt; fail "fit rig --run LOG"; }
+if "$IPAMACS" fit rig --run bare.tsv --rig st.toml --free environment.contact_stiffness_mn_per_mm \
+  2> bare_run.txt; then fail "a bare log without its pattern was fitted"; fi
+grep -q "names its pattern" bare_run.txt || { cat bare_run.txt; fail "bare log message"; }
 "$IPAMACS" simulate move --axis x --to 2 --velocity 3 --log mv.tsv > /dev/null
 "$IPAMACS" fit arx mv.tsv --input commanded_velocity_mm_s --output commanded_mm --json arx.json > arx.txt
 "$IPAMACS" fit motor "$SRC/data/motor/sample_5hz_1s.tsv" --axis x --free coulomb,deadzone,backlash \
