@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/json_out.h"
 #include "app/plot.h"
 #include "controller/control_program.h"
 #include "controller/smoothing.h"
@@ -150,6 +151,7 @@ struct WedgeGridCliOptions {
   std::int64_t seed = -1;
   std::string out_dir = "wedge_grid";
   std::string plot;
+  std::string json;
 };
 
 // The `ipamacs run` command that reproduces one logged run of the grid.
@@ -215,6 +217,34 @@ void run_wedge_grid_cli(WedgeGridCliOptions o) {
               (dir / "wedge_grid.csv").c_str());
   std::printf("  wall time: %.2f s for %zu runs on %d thread(s)\n", s.wall_s, s.runs.size(),
               s.threads);
+  if (!o.json.empty()) {
+    nlohmann::json j = json_document("experiment_wedge_grid");
+    j["rig_file"] = grid.rig_file;
+    j["frequency_hz"] = grid.control.frequency_hz;
+    nlohmann::json sets = nlohmann::json::array();
+    for (const auto& g : grid.gains_sets) sets.push_back({{"label", g.label}, {"gains", g.text()}});
+    j["gains_sets"] = sets;
+    nlohmann::json runs = nlohmann::json::array();
+    for (const experiments::WedgeRun& r : s.runs) {
+      const experiments::WedgeMetrics& m = r.metrics;
+      runs.push_back({{"gains", grid.gains_sets[r.gains_index].label},
+                      {"force_mn", r.force_mn},
+                      {"velocity_mm_s", r.velocity_mm_s},
+                      {"name", r.name},
+                      {"aborted", r.summary.aborted},
+                      {"time_to_reach_s", json_number(m.time_to_reach_s)},
+                      {"overshoot_pct", json_number(m.overshoot_pct)},
+                      {"settling_time_s", json_number(m.settling_time_s)},
+                      {"hold_offset_pct", json_number(m.hold_offset_pct)},
+                      {"hold_noise_pct", json_number(m.hold_noise_pct)},
+                      {"offset_up_pct", json_number(m.offset_up_pct)},
+                      {"offset_down_pct", json_number(m.offset_down_pct)}});
+    }
+    j["runs"] = runs;
+    j["wall_s"] = s.wall_s;
+    write_json(o.json, j);
+    std::printf("  json:      %s\n", o.json.c_str());
+  }
   if (!o.plot.empty()) {
     // One panel per reference force (rows) and gains set (columns): the pressing force of
     // every sliding velocity against time, the reference dashed by its own line.
@@ -332,6 +362,7 @@ void run_filter_study_cli(FilterStudyCliOptions o) {
 struct ReproduceCliOptions {
   experiments::ReproduceOptions o;
   bool plot = false;
+  std::string json;
 };
 
 void run_reproduce_cli(ReproduceCliOptions c) {
@@ -346,6 +377,33 @@ void run_reproduce_cli(ReproduceCliOptions c) {
   std::printf("  report:    %s, %s\n", (dir / "report.md").c_str(), (dir / "report.csv").c_str());
   std::printf("  rig files: %s/<environment>_seed<k>.toml\n", (dir / "rigs").c_str());
   std::printf("  wall time: %.1f s\n", r.wall_s);
+  if (!c.json.empty()) {
+    nlohmann::json j = json_document("experiment_reproduce");
+    j["rig_file"] = r.rig_file;
+    j["published_file"] = r.published_file;
+    j["seeds"] = r.seeds;
+    j["wall_s"] = r.wall_s;
+    j["warnings"] = r.warnings;
+    nlohmann::json metrics = nlohmann::json::array();
+    for (const experiments::MetricResult& m : r.results) {
+      nlohmann::json values = nlohmann::json::array();
+      for (double v : m.values) values.push_back(json_number(v));
+      metrics.push_back(
+          {{"id", m.def.id},
+           {"protocol", m.def.protocol},
+           {"definition", m.def.definition},
+           {"values", values},
+           {"mean", json_number(m.mean)},
+           {"min", json_number(m.min)},
+           {"max", json_number(m.max)},
+           {"published",
+            m.published ? nlohmann::json{m.published->low, m.published->high} : nlohmann::json()},
+           {"verdict", m.verdict}});
+    }
+    j["metrics"] = metrics;
+    write_json(c.json, j);
+    std::printf("  json:      %s\n", c.json.c_str());
+  }
   if (c.plot) {
     const std::string data = (dir / "wedge.tsv").string();
     PlotSpec reach{"",
@@ -454,6 +512,8 @@ void add_experiment(CLI::App& app) {
   wg->add_option("--gains", w->gains,
                  "Gains file(s) to compare, FILE or LABEL=FILE (TOML, as `run --gains` reads)");
   wg->add_flag("--no-published", w->no_published, "Leave out the published gains");
+  wg->add_option("--json", w->json,
+                 "Write every run's metrics as JSON (docs/file_formats.md#json)");
   wg->add_option("--rig", w->grid.rig_file, "Rig description file (the wedge)")
       ->capture_default_str();
   wg->add_option(
@@ -641,6 +701,9 @@ void add_experiment(CLI::App& app) {
       ->check(in_range(0.0, 1.0))
       ->capture_default_str();
   rc->add_flag("--plot", rp->plot, "Also write OUT/wedge.png (gnuplot)");
+  rc->add_option("--json", rp->json,
+                 "Write every metric as JSON (docs/file_formats.md#json: id, values per seed, "
+                 "published range, verdict)");
   rc->callback([rp]() { run_reproduce_cli(*rp); });
 }
 

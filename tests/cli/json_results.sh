@@ -32,6 +32,9 @@ grep -q "names its pattern" bare_run.txt || { cat bare_run.txt; fail "bare log m
 "$IPAMACS" fit motor "$SRC/data/motor/sample_5hz_1s.tsv" --axis x --free coulomb,deadzone,backlash \
   --force --json motor.json > motor.txt
 "$IPAMACS" tune --seeds 1 --duration 2 --global-evals 4 --local-evals 0 --json tune.json > tune.txt
+"$IPAMACS" experiment wedge-grid --forces 1 --velocities 5 --out wg --json wg.json > /dev/null
+"$IPAMACS" experiment reproduce --published "$SRC/data/published/thesis_2008.toml" --only camera \
+  --seeds 1 --out rp --json rp.json > /dev/null 2>&1
 python3 - <<'PY'
 import json, re
 def load(name, kind):
@@ -52,6 +55,10 @@ assert [p["name"] for p in motor["parameters"]] == ["coulomb", "upper", "lower",
 assert all(("standard_error" in p) for p in motor["parameters"]) and "findings" in motor
 tune = load("tune.json", "tune")
 assert f"cost {tune['tuned']['cost']:<11.5g}" in open("tune.txt").read()
-print("json: run, fit_arx, fit_motor, tune documents checked")
+wg = load("wg.json", "experiment_wedge_grid")
+assert len(wg["runs"]) == 1 and wg["runs"][0]["force_mn"] == 1 and wg["runs"][0]["velocity_mm_s"] == 5
+rp = load("rp.json", "experiment_reproduce")
+assert [m["id"] for m in rp["metrics"]] == ["camera.lag_s"] and rp["metrics"][0]["published"]
+print("json: run, fit_arx, fit_motor, tune, experiment wedge-grid and reproduce documents checked")
 PY
 echo OK
