@@ -36,6 +36,7 @@ struct TgStudyCliOptions {
   std::string axis = "x";
   std::string out_dir = "tg_study";
   std::string plot;
+  std::string json;
 };
 
 // Files of one frequency: <base>.tsv (the log) and <base>.txt (the pattern that ran).
@@ -75,6 +76,27 @@ void run_tg_study(TgStudyCliOptions o) {
         std::fflush(stdout);
       });
   std::filesystem::create_directories(dir);  // only once every frequency has run
+  if (!o.json.empty()) {
+    nlohmann::json j = json_document("experiment_tg_study");
+    j["axis"] = o.axis;
+    j["amplitude_mm_s"] = o.study.amplitude_mm_s;
+    j["command_hz"] = o.study.command_hz;
+    j["orders"] = {{"na", orders.na}, {"nb", orders.nb}, {"nk", orders.nk}};
+    nlohmann::json freqs = nlohmann::json::array();
+    for (const experiments::TgFrequencyResult& r : s.results) {
+      freqs.push_back({{"frequency_hz", r.frequency_hz},
+                       {"a", r.model.a},
+                       {"a_se", r.model.a_se},
+                       {"b", r.model.b},
+                       {"b_se", r.model.b_se},
+                       {"r2_prediction", json_number(r.r2_prediction)},
+                       {"r2_simulation", json_number(r.r2_simulation)},
+                       {"r2_integrator", json_number(r.r2_integrator)},
+                       {"largest_pole", r.largest_pole}});
+    }
+    j["frequencies"] = freqs;
+    write_json(o.json, j);
+  }
   for (const experiments::TgLog& log : s.logs) {
     const std::string base = file_base(log.frequency_hz);
     log.write_tsv((dir / (base + ".tsv")).string());
@@ -293,6 +315,7 @@ struct FilterStudyCliOptions {
   bool no_correction = !controller::ControlOptions{}.velocity_correction;
   std::string out_dir = "filter_study";
   std::string plot;
+  std::string json;
   // Given on the command line only (CLI11 fills these; the callback moves them to `study`).
   double command_delay_periods = 0.0, amplifier_cutoff_hz = 0.0;
   int amplifier_order = 2;
@@ -325,6 +348,35 @@ void run_filter_study_cli(FilterStudyCliOptions o) {
   s.write_files(o.out_dir);
   std::printf("\n%s\n%s\n%s\n\n", s.table_markdown().c_str(), s.margin_grid_markdown().c_str(),
               s.report().c_str());
+  if (!o.json.empty()) {
+    auto metrics = [](const tuning::StepMetrics& m) {
+      return nlohmann::json{{"rise_time_s", json_number(m.rise_time_s)},
+                            {"settling_time_s", json_number(m.settling_time_s)},
+                            {"overshoot_pct", json_number(m.overshoot_pct)},
+                            {"steady_state_error_mn", json_number(m.steady_state_error)},
+                            {"mse", json_number(m.mse)}};
+    };
+    nlohmann::json j = json_document("experiment_filter_study");
+    j["preload_mn"] = study.preload_mn;
+    j["reference_mn"] = study.reference_mn;
+    j["frequency_hz"] = study.frequency_hz;
+    j["seeds"] = study.seeds;
+    nlohmann::json cases = nlohmann::json::array();
+    for (const experiments::FilterCaseResult& c : s.results) {
+      cases.push_back({{"gains", study.gains_sets[c.gains_index].label},
+                       {"smoothing", c.smoothing.text()},
+                       {"noise_free", metrics(c.clean)},
+                       {"noisy", metrics(c.noisy)},
+                       {"noise_free_crossings", c.clean_crossings},
+                       {"noise_free_late_p2p_mn", c.clean_late_p2p_mn},
+                       {"noisy_late_rms_mn", c.noisy_late_rms_mn},
+                       {"aborted_runs", c.aborted_runs},
+                       {"linear_vs_sim_rms_mn", c.linear_vs_sim_rms_mn}});
+    }
+    j["cases"] = cases;
+    write_json(o.json, j);
+    std::printf("  json:      %s\n", o.json.c_str());
+  }
   const std::filesystem::path dir(o.out_dir);
   std::printf("  table:     %s, %s\n", (dir / "filter_study.md").c_str(),
               (dir / "filter_study.csv").c_str());
@@ -437,8 +489,26 @@ void run_reproduce_cli(ReproduceCliOptions c) {
 
 }  // namespace
 
-void run_tracking_cli(const experiments::TrackingStudyOptions& o) {
+void run_tracking_cli(const experiments::TrackingStudyOptions& o, const std::string& json) {
   const experiments::TrackingStudyResult r = experiments::run_tracking_study(o);
+  if (!json.empty()) {
+    nlohmann::json j = json_document("experiment_tracking");
+    j["rig_file"] = o.rig_file;
+    j["acceleration_mm_s2"] = o.acceleration_mm_s2;
+    nlohmann::json cases = nlohmann::json::array();
+    for (const experiments::TrackingCase& c : r.cases) {
+      cases.push_back({{"case", c.name},
+                       {"rate_hz", c.rate_hz},
+                       {"law", c.published ? "published increments" : "absolute trajectory"},
+                       {"velocity_correction", c.correction},
+                       {"r2", json_number(c.r2)},
+                       {"r2_profile", json_number(c.r2_profile)},
+                       {"following_rms_mm", json_number(c.following_rms_mm)},
+                       {"uncorrectable_periods", c.uncorrectable}});
+    }
+    j["cases"] = cases;
+    write_json(json, j);
+  }
   std::printf(
       "R² of X against the ideal trajectory (docs/protocols.md#r2; the ideal at each reading's "
       "encoder "
@@ -492,6 +562,8 @@ void add_experiment(CLI::App& app) {
   tg->add_option("--na", o->study.orders.na, "Order of A")->capture_default_str();
   tg->add_option("--nb", o->study.orders.nb, "Order of B")->capture_default_str();
   tg->add_option("--nk", o->study.orders.nk, "Input delay [samples]")->capture_default_str();
+  tg->add_option("--json", o->json,
+                 "Write the ARX model per frequency as JSON (docs/file_formats.md#json)");
   tg->add_option("--out-dir", o->out_dir, "Directory for the logs, patterns and tables")
       ->capture_default_str();
   tg->add_option("--plot", o->plot, "Plot R² vs frequency (PNG, log x axis; needs gnuplot)");
@@ -586,7 +658,9 @@ void add_experiment(CLI::App& app) {
       ->check(in_range(0.1, 10000.0))
       ->capture_default_str();
   tr->add_option("--threads", ts->threads, "Runs in parallel (0: one per core)");
-  tr->callback([ts]() { run_tracking_cli(*ts); });
+  auto ts_json = std::make_shared<std::string>();
+  tr->add_option("--json", *ts_json, "Write every case's R² as JSON (docs/file_formats.md#json)");
+  tr->callback([ts, ts_json]() { run_tracking_cli(*ts, *ts_json); });
 
   auto fs = std::make_shared<FilterStudyCliOptions>();
   fs->study.rig_file = default_rig_file();
@@ -647,6 +721,8 @@ void add_experiment(CLI::App& app) {
   fc->add_flag(
       "--no-velocity-correction", fs->no_correction,
       "Send the intended velocities uncorrected (docs/control_laws.md#velocity-correction)");
+  fc->add_option("--json", fs->json,
+                 "Write every case's step metrics as JSON (docs/file_formats.md#json)");
   fc->add_option("--out,--out-dir", fs->out_dir, "Directory for the tables and traces")
       ->capture_default_str();
   fc->add_option("--plot", fs->plot, "Step responses per case, noise-free and noisy (PNG)");

@@ -268,7 +268,9 @@ void run_fit_arx(const FitArxOptions& o) {
   }
 }
 
-void run_fit_servo(const std::string& trace_path, const std::string& rig, const std::string& axis) {
+void run_fit_servo(const std::string& trace_path, const std::string& rig, const std::string& axis,
+                   const std::string& json) {
+  if (!json.empty()) check_outputs({{"--json", "JSON", json}}, {{"TRACE", "trace", trace_path}});
   const identification::ServoTrace t =
       identification::servo_trace_from_log(identification::load_log_table(trace_path));
   const model::StageParams params = model::load_stage_params(rig, model::parse_axis(axis));
@@ -291,6 +293,27 @@ void run_fit_servo(const std::string& trace_path, const std::string& rig, const 
       "bias %.1f (%d)\n",
       g.kp, params.servo.kp, g.ki, params.servo.ki, g.kd, params.servo.kd, g.kvff,
       params.servo.kvff, g.kaff, params.servo.kaff, g.bias, params.servo.bias);
+  if (!json.empty()) {
+    nlohmann::json j = json_document("fit_servo");
+    j["trace"] = trace_path;
+    j["rig_file"] = rig;
+    j["axis"] = axis;
+    j["replica"] = {
+        {"r2", json_number(r.r2)}, {"identical_cycles", r.identical}, {"cycles", r.samples}};
+    j["estimated_gains"] = {{"kp", g.kp},
+                            {"ki", g.ki},
+                            {"kd", g.kd},
+                            {"kvff", g.kvff},
+                            {"kaff", g.kaff},
+                            {"bias", g.bias},
+                            {"r2", json_number(g.r2)},
+                            {"cycles_used", g.samples_used}};
+    j["rig_gains"] = {{"kp", params.servo.kp},     {"ki", params.servo.ki},
+                      {"kd", params.servo.kd},     {"kvff", params.servo.kvff},
+                      {"kaff", params.servo.kaff}, {"bias", params.servo.bias}};
+    write_json(json, j);
+    std::printf("  json:      %s\n", json.c_str());
+  }
 }
 
 }  // namespace
@@ -340,7 +363,11 @@ void add_fit(CLI::App& app) {
   servo->add_option("--axis", *axis, "Axis of the rig file")
       ->transform(axis_name())
       ->capture_default_str();
-  servo->callback([=]() { run_fit_servo(*trace, *rig, *axis); });
+  auto servo_json = std::make_shared<std::string>();
+  servo->add_option("--json", *servo_json,
+                    "Write the replica check and the estimated gains as JSON "
+                    "(docs/file_formats.md#json)");
+  servo->callback([=]() { run_fit_servo(*trace, *rig, *axis, *servo_json); });
   add_fit_motor(*fit);
   add_fit_rig(*fit);
 }

@@ -35,6 +35,11 @@ grep -q "names its pattern" bare_run.txt || { cat bare_run.txt; fail "bare log m
 "$IPAMACS" experiment wedge-grid --forces 1 --velocities 5 --out wg --json wg.json > /dev/null
 "$IPAMACS" experiment reproduce --published "$SRC/data/published/thesis_2008.toml" --only camera \
   --seeds 1 --out rp --json rp.json > /dev/null 2>&1
+"$IPAMACS" experiment tracking --rates 50 --cases sine1 --json tr.json > /dev/null
+"$IPAMACS" experiment tg-study --out-dir tg --json tg.json > /dev/null
+"$IPAMACS" experiment filter-study --out fs --json fs.json > /dev/null
+"$IPAMACS" simulate move --axis x --to 1 --velocity 2 --log mvt.tsv --trace trace.tsv > /dev/null
+"$IPAMACS" fit servo trace.tsv --json servo.json > /dev/null
 python3 - <<'PY'
 import json, re
 def load(name, kind):
@@ -59,6 +64,14 @@ wg = load("wg.json", "experiment_wedge_grid")
 assert len(wg["runs"]) == 1 and wg["runs"][0]["force_mn"] == 1 and wg["runs"][0]["velocity_mm_s"] == 5
 rp = load("rp.json", "experiment_reproduce")
 assert [m["id"] for m in rp["metrics"]] == ["camera.lag_s"] and rp["metrics"][0]["published"]
-print("json: run, fit_arx, fit_motor, tune, experiment wedge-grid and reproduce documents checked")
+tr = load("tr.json", "experiment_tracking")
+assert len(tr["cases"]) == 4 and all(c["case"] == "sine1" and c["rate_hz"] == 50 for c in tr["cases"])
+tg = load("tg.json", "experiment_tg_study")
+assert len(tg["frequencies"]) == 6 and all(len(f["a"]) == tg["orders"]["na"] for f in tg["frequencies"])
+fs = load("fs.json", "experiment_filter_study")
+assert {c["smoothing"] for c in fs["cases"]} >= {"mean 10"} and "noise_free" in fs["cases"][0]
+servo = load("servo.json", "fit_servo")
+assert servo["replica"]["r2"] > 0.97 and servo["replica"]["identical_cycles"] <= servo["replica"]["cycles"]
+print("json: run, fit_arx, fit_motor, fit_servo, tune and every experiment's document checked")
 PY
 echo OK
