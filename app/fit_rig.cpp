@@ -18,6 +18,7 @@
 #include "app/plot.h"
 #include "app/run_options.h"
 #include "core/number_format.h"
+#include "core/text_out.h"
 #include "experiments/twin_fit.h"
 #include "identification/log_table.h"
 #include "identification/rig_fit.h"
@@ -74,6 +75,9 @@ std::pair<std::string, std::string> split_run(const std::string& spec) {
 
 // Logged vs fitted vs start traces: Z position and normal force per run, X position and
 // lateral force beside them.
+// Per run, system-identification style: positions and forces logged against the fitted (and
+// start) model with the fit % in the titles, and the residuals (logged - fitted) of Z and of
+// the normal force in a third panel.
 void plot_fit(const FitRigOptions& o, const std::vector<RigRun>& runs, const RigFitResult& r) {
   std::vector<PlotSpec> panels;
   const double T = 1.0 / o.fit.control.frequency_hz;
@@ -83,32 +87,52 @@ void plot_fit(const FitRigOptions& o, const std::vector<RigRun>& runs, const Rig
         identification::simulate_rig_run(o.run.session.rig_file, r.keys, log, o.fit, r.seed + i);
     const auto start =
         identification::simulate_rig_run(o.run.session.rig_file, {}, log, o.fit, r.seed + i);
-    const std::string data = o.plot + "." + std::to_string(i + 1) + ".tsv";
-    std::ofstream f(data);
-    if (!f) throw std::runtime_error(data + ": cannot open for writing");
-    f.precision(9);
-    f << "# time_s\tlog_x_mm\tfit_x_mm\tlog_z_mm\tfit_z_mm\tlog_fx_mn\tfit_fx_mn\tlog_fz_mn\t"
-         "fit_fz_mn\tstart_z_mm\tstart_fz_mn\n";
     auto at = [T](const std::vector<controller::LogRow>& m, double t) {
       const long k = std::lround(t / T);
       return k >= 0 && k < static_cast<long>(m.size()) ? &m[static_cast<std::size_t>(k)] : nullptr;
     };
-    for (std::size_t n = 0; n < log.t_s.size(); ++n) {
-      const controller::LogRow* a = at(fitted, log.t_s[n]);
-      const controller::LogRow* b = at(start, log.t_s[n]);
+    // SITB's fit %: 100·(1 − ‖y − ŷ‖/‖y − ȳ‖) over the rows the model has.
+    auto fit_pct = [&](const std::vector<double>& y, auto model_of) {
+      double mean = 0, n = 0, num = 0, den = 0;
+      for (double v : y) mean += v, n += 1;
+      mean /= std::max(1.0, n);
+      for (std::size_t k = 0; k < y.size(); ++k) {
+        const controller::LogRow* a = at(fitted, log.t_s[k]);
+        if (!a) continue;
+        num += (y[k] - model_of(*a)) * (y[k] - model_of(*a));
+        den += (y[k] - mean) * (y[k] - mean);
+      }
+      return den > 0 ? 100.0 * (1.0 - std::sqrt(num / den)) : 0.0;
+    };
+    const double fit_z =
+        fit_pct(log.position_mm[2], [](const controller::LogRow& a) { return a.position_mm[2]; });
+    const double fit_fz =
+        fit_pct(log.force_mn[1], [](const controller::LogRow& a) { return a.force_mn[1]; });
+    const std::string data = o.plot + "." + std::to_string(i + 1) + ".tsv";
+    {
+      core::TextFile f(data);
+      f.text(
+          "# time_s\tlog_x_mm\tfit_x_mm\tlog_z_mm\tfit_z_mm\tlog_fx_mn\tfit_fx_mn\tlog_fz_mn\t"
+          "fit_fz_mn\tstart_z_mm\tstart_fz_mn\tresidual_z_um\tresidual_fz_mn\n");
       const double nan = std::nan("");
-      f << log.t_s[n] << '\t' << log.position_mm[0][n] << '\t' << (a ? a->position_mm[0] : nan)
-        << '\t' << log.position_mm[2][n] << '\t' << (a ? a->position_mm[2] : nan) << '\t'
-        << log.force_mn[0][n] << '\t' << (a ? a->force_mn[0] : nan) << '\t' << log.force_mn[1][n]
-        << '\t' << (a ? a->force_mn[1] : nan) << '\t' << (b ? b->position_mm[2] : nan) << '\t'
-        << (b ? b->force_mn[1] : nan) << '\n';
+      for (std::size_t n = 0; n < log.t_s.size(); ++n) {
+        const controller::LogRow* a = at(fitted, log.t_s[n]);
+        const controller::LogRow* b = at(start, log.t_s[n]);
+        f.value(log.t_s[n]).tab().value(log.position_mm[0][n]).tab();
+        f.value(a ? a->position_mm[0] : nan).tab().value(log.position_mm[2][n]).tab();
+        f.value(a ? a->position_mm[2] : nan).tab().value(log.force_mn[0][n]).tab();
+        f.value(a ? a->force_mn[0] : nan).tab().value(log.force_mn[1][n]).tab();
+        f.value(a ? a->force_mn[1] : nan).tab().value(b ? b->position_mm[2] : nan).tab();
+        f.value(b ? b->force_mn[1] : nan).tab();
+        f.value(a ? 1e3 * (log.position_mm[2][n] - a->position_mm[2]) : nan).tab();
+        f.value(a ? log.force_mn[1][n] - a->force_mn[1] : nan).newline();
+      }
+      f.close();
     }
-    f.close();
-    char title[200];
-    std::snprintf(title, sizeof title, "%s: R² positions %.4f", log.name.c_str(),
-                  r.runs[i].r2_position);
+    const std::string name = short_name(log.name);
     PlotSpec pos;
-    pos.title = title;
+    pos.title = core::format("%s: positions, Z fit %.1f %% (R² %.4f)", name.c_str(), fit_z,
+                             r.runs[i].r2_position);
     pos.data_path = data;
     pos.x_label = "time [s]";
     pos.y_label = "position [mm]";
@@ -117,19 +141,25 @@ void plot_fit(const FitRigOptions& o, const std::vector<RigRun>& runs, const Rig
                   {4, "Z logged", false},
                   {5, "Z fitted", false},
                   {10, "Z start values", false}};
-    std::snprintf(title, sizeof title, "%s: R² forces %.4f", log.name.c_str(), r.runs[i].r2_force);
     PlotSpec force = pos;
-    force.title = title;
+    force.title = core::format("%s: forces, normal fit %.1f %% (R² %.4f)", name.c_str(), fit_fz,
+                               r.runs[i].r2_force);
     force.y_label = "force [mN]";
     force.series = {{6, "lateral logged", false},
                     {7, "lateral fitted", false},
                     {8, "normal logged", false},
                     {9, "normal fitted", false},
                     {11, "normal, start values", false}};
+    PlotSpec residual = pos;
+    residual.title = name + ": residuals, logged - fitted";
+    residual.y_label = "Z [µm]";
+    residual.y2_label = "normal force [mN]";
+    residual.series = {{12, "Z residual [µm]", false}, {13, "normal force residual [mN]", true}};
     panels.push_back(pos);
     panels.push_back(force);
+    panels.push_back(residual);
   }
-  plot_panels(o.plot, "ipamacs fit rig: logged vs simulated runs", panels, 2);
+  plot_panels(o.plot, "ipamacs fit rig: logged vs simulated runs", panels, 3);
   std::printf("  plot:      %s (data %s.N.tsv)\n", o.plot.c_str(), o.plot.c_str());
 }
 
