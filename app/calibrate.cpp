@@ -224,7 +224,9 @@ void run_calibrate(const CalibrateOptions& o) {
                "-koef copied unchanged from " + o.base + ".\n";
   }
   comment += "Format and meaning of the coefficients: data/calibration/reference.calib.";
-  const std::string text = controller::format_calibration_file(file, comment);
+  const std::string text =
+      metadata_header({{"spring_log", o.spring}, {"channel", o.channel}, {"base", o.base}}) +
+      controller::format_calibration_file(file, comment);
   controller::parse_calibration_file(text, o.out);  // reads back, or throws before writing
 
   // Report on stdout.

@@ -50,6 +50,7 @@ void run_contact(const ContactOptions& o) {
   std::ofstream log(o.log);
   if (!log) throw std::runtime_error(o.log + ": cannot open log file for writing");
   log.precision(9);
+  log << metadata_header({{"rig", o.rig}, {"rig_digest", file_digest(o.rig)}});
   log << "# time_s\tz_mm\tnormal_force_mn\tvoltage_z_v\tx_mm\tlateral_force_mn\tvoltage_x_v\n";
   std::vector<model::ForceSample> buf(4096);
   const auto start = std::chrono::steady_clock::now();

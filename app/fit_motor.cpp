@@ -203,8 +203,14 @@ void run_fit_motor(const FitMotorOptions& o) {
                              "--force writes it anyway");
   }
   if (!o.out.empty()) {
+    std::string logs;
+    for (const std::string& l : o.logs) logs += (logs.empty() ? "" : " ") + l;
     write_text_atomically(
-        o.out, r.rig_file(identification::overlay_base_path(o.rig, o.out), axis, o.logs));
+        o.out, metadata_header({{"rig", o.rig},
+                                {"rig_digest", file_digest(o.rig)},
+                                {"axis", std::string(1, model::axis_name(axis))},
+                                {"logs", logs}}) +
+                   r.rig_file(identification::overlay_base_path(o.rig, o.out), axis, o.logs));
     std::printf("  rig file:  %s (inherits %s; use it as --rig)\n", o.out.c_str(), o.rig.c_str());
   }
   if (!o.plot.empty()) plot_fit(o, logs, r, start.counts_per_mm());

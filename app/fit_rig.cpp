@@ -309,8 +309,9 @@ void run_fit_rig(FitRigOptions& o) {
   if (tty) std::fprintf(stderr, "\r%100s\r", "");
   std::fputs(r.report().c_str(), stdout);
   if (!o.out.empty()) {
-    write_text_atomically(o.out,
-                          r.rig_file(identification::overlay_base_path(s.rig_file, o.out), names));
+    write_text_atomically(
+        o.out, metadata_header({{"rig", s.rig_file}, {"rig_digest", file_digest(s.rig_file)}}) +
+                   r.rig_file(identification::overlay_base_path(s.rig_file, o.out), names));
     std::printf("  rig file:  %s (inherits %s; use it as --rig)\n", o.out.c_str(),
                 s.rig_file.c_str());
   }

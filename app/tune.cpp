@@ -170,7 +170,9 @@ void merge_shards(const TuneCliOptions& o) {
       throw std::invalid_argument("--out " + o.out +
                                   ": an evaluation (--evaluate) has no new gains to write");
     }
-    write_text_atomically(o.out, tuning::gains_file_text(m.result, m.problem));
+    write_text_atomically(o.out,
+                          metadata_header({{"merged_shards", std::to_string(o.merge.size())}}) +
+                              tuning::gains_file_text(m.result, m.problem));
     std::printf("  gains:     %s (ipamacs run --gains %s)\n", o.out.c_str(), o.out.c_str());
   }
 }
@@ -438,7 +440,11 @@ void run_tune(const TuneCliOptions& o) {
     std::printf("  json:      %s\n", o.json.c_str());
   }
   if (!o.out.empty()) {
-    write_text_atomically(o.out, tuning::gains_file_text(r, p));
+    write_text_atomically(o.out, metadata_header({{"rig", o.rig},
+                                                  {"rig_digest", file_digest(o.rig)},
+                                                  {"calibration", o.calib},
+                                                  {"task", task.label()}}) +
+                                     tuning::gains_file_text(r, p));
     std::printf("  gains:     %s (ipamacs run --gains %s)\n", o.out.c_str(), o.out.c_str());
   }
   if (!o.plot.empty()) {
