@@ -21,6 +21,7 @@
 #include "app/plot.h"
 #include "controller/control_program.h"
 #include "controller/smoothing.h"
+#include "core/number_format.h"
 #include "core/text_file.h"
 #include "experiments/filter_study.h"
 #include "experiments/reproduce.h"
@@ -99,7 +100,11 @@ void run_tg_study(TgStudyCliOptions o) {
   }
   for (const experiments::TgLog& log : s.logs) {
     const std::string base = file_base(log.frequency_hz);
-    log.write_tsv((dir / (base + ".tsv")).string());
+    log.write_tsv((dir / (base + ".tsv")).string(),
+                  metadata_header({{"rig", o.study.rig_file},
+                                   {"rig_digest", file_digest(o.study.rig_file)},
+                                   {"axis", o.axis},
+                                   {"frequency_hz", core::format("%g", log.frequency_hz)}}));
     core::write_text_file(dir / (base + ".txt"),
                           experiments::tg_sine_pattern(o.study, log.frequency_hz));
   }
@@ -199,6 +204,8 @@ void run_wedge_grid_cli(WedgeGridCliOptions o) {
   if (!o.no_published) grid.gains_sets.push_back(experiments::published_gains_set());
   for (const std::string& spec : o.gains)
     grid.gains_sets.push_back(experiments::load_gains_set(spec));
+  grid.log_metadata =
+      metadata_header({{"rig", grid.rig_file}, {"rig_digest", file_digest(grid.rig_file)}});
   grid.validate();
   const std::filesystem::path dir(o.out_dir);
   std::printf(
@@ -421,6 +428,9 @@ void run_reproduce_cli(ReproduceCliOptions c) {
   c.o.progress = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };
   std::fprintf(stderr, "experiment reproduce: %s, %d seed(s), %d thread(s)\n", c.o.rig_file.c_str(),
                c.o.seeds, c.o.threads);
+  c.o.log_metadata = metadata_header({{"rig", c.o.rig_file},
+                                      {"rig_digest", file_digest(c.o.rig_file)},
+                                      {"published", c.o.published_file}});
   const experiments::ReproduceReport r = experiments::run_reproduce(c.o);
   r.write_files(c.o.out_dir);
   std::printf("%s\n", r.markdown().c_str());

@@ -536,7 +536,7 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
                const std::string path =
                    (logs / (name + "_seed" + std::to_string(seed) + ".tsv")).string();
                {
-                 controller::LogWriter w(path, true, 256);
+                 controller::LogWriter w(path, true, 256, o.log_metadata);
                  controller::ControlOptions c;
                  c.command_latency_s = o.command_latency_s;
                  for (const auto& r : run_pattern(rig, calib, text, c)) w.write(r);

@@ -101,6 +101,8 @@ struct ReproduceOptions {
   /// needed by the calibration metrics only.
   std::string data_dir;
   std::string out_dir = "reproduce";
+  /// Metadata lines (docs/file_formats.md#log-metadata) at the top of every log written.
+  std::string log_metadata;
   int seeds = 5;                  ///< noise seeds 1…N
   std::vector<std::string> only;  ///< id prefixes ("tracking", "wedge.1mN"); empty: all
   int threads = 2;                ///< protocol runs in parallel

@@ -107,11 +107,12 @@ void TgStudyOptions::validate() const {
   orders.validate();
 }
 
-void TgLog::write_tsv(const std::string& path) const {
+void TgLog::write_tsv(const std::string& path, const std::string& metadata) const {
   std::ofstream f(path);
   if (!f) throw std::runtime_error(path + ": cannot open for writing");
   f.precision(12);
-  f << "# time_s\tcommanded_velocity_mm_s\ttg_position_mm\tprofile_velocity_mm_s\tencoder_mm\n";
+  f << metadata
+    << "# time_s\tcommanded_velocity_mm_s\ttg_position_mm\tprofile_velocity_mm_s\tencoder_mm\n";
   for (std::size_t n = 0; n < time_s.size(); ++n) {
     f << time_s[n] << '\t' << velocity_mm_s[n] << '\t' << tg_position_mm[n] << '\t'
       << profile_velocity_mm_s[n] << '\t' << encoder_mm[n] << '\n';

@@ -80,7 +80,8 @@ struct TgLog {
   /// TAB-separated with a '#' header naming the columns (time_s, commanded_velocity_mm_s,
   /// tg_position_mm, profile_velocity_mm_s, encoder_mm), for `ipamacs fit arx`.
   /// Throws std::runtime_error if the file cannot be written.
-  void write_tsv(const std::string& path) const;
+  /// With `metadata` lines (docs/file_formats.md#log-metadata) at the top.
+  void write_tsv(const std::string& path, const std::string& metadata = "") const;
 };
 
 struct TgFrequencyResult {

@@ -270,8 +270,8 @@ std::vector<double> WedgeRun::times_s() const {
   return t;
 }
 
-void WedgeRun::write_log(const std::string& path) const {
-  controller::LogWriter w(path, true, 256);  // rows from memory: many per write(2)
+void WedgeRun::write_log(const std::string& path, const std::string& metadata) const {
+  controller::LogWriter w(path, true, 256, metadata);  // rows from memory: many per write(2)
   for (const controller::LogRow& r : log) w.write(r);
   w.flush();
   if (!w.ok()) throw std::runtime_error(path + ": write failed");
@@ -477,7 +477,8 @@ void WedgeGridSummary::write_files(const std::string& dir) const {
   }
   for (const WedgeRun& r : runs) {
     if (r.gains_index == 0) core::write_text_file(root / (r.name + ".txt"), r.pattern);
-    r.write_log((root / options.gains_sets[r.gains_index].label / (r.name + ".tsv")).string());
+    r.write_log((root / options.gains_sets[r.gains_index].label / (r.name + ".tsv")).string(),
+                options.log_metadata);
   }
   for (std::size_t g = 0; g < options.gains_sets.size(); ++g) {
     for (std::size_t f = 0; f < options.forces_mn.size(); ++f) {

@@ -75,7 +75,9 @@ WedgeGainsSet published_gains_set();
 WedgeGainsSet load_gains_set(const std::string& spec);
 
 struct WedgeGridOptions {
-  std::string rig_file;          ///< the wedge rig (data/rig/wedge.toml)
+  std::string rig_file;  ///< the wedge rig (data/rig/wedge.toml)
+  /// Metadata lines (docs/file_formats.md#log-metadata) at the top of every log written.
+  std::string log_metadata;
   std::string calibration_file;  ///< calibration coefficients (docs/file_formats.md#calibration), Z
                                  ///< entry needed
   /// Operation frequency, smoothing, velocity correction, limits; the gains and PID form are
@@ -134,7 +136,7 @@ struct WedgeRun {
   std::vector<double> pressing_mn() const;
   std::vector<double> times_s() const;
   /// Writes the log as `ipamacs run --log-header` would (controller::LogWriter).
-  void write_log(const std::string& path) const;
+  void write_log(const std::string& path, const std::string& metadata = "") const;
 };
 
 struct WedgeGridSummary {

@@ -350,8 +350,8 @@ set_tests_properties(cli_fit_arx_tg_log PROPERTIES DEPENDS cli_experiment_tg_stu
 
 # The force-feedback grid (docs/protocols.md#wedge) end to end: 25 runs of the published gains, all
 # finite, nothing clipped or aborted (about 0.2 s in Release, a few s under Sanitize); the
-# pattern it wrote re-runs through `ipamacs run` to the very same log (but for the rerun's
-# metadata lines, docs/file_formats.md#log-metadata).
+# pattern it wrote re-runs through `ipamacs run` to the very same log (but for the two logs'
+# metadata lines, docs/file_formats.md#log-metadata, which name their commands).
 add_test(NAME cli_experiment_wedge_grid
   COMMAND ipamacs experiment wedge-grid --out ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid
           --plot ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/grid.png)
@@ -359,7 +359,7 @@ set_tests_properties(cli_experiment_wedge_grid PROPERTIES PASS_REGULAR_EXPRESSIO
   "\\| 0\\.2 \\| 5 \\| [0-9.]+ \\| [0-9.]+ \\| \\+[0-9.]+ \\| -[0-9.]+ \\|.*25 runs in .*0 clip\\(s\\) at axis velocity or travel limits, 0 aborted run\\(s\\).*plot: +[^\n]*grid.png")
 add_test(NAME cli_wedge_grid_rerun_is_identical
   COMMAND ${CMAKE_COMMAND} -E env sh -c
-          "$<TARGET_FILE:ipamacs> run ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/wedge_1mN_0.25mm_s.txt --rig ${PROJECT_SOURCE_DIR}/data/rig/wedge.toml --log-header --log ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun.tsv > /dev/null && grep -v '^# [a-z_]*: ' ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun.tsv > ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun_rows.tsv && ${CMAKE_COMMAND} -E compare_files ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun_rows.tsv ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/wedge_1mN_0.25mm_s.tsv")
+          "$<TARGET_FILE:ipamacs> run ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/wedge_1mN_0.25mm_s.txt --rig ${PROJECT_SOURCE_DIR}/data/rig/wedge.toml --log-header --log ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun.tsv > /dev/null && grep -v '^# [a-z_]*: ' ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun.tsv > ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun_rows.tsv && grep -v '^# [a-z_]*: ' ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/wedge_1mN_0.25mm_s.tsv > ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/grid_rows.tsv && ${CMAKE_COMMAND} -E compare_files ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/rerun_rows.tsv ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid/published/grid_rows.tsv")
 set_tests_properties(cli_wedge_grid_rerun_is_identical PROPERTIES DEPENDS cli_experiment_wedge_grid)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/wedge_grid_bad_gains.toml "[z]\ng = -1\n")
 add_test(NAME cli_wedge_grid_bad_gains
