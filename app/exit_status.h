@@ -9,9 +9,8 @@
 //   4    a fault ended the run and the stop could not be delivered to every axis: check
 //        the stages
 //   5    a fit not to be trusted: `fit motor`, `fit arx`, `calibrate` refused by a gate
-//        (identification/fit_gates.h; nothing written unless --force); `fit rig`: the fit
-//        finished but is poor (a key at its bound, keys the runs cannot tell apart, a run not
-//        reproduced); its files were written, its warnings say why;
+//        (identification/fit_gates.h), `fit rig` poor (a key at its bound, keys the runs
+//        cannot tell apart, a run not reproduced); nothing written unless --force;
 //        `validate`: a metric of the measured run is inconsistent with the twin's prediction
 //   128+N  stopped by signal N (130: SIGINT / Ctrl-C, 143: SIGTERM); axes halted, log
 //        complete

@@ -33,6 +33,7 @@ using identification::RigRun;
 
 struct FitRigOptions {
   RunOptions run;                 // the options of `ipamacs run`, applied to every run
+  bool force = false;             // write a poor fit anyway (identification/fit_gates.h's rule)
   std::vector<std::string> runs;  // PATTERN=LOG
   std::string free;
   RigFitOptions fit;
@@ -308,6 +309,19 @@ void run_fit_rig(FitRigOptions& o) {
   const RigFitResult r = identification::fit_rig(s.rig_file, runs, fo);
   if (tty) std::fprintf(stderr, "\r%100s\r", "");
   std::fputs(r.report().c_str(), stdout);
+  // A poor fit is refused like every other fit (docs/protocols.md#fit-gates): its reasons
+  // printed, nothing written, status 5; --force writes it with the reasons as warnings.
+  if (r.poor()) {
+    for (const std::string& w : r.warnings) {
+      std::printf("  %s %s\n", o.force ? "WARNING (--force):" : "REFUSED:", w.c_str());
+    }
+    if (!o.force) {
+      std::fflush(stdout);
+      throw CommandFailure(kExitPoorFit, std::to_string(r.warnings.size()) +
+                                             " reason(s) not to trust this fit (above); nothing "
+                                             "written. --force writes it anyway");
+    }
+  }
   if (!o.out.empty()) {
     write_text_atomically(
         o.out, metadata_header({{"rig", s.rig_file}, {"rig_digest", file_digest(s.rig_file)}}) +
@@ -316,15 +330,6 @@ void run_fit_rig(FitRigOptions& o) {
                 s.rig_file.c_str());
   }
   if (!o.plot.empty()) plot_fit(o, runs, r);
-  if (r.poor()) {
-    for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-    std::fflush(stdout);
-    throw CommandFailure(kExitPoorFit,
-                         std::string("the fit is poor (see the warnings)") +
-                             (o.out.empty() && o.plot.empty()
-                                  ? ""
-                                  : "; its files were written: check them before using them"));
-  }
 }
 
 }  // namespace
@@ -342,7 +347,8 @@ void add_fit_rig(CLI::App& fit) {
       "keys' intervals globally (DIRECT-L), then locally (BOBYQA); standard errors and\n"
       "correlations come from the Jacobian at the optimum. A key at its bound, two keys the\n"
       "runs cannot tell apart (|correlation| > 0.95, or a singular Jacobian) or a run with\n"
-      "R² < 0.9 is a poor fit: warnings and exit status 5. The result is a rig file that\n"
+      "R² < 0.9 is a poor fit: refused (exit status 5, nothing written; --force writes it).\n"
+      "The result is a rig file that\n"
       "inherits START with the fitted keys: use it as --rig anywhere.\n"
       "Example (logs of 'ipamacs run P --rig truth.toml --log L'):\n"
       "  ipamacs fit rig --run step.txt=step.tsv --run sine.txt=sine.tsv --rig start.toml \\\n"
@@ -427,9 +433,13 @@ void add_fit_rig(CLI::App& fit) {
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Write the fitted rig file (inherits START)");
   cmd->add_option("--plot", o->plot, "Draw logged vs fitted traces per run (PNG, gnuplot)");
+  cmd->add_flag("--force", o->force,
+                "Write the result although the fit is poor (a key at its bound, keys the runs "
+                "cannot tell apart, a run not reproduced); the reasons print as warnings");
   cmd->footer(
       "Exit status: 0 a good fit, 1 input refused (unknown or non-numeric key, unreadable\n"
-      "file; nothing written), 5 the fit finished but is poor (the files were written).");
+      "file; nothing written), 5 the fit finished but is poor (nothing written; --force\n"
+      "writes it).");
   cmd->callback([o]() { run_fit_rig(*o); });
 }
 

@@ -2,7 +2,8 @@
 # `ipamacs fit rig` end to end: logs of `ipamacs run` on a truth rig (a soft wedge, 10 mN/mm,
 # seed 5), fitted from a start rig at 5 mN/mm (fit seed: its 1 + 1000); the overlay it writes
 # is a rig file `ipamacs check` accepts; an unknown key is refused with exit status 1 and
-# writes nothing; a key the runs do not see gives exit status 5.
+# writes nothing; a key the runs do not see gives exit status 5 and nothing written, --force
+# writes it.
 #   tests/cli/fit_rig_end_to_end.sh IPAMACS SOURCE_DIR WORK_DIR
 set -euo pipefail
 IPAMACS="$1"; SRC="$2"; WORK="$3"
@@ -43,9 +44,16 @@ grep -q 'environment.contact_stiffness_mn_per_mm' refused.txt
 set +e
 "$IPAMACS" fit rig --run step.txt=step.tsv --rig start.toml \
   --free axes.y.friction.viscous_nm_s_per_rad --global-evaluations 5 --local-evaluations 0 \
-  > poor.txt 2>&1
+  --out poor.toml > poor.txt 2>&1
 status=$?
 set -e
-[ "$status" -eq 5 ] || { echo "unseen key: status $status"; exit 1; }
+[ "$status" -eq 5 ] && [ ! -e poor.toml ] || { echo "unseen key: status $status"; exit 1; }
 grep -q 'singular' poor.txt
+grep -q 'REFUSED: ' poor.txt
+grep -q 'nothing written. --force writes it anyway' poor.txt
+# --force: written, the reasons as warnings, status 0.
+"$IPAMACS" fit rig --run step.txt=step.tsv --rig start.toml \
+  --free axes.y.friction.viscous_nm_s_per_rad --global-evaluations 5 --local-evaluations 0 \
+  --force --out forced.toml > forced.txt 2>&1
+[ -f forced.toml ] && grep -q 'WARNING (--force): ' forced.txt || { cat forced.txt; exit 1; }
 echo OK
