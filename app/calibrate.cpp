@@ -14,7 +14,6 @@
 #include <vector>
 
 #include "app/commands.h"
-#include "app/exit_status.h"
 #include "app/json_out.h"
 #include "app/output_file.h"
 #include "app/plot.h"
@@ -291,14 +290,7 @@ void run_calibrate(const CalibrateOptions& o) {
           e.mass_mg, 100.0 * e.relative_error, o.max_error_pct));
     }
   }
-  for (const std::string& f : refused) {
-    std::printf("  %s %s\n", o.force ? "WARNING (--force):" : "REFUSED:", f.c_str());
-  }
-  if (!refused.empty() && !o.force) {
-    throw CommandFailure(kExitPoorFit, std::to_string(refused.size()) +
-                                           " weight(s) read back off (above); nothing written. "
-                                           "--force writes it anyway");
-  }
+  enforce_gates(refused, o.force, "weight(s) read back off");
 
   // Outputs, the calibration file last: nothing is written unless everything succeeded.
   if (!o.plot.empty()) write_plot(o, r);

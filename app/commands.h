@@ -27,6 +27,15 @@ const std::string& command_line();
 std::string metadata_header(const std::vector<std::pair<std::string, std::string>>& fields);
 /// FNV-1a 64 of a file's bytes as 16 hex digits ("" when it cannot be read): the rig's digest.
 std::string file_digest(const std::string& path);
+/// The same digest of a text in memory.
+std::string text_digest(const std::string& text);
+
+/// The gates' findings of a fit (identification/fit_gates.h), each printed as "  REFUSED: …",
+/// or "  WARNING (--force): …" with `force`. Refused (findings, no --force): throws
+/// CommandFailure(kExitPoorFit, "N <summary> (above); nothing written. --force writes it
+/// anyway"), so the caller writes its outputs only after this returns.
+void enforce_gates(const std::vector<std::string>& findings, bool force,
+                   const std::string& summary);
 /// The defaults of --rig and --calib: the reference rig and its calibration.
 inline std::string default_rig_file() { return data_file("data/rig/reference.toml"); }
 inline std::string default_calibration_file() {

@@ -8,11 +8,11 @@
 #include <vector>
 
 #include "app/commands.h"
-#include "app/exit_status.h"
 #include "app/json_out.h"
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "core/number_format.h"
+#include "core/r_squared.h"
 #include "core/text_out.h"
 #include "identification/arx.h"
 #include "identification/log_table.h"
@@ -131,14 +131,7 @@ void run_fit_arx(const FitArxOptions& o) {
         core::format("one-step prediction R² %.4g on the validation data is below %.4g (--min-r2)",
                      mean_r2(m, val, false), o.min_r2));
   }
-  for (const std::string& f : refused) {
-    std::printf("  %s %s\n", o.force ? "WARNING (--force):" : "REFUSED:", f.c_str());
-  }
-  if (!refused.empty() && !o.force) {
-    throw CommandFailure(kExitPoorFit, std::to_string(refused.size()) +
-                                           " reason(s) not to trust this model (above); nothing "
-                                           "written. --force writes it anyway");
-  }
+  enforce_gates(refused, o.force, "reason(s) not to trust this model");
   if (!o.json.empty()) {
     nlohmann::json j = json_document("fit_arx");
     j["logs"] = o.logs;
@@ -208,15 +201,8 @@ void run_fit_arx(const FitArxOptions& o) {
     if (!timed) {
       for (std::size_t k = 0; k < t.size(); ++k) t[k] = static_cast<double>(k);
     }
-    // SITB's fit: 100·(1 − ‖y − ŷ‖/‖y − ȳ‖).
     auto fit_pct = [&](const std::vector<double>& model) {
-      double mean = 0, num = 0, den = 0;
-      for (double y : e.y) mean += y / static_cast<double>(e.y.size());
-      for (std::size_t k = 0; k < e.y.size(); ++k) {
-        num += (e.y[k] - model[k]) * (e.y[k] - model[k]);
-        den += (e.y[k] - mean) * (e.y[k] - mean);
-      }
-      return den > 0 ? 100.0 * (1.0 - std::sqrt(num / den)) : 0.0;
+      return core::fit_percent(core::r_squared(e.y, model));
     };
     const std::string data = o.plot + ".tsv";
     {

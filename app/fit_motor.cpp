@@ -8,11 +8,11 @@
 #include <vector>
 
 #include "app/commands.h"
-#include "app/exit_status.h"
 #include "app/json_out.h"
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "core/number_format.h"
+#include "core/r_squared.h"
 #include "core/text_out.h"
 #include "identification/fit_gates.h"
 #include "identification/motor_fit.h"
@@ -63,13 +63,7 @@ void plot_fit(const FitMotorOptions& o, const std::vector<SineLog>& logs, const 
     const double f_hz = r.logs[i].frequency_hz;
     const double shown = f_hz > 0.0 ? std::min(span, 3.0 / f_hz) : span;
     const double t_from = l.time_s.front() + 0.5 * (span - shown);
-    double mean = 0.0, num = 0.0, den = 0.0;
-    for (double p : l.position_mm) mean += p / static_cast<double>(l.position_mm.size());
-    for (std::size_t n = 0; n < sim.size(); ++n) {
-      num += (l.position_mm[n] - sim[n]) * (l.position_mm[n] - sim[n]);
-      den += (l.position_mm[n] - mean) * (l.position_mm[n] - mean);
-    }
-    const double fit = den > 0 ? 100.0 * (1.0 - std::sqrt(num / den)) : 0.0;
+    const double fit = core::fit_percent(core::r_squared(l.position_mm, sim));
     {
       core::TextFile f(data);
       f.text("# time_s\tmeasured_mm\tfitted_mm\tstart_mm\tvoltage_v\tresidual_counts\n");
@@ -153,10 +147,10 @@ void run_fit_motor(const FitMotorOptions& o) {
                                                 p.c_str(), r2, o.min_r2)});
     }
   }
-  for (const identification::FitFinding& f : found) {
-    std::printf("  %s %s\n", o.force ? "WARNING (--force):" : "REFUSED:", f.message.c_str());
-  }
-  if (!o.json.empty() && (found.empty() || o.force)) {
+  std::vector<std::string> messages;
+  for (const identification::FitFinding& f : found) messages.push_back(f.message);
+  enforce_gates(messages, o.force, "reason(s) not to trust this fit");
+  if (!o.json.empty()) {
     nlohmann::json j = json_document("fit_motor");
     j["axis"] = std::string(1, model::axis_name(axis));
     j["rig_file"] = o.rig;
@@ -195,12 +189,6 @@ void run_fit_motor(const FitMotorOptions& o) {
     j["forced"] = !found.empty();
     write_json(o.json, j);
     std::printf("  json:      %s\n", o.json.c_str());
-  }
-  if (!found.empty() && !o.force) {
-    throw CommandFailure(kExitPoorFit,
-                         std::to_string(found.size()) +
-                             " reason(s) not to trust this fit (above); nothing written. "
-                             "--force writes it anyway");
   }
   if (!o.out.empty()) {
     std::string logs;

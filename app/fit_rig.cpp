@@ -13,11 +13,11 @@
 #include <vector>
 
 #include "app/commands.h"
-#include "app/exit_status.h"
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "app/run_options.h"
 #include "core/number_format.h"
+#include "core/r_squared.h"
 #include "core/text_out.h"
 #include "experiments/twin_fit.h"
 #include "identification/log_table.h"
@@ -92,18 +92,14 @@ void plot_fit(const FitRigOptions& o, const std::vector<RigRun>& runs, const Rig
       const long k = std::lround(t / T);
       return k >= 0 && k < static_cast<long>(m.size()) ? &m[static_cast<std::size_t>(k)] : nullptr;
     };
-    // SITB's fit %: 100·(1 − ‖y − ŷ‖/‖y − ȳ‖) over the rows the model has.
+    // The fit % (core::fit_percent) over the rows the model has.
     auto fit_pct = [&](const std::vector<double>& y, auto model_of) {
-      double mean = 0, n = 0, num = 0, den = 0;
-      for (double v : y) mean += v, n += 1;
-      mean /= std::max(1.0, n);
+      std::vector<double> model(y.size(), std::nan(""));
       for (std::size_t k = 0; k < y.size(); ++k) {
-        const controller::LogRow* a = at(fitted, log.t_s[k]);
-        if (!a) continue;
-        num += (y[k] - model_of(*a)) * (y[k] - model_of(*a));
-        den += (y[k] - mean) * (y[k] - mean);
+        if (const controller::LogRow* a = at(fitted, log.t_s[k])) model[k] = model_of(*a);
       }
-      return den > 0 ? 100.0 * (1.0 - std::sqrt(num / den)) : 0.0;
+      return core::fit_percent(core::r_squared_where(
+          y, model, [&model](std::size_t k) { return std::isfinite(model[k]); }));
     };
     const double fit_z =
         fit_pct(log.position_mm[2], [](const controller::LogRow& a) { return a.position_mm[2]; });
@@ -311,17 +307,7 @@ void run_fit_rig(FitRigOptions& o) {
   std::fputs(r.report().c_str(), stdout);
   // A poor fit is refused like every other fit (docs/protocols.md#fit-gates): its reasons
   // printed, nothing written, status 5; --force writes it with the reasons as warnings.
-  if (r.poor()) {
-    for (const std::string& w : r.warnings) {
-      std::printf("  %s %s\n", o.force ? "WARNING (--force):" : "REFUSED:", w.c_str());
-    }
-    if (!o.force) {
-      std::fflush(stdout);
-      throw CommandFailure(kExitPoorFit, std::to_string(r.warnings.size()) +
-                                             " reason(s) not to trust this fit (above); nothing "
-                                             "written. --force writes it anyway");
-    }
-  }
+  enforce_gates(r.warnings, o.force, "reason(s) not to trust this fit");
   if (!o.out.empty()) {
     write_text_atomically(
         o.out, metadata_header({{"rig", s.rig_file}, {"rig_digest", file_digest(s.rig_file)}}) +

@@ -16,6 +16,21 @@ nlohmann::json json_document(const std::string& kind) {
 
 nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nullptr; }
 
+nlohmann::json json_gains(const controller::ForcePidGains& g) {
+  return {{"g", g.g},
+          {"ti_reference_periods", json_number(g.ti)},
+          {"ti_s", json_number(0.02 * g.ti)},
+          {"td_s", g.td},
+          {"anti_windup", g.anti_windup},
+          {"schedule_factor", g.schedule_factor},
+          {"schedule_band_mn", g.schedule_band_mn},
+          {"setpoint_weight", g.setpoint_weight},
+          {"derivative_on_measurement", g.derivative_on_measurement},
+          {"surface_feedforward", g.surface_feedforward},
+          {"feedforward_gain", g.feedforward_gain},
+          {"feedforward_window_s", g.feedforward_window_s}};
+}
+
 void write_json(const std::string& path, const nlohmann::json& doc) {
   write_text_atomically(path, doc.dump(2) + "\n");
 }

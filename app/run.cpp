@@ -89,16 +89,7 @@ nlohmann::json run_json(const session::RunSession& session, const session::Sessi
   j["formula_law"] = s.formula_law;
   j["pid_form"] = c.pid_form == controller::PidForm::kPublished ? "published" : "rate-independent";
   nlohmann::json gains = nlohmann::json::object();
-  for (int a = 0; a < 3; ++a) {
-    const controller::ForcePidGains& g = c.gains[a];
-    gains[std::string(1, "xyz"[a])] = {{"g", g.g},
-                                       {"ti_reference_periods", json_number(g.ti)},
-                                       {"ti_s", json_number(0.02 * g.ti)},
-                                       {"td_s", g.td},
-                                       {"anti_windup", g.anti_windup},
-                                       {"setpoint_weight", g.setpoint_weight},
-                                       {"surface_feedforward", g.surface_feedforward}};
-  }
+  for (int a = 0; a < 3; ++a) gains[std::string(1, "xyz"[a])] = json_gains(c.gains[a]);
   j["gains"] = gains;
   j["outcome"] = {{"completed", r.outcome() == session::Outcome::kCompleted},
                   {"exit_status", status},

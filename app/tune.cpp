@@ -100,29 +100,8 @@ std::string given_options(const CLI::App& cmd, const std::vector<std::string>& s
   return out;
 }
 
-// FNV-1a, 64 bit: a stable digest of the inputs' texts for the sweep's fingerprint.
-std::string digest(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (const unsigned char c : text) h = (h ^ c) * 1099511628211ULL;
-  char b[20];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
-  return b;
-}
-
 // The tuning result document (docs/file_formats.md#json, schema ipamacs.tune).
 nlohmann::json tune_json(const tuning::TuneResult& r) {
-  auto gains = [](const controller::ForcePidGains& g) {
-    return nlohmann::json{{"g", g.g},
-                          {"ti_reference_periods", json_number(g.ti)},
-                          {"ti_s", json_number(0.02 * g.ti)},
-                          {"td_s", g.td},
-                          {"anti_windup", g.anti_windup},
-                          {"schedule_factor", g.schedule_factor},
-                          {"setpoint_weight", g.setpoint_weight},
-                          {"derivative_on_measurement", g.derivative_on_measurement},
-                          {"surface_feedforward", g.surface_feedforward},
-                          {"feedforward_gain", g.feedforward_gain}};
-  };
   auto evaluation = [&](const tuning::Evaluation& e) {
     nlohmann::json runs = nlohmann::json::array();
     for (const tuning::TaskRunMetrics& m : e.task_runs) {
@@ -134,7 +113,7 @@ nlohmann::json tune_json(const tuning::TuneResult& r) {
                       {"rms_pct", m.rms_pct},
                       {"tripped", m.tripped}});
     }
-    return nlohmann::json{{"gains", gains(e.gains)},
+    return nlohmann::json{{"gains", json_gains(e.gains)},
                           {"cost", e.cost},
                           {"unstable_runs", e.unstable_runs},
                           {"variant_costs", e.variant_costs},
@@ -422,9 +401,8 @@ void run_tune(const TuneCliOptions& o) {
     std::string variants;
     for (const tuning::PlantVariant& v : t.variants) variants += v.name + ":" + v.about + "\n";
     const std::string fingerprint =
-        o.given + " [rig " + digest(rig_text.str()) + ", calibration " +
-        digest(core::read_input_file(o.calib, {1 << 20, "calibration file"})) + ", variants " +
-        digest(variants) + ", task " + digest(task.pattern_text) + "]";
+        o.given + " [rig " + text_digest(rig_text.str()) + ", calibration " + file_digest(o.calib) +
+        ", variants " + text_digest(variants) + ", task " + text_digest(task.pattern_text) + "]";
     std::fputs((r.evaluated && !t.shard.whole() ? sweep_units_text(r) : r.report()).c_str(),
                stdout);
     write_text_atomically(

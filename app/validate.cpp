@@ -1,13 +1,11 @@
 // ipamacs validate: predicted (the twin) against measured (another rig) for one pattern and one
 // gains file (docs/protocols.md#validate, tuning/validation.h).
-#include <atomic>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "app/commands.h"
@@ -22,6 +20,7 @@
 #include "model/rig_toml.h"
 #include "session/run_report.h"
 #include "session/run_session.h"
+#include "tuning/tuner.h"
 #include "tuning/validation.h"
 #include "tuning/variants.h"
 
@@ -89,24 +88,15 @@ void run_validate(ValidateOptions& o) {
   const int n = o.seeds, jobs = n * static_cast<int>(plants.size());
   std::vector<tuning::TaskRunMetrics> predicted(static_cast<std::size_t>(jobs));
   std::vector<std::string> errors(static_cast<std::size_t>(jobs));
-  std::atomic<int> next{0};
-  const auto work = [&]() {
-    for (int j; (j = next++) < jobs;) {
-      try {
-        predicted[static_cast<std::size_t>(j)] = tuning::predict_logged_run(
-            plants[static_cast<std::size_t>(j / n)].rig, *calibration, control, text, o.pattern,
-            static_cast<std::uint64_t>(j % n) + 1);
-      } catch (const std::exception& e) {
-        errors[static_cast<std::size_t>(j)] = e.what();
-      }
+  tuning::run_jobs(jobs, 0, [&](int j) {
+    try {
+      predicted[static_cast<std::size_t>(j)] = tuning::predict_logged_run(
+          plants[static_cast<std::size_t>(j / n)].rig, *calibration, control, text, o.pattern,
+          static_cast<std::uint64_t>(j % n) + 1);
+    } catch (const std::exception& e) {
+      errors[static_cast<std::size_t>(j)] = e.what();
     }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < std::max(1u, std::thread::hardware_concurrency()); ++t) {
-    pool.emplace_back(work);
-  }
-  work();
-  for (std::thread& t : pool) t.join();
+  });
   for (const std::string& e : errors) {
     if (!e.empty()) throw std::invalid_argument("validate (twin): " + e);
   }

@@ -19,6 +19,7 @@
 //   double r2 = core::r_squared({1, 2, 3, 4}, {1, 2, 3, 5});   // 1 − 1/5 = 0.8
 //   double r2u = core::r_squared_where(y, y_hat, [&](std::size_t i) { return use[i] != 0; });
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -58,5 +59,9 @@ inline double r_squared(const std::vector<double>& y, const std::vector<double>&
                         std::size_t from = 0) {
   return r_squared_where(y, y_hat, [from](std::size_t i) { return i >= from; });
 }
+
+/// The system-identification "fit" of the same ŷ (as MATLAB's compare shows it), from its R²:
+/// 100·(1 − ‖y − ŷ‖/‖y − ȳ‖) = 100·(1 − √(1 − R²)) [%]; 100 is a perfect fit, 0 the mean.
+inline double fit_percent(double r2) { return 100.0 * (1.0 - std::sqrt(std::max(0.0, 1.0 - r2))); }
 
 }  // namespace ipamacs::core
