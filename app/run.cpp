@@ -20,8 +20,11 @@
 #include "app/output_file.h"
 #include "app/plot.h"
 #include "app/run_options.h"
+#include "live/live_feed.h"
+#include "live/live_server.h"
 #include "session/run_report.h"
 #include "session/run_session.h"
+#include "session/stop_on_signals.h"
 
 namespace ipamacs::app {
 namespace {
@@ -116,6 +119,61 @@ nlohmann::json run_json(const session::RunSession& session, const session::Sessi
   return j;
 }
 
+// What the live view shows of the run before its first period (live/live_feed.h).
+nlohmann::json live_run_info(session::RunSession& session) {
+  const session::RunOptions& o = session.options();
+  nlohmann::json j;
+  j["patterns_file"] = o.patterns_file;
+  j["rig_file"] = o.rig_file;
+  j["backend"] = session.backend() ? session.backend()->name() : "";
+  j["log_file"] = o.log_file;
+  j["frequency_hz"] = session.control().frequency_hz;
+  double total_s = 0;
+  nlohmann::json patterns = nlohmann::json::array();
+  static const char* const kModes[] = {"abs", "formula", "force"};
+  for (const controller::Pattern& p : session.patterns().patterns) {
+    nlohmann::json axes = nlohmann::json::array();
+    for (int a = 0; a < 3; ++a) {
+      const controller::AxisMode& m = p.axes[a];
+      axes.push_back({{"mode", kModes[static_cast<int>(m.kind)]},
+                      {"text", m.kind == controller::ModeKind::kAbsolute
+                                   ? "abs(" + json_number(m.absolute_mm).dump() + ")"
+                                   : m.expression}});
+    }
+    patterns.push_back({{"duration_s", p.duration_ms * 1e-3}, {"axes", axes}});
+    total_s += p.duration_ms * 1e-3;
+  }
+  j["patterns"] = patterns;
+  j["total_s"] = total_s;
+  return j;
+}
+
+// The live view of --serve around one run: the feed the loop publishes into and the server
+// that shows it; started once the backend exists (stop requests are caught from then on).
+struct LiveView {
+  live::LiveFeed feed;
+  std::unique_ptr<live::LiveServer> server;
+  explicit LiveView(double frequency_hz) : feed(frequency_hz) {}
+};
+
+std::unique_ptr<LiveView> start_live_view(const RunOptions& cli, session::RunSession& session) {
+  if (cli.serve.empty()) return nullptr;
+  auto v = std::make_unique<LiveView>(session.control().frequency_hz);
+  live::LiveServerOptions so;
+  so.token = cli.serve_token;
+  v->server =
+      std::make_unique<live::LiveServer>(live::parse_serve_address(cli.serve), so, v->feed, [] {
+        static const char kMsg[] = "ipamacs: stop requested from the live view\n";
+        std::fputs(kMsg, stderr);
+        session::StopOnSignals::request(SIGINT);  // exactly Ctrl-C's safe stop
+      });
+  v->feed.set_run(live_run_info(session).dump());
+  v->server->start();
+  std::printf("  live view: %s\n", v->server->url().c_str());
+  std::fflush(stdout);
+  return v;
+}
+
 void run_patterns(const RunOptions& cli) {
   session::RunOptions resolved = cli.resolved();
   // What made the log (docs/file_formats.md#log-metadata), before its column names.
@@ -129,8 +187,20 @@ void run_patterns(const RunOptions& cli) {
                        {"calibration", resolved.calibration_file}});
   if (!cli.json.empty()) resolved.extra_outputs.push_back({"--json", "JSON result", cli.json});
   session::RunSession session(resolved, cli.backend());
+  // --serve's address is checked before anything is read or moved.
+  if (!cli.serve.empty()) {
+    const live::ServeAddress a = live::parse_serve_address(cli.serve);
+    if (!live::is_loopback(a.host) && cli.serve_token.empty()) {
+      throw std::invalid_argument("--serve " + cli.serve +
+                                  " is not a loopback address: give --serve-token TOKEN");
+    }
+  }
+  std::unique_ptr<LiveView> live;
   try {
-    session.reference();  // validate → prepare the backend → readiness / referencing
+    session.validate();
+    session.prepare_backend();
+    live = start_live_view(cli, session);
+    session.reference();  // readiness / referencing
   } catch (const session::Interrupted& e) {
     throw CommandFailure(kExitSignalBase + e.signal(), e.what());
   }
@@ -141,13 +211,28 @@ void run_patterns(const RunOptions& cli) {
   for (const auto& p : session.patterns().patterns) total_s += p.duration_ms * 1e-3;
   auto last = std::chrono::steady_clock::now();
   const bool tty = isatty(fileno(stderr));
-  const session::SessionResult r = session.run([&](int k, int n, double t) {
-    const auto now = std::chrono::steady_clock::now();
-    if (std::chrono::duration<double>(now - last).count() < 0.5) return;
-    last = now;
-    std::fprintf(stderr, "%s  pattern %d of %d, %.2f of %.2f s%s", tty ? "\r" : "", k + 1, n, t,
-                 total_s, tty ? "   " : "\n");
-  });
+  const session::SessionResult r = session.run(
+      [&](int k, int n, double t) {
+        const auto now = std::chrono::steady_clock::now();
+        if (std::chrono::duration<double>(now - last).count() < 0.5) return;
+        last = now;
+        std::fprintf(stderr, "%s  pattern %d of %d, %.2f of %.2f s%s", tty ? "\r" : "", k + 1, n, t,
+                     total_s, tty ? "   " : "\n");
+      },
+      live ? &live->feed : nullptr);
+  if (live) {  // the page shows how it ended; open streams get the end, then the server goes
+    const int status = status_of(r);
+    live->feed.set_result(nlohmann::json{
+        {"completed", r.outcome() == session::Outcome::kCompleted},
+        {"exit_status", status},
+        {"stop_reason", r.summary.stop_reason},
+        {"log_file", o.log_file},
+        {"log_rows", r.log_rows},
+        {"periods",
+         r.summary.periods}}.dump());
+    live->server->drain(2.0);
+    live->server->stop();
+  }
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
   if (!r.summary.tracking_warning.empty()) {
     std::fprintf(stderr, "warning: %s\n", r.summary.tracking_warning.c_str());
@@ -206,6 +291,16 @@ void add_run(CLI::App& app) {
                   "Write the run's result as JSON (docs/file_formats.md#json: outcome, forces, "
                   "tracking, the controller used)");
   run->add_option("--plot", o->plot, "Draw positions and forces as a PNG (gnuplot)");
+  run->add_option("--serve", o->serve,
+                  "Serve the live view of the run at [HOST:]PORT (default host 127.0.0.1; port "
+                  "0: an ephemeral one, printed): scopes, the operator panel and a Stop button "
+                  "that is Ctrl-C's safe stop (docs/live_view.md)");
+  run->add_option("--serve-token", o->serve_token,
+                  "With --serve: every request must carry this token (?token=, the page's "
+                  "address as printed); required for an address other than loopback");
+  run->add_flag("--realtime", o->realtime,
+                "Pace a simulated rig at wall-clock speed (the run lasts as long as its "
+                "patterns, timed as on hardware): to rehearse a protocol in the live view");
   run->add_flag("--reference", o->session.reference,
                 "Hardware axes: switch the servos on and reference them (FRF/FNL/FPL as the "
                 "rig file says) before the run; without it a rig that is not ready is refused");

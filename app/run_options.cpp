@@ -2,8 +2,10 @@
 
 #include <array>
 #include <cstdio>
+#include <memory>
 #include <optional>
 
+#include "hw/paced_rig.h"
 #include "hw/rig/rig_factory.h"
 
 namespace ipamacs::app {
@@ -22,7 +24,12 @@ session::BackendFactory RunOptions::backend() const {
   const std::string rig = session.rig_file;
   const std::optional<std::uint64_t> s =
       seed >= 0 ? std::optional<std::uint64_t>(seed) : std::nullopt;
-  return [rig, s]() { return hw::make_rig_backend(rig, s); };
+  const bool paced = realtime;
+  return [rig, s, paced]() -> std::unique_ptr<hw::RigBackend> {
+    std::unique_ptr<hw::RigBackend> b = hw::make_rig_backend(rig, s);
+    if (!paced || b->real_time()) return b;  // hardware and loopback rigs keep their own pace
+    return std::make_unique<hw::PacedRig>(std::move(b));
+  };
 }
 
 void add_run_options(CLI::App& cmd, RunOptions& cli) {

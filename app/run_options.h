@@ -24,7 +24,10 @@ struct RunOptions {
   bool no_correction = !controller::ControlOptions{}.velocity_correction;
   std::int64_t seed = -1;
   std::string plot;
-  std::string json;  // run: the result as JSON (app/json_out.h)
+  std::string json;         // run: the result as JSON (app/json_out.h)
+  bool realtime = false;    // run --realtime: a simulated rig paced at wall-clock speed
+  std::string serve;        // run --serve [HOST:]PORT (live/live_server.h; empty: none)
+  std::string serve_token;  // run --serve-token
   std::vector<double> zero;
   RunOptions() {
     session.rig_file = default_rig_file();
@@ -32,7 +35,8 @@ struct RunOptions {
   }
   /// The command line's spellings, into the session's options.
   session::RunOptions resolved() const;
-  /// The rig file's backend, with --seed if given.
+  /// The rig file's backend, with --seed if given; with --realtime a simulated one is paced at
+  /// wall-clock speed (hw/paced_rig.h).
   session::BackendFactory backend() const;
 };
 

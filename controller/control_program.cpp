@@ -374,9 +374,15 @@ struct ControlProgram::Impl {
     return end;
   }
 
-  double now_s = 0.0;    // run time of the current period, for event reports
-  double t_start = 0.0;  // clock time of the first logged period
+  double now_s = 0.0;             // run time of the current period, for event reports
+  double t_start = 0.0;           // clock time of the first logged period
+  RunMonitor* monitor = nullptr;  // run()'s, for this run (null: none)
+  // The latest clip, for the monitor (written from the const clipping helpers).
+  mutable int last_limit_axis = -1;
+  mutable const char* last_limit_what = nullptr;
   void note_limit(int a, const char* what, RunSummary& s) const {
+    last_limit_axis = a;
+    last_limit_what = what;
     if (s.limit_events++ == 0) {
       s.first_limit_s = now_s;
       s.first_limit_axis = a;
@@ -506,6 +512,7 @@ struct ControlProgram::Impl {
   void command_period(const Period& when, const Reading& reading, RunSummary& s);
   void log_period(const Period& when, const Reading& reading, LogSink& log, LogRow& pending,
                   bool& has_pending, bool& first_row, RunSummary& s);
+  void publish(const Period& when, const Reading& r, const LogRow& row, const RunSummary& s) const;
   void run_loop(LogSink& log, const ProgressFn& progress, RunSummary& s, LogRow& pending,
                 bool& has_pending, long& n);
   void finish_tracking(RunSummary& s) const;
@@ -578,8 +585,9 @@ ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFi
 
 ControlProgram::~ControlProgram() = default;
 
-RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
+RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress, RunMonitor* monitor) {
   Impl& m = *impl_;
+  m.monitor = monitor;
   RunSummary s;
   LogRow pending;
   bool has_pending = false;
@@ -614,7 +622,43 @@ RunSummary ControlProgram::run(LogSink& log, const ProgressFn& progress) {
   s.duration_s = n * m.period;
   s.overruns = m.rig.clock->overruns();
   s.latency = m.rig.clock->latency();
+  if (monitor) monitor->ended(s);
+  m.monitor = nullptr;
   return s;
+}
+
+// The monitor's view of period `when`: its row (held back for the camera flag, so the flag is
+// the one known so far), the ideal trajectories at the reading, the force references.
+void ControlProgram::Impl::publish(const Period& when, const Reading& r, const LogRow& row,
+                                   const RunSummary& s) const {
+  PeriodView v;
+  v.time_s = row.time_s;
+  v.pattern = when.pi;
+  v.pattern_count = static_cast<int>(patterns.patterns.size());
+  v.pattern_time_s = when.t_local;
+  v.pattern_length_s = when.t_exc;
+  for (int a = 0; a < 3; ++a) {
+    v.modes[a] = when.p.axes[a].kind;
+    v.ideal_mm[a] = std::isfinite(r.dev[a]) ? row.position_mm[a] - r.dev[a] : kNaN;
+  }
+  v.position_mm = row.position_mm;
+  v.force_mn = row.force_mn;
+  v.volts = row.volts;
+  v.force_ref_mn = {kNaN, kNaN};
+  for (int a = 0; a < 3; ++a) {
+    if (v.modes[a] != ModeKind::kForce || kChannelOfAxis[a] < 0) continue;
+    v.force_ref_mn[kChannelOfAxis[a]] =
+        (*expressions[static_cast<std::size_t>(when.pi)][a])(when.t_local);
+  }
+  v.camera = row.camera;
+  v.limit_events = s.limit_events;
+  v.uncorrectable = s.uncorrectable;
+  v.camera_frames = s.trigger_edges;
+  v.overruns = rig.clock->overruns();
+  v.missed_streak = rig.clock->missed_streak();
+  v.last_limit_axis = last_limit_axis;
+  v.last_limit_what = last_limit_what;
+  monitor->period(v);
 }
 
 void ControlProgram::Impl::finish_tracking(RunSummary& s) const {
@@ -1032,6 +1076,7 @@ void ControlProgram::Impl::run_loop(LogSink& log, const ProgressFn& progress, Ru
         m.command_period(when, r, s);
       }
       m.log_period(when, r, log, pending, has_pending, first_row, s);
+      if (m.monitor) m.publish(when, r, pending, s);
       ++n;
       ++s.periods;
       if (s.aborted) break;

@@ -52,6 +52,7 @@
 #include "controller/expression.h"
 #include "controller/force_pid.h"
 #include "controller/pattern_file.h"
+#include "controller/run_monitor.h"
 #include "controller/smoothing.h"
 #include "hw/interfaces.h"
 
@@ -228,7 +229,8 @@ class ControlProgram {
                  ControlOptions options, hw::RigHandles rig);
   ~ControlProgram();
 
-  RunSummary run(LogSink& log, const ProgressFn& progress = {});
+  /// `monitor` (may be null) sees every period (controller/run_monitor.h) and the end.
+  RunSummary run(LogSink& log, const ProgressFn& progress = {}, RunMonitor* monitor = nullptr);
 
  private:
   struct Impl;

@@ -21,6 +21,9 @@ PACKAGES=(
   clang-format clang-tidy               # scripts/format.sh, scripts/tidy.sh (run by test.sh)
   rt-tests                              # cyclictest: the baseline of bench/rt_check_vs_cyclictest.sh
   python3                               # tests/readme/run_readme.py: the README's blocks run as a test
+  libcpp-httplib-dev                    # the live view's HTTP server (run --serve, view)
+  libjs-dygraphs                        # the live view's scopes (served from /usr/share/javascript)
+  chromium python3-websocket            # tests/browser: the live view in a headless browser (CDP)
 )
 
 missing=()

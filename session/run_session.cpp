@@ -180,7 +180,8 @@ void RunSession::reference() {
   m.phase = Impl::Phase::kReady;
 }
 
-SessionResult RunSession::run(const controller::ProgressFn& progress) {
+SessionResult RunSession::run(const controller::ProgressFn& progress,
+                              controller::RunMonitor* monitor) {
   if (impl_->phase == Impl::Phase::kRan) throw std::logic_error("RunSession::run() twice");
   reference();
   Impl& m = *impl_;
@@ -206,7 +207,7 @@ SessionResult RunSession::run(const controller::ProgressFn& progress) {
     log = m.direct.get();
   }
   const auto start = std::chrono::steady_clock::now();
-  r.summary = m.program->run(*log, progress);
+  r.summary = m.program->run(*log, progress, monitor);
   m.backend->deactivate();  // the lifecycle's last step (hw/interfaces.h): halted, outputs off
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (m.threaded) m.threaded->finish();

@@ -153,8 +153,10 @@ class RunSession {
   void validate();
   void prepare_backend();
   void reference();
-  /// `progress` as ControlProgram::run's. Runs once; a second call throws std::logic_error.
-  SessionResult run(const controller::ProgressFn& progress = {});
+  /// `progress` and `monitor` as ControlProgram::run's (controller/run_monitor.h: a live view).
+  /// Runs once; a second call throws std::logic_error.
+  SessionResult run(const controller::ProgressFn& progress = {},
+                    controller::RunMonitor* monitor = nullptr);
   /// Instead of the phases (a session either checks or runs).
   CheckResult check();
 

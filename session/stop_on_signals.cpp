@@ -53,4 +53,8 @@ StopOnSignals::~StopOnSignals() {
 
 const std::atomic<int>* StopOnSignals::flag() const { return &g_stop_request; }
 
+void StopOnSignals::request(int signal) noexcept {
+  if (g_installed.load()) on_stop_signal(signal);
+}
+
 }  // namespace ipamacs::session

@@ -26,6 +26,10 @@ class StopOnSignals {
 
   /// 0 until SIGINT or SIGTERM arrives, then that signal's number.
   const std::atomic<int>* flag() const;
+  /// Exactly what the arrival of `signal` does (the flag, or the "stopping" line for a later
+  /// one), from any thread: the live view's Stop button (live/live_server.h). Async-signal-
+  /// and thread-safe; a no-op effect-wise while no StopOnSignals exists (nobody reads the flag).
+  static void request(int signal) noexcept;
 
  private:
   struct Saved;

@@ -47,6 +47,7 @@ add_executable(controller_tests
   controller/position_tracking_test.cpp
   controller/position_tracking_run_test.cpp
   controller/run_faults_test.cpp
+  controller/run_monitor_test.cpp
   controller/smoothing_test.cpp
   controller/source_text_test.cpp
   controller/velocity_correction_test.cpp
@@ -483,3 +484,10 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
 # ThreadSanitizer: the executables whose tests start threads (label tsan above).
 add_custom_target(tsan_tests DEPENDS hw_tests hw_analog_tests hw_gcs_tests controller_thread_tests
                   session_tests)
+
+# The live view (live/): the ring, the HTTP server (status, event stream, stop, token,
+# traversal) on ephemeral ports, and the page in headless Chromium during a paced run.
+add_executable(live_tests live/period_ring_test.cpp live/live_server_test.cpp)
+target_link_libraries(live_tests PRIVATE ipamacs::live PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+                      GTest::gtest GTest::gtest_main Threads::Threads)
+gtest_discover_tests(live_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
