@@ -66,5 +66,7 @@ void add_rt_check(CLI::App& app);
 void add_emulate(CLI::App& app);
 /// `hw-info`: what the rig file's hardware reports, without moving anything.
 void add_hw_info(CLI::App& app);
+/// `view`: a finished run, result or experiment folder in the browser (docs/live_view.md).
+void add_view(CLI::App& app);
 
 }  // namespace ipamacs::app

@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   ipamacs::app::add_rt_check(app);
   ipamacs::app::add_emulate(app);
   ipamacs::app::add_hw_info(app);
+  ipamacs::app::add_view(app);
   ipamacs::app::set_command_line(argc, argv);
   try {
     app.parse(argc, argv);

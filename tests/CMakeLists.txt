@@ -491,3 +491,9 @@ add_executable(live_tests live/period_ring_test.cpp live/live_server_test.cpp)
 target_link_libraries(live_tests PRIVATE ipamacs::live PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
                       GTest::gtest GTest::gtest_main Threads::Threads)
 gtest_discover_tests(live_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
+add_test(NAME browser_live_view
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/browser/live_view_test.py
+                 --ipamacs $<TARGET_FILE:ipamacs> --data ${PROJECT_SOURCE_DIR}/data
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/browser)
+set_tests_properties(browser_live_view PROPERTIES ${WALLCLOCK} TIMEOUT 240
+                     PASS_REGULAR_EXPRESSION "\nOK\n")

@@ -75,6 +75,7 @@
         axes: { y: { axisLabelWidth: 64, axisLabelFormatter: (v) => String(Number(v.toPrecision(4))) } },
       };
       if (opts && opts.series) o.series = opts.series;
+      if (opts && opts.y2label) o.y2label = opts.y2label;
       if (range) o.dateWindow = range;
       if (!scope.graph) {
         scope.graph = new Dygraph(plot, data, o);
@@ -198,6 +199,8 @@
         from = lo;
       }
       const part = rows.slice(from);
+      stats.drawn_t = tEnd;
+      stats.draws = (stats.draws || 0) + 1;
       pos.draw(part.map((r) => [r[F.t], r[F.x], r[F.y], r[F.z], r[F.ideal_x], r[F.ideal_y], r[F.ideal_z]]));
       force.draw(part.map((r) => [r[F.t], r[F.lateral], r[F.normal], r[F.lateral_ref], r[F.normal_ref]]));
       volts.draw(part.map((r) => [r[F.t], r[F.volts_x], r[F.volts_z]]));
@@ -389,7 +392,15 @@
     const main = cols.filter((i) => !residual.includes(i));
     const scopes = $('scopes');
     if (main.length) {
-      makeScope(scopes, name, [header[0]].concat(main.map((i) => header[i])), { xlabel: header[0] })
+      // Voltage columns on a second axis (a drive's input beside its position).
+      const series = {};
+      let y2 = false;
+      for (const i of main) {
+        if (/volt/i.test(header[i]) && main.length > 1) { series[header[i]] = { axis: 'y2' }; y2 = true; }
+      }
+      const o = { xlabel: header[0], series };
+      if (y2) o.y2label = 'voltage';
+      makeScope(scopes, name, [header[0]].concat(main.map((i) => header[i])), o)
         .draw(rows.map((r) => [r[0]].concat(main.map((i) => r[i]))));
     }
     if (residual.length) {
