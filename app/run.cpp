@@ -116,6 +116,18 @@ nlohmann::json run_json(const session::RunSession& session, const session::Sessi
                         {"max_at_s", t.max_at_s}});
   }
   j["tracking"] = tracking;
+  if (r.real_time) {  // wall-clock rigs (hardware, loopback, --realtime): wake-up lateness
+    const hw::LatencyStats& l = s.latency;
+    j["timing"] = {{"wakeups", l.samples},
+                   {"median_us", l.median_s * 1e6},
+                   {"p99_us", l.p99_s * 1e6},
+                   {"p999_us", l.p999_s * 1e6},
+                   {"max_us", l.max_s * 1e6},
+                   {"missed", l.missed},
+                   {"longest_missed_streak", l.longest_streak}};
+  } else {
+    j["timing"] = nullptr;
+  }
   return j;
 }
 

@@ -482,7 +482,7 @@ endforeach()
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${CMAKE_CURRENT_SOURCE_DIR}/faults/cases.txt)
 # ThreadSanitizer: the executables whose tests start threads (label tsan above).
-add_custom_target(tsan_tests DEPENDS hw_tests hw_analog_tests hw_gcs_tests controller_thread_tests
+add_custom_target(tsan_tests DEPENDS hw_tests hw_analog_tests hw_gcs_tests controller_thread_tests live_tests
                   session_tests)
 
 # The live view (live/): the ring, the HTTP server (status, event stream, stop, token,

@@ -258,7 +258,9 @@
     setState(status.state, status.state === 'running' ? 'running' : '');
 
     const es = new EventSource(withToken('events'));
+    let connectedMs = Infinity;
     es.addEventListener('hello', (e) => {
+      connectedMs = Date.now();
       const h = JSON.parse(e.data);
       setFields(h.fields);
       if (h.run && h.run.total_s) totalS = h.run.total_s;
@@ -278,8 +280,10 @@
       if (b.rows.length) {
         stats.rows += b.rows.length;
         if (stats.first_data_ms === null) stats.first_data_ms = performance.now();
-        stats.latencies_ms.push(now - b.rows[b.rows.length - 1][F.wall_ms]);
-        if (stats.latencies_ms.length > 2000) stats.latencies_ms.shift();
+        // Every row's age on arrival: its loop time stamp to now (one machine, one clock).
+        // Rows from before the page connected (the ring's history) are not latency.
+        for (const r of b.rows) if (r[F.wall_ms] >= connectedMs) stats.latencies_ms.push(now - r[F.wall_ms]);
+        if (stats.latencies_ms.length > 5000) stats.latencies_ms.splice(0, stats.latencies_ms.length - 5000);
         panel(last);
         const tEnd = last[F.t];
         let drop = 0;

@@ -52,11 +52,23 @@ class Browser:
                 pages = [p for p in json.load(r) if p.get("type") == "page"]
             if not pages:
                 time.sleep(0.1)
-        self.ws = websocket.create_connection(pages[0]["webSocketDebuggerUrl"], timeout=60,
-                                              suppress_origin=True)
+        self._attach(pages[0]["webSocketDebuggerUrl"])
+
+    def _attach(self, ws_url):
+        self.ws = websocket.create_connection(ws_url, timeout=60, suppress_origin=True)
         self.next_id = 0
         self.send("Page.enable")
         self.send("Runtime.enable")
+
+    def new_page(self, url="about:blank"):
+        """Another tab of this browser, driven like the first (close it with close_page)."""
+        req = urllib.request.Request(f"http://127.0.0.1:{self.port}/json/new?{url}", method="PUT")
+        with urllib.request.urlopen(req) as r:
+            info = json.load(r)
+        page = Browser.__new__(Browser)
+        page.proc, page.profile, page.port = None, None, self.port
+        page._attach(info["webSocketDebuggerUrl"])
+        return page
 
     def send(self, method, **params):
         self.next_id += 1
@@ -107,6 +119,8 @@ class Browser:
                 self.ws.close()
         except Exception:
             pass
+        if self.proc is None:  # a tab of another Browser
+            return
         if self.proc.poll() is None:
             self.proc.terminate()
             try:
