@@ -108,8 +108,10 @@ void run_tg_study(TgStudyCliOptions o) {
     core::write_text_file(dir / (base + ".txt"),
                           experiments::tg_sine_pattern(o.study, log.frequency_hz));
   }
-  core::write_text_file(dir / "tg_study.md", s.table_markdown());
-  core::write_text_file(dir / "tg_study.csv", s.table_csv());
+  const std::string tables = metadata_header(
+      {{"rig", o.study.rig_file}, {"rig_digest", file_digest(o.study.rig_file)}, {"axis", o.axis}});
+  core::write_text_file(dir / "tg_study.md", core::markdown_metadata(tables) + s.table_markdown());
+  core::write_text_file(dir / "tg_study.csv", tables + s.table_csv());
   std::printf("\n%s\n", s.table_markdown().c_str());
   std::printf("%s\n\n", s.report().c_str());
   std::printf(
@@ -352,7 +354,9 @@ void run_filter_study_cli(FilterStudyCliOptions o) {
       study.gains_sets.size(), study.cases.size(), study.seeds);
   std::fflush(stdout);
   const experiments::FilterStudySummary s = experiments::run_filter_study(study);
-  s.write_files(o.out_dir);
+  s.write_files(o.out_dir, metadata_header({{"rig", study.rig_file},
+                                            {"rig_digest", file_digest(study.rig_file)},
+                                            {"calibration", study.calibration_file}}));
   std::printf("\n%s\n%s\n%s\n\n", s.table_markdown().c_str(), s.margin_grid_markdown().c_str(),
               s.report().c_str());
   if (!o.json.empty()) {
@@ -432,7 +436,7 @@ void run_reproduce_cli(ReproduceCliOptions c) {
                                       {"rig_digest", file_digest(c.o.rig_file)},
                                       {"published", c.o.published_file}});
   const experiments::ReproduceReport r = experiments::run_reproduce(c.o);
-  r.write_files(c.o.out_dir);
+  r.write_files(c.o.out_dir, c.o.log_metadata);
   std::printf("%s\n", r.markdown().c_str());
   for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   const std::filesystem::path dir(c.o.out_dir);

@@ -22,4 +22,26 @@ inline void write_text_file(const std::filesystem::path& path, const std::string
   if (!f) throw std::runtime_error(path.string() + ": write failed");
 }
 
+/// The metadata header of docs/file_formats.md#log-metadata ("# key: value" lines) for a
+/// Markdown file: the same lines without their "# ", inside an HTML comment, so the table
+/// renders unchanged. Empty for an empty header. CSV and TSV files take the lines as they are.
+inline std::string markdown_metadata(const std::string& metadata) {
+  if (metadata.empty()) return "";
+  std::string out = "<!--\n";
+  std::size_t at = 0;
+  while (at < metadata.size()) {
+    std::size_t end = metadata.find('\n', at);
+    if (end == std::string::npos) end = metadata.size();
+    std::string line = metadata.substr(at, end - at);
+    if (line.rfind("# ", 0) == 0) line.erase(0, 2);
+    // "--" cannot appear inside an HTML comment: a command line's options become "- -".
+    for (std::size_t k = line.find("--"); k != std::string::npos; k = line.find("--", k + 2)) {
+      line.replace(k, 2, "- -");
+    }
+    out += line + "\n";
+    at = end + 1;
+  }
+  return out + "-->\n";
+}
+
 }  // namespace ipamacs::core

@@ -442,13 +442,15 @@ std::string FilterStudySummary::traces_path(const std::string& dir) const {
   return (std::filesystem::path(dir) / "filter_study_traces.tsv").string();
 }
 
-void FilterStudySummary::write_files(const std::string& dir) const {
+void FilterStudySummary::write_files(const std::string& dir, const std::string& metadata) const {
   const std::filesystem::path root(dir);
   std::filesystem::create_directories(root);
-  core::write_text_file(root / "filter_study.md", table_markdown() + "\n" + margin_grid_markdown());
-  core::write_text_file(root / "filter_study.csv", table_csv());
+  core::write_text_file(
+      root / "filter_study.md",
+      core::markdown_metadata(metadata) + table_markdown() + "\n" + margin_grid_markdown());
+  core::write_text_file(root / "filter_study.csv", metadata + table_csv());
   std::ostringstream t;
-  t << "# time_s";
+  t << metadata << "# time_s";
   for (std::size_t k = 0; k < results.size(); ++k) {
     t << "\tclean_" << k << "\tnoisy_seed1_" << k << "\tlinear_" << k;
   }

@@ -126,7 +126,9 @@ struct FilterStudySummary {
   std::string report() const;
   /// DIR/filter_study.md (the table, then the margin grid), .csv and DIR/filter_study_traces.tsv
   /// (time, then per case the noise-free, seed-1 and linear responses). Creates DIR.
-  void write_files(const std::string& dir) const;
+  /// `metadata`: the "# key: value" header (docs/file_formats.md#log-metadata) each file
+  /// starts with (inside an HTML comment in the Markdown); empty: none.
+  void write_files(const std::string& dir, const std::string& metadata = "") const;
   std::string traces_path(const std::string& dir) const;
   /// Column (1-based) of case k's noise-free (0), noisy (1) or linear (2) trace there.
   int trace_column(std::size_t k, int which) const { return 2 + 3 * static_cast<int>(k) + which; }

@@ -319,14 +319,14 @@ std::string ReproduceReport::csv() const {
   return s;
 }
 
-void ReproduceReport::write_files(const std::string& dir) const {
+void ReproduceReport::write_files(const std::string& dir, const std::string& metadata) const {
   std::filesystem::create_directories(dir);
   const std::filesystem::path d(dir);
-  core::write_text_file(d / "report.md", markdown());
-  core::write_text_file(d / "report.csv", csv());
-  std::string t =
-      "# force_mN\treach_published_s\treach_mean_s\treach_min_s\treach_max_s\t"
-      "offset_published_pct\toffset_mean_pct\toffset_min_pct\toffset_max_pct\n";
+  core::write_text_file(d / "report.md", core::markdown_metadata(metadata) + markdown());
+  core::write_text_file(d / "report.csv", metadata + csv());
+  std::string t = metadata +
+                  "# force_mN\treach_published_s\treach_mean_s\treach_min_s\treach_max_s\t"
+                  "offset_published_pct\toffset_mean_pct\toffset_min_pct\toffset_max_pct\n";
   for (double f : kForces) {
     const MetricResult* reach = find("wedge." + force_text(f) + ".reach_s");
     const MetricResult* off = find("wedge." + force_text(f) + ".v5.offset_pct");

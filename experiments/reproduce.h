@@ -133,7 +133,9 @@ struct ReproduceReport {
   std::string csv() const;
   /// DIR/report.md, DIR/report.csv, DIR/wedge.tsv (force, published and simulated reach and
   /// offset, for the figure). Throws std::runtime_error if a file cannot be written.
-  void write_files(const std::string& dir) const;
+  /// `metadata`: the "# key: value" header (docs/file_formats.md#log-metadata) each file
+  /// starts with (inside an HTML comment in the Markdown); empty: none.
+  void write_files(const std::string& dir, const std::string& metadata = "") const;
   const MetricResult* find(const std::string& id) const;
 };
 

@@ -483,7 +483,7 @@ void WedgeGridSummary::write_files(const std::string& dir) const {
   for (std::size_t g = 0; g < options.gains_sets.size(); ++g) {
     for (std::size_t f = 0; f < options.forces_mn.size(); ++f) {
       std::ostringstream t;
-      t << "# time_s";
+      t << options.log_metadata << "# time_s";
       std::size_t rows = 0;
       for (std::size_t v = 0; v < options.velocities_mm_s.size(); ++v) {
         t << "\tpressing_mn_at_" << number(options.velocities_mm_s[v]) << "_mm_s";
@@ -509,8 +509,9 @@ void WedgeGridSummary::write_files(const std::string& dir) const {
       core::write_text_file(trace_path(dir, g, f), t.str());
     }
   }
-  core::write_text_file(root / "wedge_grid.md", table_markdown());
-  core::write_text_file(root / "wedge_grid.csv", table_csv());
+  core::write_text_file(root / "wedge_grid.md",
+                        core::markdown_metadata(options.log_metadata) + table_markdown());
+  core::write_text_file(root / "wedge_grid.csv", options.log_metadata + table_csv());
 }
 
 std::string WedgeGridSummary::report() const {

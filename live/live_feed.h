@@ -25,8 +25,8 @@
 
 namespace ipamacs::live {
 
-/// The record of one period in the ring: these fields, in this order (docs/live_view.md#events
-/// names them as the page receives them).
+/// The record of one period in the ring: these fields, in this order
+/// (docs/live_view.md#event-stream names them as the page receives them).
 enum Field : std::size_t {
   kTime,         ///< n·T [s]
   kWallMs,       ///< wall clock (ms since the Unix epoch) when the loop published it
@@ -86,7 +86,7 @@ class LiveFeed final : public controller::RunMonitor {
   double frequency_hz() const { return frequency_hz_; }
 
   const Ring& ring() const { return ring_; }
-  /// The status document of GET /api/status (docs/live_view.md#api).
+  /// The status document of GET /api/status (docs/live_view.md#endpoints).
   std::string status_json() const;
   std::string run_json() const;
   std::string result_json() const;  ///< empty until set_result()

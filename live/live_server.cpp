@@ -402,7 +402,8 @@ void LiveServer::start() {
   if (m.port <= 0) {
     throw std::runtime_error("--serve: cannot listen on " + m.address.host + ":" +
                              std::to_string(m.address.port) +
-                             " (port in use, or not an address of this machine)");
+                             " (port in use, or not an address of this machine; port 0 "
+                             "takes a free one)");
   }
   m.thread = std::thread([&m] { m.server.listen_after_bind(); });
 }

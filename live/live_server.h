@@ -1,7 +1,7 @@
 #pragma once
 // The live view's HTTP server (cpp-httplib), on threads of its own: `ipamacs run --serve`
 // shows a running run (a LiveFeed), `ipamacs view` a finished one (ServedFiles). The same
-// page serves both; the endpoints are documented in docs/live_view.md#api:
+// page serves both; the endpoints are documented in docs/live_view.md#endpoints:
 //
 //   GET  /              the page (live/web/, compiled in)
 //   GET  /events        Server-Sent Events: `hello` (field names, the run), `rows` batches at

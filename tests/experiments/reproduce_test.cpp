@@ -160,9 +160,12 @@ TEST(Reproduce, SubsetOnReferenceRig) {
   // servo cycle (≤ 409.6 µs later); the cruise fit's intercept carries the encoder's count
   // quantisation (a count over 0.1 mm/s, averaged over 60 rows): ±1 ms.
   EXPECT_NEAR(r.results[2].mean, 0.032 + 0.0002, 0.001);
-  r.write_files(o.out_dir);
+  r.write_files(o.out_dir, "# ipamacs: test\n# command: ipamacs experiment reproduce --seeds 1\n");
   std::ifstream csv(dir / "report.csv");
   std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "# ipamacs: test");  // the metadata header first, as in every result
+  std::getline(csv, header);
   std::getline(csv, header);
   EXPECT_EQ(header, "metric,published_low,published_high,simulated,verdict,mean,min,max,seeds");
   int rows = 0;
@@ -176,7 +179,14 @@ TEST(Reproduce, SubsetOnReferenceRig) {
   text << rig.rdbuf();
   EXPECT_NE(text.str().find("base = \"" + o.rig_file + "\""), std::string::npos) << text.str();
   EXPECT_NE(text.str().find("seed = 2"), std::string::npos);
-  EXPECT_TRUE(std::filesystem::exists(dir / "report.md"));
+  std::ifstream md(dir / "report.md");
+  std::string md_first, md_second, md_third;
+  std::getline(md, md_first);
+  std::getline(md, md_second);
+  std::getline(md, md_third);
+  EXPECT_EQ(md_first, "<!--");  // in Markdown the header is a comment: the table renders as before
+  EXPECT_EQ(md_second, "ipamacs: test");
+  EXPECT_EQ(md_third, "command: ipamacs experiment reproduce - -seeds 1");
   std::filesystem::remove_all(dir);
 }
 
