@@ -14,7 +14,7 @@ log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
 # Our sources only (not _deps or generated files); headers through HeaderFilterRegex.
 if ! run-clang-tidy -quiet -p "$BUILD" -j"$(nproc)" \
-    "$ROOT/(app|bench|controller|core|experiments|hw|identification|model|pmd|session|tests|tuning)/" \
+    "$ROOT/(app|bench|controller|core|experiments|hw|identification|live|model|pmd|session|tests|tuning)/" \
     >"$log" 2>&1; then
   sed 's/\x1b\[[0-9;]*m//g' "$log" | grep -A3 -E "(error|warning):" >&2 || tail -20 "$log" >&2
   echo "tidy: findings above (.clang-tidy)" >&2
