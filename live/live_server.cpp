@@ -363,30 +363,33 @@ struct LiveServer::Impl {
   }
 };
 
-LiveServer::LiveServer(ServeAddress address, LiveServerOptions options, LiveFeed& feed,
-                       std::function<void()> on_stop)
-    : impl_(std::make_unique<Impl>()) {
+namespace {
+
+// Both modes: a non-loopback address only with a token.
+std::unique_ptr<LiveServer::Impl> make_impl(ServeAddress address, LiveServerOptions options) {
   if (!is_loopback(address.host) && options.token.empty()) {
     throw std::invalid_argument("--serve " + address.host + ":" + std::to_string(address.port) +
                                 " is not a loopback address: give --serve-token TOKEN (every "
                                 "request must then carry it)");
   }
-  impl_->address = std::move(address);
-  impl_->options = std::move(options);
+  auto m = std::make_unique<LiveServer::Impl>();
+  m->address = std::move(address);
+  m->options = std::move(options);
+  return m;
+}
+
+}  // namespace
+
+LiveServer::LiveServer(ServeAddress address, LiveServerOptions options, LiveFeed& feed,
+                       std::function<void()> on_stop)
+    : impl_(make_impl(std::move(address), std::move(options))) {
   impl_->feed = &feed;
   impl_->on_stop = std::move(on_stop);
   impl_->routes();
 }
 
 LiveServer::LiveServer(ServeAddress address, LiveServerOptions options, const ServedFiles& files)
-    : impl_(std::make_unique<Impl>()) {
-  if (!is_loopback(address.host) && options.token.empty()) {
-    throw std::invalid_argument("--serve " + address.host + ":" + std::to_string(address.port) +
-                                " is not a loopback address: give --serve-token TOKEN (every "
-                                "request must then carry it)");
-  }
-  impl_->address = std::move(address);
-  impl_->options = std::move(options);
+    : impl_(make_impl(std::move(address), std::move(options))) {
   impl_->files = &files;
   impl_->routes();
 }

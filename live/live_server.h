@@ -85,8 +85,9 @@ class LiveServer {
   /// Rows the event streams could not send because the ring had gone round (all clients).
   long rows_lost() const;
 
+  struct Impl;  // live_server.cpp's
+
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
