@@ -419,6 +419,11 @@
       span.textContent = typeof value === 'number' ? String(Number(value.toPrecision(8))) : String(value);
       return span;
     }
+    if (Array.isArray(value) && value.every((v) => v === null || typeof v !== 'object')) {
+      const span = document.createElement('span');
+      span.textContent = '[' + value.map((v) => typeof v === 'number' ? String(Number(v.toPrecision(8))) : String(v)).join(', ') + ']';
+      return span;
+    }
     if (Array.isArray(value) && value.length && value.every((v) => v && typeof v === 'object' && !Array.isArray(v))) {
       const keys = [...new Set(value.flatMap((v) => Object.keys(v)))];
       const rows = value.map((v) => keys.map((k) => {
@@ -439,7 +444,9 @@
     return t;
   }
 
+  let opening = 0;  // the latest openFile(): an earlier one still loading must not draw
   async function openFile(name) {
+    const mine = ++opening;
     for (const li of document.querySelectorAll('#files li')) li.classList.toggle('active', li.dataset.name === name);
     $('scopes').innerHTML = '';
     $('body').innerHTML = '';
@@ -454,8 +461,9 @@
       return;
     }
     const res = await fetch(url);
-    if (!res.ok) { message(name + ': ' + res.status + ' ' + (await res.text()), true); return; }
     const text = await res.text();
+    if (mine !== opening) return;
+    if (!res.ok) { message(name + ': ' + res.status + ' ' + text, true); return; }
     if (/\.json$/i.test(name)) {
       let doc;
       try { doc = JSON.parse(text); } catch (e) { message(name + ': not valid JSON: ' + e, true); return; }
@@ -469,7 +477,7 @@
       const allNumeric = table.rows.length && table.rows.every((r) => r.every((c) => c === '' || !isNaN(Number(c))));
       if (allNumeric && width === 9 && (!table.header || /time/i.test(table.header[0]) && /camera/i.test(table.header[1] || ''))) {
         showLog(table);
-      } else if (allNumeric && width >= 2 && table.rows.length > 1) {
+      } else if (allNumeric && width >= 2 && table.rows.length >= 10) {  // a series: plot it
         showNumeric(table, name);
         if (table.rows.length <= 200) $('body').append(dataTable(table.header, table.rows));
       } else {

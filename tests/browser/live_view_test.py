@@ -99,7 +99,55 @@ def main():
     assert abs(float(rows[-1][0]) - (len(rows) - 1) * T) < 1e-9, rows[-1][0]
     print(f"log complete: {len(rows)} rows up to {float(rows[-1][0]):.3f} s; "
           f"screenshots in {a.out}")
+    view_finished(a, log, result)
     print("OK")
+
+
+def view_finished(a, log, result):
+    """`ipamacs view` on a folder with the run's log, its JSON and a fit's plot data: the log
+    as the three scopes, the plot data as measured vs model with a residual panel."""
+    folder = os.path.join(a.out, "view")
+    os.makedirs(folder, exist_ok=True)
+    for src in (log, result):
+        with open(src) as f, open(os.path.join(folder, os.path.basename(src)), "w") as g:
+            g.write(f.read())
+    with open(os.path.join(folder, "fit.png.1.tsv"), "w") as f:
+        f.write("# ipamacs: test\n# time_s\tmeasured_mm\tfitted_mm\tresidual_counts\n")
+        for k in range(50):
+            f.write(f"{k * 0.01}\t{k * 0.1}\t{k * 0.1 + 0.001}\t{(-1) ** k}\n")
+    view = subprocess.Popen([a.ipamacs, "view", folder, "--serve", "127.0.0.1:0", "--for", "120"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    browser = None
+    try:
+        line = view.stdout.readline()
+        m = re.search(r"view: (http://\S+)", line)
+        assert m, f"ipamacs view printed {line!r}"
+        browser = cdp.Browser()
+        browser.navigate(m.group(1))
+        names = browser.wait_for("[...document.querySelectorAll('#files li')].map(l => l.dataset.name)"
+                                 ".join(',')", 30, "the file list")
+        assert names == "fit.png.1.tsv,live_view_run.json,live_view_run.tsv", names
+        browser.click("#files li[data-name='live_view_run.tsv']")
+        browser.wait_for("document.querySelectorAll('.scope canvas').length >= 3 && "
+                         "document.querySelectorAll('.scope h3')[0].textContent.startsWith('Positions')",
+                         30, "the log's three scopes")
+        browser.click("#files li[data-name='fit.png.1.tsv']")
+        titles = browser.wait_for("(() => { const t = [...document.querySelectorAll('.scope h3')]"
+                                  ".map(h => h.textContent); return t.length === 2 ? t.join('|') : null; })()",
+                                  30, "measured vs model and the residual panel")
+        assert titles == "fit.png.1.tsv|residual", titles
+        meta = browser.eval("document.getElementById('meta').textContent")
+        assert "ipamacs" in meta and "test" in meta, meta
+        browser.click("#files li[data-name='live_view_run.json']")
+        browser.wait_for("document.getElementById('body').textContent.includes('ipamacs.run')", 30,
+                         "the JSON result as a table")
+        browser.screenshot(os.path.join(a.out, "view.png"))
+        print("view: the log's scopes, measured vs model with its residual panel, the JSON table")
+    finally:
+        if browser:
+            browser.close()
+        view.terminate()
+        assert view.wait(30) == 0, "ipamacs view did not end with status 0 on SIGTERM"
 
 
 if __name__ == "__main__":
