@@ -35,8 +35,16 @@ def main():
     for f in (log, result):
         if os.path.exists(f):
             os.remove(f)
+    # The published wedge run with its hold made 120 s long, so a slow browser start on a busy
+    # machine still finds the run running when it clicks Stop.
+    pattern = os.path.join(a.out, "wedge_long_hold.txt")
+    with open(os.path.join(a.data, "patterns/wedge_force_feedback.txt")) as f:
+        text = f.read().replace("dt=7000:", "dt=120000:", 1)
+    assert "dt=120000:" in text
+    with open(pattern, "w") as f:
+        f.write(text)
     run = subprocess.Popen(
-        [a.ipamacs, "run", os.path.join(a.data, "patterns/wedge_force_feedback.txt"),
+        [a.ipamacs, "run", pattern,
          "--rig", os.path.join(a.data, "rig/wedge.toml"), "--freq", "200", "--realtime",
          "--serve", "127.0.0.1:0", "--log", log, "--json", result],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
