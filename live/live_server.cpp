@@ -102,6 +102,7 @@ struct Stream {
   double rate = 0;         // rows/s (0: all)
   bool hello = false;
   int idle_ticks = 0;
+  std::chrono::steady_clock::time_point next_tick{};  // when the next batch goes
 };
 
 }  // namespace
@@ -203,11 +204,16 @@ struct LiveServer::Impl {
       st.hello = true;
       return send(sink, "retry: 2000\nevent: hello\ndata: " + hello_json() + "\n\n");
     }
-    const auto tick = std::chrono::duration<double>(1.0 / std::max(options.update_hz, 1.0));
-    const auto until = std::chrono::steady_clock::now() + tick;
-    while (std::chrono::steady_clock::now() < until) {
+    // Batches on absolute ticks, so the stream keeps update_hz on average whatever a batch
+    // costs; a stream that fell behind (a slow client) starts its ticks afresh.
+    const auto tick = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(1.0 / std::max(options.update_hz, 1.0)));
+    const auto now = std::chrono::steady_clock::now();
+    st.next_tick = st.next_tick + tick < now ? now + tick : st.next_tick + tick;
+    while (std::chrono::steady_clock::now() < st.next_tick) {
       if (stopping.load()) return false;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
+          std::chrono::milliseconds(5), st.next_tick - std::chrono::steady_clock::now()));
     }
     const bool ended = feed->state() == RunState::kEnded;  // before the rows: none missed
     const LiveFeed::Ring& ring = feed->ring();
@@ -246,7 +252,7 @@ struct LiveServer::Impl {
       out += "],\"lost\":" + std::to_string(lost_now) + ",\"state\":\"" +
              run_state_name(feed->state()) + "\"}\n\n";
       if (!send(sink, out)) return false;
-    } else if (++st.idle_ticks * tick.count() >= 1.0) {  // a comment keeps proxies from timing out
+    } else if (++st.idle_ticks >= options.update_hz) {  // a comment a second keeps proxies open
       st.idle_ticks = 0;
       if (!send(sink, ": idle\n\n")) return false;
     }

@@ -47,7 +47,7 @@ bool is_loopback(const std::string& host);
 struct LiveServerOptions {
   /// Required for a non-loopback host; when set, every request must carry it.
   std::string token;
-  double update_hz = 20.0;  ///< event-stream batches per second
+  double update_hz = 25.0;  ///< event-stream batches per second (on absolute ticks)
   /// Rows per second per client at most (every k-th period; 0: every period). Counters and
   /// events are cumulative in each row, so a thinned stream loses none of them.
   double max_rows_per_s = 250.0;
