@@ -229,7 +229,7 @@
           addEvent(null, 'stop refused: ' + (body.why || body.error || r.status), 'warn');
         } else {
           addEvent(last ? last[F.t] : null, 'stop requested from this page: halting all axes', 'fault');
-          setState('stopping', 'failed');
+          if (!stats.ended) setState('stopping', 'failed');  // the end may have come first
         }
       } catch (e) {
         stats.stop_response = 'error';
