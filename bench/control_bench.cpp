@@ -1,6 +1,7 @@
 // The control program's own cost and the whole simulated run (issue targets):
 //  - step cost: µs per period for three axes with force feedback on Z, on the
-//    scripted test double (no physics), target <= 5 µs;
+//    scripted test double (no physics), target <= 5 µs; the same with the live view's feed
+//    attached (live/live_feed.h: what `run --serve` adds to each period);
 //  - the wedge force-feedback test on the simulated rig at 50 Hz and at 1 kHz,
 //    target at 1 kHz >= 200x real time.
 // Run: build/release/bench/control_bench
@@ -15,6 +16,7 @@
 #include "controller/pattern_file.h"
 #include "hw/rig/rig_factory.h"
 #include "hw/testing/scripted_rig.h"
+#include "live/live_feed.h"
 
 namespace {
 
@@ -27,8 +29,9 @@ struct NullLog final : controller::LogSink {
   void write(const controller::LogRow& r) noexcept override { sum += r.force_mn[1]; }
 };
 
-// 20 s at 1 kHz: X formula, Y absolute, Z force feedback.
-void BM_ControlStep(benchmark::State& state) {
+// 20 s at 1 kHz: X formula, Y absolute, Z force feedback; with `live` the live view's feed
+// sees every period.
+void control_step(benchmark::State& state, bool live) {
   const controller::PatternFile p = controller::parse_pattern_file(
       "dt=20000: fx(t)=0.1*sin(3*t), fy(t)=abs(0.5), fz(t)=F(-1 + 0.1*sin(t)), videoRate=0;",
       "bench");
@@ -42,7 +45,8 @@ void BM_ControlStep(benchmark::State& state) {
     hw::testing::ScriptedRig rig;
     controller::ControlProgram program(p, cal, o, rig.handles());
     NullLog log;
-    periods += program.run(log).periods;
+    live::LiveFeed feed(o.frequency_hz);
+    periods += program.run(log, {}, live ? &feed : nullptr).periods;
     benchmark::DoNotOptimize(log.sum);
   }
   // time / (periods·1e-6) = µs per period (includes the run's setup, amortised).
@@ -50,6 +54,9 @@ void BM_ControlStep(benchmark::State& state) {
       benchmark::Counter(1e-6 * static_cast<double>(periods),
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
+
+void BM_ControlStep(benchmark::State& state) { control_step(state, false); }
+void BM_ControlStepLiveFeed(benchmark::State& state) { control_step(state, true); }
 
 void wedge_run(benchmark::State& state, double freq) {
   const controller::PatternFile p =
@@ -72,6 +79,7 @@ void BM_WedgeRun50Hz(benchmark::State& state) { wedge_run(state, 50); }
 void BM_WedgeRun1kHz(benchmark::State& state) { wedge_run(state, 1000); }
 
 BENCHMARK(BM_ControlStep)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ControlStepLiveFeed)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WedgeRun50Hz)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WedgeRun1kHz)->Unit(benchmark::kMillisecond);
 
@@ -81,6 +89,8 @@ int main(int argc, char** argv) {
   return bench::run_with_verdicts(
       argc, argv,
       {{"BM_ControlStep", "control step, 3 axes, force feedback on Z", 5.0, "us_per_period", true},
+       {"BM_ControlStepLiveFeed", "the same with the live view's feed attached", 5.0,
+        "us_per_period", true},
        {"BM_WedgeRun50Hz", "wedge test on the simulated rig, 50 Hz", 0},
        {"BM_WedgeRun1kHz", "wedge test on the simulated rig, 1 kHz", 200}});
 }
