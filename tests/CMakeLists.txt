@@ -126,7 +126,7 @@ target_link_libraries(hw_gcs_alloc_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs
 gtest_discover_tests(hw_gcs_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK})
 # The rig file's hardware sections and the hardware rig (GCS axes on the in-process emulator;
 # real time), the control program on both rigs.
-add_executable(hw_rig_tests hw/hardware_rig_test.cpp hw/rig_factory_test.cpp
+add_executable(hw_rig_tests hw/hardware_rig_test.cpp hw/paced_rig_test.cpp hw/rig_factory_test.cpp
                hw/rig_lifecycle_test.cpp)
 target_link_libraries(hw_rig_tests PRIVATE ipamacs::hw_rig ipamacs::hw_gcs_emulator
                       ipamacs::controller GTest::gtest GTest::gtest_main)
