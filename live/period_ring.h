@@ -6,8 +6,11 @@
 //
 // Each slot is a seqlock: the writer marks it odd (being written), stores the fields, then
 // marks it with the record's completed sequence number; a reader copies the fields and keeps
-// the copy only if the slot's mark was that number before and after. Every field is a relaxed
-// std::atomic<double>, so a torn read is detected, never a data race (plain stores on x86).
+// the copy only if the slot's mark was that number before and after. Every field is a
+// std::atomic<double>, stored with release and loaded with acquire: a reader that sees any
+// field of a newer write then sees that write's odd mark on its second look, so a torn read is
+// detected, never a data race; no fences (which ThreadSanitizer does not model), and on x86
+// these are plain moves.
 //
 //   PeriodRing<4> ring(1024);
 //   ring.push({t, x, y, z});                       // the loop
@@ -50,8 +53,7 @@ class PeriodRing {
     const std::uint64_t i = written_.load(std::memory_order_relaxed);
     Slot& s = slots_[i & mask_];
     s.seq.store(2 * i + 1, std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_release);
-    for (std::size_t k = 0; k < N; ++k) s.v[k].store(r[k], std::memory_order_relaxed);
+    for (std::size_t k = 0; k < N; ++k) s.v[k].store(r[k], std::memory_order_release);
     s.seq.store(2 * i + 2, std::memory_order_release);
     written_.store(i + 1, std::memory_order_release);
   }
@@ -63,8 +65,7 @@ class PeriodRing {
     const std::uint64_t before = s.seq.load(std::memory_order_acquire);
     if (before != 2 * i + 2)
       return before < 2 * i + 2 ? ReadResult::kNotYet : ReadResult::kOverwritten;
-    for (std::size_t k = 0; k < N; ++k) out[k] = s.v[k].load(std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_acquire);
+    for (std::size_t k = 0; k < N; ++k) out[k] = s.v[k].load(std::memory_order_acquire);
     const std::uint64_t after = s.seq.load(std::memory_order_relaxed);
     return after == before ? ReadResult::kOk : ReadResult::kOverwritten;
   }
