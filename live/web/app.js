@@ -273,6 +273,7 @@
       stats.lost += b.lost;
       if (b.state === 'running' && stats.state !== 'stopping') setState('running', 'running');
       for (const r of b.rows) {
+        if (last && r[F.t] <= last[F.t]) continue;  // a reconnected stream resends its history
         events(last, r);
         last = r;
         rows.push(r);
