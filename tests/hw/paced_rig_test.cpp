@@ -35,12 +35,12 @@ TEST(PacedRig, ASimulatedRunTakesAtLeastItsOwnDurationOnTheWallClock) {
   o.tare_s = 0.05;
   controller::ControlProgram program(
       controller::parse_pattern_file("dt=300: fx(t)=0.1*t, fy(t)=0, fz(t)=0, videoRate=0;", "p"),
-      controller::load_calibration_file(kData + "/calibration/reference.calib"), o,
-      rig->handles());
+      controller::load_calibration_file(kData + "/calibration/reference.calib"), o, rig->handles());
   CountRows log;
   const auto start = std::chrono::steady_clock::now();
   const controller::RunSummary s = program.run(log);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_FALSE(s.aborted) << s.stop_reason;
   EXPECT_EQ(log.rows, 60);
   // The last period's deadline is tare + 59·T after the start: the sleeps cannot end sooner.
