@@ -95,6 +95,17 @@ void put_number(std::string& out, double v, const char* format) {
   out.append(buf, static_cast<std::size_t>(std::max(n, 0)));
 }
 
+// A stop request from this server's own page, a script or curl — not a page of another site.
+// Browsers send Origin with every cross-origin POST (a form or a fetch of another site): it
+// must then name this server as the Host header does. X-Ipamacs: stop (the page sends it) is
+// accepted as it is: another site cannot send that header without a CORS preflight, which
+// this server never grants. A request without Origin is not a browser's cross-site one.
+bool same_origin(const Request& req) {
+  if (req.get_header_value("X-Ipamacs") == "stop") return true;
+  if (!req.has_header("Origin")) return true;
+  return req.get_header_value("Origin") == "http://" + req.get_header_value("Host");
+}
+
 // One client's event stream.
 struct Stream {
   std::uint64_t next = 0;  // the next ring record to look at
@@ -311,17 +322,20 @@ struct LiveServer::Impl {
       j["files"] = list;
       res.set_content(j.dump(), "application/json");
     });
-    server.Post("/api/stop", [this](const Request& req, Response& res) {
+    // With a content reader that is never called: the stop acts on the headers alone, so a
+    // POST without a body or Content-Length (`curl -X POST …/api/stop`) is answered at once
+    // instead of after the read timeout. The connection closes after it (its body unread).
+    server.Post("/api/stop", [this](const Request& req, Response& res,
+                                    const httplib::ContentReader&) {
+      res.set_header("Connection", "close");
       if (!feed) {
         res.status = 404;
         res.set_content("{\"error\":\"nothing runs here: this is a viewer\"}", "application/json");
         return;
       }
-      // A custom header: a form or an image of another site cannot send it without a CORS
-      // preflight, which this server never grants.
-      if (req.get_header_value("X-Ipamacs") != "stop") {
+      if (!same_origin(req)) {
         res.status = 403;
-        res.set_content("{\"error\":\"POST /api/stop needs the header X-Ipamacs: stop\"}",
+        res.set_content("{\"error\":\"a page of another origin cannot stop this run\"}",
                         "application/json");
         return;
       }

@@ -7,7 +7,8 @@
 //   GET  /events        Server-Sent Events: `hello` (field names, the run), `rows` batches at
 //                       update_hz, `end` (the result) — run mode
 //   GET  /api/status    JSON: state, the latest period, the result (run); the files (view)
-//   POST /api/stop      the safe stop of SIGINT (run mode; needs the header X-Ipamacs: stop)
+//   POST /api/stop      the safe stop of SIGINT (run mode; refused for a page of another
+//                       origin); answered on its headers, no body needed
 //   GET  /files/NAME    an entry of ServedFiles, nothing else (view mode)
 //   GET  /lib/…         dygraphs, from the system's libjs-dygraphs
 //

@@ -1,7 +1,11 @@
 #include "live/live_server.h"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -190,24 +194,63 @@ TEST(LiveServer, ThinnedStreamsKeepAtMostTheirRateAndTheNewestRow) {
   EXPECT_NEAR(b["rows"][10][kTime].get<double>(), 0.99, 1e-12);
 }
 
-TEST(LiveServer, StopNeedsItsHeaderCallsTheStopOnceAndNotAfterTheEnd) {
+TEST(LiveServer, StopRefusesOtherSitesCallsTheStopOnceAndNotAfterTheEnd) {
   RunServer s;
   auto c = s.client();
-  auto r = c.Post("/api/stop", "", "text/plain");
+  // A form or fetch of another site: the browser names that site in Origin.
+  auto r = c.Post("/api/stop", {{"Origin", "https://evil.example"}}, "", "text/plain");
   ASSERT_TRUE(r);
-  EXPECT_EQ(r->status, 403);  // a plain form POST of another site cannot stop the run
+  EXPECT_EQ(r->status, 403);
+  const std::string self = "http://127.0.0.1:" + std::to_string(s.server->port());
+  EXPECT_EQ(c.Post("/api/stop", {{"Origin", self + ".evil.example"}}, "", "text/plain")->status,
+            403);
   EXPECT_EQ(s.stops.load(), 0);
   EXPECT_EQ(c.Get("/api/stop")->status, 404);  // GET never stops anything
-  httplib::Headers h{{"X-Ipamacs", "stop"}};
-  r = c.Post("/api/stop", h, "", "text/plain");
+  // The page (same origin, its header), a script or curl (no Origin): the stop.
+  r = c.Post("/api/stop",
+             {{"Origin", self}, {"Host", "127.0.0.1:" + std::to_string(s.server->port())}}, "",
+             "text/plain");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
   EXPECT_EQ(nlohmann::json::parse(r->body)["stopping"], true);
   EXPECT_EQ(s.stops.load(), 1);
-  EXPECT_EQ(s.feed.stop_requests(), 1);
+  EXPECT_EQ(c.Post("/api/stop", "", "text/plain")->status, 200);
+  EXPECT_EQ(c.Post("/api/stop", {{"X-Ipamacs", "stop"}}, "", "text/plain")->status, 200);
+  EXPECT_EQ(s.stops.load(), 3);  // each request reaches the stop (a second one only reports)
+  EXPECT_EQ(s.feed.stop_requests(), 3);
   s.feed.set_result("{}");
-  r = c.Post("/api/stop", h, "", "text/plain");
+  r = c.Post("/api/stop", "", "text/plain");
   EXPECT_EQ(r->status, 409);
+  EXPECT_EQ(s.stops.load(), 3);
+}
+
+// `curl -X POST URL/api/stop` sends no body and no Content-Length: the stop must not wait
+// for a body (cpp-httplib would read until the client closes).
+TEST(LiveServer, AStopWithoutContentLengthIsAnsweredAtOnce) {
+  RunServer s;
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(s.server->port()));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  const std::string req = "POST /api/stop HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+  ASSERT_EQ(::send(fd, req.data(), req.size(), 0), static_cast<ssize_t>(req.size()));
+  // The answer comes on the headers alone; the client keeps its side open, as curl does.
+  timeval tv{30, 0};  // far beyond the answer; the server's own read timeout is 5 s
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  // A server that waits for a body gives up after its read timeout without answering or
+  // stopping (what curl saw before): no 200, no stop.
+  std::string got;
+  char buf[512];
+  while (got.find("stopping") == std::string::npos) {
+    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+    if (n <= 0) break;
+    got.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  EXPECT_NE(got.find("HTTP/1.1 200"), std::string::npos) << got;
   EXPECT_EQ(s.stops.load(), 1);
 }
 
@@ -221,7 +264,7 @@ TEST(LiveServer, ATokenIsNeededOnEveryRequestByQueryHeaderOrCookie) {
     ASSERT_TRUE(r);
     EXPECT_EQ(r->status, 401) << path;
   }
-  EXPECT_EQ(c.Post("/api/stop", {{"X-Ipamacs", "stop"}}, "", "text/plain")->status, 401);
+  EXPECT_EQ(c.Post("/api/stop", "", "text/plain")->status, 401);
   EXPECT_EQ(s.stops.load(), 0);
   EXPECT_EQ(c.Get("/api/status?token=s3cret-tokeN")->status, 401);
   EXPECT_EQ(c.Get("/api/status?token=s3cret")->status, 401);
