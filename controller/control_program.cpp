@@ -379,14 +379,14 @@ struct ControlProgram::Impl {
   RunMonitor* monitor = nullptr;  // run()'s, for this run (null: none)
   // The latest clip, for the monitor (written from the const clipping helpers).
   mutable int last_limit_axis = -1;
-  mutable const char* last_limit_what = nullptr;
-  void note_limit(int a, const char* what, RunSummary& s) const {
+  mutable LimitKind last_limit_kind = LimitKind::kNone;
+  void note_limit(int a, LimitKind kind, RunSummary& s) const {
     last_limit_axis = a;
-    last_limit_what = what;
+    last_limit_kind = kind;
     if (s.limit_events++ == 0) {
       s.first_limit_s = now_s;
       s.first_limit_axis = a;
-      s.first_limit_what = what;  // once per run, outside the steady state
+      s.first_limit_what = limit_kind_text(kind);  // once per run, outside the steady state
     }
   }
 
@@ -396,7 +396,7 @@ struct ControlProgram::Impl {
     const double vmax = axis.max_velocity_mm_s();
     if (std::fabs(v) > vmax) {
       v = std::copysign(vmax, v);
-      note_limit(a, "velocity limit", s);
+      note_limit(a, LimitKind::kVelocity, s);
     }
     // Never cross a soft travel limit. From the current profile velocity u toward the
     // limit, ramping to v during this period (type-II distance) and then braking at the
@@ -417,13 +417,13 @@ struct ControlProgram::Impl {
       const double v_ok = allowed(lim.max_mm - kMarginMm - position, v_act);
       if (v > v_ok) {
         v = v_ok;
-        note_limit(a, "travel limit", s);
+        note_limit(a, LimitKind::kTravel, s);
       }
     } else if (v < 0.0) {
       const double v_ok = allowed(position - lim.min_mm - kMarginMm, -v_act);
       if (-v > v_ok) {
         v = -v_ok;
-        note_limit(a, "travel limit", s);
+        note_limit(a, LimitKind::kTravel, s);
       }
     }
     return v;
@@ -657,7 +657,7 @@ void ControlProgram::Impl::publish(const Period& when, const Reading& r, const L
   v.overruns = rig.clock->overruns();
   v.missed_streak = rig.clock->missed_streak();
   v.last_limit_axis = last_limit_axis;
-  v.last_limit_what = last_limit_what;
+  v.last_limit_kind = last_limit_kind;
   monitor->period(v);
 }
 
@@ -823,7 +823,7 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       double speed = std::fabs(v);
       if (speed > axis.max_velocity_mm_s()) {
         speed = axis.max_velocity_mm_s();
-        m.note_limit(a, "velocity limit", s);
+        m.note_limit(a, LimitKind::kVelocity, s);
       }
       if (speed > 0) axis.move_to(target, speed, acc, acc);
       m.last_velocity[a] = std::nan("");  // a move: its profile is the card's, not a velocity

@@ -22,6 +22,15 @@ namespace ipamacs::controller {
 
 struct RunSummary;
 
+/// Which limit a command was clipped at (the codes the live view sends: 0, 1, 2).
+enum class LimitKind { kNone = 0, kVelocity = 1, kTravel = 2 };
+/// "velocity limit", "travel limit" ("" for kNone): RunSummary::first_limit_what's words.
+inline const char* limit_kind_text(LimitKind k) {
+  return k == LimitKind::kVelocity ? "velocity limit"
+         : k == LimitKind::kTravel ? "travel limit"
+                                   : "";
+}
+
 struct PeriodView {
   double time_s = 0.0;  ///< n·T, the log row's column 1
   int pattern = 0;      ///< index in the pattern file (0-based)
@@ -44,8 +53,8 @@ struct PeriodView {
   long camera_frames = 0;  ///< trigger edges
   long overruns = 0;
   long missed_streak = 0;
-  int last_limit_axis = -1;               ///< axis of the latest clip (−1: none yet)
-  const char* last_limit_what = nullptr;  ///< "velocity limit" / "travel limit" (static text)
+  int last_limit_axis = -1;                      ///< axis of the latest clip (−1: none yet)
+  LimitKind last_limit_kind = LimitKind::kNone;  ///< what it was clipped at
 };
 
 class RunMonitor {

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <nlohmann/json.hpp>
 
 namespace ipamacs::live {
@@ -96,9 +95,7 @@ void LiveFeed::period(const controller::PeriodView& v) noexcept {
   r[kOverruns] = static_cast<double>(v.overruns);
   r[kMissedStreak] = static_cast<double>(v.missed_streak);
   r[kLimitAxis] = v.last_limit_axis;
-  double what = 0;
-  if (v.last_limit_what) what = std::strcmp(v.last_limit_what, "travel limit") == 0 ? 2 : 1;
-  r[kLimitWhat] = what;
+  r[kLimitWhat] = static_cast<double>(v.last_limit_kind);
   if (state_.load(std::memory_order_relaxed) == RunState::kPreparing) {
     state_.store(RunState::kRunning, std::memory_order_relaxed);
   }

@@ -36,7 +36,7 @@ controller::PeriodView view_at(double t) {
   v.volts = {0.01, -0.2};
   v.limit_events = 2;
   v.last_limit_axis = 2;
-  v.last_limit_what = "travel limit";
+  v.last_limit_kind = controller::LimitKind::kTravel;
   return v;
 }
 
