@@ -140,7 +140,6 @@ nlohmann::json live_run_info(session::RunSession& session) {
   j["backend"] = session.backend() ? session.backend()->name() : "";
   j["log_file"] = o.log_file;
   j["frequency_hz"] = session.control().frequency_hz;
-  double total_s = 0;
   nlohmann::json patterns = nlohmann::json::array();
   static const char* const kModes[] = {"abs", "formula", "force"};
   for (const controller::Pattern& p : session.patterns().patterns) {
@@ -153,10 +152,9 @@ nlohmann::json live_run_info(session::RunSession& session) {
                                    : m.expression}});
     }
     patterns.push_back({{"duration_s", p.duration_ms * 1e-3}, {"axes", axes}});
-    total_s += p.duration_ms * 1e-3;
   }
   j["patterns"] = patterns;
-  j["total_s"] = total_s;
+  j["total_s"] = session.patterns().duration_s();
   return j;
 }
 
@@ -219,8 +217,7 @@ void run_patterns(const RunOptions& cli) {
   const session::RunOptions& o = session.options();
   std::fputs(session::format_run_start(session).c_str(), stdout);
   std::fflush(stdout);
-  double total_s = 0;
-  for (const auto& p : session.patterns().patterns) total_s += p.duration_ms * 1e-3;
+  const double total_s = session.patterns().duration_s();
   auto last = std::chrono::steady_clock::now();
   const bool tty = isatty(fileno(stderr));
   const session::SessionResult r = session.run(

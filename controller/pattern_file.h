@@ -115,6 +115,12 @@ struct Pattern {
 struct PatternFile {
   std::string source;  ///< the name used in messages (the path for load_pattern_file)
   std::vector<Pattern> patterns;
+  /// The patterns' durations added up [s] (each dt as written, not rounded to periods).
+  double duration_s() const {
+    long long ms = 0;
+    for (const Pattern& p : patterns) ms += p.duration_ms;
+    return static_cast<double>(ms) * 1e-3;
+  }
 };
 
 /// The resource limits of the pattern reader (the defaults are the documented ones; tests

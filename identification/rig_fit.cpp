@@ -394,8 +394,7 @@ class Problem {
     rig.sensor.noise_enabled = rig.sensor.noise_enabled && o.model_noise;
     controller::PatternFile patterns =
         controller::parse_pattern_file(run.pattern_text, run.pattern_name);
-    double total_s = 0.0;
-    for (const auto& p : patterns.patterns) total_s += p.duration_ms * 1e-3;
+    const double total_s = patterns.duration_s();
     hw::SimRig sim(rig);
     controller::ControlProgram program(std::move(patterns), o.calibration, o.control,
                                        sim.handles());

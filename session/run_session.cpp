@@ -237,9 +237,7 @@ CheckResult RunSession::check() {
   CheckResult c;
   c.issues = controller::check_program(*m.patterns, m.calibration, m.control, m.backend->handles());
   c.rig_problems = m.backend->readiness_problems();
-  double total_ms = 0;
-  for (const auto& p : m.patterns->patterns) total_ms += p.duration_ms;
-  c.total_s = total_ms * 1e-3;
+  c.total_s = m.patterns->duration_s();
   c.patterns = m.patterns->patterns.size();
   c.backend_name = m.backend->name();
   return c;
