@@ -199,11 +199,7 @@ void run_patterns(const RunOptions& cli) {
   session::RunSession session(resolved, cli.backend());
   // --serve's address is checked before anything is read or moved.
   if (!cli.serve.empty()) {
-    const live::ServeAddress a = live::parse_serve_address(cli.serve);
-    if (!live::is_loopback(a.host) && cli.serve_token.empty()) {
-      throw std::invalid_argument("--serve " + cli.serve +
-                                  " is not a loopback address: give --serve-token TOKEN");
-    }
+    live::require_token_off_loopback(live::parse_serve_address(cli.serve), cli.serve_token);
   }
   std::unique_ptr<LiveView> live;
   try {

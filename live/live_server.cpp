@@ -5,14 +5,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 #include <thread>
 
+#include "core/input_file.h"
+#include "core/text_out.h"
 #include "live/web_assets.h"
 
 #ifndef IPAMACS_DYGRAPHS_DIR
@@ -76,23 +75,28 @@ const char* content_type(const std::string& name) {
   return "text/plain; charset=utf-8";
 }
 
+// A file the server sends, read as every ipamacs reader reads (core/input_file.h: regular
+// files only, bounded); false with nothing read otherwise.
 bool read_file(const std::string& path, std::string& out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  std::ostringstream s;
-  s << in.rdbuf();
-  out = s.str();
-  return true;
+  try {
+    out = core::read_input_file(path, {kMaxFileBytes, "file to serve"});
+    return true;
+  } catch (const core::InputFileError&) {
+    return false;
+  }
 }
 
-void put_number(std::string& out, double v, const char* format) {
+// A row's field in the event stream: "%.{digits}g", or "%.1f" for the wall-clock stamp
+// (core/text_out.h's writers); NaN and infinities as null.
+void put_number(std::string& out, double v, bool wall_ms) {
   if (!std::isfinite(v)) {
     out += "null";
     return;
   }
   char buf[40];
-  const int n = std::snprintf(buf, sizeof buf, format, v);
-  out.append(buf, static_cast<std::size_t>(std::max(n, 0)));
+  const char* end = wall_ms ? core::put_fixed(buf, buf + sizeof buf, v, 1)
+                            : core::put_general(buf, buf + sizeof buf, v, 7);
+  if (end) out.append(buf, static_cast<std::size_t>(end - buf));
 }
 
 // A stop request from this server's own page, a script or curl — not a page of another site.
@@ -146,6 +150,14 @@ ServeAddress parse_serve_address(const std::string& text) {
 
 bool is_loopback(const std::string& host) {
   return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+void require_token_off_loopback(const ServeAddress& address, const std::string& token) {
+  if (!is_loopback(address.host) && token.empty()) {
+    throw std::invalid_argument("--serve " + address.host + ":" + std::to_string(address.port) +
+                                " is not a loopback address: give --serve-token TOKEN (every "
+                                "request must then carry it)");
+  }
 }
 
 struct LiveServer::Impl {
@@ -253,7 +265,7 @@ struct LiveServer::Impl {
       out += '[';
       for (std::size_t k = 0; k < kFieldCount; ++k) {
         if (k) out += ',';
-        put_number(out, r[k], k == kWallMs ? "%.1f" : "%.7g");
+        put_number(out, r[k], k == kWallMs);
       }
       out += ']';
     }
@@ -372,8 +384,7 @@ struct LiveServer::Impl {
         res.set_content("ipamacs: not a file of this view\n", "text/plain");
         return;
       }
-      std::error_code ec;
-      if (std::filesystem::file_size(*path, ec) > kMaxFileBytes || ec || !read_file(*path, body)) {
+      if (!read_file(*path, body)) {
         res.status = 500;
         res.set_content("ipamacs: cannot read " + std::string(req.matches[1]) + "\n", "text/plain");
         return;
@@ -387,11 +398,7 @@ namespace {
 
 // Both modes: a non-loopback address only with a token.
 std::unique_ptr<LiveServer::Impl> make_impl(ServeAddress address, LiveServerOptions options) {
-  if (!is_loopback(address.host) && options.token.empty()) {
-    throw std::invalid_argument("--serve " + address.host + ":" + std::to_string(address.port) +
-                                " is not a loopback address: give --serve-token TOKEN (every "
-                                "request must then carry it)");
-  }
+  require_token_off_loopback(address, options.token);
   auto m = std::make_unique<LiveServer::Impl>();
   m->address = std::move(address);
   m->options = std::move(options);

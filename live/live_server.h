@@ -44,6 +44,10 @@ struct ServeAddress {
 ServeAddress parse_serve_address(const std::string& text);
 /// 127.0.0.0/8, ::1 and "localhost".
 bool is_loopback(const std::string& host);
+/// The rule of both modes: an address other than loopback only with a token. Throws
+/// std::invalid_argument saying so (the servers' constructors call it; so can a caller that
+/// must refuse before it does anything else).
+void require_token_off_loopback(const ServeAddress& address, const std::string& token);
 
 struct LiveServerOptions {
   /// Required for a non-loopback host; when set, every request must carry it.
