@@ -86,7 +86,10 @@ def run(ipamacs, folder, name, seconds, serve, clients=0):
             rss_end = out["rss_start_kb"]
             lat = []
             while proc.poll() is None:
-                rss_end = max(rss_end, rss_kb(proc.pid)) if proc.poll() is None else rss_end
+                try:  # the peak while it runs (the process may end between poll and read)
+                    rss_end = max(rss_end, rss_kb(proc.pid))
+                except (FileNotFoundError, ProcessLookupError):
+                    break
                 if pages:
                     try:
                         for p in pages:
