@@ -193,6 +193,8 @@ std::string wedge_rerun_command(const WedgeGridCliOptions& o, const experiments:
   return "ipamacs run " + (dir / (name + ".txt")).string() + " --rig " + o.grid.rig_file +
          " --calib " + o.grid.calibration_file + (g.file.empty() ? "" : " --gains " + g.file) +
          freq + (o.no_correction ? " --no-velocity-correction" : "") +
+         (c.command_latency_s > 0 ? core::format(" --command-latency %.17g", c.command_latency_s)
+                                  : std::string()) +
          (o.seed >= 0 ? " --seed " + std::to_string(o.seed) : "") + " --log-header --log " +
          (dir / g.label / (name + "_rerun.tsv")).string();
 }
@@ -617,6 +619,10 @@ void add_experiment(CLI::App& app) {
       ->capture_default_str();
   wg->add_option("--cutoff", w->grid.control.cutoff_hz, "Low-pass cut-off [Hz]")
       ->check(positive_number())
+      ->capture_default_str();
+  wg->add_option("--command-latency", w->grid.control.command_latency_s,
+                 "The host's command-latency estimate [s] (run --command-latency)")
+      ->check(in_range(0.0, 1.0))
       ->capture_default_str();
   wg->add_flag(
       "--no-velocity-correction", w->no_correction,

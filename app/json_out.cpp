@@ -28,7 +28,8 @@ nlohmann::json json_gains(const controller::ForcePidGains& g) {
           {"derivative_on_measurement", g.derivative_on_measurement},
           {"surface_feedforward", g.surface_feedforward},
           {"feedforward_gain", g.feedforward_gain},
-          {"feedforward_window_s", g.feedforward_window_s}};
+          {"feedforward_window_s", g.feedforward_window_s},
+          {"integral_band", g.integral_band}};
 }
 
 void write_json(const std::string& path, const nlohmann::json& doc) {

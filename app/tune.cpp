@@ -63,6 +63,8 @@ struct TuneCliOptions {
   bool feedforward = false;
   double feedforward_window = 0.5;
   bool two_dof = false;
+  bool integral_band = false;
+  double command_latency_s = 0.0;
   std::string out;
   std::string plot;
   // The experiment as the objective (tuning/task.h) and robustness (tuning/variants.h).
@@ -333,6 +335,7 @@ void run_tune(const TuneCliOptions& o) {
   p.control.smoothing = controller::parse_smoothing_kind(o.filter);
   p.control.samples = o.samples;
   p.control.cutoff_hz = o.cutoff_hz;
+  p.control.command_latency_s = o.command_latency_s;
   if (o.published_pid) p.control.pid_form = controller::PidForm::kPublished;
   p.validate();
 
@@ -355,6 +358,7 @@ void run_tune(const TuneCliOptions& o) {
   t.feedforward = o.feedforward;
   t.feedforward_window_s = o.feedforward_window;
   t.two_dof = o.two_dof;
+  t.integral_band = o.integral_band;
   t.starts = o.starts;
   if (!o.shard.empty()) t.shard = tuning::parse_shard(o.shard);
   controller::ForcePidGains given;
@@ -482,6 +486,13 @@ void add_tune(CLI::App& app) {
   cmd->add_option("--freq", o->freq_hz, "Operation frequency [Hz]")
       ->check(in_range(1.0, 10000.0))
       ->capture_default_str();
+  cmd->add_option("--command-latency", o->command_latency_s,
+                  "The host's estimate of how late a command acts on the card [s] (run "
+                  "--command-latency; on a twin its [command_path] latency_s): velocity "
+                  "correction and position tracking start from the velocity the stage will have "
+                  "then")
+      ->check(in_range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_option("--filter", o->filter, "Force smoothing: mean, median or lowpass")
       ->check(CLI::IsMember({"mean", "median", "lowpass"}))
       ->capture_default_str();
@@ -574,6 +585,10 @@ void add_tune(CLI::App& app) {
   cmd->add_flag("--two-dof", o->two_dof,
                 "2-DOF form for every candidate: derivative on the measurement, set-point weight "
                 "b searched in [0, 1] (version-2 gains file)");
+  cmd->add_flag("--integral-band", o->integral_band,
+                "Integral separation for every candidate: integrate only while |error| <= "
+                "beta x |F_ref|, beta searched in [0.02, 1] (version-2 gains file; "
+                "docs/control_laws.md#integral-separation)");
   cmd->add_option("--starts", o->starts,
                   "Multi-start global stage instead of --algorithm: M independent local searches "
                   "(--local, --local-evals each) from the published gains and M - 1 Halton "

@@ -391,6 +391,21 @@ struct ControlProgram::Impl {
   }
 
   // `acc`: the profile acceleration (and deceleration) the command is sent with.
+  // Where the profile will be, relative to now, and how fast it will move when a command
+  // issued now acts: command_latency_s (the host's estimate) later, after ramping from its
+  // velocity now towards the last velocity commanded on the axis (or keeping its velocity
+  // after a move). Without a latency: now.
+  struct Acting {
+    double distance_mm = 0.0, velocity_mm_s = 0.0;
+  };
+  Acting acting(int a, double v_act, double acc) const {
+    const double L = options.command_latency_s;
+    if (!(L > 0)) return {0.0, v_act};
+    const double toward = std::isfinite(last_velocity[a]) ? last_velocity[a] : v_act;
+    return {type2_distance(toward, v_act, acc, L),
+            v_act + std::clamp(toward - v_act, -acc * L, acc * L)};
+  }
+
   double clip_to_limits(int a, double v, double position, double acc, RunSummary& s) const {
     const hw::MotionAxis& axis = *rig.axes[a];
     const double vmax = axis.max_velocity_mm_s();
@@ -847,13 +862,9 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       const double x1 = m.target_at(pi, a, tau + T, t_exc, zero);
       const double x2 = m.target_at(pi, a, tau + 2 * T, t_exc, zero);
       const double x0 = m.target_at(pi, a, tau, t_exc, zero);
-      double p_now = m.profile_position(a, pos[a]);
-      double u = v_act;
-      if (L > 0) {
-        const double toward = std::isfinite(m.last_velocity[a]) ? m.last_velocity[a] : v_act;
-        p_now += type2_distance(toward, v_act, acc, L);
-        u = v_act + std::clamp(toward - v_act, -acc * L, acc * L);
-      }
+      const Acting at = m.acting(a, v_act, acc);
+      const double p_now = m.profile_position(a, pos[a]) + at.distance_mm;
+      const double u = at.velocity_mm_s;
       // Without correction the law still plans under the acceleration limit; only the
       // type-II distance correction of the exact root is off (position_tracking.h).
       TrackingLimits lim{acc, T, axis.max_velocity_mm_s()};
@@ -888,7 +899,11 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
     }
     double v = v_ref;
     if (m.options.velocity_correction) {
-      const CorrectionResult r = correct_type2(v_ref, v_act, acc, T);
+      // Type II from the velocity the stage will have when this command acts (with a command
+      // latency L the commands still in flight act first; at 1 kHz with the twin's 16 ms, 16
+      // of them: correcting against today's velocity would add each one's make-up again).
+      const CorrectionResult r =
+          correct_type2(v_ref, m.acting(a, v_act, acc).velocity_mm_s, acc, T);
       // The published program commanded v_ref where the correction had no root.
       const bool published = mode.kind == ModeKind::kFormula;
       v = r.exact || !published ? r.v_new_mm_s : v_ref;

@@ -40,6 +40,10 @@ void ForcePidGains::validate() const {
                                 std::to_string(feedforward_gain));
   }
   require_positive(feedforward_window_s, "force PID feedforward_window_s");
+  if (!(std::isfinite(integral_band) && integral_band >= 0)) {
+    throw std::invalid_argument("force PID integral_band must be a finite number >= 0, got " +
+                                std::to_string(integral_band));
+  }
 }
 
 ForcePid::ForcePid(const ForcePidGains& gains, PidForm form, double period_s,
@@ -77,7 +81,10 @@ double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm,
     g *= 1 + (gains_.schedule_factor - 1) * std::min(1.0, std::abs(err) / gains_.schedule_band_mn);
   }
   const double sum_before = error_sum_;
-  error_sum_ += err * sum_step_;
+  // Integral separation: no integration while the error is beyond the band.
+  if (gains_.integral_band == 0.0 || std::abs(err) <= gains_.integral_band * std::abs(f_ref_mn)) {
+    error_sum_ += err * sum_step_;
+  }
   const double d_term = gains_.td * (d_err - error_prev_) / period_s_;
   error_prev_ = d_err;
   double v = g * (p_err + error_sum_ / gains_.ti + d_term) / k_mn_per_mm / out_period_;

@@ -45,6 +45,13 @@
 //    is the same, while a step of the reference kicks the output by G·b·ΔF_ref/(k·T₀) instead
 //    of G·(1 + Td/T)·ΔF_ref/(k·T₀) (rate-independent form; T₀ → T in the published one):
 //      v = G/(k·T₀)·((b·r − y) + 1/(Ti·T₀)·Σ(r − y)·T + Td·Δ(c·r − y)/T),  c = 0 or 1;
+//  - integral separation (integral_band = β > 0): the period's error is added to the integral
+//    only while |err| ≤ β·|F_ref|; far from the reference (the approach before contact, the
+//    first rise after it) the integral does not grow, so the approach cannot wind it up and a
+//    short Ti can serve the hold without the windup overshoot. The P and D terms are unchanged:
+//      Σ ← Σ + err·T/T₀   if |err| ≤ β·|r|,   else Σ unchanged      (β = 0: always, as published)
+//    Beside anti-windup (which stops integrating only at the velocity limit) this stops it
+//    wherever the error is large, whatever the velocity;
 //  - surface feedforward (surface_feedforward, feedforward_gain, feedforward_window_s): read
 //    by the control program, not by this class (controller/surface_feedforward.h).
 //
@@ -72,6 +79,8 @@ struct ForcePidGains {
   double schedule_band_mn = 1.0;           ///< |err| at which the full factor applies [mN], > 0
   double setpoint_weight = 1.0;            ///< b of the 2-DOF form, [0, 1] (1: the published law)
   bool derivative_on_measurement = false;  ///< D on −F_sense instead of the error
+  /// Integrate only while |err| ≤ integral_band·|F_ref| (0: always, the published law), ≥ 0.
+  double integral_band = 0.0;
   /// Z only: feed the Z motion the surface demands forward (controller/surface_feedforward.h).
   bool surface_feedforward = false;
   double feedforward_gain = 1.0;      ///< × the estimated slope's velocity, [0, 2]
@@ -79,7 +88,8 @@ struct ForcePidGains {
 
   /// Any option beyond the published law's G, Ti, Td, anti-windup and schedule.
   bool beyond_published() const {
-    return setpoint_weight != 1.0 || derivative_on_measurement || surface_feedforward;
+    return setpoint_weight != 1.0 || derivative_on_measurement || surface_feedforward ||
+           integral_band != 0.0;
   }
 
   /// Throws std::invalid_argument naming the first field out of range.

@@ -85,7 +85,7 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
         }
       } else if (name == "setpoint_weight" || name == "derivative_on_measurement" ||
                  name == "surface_feedforward" || name == "feedforward_gain" ||
-                 name == "feedforward_window_s") {
+                 name == "feedforward_window_s" || name == "integral_band") {
         if (version < 2) {
           r.fail(r.at(gk.source()) + label +
                  ": an option beyond the published law; the file needs version = 2 at its top");
@@ -102,6 +102,11 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
           if (gains.surface_feedforward && axis != 2) {
             r.fail(gat + "the surface feedforward is for the Z (normal force) axis only");
           }
+        } else if (name == "integral_band") {
+          gains.integral_band = r.real(gv, label);
+          if (!(gains.integral_band >= 0.0) || !std::isfinite(gains.integral_band)) {
+            r.fail(gat + "expected a finite number >= 0 (a fraction of |F_ref|; 0: off)");
+          }
         } else if (name == "feedforward_gain") {
           gains.feedforward_gain = r.real(gv, label);
           if (!(gains.feedforward_gain >= 0.0 && gains.feedforward_gain <= 2.0)) {
@@ -117,7 +122,7 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
         r.fail(r.at(gk.source()) + "unknown key '" + name + "' in [" + k +
                "] (expected g, ti, td, anti_windup, schedule_factor, schedule_band_mn; version "
                "2 also setpoint_weight, derivative_on_measurement, surface_feedforward, "
-               "feedforward_gain, feedforward_window_s)");
+               "feedforward_gain, feedforward_window_s, integral_band)");
       }
     }
     try {

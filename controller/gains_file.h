@@ -18,6 +18,7 @@
 //   surface_feedforward = false      # [z] only
 //   feedforward_gain = 1.0           # [0, 2]
 //   feedforward_window_s = 0.5       # the slope estimate's forgetting time [s]
+//   integral_band = 0.0              # integrate only while |err| <= this x |F_ref| (0: always)
 // A version-1 file that uses them is refused at the key, naming the version it needs.
 //
 // Axes not given keep the published gains (G = 0.3555, Ti = 107, Td = 0.01983).

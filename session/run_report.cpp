@@ -98,6 +98,9 @@ std::string format_run_start(const RunSession& session) {
       extra += core::format(", 2-DOF b %.4g%s", g.setpoint_weight,
                             g.derivative_on_measurement ? " (D on the measurement)" : "");
     }
+    if (g.integral_band > 0.0) {
+      extra += core::format(", integral within %.4g x |F_ref|", g.integral_band);
+    }
     if (g.surface_feedforward) {
       extra += core::format(", surface feedforward ×%.4g over %.4g s", g.feedforward_gain,
                             g.feedforward_window_s);

@@ -39,7 +39,8 @@ const Fields<ForcePidGains>& gains_fields() {
        {"schedule_band_mn", &ForcePidGains::schedule_band_mn},
        {"setpoint_weight", &ForcePidGains::setpoint_weight},
        {"feedforward_gain", &ForcePidGains::feedforward_gain},
-       {"feedforward_window_s", &ForcePidGains::feedforward_window_s}},
+       {"feedforward_window_s", &ForcePidGains::feedforward_window_s},
+       {"integral_band", &ForcePidGains::integral_band}},
       {{"anti_windup", &ForcePidGains::anti_windup},
        {"derivative_on_measurement", &ForcePidGains::derivative_on_measurement},
        {"surface_feedforward", &ForcePidGains::surface_feedforward}}};

@@ -96,7 +96,7 @@ nlopt::algorithm local_algorithm(const std::string& name) {
 }
 
 // The search vector: log₁₀ G, log₁₀ Ti, Td; with `schedule` log₁₀ s, log₁₀ e_s; with
-// `feedforward` its gain; with `two_dof` the set-point weight b.
+// `feedforward` its gain; with `two_dof` the set-point weight b; with `integral_band` log₁₀ β.
 ForcePidGains gains_at(const std::vector<double>& x, const TuneOptions& o) {
   ForcePidGains g;
   g.g = std::pow(10.0, x[0]);
@@ -117,6 +117,7 @@ ForcePidGains gains_at(const std::vector<double>& x, const TuneOptions& o) {
     g.derivative_on_measurement = true;
     g.setpoint_weight = std::clamp(x[i++], 0.0, 1.0);
   }
+  if (o.integral_band) g.integral_band = std::pow(10.0, x[i++]);
   return g;
 }
 
@@ -128,6 +129,7 @@ std::vector<double> point_of(const ForcePidGains& g, const TuneOptions& o) {
   }
   if (o.feedforward) x.push_back(g.surface_feedforward ? g.feedforward_gain : 1.0);
   if (o.two_dof) x.push_back(g.setpoint_weight);
+  if (o.integral_band) x.push_back(std::log10(g.integral_band > 0 ? g.integral_band : 1.0));
   return x;
 }
 
@@ -178,6 +180,9 @@ void search_box(const TuneOptions& options, std::vector<double>& lo, std::vector
   }
   if (options.feedforward) lo.push_back(0.0), hi.push_back(1.5);
   if (options.two_dof) lo.push_back(0.0), hi.push_back(1.0);
+  if (options.integral_band) {
+    lo.push_back(std::log10(b.integral_band_min)), hi.push_back(std::log10(b.integral_band_max));
+  }
 }
 
 // The radical inverse of i in `base`: the i-th Halton coordinate in [0, 1).
@@ -235,6 +240,9 @@ void GainBounds::validate() const {
   }
   if (!(factor_min >= 1.0 && factor_max >= factor_min)) {
     throw std::invalid_argument("tune: schedule factor bounds: 1 <= min <= max");
+  }
+  if (!(integral_band_min > 0.0 && integral_band_max >= integral_band_min)) {
+    throw std::invalid_argument("tune: integral band bounds: 0 < min <= max");
   }
   if (!(band_min_mn > 0.0 && band_max_mn >= band_min_mn)) {
     throw std::invalid_argument("tune: schedule band bounds: 0 < min <= max");
@@ -644,6 +652,9 @@ std::string TuneResult::report() const {
         out += core::format(" [2-DOF b = %.3g%s]", e.gains.setpoint_weight,
                             e.gains.derivative_on_measurement ? ", D on the measurement" : "");
       }
+      if (e.gains.integral_band > 0.0) {
+        out += core::format(" [integral within %.3g x |F_ref|]", e.gains.integral_band);
+      }
       out += e.unstable_runs ? "  (runs TRIPPED a limit)\n" : "\n";
     };
     out += "  task: " + task + " (metrics on the true force, mean over the seeds)\n";
@@ -712,6 +723,8 @@ std::string gains_file_text(const TuneResult& r, const ForceStepProblem& p) {
         "feedforward_gain = %.10g\nfeedforward_window_s = %.10g\n",
         g.setpoint_weight, g.derivative_on_measurement ? "true" : "false",
         g.surface_feedforward ? "true" : "false", g.feedforward_gain, g.feedforward_window_s);
+    out += key(core::format("integral_band = %.10g", g.integral_band),
+               "integrate only while |error| <= this x |F_ref| (0: always)");
   }
   return out;
 }

@@ -8,7 +8,8 @@
 // Search space: x = (log₁₀ G, log₁₀ Ti, Td) inside bounds (G, Ti > 0 span decades),
 // with `schedule` also (log₁₀ s, log₁₀ e_s) of the gain schedule (force_pid.h), with
 // `feedforward` the surface feedforward's gain ∈ [0, 1.5], with `two_dof` the set-point weight
-// b ∈ [0, 1] (derivative on the measurement);
+// b ∈ [0, 1] (derivative on the measurement), with `integral_band` log₁₀ β of the integral
+// separation (force_pid.h) in [integral_band_min, integral_band_max];
 // `anti_windup` switches conditional integration on for every candidate;
 // a global stage (DIRECT-L by default; CRS2, MLSL or ISRES selectable) with an
 // evaluation budget, then a local derivative-free polish (BOBYQA or Sbplx) from the
@@ -56,6 +57,7 @@ struct GainBounds {
   double td_min = 0.0, td_max = 0.1;           ///< s
   double factor_min = 1.0, factor_max = 10.0;  ///< gain schedule factor s
   double band_min_mn = 0.05, band_max_mn = 20.0;
+  double integral_band_min = 0.02, integral_band_max = 1.0;  ///< β, a fraction of |F_ref|
   void validate() const;
 };
 
@@ -125,6 +127,9 @@ struct TuneOptions {
   /// The 2-DOF form for every candidate: derivative on the measurement, the set-point
   /// weight b searched in [0, 1] (controller/force_pid.h).
   bool two_dof = false;
+  /// Integral separation for every candidate, its band β searched in [integral_band_min,
+  /// integral_band_max] on a log scale (controller/force_pid.h).
+  bool integral_band = false;
   int threads = 0;  ///< 0: one per core
   /// Multi-start global stage (see the header; 0: the global algorithm, then the polish).
   int starts = 0;

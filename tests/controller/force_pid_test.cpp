@@ -300,3 +300,46 @@ TEST(ForcePidExtensions, ScheduleScalesTheGainWithTheError) {
 
 }  // namespace
 }  // namespace ipamacs::controller
+
+namespace ipamacs::controller {
+namespace {
+
+// Integral separation, β = 0.5: the integral grows by err·T/T₀ only while |err| ≤ β·|F_ref|.
+// F_ref = −2 mN, readings 0, −0.5, −1.2, −1.8, −2.3 mN: err = −2, −1.5, −0.8, −0.2, +0.3;
+// the band is |err| ≤ 1, so the first two periods do not integrate: Σ = 0, 0, −0.8, −1.0,
+// −0.7 (at T = T₀ each period adds err). P only from the integral's view: Td = 0, G = 0.5,
+// Ti = 4, k = 2: v = 12.5·(err + Σ/4) = −25, −18.75, −12.5, −5.625, +1.5625 mm/s.
+TEST(ForcePidExtensions, IntegralSeparationIntegratesOnlyInsideTheBand) {
+  ForcePidGains g{0.5, 4.0, 0.0};
+  g.integral_band = 0.5;
+  ForcePid pid(g, PidForm::kRateIndependent, 0.02);
+  const double readings[] = {0.0, -0.5, -1.2, -1.8, -2.3};
+  const double sums[] = {0.0, 0.0, -0.8, -1.0, -0.7};
+  const double v[] = {-25.0, -18.75, -12.5, -5.625, 1.5625};
+  for (int n = 0; n < 5; ++n) {
+    EXPECT_NEAR(pid.update(-2.0, readings[n], kK), v[n], kHandTol) << n;
+    EXPECT_NEAR(pid.error_sum(), sums[n], kHandTol) << n;
+  }
+  // At 1 kHz each period adds err·T/T₀ inside the band, nothing outside it.
+  ForcePid fast(g, PidForm::kRateIndependent, 0.001);
+  fast.update(-2.0, 0.0, kK);
+  EXPECT_EQ(fast.error_sum(), 0.0);
+  fast.update(-2.0, -1.5, kK);
+  EXPECT_NEAR(fast.error_sum(), -0.5 * 0.05, 1e-15);
+  // β = 0 integrates always (the published law), bit for bit.
+  ForcePid off(ForcePidGains{0.5, 4.0, 0.0}, PidForm::kRateIndependent, 0.02);
+  ForcePidGains zero{0.5, 4.0, 0.0};
+  zero.integral_band = 0.0;
+  ForcePid same(zero, PidForm::kRateIndependent, 0.02);
+  for (double y : readings) EXPECT_EQ(off.update(-2.0, y, kK), same.update(-2.0, y, kK));
+  EXPECT_FALSE(zero.beyond_published());
+  EXPECT_TRUE(g.beyond_published());
+  ForcePidGains bad = g;
+  bad.integral_band = -0.1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad.integral_band = NAN;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ipamacs::controller

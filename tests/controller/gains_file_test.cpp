@@ -48,7 +48,8 @@ TEST(GainsFile, ReadsTheOptionalExtensions) {
 TEST(GainsFile, VersionTwoHoldsTheOptionsBeyondThePublishedLaw) {
   const GainsFile g = parse_gains_file(
       "version = 2\n[z]\nsetpoint_weight = 0.4\nderivative_on_measurement = true\n"
-      "surface_feedforward = true\nfeedforward_gain = 0.9\nfeedforward_window_s = 0.3\n",
+      "surface_feedforward = true\nfeedforward_gain = 0.9\nfeedforward_window_s = 0.3\n"
+      "integral_band = 0.6\n",
       "g.toml");
   EXPECT_EQ(g.version, 2);
   EXPECT_EQ(g.gains[2].setpoint_weight, 0.4);
@@ -56,6 +57,13 @@ TEST(GainsFile, VersionTwoHoldsTheOptionsBeyondThePublishedLaw) {
   EXPECT_TRUE(g.gains[2].surface_feedforward);
   EXPECT_EQ(g.gains[2].feedforward_gain, 0.9);
   EXPECT_EQ(g.gains[2].feedforward_window_s, 0.3);
+  EXPECT_EQ(g.gains[2].integral_band, 0.6);
+  EXPECT_EQ(error_of("[z]\nintegral_band = 0.5\n"),
+            "g.toml:2:1: [z] integral_band: an option beyond the published law; the file "
+            "needs version = 2 at its top");
+  EXPECT_NE(error_of("version = 2\n[z]\nintegral_band = -1\n").find("g.toml:3:17:"),
+            std::string::npos)
+      << error_of("version = 2\n[z]\nintegral_band = -1\n");
   EXPECT_EQ(parse_gains_file("[z]\ng = 1\n", "g.toml").version, 1);
   EXPECT_EQ(error_of("[z]\nsurface_feedforward = true\n"),
             "g.toml:2:1: [z] surface_feedforward: an option beyond the published law; the file "

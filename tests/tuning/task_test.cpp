@@ -101,6 +101,70 @@ TEST(TuneTask, SurfaceFeedforwardRemovesTheRampError) {
   EXPECT_FALSE(with.tripped);
 }
 
+// Integral separation removes the approach's windup from the hold. With the integral always on,
+// the approach (no contact: err = r until the reach t_r) stores Σ₀ ≈ r·t_r/T₀ [mN·reference
+// periods]; once in contact the proportional loop holds e = −Σ/Ti quasi-statically, so Σ decays
+// as exp(−t/τ), τ = Ti·T₀, and the hold (the mean over the last second before sliding, at
+// t_h ≈ 6.5 s) presses harder by 100·(t_r/T₀)/Ti·exp(−(t_h − t_r)/τ) %: 4 % at Ti = 1000 (20 s)
+// on the reference wedge at 1 mN (noise off). Integrating only within β = 0.5 of the reference,
+// the approach stores nothing, and the same gains hold within 0.3 %.
+TEST(TuneTask, IntegralSeparationRemovesTheApproachWindupFromTheHold) {
+  TuneTask t;
+  t.kind = TaskKind::kSlide;
+  t.forces_mn = {1.0};
+  model::RigParams rig = model::parse_rig_params(
+      model::protocol_overlay_text(kSource + "/data/rig/reference.toml", "wedge", "wedge",
+                                   model::kWedgeEnvironmentToml),
+      "overlay");
+  rig.sensor.noise_enabled = false;
+  const controller::CalibrationFile cal = reference_calibration();
+  controller::ForcePidGains g;
+  g.ti = 1000;
+  const TaskRunMetrics windup = run_task(rig, cal, {}, t, g, 1).runs[0];
+  const double T0 = 0.02, tau = g.ti * T0, t_h = 6.5;
+  const double expected =
+      100.0 * (windup.reach_s / T0) / g.ti * std::exp(-(t_h - windup.reach_s) / tau);
+  EXPECT_NEAR(windup.hold_error_pct, expected, 0.25 * expected) << "closed form " << expected;
+  g.integral_band = 0.5;
+  const TaskRunMetrics separated = run_task(rig, cal, {}, t, g, 1).runs[0];
+  EXPECT_LT(std::fabs(separated.hold_error_pct), 0.3) << separated.hold_error_pct;
+  EXPECT_FALSE(separated.tripped);
+}
+
+// Velocity correction under a command latency (controller/control_program.h). On the twin a
+// command acts L = 16 ms after it is issued; at 1 kHz sixteen commands are in flight. The
+// type-II correction makes up the ramp deficit between the stage's velocity and the new one;
+// taken from the velocity *now*, every one of the sixteen makes up the same deficit again, and
+// the force loop (published gains, 1 mN) overshoots by hundreds of per cent. Taken from the
+// velocity the stage will have when the command acts (ControlOptions::command_latency_s = L),
+// the deficit is counted once, and since the loop's velocity changes by far less than a·T per
+// period, the corrected loop is then the uncorrected one to within a few per cent of overshoot.
+TEST(TuneTask, VelocityCorrectionStartsFromTheVelocityWhenTheCommandActs) {
+  TuneTask t;
+  t.kind = TaskKind::kSlide;
+  t.forces_mn = {1.0};
+  const std::string overlay = model::protocol_overlay_text(
+      kSource + "/data/rig/published.toml", "wedge", "wedge", model::kWedgeEnvironmentToml);
+  model::RigParams rig = model::parse_rig_params(overlay, "overlay");
+  rig.sensor.noise_enabled = false;
+  ASSERT_GT(rig.command_path.latency_s, 0.01);
+  const controller::CalibrationFile cal =
+      controller::load_calibration_file(kSource + "/data/calibration/published_needle.calib");
+  const auto overshoot = [&](double host_latency, bool correction) {
+    controller::ControlOptions c;
+    c.frequency_hz = 1000;
+    c.command_latency_s = host_latency;
+    c.velocity_correction = correction;
+    return run_task(rig, cal, c, t, controller::ForcePidGains{}, 1).runs[0].overshoot_pct;
+  };
+  const double uncorrected = overshoot(0.0, false);
+  const double stale = overshoot(0.0, true);
+  const double acting = overshoot(rig.command_path.latency_s, true);
+  EXPECT_GT(stale, 200.0) << stale;
+  EXPECT_NEAR(acting, uncorrected, 5.0) << acting << " vs uncorrected " << uncorrected;
+  EXPECT_LT(uncorrected, 100.0);
+}
+
 TEST(TuneTask, CostPenaltiesAndErrors) {
   TuneTask t;
   t.kind = TaskKind::kSlide;

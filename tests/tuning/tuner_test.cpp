@@ -161,6 +161,14 @@ TEST(Tuner, GainsFileRoundTrips) {
   EXPECT_DOUBLE_EQ(g.gains[2].schedule_factor, 3.25);
   EXPECT_DOUBLE_EQ(g.gains[2].schedule_band_mn, 0.75);
   EXPECT_DOUBLE_EQ(g.gains[0].g, controller::ForcePidGains{}.g);  // X keeps the published
+  EXPECT_EQ(g.version, 1);  // nothing beyond the published law: a version-1 file
+  // The integral separation is beyond it: version 2, its band kept to the digit.
+  r.best.gains.integral_band = 0.6671234567;
+  const controller::GainsFile v2 =
+      controller::parse_gains_file(gains_file_text(r, p), "tuned.toml");
+  EXPECT_EQ(v2.version, 2);
+  EXPECT_DOUBLE_EQ(v2.gains[2].integral_band, 0.6671234567);
+  EXPECT_DOUBLE_EQ(v2.gains[2].g, 0.4123456789);
 }
 
 TEST(Tuner, RejectsBadOptions) {
@@ -174,6 +182,10 @@ TEST(Tuner, RejectsBadOptions) {
   o = TuneOptions{};
   o.bounds.g_min = 2.0;
   o.bounds.g_max = 1.0;
+  EXPECT_THROW(tune(p, o), std::invalid_argument);
+  o = TuneOptions{};
+  o.integral_band = true;
+  o.bounds.integral_band_min = 0.0;
   EXPECT_THROW(tune(p, o), std::invalid_argument);
   EXPECT_THROW(parse_objective("ise"), std::invalid_argument);
   ForceStepProblem q = p;
