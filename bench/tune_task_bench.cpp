@@ -5,11 +5,19 @@
 // surface feedforward searched, the default budget (DIRECT-L 100 + BOBYQA 50), both cores.
 // Also one evaluation (32 runs) and one run. The tuned gains' worst-variant 1 mN offset is
 // printed as a counter (target ≤ 8 %).
+// Then the wedge-grid targets (BM_TwinWedgeTargets): the gains tuned on all five forces
+// (tune --task slide --forces 10,5,1,0.5,0.2 --seeds 2 --feedforward --two-dof --anti-windup
+// --integral-band --command-latency L --max-overshoot 20, L the twin's identified command
+// latency), scored with the published gains over 10 seeds at 50 Hz and, unchanged, at 1 kHz,
+// each target met or not, beside the fastest reach any controller that does not know where the
+// surface is can have with ≤ 20 % overshoot (tuning/approach_bound.h).
 // Run: build/release/bench/tune_task_bench
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "bench/verdict_reporter.h"
@@ -17,6 +25,7 @@
 #include "model/rig_file.h"
 #include "model/rig_table.h"
 #include "model/rig_toml.h"
+#include "tuning/approach_bound.h"
 #include "tuning/tuner.h"
 #include "tuning/variants.h"
 
@@ -91,14 +100,112 @@ void BM_OneEvaluationOf32Runs(benchmark::State& state) {
 }
 BENCHMARK(BM_OneEvaluationOf32Runs)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 
+// ---- The wedge-grid targets on the twin --------------------------------------------------
+struct TargetRun {
+  double rate_hz = 0;
+  tuning::Evaluation tuned, published;
+};
+struct TwinTargets {
+  bool done = false;
+  tuning::ContactGeometry contact;
+  tuning::TuneResult tune;
+  std::vector<TargetRun> rates;
+};
+TwinTargets& twin_targets() {
+  static TwinTargets t;
+  return t;
+}
+
+void BM_TwinWedgeTargets(benchmark::State& state) {
+  TwinTargets& out = twin_targets();
+  for (auto _ : state) {
+    Setup s = make_setup();
+    s.problem.control.command_latency_s = s.problem.rig.command_path.latency_s;
+    s.options.task.forces_mn = {10, 5, 1, 0.5, 0.2};
+    s.options.seeds = 2;
+    s.options.variants.clear();
+    s.options.robust = tuning::parse_robust("mean");
+    s.options.two_dof = true;
+    s.options.integral_band = true;
+    out.tune = tuning::tune(s.problem, s.options);
+    tuning::TuneOptions score = s.options;
+    score.seeds = 10;
+    out.rates.clear();
+    for (double rate : {50.0, 1000.0}) {
+      tuning::ForceStepProblem p = s.problem;
+      p.control.frequency_hz = rate;
+      out.rates.push_back({rate, tuning::evaluate_gains(p, out.tune.best.gains, score),
+                           tuning::evaluate_gains(p, controller::ForcePidGains{}, score)});
+    }
+    tuning::ContactGeometry c;
+    c.acceleration_mm_s2 = s.problem.rig.stages[2].force_acceleration();
+    c.latency_s = s.problem.rig.command_path.latency_s;
+    c.velocity_limit_mm_s = s.problem.control.force_velocity_limit_mm_s;
+    out.contact = tuning::measure_contact(s.problem.rig, c);
+    out.done = true;
+  }
+}
+BENCHMARK(BM_TwinWedgeTargets)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+void print_twin_targets() {
+  const TwinTargets& t = twin_targets();
+  if (!t.done) return;
+  const tuning::ContactGeometry& c = t.contact;
+  const controller::ForcePidGains& g = t.tune.best.gains;
+  std::printf(
+      "\nissue 18 wedge-grid targets on published.toml (5 mm/s, true force, mean of 10 seeds)\n"
+      "  tuned: G %.4g, Ti %.4g, Td %.4g, b %.3g, feedforward x%.3g, integral within %.3g x "
+      "|F_ref| (tune --task slide --forces 10,5,1,0.5,0.2, 2 seeds, 50 Hz)\n"
+      "  contact: k %.2f mN/mm, gap %.3f mm; a %.1f mm/s^2, L %.1f ms, v_max %.0f mm/s\n",
+      g.g, g.ti, g.td, g.setpoint_weight, g.feedforward_gain, g.integral_band,
+      c.stiffness_mn_per_mm, c.gap_mm, c.acceleration_mm_s2, 1e3 * c.latency_s,
+      c.velocity_limit_mm_s);
+  const auto verdict = [](bool met) { return met ? "met    " : "NOT met"; };
+  for (const TargetRun& r : t.rates) {
+    std::printf("  at %.0f Hz%s:\n", r.rate_hz, r.rate_hz == 50 ? "" : " (the same gains)");
+    // The loop's own delay beside the command path's: a contact just after a reading is seen
+    // a period later, through the mean's half-window.
+    tuning::ContactGeometry loop = c;
+    loop.latency_s += 1.0 / r.rate_hz + 0.5 * 9 / 1000.0;
+    std::printf("    %-6s %-21s %-25s %-26s %-20s %s\n", "F_ref", "offset (<=5, 0.2: 15)",
+                "reach (<= published)", "bound: instant / loop", "overshoot (<= 20)",
+                "hold (<=2, 0.2: 5)");
+    for (std::size_t i = 0; i < r.tuned.task_runs.size() && i < r.published.task_runs.size(); ++i) {
+      const tuning::TaskRunMetrics& m = r.tuned.task_runs[i];
+      const tuning::TaskRunMetrics& p = r.published.task_runs[i];
+      const bool small = m.reference_mn < 0.5;
+      const double strict = tuning::fastest_reach_s(c, m.reference_mn, 0.2);
+      const double at_rate = tuning::fastest_reach_s(loop, m.reference_mn, 0.2);
+      std::printf(
+          "    %-6.3g %s %5.2f %%       %s %.3f / %.3f s   %.3f / %.3f s %-10s %s %5.1f %%     "
+          "%s %+.2f %%\n",
+          m.reference_mn, verdict(std::fabs(m.offset_pct) <= (small ? 15 : 5)), m.offset_pct,
+          verdict(m.reach_s <= p.reach_s), m.reach_s, p.reach_s, strict, at_rate,
+          strict > p.reach_s    ? "(never)"
+          : at_rate > p.reach_s ? "(not here)"
+                                : "",
+          verdict(m.overshoot_pct <= 20), m.overshoot_pct,
+          verdict(std::fabs(m.hold_error_pct) <= (small ? 5 : 2)), m.hold_error_pct);
+    }
+  }
+  std::printf(
+      "  bound: the fastest reach of any controller that does not know where the surface is and\n"
+      "  keeps the overshoot <= 20 %% (tuning/approach_bound.h), sensing the contact at once\n"
+      "  (instant) or a period and the mean's half-window late (loop); later than the published\n"
+      "  gains' reach: no controller meets both the reach and the overshoot target (never), or\n"
+      "  none at this rate (not here).\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  return ipamacs::bench::run_with_verdicts(
+  const int status = ipamacs::bench::run_with_verdicts(
       argc, argv,
       {{"BM_TuneSlideEightVariantsFourSeeds",
         "tune --task slide, 8 variants x 4 seeds, default budget, 2 cores", 90.0, "s_per_tune",
         true},
        {"BM_TuneSlideEightVariantsFourSeeds", "its tuned gains: worst-variant 1 mN offset [%]", 8.0,
         "worst_offset_pct", true}});
+  print_twin_targets();
+  return status;
 }

@@ -99,7 +99,8 @@ target_compile_definitions(experiments_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJE
 gtest_discover_tests(experiments_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(tuning_tests tuning/loop_analysis_test.cpp tuning/step_metrics_test.cpp
-               tuning/tuner_test.cpp tuning/task_test.cpp tuning/shard_test.cpp)
+               tuning/tuner_test.cpp tuning/task_test.cpp tuning/shard_test.cpp
+               tuning/approach_bound_test.cpp)
 target_link_libraries(tuning_tests PRIVATE ipamacs::tuning GTest::gtest GTest::gtest_main)
 target_compile_definitions(tuning_tests PRIVATE IPAMACS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(tuning_tests DISCOVERY_TIMEOUT 60)

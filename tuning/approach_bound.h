@@ -1,0 +1,65 @@
+#pragma once
+// How fast a force-feedback approach can reach its reference without overshooting it by more
+// than a fraction m, for any controller that does not know where the surface is
+// (docs/protocols.md#approach-bound). Used to tell a tuning target that no gains can meet
+// from one the tuner missed.
+//
+// The rig (ContactGeometry): past the contact the force grows as k per mm of travel (the beam
+// and the contact in series, measured quasi-statically by measure_contact()); the stage
+// starts at rest, a gap g above the contact, accelerates and brakes at most at a (the
+// force-feedback profile acceleration), moves at most at v_max (the force-feedback velocity
+// limit), and a command acts L after it is issued (the command path).
+//
+// The bound. Contact can happen at any instant the controller cannot rule out, so at every
+// instant of the approach the stage must be slow enough to stop within the allowed force if
+// contact happened then. Learning of the contact at the very instant it happens (no sensor
+// delay, no sampling: the bound holds a fortiori for a real loop) the stage still travels
+// v·L before a new command acts, and v²/(2a) braking after it; the peak force k·(v·L +
+// v²/(2a)) must stay ≤ (1 + m)·F_ref, so
+//   v ≤ v_safe = a·(−L + √(L² + 2·(1 + m)·F_ref/(k·a)))                (the positive root)
+// and v ≤ v_cap = min(v_safe, v_max) everywhere before the reach (after the contact the
+// remaining budget only shrinks). Reaching q·F_ref (q = 0.98, the reach threshold of
+// task.h) needs the travel d = g + q·F_ref/k; from rest under |ẍ| ≤ a and |ẋ| ≤ v_cap the
+// fastest is to accelerate at a and cruise at v_cap:
+//   t(d) = √(2d/a)                         if d ≤ v_cap²/(2a)
+//   t(d) = v_cap/a + (d − v_cap²/(2a))/v_cap   otherwise
+// and the first command itself acts L after the start, so
+//   reach ≥ L + t(d).
+// A controller that reaches sooner must either know the surface's position or overshoot by
+// more than m. (It does not bound a controller that may press the first time it sees the
+// force pass the threshold and then back off faster than a: the stage cannot.)
+//
+// Example:
+//   ContactGeometry c = measure_contact(rig_params);   // k, gap of the simulated rig
+//   c.acceleration_mm_s2 = 60; c.latency_s = 0.016; c.velocity_limit_mm_s = 10;
+//   double t = fastest_reach_s(c, 1.0, 0.2);          // ≥ this for ≤ 20 % overshoot at 1 mN
+
+#include "model/rig.h"
+
+namespace ipamacs::tuning {
+
+struct ContactGeometry {
+  double stiffness_mn_per_mm = 0.0;   ///< k: force per mm of travel past contact, > 0
+  double gap_mm = 0.0;                ///< g: start to contact, ≥ 0
+  double acceleration_mm_s2 = 0.0;    ///< a: the stage's acceleration and braking, > 0
+  double latency_s = 0.0;             ///< L: issue to action of a command, ≥ 0
+  double velocity_limit_mm_s = 10.0;  ///< v_max, > 0
+  double reach_fraction = 0.98;       ///< q: the reach threshold (task.h), (0, 1]
+  /// Throws std::invalid_argument naming the first field out of range.
+  void validate() const;
+};
+
+/// v_safe of the header [mm/s] (not capped by v_max). f_ref_mn > 0, overshoot_fraction ≥ 0.
+double safe_approach_velocity(const ContactGeometry& c, double f_ref_mn, double overshoot_fraction);
+
+/// The lower bound on the reach of the header [s], from the start of the force pattern.
+double fastest_reach_s(const ContactGeometry& c, double f_ref_mn, double overshoot_fraction);
+
+/// k and the gap of the simulated rig `params` on its Z axis at X = Y = 0 (start position
+/// z = 0): lowers Z at 0.05 mm/s (quasi-static) from 0 until the true force passes 2 mN and
+/// fits F = k·(z_c − z) to the samples above 0.2 mN by least squares: k is the slope, the gap
+/// −z_c. The acceleration, latency and limits are left as in `base`. Throws
+/// std::runtime_error if no contact is met within Z's travel below the start.
+ContactGeometry measure_contact(const model::RigParams& params, ContactGeometry base = {});
+
+}  // namespace ipamacs::tuning
