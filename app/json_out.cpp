@@ -29,7 +29,10 @@ nlohmann::json json_gains(const controller::ForcePidGains& g) {
           {"surface_feedforward", g.surface_feedforward},
           {"feedforward_gain", g.feedforward_gain},
           {"feedforward_window_s", g.feedforward_window_s},
-          {"integral_band", g.integral_band}};
+          {"integral_band", g.integral_band},
+          {"braking_curve", g.braking_curve},
+          {"braking_margin", g.braking_margin},
+          {"braking_band", g.braking_band}};
 }
 
 void write_json(const std::string& path, const nlohmann::json& doc) {

@@ -64,6 +64,7 @@ struct TuneCliOptions {
   double feedforward_window = 0.5;
   bool two_dof = false;
   bool integral_band = false;
+  bool braking_curve = false;
   double command_latency_s = 0.0;
   std::string out;
   std::string plot;
@@ -359,6 +360,7 @@ void run_tune(const TuneCliOptions& o) {
   t.feedforward_window_s = o.feedforward_window;
   t.two_dof = o.two_dof;
   t.integral_band = o.integral_band;
+  t.braking_curve = o.braking_curve;
   t.starts = o.starts;
   if (!o.shard.empty()) t.shard = tuning::parse_shard(o.shard);
   controller::ForcePidGains given;
@@ -589,6 +591,11 @@ void add_tune(CLI::App& app) {
                 "Integral separation for every candidate: integrate only while |error| <= "
                 "beta x |F_ref|, beta searched in [0.02, 1] (version-2 gains file; "
                 "docs/control_laws.md#integral-separation)");
+  cmd->add_flag("--braking-curve", o->braking_curve,
+                "The approach's braking curve for every candidate: towards the reference no "
+                "faster than the stage can still stop by (1 + m) x |F_ref|, and that fast far "
+                "below it; m in [0, 0.3] and the band in [0.05, 1] searched (version-2 gains "
+                "file; docs/control_laws.md#braking-curve; give --command-latency)");
   cmd->add_option("--starts", o->starts,
                   "Multi-start global stage instead of --algorithm: M independent local searches "
                   "(--local, --local-evals each) from the published gains and M - 1 Halton "

@@ -7,7 +7,7 @@
 // printed as a counter (target ≤ 8 %).
 // Then the wedge-grid targets (BM_TwinWedgeTargets): the gains tuned on all five forces
 // (tune --task slide --forces 10,5,1,0.5,0.2 --seeds 2 --feedforward --two-dof --anti-windup
-// --integral-band --command-latency L --max-overshoot 20, L the twin's identified command
+// --integral-band --braking-curve --command-latency L --max-overshoot 20, L the twin's command
 // latency), scored with the published gains over 10 seeds at 50 Hz and, unchanged, at 1 kHz,
 // each target met or not, beside the fastest reach any controller that does not know where the
 // surface is can have with ≤ 20 % overshoot (tuning/approach_bound.h).
@@ -22,6 +22,7 @@
 
 #include "bench/verdict_reporter.h"
 #include "controller/calibration_file.h"
+#include "controller/smoothing.h"
 #include "model/rig_file.h"
 #include "model/rig_table.h"
 #include "model/rig_toml.h"
@@ -127,6 +128,7 @@ void BM_TwinWedgeTargets(benchmark::State& state) {
     s.options.robust = tuning::parse_robust("mean");
     s.options.two_dof = true;
     s.options.integral_band = true;
+    s.options.braking_curve = true;
     out.tune = tuning::tune(s.problem, s.options);
     tuning::TuneOptions score = s.options;
     score.seeds = 10;
@@ -155,18 +157,24 @@ void print_twin_targets() {
   std::printf(
       "\nissue 18 wedge-grid targets on published.toml (5 mm/s, true force, mean of 10 seeds)\n"
       "  tuned: G %.4g, Ti %.4g, Td %.4g, b %.3g, feedforward x%.3g, integral within %.3g x "
-      "|F_ref| (tune --task slide --forces 10,5,1,0.5,0.2, 2 seeds, 50 Hz)\n"
+      "|F_ref|, braking curve to %.3g x |F_ref| beyond %.3g x |F_ref| (tune --task slide "
+      "--forces 10,5,1,0.5,0.2, 2 seeds, 50 Hz)\n"
       "  contact: k %.2f mN/mm, gap %.3f mm; a %.1f mm/s^2, L %.1f ms, v_max %.0f mm/s\n",
-      g.g, g.ti, g.td, g.setpoint_weight, g.feedforward_gain, g.integral_band,
-      c.stiffness_mn_per_mm, c.gap_mm, c.acceleration_mm_s2, 1e3 * c.latency_s,
+      g.g, g.ti, g.td, g.setpoint_weight, g.feedforward_gain, g.integral_band, 1 + g.braking_margin,
+      g.braking_band, c.stiffness_mn_per_mm, c.gap_mm, c.acceleration_mm_s2, 1e3 * c.latency_s,
       c.velocity_limit_mm_s);
   const auto verdict = [](bool met) { return met ? "met    " : "NOT met"; };
   for (const TargetRun& r : t.rates) {
     std::printf("  at %.0f Hz%s:\n", r.rate_hz, r.rate_hz == 50 ? "" : " (the same gains)");
     // The loop's own delay beside the command path's: a contact just after a reading is seen
-    // a period later, through the mean's half-window.
+    // a period later, through the mean's lag (its window is the period's last 10 of the 1 kHz
+    // samples, one at 1 kHz) and the newest sample's age.
     tuning::ContactGeometry loop = c;
-    loop.latency_s += 1.0 / r.rate_hz + 0.5 * 9 / 1000.0;
+    loop.latency_s +=
+        1.0 / r.rate_hz +
+        controller::smoothing_delay_s(controller::SmoothingKind::kMean,
+                                      std::min(10.0, 1000.0 / r.rate_hz), 1000.0, 0.0) +
+        1e-3;
     std::printf("    %-6s %-21s %-25s %-26s %-20s %s\n", "F_ref", "offset (<=5, 0.2: 15)",
                 "reach (<= published)", "bound: instant / loop", "overshoot (<= 20)",
                 "hold (<=2, 0.2: 5)");

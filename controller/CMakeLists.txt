@@ -5,6 +5,7 @@ add_library(ipamacs_controller
   control_program.cpp
   expression.cpp
   force_pid.cpp
+  in_flight_commands.cpp
   surface_feedforward.cpp
   gains_file.cpp
   log_writer.cpp

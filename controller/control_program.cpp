@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "controller/in_flight_commands.h"
 #include "controller/period_safety.h"
 #include "controller/position_tracking.h"
 #include "controller/surface_feedforward.h"
@@ -314,6 +315,7 @@ struct ControlProgram::Impl {
   std::vector<double> edges;
   std::vector<ForceSmoother> smoothers;
   std::vector<ForcePid> pids;
+  double reading_lag_s = 0.0;  // the smoothed force's lag behind the reading (braking curve)
   // Z's surface feedforward, when its gains ask for it (controller/surface_feedforward.h).
   std::optional<SurfaceFeedforward> feedforward;
   std::array<double, 2> tare{0, 0};
@@ -337,6 +339,7 @@ struct ControlProgram::Impl {
   long overruns_seen = 0;
   // The last velocity commanded per axis (NaN: none, or a move since).
   std::array<double, 3> last_velocity{NAN, NAN, NAN};
+  std::array<InFlightCommands, 3> in_flight;  // commands not yet acting (command latency)
 
   double profile_position(int a, double encoder) const {
     const double p = rig.axes[a]->profile_position_mm();
@@ -392,18 +395,22 @@ struct ControlProgram::Impl {
 
   // `acc`: the profile acceleration (and deceleration) the command is sent with.
   // Where the profile will be, relative to now, and how fast it will move when a command
-  // issued now acts: command_latency_s (the host's estimate) later, after ramping from its
-  // velocity now towards the last velocity commanded on the axis (or keeping its velocity
-  // after a move). Without a latency: now.
+  // issued now (clock time `now`) acts: command_latency_s (the host's estimate) later, after
+  // the commands still in flight on the axis have acted in turn (controller/in_flight_commands.h;
+  // none after a move: the profile keeps its velocity). Without a latency: now.
   struct Acting {
     double distance_mm = 0.0, velocity_mm_s = 0.0;
   };
-  Acting acting(int a, double v_act, double acc) const {
+  Acting acting(int a, double v_act, double acc, double now) {
     const double L = options.command_latency_s;
     if (!(L > 0)) return {0.0, v_act};
-    const double toward = std::isfinite(last_velocity[a]) ? last_velocity[a] : v_act;
-    return {type2_distance(toward, v_act, acc, L),
-            v_act + std::clamp(toward - v_act, -acc * L, acc * L)};
+    const InFlightCommands::Prediction p = in_flight[a].predict(now, v_act, acc, L);
+    return {p.distance_mm, p.velocity_mm_s};
+  }
+  // A velocity command issued at `now` on axis a (what acting() replays).
+  void sent(int a, double v, double now) {
+    last_velocity[a] = v;
+    if (options.command_latency_s > 0) in_flight[a].record(now + options.command_latency_s, v);
   }
 
   double clip_to_limits(int a, double v, double position, double acc, RunSummary& s) const {
@@ -581,6 +588,22 @@ ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFi
                              std::max<std::size_t>(per_period, 16), options.samples);
   }
   for (int a = 0; a < 3; ++a) m.pids.emplace_back(options.gains[a], options.pid_form, m.period);
+  // Commands in flight: at most L/T of them, one per period (and a late period's).
+  const auto in_flight = static_cast<std::size_t>(std::ceil(options.command_latency_s / m.period));
+  for (InFlightCommands& f : m.in_flight) f.reserve(in_flight + 4);
+  // The braking curve's plant (force_pid.h): the force mode's acceleration and the period a
+  // command holds; its lead each period (command_period) needs the smoothing's lag behind the
+  // reading: the window's centre, and the newest sample up to one sample period old.
+  const double period_samples = rate * m.period;
+  const double window = options.samples > 0
+                            ? std::min(static_cast<double>(options.samples), period_samples)
+                            : period_samples;
+  m.reading_lag_s =
+      smoothing_delay_s(options.smoothing, window, rate, options.cutoff_hz) + 1.0 / rate;
+  for (int a = 0; a < 3; ++a) {
+    if (!options.gains[a].braking_curve) continue;
+    m.pids[a].set_braking(rig.axes[a]->mode_acceleration_mm_s2(hw::MotionMode::kForce), m.period);
+  }
   if (options.gains[2].surface_feedforward) {
     m.feedforward.emplace(options.gains[2].feedforward_window_s, m.period,
                           options.gains[2].feedforward_gain);
@@ -817,6 +840,8 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
   const std::array<double, 3>& pos = reading.pos;
   const std::array<double, 2>& force = reading.force;
   const double now_local = reading.now_local;
+  // The clock time the period's commands are issued at (what the in-flight record counts in).
+  const double now_abs = when.t_pattern + std::max(now_local, t_local);
   for (int a = 0; a < 3; ++a) {
     hw::MotionAxis& axis = *m.rig.axes[a];
     const AxisMode& mode = p.axes[a];
@@ -842,6 +867,7 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       }
       if (speed > 0) axis.move_to(target, speed, acc, acc);
       m.last_velocity[a] = std::nan("");  // a move: its profile is the card's, not a velocity
+      m.in_flight[a].clear();
       continue;
     }
     const Expression& e = *m.expressions[static_cast<std::size_t>(pi)][a];
@@ -862,7 +888,7 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       const double x1 = m.target_at(pi, a, tau + T, t_exc, zero);
       const double x2 = m.target_at(pi, a, tau + 2 * T, t_exc, zero);
       const double x0 = m.target_at(pi, a, tau, t_exc, zero);
-      const Acting at = m.acting(a, v_act, acc);
+      const Acting at = m.acting(a, v_act, acc, now_abs);
       const double p_now = m.profile_position(a, pos[a]) + at.distance_mm;
       const double u = at.velocity_mm_s;
       // Without correction the law still plans under the acceleration limit; only the
@@ -875,7 +901,7 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       if (m.options.velocity_correction && !c.exact) ++s.uncorrectable;
       v = m.clip_to_limits(a, v, pos[a], acc, s);
       axis.set_velocity(v, acc, acc);
-      m.last_velocity[a] = v;
+      m.sent(a, v, now_abs);
       continue;
     }
     if (mode.kind == ModeKind::kFormula) {
@@ -885,7 +911,14 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       const ChannelCoefficients& coef = *coefficients(m.calibration, c);
       const double lim = m.options.force_velocity_limit_mm_s;
       const double k_f = coef.stiffness_mn_per_mm(coef.lever_arm_mm(pos[1]));
-      v_ref = m.pids[a].update(e(t_local), force[c], k_f, lim);
+      // The braking curve's lead: how far the stage moves towards the reference between the
+      // reading and this command acting (the velocity's sign towards it is the reference's).
+      double lead = 0.0;
+      if (m.options.gains[a].braking_curve) {
+        const double towards = e(t_local) >= 0 ? 1.0 : -1.0;
+        lead = towards * (v_act * m.reading_lag_s + m.acting(a, v_act, acc, now_abs).distance_mm);
+      }
+      v_ref = m.pids[a].update(e(t_local), force[c], k_f, lim, lead);
       if (a == 2 && m.feedforward) {
         // The lateral axes' commands of this period come first (axes in order X, Y, Z).
         m.feedforward->observe(pos[0], pos[1], pos[2], force[c], k_f);
@@ -903,15 +936,20 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       // latency L the commands still in flight act first; at 1 kHz with the twin's 16 ms, 16
       // of them: correcting against today's velocity would add each one's make-up again).
       const CorrectionResult r =
-          correct_type2(v_ref, m.acting(a, v_act, acc).velocity_mm_s, acc, T);
-      // The published program commanded v_ref where the correction had no root.
-      const bool published = mode.kind == ModeKind::kFormula;
+          correct_type2(v_ref, m.acting(a, v_act, acc, now_abs).velocity_mm_s, acc, T);
+      // The published program commanded v_ref where the correction had no root. So does the
+      // braking curve: it plans the profile itself, and the reachable extreme v_act ± a·T would
+      // cap each period's change at a·T, which the card's ramp, stepping only on its servo
+      // cycles, reaches early and then holds: at 1 kHz it braked at 90 % of a (54 of 60 mm/s²
+      // on the twin), past the curve's stop.
+      const bool published = mode.kind == ModeKind::kFormula ||
+                             (mode.kind == ModeKind::kForce && m.options.gains[a].braking_curve);
       v = r.exact || !published ? r.v_new_mm_s : v_ref;
       if (!r.exact) ++s.uncorrectable;
     }
     v = m.clip_to_limits(a, v, pos[a], acc, s);
     axis.set_velocity(v, acc, acc);
-    m.last_velocity[a] = v;
+    m.sent(a, v, now_abs);
   }
   if (k == 0 && m.options.trigger_with_motion) m.rig.camera->start(p.video_rate_hz, t_exc);
 }

@@ -1,5 +1,6 @@
 #include "controller/force_pid.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -40,6 +41,14 @@ void ForcePidGains::validate() const {
                                 std::to_string(feedforward_gain));
   }
   require_positive(feedforward_window_s, "force PID feedforward_window_s");
+  if (!(std::isfinite(braking_margin) && braking_margin >= 0)) {
+    throw std::invalid_argument("force PID braking_margin must be a finite number >= 0, got " +
+                                std::to_string(braking_margin));
+  }
+  if (!(braking_band > 0 && braking_band <= 1)) {
+    throw std::invalid_argument("force PID braking_band must be in (0, 1], got " +
+                                std::to_string(braking_band));
+  }
   if (!(std::isfinite(integral_band) && integral_band >= 0)) {
     throw std::invalid_argument("force PID integral_band must be a finite number >= 0, got " +
                                 std::to_string(integral_band));
@@ -61,8 +70,8 @@ ForcePid::ForcePid(const ForcePidGains& gains, PidForm form, double period_s,
   }
 }
 
-double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm,
-                        double v_limit_mm_s) {
+double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm, double v_limit_mm_s,
+                        double lead_mm) {
   const double err = f_ref_mn - f_sense_mn;
   if (!std::isfinite(err) || !(std::isfinite(k_mn_per_mm) && k_mn_per_mm > 0)) return 0;
   // The 2-DOF form: P on b·r − y, D on c·r − y (c = 0 with derivative_on_measurement); with
@@ -92,7 +101,44 @@ double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm,
     error_sum_ = sum_before;  // saturated the way the error pushes: do not integrate
     v = g * (p_err + error_sum_ / gains_.ti + d_term) / k_mn_per_mm / out_period_;
   }
+  if (gains_.braking_curve && brake_acceleration_ > 0 && f_ref_mn != 0.0) {
+    const double s = f_ref_mn > 0 ? 1.0 : -1.0;  // the velocity's sign towards the reference
+    const double r = std::abs(f_ref_mn), p = f_sense_mn * s;  // pressing magnitudes
+    const double lead = std::isfinite(lead_mm) ? lead_mm : 0.0;
+    const double d = std::max(0.0, ((1 + gains_.braking_margin) * r - p) / k_mn_per_mm - lead);
+    const double v_b = braking_velocity(d, brake_acceleration_, brake_delay_);
+    double curbed = v;
+    if (r - p > gains_.braking_band * r) {
+      curbed = s * v_b;  // far below the reference: the curve drives
+    } else if (v * s > v_b) {
+      curbed = s * v_b;  // towards the reference, never faster than the curve
+    }
+    if (curbed != v) {
+      error_sum_ = sum_before;  // the curve decided this period
+      v = curbed;
+    }
+  }
   return v;
+}
+
+double ForcePid::braking_velocity(double distance_mm, double acceleration_mm_s2, double delay_s) {
+  // v·D + v²/(2a) = d, the positive root without cancellation: 2d / (D + √(D² + 2d/a)).
+  if (!(distance_mm > 0)) return 0.0;
+  return 2 * distance_mm /
+         (delay_s + std::sqrt(delay_s * delay_s + 2 * distance_mm / acceleration_mm_s2));
+}
+
+void ForcePid::set_braking(double acceleration_mm_s2, double delay_s) {
+  if (!(std::isfinite(acceleration_mm_s2) && acceleration_mm_s2 >= 0)) {
+    throw std::invalid_argument("force PID braking acceleration must be finite and >= 0, got " +
+                                std::to_string(acceleration_mm_s2));
+  }
+  if (!(std::isfinite(delay_s) && delay_s >= 0)) {
+    throw std::invalid_argument("force PID braking delay must be finite and >= 0 s, got " +
+                                std::to_string(delay_s));
+  }
+  brake_acceleration_ = acceleration_mm_s2;
+  brake_delay_ = delay_s;
 }
 
 void ForcePid::reset() {

@@ -52,6 +52,27 @@
 //      Σ ← Σ + err·T/T₀   if |err| ≤ β·|r|,   else Σ unchanged      (β = 0: always, as published)
 //    Beside anti-windup (which stops integrating only at the velocity limit) this stops it
 //    wherever the error is large, whatever the velocity;
+//  - a braking curve for the approach (braking_curve; margin m = braking_margin, band
+//    β_b = braking_band): the force still to go towards the reference is a distance, and the
+//    stage must always be able to stop within it. With p = F_sense·sgn(r) the pressing force,
+//      d = max(0, ((1 + m)·|r| − p)/k − lead)
+//    is what is left when this command acts: lead (update()'s lead_mm, the caller's
+//    prediction) is how far the stage moves towards the reference between the reading and
+//    then — the commands still in flight, and the motion since the smoothed samples were
+//    taken. The command holds for D (set_braking(): the period) and the stage brakes at a
+//    (the mode's acceleration) after it, so towards the reference the velocity is at most
+//      v_b(d) = 2d / (D + √(D² + 2d/a))              (the root of v·D + v²/(2a) = d)
+//    and far below the reference (|r| − p > β_b·|r|: before the contact, the first rise) it is
+//    v_b itself, the fastest approach that still stops by (1 + m)·|r|; near the reference
+//    the PID's velocity, limited by v_b. Before the contact (p = 0, lead = v·(δ + L) at the
+//    steady speed v, δ the smoothing's delay, L the command latency) the approach speed is
+//    the root of v·(D + δ + L) + v²/(2a) = (1 + m)·|r|/k, the bound of
+//    tuning/approach_bound.h at this rate. Because lead is predicted rather than waited for,
+//    the loop on d has no delay beyond the hold: near d = 0, v_b ≈ d/D and d falls to zero in
+//    one period instead of ringing as a delayed loop of gain 1/D would (a curve taken from the
+//    measured distance alone, with D = T + δ + L, overshot its own margin by 3–10 % of the
+//    reference at 1 kHz). A period the curve decides does not add to the integral. Pressing
+//    too hard, the PID's velocity is left alone;
 //  - surface feedforward (surface_feedforward, feedforward_gain, feedforward_window_s): read
 //    by the control program, not by this class (controller/surface_feedforward.h).
 //
@@ -81,6 +102,10 @@ struct ForcePidGains {
   bool derivative_on_measurement = false;  ///< D on −F_sense instead of the error
   /// Integrate only while |err| ≤ integral_band·|F_ref| (0: always, the published law), ≥ 0.
   double integral_band = 0.0;
+  /// The approach's braking curve (see the header; needs ForcePid::set_braking()).
+  bool braking_curve = false;
+  double braking_margin = 0.0;  ///< m: aim the curve at (1 + m)·|F_ref|, ≥ 0
+  double braking_band = 0.5;  ///< β_b: the curve drives while |F_ref| − p > β_b·|F_ref|, (0, 1]
   /// Z only: feed the Z motion the surface demands forward (controller/surface_feedforward.h).
   bool surface_feedforward = false;
   double feedforward_gain = 1.0;      ///< × the estimated slope's velocity, [0, 2]
@@ -89,7 +114,7 @@ struct ForcePidGains {
   /// Any option beyond the published law's G, Ti, Td, anti-windup and schedule.
   bool beyond_published() const {
     return setpoint_weight != 1.0 || derivative_on_measurement || surface_feedforward ||
-           integral_band != 0.0;
+           integral_band != 0.0 || braking_curve;
   }
 
   /// Throws std::invalid_argument naming the first field out of range.
@@ -118,8 +143,19 @@ class ForcePid {
   /// One period: F_ref and F_sense [mN], k [mN/mm] at the current lever arm → velocity [mm/s],
   /// before velocity limits and correction (v_limit [mm/s] is the limit the caller will
   /// clamp to; only anti-windup uses it). Never throws.
+  /// lead_mm: the braking curve's lead (see the header) [mm, towards the reference]; only the
+  /// curve reads it.
   double update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm,
-                double v_limit_mm_s = HUGE_VAL);
+                double v_limit_mm_s = HUGE_VAL, double lead_mm = 0.0);
+
+  /// The braking curve's plant: the acceleration a [mm/s²] the stage brakes with in this mode
+  /// and the time D [s] a command holds before the next can act (the period). Without it (or
+  /// a = 0) the curve is off whatever the gains say. Throws std::invalid_argument unless a is
+  /// finite and ≥ 0 and D finite and ≥ 0.
+  void set_braking(double acceleration_mm_s2, double delay_s);
+
+  /// The braking curve v_b(d) of the header [mm/s] for d ≥ 0 mm, a > 0, D ≥ 0.
+  static double braking_velocity(double distance_mm, double acceleration_mm_s2, double delay_s);
 
   /// Clears the integral and the previous error (next update is a "first period" again).
   void reset();
@@ -137,6 +173,8 @@ class ForcePid {
   double sum_step_;    // what one period adds to error_sum_ per mN: T/T₀ (1 if published)
   double out_period_;  // disp → v divisor: T₀ (T if published)
   DerivativeStart start_;
+  double brake_acceleration_ = 0;  // 0: no braking curve
+  double brake_delay_ = 0;
   double error_sum_ = 0;
   double error_prev_ = 0;
   bool first_ = true;

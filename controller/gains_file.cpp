@@ -85,7 +85,8 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
         }
       } else if (name == "setpoint_weight" || name == "derivative_on_measurement" ||
                  name == "surface_feedforward" || name == "feedforward_gain" ||
-                 name == "feedforward_window_s" || name == "integral_band") {
+                 name == "feedforward_window_s" || name == "integral_band" ||
+                 name == "braking_curve" || name == "braking_margin" || name == "braking_band") {
         if (version < 2) {
           r.fail(r.at(gk.source()) + label +
                  ": an option beyond the published law; the file needs version = 2 at its top");
@@ -101,6 +102,18 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
           gains.surface_feedforward = r.boolean(gv, label);
           if (gains.surface_feedforward && axis != 2) {
             r.fail(gat + "the surface feedforward is for the Z (normal force) axis only");
+          }
+        } else if (name == "braking_curve") {
+          gains.braking_curve = r.boolean(gv, label);
+        } else if (name == "braking_margin") {
+          gains.braking_margin = r.real(gv, label);
+          if (!(gains.braking_margin >= 0.0) || !std::isfinite(gains.braking_margin)) {
+            r.fail(gat + "expected a finite number >= 0 (a fraction of |F_ref|)");
+          }
+        } else if (name == "braking_band") {
+          gains.braking_band = r.real(gv, label);
+          if (!(gains.braking_band > 0.0 && gains.braking_band <= 1.0)) {
+            r.fail(gat + "expected a number in (0, 1] (a fraction of |F_ref|)");
           }
         } else if (name == "integral_band") {
           gains.integral_band = r.real(gv, label);
@@ -119,10 +132,12 @@ GainsFile parse_gains_file(const std::string& text, const std::string& source) {
           }
         }
       } else {
-        r.fail(r.at(gk.source()) + "unknown key '" + name + "' in [" + k +
-               "] (expected g, ti, td, anti_windup, schedule_factor, schedule_band_mn; version "
-               "2 also setpoint_weight, derivative_on_measurement, surface_feedforward, "
-               "feedforward_gain, feedforward_window_s, integral_band)");
+        r.fail(
+            r.at(gk.source()) + "unknown key '" + name + "' in [" + k +
+            "] (expected g, ti, td, anti_windup, schedule_factor, schedule_band_mn; version "
+            "2 also setpoint_weight, derivative_on_measurement, surface_feedforward, "
+            "feedforward_gain, feedforward_window_s, integral_band, braking_curve, braking_margin, "
+            "braking_band)");
       }
     }
     try {

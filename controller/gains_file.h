@@ -19,6 +19,9 @@
 //   feedforward_gain = 1.0           # [0, 2]
 //   feedforward_window_s = 0.5       # the slope estimate's forgetting time [s]
 //   integral_band = 0.0              # integrate only while |err| <= this x |F_ref| (0: always)
+//   braking_curve = false            # the approach's braking curve (controller/force_pid.h)
+//   braking_margin = 0.0             # aim it at (1 + this) x |F_ref|
+//   braking_band = 0.5               # the curve drives while |F_ref| - F > this x |F_ref|
 // A version-1 file that uses them is refused at the key, naming the version it needs.
 //
 // Axes not given keep the published gains (G = 0.3555, Ti = 107, Td = 0.01983).

@@ -33,6 +33,12 @@ SmoothingKind parse_smoothing_kind(const std::string& text) {
                               "' (expected mean, median or lowpass)");
 }
 
+double smoothing_delay_s(SmoothingKind kind, double window_samples, double sample_rate_hz,
+                         double cutoff_hz) {
+  const double window = (std::max(window_samples, 1.0) - 1) / (2 * sample_rate_hz);
+  return kind == SmoothingKind::kLowPass ? window + 1 / (2 * M_PI * cutoff_hz) : window;
+}
+
 const char* smoothing_kind_name(SmoothingKind kind) {
   switch (kind) {
     case SmoothingKind::kMean:

@@ -38,6 +38,12 @@ SmoothingKind parse_smoothing_kind(const std::string& text);
 /// The name parse_smoothing_kind() accepts.
 const char* smoothing_kind_name(SmoothingKind kind);
 
+/// How late the smoothed value is behind the newest sample [s], to first order: a window of m
+/// samples at rate f_s is centred (m − 1)/(2·f_s) back; the low-pass adds its time constant
+/// 1/(2π·f_c). window_samples ≥ 1, sample_rate_hz > 0, cutoff_hz > 0 for kLowPass.
+double smoothing_delay_s(SmoothingKind kind, double window_samples, double sample_rate_hz,
+                         double cutoff_hz);
+
 class ForceSmoother {
  public:
   /// cutoff_hz is used by kLowPass only. Throws std::invalid_argument (see above).

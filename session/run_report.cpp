@@ -98,6 +98,10 @@ std::string format_run_start(const RunSession& session) {
       extra += core::format(", 2-DOF b %.4g%s", g.setpoint_weight,
                             g.derivative_on_measurement ? " (D on the measurement)" : "");
     }
+    if (g.braking_curve) {
+      extra += core::format(", braking curve to %.4g x |F_ref| beyond %.4g x |F_ref|",
+                            1 + g.braking_margin, g.braking_band);
+    }
     if (g.integral_band > 0.0) {
       extra += core::format(", integral within %.4g x |F_ref|", g.integral_band);
     }

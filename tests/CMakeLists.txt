@@ -40,6 +40,7 @@ add_executable(controller_tests
   controller/control_program_test.cpp
   controller/expression_test.cpp
   controller/force_pid_test.cpp
+  controller/in_flight_commands_test.cpp
   controller/surface_feedforward_test.cpp
   controller/gains_file_test.cpp
   controller/pattern_file_test.cpp

@@ -40,10 +40,13 @@ const Fields<ForcePidGains>& gains_fields() {
        {"setpoint_weight", &ForcePidGains::setpoint_weight},
        {"feedforward_gain", &ForcePidGains::feedforward_gain},
        {"feedforward_window_s", &ForcePidGains::feedforward_window_s},
-       {"integral_band", &ForcePidGains::integral_band}},
+       {"integral_band", &ForcePidGains::integral_band},
+       {"braking_margin", &ForcePidGains::braking_margin},
+       {"braking_band", &ForcePidGains::braking_band}},
       {{"anti_windup", &ForcePidGains::anti_windup},
        {"derivative_on_measurement", &ForcePidGains::derivative_on_measurement},
-       {"surface_feedforward", &ForcePidGains::surface_feedforward}}};
+       {"surface_feedforward", &ForcePidGains::surface_feedforward},
+       {"braking_curve", &ForcePidGains::braking_curve}}};
   return f;
 }
 

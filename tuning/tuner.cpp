@@ -118,6 +118,11 @@ ForcePidGains gains_at(const std::vector<double>& x, const TuneOptions& o) {
     g.setpoint_weight = std::clamp(x[i++], 0.0, 1.0);
   }
   if (o.integral_band) g.integral_band = std::pow(10.0, x[i++]);
+  if (o.braking_curve) {
+    g.braking_curve = true;
+    g.braking_margin = std::max(0.0, x[i++]);
+    g.braking_band = std::clamp(x[i++], 1e-3, 1.0);
+  }
   return g;
 }
 
@@ -130,6 +135,10 @@ std::vector<double> point_of(const ForcePidGains& g, const TuneOptions& o) {
   if (o.feedforward) x.push_back(g.surface_feedforward ? g.feedforward_gain : 1.0);
   if (o.two_dof) x.push_back(g.setpoint_weight);
   if (o.integral_band) x.push_back(std::log10(g.integral_band > 0 ? g.integral_band : 1.0));
+  if (o.braking_curve) {
+    x.push_back(g.braking_margin);
+    x.push_back(g.braking_band);
+  }
   return x;
 }
 
@@ -182,6 +191,10 @@ void search_box(const TuneOptions& options, std::vector<double>& lo, std::vector
   if (options.two_dof) lo.push_back(0.0), hi.push_back(1.0);
   if (options.integral_band) {
     lo.push_back(std::log10(b.integral_band_min)), hi.push_back(std::log10(b.integral_band_max));
+  }
+  if (options.braking_curve) {
+    lo.insert(lo.end(), {b.braking_margin_min, b.braking_band_min});
+    hi.insert(hi.end(), {b.braking_margin_max, b.braking_band_max});
   }
 }
 
@@ -240,6 +253,13 @@ void GainBounds::validate() const {
   }
   if (!(factor_min >= 1.0 && factor_max >= factor_min)) {
     throw std::invalid_argument("tune: schedule factor bounds: 1 <= min <= max");
+  }
+  if (!(braking_margin_min >= 0.0 && braking_margin_max >= braking_margin_min)) {
+    throw std::invalid_argument("tune: braking margin bounds: 0 <= min <= max");
+  }
+  if (!(braking_band_min > 0.0 && braking_band_max <= 1.0 &&
+        braking_band_max >= braking_band_min)) {
+    throw std::invalid_argument("tune: braking band bounds: 0 < min <= max <= 1");
   }
   if (!(integral_band_min > 0.0 && integral_band_max >= integral_band_min)) {
     throw std::invalid_argument("tune: integral band bounds: 0 < min <= max");
@@ -655,6 +675,10 @@ std::string TuneResult::report() const {
       if (e.gains.integral_band > 0.0) {
         out += core::format(" [integral within %.3g x |F_ref|]", e.gains.integral_band);
       }
+      if (e.gains.braking_curve) {
+        out += core::format(" [braking curve to %.3g x |F_ref| beyond %.3g x |F_ref|]",
+                            1 + e.gains.braking_margin, e.gains.braking_band);
+      }
       out += e.unstable_runs ? "  (runs TRIPPED a limit)\n" : "\n";
     };
     out += "  task: " + task + " (metrics on the true force, mean over the seeds)\n";
@@ -725,6 +749,11 @@ std::string gains_file_text(const TuneResult& r, const ForceStepProblem& p) {
         g.surface_feedforward ? "true" : "false", g.feedforward_gain, g.feedforward_window_s);
     out += key(core::format("integral_band = %.10g", g.integral_band),
                "integrate only while |error| <= this x |F_ref| (0: always)");
+    out += core::format("braking_curve = %s\n", g.braking_curve ? "true" : "false");
+    out += key(core::format("braking_margin = %.10g", g.braking_margin),
+               "the braking curve aims at (1 + this) x |F_ref|");
+    out += key(core::format("braking_band = %.10g", g.braking_band),
+               "it drives while |F_ref| - F > this x |F_ref|");
   }
   return out;
 }

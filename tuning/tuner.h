@@ -9,7 +9,8 @@
 // with `schedule` also (log₁₀ s, log₁₀ e_s) of the gain schedule (force_pid.h), with
 // `feedforward` the surface feedforward's gain ∈ [0, 1.5], with `two_dof` the set-point weight
 // b ∈ [0, 1] (derivative on the measurement), with `integral_band` log₁₀ β of the integral
-// separation (force_pid.h) in [integral_band_min, integral_band_max];
+// separation (force_pid.h) in [integral_band_min, integral_band_max], with `braking_curve` the
+// curve's margin m and band β_b (force_pid.h);
 // `anti_windup` switches conditional integration on for every candidate;
 // a global stage (DIRECT-L by default; CRS2, MLSL or ISRES selectable) with an
 // evaluation budget, then a local derivative-free polish (BOBYQA or Sbplx) from the
@@ -57,7 +58,9 @@ struct GainBounds {
   double td_min = 0.0, td_max = 0.1;           ///< s
   double factor_min = 1.0, factor_max = 10.0;  ///< gain schedule factor s
   double band_min_mn = 0.05, band_max_mn = 20.0;
-  double integral_band_min = 0.02, integral_band_max = 1.0;  ///< β, a fraction of |F_ref|
+  double integral_band_min = 0.02, integral_band_max = 1.0;   ///< β, a fraction of |F_ref|
+  double braking_margin_min = 0.0, braking_margin_max = 0.3;  ///< the braking curve's m
+  double braking_band_min = 0.05, braking_band_max = 1.0;     ///< and its β_b
   void validate() const;
 };
 
@@ -130,6 +133,9 @@ struct TuneOptions {
   /// Integral separation for every candidate, its band β searched in [integral_band_min,
   /// integral_band_max] on a log scale (controller/force_pid.h).
   bool integral_band = false;
+  /// The approach's braking curve for every candidate, its margin and band searched
+  /// (controller/force_pid.h).
+  bool braking_curve = false;
   int threads = 0;  ///< 0: one per core
   /// Multi-start global stage (see the header; 0: the global algorithm, then the polish).
   int starts = 0;

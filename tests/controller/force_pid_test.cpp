@@ -343,3 +343,82 @@ TEST(ForcePidExtensions, IntegralSeparationIntegratesOnlyInsideTheBand) {
 
 }  // namespace
 }  // namespace ipamacs::controller
+
+namespace ipamacs::controller {
+namespace {
+
+// The braking curve: v_b(d) = 2d/(D + √(D² + 2d/a)) is the root of v·D + v²/(2a) = d. With
+// D = 20 ms and a = 50 mm/s²: d = 0.12 mm gives √13 − 1 (v² + 2v − 12 = 0), d = 0.15 mm
+// gives exactly 3 (√(0.0004 + 0.006) = 0.08), d = 0.6 mm gives 6.8102497.
+TEST(ForcePidExtensions, BrakingVelocityIsTheRootOfTheStoppingDistance) {
+  EXPECT_NEAR(ForcePid::braking_velocity(0.12, 50, 0.02), std::sqrt(13.0) - 1, 1e-12);
+  EXPECT_NEAR(ForcePid::braking_velocity(0.15, 50, 0.02), 3.0, 1e-12);
+  for (double d : {1e-6, 0.01, 0.6, 3.0}) {
+    const double v = ForcePid::braking_velocity(d, 50, 0.02);
+    EXPECT_NEAR(v * 0.02 + v * v / 100, d, 1e-12 * (1 + d)) << d;
+  }
+  EXPECT_EQ(ForcePid::braking_velocity(0.0, 50, 0.02), 0.0);
+  EXPECT_EQ(ForcePid::braking_velocity(-1.0, 50, 0.02), 0.0);
+  EXPECT_NEAR(ForcePid::braking_velocity(0.12, 50, 0.0), std::sqrt(12.0), 1e-12);  // √(2ad)
+}
+
+// F_ref = −1 mN (pressing reads negative), k = 2 mN/mm, margin 0.2, band 0.5, a = 50, D = 20 ms.
+//  - far below (F = 0): d = 1.2/2 = 0.6 mm, v = −v_b(0.6) = −6.8102497 whatever the PID asks,
+//    and the integral does not grow; with a lead of 0.1 mm, d = 0.5 mm: −6.1414284;
+//  - near (F = −0.9): d = 0.3/2 = 0.15 mm, v_b = 3; hand gains G = 0.5 (12.5 mm/s per mN at
+//    k = 2, T₀ = 20 ms), Ti = 4: the PID asks 12.5·(−0.1 − 0.025) = −1.5625, inside the curve,
+//    so that, and the integral grows by −0.1; at G = 2 it asks 50·(−0.1 − 0.025) = −6.25:
+//    clamped to −3, the integral unchanged;
+//  - pressing too hard (F = −1.5): the PID's retraction 12.5·(0.5 + 0.125) = +7.8125 stands;
+//  - without set_braking() the gains' curve does nothing.
+TEST(ForcePidExtensions, BrakingCurveDrivesFarAndLimitsNear) {
+  ForcePidGains g{0.5, 4.0, 0.0};
+  g.braking_curve = true;
+  g.braking_margin = 0.2;
+  g.braking_band = 0.5;
+  {
+    ForcePid pid(g, PidForm::kRateIndependent, 0.02);
+    pid.set_braking(50, 0.02);
+    EXPECT_NEAR(pid.update(-1.0, 0.0, kK), -6.810249675906654, 1e-12);
+    EXPECT_EQ(pid.error_sum(), 0.0);
+    EXPECT_NEAR(pid.update(-1.0, 0.0, kK, HUGE_VAL, 0.1), -6.1414284285428495, 1e-12);
+    EXPECT_EQ(pid.error_sum(), 0.0);
+  }
+  {
+    ForcePid pid(g, PidForm::kRateIndependent, 0.02);
+    pid.set_braking(50, 0.02);
+    EXPECT_NEAR(pid.update(-1.0, -0.9, kK), -1.5625, 1e-12);
+    EXPECT_NEAR(pid.error_sum(), -0.1, 1e-15);
+  }
+  {
+    ForcePidGains strong = g;
+    strong.g = 2.0;
+    ForcePid pid(strong, PidForm::kRateIndependent, 0.02);
+    pid.set_braking(50, 0.02);
+    EXPECT_NEAR(pid.update(-1.0, -0.9, kK), -3.0, 1e-12);
+    EXPECT_EQ(pid.error_sum(), 0.0);
+  }
+  {
+    ForcePid pid(g, PidForm::kRateIndependent, 0.02);
+    pid.set_braking(50, 0.02);
+    EXPECT_NEAR(pid.update(-1.0, -1.5, kK), 7.8125, 1e-12);
+  }
+  {
+    ForcePid pid(g, PidForm::kRateIndependent, 0.02);  // no plant: the PID alone
+    EXPECT_NEAR(pid.update(-1.0, 0.0, kK), 12.5 * (-1.0 - 0.25), 1e-12);
+  }
+  ForcePid pid(g, PidForm::kRateIndependent, 0.02);
+  EXPECT_THROW(pid.set_braking(-1, 0.02), std::invalid_argument);
+  EXPECT_THROW(pid.set_braking(50, NAN), std::invalid_argument);
+  ForcePidGains bad = g;
+  bad.braking_margin = -0.1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = g, bad.braking_band = 0.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad = g, bad.braking_band = 1.5;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  EXPECT_TRUE(g.beyond_published());
+}
+
+}  // namespace
+}  // namespace ipamacs::controller

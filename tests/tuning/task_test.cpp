@@ -10,6 +10,7 @@
 
 #include "model/rig_file.h"
 #include "model/rig_table.h"
+#include "tuning/approach_bound.h"
 #include "tuning/tuner.h"
 #include "tuning/validation.h"
 #include "tuning/variants.h"
@@ -163,6 +164,49 @@ TEST(TuneTask, VelocityCorrectionStartsFromTheVelocityWhenTheCommandActs) {
   EXPECT_GT(stale, 200.0) << stale;
   EXPECT_NEAR(acting, uncorrected, 5.0) << acting << " vs uncorrected " << uncorrected;
   EXPECT_LT(uncorrected, 100.0);
+}
+
+// The braking curve (controller/force_pid.h) on the twin, noise-free, published gains: the stage
+// approaches at the fastest speed that can still stop by (1 + m)·F_ref and brakes in time, so
+// the overshoot stays within the margin m = 10 % (+1 point for what the curve does not model:
+// the beam's lag, the contact's compliance) at 10 and 5 mN, at 50 Hz and at 1 kHz — where the
+// commands in flight are replayed (controller/in_flight_commands.h) and, where the correction
+// has no root, the curve's own velocity is sent (the reachable extreme braked at 90 % of a).
+// The reach is then within 20 % of the bound of tuning/approach_bound.h with the loop's delay.
+TEST(TuneTask, BrakingCurveStopsWithinItsMarginAtEveryRate) {
+  TuneTask t;
+  t.kind = TaskKind::kSlide;
+  t.forces_mn = {10.0, 5.0};
+  model::RigParams rig = model::parse_rig_params(
+      model::protocol_overlay_text(kSource + "/data/rig/published.toml", "wedge", "wedge",
+                                   model::kWedgeEnvironmentToml),
+      "overlay");
+  rig.sensor.noise_enabled = false;
+  const controller::CalibrationFile cal =
+      controller::load_calibration_file(kSource + "/data/calibration/published_needle.calib");
+  controller::ForcePidGains g;
+  g.braking_curve = true;
+  g.braking_margin = 0.1;
+  g.braking_band = 0.5;
+  ContactGeometry contact;
+  contact.acceleration_mm_s2 = rig.stages[2].force_acceleration();
+  contact.velocity_limit_mm_s = 10.0;
+  contact = measure_contact(rig, contact);
+  for (double rate : {50.0, 1000.0}) {
+    controller::ControlOptions c;
+    c.frequency_hz = rate;
+    c.command_latency_s = rig.command_path.latency_s;
+    const TaskResult r = run_task(rig, cal, c, t, g, 1);
+    ContactGeometry loop = contact;
+    loop.latency_s = rig.command_path.latency_s + 1 / rate + (rate < 100 ? 0.0055 : 0.001);
+    for (const TaskRunMetrics& m : r.runs) {
+      EXPECT_FALSE(m.tripped);
+      EXPECT_LE(m.overshoot_pct, 11.0) << m.label << " at " << rate << " Hz";
+      const double bound = fastest_reach_s(loop, m.reference_mn, 0.1);
+      EXPECT_GE(m.reach_s, 0.95 * bound) << m.label << " at " << rate << " Hz";
+      EXPECT_LE(m.reach_s, 1.2 * bound) << m.label << " at " << rate << " Hz, bound " << bound;
+    }
+  }
 }
 
 TEST(TuneTask, CostPenaltiesAndErrors) {
