@@ -81,13 +81,13 @@ struct ControlOptions {
   /// `[command_path] latency_s` as `fit rig` finds it; `--command-latency`). The
   /// position-tracking law plans from where the profile will be when its command acts — the
   /// profile state now carried on for this long while the commands still in flight act in turn
-  /// (controller/in_flight_commands.h) — and for the period after that; a law that plans from "now" against a late command overcorrects by
-  /// the distance it travels meanwhile, and rings (docs/control_laws.md#modes). The type-II
-  /// velocity correction of force feedback starts from the velocity the stage will have
-  /// then, too: from the velocity now, each of the commands in flight (16 at 1 kHz on the
-  /// twin) makes up the same ramp deficit again, and the force loop overshoots by hundreds
-  /// of per cent; the braking curve (force_pid.h) takes its lead from the same replay.
-  /// 0: commands act when issued.
+  /// (controller/in_flight_commands.h) — and for the period after that; a law that plans from "now"
+  /// against a late command overcorrects by the distance it travels meanwhile, and rings
+  /// (docs/control_laws.md#modes). The type-II velocity correction of force feedback starts from
+  /// the velocity the stage will have then, too: from the velocity now, each of the commands in
+  /// flight (16 at 1 kHz on the twin) makes up the same ramp deficit again, and the force loop
+  /// overshoots by hundreds of per cent; the braking curve (force_pid.h) takes its lead from the
+  /// same replay. 0: commands act when issued.
   double command_latency_s = 0.0;
   /// Stop all axes and end the run when an axis' tracking error exceeds this [mm] (0: never,
   /// the default: tracking error is measured, not enforced; `--max-tracking-error`).
