@@ -188,8 +188,9 @@ std::string wedge_rerun_command(const WedgeGridCliOptions& o, const experiments:
                                 const std::filesystem::path& dir, const std::string& name) {
   const controller::ControlOptions& c = o.grid.control;
   char freq[160];
-  std::snprintf(freq, sizeof freq, " --freq %g --filter %s --samples %zu --cutoff %g",
-                c.frequency_hz, o.filter.c_str(), c.samples, c.cutoff_hz);
+  std::snprintf(freq, sizeof freq, " --freq %g --filter %s --samples %zu --cutoff %g%s",
+                c.frequency_hz, o.filter.c_str(), c.samples, c.cutoff_hz,
+                c.smoothing_across_periods ? " --across-periods" : "");
   return "ipamacs run " + (dir / (name + ".txt")).string() + " --rig " + o.grid.rig_file +
          " --calib " + o.grid.calibration_file + (g.file.empty() ? "" : " --gains " + g.file) +
          freq + (o.no_correction ? " --no-velocity-correction" : "") +
@@ -617,6 +618,9 @@ void add_experiment(CLI::App& app) {
   wg->add_option("--samples", w->grid.control.samples,
                  "Use the last N samples of each period (0: all)")
       ->capture_default_str();
+  wg->add_flag("--across-periods", w->grid.control.smoothing_across_periods,
+               "The --samples window spans period boundaries: the newest N samples (the same N ms "
+               "at any rate) instead of the period's own (one per period at 1 kHz)");
   wg->add_option("--cutoff", w->grid.control.cutoff_hz, "Low-pass cut-off [Hz]")
       ->check(positive_number())
       ->capture_default_str();

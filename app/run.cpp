@@ -87,7 +87,8 @@ nlohmann::json run_json(const session::RunSession& session, const session::Sessi
   j["frequency_hz"] = c.frequency_hz;
   j["smoothing"] = {{"kind", controller::smoothing_kind_name(c.smoothing)},
                     {"samples", c.samples},
-                    {"cutoff_hz", c.cutoff_hz}};
+                    {"cutoff_hz", c.cutoff_hz},
+                    {"across_periods", c.smoothing_across_periods}};
   j["velocity_correction"] = c.velocity_correction;
   j["formula_law"] = s.formula_law;
   j["pid_form"] = c.pid_form == controller::PidForm::kPublished ? "published" : "rate-independent";

@@ -55,6 +55,9 @@ void add_run_options(CLI::App& cmd, RunOptions& cli) {
       ->capture_default_str();
   cmd.add_option("--samples", c.samples, "Use the last N samples of each period (0: all)")
       ->capture_default_str();
+  cmd.add_flag("--across-periods", c.smoothing_across_periods,
+               "The --samples window spans period boundaries: the newest N samples (the same N ms "
+               "at any rate) instead of the period's own (one per period at 1 kHz)");
   cmd.add_option("--cutoff", c.cutoff_hz, "Low-pass cut-off [Hz]")
       ->check(positive_number())
       ->capture_default_str();

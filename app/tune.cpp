@@ -65,6 +65,7 @@ struct TuneCliOptions {
   bool two_dof = false;
   bool integral_band = false;
   bool braking_curve = false;
+  bool across_periods = false;
   double command_latency_s = 0.0;
   std::string out;
   std::string plot;
@@ -337,6 +338,7 @@ void run_tune(const TuneCliOptions& o) {
   p.control.samples = o.samples;
   p.control.cutoff_hz = o.cutoff_hz;
   p.control.command_latency_s = o.command_latency_s;
+  p.control.smoothing_across_periods = o.across_periods;
   if (o.published_pid) p.control.pid_form = controller::PidForm::kPublished;
   p.validate();
 
@@ -500,6 +502,9 @@ void add_tune(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--samples", o->samples, "Smoothing over the last N samples")
       ->capture_default_str();
+  cmd->add_flag("--across-periods", o->across_periods,
+                "The --samples window spans period boundaries: the newest N samples (the same N ms "
+                "at any rate) instead of the period's own (one per period at 1 kHz)");
   cmd->add_option("--cutoff", o->cutoff_hz, "Low-pass cut-off [Hz]")->capture_default_str();
   cmd->add_flag("--published-pid", o->published_pid, "Tune the literal period-bound law");
   cmd->add_option("--objective", o->objective,

@@ -7,11 +7,11 @@
 // printed as a counter (target ≤ 8 %).
 // Then the wedge-grid targets (BM_TwinWedgeTargets): the gains tuned on all five forces
 // (tune --task slide --forces 10,5,1,0.5,0.2 --seeds 2 --feedforward --two-dof --anti-windup
-// --integral-band --braking-curve --command-latency L --max-overshoot 20, L the twin's command
-// latency), scored with the published gains over 10 seeds at 50 Hz and, unchanged, at 1 kHz,
-// each target met or not, beside the fastest reach any controller that does not know where the
-// surface is can have with ≤ 20 % overshoot (tuning/approach_bound.h).
-// Run: build/release/bench/tune_task_bench
+// --integral-band --braking-curve --command-latency L --across-periods --max-overshoot 20, L the
+// twin's command latency), scored with the published gains over 10 seeds at 50 Hz and, unchanged,
+// at 1 kHz, each target met or not, beside the fastest reach any controller that does not know
+// where the surface is can have with ≤ 20 % overshoot (tuning/approach_bound.h). Run:
+// build/release/bench/tune_task_bench
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -122,6 +122,7 @@ void BM_TwinWedgeTargets(benchmark::State& state) {
   for (auto _ : state) {
     Setup s = make_setup();
     s.problem.control.command_latency_s = s.problem.rig.command_path.latency_s;
+    s.problem.control.smoothing_across_periods = true;  // the same 10 ms window at 1 kHz
     s.options.task.forces_mn = {10, 5, 1, 0.5, 0.2};
     s.options.seeds = 2;
     s.options.variants.clear();
@@ -170,11 +171,9 @@ void print_twin_targets() {
     // a period later, through the mean's lag (its window is the period's last 10 of the 1 kHz
     // samples, one at 1 kHz) and the newest sample's age.
     tuning::ContactGeometry loop = c;
-    loop.latency_s +=
+    loop.sensing_delay_s =
         1.0 / r.rate_hz +
-        controller::smoothing_delay_s(controller::SmoothingKind::kMean,
-                                      std::min(10.0, 1000.0 / r.rate_hz), 1000.0, 0.0) +
-        1e-3;
+        controller::smoothing_delay_s(controller::SmoothingKind::kMean, 10.0, 1000.0, 0.0) + 1e-3;
     std::printf("    %-6s %-21s %-25s %-26s %-20s %s\n", "F_ref", "offset (<=5, 0.2: 15)",
                 "reach (<= published)", "bound: instant / loop", "overshoot (<= 20)",
                 "hold (<=2, 0.2: 5)");
@@ -199,7 +198,8 @@ void print_twin_targets() {
   std::printf(
       "  bound: the fastest reach of any controller that does not know where the surface is and\n"
       "  keeps the overshoot <= 20 %% (tuning/approach_bound.h), sensing the contact at once\n"
-      "  (instant) or a period and the mean's half-window late (loop); later than the published\n"
+      "  (instant) or, at worst, a period and the mean's lag late (loop); later than the "
+      "published\n"
       "  gains' reach: no controller meets both the reach and the overshoot target (never), or\n"
       "  none at this rate (not here).\n");
 }

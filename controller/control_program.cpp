@@ -585,7 +585,8 @@ ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFi
   m.held_edges.resize(m.edges.size());
   for (int c = 0; c < 2; ++c) {
     m.smoothers.emplace_back(options.smoothing, m.period, options.cutoff_hz,
-                             std::max<std::size_t>(per_period, 16), options.samples);
+                             std::max<std::size_t>(per_period, 16), options.samples,
+                             options.smoothing_across_periods && options.samples > 0);
   }
   for (int a = 0; a < 3; ++a) m.pids.emplace_back(options.gains[a], options.pid_form, m.period);
   // Commands in flight: at most L/T of them, one per period (and a late period's).
@@ -595,9 +596,10 @@ ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFi
   // command holds; its lead each period (command_period) needs the smoothing's lag behind the
   // reading: the window's centre, and the newest sample up to one sample period old.
   const double period_samples = rate * m.period;
-  const double window = options.samples > 0
-                            ? std::min(static_cast<double>(options.samples), period_samples)
-                            : period_samples;
+  const double window = options.samples == 0 ? period_samples
+                        : options.smoothing_across_periods
+                            ? static_cast<double>(options.samples)
+                            : std::min(static_cast<double>(options.samples), period_samples);
   m.reading_lag_s =
       smoothing_delay_s(options.smoothing, window, rate, options.cutoff_hz) + 1.0 / rate;
   for (int a = 0; a < 3; ++a) {

@@ -69,6 +69,10 @@ struct ControlOptions {
   /// Use the last N samples of each period (0: all). 10 of the 20 a 1 kHz DAQ gives at 50 Hz
   /// (`--samples`).
   std::size_t samples = 10;
+  /// The window is the newest `samples` samples across period boundaries (a moving window:
+  /// the same 10 ms at 50 Hz and at 1 kHz) instead of the period's own (one at 1 kHz);
+  /// identical wherever a period brings `samples` or more (`--across-periods`).
+  bool smoothing_across_periods = false;
   /// Low-pass cut-off [Hz] for SmoothingKind::kLowPass (`--cutoff`).
   double cutoff_hz = 10.0;
   /// Type-I/II velocity correction on (`--no-velocity-correction` turns it off).

@@ -52,7 +52,7 @@ const char* smoothing_kind_name(SmoothingKind kind) {
 }
 
 ForceSmoother::ForceSmoother(SmoothingKind kind, double period_s, double cutoff_hz,
-                             std::size_t max_samples, std::size_t use_last_n)
+                             std::size_t max_samples, std::size_t use_last_n, bool across_periods)
     : kind_(kind), alpha_(1), max_samples_(max_samples), use_last_n_(use_last_n) {
   if (!(std::isfinite(period_s) && period_s > 0)) {
     throw std::invalid_argument("smoothing period_s must be a finite number > 0, got " +
@@ -66,7 +66,15 @@ ForceSmoother::ForceSmoother(SmoothingKind kind, double period_s, double cutoff_
   if (std::isfinite(cutoff_hz) && cutoff_hz > 0) {
     alpha_ = period_s / (1 / (2 * kPi * cutoff_hz) + period_s);
   }
-  if (kind == SmoothingKind::kMedian) buffer_.resize(max_samples);
+  if (across_periods) {
+    if (use_last_n == 0) {
+      throw std::invalid_argument("smoothing across periods needs use_last_n >= 1 (the window)");
+    }
+    history_.resize(use_last_n);
+    scratch_.resize(use_last_n);
+    max_samples_ = std::max(max_samples_, use_last_n);
+  }
+  if (kind == SmoothingKind::kMedian) buffer_.resize(max_samples_);
 }
 
 double ForceSmoother::update(const double* samples, std::size_t n) {
@@ -74,6 +82,29 @@ double ForceSmoother::update(const double* samples, std::size_t n) {
   std::size_t m = std::min(n, max_samples_);
   if (use_last_n_ > 0) m = std::min(m, use_last_n_);
   const double* window = samples + (n - m);
+  if (!history_.empty() && m < use_last_n_) {
+    // Fewer than the window in this period: the newest use_last_n_ samples across periods, in
+    // order, from the ring (the oldest first) into the scratch, then this period's.
+    const std::size_t cap = history_.size();
+    for (std::size_t i = 0; i < m; ++i) {
+      history_[(history_head_ + history_size_) % cap] = window[i];
+      if (history_size_ < cap) {
+        ++history_size_;
+      } else {
+        history_head_ = (history_head_ + 1) % cap;
+      }
+    }
+    for (std::size_t i = 0; i < history_size_; ++i) {
+      scratch_[i] = history_[(history_head_ + i) % cap];
+    }
+    window = scratch_.data();
+    m = history_size_;
+  } else if (!history_.empty()) {
+    // A whole window in this period: the ring restarts from its newest samples.
+    std::copy(window, window + m, history_.begin());
+    history_head_ = 0;
+    history_size_ = m;
+  }
   if (!all_finite(window, m)) {
     value_ = std::numeric_limits<double>::quiet_NaN();
     has_value_ = true;
@@ -110,6 +141,7 @@ double ForceSmoother::median_of_window(const double* window, std::size_t m) {
 void ForceSmoother::reset() {
   value_ = 0;
   has_value_ = false;
+  history_head_ = history_size_ = 0;
 }
 
 void ForceSmoother::seed(double value) {

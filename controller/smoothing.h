@@ -13,6 +13,11 @@
 //             time constant 1/(2π·f_c) sampled at T; the mean first removes the within-period
 //             noise). It starts at its first input, U_lp₀ = U₀, so there is no start-up
 //             transient from 0.
+// Across periods (across_periods, with use_last_n = N > 0): the window is the newest N samples
+// whatever period they came in, kept in a ring of N (a moving window of N sample periods, the
+// same 10 ms at 50 Hz and at 1 kHz for N = 10 at a 1 kHz DAQ); where a period brings at least N
+// samples it is the period's own last N, bit for bit. Without it a period that brings fewer
+// than N samples (one per period at 1 kHz) smooths only those.
 // A period with no samples (n = 0) returns the previous value and leaves the state unchanged
 // (before any sample: 0, has_value() false). A non-finite sample in the window makes the value
 // NaN for every kind, so the loop's safety check sees it (the low-pass then stays NaN until
@@ -48,7 +53,8 @@ class ForceSmoother {
  public:
   /// cutoff_hz is used by kLowPass only. Throws std::invalid_argument (see above).
   ForceSmoother(SmoothingKind kind, double period_s, double cutoff_hz,
-                std::size_t max_samples = 1024, std::size_t use_last_n = 0);
+                std::size_t max_samples = 1024, std::size_t use_last_n = 0,
+                bool across_periods = false);
 
   /// The smoothed value of this period's n samples (see above). Never throws.
   double update(const double* samples, std::size_t n);
@@ -72,7 +78,10 @@ class ForceSmoother {
   double alpha_;
   std::size_t max_samples_;
   std::size_t use_last_n_;
-  std::vector<double> buffer_;  // median scratch, max_samples_ long
+  std::vector<double> buffer_;   // median scratch, max_samples_ long
+  std::vector<double> history_;  // across periods: the newest use_last_n_ samples, a ring
+  std::size_t history_head_ = 0, history_size_ = 0;
+  std::vector<double> scratch_;  // across periods: the window in order, use_last_n_ long
   double value_ = 0;
   bool has_value_ = false;
 };

@@ -124,6 +124,7 @@ std::string format_run_start(const RunSession& session) {
   if (c.smoothing == controller::SmoothingKind::kLowPass) {
     filter += core::format(" (cut-off %.4g Hz)", c.cutoff_hz);
   }
+  if (c.smoothing_across_periods && c.samples > 0) filter += " across periods";
   out += "; smoothing " + filter + "; velocity correction " +
          (c.velocity_correction ? "on" : "off") + "; position formulas: " +
          (c.published_formula ? "published increments" : "absolute trajectory") + "\n";

@@ -20,6 +20,8 @@ void ContactGeometry::validate() const {
   require(std::isfinite(acceleration_mm_s2) && acceleration_mm_s2 > 0,
           "acceleration_mm_s2 must be finite and > 0");
   require(std::isfinite(latency_s) && latency_s >= 0, "latency_s must be finite and >= 0");
+  require(std::isfinite(sensing_delay_s) && sensing_delay_s >= 0,
+          "sensing_delay_s must be finite and >= 0");
   require(std::isfinite(velocity_limit_mm_s) && velocity_limit_mm_s > 0,
           "velocity_limit_mm_s must be finite and > 0");
   require(reach_fraction > 0 && reach_fraction <= 1, "reach_fraction must be in (0, 1]");
@@ -31,7 +33,7 @@ double safe_approach_velocity(const ContactGeometry& c, double f_ref_mn,
   require(std::isfinite(f_ref_mn) && f_ref_mn > 0, "the reference must be finite and > 0 mN");
   require(std::isfinite(overshoot_fraction) && overshoot_fraction >= 0,
           "the overshoot fraction must be finite and >= 0");
-  const double a = c.acceleration_mm_s2, L = c.latency_s;
+  const double a = c.acceleration_mm_s2, L = c.latency_s + c.sensing_delay_s;
   const double budget = (1 + overshoot_fraction) * f_ref_mn / c.stiffness_mn_per_mm;  // mm
   // v·L + v²/(2a) = budget; the positive root, written without cancellation for small budgets:
   // a·(−L + √(L² + 2b/a)) = 2b / (L + √(L² + 2b/a)).
@@ -39,13 +41,27 @@ double safe_approach_velocity(const ContactGeometry& c, double f_ref_mn,
 }
 
 double fastest_reach_s(const ContactGeometry& c, double f_ref_mn, double overshoot_fraction) {
-  const double v_cap =
+  const double v0 =
       std::fmin(safe_approach_velocity(c, f_ref_mn, overshoot_fraction), c.velocity_limit_mm_s);
-  const double a = c.acceleration_mm_s2;
-  const double d = c.gap_mm + c.reach_fraction * f_ref_mn / c.stiffness_mn_per_mm;
-  const double ramp = v_cap * v_cap / (2 * a);
-  const double t = d <= ramp ? std::sqrt(2 * d / a) : v_cap / a + (d - ramp) / v_cap;
-  return c.latency_s + t;
+  const double a = c.acceleration_mm_s2, L = c.latency_s, k = c.stiffness_mn_per_mm;
+  // The approach: from rest over the gap at ≤ v0.
+  const double ramp = v0 * v0 / (2 * a);
+  const double approach =
+      c.gap_mm <= ramp ? std::sqrt(2 * c.gap_mm / a) : v0 / a + (c.gap_mm - ramp) / v0;
+  // Pressing: x from 0 to q·F/k at ≤ min(v_max, v_b(B − x)), B = (1 + m)·F/k; 1/v is smooth
+  // and bounded there (B − x ≥ (1 + m − q)·F/k > 0), so Simpson's rule on 400 intervals.
+  const double budget = (1 + overshoot_fraction) * f_ref_mn / k;
+  const double depth = c.reach_fraction * f_ref_mn / k;
+  const auto slowness = [&](double x) {
+    const double d = budget - x;
+    const double v_b = 2 * d / (L + std::sqrt(L * L + 2 * d / a));
+    return 1 / std::fmin(v_b, c.velocity_limit_mm_s);
+  };
+  const int n = 400;
+  const double h = depth / n;
+  double sum = slowness(0) + slowness(depth);
+  for (int i = 1; i < n; ++i) sum += (i % 2 == 1 ? 4 : 2) * slowness(i * h);
+  return L + approach + sum * h / 3;
 }
 
 ContactGeometry measure_contact(const model::RigParams& params, ContactGeometry base) {

@@ -17,17 +17,16 @@
 // v·L before a new command acts, and v²/(2a) braking after it; the peak force k·(v·L +
 // v²/(2a)) must stay ≤ (1 + m)·F_ref, so
 //   v ≤ v_safe = a·(−L + √(L² + 2·(1 + m)·F_ref/(k·a)))                (the positive root)
-// and v ≤ v_cap = min(v_safe, v_max) everywhere before the reach (after the contact the
-// remaining budget only shrinks). Reaching q·F_ref (q = 0.98, the reach threshold of
-// task.h) needs the travel d = g + q·F_ref/k; from rest under |ẍ| ≤ a and |ẋ| ≤ v_cap the
-// fastest is to accelerate at a and cruise at v_cap:
-//   t(d) = √(2d/a)                         if d ≤ v_cap²/(2a)
-//   t(d) = v_cap/a + (d − v_cap²/(2a))/v_cap   otherwise
-// and the first command itself acts L after the start, so
-//   reach ≥ L + t(d).
+// and v ≤ v_cap = min(v_safe, v_max) until the contact. Past it, at x mm into the contact, the
+// same holds for what is left of the budget: v ≤ min(v_max, v_b(B − x)), B = (1 + m)·F_ref/k,
+// v_b(d) = a·(−L + √(L² + 2d/a)). So from rest, accelerating at a to v_cap over the gap g,
+// then pressing to the reach (q·F_ref, q = 0.98 the reach threshold of task.h) at that limit:
+//   reach ≥ L + t_approach(g) + ∫₀^{q·F_ref/k} dx / min(v_max, v_b(B − x)),
+//   t_approach(g) = √(2g/a) if g ≤ v_cap²/(2a), else v_cap/a + (g − v_cap²/(2a))/v_cap,
+// the first L because the first command itself acts L after the start (the integral by
+// Simpson's rule; the integrand is bounded because B − x ≥ (1 + m − q)·F_ref/k > 0).
 // A controller that reaches sooner must either know the surface's position or overshoot by
-// more than m. (It does not bound a controller that may press the first time it sees the
-// force pass the threshold and then back off faster than a: the stage cannot.)
+// more than m.
 //
 // Example:
 //   ContactGeometry c = measure_contact(rig_params);   // k, gap of the simulated rig
@@ -39,17 +38,23 @@
 namespace ipamacs::tuning {
 
 struct ContactGeometry {
-  double stiffness_mn_per_mm = 0.0;   ///< k: force per mm of travel past contact, > 0
-  double gap_mm = 0.0;                ///< g: start to contact, ≥ 0
-  double acceleration_mm_s2 = 0.0;    ///< a: the stage's acceleration and braking, > 0
-  double latency_s = 0.0;             ///< L: issue to action of a command, ≥ 0
+  double stiffness_mn_per_mm = 0.0;  ///< k: force per mm of travel past contact, > 0
+  double gap_mm = 0.0;               ///< g: start to contact, ≥ 0
+  double acceleration_mm_s2 = 0.0;   ///< a: the stage's acceleration and braking, > 0
+  double latency_s = 0.0;            ///< L: issue to action of a command, ≥ 0
+  /// σ: how late the contact is seen at worst, ≥ 0 (0: at once, the strict bound; a loop at
+  /// period T with a smoothing lag δ: T + δ, a contact just after a reading). Before the
+  /// contact the safe speed is then the root of v·(L + σ) + v²/(2a) = B; once in contact the
+  /// press is bounded with L alone (a controller may predict its own motion since the reading).
+  double sensing_delay_s = 0.0;
   double velocity_limit_mm_s = 10.0;  ///< v_max, > 0
   double reach_fraction = 0.98;       ///< q: the reach threshold (task.h), (0, 1]
   /// Throws std::invalid_argument naming the first field out of range.
   void validate() const;
 };
 
-/// v_safe of the header [mm/s] (not capped by v_max). f_ref_mn > 0, overshoot_fraction ≥ 0.
+/// v_safe of the header with L + σ [mm/s] (not capped by v_max). f_ref_mn > 0,
+/// overshoot_fraction ≥ 0.
 double safe_approach_velocity(const ContactGeometry& c, double f_ref_mn, double overshoot_fraction);
 
 /// The lower bound on the reach of the header [s], from the start of the force pattern.

@@ -196,3 +196,41 @@ TEST(ForceSmoother, BadConstructionThrowsNamingTheField) {
 
 }  // namespace
 }  // namespace ipamacs::controller
+
+namespace ipamacs::controller {
+namespace {
+
+// Across periods: with one sample per period (1 kHz) the window is the newest N of them; with
+// N or more per period (50 Hz) it is the period's own last N, bit for bit the plain smoother.
+TEST(ForceSmoother, AcrossPeriodsTheWindowIsTheNewestSamples) {
+  ForceSmoother across(SmoothingKind::kMean, 0.001, 0, 16, 4, true);
+  ForceSmoother plain(SmoothingKind::kMean, 0.001, 0, 16, 4);
+  const double samples[] = {1, 2, 3, 4, 5, 6};
+  const double expected[] = {1, 1.5, 2, 2.5, 3.5, 4.5};  // the mean of the newest ≤ 4
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_DOUBLE_EQ(across.update(&samples[i], 1), expected[i]) << i;
+    EXPECT_DOUBLE_EQ(plain.update(&samples[i], 1), samples[i]) << i;
+  }
+  // Two samples a period: 7, 8 join 5, 6 → 6.5; the median of 8, 9, 10 and 7 → 8.5.
+  const double two[] = {7, 8};
+  EXPECT_DOUBLE_EQ(across.update(two, 2), 6.5);
+  ForceSmoother median(SmoothingKind::kMedian, 0.001, 0, 16, 4, true);
+  const double m[] = {10, 7, 9, 8};
+  for (double x : m) median.update(&x, 1);
+  EXPECT_DOUBLE_EQ(median.value(), 8.5);
+  // A whole window in one period: the period's own last 4, as without it.
+  ForceSmoother a(SmoothingKind::kMean, 0.02, 0, 64, 4, true);
+  ForceSmoother b(SmoothingKind::kMean, 0.02, 0, 64, 4);
+  const double period[] = {0.1, 0.7, 0.3, 0.9, 0.2, 0.4, 0.8};
+  EXPECT_EQ(a.update(period, 7), b.update(period, 7));
+  // ... and the next short period continues from those.
+  const double one = 1.0;
+  EXPECT_DOUBLE_EQ(a.update(&one, 1), (0.4 + 0.8 + 0.2 + 1.0) / 4);
+  // After reset() the history is gone; a window of 0 cannot span periods.
+  a.reset();
+  EXPECT_DOUBLE_EQ(a.update(&one, 1), 1.0);
+  EXPECT_THROW(ForceSmoother(SmoothingKind::kMean, 0.02, 0, 64, 0, true), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ipamacs::controller

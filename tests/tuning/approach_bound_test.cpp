@@ -24,24 +24,26 @@ ContactGeometry hand() {
   return c;
 }
 
-// 1 mN, 20 %: the budget is 1.2/10 = 0.12 mm, 0.02·v + v²/100 = 0.12 ⇒ v² + 2v − 12 = 0,
-// v = √13 − 1 = 2.605551 mm/s. d = 1 + 0.098 = 1.098 mm > v²/(2a) = 0.0678890 mm: accelerate
-// for v/a = 0.0521110 s, cruise (1.098 − 0.0678890)/v = 0.3953524 s; + L: 0.4674635 s.
+// 1 mN, 20 %: the budget is B = 1.2/10 = 0.12 mm, 0.02·v + v²/100 = 0.12 ⇒ v² + 2v − 12 = 0,
+// v_safe = √13 − 1 = 2.605551 mm/s. The approach: 1 mm from rest, v²/(2a) = 0.0678890 mm of
+// ramp in v/a = 0.0521110 s, then (1 − 0.0678890)/v = 0.3577404 s; the press: 0.098 mm at
+// v_b(B − x), ∫ dx/v_b = 0.0602302 s (a 2·10⁶-point midpoint sum); + L: 0.4900817 s.
 TEST(ApproachBound, SafeVelocityAndReachMatchHandValues) {
   const ContactGeometry c = hand();
   EXPECT_NEAR(safe_approach_velocity(c, 1.0, 0.2), std::sqrt(13.0) - 1, 1e-12);
-  EXPECT_NEAR(fastest_reach_s(c, 1.0, 0.2), 0.4674635, 1e-7);
+  EXPECT_NEAR(fastest_reach_s(c, 1.0, 0.2), 0.4900817, 1e-6);
   // 10 mN, 20 %: budget 1.2 mm, v² + 2v − 120 = 0, v = 10 exactly (= v_max).
   EXPECT_NEAR(safe_approach_velocity(c, 10.0, 0.2), 10.0, 1e-12);
-  // 20 mN: v_safe = √241 − 1 > v_max, capped: d = 2.96 mm, ramp 1 mm in 0.2 s, then 1.96 mm
-  // at 10 mm/s: 0.196 s; + L: 0.416 s.
-  EXPECT_NEAR(fastest_reach_s(c, 20.0, 0.2), 0.416, 1e-12);
-  // No latency, no gap: v_safe = √(2·a·b) = √12; d = 0.098 mm < 12/100: a pure ramp,
-  // √(2·0.098/50) = 0.0626099 s.
+  // 20 mN: v_safe = √241 − 1 > v_max: the approach at v_max (ramp 1 mm in 0.2 s, no cruise),
+  // the press first at v_max, then under the curve: 0.4370495 s (midpoint sum).
+  EXPECT_NEAR(fastest_reach_s(c, 20.0, 0.2), 0.4370495, 1e-6);
+  // No latency, no gap: v_b(d) = √(2ad), so ∫₀^X dx/√(2a(B − x)) = (2/√(2a))·(√B − √(B − X)),
+  // B = 0.12, X = 0.098 mm: 0.0396172 s.
   ContactGeometry z = c;
   z.latency_s = 0, z.gap_mm = 0;
   EXPECT_NEAR(safe_approach_velocity(z, 1.0, 0.2), std::sqrt(12.0), 1e-12);
-  EXPECT_NEAR(fastest_reach_s(z, 1.0, 0.2), std::sqrt(2 * 0.098 / 50), 1e-12);
+  EXPECT_NEAR(fastest_reach_s(z, 1.0, 0.2),
+              2 / std::sqrt(100.0) * (std::sqrt(0.12) - std::sqrt(0.022)), 1e-7);
   // More overshoot allowed, or a larger force, never makes the bound slower.
   EXPECT_LT(fastest_reach_s(c, 1.0, 0.5), fastest_reach_s(c, 1.0, 0.2));
   EXPECT_LT(safe_approach_velocity(c, 0.2, 0.2), safe_approach_velocity(c, 1.0, 0.2));
