@@ -341,6 +341,14 @@ void run_tune(const TuneCliOptions& o) {
   p.control.smoothing_across_periods = o.across_periods;
   if (o.published_pid) p.control.pid_form = controller::PidForm::kPublished;
   p.validate();
+  // The simulated rig knows its command path; a host that plans without it brakes late.
+  if (p.rig.command_path.latency_s > 0 && o.command_latency_s == 0) {
+    std::fprintf(stderr,
+                 "tune: note: the rig's command path delays every command by %.4g ms; give "
+                 "--command-latency %.9g so the controller plans with it (velocity correction, "
+                 "position tracking, the braking curve)\n",
+                 1e3 * p.rig.command_path.latency_s, p.rig.command_path.latency_s);
+  }
 
   tuning::TuneOptions t;
   t.task = task;
