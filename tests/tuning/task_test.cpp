@@ -24,6 +24,16 @@ controller::CalibrationFile reference_calibration() {
   return controller::load_calibration_file(kSource + "/data/calibration/reference.calib");
 }
 
+// The wedge protocol's overlay of data/rig/RIG (its wedge setup, if any), noise off.
+model::RigParams noise_free_wedge(const std::string& rig) {
+  model::RigParams r =
+      model::parse_rig_params(model::protocol_overlay_text(kSource + "/data/rig/" + rig, "wedge",
+                                                           "wedge", model::kWedgeEnvironmentToml),
+                              "overlay");
+  r.sensor.noise_enabled = false;
+  return r;
+}
+
 // The sliding offset against its closed form. While the 5° wedge rises under the tip at
 // r = v·tan α, the loop (rate-independent PID, gains referred to T₀ = 20 ms) needs a stage
 // velocity r: quasi-statically G/(k·T₀)·(e + I/(Ti·T₀)) = r with dI/dt = e, so the error
@@ -87,11 +97,7 @@ TEST(TuneTask, SurfaceFeedforwardRemovesTheRampError) {
   TuneTask t;
   t.kind = TaskKind::kSlide;
   t.forces_mn = {1.0};
-  model::RigParams rig = model::parse_rig_params(
-      model::protocol_overlay_text(kSource + "/data/rig/reference.toml", "wedge", "wedge",
-                                   model::kWedgeEnvironmentToml),
-      "overlay");
-  rig.sensor.noise_enabled = false;
+  model::RigParams rig = noise_free_wedge("reference.toml");
   const controller::CalibrationFile cal = reference_calibration();
   controller::ForcePidGains g;
   const double without = run_task(rig, cal, {}, t, g, 1).runs[0].offset_pct;
@@ -113,11 +119,7 @@ TEST(TuneTask, IntegralSeparationRemovesTheApproachWindupFromTheHold) {
   TuneTask t;
   t.kind = TaskKind::kSlide;
   t.forces_mn = {1.0};
-  model::RigParams rig = model::parse_rig_params(
-      model::protocol_overlay_text(kSource + "/data/rig/reference.toml", "wedge", "wedge",
-                                   model::kWedgeEnvironmentToml),
-      "overlay");
-  rig.sensor.noise_enabled = false;
+  model::RigParams rig = noise_free_wedge("reference.toml");
   const controller::CalibrationFile cal = reference_calibration();
   controller::ForcePidGains g;
   g.ti = 1000;
@@ -177,11 +179,7 @@ TEST(TuneTask, BrakingCurveStopsWithinItsMarginAtEveryRate) {
   TuneTask t;
   t.kind = TaskKind::kSlide;
   t.forces_mn = {10.0, 5.0};
-  model::RigParams rig = model::parse_rig_params(
-      model::protocol_overlay_text(kSource + "/data/rig/published.toml", "wedge", "wedge",
-                                   model::kWedgeEnvironmentToml),
-      "overlay");
-  rig.sensor.noise_enabled = false;
+  model::RigParams rig = noise_free_wedge("published.toml");
   const controller::CalibrationFile cal =
       controller::load_calibration_file(kSource + "/data/calibration/published_needle.calib");
   controller::ForcePidGains g;
