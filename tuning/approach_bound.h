@@ -26,7 +26,9 @@
 // the first L because the first command itself acts L after the start (the integral by
 // Simpson's rule; the integrand is bounded because B − x ≥ (1 + m − q)·F_ref/k > 0).
 // A controller that reaches sooner must either know the surface's position or overshoot by
-// more than m.
+// more than m. The bound is quasi-static (the force is k times the travel past the contact):
+// the beam's and the tip's dynamics let the true force touch the threshold a few ms sooner
+// (on the twin at 1 kHz, 10 mN: 2 ms), so read it to that precision.
 //
 // Example:
 //   ContactGeometry c = measure_contact(rig_params);   // k, gap of the simulated rig
