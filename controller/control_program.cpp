@@ -403,7 +403,8 @@ struct ControlProgram::Impl {
   };
   Acting acting(int a, double v_act, double acc, double now) {
     const double L = options.command_latency_s;
-    if (!(L > 0)) return {0.0, v_act};
+    // A replica that lets every command act when sent is already the state L from now.
+    if (!(L > 0) || rig.axes[a]->profile_is_sent_replica()) return {0.0, v_act};
     const InFlightCommands::Prediction p = in_flight[a].predict(now, v_act, acc, L);
     return {p.distance_mm, p.velocity_mm_s};
   }
@@ -918,7 +919,11 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       double lead = 0.0;
       if (m.options.gains[a].braking_curve) {
         const double towards = e(t_local) >= 0 ? 1.0 : -1.0;
-        lead = towards * (v_act * m.reading_lag_s + m.acting(a, v_act, acc, now_abs).distance_mm);
+        // From the encoder reading to the profile (the following error; on a sent replica the
+        // commands in flight too), on to where the profile is when this command acts.
+        const double p_acting =
+            m.profile_position(a, pos[a]) + m.acting(a, v_act, acc, now_abs).distance_mm;
+        lead = towards * (p_acting - pos[a] + v_act * m.reading_lag_s);
       }
       v_ref = m.pids[a].update(e(t_local), force[c], k_f, lim, lead);
       if (a == 2 && m.feedforward) {

@@ -30,6 +30,7 @@ class ForwardingAxis : public MotionAxis {
   }
   double following_error_mm() const override { return inner_.following_error_mm(); }
   double profile_position_mm() const override { return inner_.profile_position_mm(); }
+  bool profile_is_sent_replica() const override { return inner_.profile_is_sent_replica(); }
   double encoder_resolution_mm() const override { return inner_.encoder_resolution_mm(); }
 
  protected:

@@ -108,6 +108,13 @@ class MotionAxis {
   /// NaN where the axis cannot tell; the control program then uses position_mm() (the
   /// encoder, which lags the profile by the following error).
   virtual double profile_position_mm() const { return std::numeric_limits<double>::quiet_NaN(); }
+  /// True where velocity_mm_s() and profile_position_mm() are the host's replica of the profile
+  /// that lets every command act when it is sent (a GCS controller, which has no profile query):
+  /// behind a command path that delays commands by L they describe the stage L from now, the
+  /// state a new command acts on, so the control program does not replay the commands in flight
+  /// on top of them (controller/in_flight_commands.h). False (the trajectory generator's own
+  /// state now, as on the simulated rig) by default.
+  virtual bool profile_is_sent_replica() const { return false; }
   /// Encoder resolution [mm per count]; 0 where unknown.
   virtual double encoder_resolution_mm() const { return 0.0; }
 };

@@ -48,6 +48,36 @@ grep -q 'GCS controller' first.txt
 "$IPAMACS" "${VALIDATE[@]}" --out second > second.txt 2>&1 || { cat second.txt; fail "second: $?"; }
 [ "$(grep -c '| consistent |' second.txt)" -eq 5 ] || { cat second.txt; fail "second: not all consistent"; }
 
+# The host told the command path's 16 ms (--command-latency) and the approach's laws on: the GCS
+# axes' profile replica lets each command act when sent, so it already is the state L ahead and
+# the control program must not replay the commands in flight on top of it (hw/interfaces.h,
+# profile_is_sent_replica); before, the sliding offset came out 5.2 % against the twin's 4.3 %.
+cat > approach.toml <<'G'
+version = 2
+[z]
+g = 0.257
+ti = 7.76
+td = 0.0109
+anti_windup = true
+setpoint_weight = 0.94
+derivative_on_measurement = true
+integral_band = 0.53
+braking_curve = true
+braking_margin = 0.15
+braking_band = 0.79
+G
+for gains in "" "--gains approach.toml"; do
+  # shellcheck disable=SC2086
+  "$IPAMACS" "${VALIDATE[@]}" --command-latency 0.016118781 $gains --out latency > latency.txt 2>&1 ||
+    { cat latency.txt; fail "with --command-latency ${gains}: $?"; }
+  [ "$(grep -c '| consistent |' latency.txt)" -eq 5 ] ||
+    { cat latency.txt; fail "with --command-latency ${gains}: not all consistent"; }
+done
+# The approach's laws ran: the measured overshoot within their 15 % margin (the published gains
+# overshoot 1 mN by ~50 % here).
+awk -F'|' '$2 ~ /overshoot_pct/ { exit !($5 + 0 < 15) }' latency.txt ||
+  { cat latency.txt; fail "the braking curve did not hold the overshoot"; }
+
 printf '[setups.wedge.environment]\nsurface_z0_mm = -2.6\n' >> emu.toml
 set +e
 "$IPAMACS" "${VALIDATE[@]}" --out other > other.txt 2>&1
