@@ -28,7 +28,7 @@
 // A controller that reaches sooner must either know the surface's position or overshoot by
 // more than m. The bound is quasi-static (the force is k times the travel past the contact):
 // the beam's and the tip's dynamics let the true force touch the threshold a few ms sooner
-// (on the twin at 1 kHz, 10 mN: 2 ms), so read it to that precision.
+// (on the twin at 1 kHz, 10 mN: 1–2 ms), so read it to that precision.
 //
 // Example:
 //   ContactGeometry c = measure_contact(rig_params);   // k, gap of the simulated rig
