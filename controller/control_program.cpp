@@ -919,11 +919,13 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       double lead = 0.0;
       if (m.options.gains[a].braking_curve) {
         const double towards = e(t_local) >= 0 ? 1.0 : -1.0;
-        // From the encoder reading to the profile (the following error; on a sent replica the
-        // commands in flight too), on to where the profile is when this command acts.
-        const double p_acting =
-            m.profile_position(a, pos[a]) + m.acting(a, v_act, acc, now_abs).distance_mm;
-        lead = towards * (p_acting - pos[a] + v_act * m.reading_lag_s);
+        // The smoothed force is reading_lag old; the command acts once the commands in flight
+        // have (replayed; a sent replica is already that far ahead of the stage, by L at its
+        // velocity). Not from the encoder: on the wall clock its reading's own delay jitters.
+        const double in_flight = m.rig.axes[a]->profile_is_sent_replica()
+                                     ? v_act * m.options.command_latency_s
+                                     : m.acting(a, v_act, acc, now_abs).distance_mm;
+        lead = towards * (in_flight + v_act * m.reading_lag_s);
       }
       v_ref = m.pids[a].update(e(t_local), force[c], k_f, lim, lead);
       if (a == 2 && m.feedforward) {
