@@ -112,9 +112,9 @@ TEST(TuneTask, SurfaceFeedforwardRemovesTheRampError) {
 // the approach (no contact: err = r until the reach t_r) stores Σ₀ ≈ r·t_r/T₀ [mN·reference
 // periods]; once in contact the proportional loop holds e = −Σ/Ti quasi-statically, so Σ decays
 // as exp(−t/τ), τ = Ti·T₀, and the hold (the mean over the last second before sliding, at
-// t_h ≈ 6.5 s) presses harder by 100·(t_r/T₀)/Ti·exp(−(t_h − t_r)/τ) %: 4 % at Ti = 1000 (20 s)
-// on the reference wedge at 1 mN (noise off). Integrating only within β = 0.5 of the reference,
-// the approach stores nothing, and the same gains hold within 0.3 %.
+// t_h ≈ 6.5 s) presses harder by 100·(t_r/T₀)/Ti·exp(−(t_h − t_r)/τ) %: 5.6 % at Ti = 1000 (20 s)
+// on the reference wedge at 1 mN (noise off; t_r = 1.44 s; measured 5.2 %). Integrating only within
+// β = 0.5, the approach stores nothing, and the same gains hold within 0.3 %.
 TEST(TuneTask, IntegralSeparationRemovesTheApproachWindupFromTheHold) {
   TuneTask t;
   t.kind = TaskKind::kSlide;
