@@ -22,7 +22,7 @@
 
 #include "bench/verdict_reporter.h"
 #include "controller/calibration_file.h"
-#include "controller/smoothing.h"
+#include "controller/control_program.h"
 #include "model/rig_file.h"
 #include "model/rig_table.h"
 #include "model/rig_toml.h"
@@ -104,6 +104,7 @@ BENCHMARK(BM_OneEvaluationOf32Runs)->Unit(benchmark::kMillisecond)->Iterations(3
 // ---- The wedge-grid targets on the twin --------------------------------------------------
 struct TargetRun {
   double rate_hz = 0;
+  controller::ControlOptions control;  // what the rate ran with
   tuning::Evaluation tuned, published;
 };
 struct TwinTargets {
@@ -137,7 +138,7 @@ void BM_TwinWedgeTargets(benchmark::State& state) {
     for (double rate : {50.0, 1000.0}) {
       tuning::ForceStepProblem p = s.problem;
       p.control.frequency_hz = rate;
-      out.rates.push_back({rate, tuning::evaluate_gains(p, out.tune.best.gains, score),
+      out.rates.push_back({rate, p.control, tuning::evaluate_gains(p, out.tune.best.gains, score),
                            tuning::evaluate_gains(p, controller::ForcePidGains{}, score)});
     }
     tuning::ContactGeometry c;
@@ -168,12 +169,10 @@ void print_twin_targets() {
   for (const TargetRun& r : t.rates) {
     std::printf("  at %.0f Hz%s:\n", r.rate_hz, r.rate_hz == 50 ? "" : " (the same gains)");
     // The loop's own delay beside the command path's: a contact just after a reading is seen
-    // a period later, through the mean's lag (its window is the period's last 10 of the 1 kHz
-    // samples, one at 1 kHz) and the newest sample's age.
+    // a period later, through the smoothed force's age (the newest 10 of the 1 kHz samples
+    // across periods, at both rates).
     tuning::ContactGeometry loop = c;
-    loop.sensing_delay_s =
-        1.0 / r.rate_hz +
-        controller::smoothing_delay_s(controller::SmoothingKind::kMean, 10.0, 1000.0, 0.0) + 1e-3;
+    loop.sensing_delay_s = 1.0 / r.rate_hz + controller::reading_lag_s(r.control, 1000.0);
     std::printf("    %-6s %-21s %-25s %-26s %-20s %s\n", "F_ref", "offset (<=5, 0.2: 15)",
                 "reach (<= published)", "bound: instant / loop", "overshoot (<= 20)",
                 "hold (<=2, 0.2: 5)");

@@ -97,6 +97,16 @@ void ControlOptions::validate() const {
   for (const ForcePidGains& g : gains) g.validate();
 }
 
+double reading_lag_s(const ControlOptions& options, double sample_rate_hz) {
+  const double period_samples = sample_rate_hz / options.frequency_hz;
+  const double n = static_cast<double>(options.samples);
+  const double window = options.samples == 0               ? period_samples
+                        : options.smoothing_across_periods ? n
+                                                           : std::min(n, period_samples);
+  return smoothing_delay_s(options.smoothing, window, sample_rate_hz, options.cutoff_hz) +
+         1.0 / sample_rate_hz;
+}
+
 std::size_t camera_buffer_samples(double rate_hz) {
   if (rate_hz <= 100.0) return 1000;
   if (rate_hz <= 10e3) return 10000;
@@ -398,15 +408,18 @@ struct ControlProgram::Impl {
   // issued now (clock time `now`) acts: command_latency_s (the host's estimate) later, after
   // the commands still in flight on the axis have acted in turn (controller/in_flight_commands.h;
   // none after a move: the profile keeps its velocity). Without a latency: now.
+  // profile_ahead_mm: how far the profile the axis reports is already ahead of the stage (a
+  // sent replica's: L at its velocity; the generator's own state: 0, its following error aside).
   struct Acting {
-    double distance_mm = 0.0, velocity_mm_s = 0.0;
+    double distance_mm = 0.0, velocity_mm_s = 0.0, profile_ahead_mm = 0.0;
   };
   Acting acting(int a, double v_act, double acc, double now) {
     const double L = options.command_latency_s;
+    if (!(L > 0)) return {0.0, v_act, 0.0};
     // A replica that lets every command act when sent is already the state L from now.
-    if (!(L > 0) || rig.axes[a]->profile_is_sent_replica()) return {0.0, v_act};
+    if (rig.axes[a]->profile_is_sent_replica()) return {0.0, v_act, v_act * L};
     const InFlightCommands::Prediction p = in_flight[a].predict(now, v_act, acc, L);
-    return {p.distance_mm, p.velocity_mm_s};
+    return {p.distance_mm, p.velocity_mm_s, 0.0};
   }
   // A velocity command issued at `now` on axis a (what acting() replays).
   void sent(int a, double v, double now) {
@@ -594,15 +607,8 @@ ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFi
   const auto in_flight = static_cast<std::size_t>(std::ceil(options.command_latency_s / m.period));
   for (InFlightCommands& f : m.in_flight) f.reserve(in_flight + 4);
   // The braking curve's plant (force_pid.h): the force mode's acceleration and the period a
-  // command holds; its lead each period (command_period) needs the smoothing's lag behind the
-  // reading: the window's centre, and the newest sample up to one sample period old.
-  const double period_samples = rate * m.period;
-  const double window = options.samples == 0 ? period_samples
-                        : options.smoothing_across_periods
-                            ? static_cast<double>(options.samples)
-                            : std::min(static_cast<double>(options.samples), period_samples);
-  m.reading_lag_s =
-      smoothing_delay_s(options.smoothing, window, rate, options.cutoff_hz) + 1.0 / rate;
+  // command holds; its lead each period (command_period) needs the smoothed force's age.
+  m.reading_lag_s = reading_lag_s(options, rate);
   for (int a = 0; a < 3; ++a) {
     if (!options.gains[a].braking_curve) continue;
     m.pids[a].set_braking(rig.axes[a]->mode_acceleration_mm_s2(hw::MotionMode::kForce), m.period);
@@ -874,6 +880,8 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       continue;
     }
     const Expression& e = *m.expressions[static_cast<std::size_t>(pi)][a];
+    // Where the profile will be when this period's command acts (every law below plans from it).
+    const Acting at = m.acting(a, v_act, acc, now_abs);
     double v_ref;
     if (mode.kind == ModeKind::kFormula && !m.options.published_formula) {
       // Position tracking: from the profile's state to the target of the period's end.
@@ -891,7 +899,6 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       const double x1 = m.target_at(pi, a, tau + T, t_exc, zero);
       const double x2 = m.target_at(pi, a, tau + 2 * T, t_exc, zero);
       const double x0 = m.target_at(pi, a, tau, t_exc, zero);
-      const Acting at = m.acting(a, v_act, acc, now_abs);
       const double p_now = m.profile_position(a, pos[a]) + at.distance_mm;
       const double u = at.velocity_mm_s;
       // Without correction the law still plans under the acceleration limit; only the
@@ -920,12 +927,9 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       if (m.options.gains[a].braking_curve) {
         const double towards = e(t_local) >= 0 ? 1.0 : -1.0;
         // The smoothed force is reading_lag old; the command acts once the commands in flight
-        // have (replayed; a sent replica is already that far ahead of the stage, by L at its
-        // velocity). Not from the encoder: on the wall clock its reading's own delay jitters.
-        const double in_flight = m.rig.axes[a]->profile_is_sent_replica()
-                                     ? v_act * m.options.command_latency_s
-                                     : m.acting(a, v_act, acc, now_abs).distance_mm;
-        lead = towards * (in_flight + v_act * m.reading_lag_s);
+        // have (replayed, or already in a sent replica's head start). Not from the encoder: on
+        // the wall clock its reading's own delay jitters.
+        lead = towards * (at.profile_ahead_mm + at.distance_mm + v_act * m.reading_lag_s);
       }
       v_ref = m.pids[a].update(e(t_local), force[c], k_f, lim, lead);
       if (a == 2 && m.feedforward) {
@@ -944,8 +948,7 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       // Type II from the velocity the stage will have when this command acts (with a command
       // latency L the commands still in flight act first; at 1 kHz with the twin's 16 ms, 16
       // of them: correcting against today's velocity would add each one's make-up again).
-      const CorrectionResult r =
-          correct_type2(v_ref, m.acting(a, v_act, acc, now_abs).velocity_mm_s, acc, T);
+      const CorrectionResult r = correct_type2(v_ref, at.velocity_mm_s, acc, T);
       // The published program commanded v_ref where the correction had no root. So does the
       // braking curve: it plans the profile itself, and the reachable extreme v_act ± a·T would
       // cap each period's change at a·T, which the card's ramp, stepping only on its servo

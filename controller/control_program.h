@@ -152,6 +152,13 @@ std::vector<CheckIssue> check_program(const PatternFile& patterns,
 /// Camera buffer of docs/control_laws.md#camera-trigger for a rate [Hz] (samples).
 std::size_t camera_buffer_samples(double rate_hz);
 
+/// How old, at worst, the smoothed force of a period is at its reading [s] with `options`'
+/// smoothing on a DAQ sampling at `sample_rate_hz`: the window's lag (smoothing_delay_s; the
+/// window is `samples` of the period's samples, or of the newest across periods, all of the
+/// period's with samples = 0) plus one sample period (the newest sample's age). The braking
+/// curve's lead uses it (force_pid.h); so does the approach bound at a loop's rate.
+double reading_lag_s(const ControlOptions& options, double sample_rate_hz);
+
 struct LogRow {
   double time_s = 0.0;  ///< n·T, the log's column 1 (docs/file_formats.md#log: a multiple of the
                         ///< period)

@@ -197,7 +197,7 @@ TEST(TuneTask, BrakingCurveStopsWithinItsMarginAtEveryRate) {
     const TaskResult r = run_task(rig, cal, c, t, g, 1);
     ContactGeometry loop = contact;
     loop.latency_s = rig.command_path.latency_s;
-    loop.sensing_delay_s = 1 / rate + (rate < 100 ? 0.0055 : 0.001);
+    loop.sensing_delay_s = 1 / rate + controller::reading_lag_s(c, 1000.0);  // 5.5 ms, 1 ms
     for (const TaskRunMetrics& m : r.runs) {
       EXPECT_FALSE(m.tripped);
       EXPECT_LE(m.overshoot_pct, 11.0) << m.label << " at " << rate << " Hz";
