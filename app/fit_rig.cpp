@@ -43,6 +43,7 @@ struct FitRigOptions {
   // --targets: fitted to published results (experiments/twin_fit.h) instead of logs.
   std::string targets;
   std::vector<std::string> exclude;
+  std::string set;  // KEY=VALUE,…: held, not fitted
   std::string wedge_calib;
   std::string out_wedge_calib;
   std::string work_dir;
@@ -169,6 +170,7 @@ std::string command_line(const FitRigOptions& o, const session::RunOptions& s,
     c += " --exclude ";
     for (std::size_t i = 0; i < o.exclude.size(); ++i) c += (i ? "," : "") + o.exclude[i];
   }
+  if (!o.set.empty()) c += " --set " + o.set;
   if (!wedge_calib.empty()) c += " --wedge-calib " + wedge_calib;
   c += " --seeds " + std::to_string(o.seeds);
   c += " --global-evaluations " + std::to_string(o.fit.global_evaluations);
@@ -198,6 +200,7 @@ void run_fit_targets(FitRigOptions& o) {
   t.base_rig = s.rig_file;
   t.targets_file = o.targets;
   t.free = identification::parse_free_rig_keys(o.free);
+  if (!o.set.empty()) t.fixed = identification::parse_set_rig_keys(o.set);
   t.calibration_file = calib;
   t.wedge_calibration = o.wedge_calib;
   t.data_dir = data_file("data");
@@ -261,6 +264,11 @@ void run_fit_rig(FitRigOptions& o) {
   }
   if (o.runs.empty()) {
     throw std::invalid_argument("--run PATTERN=LOG (or --targets FILE) is required");
+  }
+  if (!o.set.empty()) {
+    throw std::invalid_argument(
+        "--set: with --targets only (fitting to logs, give the held values in the START rig "
+        "file, an overlay of your own)");
   }
   const session::RunOptions s = o.run.resolved();
   std::vector<std::pair<std::string, std::string>> specs;
@@ -360,6 +368,10 @@ void add_fit_rig(CLI::App& fit) {
   cmd->add_option("--exclude", o->exclude,
                   "With --targets: metric id prefixes reported but left out of the cost")
       ->delimiter(',');
+  cmd->add_option("--set", o->set,
+                  "With --targets: KEY=VALUE,… rig keys held at a value in every candidate and "
+                  "written to the fitted file, not searched (a whole-number key such as "
+                  "sensor.z.amplifier_order=1, or a value the targets cannot tell)");
   cmd->add_option("--wedge-calib", o->wedge_calib,
                   "With --targets: the wedge setup's calibration (default: --calib); with a free "
                   "setups.wedge.sensor key, the base its fitted calibration starts from");

@@ -8,6 +8,7 @@
 #include <map>
 #include <nlopt.hpp>
 #include <stdexcept>
+#include <tuple>
 #include <utility>
 
 #include "core/number_format.h"
@@ -53,6 +54,13 @@ double target_distance(Tolerance tolerance, const PublishedValue& p, double s) {
 
 void TwinFitOptions::validate() const {
   if (free.empty()) throw std::invalid_argument("--free: give at least one key to fit");
+  for (const auto& [key, value] : fixed) {
+    for (const identification::FreeRigKey& f : free) {
+      if (f.key == key) {
+        throw std::invalid_argument("--set " + key + ": also in --free (hold it or fit it)");
+      }
+    }
+  }
   if (global_evaluations < 0 || local_evaluations < 0 ||
       global_evaluations + local_evaluations < 1) {
     throw std::invalid_argument(
@@ -140,10 +148,11 @@ TwinFitResult fit_twin(const TwinFitOptions& o) {
     }
     return j;
   };
-  // A candidate's rig (and wedge calibration) files.
+  // A candidate's rig (and wedge calibration) files: the held keys, then the free ones
+  // (none: the start).
   const auto write_candidate = [&](const std::vector<double>& v, const std::string& stem) {
-    std::vector<std::pair<std::string, double>> dotted;
-    for (std::size_t i = 0; i < dims.size(); ++i) dotted.push_back({dims[i].key, v[i]});
+    std::vector<std::pair<std::string, double>> dotted = o.fixed;
+    for (std::size_t i = 0; i < v.size(); ++i) dotted.push_back({dims[i].key, v[i]});
     const std::string rig = (work / (stem + ".toml")).string();
     core::write_text_file(
         rig, identification::rig_overlay_text({"ipamacs fit rig --targets: candidate"}, base_abs,
@@ -158,7 +167,20 @@ TwinFitResult fit_twin(const TwinFitOptions& o) {
     return std::make_pair(rig, calib);
   };
 
-  result.start_report = reproduce(o.base_rig, wedge_base, ids, (work / "start").string());
+  result.fixed = o.fixed;
+  std::string start_rig = o.base_rig, start_calib = wedge_base;
+  if (!o.fixed.empty()) {
+    std::tie(start_rig, start_calib) = write_candidate({}, "start");
+    try {
+      static_cast<void>(model::load_rig_params(start_rig));
+      for (const std::string& setup : model::rig_setup_names(start_rig)) {
+        static_cast<void>(setup_calibration(wedge_base_file, start_rig, setup));
+      }
+    } catch (const model::RigFileError& e) {
+      throw std::invalid_argument(std::string("--set: the rig refuses a held value: ") + e.what());
+    }
+  }
+  result.start_report = reproduce(start_rig, start_calib, ids, (work / "start").string());
   result.start_cost = cost_of(result.start_report);
 
   TwinFitProgress progress;
@@ -251,6 +273,9 @@ std::string TwinFitResult::report_text() const {
                       number(k.value).c_str(), number(k.low).c_str(), number(k.high).c_str(),
                       k.at_bound ? "  at its bound" : "");
   }
+  for (const auto& [key, value] : fixed) {
+    s += core::format("  %-40s %-12s held (--set)\n", key.c_str(), number(value).c_str());
+  }
   s += core::format(
       "\n  cost: %.4g at the start, %.4g fitted (Σ d², d = 1 is the edge of the "
       "tolerance band); %ld evaluations, %.1f s\n\n",
@@ -287,6 +312,9 @@ std::string TwinFitResult::rig_file(const std::string& base_rig, const std::stri
     comment.push_back("  " + k.key + " = " + number(k.value) + "   (start " + number(k.start) +
                       ", interval [" + number(k.low) + ", " + number(k.high) + "])");
   }
+  for (const auto& [key, value] : fixed) {
+    comment.push_back("  " + key + " = " + number(value) + "   (held: --set)");
+  }
   comment.push_back("");
   comment.push_back("Achieved (mean [min, max] over " + std::to_string(report.seeds) +
                     " noise seeds; published; verdict):");
@@ -301,7 +329,7 @@ std::string TwinFitResult::rig_file(const std::string& base_rig, const std::stri
     comment.push_back("  " + m.def.id + ": " + number(m.mean) + " [" + number(m.min) + ", " +
                       number(m.max) + "]; " + pub + "; " + m.verdict + (in ? "" : " (not fitted)"));
   }
-  std::vector<std::pair<std::string, double>> dotted;
+  std::vector<std::pair<std::string, double>> dotted = fixed;
   for (const identification::FittedRigKey& k : keys) dotted.push_back({k.key, k.value});
   return identification::rig_overlay_text(comment, base_rig,
                                           identification::group_rig_values(dotted));

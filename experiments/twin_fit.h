@@ -7,11 +7,14 @@
 // data/published/thesis_2008.toml). Every evaluation is `run_reproduce` on the candidate: the
 // same protocols through the control program, nothing re-implemented.
 //
-// Candidate: an overlay rig file `[rig] base = "<START, absolute>"` with the free keys in their
-// tables (identification/rig_overlay.h), written to work_dir. Where a free key is a wedge
-// setup's sensor key (setups.wedge.sensor.<x|z>.<key>), the wedge protocol's calibration is
-// the base wedge calibration with each channel's beam coefficients (a2, a1, a0, l_ofs,
-// slope, offset, crosstalk) replaced by those of the candidate's wedge-setup sensor: the
+// Candidate: an overlay rig file `[rig] base = "<START, absolute>"` with the held keys (`fixed`,
+// `fit rig --set`: a value the fit does not search, e.g. sensor.z.amplifier_order = 1) and the
+// free keys in their tables (identification/rig_overlay.h), written to work_dir. The start is
+// START with the held keys set (so a held key the rig reader refuses is refused before any
+// search, std::invalid_argument naming --set), and the fitted file carries them too. Where a free
+// key is a wedge setup's sensor key (setups.wedge.sensor.<x|z>.<key>), the wedge protocol's
+// calibration is the base wedge calibration with each channel's beam coefficients (a2, a1, a0,
+// l_ofs, slope, offset, crosstalk) replaced by those of the candidate's wedge-setup sensor: the
 // calibration that setup's own calibration run would give (the twin's
 // data/calibration/published_needle.calib is that file for the fitted values).
 //
@@ -48,6 +51,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "controller/calibration_file.h"
@@ -70,6 +74,8 @@ struct TwinFitOptions {
   std::string base_rig;      ///< START (the overlay's base)
   std::string targets_file;  ///< published values (experiments/reproduce.h's format)
   std::vector<identification::FreeRigKey> free;
+  /// Keys held at a value in every candidate and written to the fitted file (not searched).
+  std::vector<std::pair<std::string, double>> fixed;
   std::string calibration_file;      ///< force channels of the plate protocols
   std::string wedge_calibration;     ///< the wedge setup's (empty: calibration_file)
   std::string data_dir;              ///< for the calibration metrics (reproduce's data_dir)
@@ -80,14 +86,15 @@ struct TwinFitOptions {
   int threads = 2;
   std::string work_dir = "twin_fit";  ///< candidate rig files and reports
   std::function<void(const TwinFitProgress&)> progress;
-  /// Throws std::invalid_argument naming the option (no free key, budgets < 0 or both 0,
-  /// seeds outside 1…100, threads < 1).
+  /// Throws std::invalid_argument naming the option (no free key, a key both held and free,
+  /// budgets < 0 or both 0, seeds outside 1…100, threads < 1).
   void validate() const;
 };
 
 struct TwinFitResult {
-  std::vector<identification::FittedRigKey> keys;  ///< std_error NaN (see the header)
-  std::vector<std::string> fitted, excluded;       ///< metric ids in / left out of the cost
+  std::vector<identification::FittedRigKey> keys;     ///< std_error NaN (see the header)
+  std::vector<std::pair<std::string, double>> fixed;  ///< the held keys (TwinFitOptions::fixed)
+  std::vector<std::string> fitted, excluded;          ///< metric ids in / left out of the cost
   double start_cost = 0.0, cost = 0.0;
   long evaluations = 0;
   double wall_s = 0.0;
@@ -98,8 +105,9 @@ struct TwinFitResult {
   /// Keys (start → fitted, interval), cost, evaluations, wall time, per metric start vs fitted
   /// vs published with d.
   std::string report_text() const;
-  /// The rig overlay: header comment (the command, the fitted values, the achieved metrics
-  /// with their verdicts), `[rig] base = "<base_rig>"`, the fitted keys in their tables.
+  /// The rig overlay: header comment (the command, the held and fitted values, the achieved
+  /// metrics with their verdicts), `[rig] base = "<base_rig>"`, the held and fitted keys in
+  /// their tables.
   std::string rig_file(const std::string& base_rig, const std::string& command) const;
 };
 

@@ -569,6 +569,35 @@ std::vector<FreeRigKey> parse_free_rig_keys(const std::string& spec) {
   return keys;
 }
 
+std::vector<std::pair<std::string, double>> parse_set_rig_keys(const std::string& spec) {
+  std::vector<std::pair<std::string, double>> keys;
+  std::size_t from = 0;
+  for (;;) {
+    const std::size_t comma = spec.find(',', from);
+    const std::string item = spec.substr(from, comma - from);
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos) {
+      throw std::invalid_argument("--set: expected KEY=VALUE, found '" + item + "'");
+    }
+    const std::string key = item.substr(0, eq);
+    if (key.empty()) throw std::invalid_argument("--set: an empty key in '" + spec + "'");
+    for (const auto& other : keys) {
+      if (other.first == key) throw std::invalid_argument("--set " + key + ": given twice");
+    }
+    double v = 0.0;
+    try {
+      v = parse_number(item.substr(eq + 1), key);
+    } catch (const std::invalid_argument&) {
+      throw std::invalid_argument("--set " + key + ": '" + item.substr(eq + 1) +
+                                  "' is not a number");
+    }
+    keys.emplace_back(key, v);
+    if (comma == std::string::npos) break;
+    from = comma + 1;
+  }
+  return keys;
+}
+
 void RigFitOptions::validate() const {
   if (free.empty()) throw std::invalid_argument("fit rig: no free key (--free)");
   if (global_evaluations < 1) throw std::invalid_argument("fit rig: global evaluations < 1");

@@ -64,6 +64,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "controller/calibration_file.h"
@@ -97,6 +98,11 @@ struct FreeRigKey {
 /// "a.b,c.d=0:0.01" → keys. Throws std::invalid_argument for an empty key, a bound that is
 /// not a number, LOW ≥ HIGH, a key given twice.
 std::vector<FreeRigKey> parse_free_rig_keys(const std::string& spec);
+
+/// "a.b=1,c.d=2.5" → keys held at a value (`fit rig --set`), in order. Throws
+/// std::invalid_argument for an item without '=', an empty key, a value that is not a number,
+/// a key given twice.
+std::vector<std::pair<std::string, double>> parse_set_rig_keys(const std::string& spec);
 
 /// A free key's search interval (the header comment's "Search"): its start (the rig's value),
 /// [low, high], searched in log scale where it spans a decade; smooth_key(key).

@@ -154,6 +154,49 @@ TEST(TwinFit, PublishedTwinReproducesASubset) {
   EXPECT_NE(plate.warnings[0].find("--wedge-calib"), std::string::npos) << plate.warnings[0];
 }
 
+// A held key (fit rig --set) is in the start and in every candidate, and in the fitted file:
+// held at camera.motion_lag_s = 50 ms, the camera lag the start reports is 50 ms, not the
+// reference's 32 (the metric is the trigger-to-motion lag itself, docs/protocols.md#reproduce).
+// A held value the rig refuses is refused before any search, naming --set.
+TEST(TwinFit, HeldKeysAreInEveryCandidateAndInTheFittedFile) {
+  const TempDir dir("ipamacs_twin_held");
+  const std::string targets = dir.file("targets.toml");
+  core::write_text_file(targets, "\"camera.lag_s\" = 0.05\n");
+  TwinFitOptions o;
+  o.base_rig = kSource + "/data/rig/reference.toml";
+  o.targets_file = targets;
+  o.free = identification::parse_free_rig_keys("command_path.latency_s=0:0.01");
+  o.fixed = identification::parse_set_rig_keys("camera.motion_lag_s=0.05");
+  o.calibration_file = kSource + "/data/calibration/reference.calib";
+  o.seeds = 1;
+  o.global_evaluations = 1;
+  o.local_evaluations = 0;
+  o.work_dir = dir.file("work");
+  const TwinFitResult fit = fit_twin(o);
+  const MetricResult* start = fit.start_report.find("camera.lag_s");
+  ASSERT_TRUE(start);
+  EXPECT_NEAR(start->mean, 0.05, 0.5e-3) << "the start has the held value";
+  const MetricResult* fitted = fit.report.find("camera.lag_s");
+  ASSERT_TRUE(fitted);
+  EXPECT_NEAR(fitted->mean, 0.05, 0.5e-3);
+  const std::string text = fit.rig_file("reference.toml", "ipamacs fit rig --targets t");
+  EXPECT_NE(text.find("[camera]\nmotion_lag_s = 0.05"), std::string::npos) << text;
+  EXPECT_NE(text.find("camera.motion_lag_s = 0.05   (held: --set)"), std::string::npos) << text;
+  EXPECT_NE(fit.report_text().find("held (--set)"), std::string::npos);
+
+  o.fixed = identification::parse_set_rig_keys("sensor.z.amplifier_order=1.5");
+  try {
+    static_cast<void>(fit_twin(o));
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("--set"), std::string::npos) << m;
+    EXPECT_NE(m.find("amplifier_order"), std::string::npos) << m;
+  }
+  o.fixed = identification::parse_set_rig_keys("command_path.latency_s=0.01");
+  EXPECT_THROW(o.validate(), std::invalid_argument);  // held and free
+}
+
 TEST(TwinFit, OptionsAreChecked) {
   TwinFitOptions o;
   o.targets_file = "t.toml";

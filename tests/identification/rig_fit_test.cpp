@@ -93,6 +93,21 @@ TEST(RigFit, FreeKeysParse) {
   EXPECT_THROW(parse_free_rig_keys("a.b,"), std::invalid_argument);
 }
 
+TEST(RigFit, HeldKeysParse) {
+  const std::vector<std::pair<std::string, double>> k =
+      parse_set_rig_keys("sensor.z.amplifier_order=1,camera.motion_lag_s=2.5e-2");
+  ASSERT_EQ(k.size(), 2u);
+  EXPECT_EQ(k[0].first, "sensor.z.amplifier_order");
+  EXPECT_EQ(k[0].second, 1.0);
+  EXPECT_EQ(k[1].first, "camera.motion_lag_s");
+  EXPECT_EQ(k[1].second, 0.025);
+  EXPECT_THROW(parse_set_rig_keys("a.b"), std::invalid_argument);  // no value
+  EXPECT_THROW(parse_set_rig_keys("=1"), std::invalid_argument);
+  EXPECT_THROW(parse_set_rig_keys("a.b=x"), std::invalid_argument);
+  EXPECT_THROW(parse_set_rig_keys("a.b=1,a.b=2"), std::invalid_argument);
+  EXPECT_THROW(parse_set_rig_keys("a.b=1,"), std::invalid_argument);
+}
+
 // Key errors come before any run: unknown (naming the table's keys), not numeric, a start of
 // 0 without an interval, an interval outside the physical range.
 TEST(RigFit, KeyErrorsNameTheKey) {
