@@ -196,6 +196,8 @@ std::string wedge_rerun_command(const WedgeGridCliOptions& o, const experiments:
          freq + (o.no_correction ? " --no-velocity-correction" : "") +
          (c.command_latency_s > 0 ? core::format(" --command-latency %.17g", c.command_latency_s)
                                   : std::string()) +
+         (c.sensor_lag_s > 0 ? core::format(" --sensor-lag %.17g", c.sensor_lag_s)
+                             : std::string()) +
          (o.seed >= 0 ? " --seed " + std::to_string(o.seed) : "") + " --log-header --log " +
          (dir / g.label / (name + "_rerun.tsv")).string();
 }
@@ -626,6 +628,11 @@ void add_experiment(CLI::App& app) {
       ->capture_default_str();
   wg->add_option("--command-latency", w->grid.control.command_latency_s,
                  "The host's command-latency estimate [s] (run --command-latency)")
+      ->check(in_range(0.0, 1.0))
+      ->capture_default_str();
+  wg->add_option("--sensor-lag", w->grid.control.sensor_lag_s,
+                 "The host's estimate of the force path's lag before the DAQ [s] (run "
+                 "--sensor-lag)")
       ->check(in_range(0.0, 1.0))
       ->capture_default_str();
   wg->add_flag(

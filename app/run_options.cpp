@@ -91,6 +91,12 @@ void add_run_options(CLI::App& cmd, RunOptions& cli) {
                  "where the profile will be then, so it does not ring (0: commands act at once)")
       ->check(in_range(0.0, 1.0))
       ->capture_default_str();
+  cmd.add_option("--sensor-lag", c.sensor_lag_s,
+                 "How late the force signal is before the DAQ samples it [s], e.g. the bridge "
+                 "amplifier's low-pass: 1/(2*pi*f_c) for one pole at f_c (the rig's [sensor.z] "
+                 "amplifier): the braking curve's lead makes it up (0: none)")
+      ->check(in_range(0.0, 1.0))
+      ->capture_default_str();
   cmd.add_option("--max-tracking-error", c.max_tracking_error_mm,
                  "Stop all axes when an axis' position deviates from its ideal trajectory by "
                  "more than this [mm] (0: never)")

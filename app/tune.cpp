@@ -23,6 +23,7 @@
 #include "controller/smoothing.h"
 #include "core/input_file.h"
 #include "core/number_format.h"
+#include "model/low_pass_filter.h"
 #include "model/rig_file.h"
 #include "model/rig_table.h"
 #include "model/rig_toml.h"
@@ -67,6 +68,7 @@ struct TuneCliOptions {
   bool braking_curve = false;
   bool across_periods = false;
   double command_latency_s = 0.0;
+  double sensor_lag_s = 0.0;
   std::string out;
   std::string plot;
   // The experiment as the objective (tuning/task.h) and robustness (tuning/variants.h).
@@ -338,6 +340,7 @@ void run_tune(const TuneCliOptions& o) {
   p.control.samples = o.samples;
   p.control.cutoff_hz = o.cutoff_hz;
   p.control.command_latency_s = o.command_latency_s;
+  p.control.sensor_lag_s = o.sensor_lag_s;
   p.control.smoothing_across_periods = o.across_periods;
   if (o.published_pid) p.control.pid_form = controller::PidForm::kPublished;
   p.validate();
@@ -348,6 +351,16 @@ void run_tune(const TuneCliOptions& o) {
                  "--command-latency %.9g so the controller plans with it (velocity correction, "
                  "position tracking, the braking curve)\n",
                  1e3 * p.rig.command_path.latency_s, p.rig.command_path.latency_s);
+  }
+  // Likewise its Z bridge amplifier: the braking curve brakes late by the filter's delay.
+  const double amplifier_lag =
+      model::group_delay_s(p.rig.sensor.z.amplifier_cutoff_hz, p.rig.sensor.z.amplifier_order);
+  if (amplifier_lag > 0 && o.sensor_lag_s == 0) {
+    std::fprintf(stderr,
+                 "tune: note: the rig's Z bridge amplifier (%.4g Hz, order %d) delays the force "
+                 "by %.4g ms; give --sensor-lag %.6g so the braking curve makes it up\n",
+                 p.rig.sensor.z.amplifier_cutoff_hz, p.rig.sensor.z.amplifier_order,
+                 1e3 * amplifier_lag, amplifier_lag);
   }
 
   tuning::TuneOptions t;
@@ -503,6 +516,12 @@ void add_tune(CLI::App& app) {
                   "--command-latency; on a twin its [command_path] latency_s): velocity "
                   "correction and position tracking start from the velocity the stage will have "
                   "then")
+      ->check(in_range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--sensor-lag", o->sensor_lag_s,
+                  "The host's estimate of how late the force signal is before the DAQ [s] (run "
+                  "--sensor-lag; a bridge amplifier's one pole at f_c: 1/(2*pi*f_c)): the "
+                  "braking curve's lead makes it up")
       ->check(in_range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_option("--filter", o->filter, "Force smoothing: mean, median or lowpass")

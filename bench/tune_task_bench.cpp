@@ -23,6 +23,7 @@
 #include "bench/verdict_reporter.h"
 #include "controller/calibration_file.h"
 #include "controller/control_program.h"
+#include "model/low_pass_filter.h"
 #include "model/rig_file.h"
 #include "model/rig_table.h"
 #include "model/rig_toml.h"
@@ -123,6 +124,9 @@ void BM_TwinWedgeTargets(benchmark::State& state) {
   for (auto _ : state) {
     Setup s = make_setup();
     s.problem.control.command_latency_s = s.problem.rig.command_path.latency_s;
+    // The host knows its bridge amplifier's filter (tune --sensor-lag).
+    s.problem.control.sensor_lag_s = model::group_delay_s(
+        s.problem.rig.sensor.z.amplifier_cutoff_hz, s.problem.rig.sensor.z.amplifier_order);
     s.problem.control.smoothing_across_periods = true;  // the same 10 ms window at 1 kHz
     s.options.task.forces_mn = {10, 5, 1, 0.5, 0.2};
     s.options.seeds = 2;
@@ -161,10 +165,11 @@ void print_twin_targets() {
       "  tuned: G %.4g, Ti %.4g, Td %.4g, b %.3g, feedforward x%.3g, integral within %.3g x "
       "|F_ref|, braking curve to %.3g x |F_ref| beyond %.3g x |F_ref| (tune --task slide "
       "--forces 10,5,1,0.5,0.2, 2 seeds, 50 Hz)\n"
-      "  contact: k %.2f mN/mm, gap %.3f mm; a %.1f mm/s^2, L %.1f ms, v_max %.0f mm/s\n",
+      "  contact: k %.2f mN/mm, gap %.3f mm; a %.1f mm/s^2, L %.1f ms, v_max %.0f mm/s; the "
+      "host told L and the amplifier's %.1f ms\n",
       g.g, g.ti, g.td, g.setpoint_weight, g.feedforward_gain, g.integral_band, 1 + g.braking_margin,
       g.braking_band, c.stiffness_mn_per_mm, c.gap_mm, c.acceleration_mm_s2, 1e3 * c.latency_s,
-      c.velocity_limit_mm_s);
+      c.velocity_limit_mm_s, 1e3 * t.rates.front().control.sensor_lag_s);
   const auto verdict = [](bool met) { return met ? "met    " : "NOT met"; };
   for (const TargetRun& r : t.rates) {
     std::printf("  at %.0f Hz%s:\n", r.rate_hz, r.rate_hz == 50 ? "" : " (the same gains)");

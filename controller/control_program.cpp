@@ -91,6 +91,9 @@ void ControlOptions::validate() const {
   if (!(command_latency_s >= 0.0) || command_latency_s > 1.0) {
     throw std::invalid_argument("command latency must be in [0, 1] s");
   }
+  if (!(sensor_lag_s >= 0.0) || sensor_lag_s > 1.0) {
+    throw std::invalid_argument("sensor lag must be in [0, 1] s");
+  }
   if (max_missed_deadlines < 0) {
     throw std::invalid_argument("max missed deadlines must be >= 0 (0: never stop)");
   }
@@ -104,7 +107,7 @@ double reading_lag_s(const ControlOptions& options, double sample_rate_hz) {
                         : options.smoothing_across_periods ? n
                                                            : std::min(n, period_samples);
   return smoothing_delay_s(options.smoothing, window, sample_rate_hz, options.cutoff_hz) +
-         1.0 / sample_rate_hz;
+         1.0 / sample_rate_hz + options.sensor_lag_s;
 }
 
 std::size_t camera_buffer_samples(double rate_hz) {

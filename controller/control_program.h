@@ -93,6 +93,11 @@ struct ControlOptions {
   /// overshoots by hundreds of per cent; the braking curve (force_pid.h) takes its lead from the
   /// same replay. 0: commands act when issued.
   double command_latency_s = 0.0;
+  /// The host's estimate of how late the force signal is before the DAQ samples it [s]: the
+  /// bridge amplifier's low-pass, whose delay at low frequencies is 1/(2π·f_c) for one pole
+  /// at f_c (model/low_pass_filter.h's group_delay_s for any order). Part of the reading lag
+  /// (reading_lag_s) that the braking curve's lead makes up (force_pid.h). 0: none.
+  double sensor_lag_s = 0.0;
   /// Stop all axes and end the run when an axis' tracking error exceeds this [mm] (0: never,
   /// the default: tracking error is measured, not enforced; `--max-tracking-error`).
   double max_tracking_error_mm = 0.0;
@@ -155,7 +160,8 @@ std::size_t camera_buffer_samples(double rate_hz);
 /// How old, at worst, the smoothed force of a period is at its reading [s] with `options`'
 /// smoothing on a DAQ sampling at `sample_rate_hz`: the window's lag (smoothing_delay_s; the
 /// window is `samples` of the period's samples, or of the newest across periods, all of the
-/// period's with samples = 0) plus one sample period (the newest sample's age). The braking
+/// period's with samples = 0) plus one sample period (the newest sample's age), plus the
+/// force path's own lag before the DAQ (ControlOptions::sensor_lag_s). The braking
 /// curve's lead uses it (force_pid.h); so does the approach bound at a loop's rate.
 double reading_lag_s(const ControlOptions& options, double sample_rate_hz);
 

@@ -19,6 +19,17 @@ std::complex<double> expm1(std::complex<double> w) {
 
 }  // namespace
 
+double group_delay_s(double cutoff_hz, int order) {
+  if (!(order >= 1 && order <= 8)) {
+    throw std::invalid_argument("amplifier filter order " + std::to_string(order) + " outside 1…8");
+  }
+  if (!(cutoff_hz > 0.0) || !std::isfinite(cutoff_hz)) return 0.0;
+  // Each pole pair's section delays by 2ζ_k/ω_c at DC, the odd pole by 1/ω_c.
+  double sum = order % 2;
+  for (int k = 1; k <= order / 2; ++k) sum += 2.0 * std::sin((2 * k - 1) * kPi / (2 * order));
+  return sum / (2.0 * kPi * cutoff_hz);
+}
+
 LowPassFilter::LowPassFilter(double cutoff_hz, int order) : cutoff_hz_(cutoff_hz), order_(order) {
   if (!(order >= 1 && order <= 8)) {
     throw std::invalid_argument("amplifier filter order " + std::to_string(order) + " outside 1…8");

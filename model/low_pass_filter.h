@@ -35,6 +35,11 @@
 
 namespace ipamacs::model {
 
+/// The filter's group delay at DC [s]: 1/(ω_c·sin(π/(2n))) — 1/ω_c for one pole, √2/ω_c for
+/// two — what a slowly varying input lags by. 0 for cutoff_hz ≤ 0 (no filter); order outside
+/// 1…8 → std::invalid_argument.
+double group_delay_s(double cutoff_hz, int order);
+
 class LowPassFilter {
  public:
   LowPassFilter(double cutoff_hz, int order);

@@ -23,6 +23,24 @@ TEST(LowPassFilter, FirstOrderStepIsTheClosedForm) {
   }
 }
 
+// The DC group delay: 1/(ω_c·sin(π/(2n))) in closed form, and what a ramp lags by once the
+// transient has died (any unit-DC-gain filter follows u = t as y = t − τ(0)). Each 0.1 ms step
+// holds the ramp's value at its midpoint, so the hold adds no lag of its own.
+TEST(LowPassFilter, GroupDelayIsWhatARampLagsBy) {
+  EXPECT_DOUBLE_EQ(group_delay_s(0.0, 2), 0.0);
+  EXPECT_THROW(group_delay_s(5.0, 9), std::invalid_argument);
+  for (int n = 1; n <= 8; ++n) {
+    const double fc = 5.0, tau = group_delay_s(fc, n);
+    EXPECT_NEAR(tau, 1.0 / (2 * kPi * fc * std::sin(kPi / (2 * n))), 1e-15) << n;
+    LowPassFilter f(fc, n);
+    f.reset(0.0);
+    const double h = 1e-4;
+    double y = 0.0, t = 0.0;
+    for (int k = 0; k < 40000; ++k, t += h) y = f.step(t + h / 2, h);  // 4 s ≫ 1/ω_c
+    EXPECT_NEAR(t - y, tau, 1e-6) << "order " << n;
+  }
+}
+
 // Second order (ζ = sin(π/4) = 1/√2): the closed-form step response of
 // ω²/(s² + 2ζωs + ω²), e(t) = 1 − e^{−ζωt}(cos ω_d t + ζ/√(1−ζ²)·sin ω_d t).
 TEST(LowPassFilter, SecondOrderStepIsTheClosedForm) {

@@ -8,6 +8,7 @@
 #include <set>
 #include <string>
 
+#include "model/low_pass_filter.h"
 #include "model/rig_file.h"
 #include "model/rig_table.h"
 #include "tuning/approach_bound.h"
@@ -206,6 +207,42 @@ TEST(TuneTask, BrakingCurveStopsWithinItsMarginAtEveryRate) {
       EXPECT_LE(m.reach_s, 1.2 * bound) << m.label << " at " << rate << " Hz, bound " << bound;
     }
   }
+}
+
+// A bridge amplifier in the force path (a 5.73 Hz pole on Z, 27.8 ms of delay at low
+// frequencies) hides the contact from the braking curve for that long: with the host not told,
+// the stage comes in as if the force were 28 ms younger and overshoots its 10 % margin by far
+// (over 25 % at 10 and 5 mN, 50 Hz); told its group delay (ControlOptions::sensor_lag_s, run
+// --sensor-lag), the lead makes it up and the overshoot is back near the margin (+2.5 points:
+// the pole is a pure delay only once the force's rise has lasted longer than 1/ω_c).
+TEST(TuneTask, BrakingCurveMakesUpTheSensorLagItIsTold) {
+  TuneTask t;
+  t.kind = TaskKind::kSlide;
+  t.forces_mn = {10.0, 5.0};
+  model::RigParams rig = noise_free_wedge("published.toml");
+  rig.sensor.z.amplifier_cutoff_hz = 5.7344;
+  rig.sensor.z.amplifier_order = 1;
+  const controller::CalibrationFile cal =
+      controller::load_calibration_file(kSource + "/data/calibration/published_needle.calib");
+  controller::ForcePidGains g;
+  g.braking_curve = true;
+  g.braking_margin = 0.1;
+  g.braking_band = 0.5;
+  controller::ControlOptions c;
+  c.command_latency_s = rig.command_path.latency_s;
+  const double lag = model::group_delay_s(rig.sensor.z.amplifier_cutoff_hz, 1);
+  EXPECT_NEAR(lag, 0.02775, 1e-5);
+  const TaskResult untold = run_task(rig, cal, c, t, g, 1);
+  c.sensor_lag_s = lag;
+  EXPECT_NEAR(controller::reading_lag_s(c, 1000.0), 0.0055 + lag, 1e-12);
+  const TaskResult told = run_task(rig, cal, c, t, g, 1);
+  for (std::size_t i = 0; i < t.forces_mn.size(); ++i) {
+    EXPECT_GT(untold.runs[i].overshoot_pct, 25.0) << untold.runs[i].label;
+    EXPECT_LE(told.runs[i].overshoot_pct, 12.5) << told.runs[i].label;
+    EXPECT_FALSE(told.runs[i].tripped);
+  }
+  c.sensor_lag_s = -0.001;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
 }
 
 TEST(TuneTask, CostPenaltiesAndErrors) {
