@@ -927,14 +927,17 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       // The braking curve's lead: how far the stage moves towards the reference between the
       // reading and this command acting (the velocity's sign towards it is the reference's).
       double lead = 0.0;
+      BrakingUnseen unseen;
       if (m.options.gains[a].braking_curve) {
         const double towards = e(t_local) >= 0 ? 1.0 : -1.0;
-        // The smoothed force is reading_lag old; the command acts once the commands in flight
-        // have (replayed, or already in a sent replica's head start). Not from the encoder: on
-        // the wall clock its reading's own delay jitters.
-        lead = towards * (at.profile_ahead_mm + at.distance_mm + v_act * m.reading_lag_s);
+        // The command acts once the commands in flight have (replayed, or already in a sent
+        // replica's head start); the smoothed force is reading_lag old, and the stage has
+        // moved at v_act since. Not from the encoder: on the wall clock its reading's own
+        // delay jitters.
+        lead = towards * (at.profile_ahead_mm + at.distance_mm);
+        unseen = {towards * v_act, m.reading_lag_s};
       }
-      v_ref = m.pids[a].update(e(t_local), force[c], k_f, lim, lead);
+      v_ref = m.pids[a].update(e(t_local), force[c], k_f, lim, lead, unseen);
       if (a == 2 && m.feedforward) {
         // The lateral axes' commands of this period come first (axes in order X, Y, Z).
         m.feedforward->observe(pos[0], pos[1], pos[2], force[c], k_f);

@@ -71,7 +71,7 @@ ForcePid::ForcePid(const ForcePidGains& gains, PidForm form, double period_s,
 }
 
 double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm, double v_limit_mm_s,
-                        double lead_mm) {
+                        double lead_mm, BrakingUnseen unseen) {
   const double err = f_ref_mn - f_sense_mn;
   if (!std::isfinite(err) || !(std::isfinite(k_mn_per_mm) && k_mn_per_mm > 0)) return 0;
   // The 2-DOF form: P on b·r − y, D on c·r − y (c = 0 with derivative_on_measurement); with
@@ -105,8 +105,14 @@ double ForcePid::update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm, 
     const double s = f_ref_mn > 0 ? 1.0 : -1.0;  // the velocity's sign towards the reference
     const double r = std::abs(f_ref_mn), p = f_sense_mn * s;  // pressing magnitudes
     const double lead = std::isfinite(lead_mm) ? lead_mm : 0.0;
-    const double d = std::max(0.0, ((1 + gains_.braking_margin) * r - p) / k_mn_per_mm - lead);
-    const double v_b = braking_velocity(d, brake_acceleration_, brake_delay_);
+    const double u = std::isfinite(unseen.velocity_mm_s) ? unseen.velocity_mm_s : 0.0;
+    const double delta = std::isfinite(unseen.delay_s) ? std::max(0.0, unseen.delay_s) : 0.0;
+    // v = v_b(B − lead − max(u, v)·δ; D): explicit on either side of v = u (the header).
+    const double b = ((1 + gains_.braking_margin) * r - p) / k_mn_per_mm - lead;
+    double v_b = braking_velocity(std::max(0.0, b), brake_acceleration_, brake_delay_ + delta);
+    if (v_b < u) {
+      v_b = braking_velocity(std::max(0.0, b - u * delta), brake_acceleration_, brake_delay_);
+    }
     double curbed = v;
     if (r - p > gains_.braking_band * r) {
       curbed = s * v_b;  // far below the reference: the curve drives

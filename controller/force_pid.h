@@ -56,12 +56,22 @@
 //    β_b = braking_band): the force still to go towards the reference is a distance, and the
 //    stage must always be able to stop within it. With p = F_sense·sgn(r) the pressing force,
 //      d = max(0, ((1 + m)·|r| − p)/k − lead)
-//    is what is left when this command acts: lead (update()'s lead_mm, the caller's
-//    prediction) is how far the stage moves towards the reference between the reading and
-//    then — the commands still in flight, and the motion since the smoothed samples were
-//    taken. The command holds for D (set_braking(): the period) and the stage brakes at a
-//    (the mode's acceleration) after it, so towards the reference the velocity is at most
+//    is what is left when this command acts: lead (the caller's prediction) is how far the
+//    stage moves towards the reference between the reading and then — the commands still in
+//    flight (update()'s lead_mm), and the motion the reading has not seen yet, u·δ for a
+//    stage moving at u towards the reference since the smoothed samples were taken δ ago
+//    (update()'s unseen: u, δ). The command holds for D (set_braking(): the period) and the
+//    stage brakes at a (the mode's acceleration) after it, so towards the reference the
+//    velocity is at most
 //      v_b(d) = 2d / (D + √(D² + 2d/a))              (the root of v·D + v²/(2a) = d)
+//    The unseen motion is counted at the faster of u and the command v itself,
+//      v = v_b(B − lead_mm − max(u, v)·δ; D),   B = ((1 + m)·|r| − p)/k,
+//    whose root is explicit: v₂ = v_b(B − lead_mm; D + δ) where v₂ ≥ u (the steady approach
+//    at v sees v·δ unseen), else v₁ = v_b(B − lead_mm − u·δ; D) (< v₂ < u: braking from u).
+//    Counting u alone made the next command a map of this one with slope −δ·v_b′ ≈ −δ/D at
+//    small d: beyond 1 (a sensing lag longer than the period: a 5.7 Hz amplifier's 28 ms at
+//    50 Hz) the approach went in bursts of a whole budget a period, and the contact came in the
+//    middle of one (58 % overshoot at 0.2 mN, noise-free);
 //    and far below the reference (|r| − p > β_b·|r|: before the contact, the first rise) it is
 //    v_b itself, the fastest approach that still stops by (1 + m)·|r|; near the reference
 //    the PID's velocity, limited by v_b. Before the contact (p = 0, lead = v·(δ + L) at the
@@ -132,6 +142,13 @@ enum class DerivativeStart {
   kBumpless,      ///< err_prev = err (no kick)
 };
 
+/// The braking curve's unseen motion (see the header): the stage's velocity u [mm/s, towards
+/// the reference] and how long ago δ [s, ≥ 0] the smoothed force was taken.
+struct BrakingUnseen {
+  double velocity_mm_s = 0.0;
+  double delay_s = 0.0;
+};
+
 class ForcePid {
  public:
   /// Throws std::invalid_argument if gains.validate() does, or if period_s or
@@ -143,10 +160,10 @@ class ForcePid {
   /// One period: F_ref and F_sense [mN], k [mN/mm] at the current lever arm → velocity [mm/s],
   /// before velocity limits and correction (v_limit [mm/s] is the limit the caller will
   /// clamp to; only anti-windup uses it). Never throws.
-  /// lead_mm: the braking curve's lead (see the header) [mm, towards the reference]; only the
-  /// curve reads it.
+  /// lead_mm: the braking curve's lead of the commands in flight [mm, towards the reference],
+  /// unseen: the motion since the reading (BrakingUnseen); only the curve reads them.
   double update(double f_ref_mn, double f_sense_mn, double k_mn_per_mm,
-                double v_limit_mm_s = HUGE_VAL, double lead_mm = 0.0);
+                double v_limit_mm_s = HUGE_VAL, double lead_mm = 0.0, BrakingUnseen unseen = {});
 
   /// The braking curve's plant: the acceleration a [mm/s²] the stage brakes with in this mode
   /// and the time D [s] a command holds before the next can act (the period). Without it (or

@@ -371,6 +371,33 @@ TEST(ForcePidExtensions, BrakingVelocityIsTheRootOfTheStoppingDistance) {
 //    clamped to −3, the integral unchanged;
 //  - pressing too hard (F = −1.5): the PID's retraction 12.5·(0.5 + 0.125) = +7.8125 stands;
 //  - without set_braking() the gains' curve does nothing.
+// The unseen motion, δ = 30 ms, on the far branch of the case below (B = 0.6 mm, a = 50,
+// D = 20 ms): from rest it is counted at the command itself, v = v_b(0.6; D + δ) =
+// 5.6394103 (the root of v·(D + δ) + v²/(2a) = 0.6); moving at u = 10 mm/s, faster than that,
+// at u: v = v_b(0.6 − 10·0.03; D) = 4.5677644; at u = 5.6394103 both give the same. Counting u
+// alone, from rest it would command v_b(0.6; D) = 6.8102, faster than the steady approach,
+// and at speed less: the map whose slope −δ·v_b′ the header discusses.
+TEST(ForcePidExtensions, BrakingCurveCountsTheUnseenMotionAtTheFasterOfNowAndTheCommand) {
+  ForcePidGains g{0.5, 4.0, 0.0};
+  g.braking_curve = true;
+  g.braking_margin = 0.2;
+  g.braking_band = 0.5;
+  const auto far = [&](double u) {
+    ForcePid pid(g, PidForm::kRateIndependent, 0.02);
+    pid.set_braking(50, 0.02);
+    return pid.update(-1.0, 0.0, kK, HUGE_VAL, 0.0, {u, 0.03});
+  };
+  EXPECT_NEAR(far(0.0), -5.639410298049853, 1e-12);
+  EXPECT_NEAR(far(-3.0), -5.639410298049853, 1e-12);  // moving away: nothing unseen towards it
+  EXPECT_NEAR(far(10.0), -4.567764362830022, 1e-12);
+  EXPECT_NEAR(far(5.639410298049853), -5.639410298049853, 1e-9);
+  EXPECT_NEAR(far(5.639410298049853 + 1e-9), -5.639410298049853, 1e-8);  // continuous at u = v₂
+  // Without unseen motion (δ = 0) it is the lead-only curve of the case below.
+  ForcePid pid(g, PidForm::kRateIndependent, 0.02);
+  pid.set_braking(50, 0.02);
+  EXPECT_NEAR(pid.update(-1.0, 0.0, kK, HUGE_VAL, 0.0, {10.0, 0.0}), -6.810249675906654, 1e-12);
+}
+
 TEST(ForcePidExtensions, BrakingCurveDrivesFarAndLimitsNear) {
   ForcePidGains g{0.5, 4.0, 0.0};
   g.braking_curve = true;

@@ -172,7 +172,8 @@ TEST(TuneTask, VelocityCorrectionStartsFromTheVelocityWhenTheCommandActs) {
 // The braking curve (controller/force_pid.h) on the twin, noise-free, published gains: the stage
 // approaches at the fastest speed that can still stop by (1 + m)·F_ref and brakes in time, so
 // the overshoot stays within the margin m = 10 % (+1 point for what the curve does not model:
-// the beam's lag, the contact's compliance) at 10 and 5 mN, at 50 Hz and at 1 kHz — where the
+// the beam's lag, the contact's compliance; measured 7.8–9.0 %) at 10 and 5 mN, at 50 Hz and
+// at 1 kHz (the host told the command latency and any amplifier, here none) — where the
 // commands in flight are replayed (controller/in_flight_commands.h) and, where the correction
 // has no root, the curve's own velocity is sent (the reachable extreme braked at 90 % of a).
 // The reach is then within 20 % of the bound of tuning/approach_bound.h with the loop's delay.
@@ -195,6 +196,8 @@ TEST(TuneTask, BrakingCurveStopsWithinItsMarginAtEveryRate) {
     controller::ControlOptions c;
     c.frequency_hz = rate;
     c.command_latency_s = rig.command_path.latency_s;
+    c.sensor_lag_s =
+        model::group_delay_s(rig.sensor.z.amplifier_cutoff_hz, rig.sensor.z.amplifier_order);
     const TaskResult r = run_task(rig, cal, c, t, g, 1);
     ContactGeometry loop = contact;
     loop.latency_s = rig.command_path.latency_s;
@@ -212,9 +215,10 @@ TEST(TuneTask, BrakingCurveStopsWithinItsMarginAtEveryRate) {
 // A bridge amplifier in the force path (a 5.73 Hz pole on Z, 27.8 ms of delay at low
 // frequencies) hides the contact from the braking curve for that long: with the host not told,
 // the stage comes in as if the force were 28 ms younger and overshoots its 10 % margin by far
-// (over 25 % at 10 and 5 mN, 50 Hz); told its group delay (ControlOptions::sensor_lag_s, run
-// --sensor-lag), the lead makes it up and the overshoot is back near the margin (+2.5 points:
-// the pole is a pure delay only once the force's rise has lasted longer than 1/ω_c).
+// (measured 29 and 32 % at 10 and 5 mN, 50 Hz); told its group delay
+// (ControlOptions::sensor_lag_s, run --sensor-lag), the lead makes it up and the overshoot is
+// back near the margin (measured 11.7 and 10.3 %; +2.5 points: the pole is a pure delay only
+// once the force's rise has lasted longer than 1/ω_c).
 TEST(TuneTask, BrakingCurveMakesUpTheSensorLagItIsTold) {
   TuneTask t;
   t.kind = TaskKind::kSlide;
