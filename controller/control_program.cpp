@@ -908,8 +908,15 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       // type-II distance correction of the exact root is off (position_tracking.h).
       TrackingLimits lim{acc, T, axis.max_velocity_mm_s()};
       lim.distance_correction = m.options.velocity_correction;
-      const TrackingCommand c =
-          track_position({p_now, u, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)}, lim);
+      // The target over the next 0.3 s, for a target the profile cannot follow (case 3).
+      TrackingPreview preview;
+      preview.times_s = preview_times(T);
+      for (int k = 0; k < kPreviewBlocks; ++k) {
+        preview.target_mm[static_cast<std::size_t>(k)] =
+            m.target_at(pi, a, tau + preview.times_s[static_cast<std::size_t>(k)], t_exc, zero);
+      }
+      const TrackingCommand c = track_position(
+          {p_now, u, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)}, lim, &preview);
       double v = c.v_new_mm_s;
       if (m.options.velocity_correction && !c.exact) ++s.uncorrectable;
       v = m.clip_to_limits(a, v, pos[a], acc, s);

@@ -45,6 +45,26 @@
 //     measured on the reference rig, a fixed a' = a/2 there gave R² 0.40 against 0.76 with
 //     the clamp (sine3 at 60 mm/s², 50 Hz). Approaching along the curve shrinks e until case 1
 //     applies and the stage lands on the target.
+//  3. Where the target out-accelerates the profile (a preview is given and the second
+//     differences of its block targets, |Δ²x*|/B², exceed a at three block ends or more: a
+//     sine faster than the card's acceleration, not a corner or a pattern's end, which give
+//     one or two and stay case 2's), no approach lands on it, and chasing it (case 2) wanders: the
+//     stage lags, catches up, overshoots the next swing (measured on the reference rig at 60 mm/s²,
+//     sine3 at 50 Hz: a cycle's amplitude between 0.059 and 0.095 mm, its mean ±0.03 mm, R²
+//     0.76). Then the command is the first step of the best feasible motion over the preview
+//     (a receding-horizon plan): with constant accelerations α_k per block, |α_k| ≤ a, the
+//     positions at the block ends are p + u·t_k + Σ_{j≤k} α_j·(h_j²/2 + h_j·(t_k − t_j)), and
+//       α = argmin Σ_k (those − x*(t_k))²   subject to |α_k| ≤ a,
+//     a box-constrained least-squares problem of kPreviewBlocks unknowns, solved by
+//     accelerated projected gradient (FISTA, its step the Hessian's largest eigenvalue by
+//     power iteration) on fixed-size arrays. The period's command is the velocity the plan
+//     has after one period, v = u + α₀·T: the card ramps to
+//     it at a within the period, so the next plan starts where this one said (to within
+//     α₀·T²·(1 − |α₀|/a)/2 of position, 3 µm at most at 50 Hz and 60 mm/s²); the type-II
+//     distance correction has nothing to add here. At the bound (|α₀| = a) it asks for
+//     u + 1.5·α₀·T, so a card that steps its ramp on servo cycles ramps on all of them.
+//     A periodic target then gets a periodic motion, centred and in phase, of the largest
+//     amplitude the acceleration allows where that fits best.
 // Without velocity correction (distance_correction = false, --no-velocity-correction) case 1
 // commands v_ref = e/T itself instead of the root, under the same conditions (|v_ref − u| ≤
 // a·T/2, |v_ref − V| ≤ a·T/2, |v_ref| ≤ v_max), and case 2 is unchanged: the acceleration limit
@@ -64,7 +84,21 @@
 //
 // Pure; never throws, never allocates.
 
+#include <array>
+
 namespace ipamacs::controller {
+
+/// The preview of the target (case 3 below): kPreviewBlocks block ends after the command acts.
+inline constexpr int kPreviewBlocks = 16;
+struct TrackingPreview {
+  std::array<double, kPreviewBlocks> times_s{};    ///< block ends [s], increasing, > 0
+  std::array<double, kPreviewBlocks> target_mm{};  ///< x* at each block end
+};
+/// The block ends for period T: kPreviewBlocks blocks of B = max(T, 20 ms) from the instant the
+/// command acts, a horizon of 0.32 s at any rate from 50 Hz up (the first block is the one
+/// the command starts; at 1 kHz a 1 ms block of its own would weigh too little in the plan to
+/// be decided).
+std::array<double, kPreviewBlocks> preview_times(double period_s);
 
 struct TrackingState {
   double position_mm = 0;           ///< p: profile position when the command takes effect
@@ -96,6 +130,9 @@ struct TrackingCommand {
 /// σ(e) = sgn(e)·√(2·a'·|e|): the approach speed of the braking curve at distance e [mm/s].
 double braking_speed(double e_mm, double a_brake_mm_s2);
 
-TrackingCommand track_position(const TrackingState& state, const TrackingLimits& limits);
+/// With a preview (case 3) where the target out-accelerates the profile; without one (null), or
+/// where it does not, cases 1 and 2 as before.
+TrackingCommand track_position(const TrackingState& state, const TrackingLimits& limits,
+                               const TrackingPreview* preview = nullptr);
 
 }  // namespace ipamacs::controller

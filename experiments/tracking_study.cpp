@@ -107,6 +107,8 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
   if (s.aborted) throw std::runtime_error(name + ": the run stopped: " + s.stop_reason);
   c.uncorrectable = s.uncorrectable;
   const double x0 = log.rows.empty() ? 0.0 : log.rows.front().position_mm[0];
+  double duration = 0.0;
+  for (const Segment& g : segments) duration += g.duration_s;
   double lo = 1e300, hi = -1e300;
   std::vector<double> ideal(log.rows.size()), position(log.rows.size());
   for (std::size_t k = 0; k < log.rows.size(); ++k) {
@@ -126,7 +128,11 @@ TrackingCase run_tracking_case(const std::string& rig_file, const std::string& c
       t0 += g.duration_s;
     }
     const double x = position[k] = log.rows[k].position_mm[0];
-    if (log.rows[k].time_s >= 1.0) lo = std::min(lo, x), hi = std::max(hi, x);
+    // The steady oscillation: after the start's first second and before the last, where the
+    // formula's end (it holds its last value) is within the position law's 0.3 s preview.
+    if (log.rows[k].time_s >= 1.0 && log.rows[k].time_s <= duration - 1.0) {
+      lo = std::min(lo, x), hi = std::max(hi, x);
+    }
   }
   // The profile at each row's reading: the rows are the period readings, in order, among all
   // the readings of X (a row's position is the one read at its period's start).
@@ -255,7 +261,8 @@ std::string TrackingStudyResult::verdict(double accel) const {
         const double P = 2 * 3.14159265358979323846 / g.w;
         const double bound = accel * P * P / 32;
         std::snprintf(buf, sizeof buf,
-                      "%s at %g Hz: amplitude within 5 %% of %g mm (default law, after 1 s): "
+                      "%s at %g Hz: amplitude within 5 %% of %g mm (default law, from 1 s to 1 s "
+                      "before the end): "
                       "%.4f mm corrected, %.4f mm uncorrected; |x''| <= %g mm/s² bounds any "
                       "periodic profile of period %.4f s to a·P²/32 = %.4f mm",
                       g.name, rate, g.amp, dc->amplitude_mm, du->amplitude_mm, accel, P, bound);

@@ -29,7 +29,7 @@ struct TrackingCase {
   /// RMS of profile − encoder at the readings [mm]: the servo's following error.
   double following_rms_mm = 0;
   long uncorrectable = 0;   ///< periods without an exact correction
-  double amplitude_mm = 0;  ///< (max − min)/2 of X after the first second (sines)
+  double amplitude_mm = 0;  ///< (max − min)/2 of X from 1 s to 1 s before the end (sines)
 };
 
 struct TrackingStudyOptions {

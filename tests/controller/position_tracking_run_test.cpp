@@ -286,8 +286,11 @@ TEST(PositionTracking, RecoversAStallOfFivePeriodsAtASawtoothReversal) {
 // commands the formula's increments and so can neither oscillate nor recover). Without
 // correction the default law used to command v = (x₁ − p)/T every period, a deadbeat P law
 // the acceleration limit turned into a limit cycle: R² −1.06 (sine3) and −0.81 (sine2).
-// Measured now: 0.7589 / 0.7595 against 0.6062 (sine3, 60 mm/s²) and 0.9953 / 0.9952
+// Measured now: 0.9403 / 0.9403 against 0.6062 (sine3, 60 mm/s²) and 0.9953 / 0.9952
 // against 0.7727 (sine2, 25 mm/s²), corrected / uncorrected against published uncorrected.
+// sine3 out-accelerates the profile, so the law plans over its preview (position_tracking.h
+// case 3): before, chasing it gave 0.7589 at 50 Hz and 0.566 / 0.439 at 200 Hz / 1 kHz, worse
+// than the published law there; now 0.940 / 0.962 / 0.955, tested ≥ 0.93 at every rate.
 TEST(PositionTracking, SlowProfileNeverWorseThanThePublishedUncorrectedLaw) {
   struct Case {
     const char* name;
@@ -312,6 +315,13 @@ TEST(PositionTracking, SlowProfileNeverWorseThanThePublishedUncorrectedLaw) {
       EXPECT_GE(r2, r2_published) << c.name << " at " << c.accel << " mm/s², correction "
                                   << correction;
     }
+  }
+  for (double rate : {50.0, 200.0, 1000.0}) {
+    ControlOptions o;
+    o.frequency_hz = rate;
+    const RunResult r = run_sim_accel(sine_text("0.1*sin(30*t)"), o, 60);
+    ASSERT_FALSE(r.summary.aborted) << r.summary.stop_reason;
+    EXPECT_GE(r_squared(r.rows, sine3), 0.93) << rate << " Hz";
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <functional>
+#include <vector>
 
 #include "controller/velocity_correction.h"
 
@@ -155,6 +156,86 @@ TEST(PositionTracking, TargetFasterThanTheProfileDoesNotOscillate) {
   }
   EXPECT_LT(late_max, 0.12);
   EXPECT_GT(late_max, 0.05);
+}
+
+// Case 3 against known optima. A target that accelerates at A = ±2a for the whole preview
+// (every second difference 2a > a) runs away from any feasible motion, so more acceleration
+// always helps: the box-constrained optimum is α_k = ±a everywhere, and the command asks for
+// 1.5 periods' worth, u ± 1.5·a·T. A target the profile can follow (A = a/2) is case 1's.
+TEST(PositionTracking, PreviewOfARunawayTargetPlansFullAcceleration) {
+  const TrackingLimits l{60, 0.02, 15};
+  const double p = 0.01, u = 0.3, T = l.period_s;
+  for (double sign : {1.0, -1.0}) {
+    const double A = sign * 2 * l.accel_mm_s2;
+    const auto x = [&](double t) { return p + u * t + 0.5 * A * t * t; };
+    TrackingPreview q;
+    q.times_s = preview_times(T);
+    for (int k = 0; k < kPreviewBlocks; ++k) q.target_mm[k] = x(q.times_s[k]);
+    const TrackingState s{p, u, x(T), (x(2 * T) - x(T)) / T, A};
+    const TrackingCommand c = track_position(s, l, &q);
+    EXPECT_NEAR(c.v_new_mm_s, u + sign * 1.5 * l.accel_mm_s2 * T, 1e-9) << sign;
+    EXPECT_FALSE(c.exact);
+  }
+  // Blocks: one period, then max(T, 20 ms) each.
+  const auto t50 = preview_times(0.02), t1k = preview_times(0.001);
+  EXPECT_DOUBLE_EQ(t50[0], 0.02);
+  EXPECT_NEAR(t50[kPreviewBlocks - 1], 0.32, 1e-12);
+  EXPECT_DOUBLE_EQ(t1k[0], 0.001);
+  EXPECT_NEAR(t1k[1] - t1k[0], 0.02, 1e-12);
+  // Followable (a/2): the exact root, with or without the preview.
+  const double A = 0.5 * l.accel_mm_s2;
+  const auto x = [&](double t) { return p + u * t + 0.5 * A * t * t; };
+  TrackingPreview q;
+  q.times_s = preview_times(T);
+  for (int k = 0; k < kPreviewBlocks; ++k) q.target_mm[k] = x(q.times_s[k]);
+  const TrackingState s{p, u, x(T), (x(2 * T) - x(T)) / T, A};
+  EXPECT_EQ(track_position(s, l, &q).v_new_mm_s, track_position(s, l).v_new_mm_s);
+}
+
+// sine 0.1·sin(30 t) (90 mm/s² peak) on a 60 mm/s² profile with the preview: no motion with
+// |x''| ≤ 60 mm/s² of period P = 2π/30 s swings more than a·P²/32 = 0.0822 mm, and the plan
+// settles into a steady motion that comes near it, centred (mean within 1 µm) — where the
+// chase of case 2 wanders (cycle amplitudes 0.059–0.095 mm on the rig). The plan can switch
+// its acceleration only at the 20 ms period boundaries, 10.47 of them a cycle, so each cycle's
+// best swing differs a little: measured 0.0771–0.0812 mm (94–99 % of the bound, spread 5 %);
+// tested ≥ 93 % and a spread below 6 %. The profile is followed within each
+// period too (type2_distance over part of it), 1 ms apart, so a cycle's extremes and mean are
+// the motion's, not those of 10.5 samples a cycle.
+TEST(PositionTracking, PreviewOfATargetFasterThanTheProfileGivesTheLargestSteadySwing) {
+  const TrackingLimits l{60, 0.02, 15};
+  const double T = l.period_s, a = l.accel_mm_s2, w = 30, P = 2 * 3.14159265358979323846 / w;
+  const auto x = [&](double t) { return 0.1 * std::sin(w * t); };
+  const double bound = a * P * P / 32;
+  Profile s;
+  std::vector<double> dense;  // every 1 ms
+  for (int k = 0; k < 500; ++k) {
+    const double t = k * T;
+    TrackingPreview q;
+    q.times_s = preview_times(T);
+    for (int j = 0; j < kPreviewBlocks; ++j) q.target_mm[j] = x(t + q.times_s[j]);
+    const double x0 = x(t), x1 = x(t + T), x2 = x(t + 2 * T);
+    const TrackingCommand c =
+        track_position({s.p, s.u, x1, (x2 - x1) / T, (x2 - 2 * x1 + x0) / (T * T)}, l, &q);
+    for (int m = 0; m < 20; ++m)
+      dense.push_back(s.p + type2_distance(c.v_new_mm_s, s.u, a, m * 1e-3));
+    s.run(c.v_new_mm_s, a, T);
+  }
+  double lo_amp = 1e9, hi_amp = 0, sum = 0;
+  int n = 0;
+  for (int cycle = 10; cycle < 45; ++cycle) {
+    double lo = 1e9, hi = -1e9;
+    for (std::size_t k = 0; k < dense.size(); ++k) {
+      const double t = static_cast<double>(k) * 1e-3;
+      if (t < cycle * P || t >= (cycle + 1) * P) continue;
+      lo = std::min(lo, dense[k]), hi = std::max(hi, dense[k]), sum += dense[k], ++n;
+    }
+    const double amp = 0.5 * (hi - lo);
+    lo_amp = std::min(lo_amp, amp), hi_amp = std::max(hi_amp, amp);
+    EXPECT_LE(amp, bound * 1.001) << "cycle " << cycle;  // the profile's own bound
+  }
+  EXPECT_LT(std::fabs(sum / n), 1e-3);  // centred
+  EXPECT_GT(lo_amp, 0.93 * bound);
+  EXPECT_LT(hi_amp - lo_amp, 0.06 * bound);
 }
 
 TEST(PositionTracking, InvalidArgumentsHoldStill) {
