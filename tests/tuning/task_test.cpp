@@ -35,6 +35,19 @@ model::RigParams noise_free_wedge(const std::string& rig) {
   return r;
 }
 
+// The twin's wedge calibration, and the published gains with the braking curve at a 10 %
+// margin (band 0.5), as the braking tests use them.
+controller::CalibrationFile needle_calibration() {
+  return controller::load_calibration_file(kSource + "/data/calibration/published_needle.calib");
+}
+controller::ForcePidGains braking_gains() {
+  controller::ForcePidGains g;
+  g.braking_curve = true;
+  g.braking_margin = 0.1;
+  g.braking_band = 0.5;
+  return g;
+}
+
 // The sliding offset against its closed form. While the 5° wedge rises under the tip at
 // r = v·tan α, the loop (rate-independent PID, gains referred to T₀ = 20 ms) needs a stage
 // velocity r: quasi-statically G/(k·T₀)·(e + I/(Ti·T₀)) = r with dI/dt = e, so the error
@@ -182,12 +195,8 @@ TEST(TuneTask, BrakingCurveStopsWithinItsMarginAtEveryRate) {
   t.kind = TaskKind::kSlide;
   t.forces_mn = {10.0, 5.0};
   model::RigParams rig = noise_free_wedge("published.toml");
-  const controller::CalibrationFile cal =
-      controller::load_calibration_file(kSource + "/data/calibration/published_needle.calib");
-  controller::ForcePidGains g;
-  g.braking_curve = true;
-  g.braking_margin = 0.1;
-  g.braking_band = 0.5;
+  const controller::CalibrationFile cal = needle_calibration();
+  const controller::ForcePidGains g = braking_gains();
   ContactGeometry contact;
   contact.acceleration_mm_s2 = rig.stages[2].force_acceleration();
   contact.velocity_limit_mm_s = 10.0;
@@ -226,12 +235,8 @@ TEST(TuneTask, BrakingCurveMakesUpTheSensorLagItIsTold) {
   model::RigParams rig = noise_free_wedge("published.toml");
   rig.sensor.z.amplifier_cutoff_hz = 5.7344;
   rig.sensor.z.amplifier_order = 1;
-  const controller::CalibrationFile cal =
-      controller::load_calibration_file(kSource + "/data/calibration/published_needle.calib");
-  controller::ForcePidGains g;
-  g.braking_curve = true;
-  g.braking_margin = 0.1;
-  g.braking_band = 0.5;
+  const controller::CalibrationFile cal = needle_calibration();
+  const controller::ForcePidGains g = braking_gains();
   controller::ControlOptions c;
   c.command_latency_s = rig.command_path.latency_s;
   const double lag = model::group_delay_s(rig.sensor.z.amplifier_cutoff_hz, 1);
