@@ -43,8 +43,9 @@
 //     curve between updates. Where the target out-accelerates the profile (|A| > a: a sine
 //     faster than the card's acceleration), the floor keeps a slow, non-oscillating approach;
 //     measured on the reference rig, a fixed a' = a/2 there gave R² 0.40 against 0.76 with
-//     the clamp (sine3 at 60 mm/s², 50 Hz). Approaching along the curve shrinks e until case 1
-//     applies and the stage lands on the target.
+//     the clamp (sine3 at 60 mm/s², 50 Hz; with a preview case 3 takes such a target over).
+//     Approaching along the curve shrinks e until case 1 applies and the stage lands on the
+//     target.
 //  3. Where the target out-accelerates the profile (a preview is given and the second
 //     differences of its block targets, |Δ²x*|/B², exceed a at three block ends or more: a
 //     sine faster than the card's acceleration, not a corner or a pattern's end, which give
