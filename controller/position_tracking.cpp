@@ -27,7 +27,11 @@ constexpr int kN = kPreviewBlocks;
 
 // Whether the preview's target out-accelerates a: |Δ²x*|/B² > a at three block ends or more
 // (a corner, a velocity step at a pattern's end, gives one or two: case 2 rounds it as before).
+// A preview with a value that is not finite plans nothing (cases 1 and 2 on x₁, V, A).
 bool out_accelerates(const TrackingPreview& q, double a) {
+  for (int k = 0; k < kN; ++k) {
+    if (!std::isfinite(q.target_mm[k]) || !std::isfinite(q.times_s[k])) return false;  // no plan
+  }
   int beyond = 0;
   for (int k = 2; k < kN; ++k) {
     const double h1 = q.times_s[k - 1] - q.times_s[k - 2], h2 = q.times_s[k] - q.times_s[k - 1];

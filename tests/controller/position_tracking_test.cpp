@@ -190,6 +190,11 @@ TEST(PositionTracking, PreviewOfARunawayTargetPlansFullAcceleration) {
   for (int k = 0; k < kPreviewBlocks; ++k) q.target_mm[k] = x(q.times_s[k]);
   const TrackingState s{p, u, x(T), (x(2 * T) - x(T)) / T, A};
   EXPECT_EQ(track_position(s, l, &q).v_new_mm_s, track_position(s, l).v_new_mm_s);
+  // A preview value that is not finite plans nothing: cases 1 and 2 as without one.
+  TrackingPreview bad = q;
+  for (int k = 0; k < kPreviewBlocks; ++k) bad.target_mm[k] = 0.5 * 2 * l.accel_mm_s2 * k * k;
+  bad.target_mm[5] = std::nan("");
+  EXPECT_EQ(track_position(s, l, &bad).v_new_mm_s, track_position(s, l).v_new_mm_s);
 }
 
 // sine 0.1·sin(30 t) (90 mm/s² peak) on a 60 mm/s² profile with the preview: no motion with
