@@ -83,6 +83,7 @@ double noise_sigma(const std::vector<double>& y) {
   return 1.4826 * d[d.size() / 2] / std::sqrt(70.0);
 }
 
+// "OPTION KEY: 's' is not a number" unless s is a finite number, whole.
 double parse_number(const std::string& s, const std::string& what) {
   std::size_t used = 0;
   double v = 0.0;
@@ -92,7 +93,7 @@ double parse_number(const std::string& s, const std::string& what) {
     used = 0;
   }
   if (used == 0 || used != s.size() || !std::isfinite(v)) {
-    throw std::invalid_argument("--free " + what + ": '" + s + "' is not a number");
+    throw std::invalid_argument(what + ": '" + s + "' is not a number");
   }
   return v;
 }
@@ -535,12 +536,25 @@ RigRun rig_run_from_rows(std::string name, std::string pattern_text,
   return r;
 }
 
-std::vector<FreeRigKey> parse_free_rig_keys(const std::string& spec) {
-  std::vector<FreeRigKey> keys;
+namespace {
+
+// The comma-separated items of an option's value, empty ones included ("a," → "a", "").
+std::vector<std::string> comma_items(const std::string& spec) {
+  std::vector<std::string> items;
   std::size_t from = 0;
   for (;;) {
     const std::size_t comma = spec.find(',', from);
-    std::string item = spec.substr(from, comma - from);
+    items.push_back(spec.substr(from, comma - from));
+    if (comma == std::string::npos) return items;
+    from = comma + 1;
+  }
+}
+
+}  // namespace
+
+std::vector<FreeRigKey> parse_free_rig_keys(const std::string& spec) {
+  std::vector<FreeRigKey> keys;
+  for (const std::string& item : comma_items(spec)) {
     FreeRigKey k;
     const std::size_t eq = item.find('=');
     k.key = item.substr(0, eq);
@@ -552,8 +566,8 @@ std::vector<FreeRigKey> parse_free_rig_keys(const std::string& spec) {
         throw std::invalid_argument("--free " + k.key + ": expected " + k.key +
                                     "=LOW:HIGH, found '" + item + "'");
       }
-      k.low = parse_number(bounds.substr(0, colon), k.key);
-      k.high = parse_number(bounds.substr(colon + 1), k.key);
+      k.low = parse_number(bounds.substr(0, colon), "--free " + k.key);
+      k.high = parse_number(bounds.substr(colon + 1), "--free " + k.key);
       if (!(*k.low < *k.high)) {
         throw std::invalid_argument("--free " + k.key + ": LOW must be below HIGH in '" + item +
                                     "'");
@@ -563,18 +577,13 @@ std::vector<FreeRigKey> parse_free_rig_keys(const std::string& spec) {
       if (other.key == k.key) throw std::invalid_argument("--free " + k.key + ": given twice");
     }
     keys.push_back(k);
-    if (comma == std::string::npos) break;
-    from = comma + 1;
   }
   return keys;
 }
 
 std::vector<std::pair<std::string, double>> parse_set_rig_keys(const std::string& spec) {
   std::vector<std::pair<std::string, double>> keys;
-  std::size_t from = 0;
-  for (;;) {
-    const std::size_t comma = spec.find(',', from);
-    const std::string item = spec.substr(from, comma - from);
+  for (const std::string& item : comma_items(spec)) {
     const std::size_t eq = item.find('=');
     if (eq == std::string::npos) {
       throw std::invalid_argument("--set: expected KEY=VALUE, found '" + item + "'");
@@ -584,16 +593,7 @@ std::vector<std::pair<std::string, double>> parse_set_rig_keys(const std::string
     for (const auto& other : keys) {
       if (other.first == key) throw std::invalid_argument("--set " + key + ": given twice");
     }
-    double v = 0.0;
-    try {
-      v = parse_number(item.substr(eq + 1), key);
-    } catch (const std::invalid_argument&) {
-      throw std::invalid_argument("--set " + key + ": '" + item.substr(eq + 1) +
-                                  "' is not a number");
-    }
-    keys.emplace_back(key, v);
-    if (comma == std::string::npos) break;
-    from = comma + 1;
+    keys.emplace_back(key, parse_number(item.substr(eq + 1), "--set " + key));
   }
   return keys;
 }
