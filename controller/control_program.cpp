@@ -329,6 +329,8 @@ struct ControlProgram::Impl {
   std::vector<ForceSmoother> smoothers;
   std::vector<ForcePid> pids;
   double reading_lag_s = 0.0;  // the smoothed force's lag behind the reading (braking curve)
+  // Position tracking's preview block ends after a command acts (the period's: fixed per run).
+  std::array<double, kPreviewBlocks> preview_times{};
   // Z's surface feedforward, when its gains ask for it (controller/surface_feedforward.h).
   std::optional<SurfaceFeedforward> feedforward;
   std::array<double, 2> tare{0, 0};
@@ -612,6 +614,7 @@ ControlProgram::ControlProgram(PatternFile patterns, std::optional<CalibrationFi
   // The braking curve's plant (force_pid.h): the force mode's acceleration and the period a
   // command holds; its lead each period (command_period) needs the smoothed force's age.
   m.reading_lag_s = reading_lag_s(options, rate);
+  m.preview_times = preview_times(m.period);
   for (int a = 0; a < 3; ++a) {
     if (!options.gains[a].braking_curve) continue;
     m.pids[a].set_braking(rig.axes[a]->mode_acceleration_mm_s2(hw::MotionMode::kForce), m.period);
@@ -910,7 +913,7 @@ void ControlProgram::Impl::command_period(const Period& when, const Reading& rea
       lim.distance_correction = m.options.velocity_correction;
       // The target over the next 0.3 s, for a target the profile cannot follow (case 3).
       TrackingPreview preview;
-      preview.times_s = preview_times(T);
+      preview.times_s = m.preview_times;
       for (int k = 0; k < kPreviewBlocks; ++k) {
         preview.target_mm[static_cast<std::size_t>(k)] =
             m.target_at(pi, a, tau + preview.times_s[static_cast<std::size_t>(k)], t_exc, zero);

@@ -49,21 +49,23 @@
 //  3. Where the target out-accelerates the profile (a preview is given and the second
 //     differences of its block targets, |Δ²x*|/B², exceed a at three block ends or more: a
 //     sine faster than the card's acceleration, not a corner or a pattern's end, which give
-//     one or two and stay case 2's), no approach lands on it, and chasing it (case 2) wanders: the
-//     stage lags, catches up, overshoots the next swing (measured on the reference rig at 60 mm/s²,
-//     sine3 at 50 Hz: a cycle's amplitude between 0.059 and 0.095 mm, its mean ±0.03 mm, R²
-//     0.76). Then the command is the first step of the best feasible motion over the preview
-//     (a receding-horizon plan): with constant accelerations α_k per block, |α_k| ≤ a, the
-//     positions at the block ends are p + u·t_k + Σ_{j≤k} α_j·(h_j²/2 + h_j·(t_k − t_j)), and
+//     one or two and stay case 2's), no approach lands on it, and chasing it (case 2)
+//     wanders: the stage lags, catches up, overshoots the next swing (measured on the
+//     reference rig at 60 mm/s², sine3 at 50 Hz: a cycle's amplitude between 0.059 and
+//     0.095 mm, its mean ±0.03 mm, R² 0.76). Then the command is the first step of the best
+//     feasible motion over the preview (a receding-horizon plan): with constant accelerations
+//     α_k per block, |α_k| ≤ a, the positions at the block ends are
+//       p + u·t_k + Σ_{j≤k} α_j·(h_j²/2 + h_j·(t_k − t_j)),   and
 //       α = argmin Σ_k (those − x*(t_k))²   subject to |α_k| ≤ a,
 //     a box-constrained least-squares problem of kPreviewBlocks unknowns, solved by
 //     accelerated projected gradient (FISTA, its step the Hessian's largest eigenvalue by
 //     power iteration) on fixed-size arrays. The period's command is the velocity the plan
-//     has after one period, v = u + α₀·T: the card ramps to
-//     it at a within the period, so the next plan starts where this one said (to within
-//     α₀·T²·(1 − |α₀|/a)/2 of position, 3 µm at most at 50 Hz and 60 mm/s²); the type-II
-//     distance correction has nothing to add here. At the bound (|α₀| = a) it asks for
-//     u + 1.5·α₀·T, so a card that steps its ramp on servo cycles ramps on all of them.
+//     has after one period, v = u + α₀·T: the card ramps to it at a within the period, so
+//     the next plan starts where this one said (to within α₀·T²·(1 − |α₀|/a)/2 of position,
+//     3 µm at most at 50 Hz and 60 mm/s²); the type-II distance correction has nothing to add
+//     here. At the bound (|α₀| = a) it asks for u + 1.5·α₀·T, so a card that steps its ramp
+//     on servo cycles ramps on all of them. Without velocity correction cases 2 and 3 are
+//     unchanged.
 //     A periodic target then gets a periodic motion, centred and in phase, of the largest
 //     amplitude the acceleration allows where that fits best.
 // Without velocity correction (distance_correction = false, --no-velocity-correction) case 1
