@@ -154,6 +154,35 @@ TEST(TwinFit, PublishedTwinReproducesASubset) {
   EXPECT_NE(plate.warnings[0].find("--wedge-calib"), std::string::npos) << plate.warnings[0];
 }
 
+// The published finding of SPEC §6.3 (the 10 Hz low-pass made the force loop ring, the
+// 10-sample mean did not) on the two committed twins: the twin with the one-pole bridge
+// amplifier (data/rig/published_amplifier.toml, its header's command) reproduces it, the twin
+// without one (published.toml) does not — the amplifier is the mechanism, not the rest of
+// the fit, which the two share to within a few per cent. The filter study's step is noise-free,
+// so one seed says it.
+TEST(TwinFit, OnlyTheAmplifierTwinRingsWithTheLowPassAndNeitherWithTheMean) {
+  const TempDir dir("ipamacs_twin_filter");
+  for (const auto& [name, lowpass_rings] : {std::pair{std::string("published_amplifier"), true},
+                                            std::pair{std::string("published"), false}}) {
+    ReproduceOptions o;
+    o.rig_file = kSource + "/data/rig/" + name + ".toml";
+    o.calibration_file = kSource + "/data/calibration/reference.calib";
+    o.wedge_calibration = kSource + "/data/calibration/" + name + "_needle.calib";
+    o.published_file = kSource + "/data/published/thesis_2008.toml";
+    o.out_dir = dir.file(name);
+    o.seeds = 1;
+    o.only = {"filter"};
+    const ReproduceReport r = run_reproduce(o);
+    EXPECT_TRUE(r.warnings.empty()) << name;
+    const MetricResult* mean = r.find("filter.mean10.oscillates");
+    const MetricResult* lowpass = r.find("filter.lowpass10.oscillates");
+    ASSERT_TRUE(mean && lowpass) << name;
+    EXPECT_EQ(mean->mean, 0.0) << name;
+    EXPECT_EQ(lowpass->mean, lowpass_rings ? 1.0 : 0.0) << name;
+    EXPECT_EQ(lowpass->verdict, lowpass_rings ? "equal" : "not") << name;
+  }
+}
+
 // A held key (fit rig --set) is in the start and in every candidate, and in the fitted file:
 // held at camera.motion_lag_s = 50 ms, the camera lag the start reports is 50 ms, not the
 // reference's 32 (the metric is the trigger-to-motion lag itself, docs/protocols.md#reproduce).
