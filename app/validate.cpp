@@ -1,5 +1,6 @@
 // ipamacs validate: predicted (the twin) against measured (another rig) for one pattern and one
 // gains file (docs/protocols.md#validate, tuning/validation.h).
+#include <array>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include "app/run_options.h"
 #include "core/input_file.h"
 #include "core/number_format.h"
+#include "hw/interfaces.h"
 #include "identification/log_table.h"
 #include "model/rig_file.h"
 #include "model/rig_table.h"
@@ -84,6 +86,17 @@ void run_validate(ValidateOptions& o) {
   const std::string text = core::read_input_file(o.pattern, {1 << 20, "pattern file"});
   const std::vector<tuning::PlantVariant> plants = twin_plants(o);
 
+  // The other rig, configured (nothing moves yet): where its host sees an axis through a
+  // replica of the commands it sent (a GCS controller), the twin's host is given the same view
+  // (hw/gcs/sent_replica_axis.h), so both hosts correct from the same kind of v_act.
+  session::RunSession session(s, o.run.backend());
+  session.prepare_backend();
+  std::array<bool, 3> sent_replica{};
+  const hw::RigHandles handles = session.backend()->handles();
+  for (std::size_t a = 0; a < 3; ++a) {
+    sent_replica[a] = handles.axes[a] && handles.axes[a]->profile_is_sent_replica();
+  }
+
   // Predicted: every plant × seed, in parallel.
   const int n = o.seeds, jobs = n * static_cast<int>(plants.size());
   std::vector<tuning::TaskRunMetrics> predicted(static_cast<std::size_t>(jobs));
@@ -92,7 +105,7 @@ void run_validate(ValidateOptions& o) {
     try {
       predicted[static_cast<std::size_t>(j)] = tuning::predict_logged_run(
           plants[static_cast<std::size_t>(j / n)].rig, *calibration, control, text, o.pattern,
-          static_cast<std::uint64_t>(j % n) + 1);
+          static_cast<std::uint64_t>(j % n) + 1, 0.5, sent_replica);
     } catch (const std::exception& e) {
       errors[static_cast<std::size_t>(j)] = e.what();
     }
@@ -100,11 +113,13 @@ void run_validate(ValidateOptions& o) {
   for (const std::string& e : errors) {
     if (!e.empty()) throw std::invalid_argument("validate (twin): " + e);
   }
-  std::printf("twin %s: %zu plant(s) × %d seed(s) predicted\n", o.twin.c_str(), plants.size(), n);
+  std::printf("twin %s: %zu plant(s) × %d seed(s) predicted%s\n", o.twin.c_str(), plants.size(), n,
+              sent_replica[0] || sent_replica[1] || sent_replica[2]
+                  ? " (its host sees the GCS axes' command replica, as the rig's does)"
+                  : "");
   std::fflush(stdout);
 
   // Measured: the other rig, through the session `ipamacs run` uses.
-  session::RunSession session(s, o.run.backend());
   const session::SessionResult r = session.run();
   std::fputs(session::format_run_summary(session, r).c_str(), stdout);
   const identification::LogTable log = identification::load_log_table(s.log_file);

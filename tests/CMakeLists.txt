@@ -116,8 +116,9 @@ add_executable(hw_gcs_tests hw/gcs_client_test.cpp hw/gcs_emulator_test.cpp hw/g
 target_link_libraries(hw_gcs_tests PRIVATE ipamacs::hw_gcs ipamacs::hw_gcs_emulator
                       GTest::gtest GTest::gtest_main)
 gtest_discover_tests(hw_gcs_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${WALLCLOCK_THREADS})
-# The GCS command interpreter alone: no sockets, no threads, no clock (so no wall-clock lock).
-add_executable(hw_gcs_interpreter_tests hw/gcs_interpreter_test.cpp)
+# The GCS command interpreter, and the host's view of a GCS axis on a manual clock: no sockets,
+# no threads, no wall clock (so no wall-clock lock).
+add_executable(hw_gcs_interpreter_tests hw/gcs_interpreter_test.cpp hw/sent_replica_axis_test.cpp)
 target_link_libraries(hw_gcs_interpreter_tests PRIVATE ipamacs::hw_gcs_emulator
                       GTest::gtest GTest::gtest_main)
 gtest_discover_tests(hw_gcs_interpreter_tests DISCOVERY_TIMEOUT 60)

@@ -6,4 +6,4 @@ add_library(ipamacs::tuning ALIAS ipamacs_tuning)
 target_include_directories(ipamacs_tuning PUBLIC ${IPAMACS_INCLUDES})
 target_link_libraries(ipamacs_tuning PUBLIC ipamacs::controller ipamacs::hw_sim ipamacs::rig_table
                       tomlplusplus::tomlplusplus
-                      PRIVATE Eigen3::Eigen NLopt::nlopt Threads::Threads ipamacs::core_toml)
+                      PRIVATE Eigen3::Eigen NLopt::nlopt Threads::Threads ipamacs::core_toml ipamacs::hw_gcs)

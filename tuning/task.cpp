@@ -4,12 +4,14 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
 #include "controller/expression.h"
 #include "controller/pattern_file.h"
 #include "core/number_format.h"
+#include "hw/gcs/sent_replica_axis.h"
 #include "hw/sim/sim_rig.h"
 
 namespace ipamacs::tuning {
@@ -258,7 +260,8 @@ TaskRunMetrics predict_logged_run(const model::RigParams& rig_params,
                                   const controller::CalibrationFile& calibration,
                                   const controller::ControlOptions& control,
                                   const std::string& pattern_text, const std::string& name,
-                                  std::uint64_t seed, double transient_s) {
+                                  std::uint64_t seed, double transient_s,
+                                  std::array<bool, 3> sent_replica) {
   struct Rows final : controller::LogSink {
     std::vector<double> t, y;
     void write(const controller::LogRow& row) noexcept override {
@@ -271,7 +274,14 @@ TaskRunMetrics predict_logged_run(const model::RigParams& rig_params,
   model::RigParams rig = rig_params;
   rig.seed = seed;
   hw::SimRig sim(rig);
-  controller::ControlProgram program(std::move(patterns), calibration, control, sim.handles());
+  hw::RigHandles handles = sim.handles();
+  std::array<std::optional<hw::SentReplicaAxis>, 3> replicas;
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (sent_replica[a] && handles.axes[a]) {
+      handles.axes[a] = &replicas[a].emplace(*handles.axes[a], *handles.clock);
+    }
+  }
+  controller::ControlProgram program(std::move(patterns), calibration, control, handles);
   Rows rows;
   const controller::RunSummary summary = program.run(rows);
   return score_force_run(scored, 1.0 / control.frequency_hz, rows.t, rows.y, summary.aborted,

@@ -43,6 +43,7 @@
 //
 //   TuneTask t;  t.kind = TaskKind::kSlide;  t.forces_mn = {1.0};
 //   TaskResult r = run_task(rig, calibration, control, t, gains, /*seed*/ 1);
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -122,11 +123,15 @@ TaskResult run_task(const model::RigParams& rig, const controller::CalibrationFi
 /// One run of `pattern_text` on a SimRig of `rig` (noise seed `seed`) with `control` as given
 /// (its gains), scored by score_force_run on the logged normal force — what a hardware run's
 /// log has, so a prediction compares with a measurement (`ipamacs validate`).
+/// `sent_replica[a]`: the host sees axis a as behind a GCS controller, its velocity and
+/// profile position the replica of the commands sent (hw/gcs/sent_replica_axis.h) — set where
+/// the measured rig's axis is such a replica, so the twin's host knows what that host knows.
 TaskRunMetrics predict_logged_run(const model::RigParams& rig,
                                   const controller::CalibrationFile& calibration,
                                   const controller::ControlOptions& control,
                                   const std::string& pattern_text, const std::string& name,
-                                  std::uint64_t seed, double transient_s = 0.5);
+                                  std::uint64_t seed, double transient_s = 0.5,
+                                  std::array<bool, 3> sent_replica = {});
 
 /// The cost rule of the header for one run's metrics.
 double task_run_cost(const TaskRunMetrics& m, const TuneTask& task, double pattern_s);

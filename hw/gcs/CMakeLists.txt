@@ -1,6 +1,7 @@
 # ipamacs::hw_gcs — PI GCS controllers behind the hardware boundary: byte transports (TCP,
 # serial), the GCS client and the MotionAxis over it. Knows the interfaces only, no model.
-add_library(ipamacs_hw_gcs gcs_transport.cpp gcs_client.cpp gcs_axis.cpp profile_replica.cpp)
+add_library(ipamacs_hw_gcs gcs_transport.cpp gcs_client.cpp gcs_axis.cpp profile_replica.cpp
+            sent_replica_axis.cpp)
 add_library(ipamacs::hw_gcs ALIAS ipamacs_hw_gcs)
 target_link_libraries(ipamacs_hw_gcs PUBLIC ipamacs::hw)
 

@@ -40,6 +40,8 @@
 //     error is a times the timing error of the command (tens of µs on loopback TCP: ~0.01
 //     mm/s; about 1.5 ms at 115200 baud). measured_velocity_mm_s() gives the POS?
 //     difference for cross-checks.
+//     (hw/gcs/sent_replica_axis.h gives a simulated axis this same view, for a twin whose
+//     host must know what this host knows: `ipamacs validate`.)
 //   - The replica is wrong if the controller changes the motion by itself (limit switch,
 //     servo switched off on a following error, another client); position_mm() re-anchors it
 //     to the measured position whenever the replica is at rest.

@@ -14,7 +14,8 @@ fail() { echo "FAIL: $*"; exit 1; }
 EMU=""
 trap '[ -n "$EMU" ] && kill $EMU 2>/dev/null || true' EXIT
 
-# An emulator of the stages of $1 on an ephemeral port; writes emu.toml pointing at it.
+# An emulator of the stages of $1 on an ephemeral port; writes emu.toml pointing at it, over the
+# hardware rig file $2 (default data/rig/emulator_wedge.toml).
 start_emulator() {
   [ -n "$EMU" ] && { kill -INT $EMU; wait $EMU || true; }
   "$IPAMACS" emulate gcs --rig "$1" --listen 127.0.0.1:0 --ready > emu.out 2>&1 &
@@ -26,7 +27,7 @@ start_emulator() {
     sleep 0.05
   done
   [ -n "$port" ] || fail "the emulator did not say where it listens"
-  printf '[rig]\nbase = "%s"\n' "$SRC/data/rig/emulator_wedge.toml" > emu.toml
+  printf '[rig]\nbase = "%s"\n' "${2:-$SRC/data/rig/emulator_wedge.toml}" > emu.toml
   for a in x y z; do printf '[axes.%s.gcs]\naddress = "127.0.0.1:%s"\n' $a "$port" >> emu.toml; done
 }
 
@@ -43,6 +44,10 @@ start_emulator "$SRC/data/rig/published.toml"
 grep -q 'command path: MOV and HLT act 16.1' emu.out || fail "the emulator has not the twin's latency"
 "$IPAMACS" "${VALIDATE[@]}" --out first > first.txt 2>&1 || { cat first.txt; fail "first: $?"; }
 grep -q 'GCS controller' first.txt
+# The twin's host sees the GCS axes as the rig's host does: through the replica of the commands
+# sent (hw/gcs/sent_replica_axis.h), not the simulated card's lagging profile.
+grep -q "its host sees the GCS axes' command replica" first.txt ||
+  { cat first.txt; fail "the twin's host does not see the GCS replica"; }
 [ "$(grep -c '| consistent |' first.txt)" -eq 5 ] || { cat first.txt; fail "first: not all consistent"; }
 # Z now presses on the wedge: the second run starts from the zero all the same.
 "$IPAMACS" "${VALIDATE[@]}" --out second > second.txt 2>&1 || { cat second.txt; fail "second: $?"; }
@@ -81,6 +86,20 @@ done
 awk -F'|' '$2 ~ /overshoot_pct/ { exit !($5 + 0 < 30) }' latency.txt ||
   { cat latency.txt; fail "the braking curve did not hold the overshoot"; }
 
+# The second twin (data/rig/published_amplifier.toml: a 5.7 Hz bridge amplifier, 96 mm/s² in force
+# mode) on the same hardware path. Before the twin's host saw the GCS replica, its host corrected
+# from the card's lagging profile, the emulated stages ran 8–17 µm behind the twin's in the
+# approach, and this loop (53 % overshoot) came out inconsistent: RMS 24.7 against 24.15 ± 0.28 %.
+sed "s|^base = \"published.toml\"|base = \"$SRC/data/rig/published_amplifier.toml\"|" \
+  "$SRC/data/rig/emulator_wedge.toml" > amplifier_wedge.toml
+start_emulator "$SRC/data/rig/published_amplifier.toml" "$WORK/amplifier_wedge.toml"
+"$IPAMACS" validate short_wedge.txt --twin amplifier_wedge.toml --rig emu.toml \
+  --calib "$SRC/data/calibration/published_amplifier_needle.calib" --seeds 4 --out amplifier \
+  > amplifier.txt 2>&1 || { cat amplifier.txt; fail "amplifier twin: $?"; }
+[ "$(grep -c '| consistent |' amplifier.txt)" -eq 5 ] ||
+  { cat amplifier.txt; fail "amplifier twin: not all consistent"; }
+
+start_emulator "$SRC/data/rig/published.toml"
 printf '[setups.wedge.environment]\nsurface_z0_mm = -2.6\n' >> emu.toml
 set +e
 "$IPAMACS" "${VALIDATE[@]}" --out other > other.txt 2>&1
