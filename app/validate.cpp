@@ -1,6 +1,7 @@
 // ipamacs validate: predicted (the twin) against measured (another rig) for one pattern and one
 // gains file (docs/protocols.md#validate, tuning/validation.h).
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -91,6 +92,10 @@ void run_validate(ValidateOptions& o) {
   // (hw/gcs/sent_replica_axis.h), so both hosts correct from the same kind of v_act.
   session::RunSession session(s, o.run.backend());
   session.prepare_backend();
+  // From here on SIGINT/SIGTERM set the session's stop flag instead of ending the process: the
+  // predictions check it, so a stop during them ends validate at once, nothing moved.
+  const std::atomic<int>* stop = session.control().stop_request;
+  const auto stopped = [stop] { return stop ? stop->load() : 0; };
   std::array<bool, 3> sent_replica{};
   const hw::RigHandles handles = session.backend()->handles();
   for (std::size_t a = 0; a < 3; ++a) {
@@ -99,9 +104,13 @@ void run_validate(ValidateOptions& o) {
 
   // Predicted: every plant × seed, in parallel.
   const int n = o.seeds, jobs = n * static_cast<int>(plants.size());
+  std::printf("rig %s: configured (%s), nothing moved; the twin predicts %d run(s) first\n",
+              s.rig_file.c_str(), session.backend()->name(), jobs);
+  std::fflush(stdout);
   std::vector<tuning::TaskRunMetrics> predicted(static_cast<std::size_t>(jobs));
   std::vector<std::string> errors(static_cast<std::size_t>(jobs));
   tuning::run_jobs(jobs, 0, [&](int j) {
+    if (stopped()) return;
     try {
       predicted[static_cast<std::size_t>(j)] = tuning::predict_logged_run(
           plants[static_cast<std::size_t>(j / n)].rig, *calibration, control, text, o.pattern,
@@ -110,6 +119,10 @@ void run_validate(ValidateOptions& o) {
       errors[static_cast<std::size_t>(j)] = e.what();
     }
   });
+  if (const int sig = stopped()) {
+    throw CommandFailure(kExitSignalBase + sig,
+                         "validate: stopped during the twin's prediction; nothing was moved");
+  }
   for (const std::string& e : errors) {
     if (!e.empty()) throw std::invalid_argument("validate (twin): " + e);
   }
@@ -120,7 +133,12 @@ void run_validate(ValidateOptions& o) {
   std::fflush(stdout);
 
   // Measured: the other rig, through the session `ipamacs run` uses.
-  const session::SessionResult r = session.run();
+  session::SessionResult r;
+  try {
+    r = session.run();
+  } catch (const session::Interrupted& e) {  // a stop before the run started: nothing moved
+    throw CommandFailure(kExitSignalBase + e.signal(), e.what());
+  }
   std::fputs(session::format_run_summary(session, r).c_str(), stdout);
   const identification::LogTable log = identification::load_log_table(s.log_file);
   const std::vector<double>& t = log.column(log.find("time_s"));

@@ -53,6 +53,26 @@ grep -q "its host sees the GCS axes' command replica" first.txt ||
 "$IPAMACS" "${VALIDATE[@]}" --out second > second.txt 2>&1 || { cat second.txt; fail "second: $?"; }
 [ "$(grep -c '| consistent |' second.txt)" -eq 5 ] || { cat second.txt; fail "second: not all consistent"; }
 
+# A stop (SIGINT) while the twin predicts — the rig already configured, its signal handler on —
+# ends validate at once with 128 + 2 and says nothing moved; the run never starts. (64 seeds of
+# a 60 s pattern keep the prediction busy for seconds after the "configured" line.)
+printf 'dt=60000: fx(t)=0, fy(t)=0, fz(t)=F(-1), videoRate=0;\n' > long_hold.txt
+"$IPAMACS" validate long_hold.txt --twin "$SRC/data/rig/emulator_wedge.toml" --rig emu.toml \
+  --calib "$SRC/data/calibration/published_needle.calib" --seeds 64 --out stopped \
+  > stopped.txt 2>&1 &
+VAL=$!
+for _ in $(seq 400); do grep -q 'configured (' stopped.txt && break; sleep 0.05; done
+grep -q 'configured (' stopped.txt || { kill $VAL; cat stopped.txt; fail "validate did not configure"; }
+kill -INT $VAL
+set +e
+wait $VAL
+s=$?
+set -e
+[ "$s" -eq 130 ] || { cat stopped.txt; fail "stopped while predicting: status $s, expected 130"; }
+grep -q "stopped during the twin's prediction; nothing was moved" stopped.txt ||
+  { cat stopped.txt; fail "no stop message"; }
+[ ! -e stopped/measured.tsv ] || fail "stopped while predicting, yet a measured log exists"
+
 # The host told the command path's 16 ms (--command-latency) and the approach's laws on: the GCS
 # axes' profile replica lets each command act when sent, so it already is the state L ahead and
 # the control program must not replay the commands in flight on top of it (hw/interfaces.h,
