@@ -23,6 +23,7 @@
 #include "controller/smoothing.h"
 #include "core/input_file.h"
 #include "core/number_format.h"
+#include "hw/rig/hardware_config.h"
 #include "model/low_pass_filter.h"
 #include "model/rig_file.h"
 #include "model/rig_table.h"
@@ -361,6 +362,21 @@ void run_tune(const TuneCliOptions& o) {
                  "by %.4g ms; give --sensor-lag %.6g so the braking curve makes it up\n",
                  p.rig.sensor.z.amplifier_cutoff_hz, p.rig.sensor.z.amplifier_order,
                  1e3 * amplifier_lag, amplifier_lag);
+  }
+  // A rig file whose stages are on GCS controllers: the twin's host sees those axes as the
+  // hardware host will, through the replica of the commands it sent (velocity correction
+  // starts from that v_act; hw/gcs/sent_replica_axis.h). Nothing is connected.
+  p.sent_replica = hw::sent_replica_axes(hw::hardware_config_from(model::load_rig_file(o.rig)));
+  std::string replica_axes;
+  for (int a = 0; a < 3; ++a) {
+    if (p.sent_replica[static_cast<std::size_t>(a)]) replica_axes += "XYZ"[a];
+  }
+  if (!replica_axes.empty()) {
+    std::fprintf(stderr,
+                 "tune: note: %s puts axes %s on GCS controllers: the simulated host reads "
+                 "their profile as the replica of the commands it sent, as the hardware host "
+                 "does\n",
+                 o.rig.c_str(), replica_axes.c_str());
   }
 
   tuning::TuneOptions t;

@@ -6,6 +6,7 @@
 
 #include "controller/pattern_file.h"
 #include "core/number_format.h"
+#include "hw/gcs/sent_replica_axis.h"
 #include "hw/sim/sim_rig.h"
 #include "model/rig_file.h"
 
@@ -90,7 +91,8 @@ ForceStepResponse run_force_step(const ForceStepProblem& problem,
   controller::PatternFile patterns =
       controller::parse_pattern_file(problem.pattern_text(), "force step");
   hw::SimRig sim(rig);
-  hw::RigHandles handles = sim.handles();
+  const hw::SentReplicaView view(sim.handles(), problem.sent_replica);
+  hw::RigHandles handles = view.handles();
   std::unique_ptr<hw::MotionAxis> z = wrap_z ? wrap_z(*handles.axes[2]) : nullptr;
   if (z) handles.axes[2] = z.get();
   controller::ControlProgram program(std::move(patterns), problem.calibration, control, handles);

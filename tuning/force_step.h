@@ -16,6 +16,7 @@
 //   ForceStepProblem p = make_force_step_problem("data/rig/wedge.toml", calibration);
 //   ForceStepResponse r = run_force_step(p, controller::ForcePidGains{}, 1);
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -43,6 +44,11 @@ struct ForceStepProblem {
   double step_s = 10.0;
   double gap_mm = 0.05;  ///< tip above the surface at the start
   bool noise = true;
+  /// The axes the host sees as GCS axes, through the replica of the commands it sent
+  /// (hw/gcs/sent_replica_axis.h): a twin of a rig whose stages are on GCS controllers gives
+  /// its host the view the hardware host has. `ipamacs tune` sets it from the rig file's
+  /// hardware sections (hw::sent_replica_axes); none by default.
+  std::array<bool, 3> sent_replica{};
   /// Throws std::invalid_argument naming the field (forces > 0, preload < reference,
   /// durations > 0, gap ≥ 0; the Z channel needs a calibration entry).
   void validate() const;

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <optional>
 #include <stdexcept>
 #include <utility>
 
@@ -274,14 +273,8 @@ TaskRunMetrics predict_logged_run(const model::RigParams& rig_params,
   model::RigParams rig = rig_params;
   rig.seed = seed;
   hw::SimRig sim(rig);
-  hw::RigHandles handles = sim.handles();
-  std::array<std::optional<hw::SentReplicaAxis>, 3> replicas;
-  for (std::size_t a = 0; a < 3; ++a) {
-    if (sent_replica[a] && handles.axes[a]) {
-      handles.axes[a] = &replicas[a].emplace(*handles.axes[a], *handles.clock);
-    }
-  }
-  controller::ControlProgram program(std::move(patterns), calibration, control, handles);
+  const hw::SentReplicaView view(sim.handles(), sent_replica);
+  controller::ControlProgram program(std::move(patterns), calibration, control, view.handles());
   Rows rows;
   const controller::RunSummary summary = program.run(rows);
   return score_force_run(scored, 1.0 / control.frequency_hz, rows.t, rows.y, summary.aborted,
@@ -291,7 +284,8 @@ TaskRunMetrics predict_logged_run(const model::RigParams& rig_params,
 TaskResult run_task(const model::RigParams& rig_params,
                     const controller::CalibrationFile& calibration,
                     const controller::ControlOptions& control, const TuneTask& task,
-                    const controller::ForcePidGains& gains, std::uint64_t seed) {
+                    const controller::ForcePidGains& gains, std::uint64_t seed,
+                    std::array<bool, 3> sent_replica) {
   task.validate();
   TaskResult result;
   const double T = 1.0 / control.frequency_hz;
@@ -305,9 +299,10 @@ TaskResult run_task(const model::RigParams& rig_params,
     model::RigParams rig = rig_params;
     rig.seed = seed;
     hw::SimRig sim(rig);
+    const hw::SentReplicaView view(sim.handles(), sent_replica);
     controller::ControlOptions c = control;
     c.gains[2] = gains;
-    controller::ControlProgram program(std::move(patterns), calibration, c, sim.handles());
+    controller::ControlProgram program(std::move(patterns), calibration, c, view.handles());
     TrueForceSink sink(sim, static_cast<std::size_t>(periods) + 2);
     const controller::RunSummary summary = program.run(sink);
     std::vector<double> y(sink.t().size());

@@ -115,10 +115,12 @@ std::vector<TuneTask> task_cells(const TuneTask& task);
 std::vector<std::pair<std::string, std::string>> task_patterns(const TuneTask& task);
 
 /// Runs every pattern of the task on a SimRig of `rig` (noise seeded with `seed`) with the Z
-/// gains `gains` and scores them. Never throws for valid inputs: a run that trips is scored.
+/// gains `gains` and scores them, the axes flagged in `sent_replica` seen as GCS axes
+/// (ForceStepProblem::sent_replica). Never throws for valid inputs: a run that trips is scored.
 TaskResult run_task(const model::RigParams& rig, const controller::CalibrationFile& calibration,
                     const controller::ControlOptions& control, const TuneTask& task,
-                    const controller::ForcePidGains& gains, std::uint64_t seed);
+                    const controller::ForcePidGains& gains, std::uint64_t seed,
+                    std::array<bool, 3> sent_replica = {});
 
 /// One run of `pattern_text` on a SimRig of `rig` (noise seed `seed`) with `control` as given
 /// (its gains), scored by score_force_run on the logged normal force — what a hardware run's

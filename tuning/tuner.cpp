@@ -386,7 +386,8 @@ RunOutcome evaluate_run(const ForceStepProblem& problem, const model::RigParams&
     const ForceStepResponse r = run_force_step(p, gains, seed);
     out.cost = seed_cost(p, r, options, &out.step, &out.tripped);
   } else {
-    out.task = run_task(rig, problem.calibration, problem.control, task, gains, seed);
+    out.task = run_task(rig, problem.calibration, problem.control, task, gains, seed,
+                        problem.sent_replica);
     out.cost = out.task.cost;
     out.tripped = out.task.tripped;
   }

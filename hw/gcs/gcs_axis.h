@@ -134,7 +134,8 @@ class GcsAxis final : public MotionAxis {
   /// The replica of the controller's profile velocity (see above).
   double velocity_mm_s() const override;
   /// The replica lets each command act when sent (hw/interfaces.h).
-  bool profile_is_sent_replica() const override { return true; }
+  static constexpr bool kProfileIsSentReplica = true;
+  bool profile_is_sent_replica() const override { return kProfileIsSentReplica; }
   TravelLimits travel_limits() const override { return limits_; }
   double max_velocity_mm_s() const override { return options_.max_velocity_mm_s; }
   double acceleration_mm_s2() const override { return acceleration_mm_s2_; }

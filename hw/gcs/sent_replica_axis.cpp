@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace ipamacs::hw {
 
@@ -66,6 +67,15 @@ double SentReplicaAxis::velocity_mm_s() const {
 double SentReplicaAxis::profile_position_mm() const {
   replica_.advance(clock_.now_s());
   return replica_.position_mm();
+}
+
+SentReplicaView::SentReplicaView(const RigHandles& handles, const std::array<bool, 3>& which)
+    : handles_(handles) {
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (which[a] && handles_.axes[a] && handles_.clock) {
+      handles_.axes[a] = &axes_[a].emplace(*handles_.axes[a], *handles_.clock);
+    }
+  }
 }
 
 }  // namespace ipamacs::hw

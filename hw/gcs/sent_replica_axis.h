@@ -27,6 +27,12 @@
 //
 //   hw::SimRig sim(rig);  hw::RigHandles h = sim.handles();
 //   hw::SentReplicaAxis z(*h.axes[2], *h.clock);  h.axes[2] = &z;
+// or, for the axes a rig file puts on GCS controllers (hw/rig/hardware_config.h,
+// sent_replica_axes()):
+//   hw::SentReplicaView view(sim.handles(), {true, true, true});  // view.handles()
+
+#include <array>
+#include <optional>
 
 #include "hw/forwarding_axis.h"
 #include "hw/gcs/profile_replica.h"
@@ -56,6 +62,22 @@ class SentReplicaAxis final : public ForwardingAxis {
   bool stopping_ = false;  // the last replica move was a stop
   mutable ProfileReplica replica_;
   mutable double following_error_mm_ = 0.0;
+};
+
+/// A rig's handles with the axes flagged in `which` behind a SentReplicaAxis each (owned
+/// here), the others and the rest of the handles as they are: what the control program gets
+/// when its host sees those axes as GCS axes. Not copyable or movable (the handles point into
+/// it).
+class SentReplicaView {
+ public:
+  SentReplicaView(const RigHandles& handles, const std::array<bool, 3>& which);
+  SentReplicaView(const SentReplicaView&) = delete;
+  SentReplicaView& operator=(const SentReplicaView&) = delete;
+  const RigHandles& handles() const { return handles_; }
+
+ private:
+  std::array<std::optional<SentReplicaAxis>, 3> axes_;
+  RigHandles handles_;
 };
 
 }  // namespace ipamacs::hw

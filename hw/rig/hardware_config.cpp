@@ -1,6 +1,7 @@
 #include "hw/rig/hardware_config.h"
 
 #include <cmath>
+#include <cstddef>
 #include <map>
 #include <stdexcept>
 #include <utility>
@@ -236,6 +237,14 @@ HardwareConfig hardware_config_from(const toml::table& root, const std::string& 
   }
   check_unique_hardware(config);
   return config;
+}
+
+std::array<bool, 3> sent_replica_axes(const HardwareConfig& config) {
+  std::array<bool, 3> out{};
+  for (std::size_t a = 0; a < 3; ++a) {
+    out[a] = config.gcs[a].has_value() && GcsAxis::kProfileIsSentReplica;
+  }
+  return out;
 }
 
 }  // namespace ipamacs::hw

@@ -103,4 +103,10 @@ HardwareConfig hardware_config_from(const toml::table& rig, const std::string& f
 HardwareConfig load_hardware_config(const std::string& rig_file,
                                     const std::array<double, 3>& max_velocity_mm_s);
 
+/// X, Y, Z: true where the host of this rig reads an axis' profile as the replica of the
+/// commands it sent (GcsAxis::profile_is_sent_replica(): the GCS axes). A twin of the rig
+/// gives its host the same view (hw/gcs/sent_replica_axis.h, tuning's
+/// ForceStepProblem::sent_replica), without connecting to anything.
+std::array<bool, 3> sent_replica_axes(const HardwareConfig& config);
+
 }  // namespace ipamacs::hw

@@ -16,6 +16,14 @@ grep -q '3 plant variants, combined by worst' tune.txt
 grep -q 'v3 .*command_path.latency_s = ' tune.txt
 grep -q 'offset .* (up ' tune.txt
 grep -q '^# .*task slide 1 mN at 5 mm/s, 3 variants (worst)' slide.toml
+# A rig file with its stages on GCS controllers (the twin behind the emulator): the simulated
+# host reads their profile as the hardware host does, through the replica of the commands sent
+# (hw/gcs/sent_replica_axis.h); nothing is connected.
+"$IPAMACS" tune --task slide --rig "$SRC/data/rig/emulator_wedge.toml" \
+  --calib "$SRC/data/calibration/published_needle.calib" --forces 1 --seeds 1 \
+  --global-evals 2 --local-evals 0 --out gcs.toml 2> gcs_notes.txt > gcs.txt
+grep -q 'puts axes XYZ on GCS controllers' gcs_notes.txt || { cat gcs_notes.txt; exit 1; }
+if grep -q 'GCS controllers' progress.txt; then echo "published.toml has no GCS axes"; exit 1; fi
 printf 'dt=2000: fx(t)=0, fy(t)=0, fz(t)=0, videoRate=0;\n' > still.txt
 "$IPAMACS" check still.txt --rig "$SRC/data/rig/wedge.toml" --gains slide.toml > /dev/null
 printf 'dt=3000: fx(t)=0, fy(t)=0, fz(t)=F(-0.5), videoRate=0;\ndt=2000: fx(t)=1*t, fy(t)=0, fz(t)=F(-0.5), videoRate=0;\n' > mine.txt

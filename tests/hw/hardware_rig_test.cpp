@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -102,6 +103,14 @@ TEST(HardwareConfig, ReadsTheGcsSections) {
   EXPECT_DOUBLE_EQ(c.gcs[2]->axis.deadman_s, 0.1);
   EXPECT_DOUBLE_EQ(c.gcs[2]->axis.max_velocity_mm_s, 13);
   EXPECT_FALSE(load_hardware_config(kData + "/rig/wedge.toml", {15, 15, 15}).any());
+  // The GCS axis is the one whose host reads its profile as the replica of the commands sent
+  // (a twin of this rig gives its host that view: hw/gcs/sent_replica_axis.h).
+  EXPECT_EQ(sent_replica_axes(c), (std::array<bool, 3>{false, false, true}));
+  EXPECT_EQ(sent_replica_axes(load_hardware_config(kData + "/rig/wedge.toml", {15, 15, 15})),
+            (std::array<bool, 3>{false, false, false}));
+  EXPECT_EQ(
+      sent_replica_axes(load_hardware_config(kData + "/rig/emulator_wedge.toml", {15, 15, 15})),
+      (std::array<bool, 3>{true, true, true}));
 }
 
 TEST(HardwareConfig, TheShippedHardwareRigFilesAreValid) {

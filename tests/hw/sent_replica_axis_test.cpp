@@ -119,5 +119,28 @@ TEST(SentReplicaAxis, MovesStopsAndRefusalsAreTheGcsAxisOnes) {
   EXPECT_EQ(axis.travel_limits().max_mm, 5.0);
 }
 
+// The view: the flagged axes behind a replica each, the others, the clock and the rest as given.
+TEST(SentReplicaAxis, TheViewWrapsTheFlaggedAxesOnly) {
+  ManualClock clock;
+  StillAxis x, y, z;
+  RigHandles h;
+  h.axes = {&x, &y, &z};
+  h.clock = &clock;
+  const SentReplicaView view(h, {false, false, true});
+  EXPECT_EQ(view.handles().axes[0], &x);
+  EXPECT_EQ(view.handles().axes[1], &y);
+  ASSERT_NE(view.handles().axes[2], &z);
+  EXPECT_TRUE(view.handles().axes[2]->profile_is_sent_replica());
+  EXPECT_EQ(view.handles().clock, &clock);
+  EXPECT_EQ(view.handles().force, nullptr);
+  // Commands reach the stage behind it; its velocity is the replica's (1 mm/s after 10 ms).
+  view.handles().axes[2]->set_velocity(2.0, 100.0, 100.0);
+  EXPECT_EQ(z.v, 2.0);
+  clock.t = 0.01;
+  EXPECT_NEAR(view.handles().axes[2]->velocity_mm_s(), 1.0, kTol);
+  const SentReplicaView none(h, {});
+  EXPECT_EQ(none.handles().axes[2], &z);
+}
+
 }  // namespace
 }  // namespace ipamacs::hw
