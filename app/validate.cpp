@@ -16,7 +16,7 @@
 #include "app/run_options.h"
 #include "core/input_file.h"
 #include "core/number_format.h"
-#include "hw/interfaces.h"
+#include "hw/gcs/sent_replica_axis.h"
 #include "identification/log_table.h"
 #include "model/rig_file.h"
 #include "model/rig_table.h"
@@ -96,11 +96,7 @@ void run_validate(ValidateOptions& o) {
   // predictions check it, so a stop during them ends validate at once, nothing moved.
   const std::atomic<int>* stop = session.control().stop_request;
   const auto stopped = [stop] { return stop ? stop->load() : 0; };
-  std::array<bool, 3> sent_replica{};
-  const hw::RigHandles handles = session.backend()->handles();
-  for (std::size_t a = 0; a < 3; ++a) {
-    sent_replica[a] = handles.axes[a] && handles.axes[a]->profile_is_sent_replica();
-  }
+  const std::array<bool, 3> sent_replica = hw::sent_replica_axes(session.backend()->handles());
 
   // Predicted: every plant × seed, in parallel.
   const int n = o.seeds, jobs = n * static_cast<int>(plants.size());

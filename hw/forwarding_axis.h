@@ -35,6 +35,7 @@ class ForwardingAxis : public MotionAxis {
 
  protected:
   MotionAxis& inner() { return inner_; }
+  const MotionAxis& inner() const { return inner_; }
 
  private:
   MotionAxis& inner_;

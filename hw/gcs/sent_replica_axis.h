@@ -57,12 +57,16 @@ class SentReplicaAxis final : public ForwardingAxis {
   // MOV to where the replica stops when it ramps down at d now (at rest: nothing).
   void replica_stop(double t, double a, double d);
 
-  MotionAxis& axis_;
   Clock& clock_;
   bool stopping_ = false;  // the last replica move was a stop
   mutable ProfileReplica replica_;
   mutable double following_error_mm_ = 0.0;
 };
+
+/// X, Y, Z: true where the axis of `handles` is such a replica (profile_is_sent_replica(),
+/// a GCS axis): the view a twin of that rig gives its host (SentReplicaView). A rig file's
+/// hardware sections say the same without connecting (hw/rig/hardware_config.h).
+std::array<bool, 3> sent_replica_axes(const RigHandles& handles);
 
 /// A rig's handles with the axes flagged in `which` behind a SentReplicaAxis each (owned
 /// here), the others and the rest of the handles as they are: what the control program gets

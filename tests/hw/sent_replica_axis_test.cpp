@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <stdexcept>
 
 namespace ipamacs::hw {
@@ -133,6 +134,9 @@ TEST(SentReplicaAxis, TheViewWrapsTheFlaggedAxesOnly) {
   EXPECT_TRUE(view.handles().axes[2]->profile_is_sent_replica());
   EXPECT_EQ(view.handles().clock, &clock);
   EXPECT_EQ(view.handles().force, nullptr);
+  // Asked back, the view's handles say which axes are replicas.
+  EXPECT_EQ(sent_replica_axes(view.handles()), (std::array<bool, 3>{false, false, true}));
+  EXPECT_EQ(sent_replica_axes(h), (std::array<bool, 3>{false, false, false}));
   // Commands reach the stage behind it; its velocity is the replica's (1 mm/s after 10 ms).
   view.handles().axes[2]->set_velocity(2.0, 100.0, 100.0);
   EXPECT_EQ(z.v, 2.0);
